@@ -1,0 +1,275 @@
+"""The component catalogue: organ envelopes for the repress rules, kept as data.
+
+A component is a list of primitive shapes (boxes, cylinders, spheres) in its *mount
+frame*: origin at the centre of the chassis face it sits on, +z along the outward
+normal, +y up, +x = y cross z. Each organ also carries the connector's shapes. The
+assembly corridor of a component is the footprint of every shape extruded upwards to
+the top of the build volume. Organ normals are always +-x or +-y, so in the robot frame
+every box stays axis-aligned and every cylinder axis is a coordinate axis: the
+intersection tests can be exact and vectorised.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from are_design.errors import FormatError
+
+ORGAN_TYPES = ("wheel", "limb", "sensor", "castor")
+"""The organ types, in the order of the CPPN's organ outputs."""
+ORGAN_CODES = {"wheel": 1, "sensor": 2, "limb": 3, "castor": 4}
+"""ARE's type numbers, used by the morphological descriptor."""
+NORMALS = ((1, 0), (-1, 0), (0, 1), (0, -1))
+"""Outward face normals that may carry an organ, as (nx, ny)."""
+
+CORRIDOR_TOP = 10.0  # metres: "up to the top of the build volume", far above any robot
+
+
+def mount_rotation(normal: tuple[int, int]) -> np.ndarray:
+    """Rotation (3, 3) whose columns are the mount frame's x, y, z in the robot frame."""
+    nx, ny = normal
+    # columns: x = y cross z = (-ny, nx, 0), y = up, z = the outward normal
+    return np.array([[-ny, 0.0, nx], [nx, 0.0, ny], [0.0, 1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A primitive solid in a mount frame (metres).
+
+    ``kind`` is ``box`` (``size`` = full extents), ``cylinder`` (``radius``, ``length``
+    along local ``axis``) or ``sphere`` (``radius``). ``floor_contact`` marks the parts
+    meant to touch the ground (wheel tyre, castor ball, foot): they may reach the floor
+    plane within the catalogue's tolerance.
+    """
+
+    kind: str
+    centre: tuple[float, float, float]
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+    length: float = 0.0
+    axis: int = 2
+    floor_contact: bool = False
+
+    def half_extents(self) -> np.ndarray:
+        """Half sizes (3,) of the shape's box in its own frame."""
+        if self.kind == "box":
+            return np.asarray(self.size) / 2
+        if self.kind == "sphere":
+            return np.full(3, self.radius)
+        half = np.full(3, self.radius)
+        half[self.axis] = self.length / 2
+        return half
+
+
+@dataclass(frozen=True)
+class Component:
+    """One organ type: its shapes (connector included), mass and ARE type code."""
+
+    name: str
+    code: int
+    mass: float
+    shapes: tuple[Shape, ...]
+
+
+@dataclass(frozen=True)
+class PlacedShapes:
+    """Shapes of one component placed on a face with one normal, relative to the face centre.
+
+    Arrays have one row per shape: ``kind`` (0 box, 1 cylinder, 2 sphere), ``centre``
+    (k, 3), ``half`` (k, 3) the axis-aligned half extents, ``radius`` (k,), ``axis`` (k,)
+    the robot-frame axis of a cylinder, ``floor_contact`` (k,).
+    """
+
+    kind: np.ndarray
+    centre: np.ndarray
+    half: np.ndarray
+    radius: np.ndarray
+    axis: np.ndarray
+    floor_contact: np.ndarray
+
+    FIELDS: ClassVar[tuple[str, ...]] = ("kind", "centre", "half", "radius", "axis",
+                                         "floor_contact")
+
+    def corridor(self) -> tuple[np.ndarray, np.ndarray]:
+        """Assembly corridor boxes (lo, hi), each (k, 3), relative to the face centre.
+
+        One box per shape: its footprint, from its top up to :data:`CORRIDOR_TOP`.
+        """
+        lo = self.centre - self.half
+        hi = self.centre + self.half
+        lo[:, 2] = hi[:, 2]
+        hi[:, 2] = CORRIDOR_TOP
+        return lo, hi
+
+    def shifted(self, offset: np.ndarray) -> PlacedShapes:
+        """The same shapes moved by ``offset`` (3,)."""
+        return PlacedShapes(self.kind, self.centre + offset, self.half, self.radius, self.axis,
+                            self.floor_contact)
+
+    @staticmethod
+    def stack(parts: list[PlacedShapes]) -> PlacedShapes:
+        """All shapes of ``parts`` as one set."""
+        return PlacedShapes(*(np.concatenate([getattr(p, f) for p in parts])
+                              for f in PlacedShapes.FIELDS))
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+
+_KIND = {"box": 0, "cylinder": 1, "sphere": 2}
+
+
+@dataclass(frozen=True)
+class Catalogue:
+    """The organ components, the head envelope and the tolerances of the repress tests."""
+
+    name: str
+    components: dict[str, Component]
+    head_size: tuple[float, float, float]
+    head_mass: float
+    head_clearance: float
+    floor_contact_tolerance: float
+    intersection_tolerance: float
+    source: str = field(default="", compare=False)
+
+    @classmethod
+    def default(cls) -> Catalogue:
+        """The catalogue shipped with the toolkit (components.md's numbers)."""
+        text = resources.files("are_design").joinpath("data/components.json").read_text()
+        return cls.from_json(text, source="are_design/data/components.json")
+
+    @classmethod
+    def load(cls, path: str | Path) -> Catalogue:
+        """Read a catalogue file; raises FormatError naming the problem."""
+        return cls.from_json(Path(path).read_text(), source=str(path))
+
+    @classmethod
+    def from_json(cls, text: str, *, source: str = "") -> Catalogue:
+        """Parse and validate a catalogue document (``"format": "are-catalogue"``)."""
+        try:
+            doc = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"not JSON ({exc.msg} at line {exc.lineno})") from None
+        if not isinstance(doc, dict) or doc.get("format") != "are-catalogue":
+            raise FormatError("not a component catalogue (format must be 'are-catalogue')")
+        if doc.get("version") != 1:
+            raise FormatError(f"unsupported catalogue version {doc.get('version')!r}")
+        try:
+            raw = doc["components"]
+            connector = _shapes(raw["connector"]["shapes"])
+            components = {}
+            for name in ORGAN_TYPES:
+                entry = raw[name]
+                shapes = _shapes(entry["shapes"])
+                if entry.get("connector", True):
+                    shapes = connector + shapes
+                components[name] = Component(name, ORGAN_CODES[name], float(entry["mass"]),
+                                             shapes)
+            head = doc["head"]
+            return cls(
+                name=str(doc.get("name", "")),
+                components=components,
+                head_size=tuple(float(v) for v in head["size"]),
+                head_mass=float(head["mass"]),
+                head_clearance=float(head.get("clearance", 0.001)),
+                floor_contact_tolerance=float(doc.get("floor_contact_tolerance", 0.001)),
+                intersection_tolerance=float(doc.get("intersection_tolerance", 1e-4)),
+                source=source,
+            )
+        except KeyError as exc:
+            raise FormatError(f"missing field {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            raise FormatError(f"bad value: {exc}") from None
+
+    def check_voxel_size(self, voxel_size: float) -> None:
+        """Refuse a voxel edge whose 5 x 5 head column cannot hold the head.
+
+        Raises:
+            ValueError: the head (plus clearance) is wider than the column.
+        """
+        column = 5 * voxel_size
+        need = max(self.head_size[:2]) + 2 * self.head_clearance
+        if column < need:
+            raise ValueError(
+                f"voxel size {voxel_size * 1000:.2f} mm gives a {column * 1000:.1f} mm head "
+                f"column, too narrow for the {max(self.head_size[:2]) * 1000:.0f} mm head; "
+                f"use a voxel of at least {need / 5 * 1000:.2f} mm or a smaller head")
+
+    @cached_property
+    def _placed(self) -> dict[tuple[str, tuple[int, int]], PlacedShapes]:
+        out = {}
+        for name, comp in self.components.items():
+            for normal in NORMALS:
+                out[name, normal] = _place(comp.shapes, mount_rotation(normal))
+        return out
+
+    def placed(self, organ: str, normal: tuple[int, int]) -> PlacedShapes:
+        """Shapes of ``organ`` on a face with outward ``normal``, relative to the face centre."""
+        return self._placed[organ, tuple(normal)]
+
+    @cached_property
+    def placement_table(self) -> tuple[PlacedShapes, np.ndarray]:
+        """Every (organ type, normal)'s shapes in one padded table, for vectorised lookups.
+
+        Returns:
+            shapes whose arrays have leading shape (4 types, 4 normals, S) (S = most shapes
+            of any component), and the bool (4, 4, S) mask of real (not padding) shapes.
+        """
+        most = max(len(c.shapes) for c in self.components.values())
+        fields: dict[str, list] = {f: [] for f in PlacedShapes.FIELDS}
+        valid = np.zeros((len(ORGAN_TYPES), len(NORMALS), most), dtype=bool)
+        for t, organ in enumerate(ORGAN_TYPES):
+            for k, normal in enumerate(NORMALS):
+                one = self.placed(organ, normal)
+                valid[t, k, : len(one)] = True
+                for f in PlacedShapes.FIELDS:
+                    value = getattr(one, f)
+                    pad = np.zeros((most - len(one), *value.shape[1:]), dtype=value.dtype)
+                    fields[f].append(np.concatenate([value, pad]))
+        shape = (len(ORGAN_TYPES), len(NORMALS), most)
+        table = PlacedShapes(*(np.stack(fields[f]).reshape(*shape, *fields[f][0].shape[1:])
+                               for f in PlacedShapes.FIELDS))
+        return table, valid
+
+    def head_box(self, voxel_size: float) -> tuple[np.ndarray, np.ndarray]:
+        """The head's box (lo, hi) in the robot frame: centred on the column, on the floor."""
+        del voxel_size  # the head sits on the floor plane whatever the voxel size
+        half = np.array(self.head_size) / 2
+        return np.array([-half[0], -half[1], 0.0]), np.array([half[0], half[1], 2 * half[2]])
+
+
+def _shapes(raw: list[dict[str, Any]]) -> tuple[Shape, ...]:
+    shapes = []
+    for entry in raw:
+        kind = entry["kind"]
+        if kind not in _KIND:
+            raise FormatError(f"unknown shape kind {kind!r}; use box, cylinder or sphere")
+        shapes.append(Shape(
+            kind=kind,
+            centre=tuple(float(v) for v in entry["centre"]),
+            size=tuple(float(v) for v in entry.get("size", (0, 0, 0))),
+            radius=float(entry.get("radius", 0.0)),
+            length=float(entry.get("length", 0.0)),
+            axis=int(entry.get("axis", 2)),
+            floor_contact=bool(entry.get("floor_contact", False)),
+        ))
+    return tuple(shapes)
+
+
+def _place(shapes: tuple[Shape, ...], rotation: np.ndarray) -> PlacedShapes:
+    perm = np.abs(rotation).argmax(axis=1)  # robot axis i takes local axis perm[i]
+    return PlacedShapes(
+        kind=np.array([_KIND[s.kind] for s in shapes]),
+        centre=np.array([rotation @ np.asarray(s.centre) for s in shapes]),
+        half=np.array([s.half_extents()[perm] for s in shapes]),
+        radius=np.array([s.radius for s in shapes]),
+        axis=np.array([int(np.abs(rotation[:, s.axis]).argmax()) for s in shapes]),
+        floor_contact=np.array([s.floor_contact for s in shapes]),
+    )

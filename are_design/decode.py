@@ -1,0 +1,84 @@
+"""``decode``: genome -> repaired ``Design`` (design-space.md, steps 1-9)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+
+from are_design.catalogue import ORGAN_TYPES, Catalogue
+from are_design.design import Design
+from are_design.genome import Genome
+from are_design.grid import DEFAULT_VOXEL_SIZE, N, normalised_inputs
+from are_design.organs import accept_organs
+from are_design.repress import apply_base, repress
+
+_INPUTS = normalised_inputs()
+
+
+def query_cppn(genome: Genome, *, chassis_threshold: float = 0.0
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Step 1: the CPPN on all 1331 voxels at once (outputs centred, see DECISION_LEVEL).
+
+    Returns:
+        chassis (bool, 11x11x11): chassis output > ``chassis_threshold``;
+        organ_types (int, 11x11x11): argmax of the organ outputs (index into ORGAN_TYPES);
+        strength (float, 11x11x11): the largest organ output.
+    """
+    out = genome.centred_outputs(_INPUTS).reshape(5, N, N, N)
+    organs = out[1:]
+    return out[0] > chassis_threshold, organs.argmax(axis=0), organs.max(axis=0)
+
+
+def draws_a_shape(genome: Genome, *, chassis_threshold: float = 0.0) -> bool:
+    """Whether a network draws a robot at all, judged from its outputs alone.
+
+    True when the chassis output is below the threshold somewhere (not the full grid),
+    meets the base ring in the bottom layer (so step 2 keeps it) and a wheel or limb
+    output wins at some voxel. :meth:`Genome.random` draws until this holds: networks
+    that fail it decode to the bare ring or a grid without motion, whatever mutation
+    does next.
+    """
+    chassis, organ_types, _ = query_cppn(genome, chassis_threshold=chassis_threshold)
+    if chassis.all() or apply_base(chassis)[1]:
+        return False
+    motion = [ORGAN_TYPES.index("wheel"), ORGAN_TYPES.index("limb")]
+    return bool(np.isin(organ_types, motion).any())
+
+
+def decode(genome: Genome, *, voxel_size: float = DEFAULT_VOXEL_SIZE,
+           catalogue: Catalogue | None = None, chassis_threshold: float = 0.0) -> Design:
+    """Decode a genome into a design that obeys every repress rule.
+
+    Args:
+        genome: the CPPN.
+        voxel_size: voxel edge in metres (default ARE's 19.8 mm).
+        catalogue: organ envelopes; the shipped default when None.
+        chassis_threshold: a voxel is chassis where the chassis output exceeds this.
+
+    Returns:
+        the design; check ``design.viable`` (a design without wheel and limb is not).
+
+    Raises:
+        ValueError: the voxel size cannot hold the catalogue's head.
+    """
+    catalogue = catalogue or _default_catalogue()
+    catalogue.check_voxel_size(voxel_size)
+    chassis, organ_types, strength = query_cppn(genome, chassis_threshold=chassis_threshold)
+    voxels, report = repress(chassis)
+    organs, rejected = accept_organs(voxels, organ_types, strength, catalogue=catalogue,
+                                     voxel_size=voxel_size)
+    has_motion = any(o.type in ("wheel", "limb") for o in organs)
+    reason = "" if has_motion else "no wheel and no limb"
+    repairs = {k: int(v) for k, v in asdict(report).items()}
+    return Design(voxels, tuple(organs), tuple(rejected), voxel_size, has_motion, reason,
+                  repairs)
+
+
+_CATALOGUE: list[Catalogue] = []
+
+
+def _default_catalogue() -> Catalogue:
+    if not _CATALOGUE:
+        _CATALOGUE.append(Catalogue.default())
+    return _CATALOGUE[0]

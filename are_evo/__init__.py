@@ -1,0 +1,1 @@
+"""Evolution, runs and the command line of the ARE toolkit."""

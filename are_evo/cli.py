@@ -1,0 +1,203 @@
+"""The ``are`` command line.
+
+Every command reads its inputs fully and checks them before it writes anything; bad input
+ends with one line on stderr (``are: FILE: problem``) and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from are_design import Catalogue, Design, FormatError, Genome, decode
+from are_design.grid import DEFAULT_VOXEL_SIZE
+
+EXIT_BAD_INPUT = 2
+
+
+class InputError(Exception):
+    """Bad user input: the message is the whole line to print."""
+
+
+def _read(path: str) -> str:
+    try:
+        return Path(path).read_text()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, expected a file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read ({exc})") from None
+
+
+def _load(path: str, parse: Callable[[str], object]) -> object:
+    try:
+        return parse(_read(path))
+    except FormatError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
+def load_genome(path: str) -> Genome:
+    """Read a genome file, or raise InputError naming the file and the problem."""
+    return _load(path, Genome.from_json)  # type: ignore[return-value]
+
+
+def write_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file, so no half-written file is left."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _decode(genome: Genome, args: argparse.Namespace) -> Design:
+    catalogue = _load(args.catalogue, Catalogue.from_json) if args.catalogue else None
+    try:
+        return decode(genome, voxel_size=args.voxel_size, catalogue=catalogue)
+    except ValueError as exc:
+        raise InputError(f"--voxel-size: {exc}") from None
+
+
+def design_summary(design: Design) -> str:
+    """A readable summary: voxels, extents, organs by type, viability, repairs."""
+    traits = design.traits
+    ex = " x ".join(f"{v * 1000:.1f}" for v in traits.extents)
+    organs = ", ".join(f"{n} {t}" for t, n in traits.organ_counts.items())
+    lines = [
+        f"voxels:    {traits.voxel_count} (edge {design.voxel_size * 1000:.1f} mm)",
+        f"extents:   {ex} mm (x, y, z)",
+        f"organs:    {len(design.organs)}: {organs}",
+        "viable:    " + ("yes" if design.viable else f"no ({design.reason})"),
+    ]
+    r = design.repairs
+    lines.append(
+        "repress:   CPPN chassis {cppn_voxels} voxels{base}; removed {removed_head_column} in "
+        "the head column, {removed_disconnected} disconnected, {removed_overhang} "
+        "overhanging; filled {filled_manifold} for manifold contact, {filled_cavity} "
+        "cavity".format(**r, base=" (did not touch the base ring: ring only)"
+                        if r.get("base_replaced") else ""))
+    counts: dict[str, int] = {}
+    for rejection in design.rejected:
+        counts[rejection.rule] = counts.get(rejection.rule, 0) + 1
+    rejected = ", ".join(f"{n} {rule}" for rule, n in sorted(counts.items())) or "none"
+    lines.append(f"rejected:  {len(design.rejected)} organ candidates ({rejected})")
+    for k, organ in enumerate(design.organs):
+        x, y, z = organ.voxel
+        lines.append(f"  organ {k}: {organ.type:<6} voxel ({x:+d}, {y:+d}, {z:+d}) "
+                     f"normal ({organ.normal[0]:+d}, {organ.normal[1]:+d}, 0)")
+    return "\n".join(lines)
+
+
+# -- commands ---------------------------------------------------------------------------
+
+
+def cmd_quickstart(args: argparse.Namespace) -> int:
+    genome = Genome.random(np.random.default_rng(args.seed))
+    design = _decode(genome, args)
+    print(f"A random ARE robot (seed {args.seed}):")
+    print(design_summary(design))
+    if args.output:
+        write_atomic(Path(args.output) / "genome.json", genome.to_json())
+        write_atomic(Path(args.output) / "design.json", design.to_json())
+        print(f"wrote {args.output}/genome.json and {args.output}/design.json")
+    return 0
+
+
+def cmd_random(args: argparse.Namespace) -> int:
+    genome = Genome.random(np.random.default_rng(args.seed))
+    write_atomic(args.output, genome.to_json())
+    print(f"wrote {args.output}: {len(genome.hidden)} hidden neurons, {len(genome.links)} links")
+    return 0
+
+
+def cmd_mutate(args: argparse.Namespace) -> int:
+    child = load_genome(args.genome).mutate(np.random.default_rng(args.seed))
+    write_atomic(args.output, child.to_json())
+    print(f"wrote {args.output}: {len(child.hidden)} hidden neurons, {len(child.links)} links")
+    return 0
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    design = _decode(load_genome(args.genome), args)
+    if args.output:
+        write_atomic(args.output, design.to_json())
+    if args.json:
+        sys.stdout.write(design.to_json())
+    else:
+        print(design_summary(design))
+        if args.output:
+            print(f"wrote {args.output}")
+    return 0
+
+
+# -- parser -----------------------------------------------------------------------------
+
+
+def _decode_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--voxel-size", type=float, default=DEFAULT_VOXEL_SIZE,
+                        help="voxel edge in metres (default %(default)s)")
+    parser.add_argument("--catalogue", metavar="FILE",
+                        help="component catalogue JSON (default: the shipped one)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``are`` and its commands."""
+    parser = argparse.ArgumentParser(
+        prog="are", description="ARE toolkit: evolve manufacturable voxel robots.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("quickstart", help="make a random robot and print its design",
+                       description="Make a random robot on the embedded defaults and print "
+                                   "its design summary.")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("-o", "--output", metavar="DIR", help="also write genome.json, design.json")
+    _decode_options(p)
+    p.set_defaults(func=cmd_quickstart)
+
+    p = sub.add_parser("random", help="write a random genome",
+                       description="Write a random CPPN genome (JSON).")
+    p.add_argument("--seed", type=int, required=True, help="random seed")
+    p.add_argument("-o", "--output", required=True, metavar="GENOME.json")
+    p.set_defaults(func=cmd_random)
+
+    p = sub.add_parser("mutate", help="write a mutated copy of a genome",
+                       description="Mutate a genome (parameters and structure) into a child.")
+    p.add_argument("genome", metavar="GENOME.json")
+    p.add_argument("--seed", type=int, required=True, help="random seed")
+    p.add_argument("-o", "--output", required=True, metavar="CHILD.json")
+    p.set_defaults(func=cmd_mutate)
+
+    p = sub.add_parser("design", help="decode a genome and summarise the design",
+                       description="Decode a genome through the repress rules into a design.")
+    p.add_argument("genome", metavar="GENOME.json")
+    p.add_argument("-o", "--output", metavar="DESIGN.json", help="write the design JSON")
+    p.add_argument("--json", action="store_true", help="print the design JSON on stdout")
+    _decode_options(p)
+    p.set_defaults(func=cmd_design)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``are`` command line; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"are: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""MuJoCo simulation of ARE robots: model builder, arenas, tasks, controllers."""

@@ -1,0 +1,1 @@
+"""Writers for the fabricated robot: STL, URDF, USD, MJCF."""

@@ -1,0 +1,129 @@
+"""The ``are`` command line: the design commands and their handling of bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from are_evo.cli import build_parser, main
+
+
+def run(*argv):
+    return main([str(a) for a in argv])
+
+
+def test_random_mutate_design_chain(tmp_path, capsys):
+    g, c, d = tmp_path / "g.json", tmp_path / "c.json", tmp_path / "d.json"
+    assert run("random", "--seed", 5, "-o", g) == 0
+    assert run("mutate", g, "--seed", 2, "-o", c) == 0
+    assert run("design", c, "-o", d) == 0
+    out = capsys.readouterr().out
+    assert "voxels:" in out and "viable:" in out and "repress:" in out
+    doc = json.loads(d.read_text())
+    assert doc["format"] == "are-design"
+    assert run("design", c, "--json") == 0
+    assert json.loads(capsys.readouterr().out) == doc
+
+
+def test_same_seed_same_bytes_across_processes(tmp_path):
+    exe = str(Path(sys.executable).with_name("are"))  # the installed console script
+    paths = [tmp_path / "a.json", tmp_path / "b.json"]
+    for p in paths:
+        subprocess.run([exe, "random", "--seed", "17", "-o", str(p)], check=True,
+                       capture_output=True)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
+    designs = [subprocess.run([exe, "design", str(p), "--json"], check=True,
+                              capture_output=True).stdout for p in paths]
+    assert designs[0] == designs[1]
+
+
+def test_quickstart(tmp_path, capsys):
+    assert run("quickstart", "-o", tmp_path) == 0
+    assert "A random ARE robot" in capsys.readouterr().out
+    assert (tmp_path / "genome.json").exists() and (tmp_path / "design.json").exists()
+
+
+def _genome_doc(tmp_path):
+    path = tmp_path / "ok.json"
+    run("random", "--seed", 3, "-o", path)
+    return json.loads(path.read_text())
+
+
+def _with_hidden(tmp_path):
+    for seed in range(50):
+        path = tmp_path / f"h{seed}.json"
+        run("random", "--seed", seed, "-o", path)
+        doc = json.loads(path.read_text())
+        hidden = [n["id"] for n in doc["nodes"] if n["role"] == "hidden"]
+        if hidden:
+            return doc, hidden
+    raise AssertionError("no genome with a hidden neuron")
+
+
+def bad_documents(tmp_path):
+    doc = _genome_doc(tmp_path)
+    hdoc, hidden = _with_hidden(tmp_path)
+    loop = {"source": hidden[0], "target": hidden[0], "weight": 0.1}
+    cycle = dict(hdoc, links=[*hdoc["links"], loop])
+    nan = json.dumps(dict(doc, links=[dict(doc["links"][0], weight=float("nan"))]))
+    return {
+        "not_json": ("{not json", "not JSON"),
+        "other_format": (json.dumps(dict(doc, format="neat-genome")), "format"),
+        "other_version": (json.dumps(dict(doc, version=99)), "version"),
+        "nan": (nan, "not finite"),
+        "cycle": (json.dumps(cycle), "cycle"),
+        "unknown_node": (json.dumps(dict(doc, links=[*doc["links"], {"source": 1, "target": 77,
+                                                                      "weight": 0.2}])),
+                         "unknown node"),
+        "list": ("[1, 2]", "JSON object"),
+    }
+
+
+@pytest.mark.parametrize("command", ["design", "mutate"])
+def test_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, command):
+    cases = bad_documents(tmp_path)
+    capsys.readouterr()
+    for name, (text, message) in cases.items():
+        path = tmp_path / f"{name}.json"
+        path.write_text(text)
+        out = tmp_path / f"out_{name}.json"
+        extra = ["--seed", 1, "-o", out] if command == "mutate" else ["-o", out]
+        assert run(command, path, *extra) == 2, name
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and str(path) in err and message in err, (name, err)
+        assert "Traceback" not in err
+        assert not out.exists()
+
+
+def test_missing_file(tmp_path, capsys):
+    assert run("design", tmp_path / "absent.json") == 2
+    err = capsys.readouterr().err
+    assert "absent.json: no such file" in err and err.count("\n") == 1
+
+
+def test_bad_catalogue_and_voxel_size(tmp_path, capsys):
+    g = tmp_path / "g.json"
+    run("random", "--seed", 1, "-o", g)
+    cat = tmp_path / "cat.json"
+    cat.write_text('{"format": "are-catalogue", "version": 1}')
+    assert run("design", g, "--catalogue", cat) == 2
+    assert "cat.json: missing field" in capsys.readouterr().err
+    assert run("design", g, "--voxel-size", "0.01") == 2
+    assert "too narrow" in capsys.readouterr().err
+
+
+def test_every_command_has_help():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name in sub.choices:
+        with pytest.raises(SystemExit) as exit_info:
+            parser.parse_args([name, "--help"])
+        assert exit_info.value.code == 0
+
+
+def test_console_script_runs_without_traceback(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "are_evo.cli", "design",
+                           str(tmp_path / "none.json")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
