@@ -70,12 +70,17 @@ class Shape:
 
 @dataclass(frozen=True)
 class Component:
-    """One organ type: its shapes (connector included), mass and ARE type code."""
+    """One organ type: its shapes (connector included), mass and ARE type code.
+
+    ``footprint`` is the mount's rectangle on the chassis face (width along the mount
+    frame's x, height along its y, metres), centred on the face centre.
+    """
 
     name: str
     code: int
     mass: float
     shapes: tuple[Shape, ...]
+    footprint: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -164,14 +169,16 @@ class Catalogue:
         try:
             raw = doc["components"]
             connector = _shapes(raw["connector"]["shapes"])
+            default_footprint = tuple(float(v) for v in raw["connector"]["footprint"])
             components = {}
             for name in ORGAN_TYPES:
                 entry = raw[name]
                 shapes = _shapes(entry["shapes"])
                 if entry.get("connector", True):
                     shapes = connector + shapes
+                footprint = tuple(float(v) for v in entry.get("footprint", default_footprint))
                 components[name] = Component(name, ORGAN_CODES[name], float(entry["mass"]),
-                                             shapes)
+                                             shapes, footprint)
             head = doc["head"]
             return cls(
                 name=str(doc.get("name", "")),
