@@ -3,13 +3,17 @@
 Pure functions and frozen data; imports nothing from the other packages.
 """
 
+from are_design.build import build
 from are_design.catalogue import ORGAN_CODES, ORGAN_TYPES, Catalogue, Component, Shape
 from are_design.decode import decode, query_cppn
 from are_design.design import Design, Traits
 from are_design.errors import FormatError
-from are_design.genome import Genome, Link, Neuron
+from are_design.genome import Genome, Neuron
 from are_design.organs import MAX_LIMBS, MAX_ORGANS, RULES, Organ, Rejection, Slot, find_slots
+from are_design.printability import PrintabilityReport, report
+from are_design.profiles import Material, Printer, load_profiles
 from are_design.repress import RepressReport, repress
+from are_design.robot_model import Inertial, Joint, Link, ModelError, RobotModel, Visual
 
 __all__ = [
     "MAX_LIMBS",
@@ -22,16 +26,27 @@ __all__ = [
     "Design",
     "FormatError",
     "Genome",
+    "Inertial",
+    "Joint",
     "Link",
+    "Material",
+    "ModelError",
     "Neuron",
     "Organ",
+    "PrintabilityReport",
+    "Printer",
     "Rejection",
     "RepressReport",
+    "RobotModel",
     "Shape",
     "Slot",
     "Traits",
+    "Visual",
+    "build",
     "decode",
     "find_slots",
+    "load_profiles",
     "query_cppn",
+    "report",
     "repress",
 ]

@@ -46,7 +46,8 @@ class Shape:
     ``kind`` is ``box`` (``size`` = full extents), ``cylinder`` (``radius``, ``length``
     along local ``axis``) or ``sphere`` (``radius``). ``floor_contact`` marks the parts
     meant to touch the ground (wheel tyre, castor ball, foot): they may reach the floor
-    plane within the catalogue's tolerance.
+    plane within the catalogue's tolerance. ``friction`` overrides the simulator's
+    sliding friction for this shape (the castor ball is nearly frictionless).
     """
 
     kind: str
@@ -56,6 +57,7 @@ class Shape:
     length: float = 0.0
     axis: int = 2
     floor_contact: bool = False
+    friction: float | None = None
 
     def half_extents(self) -> np.ndarray:
         """Half sizes (3,) of the shape's box in its own frame."""
@@ -69,8 +71,52 @@ class Shape:
 
 
 @dataclass(frozen=True)
+class JointSpec:
+    """The joint that connects a component link to the previous one (mount frame, at rest).
+
+    ``kind`` is ``continuous`` (wheels) or ``revolute`` (limbs, limited to
+    [``lower``, ``upper``] radians); ``effort`` in N m, ``velocity`` in rad/s, ``damping``
+    in N m s/rad, ``armature`` in kg m^2.
+    """
+
+    kind: str
+    origin: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    effort: float
+    velocity: float
+    lower: float | None = None
+    upper: float | None = None
+    damping: float = 0.0
+    armature: float = 0.0
+
+
+@dataclass(frozen=True)
+class ComponentLink:
+    """One rigid link of a component: its shapes (mount frame, at rest), mass, joint.
+
+    The first link of every component is fixed to the chassis and carries the
+    connector; each later link hangs on the one before it by ``joint``.
+    """
+
+    name: str
+    mass: float
+    shapes: tuple[Shape, ...]
+    joint: JointSpec | None = None
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """A proximity sensor and IR receiver looking along the mount frame's +z."""
+
+    origin: tuple[float, float, float]
+    range: float
+    cone_angle: float
+    ir_radius: float
+
+
+@dataclass(frozen=True)
 class Component:
-    """One organ type: its shapes (connector included), mass and ARE type code.
+    """One organ type: its links (connector included), ARE type code and mount footprint.
 
     ``footprint`` is the mount's rectangle on the chassis face (width along the mount
     frame's x, height along its y, metres), centred on the face centre.
@@ -78,9 +124,19 @@ class Component:
 
     name: str
     code: int
-    mass: float
-    shapes: tuple[Shape, ...]
+    links: tuple[ComponentLink, ...]
     footprint: tuple[float, float]
+    sensor: SensorSpec | None = None
+
+    @property
+    def shapes(self) -> tuple[Shape, ...]:
+        """Every shape of every link, at rest: the envelope the repress tests use."""
+        return tuple(s for link in self.links for s in link.shapes)
+
+    @property
+    def mass(self) -> float:
+        """Total mass in kg, connector included."""
+        return sum(link.mass for link in self.links)
 
 
 @dataclass(frozen=True)
@@ -168,17 +224,8 @@ class Catalogue:
             raise FormatError(f"unsupported catalogue version {doc.get('version')!r}")
         try:
             raw = doc["components"]
-            connector = _shapes(raw["connector"]["shapes"])
-            default_footprint = tuple(float(v) for v in raw["connector"]["footprint"])
-            components = {}
-            for name in ORGAN_TYPES:
-                entry = raw[name]
-                shapes = _shapes(entry["shapes"])
-                if entry.get("connector", True):
-                    shapes = connector + shapes
-                footprint = tuple(float(v) for v in entry.get("footprint", default_footprint))
-                components[name] = Component(name, ORGAN_CODES[name], float(entry["mass"]),
-                                             shapes, footprint)
+            connector = raw["connector"]
+            components = {name: _component(name, raw[name], connector) for name in ORGAN_TYPES}
             head = doc["head"]
             return cls(
                 name=str(doc.get("name", "")),
@@ -258,7 +305,7 @@ def _shapes(raw: list[dict[str, Any]]) -> tuple[Shape, ...]:
         kind = entry["kind"]
         if kind not in _KIND:
             raise FormatError(f"unknown shape kind {kind!r}; use box, cylinder or sphere")
-        shapes.append(Shape(
+        shape = Shape(
             kind=kind,
             centre=tuple(float(v) for v in entry["centre"]),
             size=tuple(float(v) for v in entry.get("size", (0, 0, 0))),
@@ -266,8 +313,61 @@ def _shapes(raw: list[dict[str, Any]]) -> tuple[Shape, ...]:
             length=float(entry.get("length", 0.0)),
             axis=int(entry.get("axis", 2)),
             floor_contact=bool(entry.get("floor_contact", False)),
-        ))
+            friction=float(entry["friction"]) if "friction" in entry else None,
+        )
+        if len(shape.centre) != 3 or not np.all(shape.half_extents() > 0):
+            raise FormatError(f"{kind} shape needs a centre [x, y, z] and positive sizes")
+        shapes.append(shape)
     return tuple(shapes)
+
+
+def _joint(raw: dict[str, Any], where: str) -> JointSpec:
+    kind = raw["type"]
+    if kind not in ("continuous", "revolute"):
+        raise FormatError(f"{where}: joint type {kind!r}; use continuous or revolute")
+    joint = JointSpec(
+        kind=kind,
+        origin=tuple(float(v) for v in raw["origin"]),
+        axis=tuple(float(v) for v in raw["axis"]),
+        effort=float(raw["effort"]),
+        velocity=float(raw["velocity"]),
+        lower=float(raw["lower"]) if kind == "revolute" else None,
+        upper=float(raw["upper"]) if kind == "revolute" else None,
+        damping=float(raw.get("damping", 0.0)),
+        armature=float(raw.get("armature", 0.0)),
+    )
+    if kind == "revolute" and not joint.lower < joint.upper:
+        raise FormatError(f"{where}: joint limits must have lower < upper")
+    if joint.effort <= 0 or joint.velocity <= 0:
+        raise FormatError(f"{where}: joint effort and velocity must be positive")
+    if not np.isclose(np.linalg.norm(joint.axis), 1.0):
+        raise FormatError(f"{where}: joint axis must be a unit vector")
+    return joint
+
+
+def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> Component:
+    links = []
+    for k, raw in enumerate(entry["links"]):
+        where = f"{name} link {k}"
+        mass = float(raw["mass"])
+        shapes = _shapes(raw["shapes"])
+        if k == 0 and entry.get("connector", True):
+            mass += float(connector["mass"])
+            shapes = _shapes(connector["shapes"]) + shapes
+        if not mass > 0:
+            raise FormatError(f"{where}: mass must be positive, got {mass}")
+        if (k == 0) != ("joint" not in raw):
+            raise FormatError(f"{where}: the first link is fixed, every later one needs a joint")
+        joint = _joint(raw["joint"], where) if k else None
+        links.append(ComponentLink(str(raw["name"]), mass, shapes, joint))
+    if not links:
+        raise FormatError(f"{name}: a component needs at least one link")
+    sensor = entry.get("sensor")
+    return Component(
+        name, ORGAN_CODES[name], tuple(links),
+        tuple(float(v) for v in entry.get("footprint", connector["footprint"])),
+        SensorSpec(tuple(float(v) for v in sensor["origin"]), float(sensor["range"]),
+                   float(sensor["cone_angle"]), float(sensor["ir_radius"])) if sensor else None)
 
 
 def _place(shapes: tuple[Shape, ...], rotation: np.ndarray) -> PlacedShapes:

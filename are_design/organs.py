@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,8 +15,12 @@ from are_design.catalogue import (
     PlacedShapes,
     mount_rotation,
 )
+from are_design.fillets import support_cells
 from are_design.grid import HALF, N, voxel_centres
 from are_design.overlap import VoxelQuery, shapes_hit_box, shapes_meet_boxes, shapes_vs_shapes
+
+if TYPE_CHECKING:
+    from are_design.design import Design
 
 MAX_ORGANS = 8
 MAX_LIMBS = 4
@@ -90,6 +95,13 @@ def _slot_array(voxels: np.ndarray, strength: np.ndarray) -> np.ndarray:
     order = np.lexsort((a[:, 3], a[:, 1], a[:, 0], -strength[a[:, 0], a[:, 1], a[:, 2]],
                         a[:, 2]))
     return a[order]
+
+
+def printed_cells(voxels: np.ndarray) -> np.ndarray:
+    """The cells the printed chassis occupies: the voxels and every cell that gets support
+    material under an overhang (see :mod:`are_design.fillets`). Organs must keep clear of
+    all of them."""
+    return voxels | support_cells(voxels)
 
 
 def face_centre(voxel: tuple[int, int, int], normal: tuple[int, int],
@@ -199,7 +211,8 @@ class _FixedTests:
         self.slots, self.types, self.catalogue = slots, types, catalogue
         self.faces = face_centres(slots[:, :3] - HALF, np.array(NORMALS)[slots[:, 3]],
                                   voxel_size)
-        self.query = VoxelQuery(voxels, voxel_size, catalogue.intersection_tolerance)
+        self.query = VoxelQuery(printed_cells(voxels), voxel_size,
+                                catalogue.intersection_tolerance)
         self.head = catalogue.head_box(voxel_size)
         self.rule = [""] * n
         self.corridor_blocked = [False] * n
@@ -238,3 +251,19 @@ class _FixedTests:
             self.rule[row] = ("below_floor" if lo else "intersects_chassis" if c else
                               "intersects_head" if h else "")
             self.corridor_blocked[row] = b
+
+
+def blocked_corridors(design: Design, *, catalogue: Catalogue) -> list[int]:
+    """Organs (indices) whose assembly corridor crosses the printed chassis (support
+    material included) or an organ mounted before them, in the design's order."""
+    eps = catalogue.intersection_tolerance
+    query = VoxelQuery(printed_cells(design.voxels), design.voxel_size, eps)
+    placed = [catalogue.placed(o.type, o.normal).shifted(np.array(o.position))
+              for o in design.organs]
+    blocked = []
+    for i, shapes in enumerate(placed):
+        lo, hi = shapes.corridor()
+        if query.count(lo, hi).any() or any(shapes_meet_boxes(p, lo, hi, eps)
+                                            for p in placed[:i]):
+            blocked.append(i)
+    return blocked

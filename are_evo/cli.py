@@ -7,6 +7,7 @@ ends with one line on stderr (``are: FILE: problem``) and exit status 2.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -48,6 +49,19 @@ def load_genome(path: str) -> Genome:
     return _load(path, Genome.from_json)  # type: ignore[return-value]
 
 
+def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | None]:
+    """Read a genome (decoded here) or a design file: the design, and the genome if any."""
+    text = _read(path)
+    try:
+        kind = json.loads(text).get("format") if text.lstrip().startswith("{") else None
+    except json.JSONDecodeError:
+        kind = None
+    if kind == "are-design":
+        return _load(path, Design.from_json), None  # type: ignore[return-value]
+    genome = _load(path, Genome.from_json)
+    return _decode(genome, args), genome  # type: ignore[arg-type]
+
+
 def write_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file, so no half-written file is left."""
     path = Path(path)
@@ -62,8 +76,12 @@ def write_atomic(path: str | Path, text: str) -> None:
         raise
 
 
+def _catalogue(args: argparse.Namespace) -> Catalogue | None:
+    return _load(args.catalogue, Catalogue.from_json) if args.catalogue else None  # type: ignore
+
+
 def _decode(genome: Genome, args: argparse.Namespace) -> Design:
-    catalogue = _load(args.catalogue, Catalogue.from_json) if args.catalogue else None
+    catalogue = _catalogue(args)
     try:
         return decode(genome, voxel_size=args.voxel_size, catalogue=catalogue)
     except ValueError as exc:
@@ -142,6 +160,45 @@ def cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _printer(args: argparse.Namespace):
+    from are_design.profiles import load_profiles
+
+    try:
+        return load_profiles().printer(args.printer)
+    except ValueError as exc:
+        raise InputError(f"--printer: {exc}") from None
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from are_design.printability import check_design
+
+    design, _ = load_robot(args.robot, args)
+    _, verdict = check_design(design, catalogue=_catalogue(args), printer=_printer(args))
+    print(verdict.to_json() if args.json else verdict.summary(), end="\n" * (not args.json))
+    return 0 if verdict.printable else 1
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from exports.bundle import ExportError, export_bundle
+
+    design, genome = load_robot(args.robot, args)
+    if not design.viable and not args.force:
+        raise InputError(f"{args.robot}: the design is not viable ({design.reason}); "
+                         "pass --force to export it anyway")
+    formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+    try:
+        bundle = export_bundle(design, args.output, genome=genome, catalogue=_catalogue(args),
+                               printer=_printer(args), formats=formats,
+                               overwrite=args.overwrite)
+    except ExportError as exc:
+        raise InputError(str(exc)) from None
+    print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
+    for name in bundle.files:
+        print(f"  {name}")
+    print(bundle.report.summary())
+    return 0
+
+
 # -- parser -----------------------------------------------------------------------------
 
 
@@ -186,6 +243,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the design JSON on stdout")
     _decode_options(p)
     p.set_defaults(func=cmd_design)
+
+    p = sub.add_parser("check", help="print the printability report of a robot",
+                       description="Build the printed chassis and check it for printing. "
+                                   "Exit status 0: printable, 1: not printable, 2: bad input.")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    p.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    _decode_options(p)
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("export", help="write the export bundle of a robot",
+                       description="Write chassis.stl, parts/, robot.urdf, robot.usda, "
+                                   "robot.xml, design.json, report.json, report.md and "
+                                   "preview.png into a directory.")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+    p.add_argument("--formats", default="stl,urdf,usd,mjcf",
+                   help="comma-separated subset of stl,urdf,usd,mjcf (default: all)")
+    p.add_argument("--force", action="store_true", help="export a non-viable design too")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing, non-empty output directory")
+    _decode_options(p)
+    p.set_defaults(func=cmd_export)
     return parser
 
 

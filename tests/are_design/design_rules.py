@@ -69,6 +69,14 @@ def organ_solids(design: Design, catalogue: Catalogue) -> list[list[dict]]:
     return solids
 
 
+def printed_cells(voxels: np.ndarray) -> np.ndarray:
+    """Voxels plus the cells straight under a voxel that are empty: the printed chassis
+    puts 45-degree support material there, so organs must keep out of them too."""
+    cells = voxels.copy()
+    cells[:, :, :-1] |= voxels[:, :, 1:]
+    return cells
+
+
 def _inside_voxels(design: Design, pts: np.ndarray, margin: float) -> np.ndarray:
     s = design.voxel_size
     rel = (pts - np.array([-(H + 0.5) * s, -(H + 0.5) * s, 0.0])) / s
@@ -77,7 +85,7 @@ def _inside_voxels(design: Design, pts: np.ndarray, margin: float) -> np.ndarray
     ok = np.all((idx >= 0) & (idx < N), axis=1)
     deep = np.all((frac > margin / s) & (frac < 1 - margin / s), axis=1)
     hit = np.zeros(len(pts), dtype=bool)
-    hit[ok] = design.voxels[idx[ok, 0], idx[ok, 1], idx[ok, 2]]
+    hit[ok] = printed_cells(design.voxels)[idx[ok, 0], idx[ok, 1], idx[ok, 2]]
     return hit & deep
 
 

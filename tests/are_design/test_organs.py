@@ -62,8 +62,7 @@ def test_an_organ_under_an_overhang_is_not_accessible(catalogue):
     g = np.zeros((N, N, N), dtype=bool)
     g[2:9, 2:9, 0:5] = True  # the ring extruded up to layer z = -1
     g[3:8, 3:8, :] = False
-    g[2:9, 1, 3] = True  # a step out over the -y face at z = -2 ...
-    g[2:9, 0:2, 4] = True  # ... and another at z = -1: a roof over the -y side
+    g[2:9, 1, 4] = True  # a step out over the -y face at z = -1 (support under it at -2)
     organs, rejected = accept_organs(g, types_of("sensor"), flat(), catalogue=catalogue,
                                      voxel_size=S)
     under = [r for r in rejected if r.normal == (0, -1) and r.voxel[1] == -3
@@ -72,7 +71,7 @@ def test_an_organ_under_an_overhang_is_not_accessible(catalogue):
     assert sum(r.rule == "not_accessible" for r in under) >= 5
     assert not any(o.normal == (0, -1) and o.voxel[1] == -3 for o in organs)
     # the same chassis without the roof takes a sensor there
-    g[2:9, 0:2, 3:5] = False
+    g[2:9, 1, 4] = False
     organs, _ = accept_organs(g, types_of("sensor"), flat(), catalogue=catalogue, voxel_size=S)
     assert any(o.normal == (0, -1) and o.voxel[1] == -3 and o.voxel[2] == -4 for o in organs)
 

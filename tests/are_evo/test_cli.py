@@ -127,3 +127,67 @@ def test_console_script_runs_without_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "are_evo.cli", "design",
                            str(tmp_path / "none.json")], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def _viable_and_not(tmp_path):
+    import numpy as np
+
+    from are_design import Genome, decode
+    viable = nonviable = None
+    for seed in range(200):
+        design = decode(Genome.random(np.random.default_rng(seed)))
+        if design.viable and viable is None:
+            viable = tmp_path / "viable.json"
+            viable.write_text(design.to_json())
+        if not design.viable and nonviable is None:
+            nonviable = tmp_path / "nonviable.json"
+            nonviable.write_text(design.to_json())
+        if viable and nonviable:
+            return viable, nonviable
+    raise AssertionError("no viable/non-viable pair among the seeds")
+
+
+def test_export_and_check(tmp_path, capsys):
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    out = tmp_path / "bundle"
+    assert run("export", g, "-o", out) == 0
+    text = capsys.readouterr().out
+    assert "robot.urdf" in text and "printable" in text
+    assert (out / "genome.json").exists() and (out / "robot.usda").exists()
+    assert run("export", g, "-o", out) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert run("export", g, "-o", out, "--overwrite", "--formats", "stl") == 0
+    assert not (out / "robot.urdf").exists()
+    assert run("export", g, "-o", tmp_path / "x", "--formats", "stl,obj") == 2
+    assert "unknown formats" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+    assert run("check", g) == 0
+    assert "printable on LulzBot TAZ 6" in capsys.readouterr().out
+    assert run("check", out / "design.json", "--json") == 0
+    assert json.loads(capsys.readouterr().out)["printable"] is True
+    assert run("check", g, "--printer", "ender3") == 2
+    assert "unknown printer" in capsys.readouterr().err
+
+
+def test_non_viable_designs_need_force(tmp_path, capsys):
+    _, nonviable = _viable_and_not(tmp_path)
+    assert run("export", nonviable, "-o", tmp_path / "nv") == 2
+    assert "not viable" in capsys.readouterr().err and not (tmp_path / "nv").exists()
+    assert run("export", nonviable, "-o", tmp_path / "nv", "--force") == 0
+
+
+def test_check_says_not_printable_with_status_1(tmp_path, capsys):
+    import numpy as np
+
+    from are_design import Genome, decode
+    for seed in range(60):
+        design = decode(Genome.random(np.random.default_rng(seed)))
+        if min(design.traits.extents) > 0.211:  # too big for the Prusa MK4 every way
+            path = tmp_path / "big.json"
+            path.write_text(design.to_json())
+            assert run("check", path, "--printer", "mk4") == 1
+            assert "NOT printable" in capsys.readouterr().out
+            return
+    raise AssertionError("no full-size design among the seeds")

@@ -1,0 +1,328 @@
+"""The MuJoCo model of a ``RobotModel``, built with ``mujoco.MjSpec`` (never from text).
+
+Both the MJCF export and the simulator use :func:`robot_mjspec`, so the robot that is
+evaluated is the robot that is exported. The helpers that place primitives and joints
+(:func:`shape_frame`, :func:`rotation_between`, :func:`convex_hull`,
+:func:`actuator_gains`) are shared with the URDF and USD writers.
+
+Conventions of the built model (units SI):
+
+* one body per link, named as the link; the base body carries a free joint called
+  ``<base>_free`` and sits at the world origin (floor at z = 0);
+* collision geoms (group 0) are the link's primitives and convex pieces, named
+  ``<link>_collision_<k>``; visual geoms (group 1, ``contype = conaffinity = 0``) are the
+  link's solids, named ``<link>_<visual>``, using mesh assets named as the visual;
+* masses and inertias are taken as given (``inertiafromgeom`` false), with the full
+  inertia about the centre of mass;
+* one hinge per moving joint; one actuator per organ joint, named as the joint (wheels:
+  velocity servo, limbs: position servo, gains from :func:`actuator_gains`); sensors
+  ``<joint>_pos`` / ``<joint>_vel`` for every moving joint and a rangefinder
+  ``<link>_range`` (site of the same name, +z along the sensing direction) per sensor
+  organ;
+* integrator ``implicitfast`` and time step :data:`TIMESTEP` (the simulator may change
+  both); the servo gains below are stable with an implicit integrator at that step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import mujoco
+import numpy as np
+import trimesh
+from scipy.spatial import ConvexHull, QhullError
+
+from are_design.catalogue import Shape
+from are_design.robot_model import (
+    Collision,
+    ConvexPiece,
+    Joint,
+    Link,
+    ModelError,
+    RobotModel,
+    SensorSite,
+)
+
+TIMESTEP = 0.005
+"""Default physics time step, s (simulation.md: start from 0.005 s)."""
+WHEEL_SATURATION = 0.25
+"""Velocity error, as a fraction of the wheel's top speed, at which its torque saturates:
+the wheel servo gain is ``kv = effort / (WHEEL_SATURATION * velocity)`` (N m s/rad)."""
+LIMB_SATURATION = 0.1
+"""Position error (rad) at which a limb servo's torque saturates: ``kp = effort /
+LIMB_SATURATION`` (N m/rad); its damping gain makes the servo critically damped for the
+inertia it moves at rest (:func:`axis_inertia`)."""
+MESH_SCALE = 0.001
+"""Mesh files are in millimetres; everything in memory is in metres."""
+VISUAL_GROUP = 1
+"""MuJoCo geom group of the visual (printed) meshes; collision geoms are in group 0."""
+
+_E = np.eye(3)
+
+
+def rotation_between(source: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """The smallest rotation (3, 3) taking unit vector ``source`` onto unit vector ``target``.
+
+    Args:
+        source, target: unit vectors (3,).
+
+    Returns:
+        R with ``R @ source == target`` (a half turn about a perpendicular axis when they
+        are opposite).
+    """
+    source, target = np.asarray(source, float), np.asarray(target, float)
+    cross, cos = np.cross(source, target), float(source @ target)
+    if cos < -1 + 1e-12:
+        perpendicular = np.cross(source, _E[np.abs(source).argmin()])
+        perpendicular /= np.linalg.norm(perpendicular)
+        return 2 * np.outer(perpendicular, perpendicular) - _E
+    skew = np.array([[0, -cross[2], cross[1]], [cross[2], 0, -cross[0]],
+                     [-cross[1], cross[0], 0]])
+    return _E + skew + skew @ skew / (1 + cos)
+
+
+def shape_frame(shape: Shape) -> tuple[np.ndarray, np.ndarray]:
+    """Where a primitive's own frame sits in its link frame.
+
+    Boxes and spheres keep the link's axes; a cylinder's own frame has +z along its axis
+    (the convention of MuJoCo, URDF and a USD cylinder of axis Z).
+
+    Returns:
+        centre (3,) in metres and rotation (3, 3) whose columns are the primitive's axes.
+    """
+    rotation = rotation_between(_E[2], _E[shape.axis]) if shape.kind == "cylinder" else _E
+    return np.asarray(shape.centre, float), rotation
+
+
+def convex_hull(piece: ConvexPiece, where: str) -> trimesh.Trimesh:
+    """The closed hull mesh of a convex collision piece (link frame, metres), outward wound.
+
+    Raises:
+        ModelError: the piece has no volume (fewer than 4 points, or flat).
+    """
+    points = np.asarray(piece.vertices, float)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 4:
+        raise ModelError(f"{where}: a convex piece needs at least 4 points (k, 3)")
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        raise ModelError(f"{where}: convex piece is flat (no volume)") from None
+    faces = hull.simplices.copy()
+    a, b, c = (points[faces[:, k]] for k in range(3))
+    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
+    faces[inward] = faces[inward, ::-1]
+    used, faces = np.unique(faces, return_inverse=True)
+    return trimesh.Trimesh(points[used], faces.reshape(-1, 3), process=False)
+
+
+def quaternion(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (3, 3)."""
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, float).ravel())
+    return quat
+
+
+def subtree(model: RobotModel, link: str) -> list[str]:
+    """Names of ``link`` and every link below it."""
+    names = [link]
+    for joint in model.joints:  # parents come before children
+        if joint.parent in names:
+            names.append(joint.child)
+    return names
+
+
+def axis_inertia(model: RobotModel, joint: Joint) -> float:
+    """Moment of inertia (kg m^2) about a joint's axis of everything it moves, at rest.
+
+    Includes the joint's armature.
+    """
+    poses = model.link_poses()
+    pivot = poses[joint.child]
+    axis = pivot[:3, :3] @ joint.axis
+    total = joint.armature
+    for name in subtree(model, joint.child):
+        pose, inertial = poses[name], model.link(name).inertial
+        offset = pose[:3, :3] @ inertial.com + pose[:3, 3] - pivot[:3, 3]
+        radial = offset - (offset @ axis) * axis
+        spin = pose[:3, :3] @ inertial.inertia @ pose[:3, :3].T
+        total += axis @ spin @ axis + inertial.mass * radial @ radial
+    return float(total)
+
+
+def actuator_gains(model: RobotModel, joint: Joint) -> tuple[float, float]:
+    """Servo gains of a moving joint: (kp in N m/rad, kv in N m s/rad).
+
+    A continuous joint (wheel) gets a velocity servo, ``kp = 0``; a revolute joint (limb)
+    a critically damped position servo. See :data:`WHEEL_SATURATION` and
+    :data:`LIMB_SATURATION`.
+    """
+    if joint.kind == "continuous":
+        return 0.0, joint.effort / (WHEEL_SATURATION * joint.velocity)
+    kp = joint.effort / LIMB_SATURATION
+    return kp, 2.0 * float(np.sqrt(kp * axis_inertia(model, joint)))
+
+
+def robot_mjspec(model: RobotModel, *,
+                 mesh_files: Mapping[str, str] | None = None) -> mujoco.MjSpec:
+    """Build the MuJoCo spec of a robot.
+
+    Args:
+        model: the robot (validated here).
+        mesh_files: visual name -> mesh file (millimetres; a path relative to the XML the
+            spec will be saved as, or absolute). None embeds the visual meshes' vertices
+            and faces in the spec instead.
+
+    Returns:
+        an uncompiled ``mujoco.MjSpec`` (see the module docstring for its conventions).
+
+    Raises:
+        ModelError: the model is invalid, two visuals share a name, a visual has no entry
+            in ``mesh_files``, or a convex piece is degenerate.
+    """
+    model.validate()
+    spec = mujoco.MjSpec()
+    spec.modelname = model.name
+    spec.compiler.degree = False  # MjSpec's default is degrees; everything here is radians
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.balanceinertia = False
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.timestep = TIMESTEP
+    _add_meshes(spec, model, mesh_files)
+    base = spec.worldbody.add_body(name=model.base.name)
+    base.add_freejoint(name=f"{model.base.name}_free")
+    bodies = {model.base.name: base}
+    for joint in model.joints:
+        body = bodies[joint.parent].add_body(name=joint.child, pos=joint.origin,
+                                             quat=quaternion(joint.rotation))
+        bodies[joint.child] = body
+        if joint.kind != "fixed":
+            _add_hinge(spec, body, joint)
+    for link in model.links:
+        _fill_body(bodies[link.name], link)
+    _add_actuators(spec, model)
+    for organ in model.organs:
+        if organ.sensor is not None:
+            _add_rangefinder(spec, bodies[organ.sensor.link], organ.sensor)
+    return spec
+
+
+def check_visual_names(model: RobotModel) -> None:
+    """Refuse two visuals of the same name: each is one mesh asset, file and prim.
+
+    Raises:
+        ModelError: naming the repeated visual.
+    """
+    seen: set[str] = set()
+    for link in model.links:
+        for visual in link.visuals:
+            if visual.name in seen:
+                raise ModelError(f"link {link.name!r}: visual name {visual.name!r} is used twice")
+            seen.add(visual.name)
+
+
+def _add_meshes(spec: mujoco.MjSpec, model: RobotModel,
+                mesh_files: Mapping[str, str] | None) -> None:
+    check_visual_names(model)
+    for link in model.links:
+        for visual in link.visuals:
+            if mesh_files is None:
+                spec.add_mesh(name=visual.name, uservert=visual.mesh.vertices.ravel(),
+                              userface=visual.mesh.faces.ravel())
+            elif visual.name not in mesh_files:
+                raise ModelError(f"link {link.name!r}: no mesh file given for visual "
+                                 f"{visual.name!r}")
+            else:
+                spec.add_mesh(name=visual.name, file=str(mesh_files[visual.name]),
+                              scale=[MESH_SCALE] * 3)
+        for k, piece in enumerate(link.collisions):
+            if isinstance(piece, ConvexPiece):
+                hull = convex_hull(piece, f"link {link.name!r} collision {k}")
+                spec.add_mesh(name=convex_mesh_name(link.name, k), uservert=hull.vertices.ravel())
+
+
+def convex_mesh_name(link: str, k: int) -> str:
+    """Name of the mesh asset (and file stem) of collision piece ``k`` of ``link``."""
+    return f"{link}_convex_{k}"
+
+
+def _fill_body(body: mujoco.MjsBody, link: Link) -> None:
+    inertial = link.inertial
+    i = inertial.inertia
+    body.mass = inertial.mass
+    body.ipos = inertial.com
+    body.fullinertia = [i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
+    body.explicitinertial = True
+    for k, collision in enumerate(link.collisions):
+        _add_collision(body, f"{link.name}_collision_{k}", collision,
+                       convex_mesh_name(link.name, k))
+    for visual in link.visuals:
+        body.add_geom(name=f"{link.name}_{visual.name}", type=mujoco.mjtGeom.mjGEOM_MESH,
+                      meshname=visual.name, contype=0, conaffinity=0, group=VISUAL_GROUP,
+                      rgba=visual.rgba)
+
+
+_GEOM = {"box": mujoco.mjtGeom.mjGEOM_BOX, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+         "sphere": mujoco.mjtGeom.mjGEOM_SPHERE}
+
+
+def _add_collision(body: mujoco.MjsBody, name: str, collision: Collision,
+                   meshname: str) -> None:
+    if isinstance(collision, ConvexPiece):
+        body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=meshname)
+        return
+    centre, rotation = shape_frame(collision)
+    if collision.kind == "box":
+        size = np.asarray(collision.size) / 2
+    elif collision.kind == "cylinder":
+        size = [collision.radius, collision.length / 2, 0]
+    else:
+        size = [collision.radius, 0, 0]
+    geom = body.add_geom(name=name, type=_GEOM[collision.kind], size=size, pos=centre,
+                         quat=quaternion(rotation))
+    if collision.friction is not None:
+        geom.friction = [collision.friction, *geom.friction[1:]]
+
+
+def _add_hinge(spec: mujoco.MjSpec, body: mujoco.MjsBody, joint: Joint) -> None:
+    hinge = body.add_joint(name=joint.name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=joint.axis,
+                           damping=joint.damping, armature=joint.armature)
+    if joint.kind == "revolute":
+        hinge.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        hinge.range = [joint.lower, joint.upper]
+    else:
+        hinge.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+    for suffix, kind in (("pos", mujoco.mjtSensor.mjSENS_JOINTPOS),
+                         ("vel", mujoco.mjtSensor.mjSENS_JOINTVEL)):
+        spec.add_sensor(name=f"{joint.name}_{suffix}", type=kind,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=joint.name)
+
+
+def _add_actuators(spec: mujoco.MjSpec, model: RobotModel) -> None:
+    joints = {joint.name: joint for joint in model.joints}
+    for organ in model.organs:
+        for name in organ.joints:
+            joint = joints.get(name)
+            if joint is None or joint.kind == "fixed":
+                raise ModelError(f"organ {organ.index} ({organ.type}): joint {name!r} is "
+                                 "not a moving joint of the model")
+            kp, kv = actuator_gains(model, joint)
+            actuator = spec.add_actuator(name=name, target=name,
+                                         trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            if joint.kind == "continuous":
+                actuator.set_to_velocity(kv=kv)
+                actuator.ctrlrange = [-joint.velocity, joint.velocity]
+            else:
+                actuator.set_to_position(kp=kp, kv=kv)
+                actuator.ctrlrange = [joint.lower, joint.upper]
+            actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.forcerange = [-joint.effort, joint.effort]
+
+
+def _add_rangefinder(spec: mujoco.MjSpec, body: mujoco.MjsBody, sensor: SensorSite) -> None:
+    name = f"{sensor.link}_range"
+    body.add_site(name=name, pos=sensor.position,
+                  quat=quaternion(rotation_between(_E[2], sensor.direction)))
+    spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=name, cutoff=sensor.range,
+                    intprm=[1 << int(mujoco.mjtRayDataField.mjRAYDATA_DIST), 0, 0])

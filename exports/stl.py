@@ -1,0 +1,126 @@
+"""Binary STL in millimetres (the printing convention), checked by reading it back."""
+
+from __future__ import annotations
+
+import os
+import secrets
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from are_design.robot_model import ModelError
+
+MM_PER_M = 1000.0
+FLOAT32_EPS = 2.0**-23
+"""STL stores float32 coordinates: each is rounded by at most half this, relatively."""
+
+
+def atomic_write(path: str | Path, write: Callable[[Path], None],
+                 check: Callable[[Path], None]) -> Path:
+    """Write a file through a temporary sibling that replaces ``path`` only once checked.
+
+    The temporary file sits in the target's folder (same suffix), so relative references
+    from it (mesh files) resolve as they will from ``path``.
+
+    Args:
+        path: the file to write.
+        write: writes the content to the temporary path it is given.
+        check: validates the temporary file; raises to refuse it.
+
+    Returns:
+        ``path`` as a Path.
+
+    Raises:
+        whatever ``write`` or ``check`` raise; ``path`` is then left untouched.
+    """
+    path = Path(path)
+    # a fresh name the writer creates itself, so the file gets the usual permissions
+    temp = path.with_name(f".{path.stem}.{secrets.token_hex(6)}{path.suffix}")
+    try:
+        write(temp)
+        check(temp)
+        os.replace(temp, path)
+    finally:
+        temp.unlink(missing_ok=True)
+    return path
+
+
+def write_stl(mesh: trimesh.Trimesh, path: str | Path) -> Path:
+    """Write a solid as a binary STL in millimetres and check the file.
+
+    Args:
+        mesh: a closed solid in metres.
+        path: the ``.stl`` file to write.
+
+    Returns:
+        the written path.
+
+    Raises:
+        ModelError: the file read back is not watertight, not one body, or its volume
+            differs from the solid's (x 1e9 mm^3/m^3) by more than float32 rounding allows.
+    """
+    path = Path(path)
+    expected = float(mesh.volume) * MM_PER_M**3
+    scaled = trimesh.Trimesh(np.asarray(mesh.vertices) * MM_PER_M, mesh.faces, process=False)
+    return atomic_write(path, lambda temp: temp.write_bytes(scaled.export(file_type="stl")),
+                        lambda temp: check_stl(temp, expected, name=path.name))
+
+
+def check_stl(path: str | Path, volume: float, *, name: str | None = None) -> None:
+    """Check a binary STL file holds one closed, consistently wound solid of a volume.
+
+    The file is read independently of the writer (numpy): corners that coincide exactly
+    are one vertex; closed and consistently wound means every directed edge occurs once
+    and its reverse once.
+
+    Args:
+        path: the STL file.
+        volume: the expected volume in mm^3.
+        name: the name to report (default: the file's).
+
+    Raises:
+        ModelError: naming the file and what is wrong.
+    """
+    name = name or Path(path).name
+    vertices, faces = read_stl(path, name)
+    n = len(vertices)
+    tail, head = faces, np.roll(faces, -1, axis=1)
+    edges = np.sort(tail.ravel() * n + head.ravel())
+    if len(np.unique(edges)) != len(edges) or not np.array_equal(
+            edges, np.sort(head.ravel() * n + tail.ravel())):
+        raise ModelError(f"{name}: the written solid is not watertight (or not consistently "
+                         "wound)")
+    graph = coo_matrix((np.ones(edges.size), (tail.ravel(), head.ravel())), shape=(n, n))
+    bodies = connected_components(graph, directed=False)[0]
+    if bodies != 1:
+        raise ModelError(f"{name}: the written solid has {bodies} bodies, not 1")
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    found = float(np.einsum("ij,ij->", a, np.cross(b, c))) / 6
+    # moving every vertex by its rounding error changes the volume by at most area * error
+    area = float(np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()) / 2
+    tolerance = 2 * area * float(np.abs(vertices).max()) * FLOAT32_EPS
+    if abs(found - volume) > tolerance:
+        raise ModelError(f"{name}: the written volume {found:.6g} mm^3 differs from "
+                         f"the solid's {volume:.6g} mm^3")
+
+
+_RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def read_stl(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (n, 3) and faces (m, 3) of a binary STL file, in its units.
+
+    Raises:
+        ModelError: the file is not a binary STL.
+    """
+    data = Path(path).read_bytes()
+    count = int(np.frombuffer(data, "<u4", 1, 80)[0]) if len(data) >= 84 else -1
+    if len(data) != 84 + _RECORD.itemsize * count:
+        raise ModelError(f"{name}: not a binary STL file")
+    corners = np.frombuffer(data, _RECORD, count, 84)["corners"].reshape(-1, 3)
+    vertices, faces = np.unique(corners, axis=0, return_inverse=True)
+    return vertices.astype(float), faces.reshape(-1, 3)

@@ -1,0 +1,93 @@
+"""``build``: Design -> RobotModel, masses, kinematics, validation."""
+
+import numpy as np
+import pytest
+
+from are_design import Catalogue, Genome, build, decode
+from are_design.profiles import load_profiles
+from are_design.robot_model import ModelError
+
+SEEDS = [0, 1, 2, 3, 5, 8, 13, 21]
+
+
+@pytest.fixture(scope="module")
+def robots():
+    out = []
+    for seed in SEEDS:
+        design = decode(Genome.random(np.random.default_rng(seed)))
+        out.append((design, build(design)))
+    return out
+
+
+def test_links_joints_and_masses_follow_the_catalogue(robots):
+    catalogue = Catalogue.default()
+    density = load_profiles().material("PLA").effective_density
+    for design, model in robots:
+        chassis = next(v.mesh for v in model.base.visuals if v.name == "chassis")
+        expected = density * chassis.volume + catalogue.head_mass + sum(
+            catalogue.components[o.type].mass for o in design.organs)
+        assert model.total_mass == pytest.approx(expected, rel=1e-12)
+        assert len(model.links) == 1 + sum(len(catalogue.components[o.type].links)
+                                           for o in design.organs)
+        for organ, om in zip(design.organs, model.organs, strict=True):
+            kinds = [j.kind for j in model.joints if j.child in om.links]
+            expect = {"wheel": ["fixed", "continuous"], "limb": ["fixed", "revolute", "revolute"],
+                      "sensor": ["fixed"], "castor": ["fixed"]}[organ.type]
+            assert kinds == expect
+            assert (om.sensor is not None) == (organ.type == "sensor")
+
+
+def test_every_solid_is_one_closed_body(robots):
+    for _, model in robots:
+        for link in model.links:
+            for visual in link.visuals:
+                assert visual.mesh.is_watertight and visual.mesh.body_count == 1, visual.name
+
+
+def test_mount_frames_sit_on_the_organ_faces(robots):
+    for design, model in robots:
+        poses = model.link_poses()
+        for organ, om in zip(design.organs, model.organs, strict=True):
+            pose = poses[om.links[0]]
+            assert np.allclose(pose[:3, 3], organ.position)
+            assert np.allclose(pose[:3, :3], organ.rotation)
+
+
+def test_limb_axes_are_horizontal_then_vertical(robots):
+    for _, model in robots:
+        poses = model.link_poses()
+        for om in model.organs:
+            if om.type != "limb":
+                continue
+            first, second = (next(j for j in model.joints if j.name == n) for n in om.joints)
+            axis1 = poses[first.child][:3, :3] @ first.axis
+            axis2 = poses[second.child][:3, :3] @ second.axis
+            assert abs(axis1[2]) < 1e-12 and np.allclose(abs(axis2[2]), 1)
+
+
+def test_chassis_mass_is_calibrated_to_ares_figure():
+    """1.16 g per 19.8 mm voxel (components.md) for a chassis without support or holes."""
+    design = decode(Genome.random(np.random.default_rng(0)))
+    from dataclasses import replace
+    bare = replace(design, organs=())
+    model = build(bare)
+    chassis = next(v.mesh for v in model.base.visuals if v.name == "chassis")
+    density = load_profiles().material("PLA").effective_density
+    voxel_mass = density * design.voxel_size**3
+    assert voxel_mass == pytest.approx(1.16e-3, rel=1e-3)
+    assert chassis.volume >= design.voxels.sum() * design.voxel_size**3 * (1 - 1e-9)
+
+
+def test_validate_refuses_broken_models(robots):
+    from dataclasses import replace
+    _, model = robots[0]
+    link = model.links[1]
+    bad = replace(model, links=(model.links[0], replace(link, inertial=replace(
+        link.inertial, mass=-1.0)), *model.links[2:]))
+    with pytest.raises(ModelError, match="mass must be positive"):
+        bad.validate()
+    moving = next(j for j in model.joints if j.kind != "fixed")
+    limbless = replace(model, joints=tuple(replace(j, kind="revolute", lower=None)
+                                           if j is moving else j for j in model.joints))
+    with pytest.raises(ModelError, match="needs limits"):
+        limbless.validate()

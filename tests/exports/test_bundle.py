@@ -1,0 +1,110 @@
+"""The export bundle on real robots: files, cross-format agreement, atomicity."""
+
+import json
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+import pytest
+import trimesh
+from pxr import Usd, UsdPhysics
+
+import exports.bundle as bundle_module
+from are_design import Genome, decode
+from exports.bundle import ExportError, export_bundle
+from exports.urdf import load_urdf_mujoco
+
+SEEDS = [3, 7, 11]
+
+
+@pytest.fixture(scope="module", params=SEEDS)
+def bundle(request, tmp_path_factory):
+    genome = Genome.random(np.random.default_rng(request.param))
+    design = decode(genome)
+    out = tmp_path_factory.mktemp("bundle") / "robot"
+    return export_bundle(design, out, genome=genome)
+
+
+def test_bundle_holds_every_file(bundle):
+    d = bundle.directory
+    for name in ("chassis.stl", "robot.urdf", "robot.usda", "robot.xml", "design.json",
+                 "genome.json", "report.json", "report.md", "preview.png"):
+        assert (d / name).is_file(), name
+    assert sorted(p.name for p in (d / "parts").glob("*.stl"))
+    assert json.loads((d / "report.json").read_text())["printable"] == bundle.report.printable
+
+
+def test_stl_reads_back_as_the_chassis(bundle):
+    chassis = next(v.mesh for v in bundle.model.base.visuals if v.name == "chassis")
+    printed = trimesh.load(bundle.directory / "chassis.stl")
+    assert printed.is_watertight and printed.body_count == 1
+    assert printed.volume == pytest.approx(chassis.volume * 1e9, rel=1e-6)  # millimetres
+
+
+def test_urdf_usd_mjcf_describe_the_same_robot(bundle):
+    model = bundle.model
+    masses = {link.name: link.inertial.mass for link in model.links}
+    urdf = ET.parse(bundle.directory / "robot.urdf").getroot()
+    urdf_masses = {link.get("name"): float(link.find("inertial/mass").get("value"))
+                   for link in urdf.findall("link")}
+    assert urdf_masses.keys() == masses.keys()
+    for name, mass in masses.items():
+        assert urdf_masses[name] == pytest.approx(mass, abs=1e-9)
+    urdf_limits = {j.get("name"): (float(j.find("limit").get("lower")),
+                                   float(j.find("limit").get("upper")))
+                   for j in urdf.findall("joint") if j.get("type") == "revolute"}
+
+    mj_xml = mujoco.MjModel.from_xml_path(str(bundle.directory / "robot.xml"))
+    mj_urdf = load_urdf_mujoco(bundle.directory / "robot.urdf")
+    for mj in (mj_xml, mj_urdf):
+        assert mj.body_mass.sum() == pytest.approx(model.total_mass, abs=1e-9)
+        assert mj.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+        for name, mass in masses.items():
+            assert mj.body(name).mass[0] == pytest.approx(mass, abs=1e-9)
+        for name, (lo, hi) in urdf_limits.items():
+            assert mj.joint(name).range == pytest.approx([lo, hi], abs=1e-9)
+
+    stage = Usd.Stage.Open(str(bundle.directory / "robot.usda"))
+    usd_masses = {}
+    for prim in stage.Traverse():
+        if prim.HasAPI(UsdPhysics.MassAPI) and prim.HasAPI(UsdPhysics.RigidBodyAPI):
+            usd_masses[prim.GetName()] = UsdPhysics.MassAPI(prim).GetMassAttr().Get()
+    assert usd_masses.keys() == masses.keys()
+    for name, mass in masses.items():
+        assert usd_masses[name] == pytest.approx(mass, rel=1e-6)  # USD stores float32
+    for prim in stage.Traverse():
+        if prim.IsA(UsdPhysics.RevoluteJoint) and prim.GetName() in urdf_limits:
+            joint = UsdPhysics.RevoluteJoint(prim)
+            lo, hi = urdf_limits[prim.GetName()]
+            assert joint.GetLowerLimitAttr().Get() == pytest.approx(np.degrees(lo), abs=1e-4)
+            assert joint.GetUpperLimitAttr().Get() == pytest.approx(np.degrees(hi), abs=1e-4)
+
+
+def test_a_non_empty_directory_is_refused(tmp_path):
+    design = decode(Genome.random(np.random.default_rng(3)))
+    (tmp_path / "keep.txt").write_text("mine")
+    with pytest.raises(ExportError, match="not empty"):
+        export_bundle(design, tmp_path)
+    assert (tmp_path / "keep.txt").read_text() == "mine"
+
+
+def test_a_failed_export_leaves_nothing_behind(tmp_path, monkeypatch):
+    design = decode(Genome.random(np.random.default_rng(3)))
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk on fire")
+
+    monkeypatch.setattr(bundle_module, "write_usd", broken)
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        export_bundle(design, tmp_path / "robot")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_overwrite_replaces(tmp_path):
+    design = decode(Genome.random(np.random.default_rng(3)))
+    target = tmp_path / "robot"
+    export_bundle(design, target, formats=["stl"])
+    assert not (target / "robot.urdf").exists()
+    export_bundle(design, target, overwrite=True)
+    assert (target / "robot.urdf").exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["robot"]
