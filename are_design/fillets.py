@@ -26,12 +26,13 @@ column).
 
 **Why it stays 2-manifold.** The support's underside is the graph of
 ``D = min(1, Chebyshev distance to the layer's voxels)``, a continuous function, so
-neighbouring support cells meet without seams. A voxel that touches a support cell only
-along a vertical edge (the diagonal-only case) would make an edge contact, but the
-repaired grid's 2x2x2 rule forbids it: the voxel above the support cell and the diagonal
-voxel must be face-connected inside their 2x2x2 block, which puts a voxel over one of the
-two cells beside the edge, so that cell is a support cell too and its wedge, backed by the
-diagonal voxel's face, fills the third quadrant around the edge.
+neighbouring support cells meet without seams. A pyramid standing on a diagonal voxel's
+vertical edge alone would touch it along that edge only, but the repaired grid's 2x2x2
+rule never leaves it alone: the voxel above the support cell and the diagonal voxel must
+be face-connected inside their 2x2x2 block, which puts a voxel over one of the two cells
+beside the edge; that cell is a support cell too, and its wedge, backed by the diagonal
+voxel's face, fills the third quadrant around the edge. The tests check watertightness,
+vertex links and genus on decoded designs and on repaired noise grids.
 
 **Discretisation.** ``D`` is linear on each of the 8 triangles that split a cell's square
 through its centre, corners and edge midpoints, with values that are multiples of half a
