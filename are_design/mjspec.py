@@ -25,7 +25,11 @@ Conventions of the built model (units SI):
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import ctypes
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from functools import cache
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -56,6 +60,9 @@ MESH_SCALE = 0.001
 """Mesh files are in millimetres; everything in memory is in metres."""
 VISUAL_GROUP = 1
 """MuJoCo geom group of the visual (printed) meshes; collision geoms are in group 0."""
+
+XML_PRECISION = 17
+"""Significant digits of the numbers in written XML (round-trips a double)."""
 
 _E = np.eye(3)
 
@@ -326,3 +333,47 @@ def _add_rangefinder(spec: mujoco.MjSpec, body: mujoco.MjsBody, sensor: SensorSi
     spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname=name, cutoff=sensor.range,
                     intprm=[1 << int(mujoco.mjtRayDataField.mjRAYDATA_DIST), 0, 0])
+
+
+def spec_to_xml(spec: mujoco.MjSpec) -> str:
+    """``spec.to_xml()`` with every number at full precision.
+
+    MuJoCo's XML writer prints 6 significant digits, which would move masses by up to
+    1e-7 kg; this raises its precision to :data:`XML_PRECISION` while saving (MuJoCo's
+    test hook ``_mjPRIVATE__set_xml_precision``, thread-local). Where the hook is missing
+    the plain writer is used, and the callers' checks on reload fail loudly.
+    """
+    with _full_precision():
+        return spec.to_xml()
+
+
+@cache
+def _precision_hook() -> tuple | None:
+    """MuJoCo's (get, set) XML precision functions, or None where this build lacks them."""
+    folder = Path(mujoco.__file__).parent
+    library = next((p for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco*.dll")
+                    for p in sorted(folder.glob(pattern))), None)
+    if library is None:
+        return None
+    lib = ctypes.CDLL(str(library))
+    try:
+        get, set_ = lib._mjPRIVATE__get_xml_precision, lib._mjPRIVATE__set_xml_precision
+    except AttributeError:
+        return None
+    get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
+    return (get, set_) if 1 <= get() <= XML_PRECISION else None
+
+
+@contextmanager
+def _full_precision() -> Iterator[None]:
+    hook = _precision_hook()
+    if hook is None:
+        yield
+        return
+    get, set_ = hook
+    before = get()
+    set_(XML_PRECISION)
+    try:
+        yield
+    finally:
+        set_(before)

@@ -6,18 +6,23 @@ ends with one line on stderr (``are: FILE: problem``) and exit status 2.
 
 from __future__ import annotations
 
+import os
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"  # offscreen rendering; must precede importing MuJoCo
+
 import argparse
 import json
-import os
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
 
 from are_design import Catalogue, Design, FormatError, Genome, decode
 from are_design.grid import DEFAULT_VOXEL_SIZE
+from exports.files import atomic_write, write_text_atomic
 
 EXIT_BAD_INPUT = 2
 
@@ -60,20 +65,6 @@ def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | No
         return _load(path, Design.from_json), None  # type: ignore[return-value]
     genome = _load(path, Genome.from_json)
     return _decode(genome, args), genome  # type: ignore[arg-type]
-
-
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file, so no half-written file is left."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _catalogue(args: argparse.Namespace) -> Catalogue | None:
@@ -127,22 +118,22 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
     print(f"A random ARE robot (seed {args.seed}):")
     print(design_summary(design))
     if args.output:
-        write_atomic(Path(args.output) / "genome.json", genome.to_json())
-        write_atomic(Path(args.output) / "design.json", design.to_json())
+        write_text_atomic(Path(args.output) / "genome.json", genome.to_json())
+        write_text_atomic(Path(args.output) / "design.json", design.to_json())
         print(f"wrote {args.output}/genome.json and {args.output}/design.json")
     return 0
 
 
 def cmd_random(args: argparse.Namespace) -> int:
     genome = Genome.random(np.random.default_rng(args.seed))
-    write_atomic(args.output, genome.to_json())
+    write_text_atomic(args.output, genome.to_json())
     print(f"wrote {args.output}: {len(genome.hidden)} hidden neurons, {len(genome.links)} links")
     return 0
 
 
 def cmd_mutate(args: argparse.Namespace) -> int:
     child = load_genome(args.genome).mutate(np.random.default_rng(args.seed))
-    write_atomic(args.output, child.to_json())
+    write_text_atomic(args.output, child.to_json())
     print(f"wrote {args.output}: {len(child.hidden)} hidden neurons, {len(child.links)} links")
     return 0
 
@@ -150,7 +141,7 @@ def cmd_mutate(args: argparse.Namespace) -> int:
 def cmd_design(args: argparse.Namespace) -> int:
     design = _decode(load_genome(args.genome), args)
     if args.output:
-        write_atomic(args.output, design.to_json())
+        write_text_atomic(args.output, design.to_json())
     if args.json:
         sys.stdout.write(design.to_json())
     else:
@@ -197,6 +188,99 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"  {name}")
     print(bundle.report.summary())
     return 0
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    from are_design import build
+    from are_sim.episode import run_episode
+    from are_sim.scene import build_scene
+    from are_sim.tasks import get_task
+
+    design, _ = load_robot(args.robot, args)
+    try:
+        task = get_task(args.task)
+    except ValueError as exc:
+        raise InputError(f"--task: {exc}") from None
+    params = None
+    if args.params:
+        params = _load(args.params, _parameter_vector)
+    if args.duration is not None and not args.duration > 0:
+        raise InputError(f"--duration: must be positive seconds, got {args.duration}")
+    scene = build_scene(build(design, catalogue=_catalogue(args)), task)
+    if args.scene_out:
+        write_text_atomic(args.scene_out, scene.to_xml())
+    controls: list | None = [] if args.controls_out else None
+    with ExitStack() as stack:
+        film = None
+        if args.video:
+            from are_sim.render import RenderError, VideoRecorder
+
+            try:
+                film = stack.enter_context(VideoRecorder(args.video, scene.model,
+                                                         body=scene.base_body))
+            except RenderError as exc:
+                raise InputError(f"--video: {exc}") from None
+        try:
+            result = run_episode(scene, task, args.controller, args.duration, args.seed,
+                                 params=params, controls_out=controls, on_control_step=film,
+                                 keep_trajectory=bool(args.trajectory_out))
+        except ValueError as exc:  # e.g. an Elman vector of the wrong length
+            raise InputError(f"{args.params or '--controller'}: {exc}") from None
+    if args.trajectory_out and result.trajectory is not None:
+        from are_sim.pictures import draw_trajectory
+
+        Path(args.trajectory_out).parent.mkdir(parents=True, exist_ok=True)
+        draw_trajectory(task, result.trajectory, title=f"{task.name}, {result.controller}: "
+                        f"score {result.score:.3f}").savefig(args.trajectory_out, dpi=110)
+    if args.controls_out:
+        _save_npy(args.controls_out, np.array(controls).reshape(len(controls), -1))
+    if args.json:
+        sys.stdout.write(result.to_json())
+    else:
+        print(f"{result.task} with {result.controller}: score {result.score:.3f} "
+              f"({result.status}), {result.sim_time_s:.0f} s simulated in "
+              f"{result.wall_time_s:.2f} s, {result.physics_steps} physics steps, "
+              f"{result.control_steps} control steps")
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print("are view: no display here (DISPLAY is not set); use 'are sim ... --video "
+              "OUT.mp4' to film an episode instead", file=sys.stderr)
+        return 1
+    import mujoco.viewer
+
+    from are_design import build
+    from are_sim.scene import build_scene
+    from are_sim.tasks import get_task
+
+    design, _ = load_robot(args.robot, args)
+    try:
+        task = get_task(args.task)
+    except ValueError as exc:
+        raise InputError(f"--task: {exc}") from None
+    scene = build_scene(build(design, catalogue=_catalogue(args)), task)
+    mujoco.viewer.launch(scene.model)
+    return 0
+
+
+def _parameter_vector(text: str) -> np.ndarray:
+    try:
+        values = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"not JSON ({exc.msg} at line {exc.lineno})") from None
+    if isinstance(values, dict):
+        values = values.get("params")
+    vector = np.asarray(values, dtype=float) if isinstance(values, list) else None
+    if vector is None or vector.ndim != 1 or not np.all(np.isfinite(vector)):
+        raise FormatError("expected a JSON list of finite numbers (or {\"params\": [...]})")
+    return vector
+
+
+def _save_npy(path: str, array: np.ndarray) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda temp: np.save(temp, array), lambda temp: None)
 
 
 # -- parser -----------------------------------------------------------------------------
@@ -267,6 +351,34 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replace an existing, non-empty output directory")
     _decode_options(p)
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("sim", help="simulate one episode of a robot on a task",
+                       description="Run one episode in MuJoCo and print the result.")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    p.add_argument("--task", default="explore",
+                   help="explore (default), locomotion, rough, hill or push")
+    p.add_argument("--controller", default="hk", choices=["hk", "fixed", "elman"],
+                   help="hk: homeokinesis (default), fixed: random network, elman: --params")
+    p.add_argument("--params", metavar="P.json", help="Elman parameters (a JSON list)")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the task's)")
+    p.add_argument("--seed", type=int, default=0, help="seed of controller and noise")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--scene-out", metavar="SCENE.xml", help="write the simulated scene MJCF")
+    p.add_argument("--controls-out", metavar="CONTROLS.npy",
+                   help="write the control vector of every control step")
+    p.add_argument("--video", metavar="OUT.mp4", help="film the episode (offscreen OpenGL)")
+    p.add_argument("--trajectory-out", metavar="OUT.png",
+                   help="draw the arena from above with the robot's path")
+    _decode_options(p)
+    p.set_defaults(func=cmd_sim)
+
+    p = sub.add_parser("view", help="open the interactive MuJoCo viewer on a robot",
+                       description="Open MuJoCo's viewer on a robot in a task's arena "
+                                   "(needs a display).")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    p.add_argument("--task", default="explore", help="the arena (default explore)")
+    _decode_options(p)
+    p.set_defaults(func=cmd_view)
     return parser
 
 

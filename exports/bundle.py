@@ -77,6 +77,9 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
     model, verdict = check_design(design, catalogue=catalogue, printer=printer)
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
+    umask = os.umask(0)
+    os.umask(umask)
+    staging.chmod(0o777 & ~umask)  # mkdtemp makes it private; the bundle is an ordinary dir
     try:
         files = _write_all(model, design, genome, verdict, staging, set(formats))
         _replace_dir(staging, target)

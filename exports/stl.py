@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import secrets
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -13,40 +10,11 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from are_design.robot_model import ModelError
+from exports.files import atomic_write
 
 MM_PER_M = 1000.0
 FLOAT32_EPS = 2.0**-23
 """STL stores float32 coordinates: each is rounded by at most half this, relatively."""
-
-
-def atomic_write(path: str | Path, write: Callable[[Path], None],
-                 check: Callable[[Path], None]) -> Path:
-    """Write a file through a temporary sibling that replaces ``path`` only once checked.
-
-    The temporary file sits in the target's folder (same suffix), so relative references
-    from it (mesh files) resolve as they will from ``path``.
-
-    Args:
-        path: the file to write.
-        write: writes the content to the temporary path it is given.
-        check: validates the temporary file; raises to refuse it.
-
-    Returns:
-        ``path`` as a Path.
-
-    Raises:
-        whatever ``write`` or ``check`` raise; ``path`` is then left untouched.
-    """
-    path = Path(path)
-    # a fresh name the writer creates itself, so the file gets the usual permissions
-    temp = path.with_name(f".{path.stem}.{secrets.token_hex(6)}{path.suffix}")
-    try:
-        write(temp)
-        check(temp)
-        os.replace(temp, path)
-    finally:
-        temp.unlink(missing_ok=True)
-    return path
 
 
 def write_stl(mesh: trimesh.Trimesh, path: str | Path) -> Path:

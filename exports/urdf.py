@@ -29,7 +29,8 @@ from are_design.mjspec import (
     shape_frame,
 )
 from are_design.robot_model import ConvexPiece, Joint, Link, ModelError, RobotModel
-from exports.stl import atomic_write, write_stl
+from exports.files import atomic_write
+from exports.stl import write_stl
 
 MASS_ATOL = 1e-9
 """kg: how closely a loaded file's masses must equal the model's."""

@@ -36,7 +36,7 @@ from are_design.mjspec import (
     shape_frame,
 )
 from are_design.robot_model import Collision, ConvexPiece, Joint, Link, ModelError, RobotModel
-from exports.stl import atomic_write
+from exports.files import atomic_write
 
 VALIDATOR_KEYWORDS = ("UsdPhysicsValidators", "UsdCoreValidators")
 """Keywords of the ``pxr.UsdValidation`` validators run on the written stage."""

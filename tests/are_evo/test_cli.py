@@ -191,3 +191,59 @@ def test_check_says_not_printable_with_status_1(tmp_path, capsys):
             assert "NOT printable" in capsys.readouterr().out
             return
     raise AssertionError("no full-size design among the seeds")
+
+
+def test_sim_runs_an_episode_and_its_controls_replay_on_bare_mujoco(tmp_path, capsys):
+    import mujoco
+    import numpy as np
+
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    scene, controls = tmp_path / "scene.xml", tmp_path / "controls.npy"
+    capsys.readouterr()
+    assert run("sim", g, "--task", "locomotion", "--duration", 3, "--json", "--scene-out",
+               scene, "--controls-out", controls, "--trajectory-out",
+               tmp_path / "path.png") == 0
+    result = json.loads(capsys.readouterr().out)
+    for key in ("score", "status", "sim_time_s", "wall_time_s", "physics_steps"):
+        assert key in result
+    assert result["status"] == "ok" and result["control_steps"] == 30
+    assert (tmp_path / "path.png").stat().st_size > 0
+    model = mujoco.MjModel.from_xml_path(str(scene))
+    data = mujoco.MjData(model)
+    recorded = np.load(controls)
+    assert recorded.shape == (30, model.nu)
+    substeps = round(0.1 / model.opt.timestep)
+    mujoco.mj_forward(model, data)
+    for ctrl in recorded:
+        data.ctrl[:] = ctrl
+        mujoco.mj_step(model, data, nstep=substeps)
+    final = data.xpos[model.body("base").id]
+    assert np.allclose(final, result["summary"]["final_position_m"], atol=1e-9)
+
+
+def test_sim_refuses_bad_options(tmp_path, capsys):
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    capsys.readouterr()
+    assert run("sim", g, "--task", "swim") == 2
+    assert "unknown task" in capsys.readouterr().err
+    assert run("sim", g, "--duration", 0) == 2
+    assert "--duration" in capsys.readouterr().err
+    bad = tmp_path / "p.json"
+    bad.write_text("[1, 2, 3]")
+    assert run("sim", g, "--controller", "elman", "--params", bad, "--duration", 1) == 2
+    err = capsys.readouterr().err
+    assert "p.json" in err and "length" in err
+    bad.write_text("{oops")
+    assert run("sim", g, "--controller", "elman", "--params", bad) == 2
+    assert "not JSON" in capsys.readouterr().err
+
+
+def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    assert run("view", g) == 1
+    assert "no display" in capsys.readouterr().err

@@ -1,0 +1,155 @@
+"""A scene: one task's arena plus one robot, as a MuJoCo model built with ``MjSpec``.
+
+The robot part comes from :func:`are_design.mjspec.robot_mjspec`, the builder the MJCF
+export uses, so the simulated robot is the exported one: the same bodies, collision
+primitives (merged boxes and convex pieces of the printed solid), masses, inertias,
+actuators and sensors. The task adds its arena to the same spec and the robot's base is
+placed at the task's start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from are_design.mjspec import robot_mjspec, spec_to_xml
+from are_design.robot_model import RobotModel
+
+SIM_TIMESTEP = 0.02
+"""Physics time step of the simulator, s: the largest that passed the stability test
+(``benchmarks/bench_episode.py --stability``: 200 random viable designs, 1200 s of
+exploration under homeokinesis, no unstable episode), and ARE's own (Bullet, 0.02 s)."""
+START_CLEARANCE = 0.002
+"""Gap (m) left under the robot's lowest collision point at the start; it settles at once."""
+
+
+@dataclass(frozen=True)
+class RobotIO:
+    """Where the controller's inputs and outputs live in the compiled model.
+
+    Inputs: every wheel's joint velocity, then every limb joint's angle, then each sensor's
+    proximity reading and IR bit (organ order within each group). Outputs: every wheel's
+    velocity target, then every limb joint's position target. The arrays index
+    ``data.sensordata``, ``data.ctrl`` and the model's sites and bodies.
+    """
+
+    wheel_vel: np.ndarray  # sensordata addresses of wheel joint velocities
+    wheel_max: np.ndarray  # rad/s
+    limb_pos: np.ndarray  # sensordata addresses of limb joint angles
+    limb_limit: np.ndarray  # rad (upper limit; limits are symmetric)
+    range_adr: np.ndarray  # sensordata addresses of the rangefinders
+    range_max: np.ndarray  # m
+    range_sites: np.ndarray  # site ids of the rangefinders (for IR)
+    range_bodies: np.ndarray  # body ids the sensor sites sit on
+    ir_radius: np.ndarray  # m
+    wheel_ctrl: np.ndarray  # ctrl indices of the wheel actuators
+    limb_ctrl: np.ndarray  # ctrl indices of the limb actuators
+    labels: tuple[str, ...] = field(default=())  # a label per input, for reports
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.wheel_vel) + len(self.limb_pos) + 2 * len(self.range_adr)
+
+    @property
+    def n_outputs(self) -> int:
+        return len(self.wheel_ctrl) + len(self.limb_ctrl)
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A compiled scene: the spec it came from, the model, and the robot's I/O map."""
+
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    robot: RobotModel
+    io: RobotIO
+    base_body: int
+    start: np.ndarray  # base position at the start, world frame (3,)
+
+    def to_xml(self) -> str:
+        """The complete scene (arena + robot) as MJCF; it reloads to the same model."""
+        return spec_to_xml(self.spec)
+
+
+def lowest_point(model: mujoco.MjModel, *, geoms: np.ndarray | None = None) -> float:
+    """The lowest z (m) of the collision geoms (all, or those where ``geoms`` is True) of a
+    model in its initial pose.
+
+    Each geom's local bounding box is rotated into the world: for rotation R, local box
+    centre c and half sizes h, the lowest point is ``z + (R c)_z - sum_j |R_zj| h_j``.
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rot = data.geom_xmat.reshape(-1, 3, 3)
+    centre = data.geom_xpos[:, 2] + np.einsum("nj,nj->n", rot[:, 2, :], model.geom_aabb[:, :3])
+    lows = centre - np.einsum("nj,nj->n", np.abs(rot[:, 2, :]), model.geom_aabb[:, 3:])
+    collide = (model.geom_contype | model.geom_conaffinity) > 0
+    if geoms is not None:
+        collide &= geoms
+    return float(lows[collide].min())
+
+
+def build_scene(robot: RobotModel, task, *, timestep: float = SIM_TIMESTEP) -> Scene:
+    """Put a robot into a task's arena.
+
+    Args:
+        robot: the robot model.
+        task: a task of :mod:`are_sim.tasks` (it adds its arena and gives the start).
+        timestep: physics time step, s.
+
+    Returns:
+        the compiled scene, the robot resting just above the floor at the task's start.
+    """
+    spec = robot_mjspec(robot)
+    spec.option.timestep = timestep
+    lift = START_CLEARANCE - lowest_point(spec.compile())  # the robot alone, at the origin
+    task.build(spec)
+    x, y = task.start
+    yaw = float(task.yaw)
+    start = np.array([x, y, task.floor_height(x, y) + lift])
+    base = spec.body(robot.base.name)
+    base.pos = start
+    base.quat = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+    model = spec.compile()
+    return Scene(spec, model, robot, robot_io(robot, model), model.body(robot.base.name).id,
+                 start)
+
+
+def robot_io(robot: RobotModel, model: mujoco.MjModel) -> RobotIO:
+    """The controller's view of a compiled robot (see :class:`RobotIO`)."""
+    joints = {j.name: j for j in robot.joints}
+    wheel_vel, wheel_max, wheel_ctrl = [], [], []
+    limb_pos, limb_limit, limb_ctrl = [], [], []
+    range_adr, range_max, range_sites, range_bodies, ir_radius = [], [], [], [], []
+    labels: dict[str, list[str]] = {"wheel": [], "limb": [], "sensor": []}
+    for organ in robot.organs:
+        for name in organ.joints:
+            joint = joints[name]
+            if joint.kind == "continuous":
+                labels["wheel"].append(f"{name} velocity")
+                wheel_vel.append(model.sensor(f"{name}_vel").adr[0])
+                wheel_max.append(joint.velocity)
+                wheel_ctrl.append(model.actuator(name).id)
+            else:
+                labels["limb"].append(f"{name} angle")
+                limb_pos.append(model.sensor(f"{name}_pos").adr[0])
+                limb_limit.append(joint.upper)
+                limb_ctrl.append(model.actuator(name).id)
+        if organ.sensor is not None:
+            site = f"{organ.sensor.link}_range"
+            labels["sensor"] += [f"{site} proximity", f"{site} IR"]
+            range_adr.append(model.sensor(site).adr[0])
+            range_max.append(organ.sensor.range)
+            range_sites.append(model.site(site).id)
+            range_bodies.append(model.body(organ.sensor.link).id)
+            ir_radius.append(organ.sensor.ir_radius)
+    def ints(values: list) -> np.ndarray:
+        return np.array(values, dtype=int)
+
+    return RobotIO(ints(wheel_vel), np.array(wheel_max, dtype=float), ints(limb_pos),
+                   np.array(limb_limit, dtype=float), ints(range_adr),
+                   np.array(range_max, dtype=float), ints(range_sites), ints(range_bodies),
+                   np.array(ir_radius, dtype=float), ints(wheel_ctrl), ints(limb_ctrl),
+                   tuple(labels["wheel"] + labels["limb"] + labels["sensor"]))

@@ -1,0 +1,94 @@
+"""Episode benchmark (simulation.md, "Timing"): exploration episodes under homeokinesis.
+
+Run: ``python benchmarks/bench_episode.py [--designs 10] [--duration 1200] [--timestep S]``.
+For random viable designs it prints (a) the wall time of a full exploration episode,
+median and max; (b) the ratio of that wall time to bare MuJoCo replaying the same
+episode (same scene, the recorded controls set before each ``mj_step(model, data,
+nstep=k)``); (c) physics steps per second and the real-time factor; and the statuses.
+With ``--stability N`` it instead runs N designs and counts unstable episodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+import numpy as np
+
+from are_design import Genome, build, decode
+from are_sim import build_scene, get_task, run_episode
+from are_sim.episode import CONTROL_PERIOD
+from are_sim.scene import SIM_TIMESTEP
+
+
+def viable_designs(count: int, seed: int):
+    rng = np.random.default_rng(seed)
+    while count:
+        design = decode(Genome.random(rng))
+        if design.viable:
+            count -= 1
+            yield design
+
+
+def replay(scene, controls: list[np.ndarray]) -> float:
+    """Wall time of bare MuJoCo applying the recorded controls, one mj_step call each."""
+    model = scene.model
+    data = mujoco.MjData(model)
+    substeps = max(1, round(CONTROL_PERIOD / model.opt.timestep))
+    start = time.perf_counter()
+    mujoco.mj_forward(model, data)
+    for ctrl in controls:
+        data.ctrl[:] = ctrl
+        mujoco.mj_step(model, data, nstep=substeps)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--designs", type=int, default=10)
+    parser.add_argument("--duration", type=float, default=1200.0)
+    parser.add_argument("--timestep", type=float, default=SIM_TIMESTEP)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--stability", type=int, default=0,
+                        help="run this many designs and only count the unstable episodes")
+    args = parser.parse_args()
+    task = get_task("explore")
+    if args.stability:
+        statuses: dict[str, int] = {}
+        for design in viable_designs(args.stability, args.seed):
+            result = run_episode(build(design), task, "hk", args.duration, seed=0,
+                                 timestep=args.timestep)
+            statuses[result.status] = statuses.get(result.status, 0) + 1
+        print(f"stability: {args.stability} random viable designs, {args.duration:g} s "
+              f"exploration, dt {args.timestep:g} s: {statuses}")
+        return
+    walls, ratios, rates, scores, statuses = [], [], [], [], {}
+    for design in viable_designs(args.designs, args.seed):
+        scene = build_scene(build(design), task, timestep=args.timestep)
+        controls: list[np.ndarray] = []
+        result = run_episode(scene, task, "hk", args.duration, seed=0, controls_out=controls)
+        statuses[result.status] = statuses.get(result.status, 0) + 1
+        if result.status != "ok":
+            continue
+        bare = replay(scene, controls)
+        walls.append(result.wall_time_s)
+        ratios.append(result.wall_time_s / bare)
+        rates.append(result.physics_steps / result.wall_time_s)
+        scores.append(result.score)
+    walls_a, ratios_a = np.array(walls), np.array(ratios)
+    print(f"designs: {args.designs} random viable (seed {args.seed}); exploration "
+          f"{args.duration:g} s, dt {args.timestep:g} s, homeokinesis; statuses {statuses}")
+    print(f"(a) episode wall time:   median {np.median(walls_a):.2f} s, max "
+          f"{walls_a.max():.2f} s (target median <= 3 s, one core)")
+    print(f"(b) toolkit / bare MuJoCo replay: median {np.median(ratios_a):.3f}, max "
+          f"{ratios_a.max():.3f} (target <= 1.1)")
+    print(f"(c) physics steps/s:     median {np.median(rates):.0f}; real-time factor median "
+          f"{args.duration / np.median(walls_a):.0f}x")
+    print(f"exploration score:       median {np.median(scores):.3f}, max {max(scores):.3f}")
+    print(f"paper: 64 CPUs x 40 h / 10000 evaluations = {64 * 40 * 60 / 10000:.1f} "
+          f"CPU-minutes per evaluation; here {np.median(walls_a) / 60:.3f} CPU-minutes")
+
+
+if __name__ == "__main__":
+    main()
