@@ -26,10 +26,14 @@ Conventions of the built model (units SI):
 from __future__ import annotations
 
 import ctypes
+import os
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"  # headless: offscreen rendering; must precede MuJoCo
 
 import mujoco
 import numpy as np

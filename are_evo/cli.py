@@ -6,13 +6,9 @@ ends with one line on stderr (``are: FILE: problem``) and exit status 2.
 
 from __future__ import annotations
 
-import os
-
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"  # offscreen rendering; must precede importing MuJoCo
-
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack

@@ -247,3 +247,12 @@ def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
     run("random", "--seed", 3, "-o", g)
     assert run("view", g) == 1
     assert "no display" in capsys.readouterr().err
+
+
+def test_sim_films_an_episode(tmp_path, capsys):
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    video = tmp_path / "episode.mp4"
+    assert run("sim", g, "--duration", 1, "--video", video) == 0, capsys.readouterr().err
+    data = video.read_bytes()
+    assert len(data) > 1000 and data[4:8] == b"ftyp"  # an MP4 container
