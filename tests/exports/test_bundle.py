@@ -7,6 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from pxr import Usd, UsdPhysics
 
 import exports.bundle as bundle_module
@@ -42,6 +44,20 @@ def test_stl_reads_back_as_the_chassis(bundle):
 
 
 def test_urdf_usd_mjcf_describe_the_same_robot(bundle):
+    assert_same_robot(bundle)
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+          HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**32 - 1))
+def test_random_robots_export_consistently(seed, tmp_path):
+    genome = Genome.random(np.random.default_rng(seed))
+    design = decode(genome)
+    assert_same_robot(export_bundle(design, tmp_path / f"r{seed}", genome=genome))
+
+
+def assert_same_robot(bundle):
+    """URDF, MJCF (and MuJoCo loading both) and USD: same links, masses, limits."""
     model = bundle.model
     masses = {link.name: link.inertial.mass for link in model.links}
     urdf = ET.parse(bundle.directory / "robot.urdf").getroot()
@@ -53,6 +69,9 @@ def test_urdf_usd_mjcf_describe_the_same_robot(bundle):
     urdf_limits = {j.get("name"): (float(j.find("limit").get("lower")),
                                    float(j.find("limit").get("upper")))
                    for j in urdf.findall("joint") if j.get("type") == "revolute"}
+    urdf_axes = {j.get("name"): np.array(j.find("axis").get("xyz").split(), dtype=float)
+                 for j in urdf.findall("joint") if j.get("type") in ("revolute", "continuous")}
+    assert urdf_axes.keys() == {j.name for j in model.joints if j.kind != "fixed"}
 
     mj_xml = mujoco.MjModel.from_xml_path(str(bundle.directory / "robot.xml"))
     mj_urdf = load_urdf_mujoco(bundle.directory / "robot.urdf")
@@ -63,6 +82,8 @@ def test_urdf_usd_mjcf_describe_the_same_robot(bundle):
             assert mj.body(name).mass[0] == pytest.approx(mass, abs=1e-9)
         for name, (lo, hi) in urdf_limits.items():
             assert mj.joint(name).range == pytest.approx([lo, hi], abs=1e-9)
+        for name, axis in urdf_axes.items():  # both in the child link's frame
+            assert mj.joint(name).axis == pytest.approx(axis, abs=1e-9)
 
     stage = Usd.Stage.Open(str(bundle.directory / "robot.usda"))
     usd_masses = {}
