@@ -35,7 +35,7 @@ ORIENTATIONS = {
 
 @dataclass(frozen=True)
 class Check:
-    """One line of the report: ``passed`` is whether ``value`` is within ``limit``."""
+    """One line of the report: ``passed`` is whether ``value relation limit`` holds."""
 
     name: str
     value: float
@@ -43,6 +43,7 @@ class Check:
     unit: str
     passed: bool
     detail: str = ""
+    relation: str = "<="
 
     def __post_init__(self) -> None:  # plain Python numbers, so the report is JSON
         object.__setattr__(self, "value", float(self.value))
@@ -84,16 +85,16 @@ class PrintabilityReport:
                  f"{self.orientation}.", "",
                  "| check | value | limit | result | detail |", "|---|---|---|---|---|"]
         for c in self.checks:
-            lines.append(f"| {c.name} | {c.value:.4g} {c.unit} | {c.limit:.4g} {c.unit} | "
-                         f"{'pass' if c.passed else 'FAIL'} | {c.detail} |")
+            lines.append(f"| {c.name} | {c.value:.4g} {c.unit} | {c.relation} {c.limit:.4g} "
+                         f"{c.unit} | {'pass' if c.passed else 'FAIL'} | {c.detail} |")
         return "\n".join(lines) + "\n"
 
     def summary(self) -> str:
         """One line per check, for the terminal."""
         head = f"{'printable' if self.printable else 'NOT printable'} on {self.printer} " \
                f"({self.orientation}, {self.material})"
-        rows = [f"  {'ok  ' if c.passed else 'FAIL'} {c.name:<16} {c.value:>10.4g} {c.unit:<5}"
-                f" limit {c.limit:.4g}{'  ' + c.detail if c.detail else ''}"
+        rows = [f"  {'ok  ' if c.passed else 'FAIL'} {c.name:<16} {c.value:>10.4g} {c.unit:<6}"
+                f" limit {c.relation} {c.limit:.4g}{'  ' + c.detail if c.detail else ''}"
                 for c in self.checks]
         return "\n".join([head, *rows])
 
@@ -181,20 +182,22 @@ def report(model: RobotModel, *, printer: Printer | None = None,
     ext = " x ".join(f"{v * 1000:.1f}" for v in turned.extents)
     bv = " x ".join(f"{v * 1000:.0f}" for v in printer.build_volume)
     checks = (
-        Check("single body", float(chassis.body_count), 1, "bodies", chassis.body_count == 1),
+        Check("single body", float(chassis.body_count), 1, "bodies", chassis.body_count == 1,
+              relation="=="),
         Check("watertight", float(chassis.is_watertight and chassis.is_winding_consistent), 1,
               "", bool(chassis.is_watertight and chassis.is_winding_consistent),
-              f"euler number {chassis.euler_number}"),
+              f"euler number {chassis.euler_number}", relation="=="),
         Check("fits printer", float(max(turned.extents) * 1000), float(max(
             printer.build_volume) * 1000), "mm", fits, f"{ext} mm in {bv} mm"),
         Check("overhang area", area * 1e6, 0.0, "mm2", area <= 1e-9,
               f"faces steeper than {printer.overhang_angle:g} deg, off the bed"),
         Check("support volume", support * 1e9, 0.0, "mm3", support <= 1e-12),
-        Check("minimum wall", wall * 1000, MIN_WALL * 1000, "mm", wall >= MIN_WALL - 1e-9),
-        Check("bed contact", bed_area * 1e6, 0.0, "mm2", bed_area > 0),
+        Check("minimum wall", wall * 1000, MIN_WALL * 1000, "mm", wall >= MIN_WALL - 1e-9,
+              relation=">="),
+        Check("bed contact", bed_area * 1e6, 0.0, "mm2", bed_area > 0, relation=">"),
         Check("mass", mass * 1000, 0.0, "g", mass > 0,
               f"{volume * 1e6:.1f} cm3 solid, {filament:.1f} m of "
-              f"{material.filament_diameter * 1000:g} mm {material.name}"),
+              f"{material.filament_diameter * 1000:g} mm {material.name}", relation=">"),
         Check("assembly", float(blocked_corridors), 0, "organs", blocked_corridors == 0,
               "organs whose assembly corridor is blocked"),
     )
