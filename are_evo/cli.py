@@ -261,6 +261,273 @@ def cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- evolution --------------------------------------------------------------------------
+
+#: The options of ``are evolve`` that are part of a run's configuration, and their flags.
+_CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--population",
+                 "duration": "--duration", "seed": "--seed"}
+
+
+def _new_config(run_dir: Path, args: argparse.Namespace):
+    """The configuration of a new run in ``run_dir``, or InputError."""
+    from are_evo.ame import RunConfig
+    from are_evo.database import FILENAME, only_leftovers
+
+    if run_dir.exists() and not run_dir.is_dir():
+        raise InputError(f"{run_dir}: is a file, expected a run directory")
+    if run_dir.exists() and not only_leftovers(run_dir):
+        hint = " (it holds a run: pass --resume to continue it)" if (
+            run_dir / FILENAME).exists() else ""
+        raise InputError(f"{run_dir}: exists and is not empty{hint}; choose a new RUN_DIR")
+    given = {k: getattr(args, k) for k in _CONFIG_FLAGS if getattr(args, k) is not None}
+    try:
+        return RunConfig(**given)
+    except ValueError as exc:
+        raise InputError(f"evolve: {exc}") from None
+
+
+def _resumed_run(run_dir: Path, args: argparse.Namespace) -> tuple:
+    """A stored run's database, configuration and loop as last committed, or InputError."""
+    from are_evo.ame import AME, RunConfig
+    from are_evo.database import FILENAME, DatabaseError, RunDatabase
+
+    try:
+        database = RunDatabase.open(run_dir / FILENAME)
+    except DatabaseError as exc:
+        raise InputError(str(exc)) from None
+    try:
+        config = RunConfig.from_dict(database.run_info().config)
+        state = database.state()
+        ame = AME.from_state(state, database.genomes(i for i, _ in state["population"]))
+        (counted,) = database.query("SELECT count(*) FROM evaluation WHERE counted = 1")[0]
+        if counted != ame.counted:
+            raise ValueError(f"{counted} counted evaluations recorded, {ame.counted} in the "
+                             "saved state")
+        for name, flag in _CONFIG_FLAGS.items():
+            value = getattr(args, name)
+            if value is not None and value != getattr(config, name):
+                database.close()
+                raise InputError(f"{flag} {value}: the run was started with "
+                                 f"{getattr(config, name)}, and a resumed run keeps its "
+                                 "configuration")
+    except (ValueError, KeyError, TypeError) as exc:
+        database.close()
+        raise InputError(f"{database.path}: corrupt run state ({exc})") from None
+    return database, config, ame
+
+
+def _fitness_line(ame) -> str:
+    fitness = sorted(ame.population.values())
+    if not fitness:
+        return "no population yet"
+    return f"best {fitness[-1]:.4f}, median {float(np.median(fitness)):.4f}"
+
+
+class _Progress:
+    """The live progress of ``are evolve``: a bar on a terminal, else a log line every
+    ``every_s`` seconds (and at the end).
+
+    Args:
+        ame: the loop being driven.
+        stream: where to write (default: standard output).
+        every_s: seconds between log lines off a terminal.
+    """
+
+    def __init__(self, ame, stream=None, every_s: float = 30.0) -> None:
+        import time
+
+        stream = stream or sys.stdout
+        self._clock = time.monotonic
+        self._ame, self._stream, self._every_s = ame, stream, every_s
+        self._start, self._start_counted = self._clock(), ame.counted
+        self._last_line = self._start
+        self._bar = None
+        if stream.isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=ame.budget, initial=ame.counted, file=stream,
+                             unit="eval", dynamic_ncols=True,
+                             bar_format="{n_fmt}/{total_fmt} |{bar}| {percentage:3.0f}% "
+                                        "[{elapsed}<{remaining}] {postfix}")
+
+    def rate_per_minute(self) -> float:
+        """Counted evaluations per minute in this session."""
+        elapsed = self._clock() - self._start
+        return 60.0 * (self._ame.counted - self._start_counted) / elapsed if elapsed else 0.0
+
+    def line(self) -> str:
+        """The progress as one line: counts, rate, fitness, ETA."""
+        ame, rate = self._ame, self.rate_per_minute()
+        left = ame.budget - ame.counted
+        eta = f"{_duration(60.0 * left / rate)}" if rate > 0 else "unknown"
+        return (f"{ame.counted}/{ame.budget} counted ({ame.told} evaluated, "
+                f"{ame.told - ame.counted} not counted), {rate:.1f} evaluations/min, "
+                f"{_fitness_line(ame)}, ETA {eta}")
+
+    def update(self, _candidate, _result, counted: bool) -> None:
+        """After each recorded result (the driver's ``on_record``)."""
+        if self._bar is not None:
+            self._bar.update(int(counted))
+            self._bar.set_postfix_str(f"{self.rate_per_minute():.1f} eval/min, "
+                                      f"{_fitness_line(self._ame)}")
+        elif self._clock() - self._last_line >= self._every_s:
+            self._last_line = self._clock()
+            print(f"are evolve: {self.line()}", file=self._stream, flush=True)
+
+    def close(self) -> None:
+        """End the bar (or write the last log line)."""
+        if self._bar is not None:
+            self._bar.close()
+        else:
+            print(f"are evolve: {self.line()}", file=self._stream, flush=True)
+
+
+def _duration(seconds: float) -> str:
+    seconds = round(seconds)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+def cmd_evolve(args: argparse.Namespace) -> int:
+    from are_evo.ame import drive
+    from are_evo.database import FILENAME, DatabaseError, RunDatabase
+    from are_evo.executors import make_executor
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be at least 1, got {args.workers}")
+    if args.executor == "serial" and args.workers not in (None, 1):
+        raise InputError(f"--workers {args.workers}: the serial executor runs one "
+                         "evaluation at a time")
+    run_dir = Path(args.run_dir)
+    with ExitStack() as stack:
+        if args.resume:
+            database, config, ame = _resumed_run(run_dir, args)
+            stack.enter_context(database)
+            if ame.done:
+                database.set_status("finished")
+                print(f"{run_dir}: the run is finished ({ame.counted}/{ame.budget} counted "
+                      f"evaluations); see 'are runs {run_dir}'")
+                return 0
+        else:
+            config = _new_config(run_dir, args)
+        try:  # after the checks above: this may start a Ray
+            executor = stack.enter_context(make_executor(args.executor, args.workers,
+                                                         args.address))
+        except ValueError as exc:
+            raise InputError(f"--executor {args.executor}: {exc}") from None
+        if not args.resume:
+            ame = config.new_loop()
+            try:
+                database = stack.enter_context(RunDatabase.create(
+                    run_dir / FILENAME, config.to_dict(), ame.state(),
+                    executor=args.executor, workers=executor.workers))
+            except (DatabaseError, FileExistsError) as exc:
+                raise InputError(str(exc)) from None
+        database.set_status("running", executor=args.executor, workers=executor.workers)
+        print(f"are evolve: {run_dir}: {config.method}, population {config.population}, "
+              f"{config.duration:g} s episodes, seed {config.seed}; "
+              f"{'resumed at' if args.resume else 'starting'} {ame.counted}/{config.budget} "
+              f"counted evaluations on {executor.workers} {args.executor} worker(s)",
+              flush=True)
+        progress = _Progress(ame)
+        try:
+            drive(ame, executor, database, config, on_record=progress.update)
+        except KeyboardInterrupt:
+            executor.close(abandon=True)
+            progress.close()
+            database.set_status("interrupted")
+            print(f"are evolve: interrupted at {ame.counted}/{config.budget} counted "
+                  f"evaluations; every finished evaluation is saved. Resume with: "
+                  f"are evolve {run_dir} --resume", file=sys.stderr)
+            return 130
+        progress.close()
+        database.set_status("finished")
+    print(f"finished: {ame.counted} counted evaluations ({ame.told} evaluated), "
+          f"{_fitness_line(ame)}; see 'are runs {run_dir}'")
+    return 0
+
+
+def run_report(database, *, top: int = 5, driving: bool = False) -> str:
+    """A run's status as text: configuration, budget used, timings, the best designs.
+
+    Args:
+        database: the run's database (read-only is enough).
+        top: how many of the best designs to list.
+        driving: whether a driver holds the run now.
+
+    Returns:
+        the report, several lines.
+    """
+    info = database.run_info()
+    config = info.config
+    status = info.status
+    if status == "running" and not driving:
+        status = "stopped without finishing (killed?): continue it with --resume"
+    counts = dict(database.query("SELECT status, count(*) FROM evaluation GROUP BY status"))
+    (counted,) = database.query("SELECT count(*) FROM evaluation WHERE counted = 1")[0]
+    walls = [r[0] for r in database.query("SELECT wall_time_s FROM evaluation "
+                                          "WHERE status != 'non-viable'")]
+    first, last = database.query("SELECT min(recorded_at), max(recorded_at) FROM evaluation")[0]
+    lines = [
+        f"run:       {config['method']}, budget {config['budget']}, population "
+        f"{config['population']}, tournament {config['tournament']}, {config['duration']:g} s "
+        f"episodes of {config['task']}, seed {info.seed}",
+        f"status:    {status}; started {_stamp(info.started)}, ended {_stamp(info.ended)}; "
+        f"last session: {info.executor}, {info.workers} worker(s)",
+        "versions:  " + ", ".join(f"{k} {v}" for k, v in info.versions.items()),
+        f"budget:    {counted}/{config['budget']} counted evaluations; "
+        f"{sum(counts.values())} evaluated: "
+        + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("ok", "unstable", "failed",
+                                                        "non-viable")),
+    ]
+    if walls:
+        span = (last - first) / 60.0
+        rate = f", {counted / span:.1f} counted per minute" if span > 0 else ""
+        lines.append(f"timings:   evaluation wall time median {float(np.median(walls)):.2f} s, "
+                     f"total {_duration(sum(walls))}; first to last result "
+                     f"{_duration(last - first)}{rate}")
+    rows = database.query(
+        "SELECT id, parent_id, fitness, status, voxel_count, wheels, limbs, sensors, castors "
+        "FROM evaluation WHERE counted = 1 ORDER BY fitness DESC, id LIMIT ?", (top,))
+    if rows:
+        lines.append(f"best {len(rows)}:")
+        lines.append(f"  {'id':>6} {'parent':>6} {'fitness':>8} {'voxels':>6} {'wheels':>6} "
+                     f"{'limbs':>5} {'sensors':>7} {'castors':>7}")
+        for r in rows:
+            cells = {k: "-" if r[k] is None else r[k] for k in r.keys()}
+            lines.append(f"  {r['id']:>6} {cells['parent_id']:>6} {r['fitness']:>8.4f} "
+                         f"{cells['voxel_count']:>6} {cells['wheels']:>6} "
+                         f"{cells['limbs']:>5} {cells['sensors']:>7} {cells['castors']:>7}"
+                         + ("" if r["status"] == "ok" else f"  ({r['status']})"))
+    return "\n".join(lines)
+
+
+def _stamp(unix_time: float | None) -> str:
+    import datetime
+
+    if unix_time is None:
+        return "-"
+    return datetime.datetime.fromtimestamp(unix_time).strftime("%Y-%m-%d %H:%M:%S")
+
+
+def cmd_runs(args: argparse.Namespace) -> int:
+    from are_evo.database import FILENAME, DatabaseError, RunDatabase, driver_running
+
+    if args.top < 0:
+        raise InputError(f"--top: must be at least 0, got {args.top}")
+    path = Path(args.run_dir) / FILENAME
+    try:
+        database = RunDatabase.open(path, readonly=True)
+    except DatabaseError as exc:
+        raise InputError(str(exc)) from None
+    with database:
+        print(run_report(database, top=args.top, driving=driver_running(path)))
+    return 0
+
+
 def _parameter_vector(text: str) -> np.ndarray:
     try:
         values = json.loads(text)
@@ -375,6 +642,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--task", default="explore", help="the arena (default explore)")
     _decode_options(p)
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("evolve", help="run (or resume) an evolution: MEHK or MEFC",
+                       description="Asynchronous morpho-evolution on the exploration task; "
+                                   "every result goes to RUN_DIR/run.db (SQLite). A run "
+                                   "stopped in any way continues with --resume.")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a new (or empty) run directory")
+    p.add_argument("--method", choices=["mehk", "mefc"],
+                   help="mehk: homeokinetic controller (default), mefc: fixed random one")
+    p.add_argument("--budget", type=int, help="counted evaluations (default 10000)")
+    p.add_argument("--population", type=int, help="population size (default 100)")
+    p.add_argument("--duration", type=float,
+                   help="simulated seconds per evaluation (default 1200)")
+    p.add_argument("--seed", type=int, help="the run's seed (default 0)")
+    p.add_argument("--executor", choices=["serial", "process", "ray"], default="process",
+                   help="process: a pool of worker processes (default), serial: in "
+                        "process, ray: a Ray cluster (pip install 'are-toolkit[ray]')")
+    p.add_argument("--workers", type=int,
+                   help="evaluations at once (default: one per core; ray: the cluster's "
+                        "CPUs)")
+    p.add_argument("--address", metavar="ADDR",
+                   help="the Ray cluster to join, e.g. auto or HEAD:6379 (default: start "
+                        "a local Ray)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in RUN_DIR where it stopped")
+    p.set_defaults(func=cmd_evolve)
+
+    p = sub.add_parser("runs", help="print a run's status, timings and best designs",
+                       description="Print a run's configuration, budget used, timings and "
+                                   "best designs (also while it runs).")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("-n", "--top", type=int, default=5,
+                   help="how many of the best designs to list (default 5)")
+    p.set_defaults(func=cmd_runs)
     return parser
 
 

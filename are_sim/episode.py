@@ -1,8 +1,13 @@
 """The episode runner: one robot, one task, one controller, control every 0.1 s.
 
 Between two control steps MuJoCo runs all the physics substeps itself
-(``mj_step(model, data, nstep=k)``); Python only reads the sensors, steps the controller,
-writes the actuator targets and records the base position, once per control step.
+(``mj_step(model, data, nstep=k)``). Once per control step the runner reads the sensors,
+steps the controller, writes the actuator targets and records the base position; under
+homeokinesis all of that is one compiled call (:func:`are_sim._kernels.hk_control`),
+and the recording and the instability checks are another (:func:`are_sim._kernels.record`),
+so that an episode costs little more than MuJoCo replaying its controls. The sensor and
+motor noise of the whole episode is drawn up front, in the order per-step draws would
+take it (each step's inputs, then its outputs), so the same seed gives the same episode.
 """
 
 from __future__ import annotations
@@ -17,23 +22,23 @@ import mujoco
 import numpy as np
 
 from are_design.robot_model import RobotModel
-from are_sim.controllers import (
-    Elman,
-    FixedController,
-    Homeokinesis,
-    MotorMap,
-    Noise,
-    normalise,
+from are_sim import _kernels
+from are_sim.controllers import Elman, FixedController, Homeokinesis
+from are_sim.controllers.mapping import (
+    CONTROL_DT,
+    JOINT_LIMIT,
+    NOISE_SIGMA,
+    OSCILLATOR_AMPLITUDE,
+    WHEEL_MAX_VELOCITY,
 )
-from are_sim.controllers.mapping import NOISE_SIGMA
-from are_sim.scene import SIM_TIMESTEP, Scene, build_scene
+from are_sim.scene import SIM_TIMESTEP, RobotIO, Scene, build_scene
 from are_sim.tasks import Trajectory
 
 CONTROL_PERIOD = 0.1
 """Seconds between two controller steps (ARE)."""
 CONTROLLERS = ("hk", "fixed", "elman")
-_UNSTABLE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
-             mujoco.mjtWarning.mjWARN_BADQPOS)
+_UNSTABLE = np.array([mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                      mujoco.mjtWarning.mjWARN_BADQPOS], dtype=np.int64)
 FLY_HEIGHT = 1.0
 """A base higher than this above its start (m) has been thrown by the physics: unstable."""
 
@@ -87,30 +92,37 @@ def make_controller(kind: str, n_inputs: int, n_outputs: int, *, rng: np.random.
 
 
 class _Sensing:
-    """Reads and normalises the controller inputs of one scene to [-1, 1]."""
+    """Where the controller inputs of one scene come from; :func:`_kernels.sense` reads them.
+
+    Wheel velocities / top speed and joint angles / limit, clipped to [-1, 1], then
+    (proximity, IR) pairs; proximity is 1 - distance / range (1 = touching, 0 = nothing
+    within range).
+    """
 
     def __init__(self, scene: Scene, emitter: int | None) -> None:
-        self.io = scene.io
+        self.io = io = scene.io
         self.model = scene.model
         self.emitter = emitter
-        self.ir = np.zeros(len(self.io.range_adr))
+        self.ir = np.zeros(len(io.range_adr))
         self.geomid = np.zeros(1, dtype=np.int32)
-        self.joints = np.concatenate([self.io.wheel_vel, self.io.limb_pos])
-        self.scales = np.concatenate([self.io.wheel_max, self.io.limb_limit])
+        self.joints = np.concatenate([io.wheel_vel, io.limb_pos]).astype(np.int64)
+        self.scales = np.concatenate([io.wheel_max, io.limb_limit]).astype(np.float64)
+        self.range_adr = np.asarray(io.range_adr, dtype=np.int64)
+        self.range_max = np.asarray(io.range_max, dtype=np.float64)
+        self.with_ir = emitter is not None and len(io.range_adr) > 0
+
+    def kernel_args(self, data: mujoco.MjData) -> tuple:
+        """The arguments of :func:`_kernels.sense` before its noise."""
+        return (data.sensordata, self.joints, self.scales, self.range_adr, self.range_max,
+                self.ir)
 
     def read(self, data: mujoco.MjData) -> np.ndarray:
-        """Wheel velocities / top speed, joint angles / limit, then (proximity, IR) pairs;
-        proximity is 1 - distance / range (1 = touching, 0 = nothing within range)."""
-        io = self.io
-        joints = normalise(data.sensordata[self.joints], self.scales)
-        dist = data.sensordata[io.range_adr]
-        proximity = np.where(dist < 0, 0.0, 1.0 - np.clip(dist / io.range_max, 0.0, 1.0))
-        if self.emitter is not None and len(dist):
-            self._infrared(data)
-        pairs = np.column_stack([proximity, self.ir]).ravel()
-        return np.concatenate([joints, pairs])
+        """The inputs now, without noise (the IR bits updated first where there are any)."""
+        if self.with_ir:
+            self.infrared(data)
+        return _kernels.sense_new(*self.kernel_args(data), np.zeros(self.io.n_inputs))
 
-    def _infrared(self, data: mujoco.MjData) -> None:
+    def infrared(self, data: mujoco.MjData) -> None:
         """IR bit: the emitter lies in the sensor's cylinder and the ray to it is clear."""
         io = self.io
         origin = data.site_xpos[io.range_sites]
@@ -124,7 +136,32 @@ class _Sensing:
             mujoco.mj_ray(self.model, data, origin[i], vec / np.linalg.norm(vec), None, 1,
                           io.range_bodies[i], self.geomid)
             inside[i] = self.model.geom_bodyid[self.geomid[0]] == self.emitter
-        self.ir = inside.astype(float)
+        self.ir[:] = inside
+
+
+class _Motors:
+    """How controller outputs become actuator targets; :func:`_kernels.actuate` writes them.
+
+    The rules of :class:`~are_sim.controllers.mapping.MotorMap`: outputs clipped to
+    [-1, 1]; a wheel gets ``max_velocity * u``; a limb joint gets ``JOINT_LIMIT * u``
+    (``joints="position"``) or the target of its joint oscillator (``"frequency"``).
+    """
+
+    def __init__(self, io: RobotIO, joints: str) -> None:
+        max_velocity = float(io.wheel_max[0]) if len(io.wheel_max) else WHEEL_MAX_VELOCITY
+        n_wheels, n_limbs = len(io.wheel_ctrl), len(io.limb_ctrl)
+        self.scale = np.concatenate([np.full(n_wheels, max_velocity),
+                                     np.full(n_limbs, JOINT_LIMIT)])
+        self.osc_index = np.full(n_wheels + n_limbs, -1, dtype=np.int64)
+        if joints == "frequency":
+            self.osc_index[n_wheels:] = np.arange(n_limbs)
+        self.osc_q = np.zeros(n_limbs)
+        self.actuators = np.concatenate([io.wheel_ctrl, io.limb_ctrl]).astype(np.int64)
+
+    def kernel_args(self) -> tuple:
+        """The arguments of :func:`_kernels.actuate` between ``noise`` and ``t``."""
+        return (self.scale, self.osc_index, self.osc_q, OSCILLATOR_AMPLITUDE * CONTROL_DT,
+                OSCILLATOR_AMPLITUDE)
 
 
 def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
@@ -181,34 +218,53 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
     else:
         brain = controller
         brain.reset()
-    motors = MotorMap(["wheel"] * len(io.wheel_ctrl) + ["joint"] * len(io.limb_ctrl),
-                      joints="frequency" if name in ("fixed", "elman") else "position",
-                      max_velocity=float(io.wheel_max[0]) if len(io.wheel_max) else 6.0)
-    noise = Noise(rng, sigma=NOISE_SIGMA)
-    actuators = np.concatenate([io.wheel_ctrl, io.limb_ctrl])
-    base_traj = np.empty((n_control + 1, 3))
-    object_traj = {name: np.empty((n_control + 1, 3)) for name in tracked}
+    motors = _Motors(io, "frequency" if name in ("fixed", "elman") else "position")
+    n_in, n_out = io.n_inputs, io.n_outputs
+    # The noise of every step, drawn now as the steps would draw it: inputs, outputs.
+    noise = rng.normal(0.0, NOISE_SIGMA, (n_control, n_in + n_out)) if brain is not None \
+        else np.zeros((0, 0))
+    bodies = np.array([scene.base_body, *tracked.values()], dtype=np.int64)
+    traj = np.empty((len(bodies), n_control + 1, 3))
+    ctrl, xpos = data.ctrl, data.xpos
+    warnings = data.warning.number
+    sense, actuate, record = _kernels.sense_new, _kernels.actuate, _kernels.record
+    mj_step = mujoco.mj_step
+    start_z = float(scene.start[2])
     mujoco.mj_forward(model, data)
-    base_traj[0] = data.xpos[scene.base_body]
-    for name, body in tracked.items():
-        object_traj[name][0] = data.xpos[body]
+    record(0, xpos, bodies, traj, warnings, _UNSTABLE, start_z, FLY_HEIGHT)
+    sense_args = sensing.kernel_args(data)
+    motor_args = motors.kernel_args()
+    fused = None
+    if type(brain) is Homeokinesis:  # the whole control step in one compiled call
+        if (brain.n_sensors, brain.n_motors) != (n_in, n_out):
+            raise ValueError(f"the controller has {brain.n_sensors} inputs and "
+                             f"{brain.n_motors} outputs; the robot {n_in} and {n_out}")
+        x, y = np.empty(n_in), np.empty(n_out)
+        fused = (*sense_args, *motor_args)
+        hk_args = (motors.actuators, ctrl, x, y, *brain._kernel_args)
+        hk_control = _kernels.hk_control
     status, done = "ok", 0
     for step in range(n_control):
         if brain is not None:
-            out = noise(brain.step(noise(sensing.read(data))))
-            data.ctrl[actuators] = motors.command(out, step * CONTROL_PERIOD)
+            if sensing.with_ir:
+                sensing.infrared(data)
+            t = step * CONTROL_PERIOD
+            if fused is not None:
+                hk_control(step, noise, *fused, t, *hk_args)
+            else:
+                row = noise[step]
+                out = np.asarray(brain.step(sense(*sense_args, row[:n_in])), dtype=np.float64)
+                if out.shape != (n_out,):
+                    raise ValueError(f"the controller returned {out.shape} outputs for "
+                                     f"{n_out} motors")
+                actuate(out, row[n_in:], *motor_args, t, motors.actuators, ctrl)
             if controls_out is not None:
-                controls_out.append(data.ctrl.copy())
-        mujoco.mj_step(model, data, nstep=substeps)
+                controls_out.append(ctrl.copy())
+        mj_step(model, data, nstep=substeps)
         if on_control_step is not None:
             on_control_step(model, data)
         done = step + 1
-        base = data.xpos[scene.base_body]
-        base_traj[done] = base
-        for name, body in tracked.items():
-            object_traj[name][done] = data.xpos[body]
-        if (any(data.warning[w].number for w in _UNSTABLE) or not np.isfinite(base).all()
-                or base[2] - scene.start[2] > FLY_HEIGHT):
+        if record(done, xpos, bodies, traj, warnings, _UNSTABLE, start_z, FLY_HEIGHT):
             status = "unstable"
             break
     wall = time.perf_counter() - started
@@ -216,8 +272,8 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
     if status != "ok":
         return EpisodeResult(0.0, status, sim_time, wall, done * substeps, done, task.name,
                              name)
-    trajectory = Trajectory(np.arange(done + 1) * CONTROL_PERIOD, base_traj[:done + 1],
-                            {k: v[:done + 1] for k, v in object_traj.items()})
+    trajectory = Trajectory(np.arange(done + 1) * CONTROL_PERIOD, traj[0, :done + 1],
+                            {k: traj[1 + i, :done + 1] for i, k in enumerate(tracked)})
     scored = task.score(trajectory)
     return EpisodeResult(float(scored.score), status, sim_time, wall, done * substeps, done,
                          task.name, name, dict(scored.summary),

@@ -4,8 +4,16 @@ Run: ``python benchmarks/bench_episode.py [--designs 10] [--duration 1200] [--ti
 For random viable designs it prints (a) the wall time of a full exploration episode,
 median and max; (b) the ratio of that wall time to bare MuJoCo replaying the same
 episode (same scene, the recorded controls set before each ``mj_step(model, data,
-nstep=k)``); (c) physics steps per second and the real-time factor; and the statuses.
-With ``--stability N`` it instead runs N designs and counts unstable episodes.
+nstep=k)``), and the same ratio measured inside the episode itself (its wall time over
+the time spent in ``mj_step``: immune to the load of a busy machine drifting between
+the two runs, and a little pessimistic: the timer's own call counts as overhead);
+(c) physics steps per second and the real-time factor; (d) what the first episode of a
+process costs extra (numba loading its compiled kernels from the cache, or compiling
+them where there is none); and the statuses. A short episode runs first, so that
+(a)-(c) measure the steady state an evolution's worker sees. With ``--repeats R`` each
+episode and each replay runs R times, alternating, and the fastest of each counts
+(steadier on a busy machine). With ``--stability N`` it instead runs N designs and
+counts unstable episodes.
 """
 
 from __future__ import annotations
@@ -31,6 +39,17 @@ def viable_designs(count: int, seed: int):
             yield design
 
 
+_MJ_STEP = mujoco.mj_step
+_in_mj_step = [0.0]
+
+
+def _timed_mj_step(model, data, nstep=1):
+    """``mujoco.mj_step`` that adds the time it takes to ``_in_mj_step``."""
+    start = time.perf_counter()
+    _MJ_STEP(model, data, nstep=nstep)
+    _in_mj_step[0] += time.perf_counter() - start
+
+
 def replay(scene, controls: list[np.ndarray]) -> float:
     """Wall time of bare MuJoCo applying the recorded controls, one mj_step call each."""
     model = scene.model
@@ -40,7 +59,7 @@ def replay(scene, controls: list[np.ndarray]) -> float:
     mujoco.mj_forward(model, data)
     for ctrl in controls:
         data.ctrl[:] = ctrl
-        mujoco.mj_step(model, data, nstep=substeps)
+        _MJ_STEP(model, data, nstep=substeps)
     return time.perf_counter() - start
 
 
@@ -50,10 +69,16 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=1200.0)
     parser.add_argument("--timestep", type=float, default=SIM_TIMESTEP)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="run each episode and replay this often; the fastest counts")
     parser.add_argument("--stability", type=int, default=0,
                         help="run this many designs and only count the unstable episodes")
     args = parser.parse_args()
     task = get_task("explore")
+    warm = build_scene(build(next(viable_designs(1, args.seed + 1))), task,
+                       timestep=args.timestep)
+    first = run_episode(warm, task, "hk", 1.0, seed=0).wall_time_s
+    again = run_episode(warm, task, "hk", 1.0, seed=0).wall_time_s
     if args.stability:
         statuses: dict[str, int] = {}
         for design in viable_designs(args.stability, args.seed):
@@ -63,28 +88,43 @@ def main() -> None:
         print(f"stability: {args.stability} random viable designs, {args.duration:g} s "
               f"exploration, dt {args.timestep:g} s: {statuses}")
         return
-    walls, ratios, rates, scores, statuses = [], [], [], [], {}
+    walls, ratios, inside, rates, scores, statuses = [], [], [], [], [], {}
     for design in viable_designs(args.designs, args.seed):
         scene = build_scene(build(design), task, timestep=args.timestep)
         controls: list[np.ndarray] = []
-        result = run_episode(scene, task, "hk", args.duration, seed=0, controls_out=controls)
+        _in_mj_step[0] = 0.0
+        mujoco.mj_step = _timed_mj_step  # the runner looks it up at the start of an episode
+        try:
+            result = run_episode(scene, task, "hk", args.duration, seed=0,
+                                 controls_out=controls)
+        finally:
+            mujoco.mj_step = _MJ_STEP
+        inside.append(result.wall_time_s / _in_mj_step[0] if _in_mj_step[0] else np.nan)
         statuses[result.status] = statuses.get(result.status, 0) + 1
         if result.status != "ok":
             continue
-        bare = replay(scene, controls)
-        walls.append(result.wall_time_s)
-        ratios.append(result.wall_time_s / bare)
-        rates.append(result.physics_steps / result.wall_time_s)
+        wall, bare = result.wall_time_s, replay(scene, controls)
+        for _ in range(args.repeats - 1):
+            wall = min(wall, run_episode(scene, task, "hk", args.duration, seed=0,
+                                         controls_out=[]).wall_time_s)
+            bare = min(bare, replay(scene, controls))
+        walls.append(wall)
+        ratios.append(wall / bare)
+        rates.append(result.physics_steps / wall)
         scores.append(result.score)
     walls_a, ratios_a = np.array(walls), np.array(ratios)
     print(f"designs: {args.designs} random viable (seed {args.seed}); exploration "
-          f"{args.duration:g} s, dt {args.timestep:g} s, homeokinesis; statuses {statuses}")
+          f"{args.duration:g} s, dt {args.timestep:g} s, homeokinesis; statuses {statuses}; "
+          f"best of {args.repeats}")
     print(f"(a) episode wall time:   median {np.median(walls_a):.2f} s, max "
           f"{walls_a.max():.2f} s (target median <= 3 s, one core)")
     print(f"(b) toolkit / bare MuJoCo replay: median {np.median(ratios_a):.3f}, max "
-          f"{ratios_a.max():.3f} (target <= 1.1)")
+          f"{ratios_a.max():.3f} (target <= 1.1); in-run episode / its mj_step time: median "
+          f"{np.median(inside):.3f}, max {np.max(inside):.3f}")
     print(f"(c) physics steps/s:     median {np.median(rates):.0f}; real-time factor median "
           f"{args.duration / np.median(walls_a):.0f}x")
+    print(f"(d) first episode of the process: {first - again:.2f} s extra (numba kernels "
+          "loaded from the cache, or compiled)")
     print(f"exploration score:       median {np.median(scores):.3f}, max {max(scores):.3f}")
     print(f"paper: 64 CPUs x 40 h / 10000 evaluations = {64 * 40 * 60 / 10000:.1f} "
           f"CPU-minutes per evaluation; here {np.median(walls_a) / 60:.3f} CPU-minutes")

@@ -2,7 +2,9 @@
 
 Run from the repository root: ``python benchmarks/bench_homeokinesis.py``. Prints the
 best-of-repeats mean microseconds per step for the Sox defaults and the MEHK profile,
-in a closed short-circuit world (sensor i reads motor i mod m, plus small noise).
+in a closed short-circuit world (sensor i reads motor i mod m, plus small noise), and
+what the first step of the process costs (numba loading the compiled step from its
+cache, or compiling it where there is none).
 """
 
 from __future__ import annotations
@@ -56,6 +58,10 @@ def time_step(ctrl: Homeokinesis, steps: int = 5000, repeats: int = 5, seed: int
 
 def main() -> None:
     """Print microseconds per step for 4x4 and 12x8 (and 2x2), Sox and MEHK."""
+    start = time.perf_counter()
+    Homeokinesis(2, 2).step(np.zeros(2))
+    print(f"first step of the process: {time.perf_counter() - start:.2f} s "
+          "(numba kernel loaded from the cache, or compiled)")
     for n, m in ((2, 2), (4, 4), (12, 8)):
         sox = time_step(Homeokinesis(n, m))
         mehk = time_step(Homeokinesis.mehk(n, m, rng=np.random.default_rng(0)))

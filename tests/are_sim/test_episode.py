@@ -77,3 +77,104 @@ def test_a_simulation_that_blows_up_is_unstable_not_an_exception(wheeler):
     assert result.status in ("ok", "unstable")
     if result.status == "unstable":
         assert result.score == 0.0
+
+
+# ------------------------------------------------------------ the compiled glue
+
+
+def test_compiled_actuation_is_the_motor_map():
+    """_kernels.actuate follows MotorMap.command (clip, scale, joint oscillator)."""
+    from are_sim import _kernels
+    from are_sim.controllers import MotorMap
+    from are_sim.episode import _Motors
+
+    rng = np.random.default_rng(0)
+    for joints in ("position", "frequency"):
+        class IO:  # two wheels (top speed 5 rad/s), three limb joints
+            wheel_max = np.array([5.0, 5.0])
+            wheel_ctrl = np.array([4, 0])
+            limb_ctrl = np.array([1, 3, 2])
+
+        motors = _Motors(IO, joints)
+        reference = MotorMap(["wheel"] * 2 + ["joint"] * 3, joints=joints, max_velocity=5.0)
+        ctrl = np.full(5, np.nan)
+        for step in range(40):
+            out, noise = rng.uniform(-1.3, 1.3, 5), rng.normal(0.0, 0.01, 5)
+            t = step * 0.1
+            _kernels.actuate(out, noise, *motors.kernel_args(), t, motors.actuators, ctrl)
+            expected = reference.command(out + noise, t)
+            np.testing.assert_array_equal(ctrl[motors.actuators], expected)
+
+
+def test_compiled_sensing_is_the_numpy_rule():
+    """Joint channels clip(raw / scale), then (1 - clip(dist / range, 0, 1), IR) pairs."""
+    from are_sim import _kernels
+
+    rng = np.random.default_rng(1)
+    sensordata = rng.uniform(-8.0, 8.0, 12)
+    sensordata[[7, 9]] = [-1.0, 0.05]  # nothing in range; something close
+    joints, scales = np.array([0, 3, 5]), np.array([6.0, 1.57, 6.0])
+    ranges, range_max = np.array([7, 9, 2]), np.array([0.3, 0.3, 20.0])
+    ir = np.array([1.0, 0.0, 1.0])
+    noise = rng.normal(0.0, 0.01, 9)
+    x = _kernels.sense_new(sensordata, joints, scales, ranges, range_max, ir, noise)
+    dist = sensordata[ranges]
+    prox = np.where(dist < 0, 0.0, 1.0 - np.clip(dist / range_max, 0.0, 1.0))
+    expected = np.concatenate([np.clip(sensordata[joints] / scales, -1, 1),
+                               np.column_stack([prox, ir]).ravel()]) + noise
+    np.testing.assert_array_equal(x, expected)
+
+
+def test_fused_homeokinesis_step_equals_the_python_path(wheeler, monkeypatch):
+    """The one-call control step under homeokinesis gives the episode the generic path
+    (controller.step from Python, then the actuation kernel) gives."""
+    import are_sim.episode as episode
+
+    task = get_task("explore")
+    fused_controls: list = []
+    fused = run_episode(wheeler, task, "hk", 30.0, seed=5, controls_out=fused_controls)
+
+    class Wrapped:  # not a Homeokinesis instance: takes the generic path
+        def __init__(self, inner):
+            self.inner = inner
+
+        def reset(self):
+            self.inner.reset()
+
+        def step(self, x):
+            return self.inner.step(x)
+
+    real = episode.make_controller
+    monkeypatch.setattr(episode, "make_controller",
+                        lambda *a, **k: Wrapped(real(*a, **k)))
+    generic_controls: list = []
+    generic = run_episode(wheeler, task, "hk", 30.0, seed=5, controls_out=generic_controls)
+    np.testing.assert_array_equal(np.array(fused_controls), np.array(generic_controls))
+    assert fused.score == generic.score and fused.summary == generic.summary
+
+
+def test_a_controller_of_the_wrong_size_is_refused(wheeler):
+    from are_sim.controllers import Homeokinesis
+
+    with pytest.raises(ValueError, match="inputs"):
+        run_episode(wheeler, get_task("explore"), Homeokinesis(3, 2), 1.0)
+
+
+def test_record_flags_warnings_nan_and_flying():
+    from are_sim import _kernels
+    from are_sim.episode import _UNSTABLE, FLY_HEIGHT
+
+    xpos = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 0.1], [3.0, 4.0, 0.5]])
+    bodies = np.array([1, 2])
+    traj = np.zeros((2, 3, 3))
+    warnings = np.zeros(16, dtype=np.int32)[::2]  # strided, as data.warning.number
+    args = (warnings, _UNSTABLE, 0.1, FLY_HEIGHT)
+    assert not _kernels.record(1, xpos, bodies, traj, *args)
+    np.testing.assert_array_equal(traj[:, 1], xpos[1:])
+    warnings[_UNSTABLE[1]] = 1
+    assert _kernels.record(2, xpos, bodies, traj, *args)
+    warnings[:] = 0
+    xpos[1, 2] = 0.1 + FLY_HEIGHT + 1e-6
+    assert _kernels.record(2, xpos, bodies, traj, *args)
+    xpos[1, 2] = np.nan
+    assert _kernels.record(2, xpos, bodies, traj, *args)

@@ -580,3 +580,60 @@ def test_pinv_regularises_only_a_singular_gram_matrix() -> None:
     assert np.isfinite(result).all()
     r = singular @ singular.T + 1e-8 * np.eye(2)
     np.testing.assert_allclose(result, singular.T @ np.linalg.inv(r), rtol=1e-6)
+
+
+# ------------------------------------------------------- the compiled kernel's corners
+
+
+@pytest.mark.parametrize(("n", "m"), [(3, 2), (2, 2), (2, 3)])
+@pytest.mark.parametrize("pseudo", [0, 1, 2, 3])
+def test_degenerate_state_takes_the_spec_rule(n: int, m: int, pseudo: int) -> None:
+    """A = S = C = 0 at the first learning step: L and A (and the motor-space matrices)
+    are singular, so v, chi and eta come from the spec's regularised inverse; here that
+    makes them 0: the model learns, C only feels its damping. (The steps after it are
+    ill-conditioned on purpose, so the comparison stops here.)"""
+    fast = Homeokinesis(n, m, pseudo=pseudo, causeaware=0.05)
+    slow = LiteralSox(n, m, pseudo=0, causeaware=0.05)  # every Li is 0 here
+    for name in ("A", "S", "C"):
+        getattr(fast, f"_{name}")[...] = 0.0
+        setattr(slow, name, np.zeros_like(getattr(slow, name)))
+    noise = np.random.default_rng(8).uniform(-0.05, 0.05, (11, n))
+    for t in range(11):  # the eleventh call is the first learning step
+        np.testing.assert_allclose(fast.step(noise[t]), slow.step(noise[t]), atol=1e-12)
+    np.testing.assert_array_equal(fast.v_avg, 0.0)
+    np.testing.assert_allclose(fast.C, 1e-5 * 1.2**3 * np.eye(m, n), rtol=1e-12)  # damping
+    assert np.abs(fast.A).max() > 0.0
+    for name in ("A", "S", "C", "b", "h"):
+        np.testing.assert_allclose(
+            getattr(fast, name), getattr(slow, name), rtol=0, atol=1e-12, err_msg=name
+        )
+
+
+@pytest.mark.parametrize("shape", [(4, 4), (6, 3), (3, 6), (1, 1), (2, 2)])
+def test_compiled_pinv_is_the_spec_pinv(shape: tuple[int, int]) -> None:
+    from are_sim import _kernels
+
+    mat = np.random.default_rng(4).standard_normal(shape)
+    np.testing.assert_allclose(_kernels.pinv(mat), pinv(mat), rtol=1e-10, atol=1e-12)
+    singular = np.zeros(shape)
+    singular[0, 0] = 1.0  # rank 1: the Gram matrix is singular unless 1 x 1
+    np.testing.assert_allclose(_kernels.pinv(singular), pinv(singular), rtol=1e-9)
+
+
+def test_non_finite_input_gives_a_non_finite_state_not_a_crash() -> None:
+    ctrl = Homeokinesis(3, 2)
+    for t in range(15):
+        ctrl.step(np.full(3, np.nan if t == 12 else 0.1))
+    assert not np.isfinite(ctrl.C).all()
+    assert ctrl.step(np.zeros(3)).shape == (2,)
+
+
+def test_step_takes_any_array_like_and_copies() -> None:
+    ctrl, twin = Homeokinesis(3, 2), Homeokinesis(3, 2)
+    strided = np.arange(6.0)[::2] * 0.1  # a non-contiguous view
+    readonly = strided.copy()
+    readonly.flags.writeable = False
+    for _ in range(12):
+        np.testing.assert_array_equal(ctrl.step(strided), twin.step([0.0, 0.2, 0.4]))
+        np.testing.assert_array_equal(ctrl.step(readonly), twin.step(readonly.tolist()))
+    np.testing.assert_array_equal(strided, np.arange(6.0)[::2] * 0.1)  # untouched

@@ -1,0 +1,385 @@
+"""Asynchronous morpho-evolution (AME): the steady-state loop as ask/tell, and its driver.
+
+:class:`AME` holds the population and the FIFO evaluation queue and decides everything
+(the convention of pycma and pyribs): ``ask()`` gives a candidate to evaluate,
+``tell(candidate, result)`` takes its result. Any scheduler can drive it; :func:`drive`
+does it with an executor of :mod:`are_evo.executors` and records every result in a
+:class:`~are_evo.database.RunDatabase` together with the loop's state, so that a run
+killed at any instant resumes (:meth:`AME.from_state`).
+
+The rules (``shared/spec/evolution.md``):
+
+* the queue starts with ``population_size`` random genomes; ``ask()`` takes the oldest;
+  when it is empty, a new design is made: a random genome while the population is not
+  full, else a mutated copy of a tournament winner (``tournament_size`` distinct
+  members drawn at random, the fittest wins);
+* a non-viable result does not count against the budget; a fresh random genome takes
+  its place at the back of the queue;
+* any other result (``ok``, ``unstable`` or ``failed``, the last two with their fitness
+  0) counts and joins the population; beyond ``population_size`` the member with the
+  lowest fitness leaves (the oldest of equals);
+* the run is done after ``budget`` counted results.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Mapping
+from concurrent.futures import Future
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from are_design import Genome
+from are_evo.evaluation import METHODS, TASK, episode_seed, evaluate, failed_result
+from are_evo.executors import Executor, WorkerLost
+
+if TYPE_CHECKING:  # the database module imports this one
+    from are_evo.database import RunDatabase
+
+STATE_FORMAT = "are-ame-state"
+STATE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A design to evaluate.
+
+    Attributes:
+        id: its id in the run (0, 1, 2, ... in the order the loop made them).
+        parent_id: the id of the genome it was mutated from; None for a random genome.
+        genome: the genome.
+    """
+
+    id: int
+    parent_id: int | None
+    genome: Genome
+
+
+@dataclass(frozen=True)
+class _Member:
+    fitness: float
+    genome: Genome
+
+
+class AME:
+    """The asynchronous steady-state loop, as ask/tell.
+
+    All randomness comes from the generator passed in, so a run is reproducible given
+    its seed and the order of the results told.
+
+    Args:
+        rng: the source of every random choice (random genomes, tournaments, mutation).
+        population_size: the population's size once full (the paper: 100).
+        budget: the number of counted evaluations (the paper: 10000).
+        tournament_size: members drawn for a tournament (the paper: 4).
+
+    Raises:
+        ValueError: a size or budget below 1.
+    """
+
+    def __init__(self, rng: np.random.Generator, *, population_size: int = 100,
+                 budget: int = 10000, tournament_size: int = 4) -> None:
+        self._setup(rng, population_size, budget, tournament_size)
+        for _ in range(population_size):
+            self._queue.append(self._random())
+
+    def _setup(self, rng: np.random.Generator, population_size: int, budget: int,
+               tournament_size: int) -> None:
+        for name, value in (("population_size", population_size), ("budget", budget),
+                            ("tournament_size", tournament_size)):
+            if value < 1:
+                raise ValueError(f"{name} must be at least 1, got {value}")
+        self._rng = rng
+        self.population_size = population_size
+        self.budget = budget
+        self.tournament_size = tournament_size
+        self._queue: deque[Candidate] = deque()
+        self._in_flight: dict[int, Candidate] = {}
+        self._population: dict[int, _Member] = {}
+        self._next_id = 0
+        self.counted = 0
+        self.told = 0
+
+    # -- the loop -----------------------------------------------------------------------
+
+    def ask(self) -> Candidate:
+        """The next design to evaluate (always one: the queue is refilled as needed)."""
+        if self._queue:
+            candidate = self._queue.popleft()
+        elif len(self._population) < self.population_size:
+            candidate = self._random()
+        else:
+            parent = self.select_parent()
+            candidate = self._new(parent, self._population[parent].genome.mutate(self._rng))
+        self._in_flight[candidate.id] = candidate
+        return candidate
+
+    def tell(self, candidate: Candidate, result: Mapping[str, Any]) -> bool:
+        """Take the result of an asked candidate.
+
+        Args:
+            candidate: a candidate from :meth:`ask`, not told before.
+            result: its evaluation: ``status`` (``non-viable`` or another) and, unless
+                non-viable, a finite ``fitness``.
+
+        Returns:
+            whether the result counted against the budget (False for a non-viable
+            design, and for any result told once the budget is used up).
+
+        Raises:
+            ValueError: the candidate is not in flight, or the fitness is not finite.
+        """
+        if self._in_flight.get(candidate.id) is not candidate:
+            raise ValueError(f"candidate {candidate.id} was not asked, or was told already")
+        viable = result["status"] != "non-viable"
+        fitness = float(result["fitness"]) if viable else 0.0
+        if not math.isfinite(fitness):
+            raise ValueError(f"candidate {candidate.id}: fitness {fitness} is not finite")
+        del self._in_flight[candidate.id]
+        self.told += 1
+        if not viable:
+            self._queue.append(self._random())
+            return False
+        if self.done:
+            return False
+        self.counted += 1
+        self._population[candidate.id] = _Member(fitness, candidate.genome)
+        if len(self._population) > self.population_size:
+            worst = min(self._population, key=lambda i: (self._population[i].fitness, i))
+            del self._population[worst]
+        return True
+
+    def select_parent(self) -> int:
+        """A tournament: ``tournament_size`` distinct members drawn, the fittest's id.
+
+        Ties go to the first drawn. With fewer members than that, all of them take part.
+        """
+        ids = sorted(self._population)
+        drawn = self._rng.choice(len(ids), size=min(self.tournament_size, len(ids)),
+                                 replace=False)
+        return max((ids[k] for k in drawn), key=lambda i: self._population[i].fitness)
+
+    # -- what it holds ------------------------------------------------------------------
+
+    @property
+    def done(self) -> bool:
+        """Whether the budget of counted evaluations is used up."""
+        return self.counted >= self.budget
+
+    @property
+    def remaining(self) -> int:
+        """How many more candidates may be in flight without any risk of passing the
+        budget: budget - counted - in flight (a driver asks only while it is positive)."""
+        return self.budget - self.counted - len(self._in_flight)
+
+    @property
+    def population(self) -> dict[int, float]:
+        """The population: member id -> fitness (a copy)."""
+        return {i: m.fitness for i, m in self._population.items()}
+
+    @property
+    def queue(self) -> tuple[Candidate, ...]:
+        """The waiting candidates, oldest first (not those in flight)."""
+        return tuple(self._queue)
+
+    @property
+    def in_flight(self) -> tuple[Candidate, ...]:
+        """The candidates asked and not yet told, in the order they were asked."""
+        return tuple(self._in_flight.values())
+
+    # -- state ----------------------------------------------------------------------------
+
+    def state(self) -> dict[str, Any]:
+        """The loop's whole state as plain JSON data; see :meth:`from_state`.
+
+        The candidates in flight are saved at the head of the queue: restored, they are
+        asked again, first. The population is saved as ids and fitness (its genomes are
+        in the run database).
+        """
+        return {
+            "format": STATE_FORMAT, "version": STATE_VERSION,
+            "population_size": self.population_size, "budget": self.budget,
+            "tournament_size": self.tournament_size, "next_id": self._next_id,
+            "counted": self.counted, "told": self.told,
+            "population": [[i, self._population[i].fitness] for i in sorted(self._population)],
+            "queue": [{"id": c.id, "parent_id": c.parent_id, "genome": c.genome.to_dict()}
+                      for c in (*self._in_flight.values(), *self._queue)],
+            "rng": self._rng.bit_generator.state,
+        }
+
+    @classmethod
+    def from_state(cls, state: Mapping[str, Any], genomes: Mapping[int, Genome]) -> AME:
+        """The loop as :meth:`state` saved it, with its random generator's state.
+
+        Args:
+            state: what :meth:`state` returned (e.g. read back from JSON).
+            genomes: the genome of every population member, by id.
+
+        Returns:
+            the loop, nothing in flight, ready to ask.
+
+        Raises:
+            ValueError: the state is malformed or a member's genome is missing.
+        """
+        if state.get("format") != STATE_FORMAT or state.get("version") != STATE_VERSION:
+            raise ValueError(f"not an AME state of version {STATE_VERSION}")
+        try:
+            rng_state = state["rng"]
+            rng = np.random.Generator(getattr(np.random, rng_state["bit_generator"])())
+            rng.bit_generator.state = rng_state
+            ame = cls.__new__(cls)
+            ame._setup(rng, int(state["population_size"]), int(state["budget"]),
+                       int(state["tournament_size"]))
+            ame._next_id = int(state["next_id"])
+            ame.counted, ame.told = int(state["counted"]), int(state["told"])
+            ame._population = {int(i): _Member(float(f), genomes[int(i)])
+                               for i, f in state["population"]}
+            ame._queue.extend(Candidate(int(c["id"]), c["parent_id"],
+                                        Genome.from_dict(c["genome"]))
+                              for c in state["queue"])
+        except KeyError as exc:
+            raise ValueError(f"AME state: missing {exc.args[0]!r}") from None
+        except (TypeError, AttributeError) as exc:
+            raise ValueError(f"AME state: malformed ({exc})") from None
+        return ame
+
+    # -- making candidates --------------------------------------------------------------
+
+    def _random(self) -> Candidate:
+        return self._new(None, Genome.random(self._rng))
+
+    def _new(self, parent_id: int | None, genome: Genome) -> Candidate:
+        candidate = Candidate(self._next_id, parent_id, genome)
+        self._next_id += 1
+        return candidate
+
+
+# -- a run: configuration and driver --------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that decides a run's results (the run database stores it).
+
+    Attributes:
+        method: ``mehk`` or ``mefc`` (see :data:`are_evo.evaluation.METHODS`).
+        budget: counted evaluations.
+        population: the population's size.
+        tournament: members drawn per tournament.
+        duration: simulated seconds per evaluation (the paper: 1200).
+        seed: seeds the loop; each episode's seed derives from it and the candidate id.
+        task: the task evaluated (the exploration task).
+
+    Raises:
+        ValueError: an unknown method or task, sizes below 1, a budget below the
+            population, a duration that is not a positive number.
+    """
+
+    method: str = "mehk"
+    budget: int = 10000
+    population: int = 100
+    tournament: int = 4
+    duration: float = 1200.0
+    seed: int = 0
+    task: str = TASK
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; expected "
+                             + " or ".join(sorted(METHODS)))
+        if self.task != TASK:
+            raise ValueError(f"the evolution task is {TASK!r}, got {self.task!r}")
+        for name in ("population", "tournament", "budget"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.budget < self.population:
+            raise ValueError(f"budget {self.budget} is below the population {self.population}")
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"duration must be positive seconds, got {self.duration}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The configuration as plain JSON data."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any]) -> RunConfig:
+        """A configuration from :meth:`to_dict`'s data.
+
+        Raises:
+            ValueError: unknown or missing fields, or values refused as by the constructor.
+        """
+        unknown = set(doc) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown configuration fields {sorted(unknown)}")
+        try:
+            return cls(**doc)
+        except TypeError as exc:
+            raise ValueError(f"malformed configuration ({exc})") from None
+
+    def new_loop(self) -> AME:
+        """A fresh loop for this configuration, seeded with :attr:`seed`."""
+        return AME(np.random.default_rng(self.seed), population_size=self.population,
+                   budget=self.budget, tournament_size=self.tournament)
+
+
+#: Called after each recorded result: (candidate, result, counted).
+OnRecord = Callable[[Candidate, dict, bool], None]
+
+
+def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig, *,
+          evaluator: Callable[..., dict] = evaluate, on_record: OnRecord | None = None,
+          max_attempts: int = 3) -> None:
+    """Run the loop to the end of its budget on an executor, recording every result.
+
+    Keeps every worker busy while more results may still count; takes each result as
+    soon as it is finished, tells the loop and commits the result with the loop's state
+    (one transaction) before it decides anything else. A candidate whose worker died
+    is evaluated again; after ``max_attempts`` deaths it is recorded as failed, as is
+    one whose evaluator raised.
+
+    Args:
+        ame: the loop (fresh, or restored from the database's state).
+        executor: where evaluations run.
+        database: the run's database.
+        config: the run's configuration (method, duration, seed of the episodes).
+        evaluator: the evaluation function, called as :func:`~are_evo.evaluation.evaluate`.
+        on_record: called after each committed result.
+        max_attempts: evaluations of one candidate lost to dead workers before it fails.
+
+    Raises:
+        KeyboardInterrupt: passed on as it comes; everything told is committed, and the
+            candidates in flight are in the saved queue.
+        RuntimeError: the loop has candidates in flight that were asked elsewhere.
+    """
+    running: dict[Future, tuple[Candidate, int]] = {}
+
+    def submit(candidate: Candidate, attempt: int) -> None:
+        future = executor.submit(evaluator, candidate.genome.to_json(), method=config.method,
+                                 duration=config.duration,
+                                 seed=episode_seed(config.seed, candidate.id))
+        running[future] = (candidate, attempt)
+
+    while not ame.done:
+        while len(running) < executor.workers and ame.remaining > 0:
+            submit(ame.ask(), 1)
+        if not running:
+            raise RuntimeError("the loop has candidates in flight that this driver did not "
+                               "ask: drive a fresh or restored loop")
+        for future in sorted(executor.wait_first(running), key=lambda f: running[f][0].id):
+            candidate, attempt = running.pop(future)
+            try:
+                result = executor.result(future)
+            except WorkerLost as exc:
+                if attempt < max_attempts:
+                    submit(candidate, attempt + 1)
+                    continue
+                result = failed_result(f"its worker died {attempt} times ({exc})")
+            except Exception as exc:  # an evaluator that raised: this evaluation failed
+                result = failed_result(f"{type(exc).__name__}: {exc}")
+            counted = ame.tell(candidate, result)
+            database.record(candidate, result, counted, ame.state())
+            if on_record is not None:
+                on_record(candidate, result, counted)

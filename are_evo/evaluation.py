@@ -1,0 +1,108 @@
+"""One evaluation of a genome: decode, build, simulate the exploration task, score.
+
+:func:`evaluate` is what a worker runs. Its inputs and its output are small and plain
+(a genome's JSON text, a few numbers; a dict of numbers, strings and lists), so that any
+executor can ship them: every worker builds its own MuJoCo model.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from typing import Any
+
+import numpy as np
+
+from are_design import Genome, build, decode
+from are_sim import get_task, run_episode
+
+#: The evolution methods and the controller each evaluates with.
+METHODS = {"mehk": "hk", "mefc": "fixed"}
+
+#: The task every evolution evaluation runs.
+TASK = "explore"
+
+#: The statuses of an evaluation: the episode's, and ``non-viable`` (nothing simulated).
+STATUSES = ("ok", "unstable", "failed", "non-viable")
+
+
+def worker_name() -> str:
+    """This process as a worker: ``host:pid``."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def episode_seed(run_seed: int, candidate_id: int) -> int:
+    """The episode seed of a candidate: independent of the order evaluations run in.
+
+    Args:
+        run_seed: the run's seed.
+        candidate_id: the candidate's id in its run.
+
+    Returns:
+        a seed in [0, 2**32).
+    """
+    return int(np.random.SeedSequence([run_seed, candidate_id]).generate_state(1)[0])
+
+
+def evaluate(genome_json: str, *, method: str, duration: float, seed: int) -> dict[str, Any]:
+    """Evaluate a genome on the exploration task with a fresh controller.
+
+    Never raises: an error anywhere (a malformed genome, a model MuJoCo refuses, a bug)
+    gives status ``failed`` and the error text.
+
+    Args:
+        genome_json: the genome document (:meth:`are_design.Genome.to_json`).
+        method: ``mehk`` (homeokinetic controller) or ``mefc`` (fixed random controller).
+        duration: simulated seconds of the episode.
+        seed: seeds the controller and the sensor and motor noise.
+
+    Returns:
+        a dict with ``fitness`` (the exploration score; None when non-viable), ``status``
+        (one of :data:`STATUSES`), ``wall_time_s``, ``sim_time_s``, ``voxel_count``,
+        ``extents`` ([x, y, z] m), ``organ_counts`` (type -> count), ``descriptor``
+        ([flat index, code] pairs), ``summary`` (the episode's; for a non-viable design,
+        the reason), ``error`` and ``worker``.
+    """
+    started = time.perf_counter()
+    result = failed_result("", worker_name())
+    try:
+        result.update(_evaluate(genome_json, method, duration, seed))
+    except Exception as exc:  # one bad evaluation is recorded, never stops a run
+        result["error"] = f"{type(exc).__name__}: {exc}"
+    result["wall_time_s"] = time.perf_counter() - started
+    return result
+
+
+def failed_result(error: str, worker: str = "") -> dict[str, Any]:
+    """The result of an evaluation that failed before it could say anything else.
+
+    Args:
+        error: what went wrong.
+        worker: the worker it ran on, if known.
+
+    Returns:
+        a result dict as :func:`evaluate` returns, with status ``failed`` and fitness 0.
+    """
+    return {"fitness": 0.0, "status": "failed", "wall_time_s": 0.0, "sim_time_s": 0.0,
+            "voxel_count": None, "extents": None, "organ_counts": None, "descriptor": None,
+            "summary": {}, "error": error, "worker": worker}
+
+
+def _evaluate(genome_json: str, method: str, duration: float, seed: int) -> dict[str, Any]:
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
+    design = decode(Genome.from_json(genome_json))
+    traits = design.traits
+    out: dict[str, Any] = {
+        "voxel_count": traits.voxel_count, "extents": list(traits.extents),
+        "organ_counts": dict(traits.organ_counts),
+        "descriptor": [list(pair) for pair in design.descriptor],
+    }
+    if not design.viable:
+        return {**out, "fitness": None, "status": "non-viable",
+                "summary": {"reason": design.reason}}
+    episode = run_episode(build(design), get_task(TASK), METHODS[method], duration, seed)
+    return {**out, "fitness": float(episode.score), "status": episode.status,
+            "sim_time_s": float(episode.sim_time_s), "summary": episode.summary,
+            "error": episode.error}

@@ -1,0 +1,243 @@
+"""``are evolve`` and ``are runs``: small real runs, refusals, kill -9 and Ctrl-C, resume."""
+
+import io
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from are_evo.ame import AME
+from are_evo.cli import _Progress, main
+
+ARE = str(Path(sys.executable).with_name("are"))  # the installed console script
+SMALL = ["--population", "4", "--duration", "2", "--seed", "3"]
+# columns that depend on timing or the machine, not on the run's decisions
+TIMED = {"wall_time_s", "worker", "recorded_at"}
+
+
+def run(*argv):
+    return main([str(a) for a in argv])
+
+
+def rows(run_dir):
+    """The evaluation table without the timing columns, ordered by id."""
+    conn = sqlite3.connect(Path(run_dir) / "run.db")
+    conn.row_factory = sqlite3.Row
+    found = [{k: r[k] for k in r.keys() if k not in TIMED}
+             for r in conn.execute("SELECT * FROM evaluation ORDER BY id")]
+    conn.close()
+    return found
+
+
+def counted(run_dir):
+    path = Path(run_dir) / "run.db"
+    if not path.exists():
+        return 0
+    conn = sqlite3.connect(path, timeout=30)
+    try:
+        return conn.execute("SELECT count(*) FROM evaluation WHERE counted = 1").fetchone()[0]
+    except sqlite3.OperationalError:  # not created yet
+        return 0
+    finally:
+        conn.close()
+
+
+def start(run_dir, *options):
+    return subprocess.Popen([ARE, "evolve", str(run_dir), *map(str, options)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for(run_dir, n, process, timeout=120):
+    deadline = time.monotonic() + timeout
+    while counted(run_dir) < n:
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+
+
+def descendants(pid):
+    """The ids of a process's living descendants (from /proc)."""
+    children = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] != "Z":
+            children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found, todo = [], [pid]
+    while todo:
+        kids = children.get(todo.pop(), [])
+        found += kids
+        todo += kids
+    return found
+
+
+def check_complete(run_dir, budget):
+    found = rows(run_dir)
+    assert sum(r["counted"] for r in found) == budget
+    ids = [r["id"] for r in found]
+    assert len(ids) == len(set(ids))
+    return found
+
+
+def test_serial_run_report_and_reproducibility(tmp_path, capsys):
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    assert run("evolve", a, "--budget", 8, "--executor", "serial", *SMALL) == 0
+    out = capsys.readouterr().out
+    assert "are evolve: 8/8 counted" in out and "evaluations/min" in out  # log lines
+    assert "finished: 8 counted evaluations" in out
+    assert run("runs", a, "-n", 3) == 0
+    report = capsys.readouterr().out
+    assert "budget:    8/8 counted evaluations" in report and "status:    finished" in report
+    assert "best 3:" in report and "wheels" in report and "numpy" in report
+    assert run("evolve", b, "--budget", 8, "--executor", "serial", *SMALL) == 0
+    assert rows(a) == rows(b)  # same seed, serial: the same run, timings apart
+    check_complete(a, 8)
+    assert run("evolve", c, "--budget", 8, "--executor", "serial", *SMALL[:-1], 4) == 0
+    assert rows(c) != rows(a)
+
+
+def test_process_run_and_finished_resume(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--budget", 10, "--method", "mefc", "--workers", 2,
+               *SMALL) == 0
+    check_complete(run_dir, 10)
+    assert "2 process worker(s)" in capsys.readouterr().out
+    assert run("evolve", run_dir, "--resume") == 0
+    assert "the run is finished (10/10" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--budget", 3, "--population", 4], "budget 3 is below the population 4"),
+    (["--population", 0], "population must be at least 1"),
+    (["--duration", -1], "duration must be positive"),
+    (["--workers", 0], "--workers: must be at least 1"),
+    (["--executor", "serial", "--workers", 2], "serial executor runs one"),
+    (["--resume"], "no run database here"),
+])
+def test_refused_configurations(tmp_path, capsys, argv, message):
+    assert run("evolve", tmp_path / "run", *argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "run").exists()
+
+
+def test_refused_run_directories(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--budget", 4, "--executor", "serial", *SMALL) == 0
+    capsys.readouterr()
+    assert run("evolve", run_dir, "--budget", 4) == 2
+    err = capsys.readouterr().err
+    assert "holds a run: pass --resume" in err and err.count("\n") == 1
+    assert run("evolve", run_dir, "--resume", "--budget", 5) == 2
+    assert "--budget 5: the run was started with 4" in capsys.readouterr().err
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    assert run("evolve", afile) == 2
+    assert "is a file" in capsys.readouterr().err
+    corrupt = tmp_path / "corrupt"
+    corrupt.mkdir()
+    (corrupt / "run.db").write_bytes(b"not a database at all" * 200)
+    for argv in (["evolve", corrupt, "--resume"], ["runs", corrupt]):
+        assert run(*argv) == 2
+        assert "corrupt or not a run database" in capsys.readouterr().err
+    assert run("runs", tmp_path / "nothing") == 2
+    assert "no run database here" in capsys.readouterr().err
+    empty = tmp_path / "empty"
+    empty.mkdir()  # an empty directory is fine
+    assert run("evolve", empty, "--budget", 4, "--executor", "serial", *SMALL) == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("executor", [["--executor", "serial"], ["--workers", "2"]])
+def test_kill_9_then_resume_gives_exactly_the_budget(tmp_path, executor):
+    run_dir, budget = tmp_path / "run", 40
+    fresh = ["--budget", budget, *executor, *SMALL]
+    for kill_at in (None, 1, 12, 25):  # None: as soon as the driver has started
+        resumable = (run_dir / "run.db").exists()
+        process = start(run_dir, *(["--resume", *executor] if resumable else fresh))
+        if kill_at is None:
+            time.sleep(0.3)
+        else:
+            wait_for(run_dir, kill_at, process)
+        workers = descendants(process.pid)
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+        assert counted(run_dir) < budget
+        deadline = time.monotonic() + 10
+        while any(Path(f"/proc/{p}").exists() for p in workers):  # no orphan is left
+            assert time.monotonic() < deadline
+            time.sleep(0.1)
+    report = subprocess.run([ARE, "runs", str(run_dir)], capture_output=True, text=True)
+    assert "stopped without finishing" in report.stdout
+    resumed = subprocess.run([ARE, "evolve", str(run_dir), "--resume", *executor],
+                             capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resumed at" in resumed.stdout
+    found = check_complete(run_dir, budget)
+    if executor[-1] == "serial":  # the resumed serial run is the uninterrupted one
+        whole = tmp_path / "whole"
+        assert run("evolve", whole, *fresh) == 0
+        assert rows(whole) == found
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path):
+    run_dir, budget = tmp_path / "run", 60
+    process = start(run_dir, "--budget", budget, "--workers", 2, *SMALL, "--duration", 10)
+    wait_for(run_dir, 5, process)
+    report = subprocess.run([ARE, "runs", str(run_dir)], capture_output=True, text=True)
+    assert report.returncode == 0 and "status:    running;" in report.stdout  # a live read
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert f"Resume with: are evolve {run_dir} --resume" in err
+    conn = sqlite3.connect(run_dir / "run.db")
+    assert conn.execute("SELECT status FROM run").fetchone()[0] == "interrupted"
+    conn.close()
+    assert not [p for p in os.listdir(run_dir) if p.startswith(".")]
+    assert run("evolve", run_dir, "--resume", "--workers", 2) == 0
+    check_complete(run_dir, budget)
+
+
+class Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize(("stream", "expected"), [
+    (Terminal(), "eval/min"),  # a tqdm bar
+    (io.StringIO(), "are evolve: 2/4 counted (2 evaluated, 0 not counted)"),  # log lines
+])
+def test_progress_on_a_terminal_and_elsewhere(stream, expected):
+    ame = AME(np.random.default_rng(0), population_size=2, budget=4)
+    progress = _Progress(ame, stream, every_s=0.0)
+    for fitness in (0.2, 0.4):
+        candidate = ame.ask()
+        progress.update(candidate, {}, ame.tell(candidate, {"status": "ok",
+                                                           "fitness": fitness}))
+    progress.close()
+    assert expected in stream.getvalue() and "best 0.4000" in stream.getvalue()
+
+
+def test_report_of_a_run_of_failed_evaluations(tmp_path, capsys):
+    from are_evo.ame import RunConfig, drive
+    from are_evo.database import RunDatabase
+    from are_evo.executors import SerialExecutor
+
+    config = RunConfig(budget=3, population=2, duration=2.0)
+    ame = config.new_loop()
+    with RunDatabase.create(tmp_path / "run.db", config.to_dict(), ame.state(),
+                            executor="serial", workers=1) as database:
+        drive(ame, SerialExecutor(), database, config, evaluator=lambda *a, **k: 1 / 0)
+        database.set_status("finished")
+    assert run("runs", tmp_path) == 0
+    report = capsys.readouterr().out
+    assert "3 failed" in report and "(failed)" in report
