@@ -288,6 +288,8 @@ def _new_config(run_dir: Path, args: argparse.Namespace):
 
 def _resumed_run(run_dir: Path, args: argparse.Namespace) -> tuple:
     """A stored run's database, configuration and loop as last committed, or InputError."""
+    import sqlite3
+
     from are_evo.ame import AME, RunConfig
     from are_evo.database import FILENAME, DatabaseError, RunDatabase
 
@@ -310,7 +312,7 @@ def _resumed_run(run_dir: Path, args: argparse.Namespace) -> tuple:
                 raise InputError(f"{flag} {value}: the run was started with "
                                  f"{getattr(config, name)}, and a resumed run keeps its "
                                  "configuration")
-    except (ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, sqlite3.DatabaseError) as exc:
         database.close()
         raise InputError(f"{database.path}: corrupt run state ({exc})") from None
     return database, config, ame
@@ -348,7 +350,7 @@ class _Progress:
             self._bar = tqdm(total=ame.budget, initial=ame.counted, file=stream,
                              unit="eval", dynamic_ncols=True,
                              bar_format="{n_fmt}/{total_fmt} |{bar}| {percentage:3.0f}% "
-                                        "[{elapsed}<{remaining}] {postfix}")
+                                        "[{elapsed}<{remaining}{postfix}]")
 
     def rate_per_minute(self) -> float:
         """Counted evaluations per minute in this session."""

@@ -144,9 +144,12 @@ class ProcessExecutor(Executor):
         self._pool = self._lifeline = None
 
     def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
-        pool = self._current()
-        future = pool.submit(fn, *args, **kwargs)
-        self._owner[future] = pool
+        try:
+            future = self._current().submit(fn, *args, **kwargs)
+        except BrokenProcessPool:  # it broke before any of its lost results was read
+            self._drop(wait=False)
+            future = self._current().submit(fn, *args, **kwargs)
+        self._owner[future] = self._pool
         return future
 
     def result(self, future: Future) -> Any:
