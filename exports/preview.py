@@ -70,10 +70,10 @@ def draw_model(ax: Axes, model: RobotModel, *, azimuth: float = -60.0,
 
 
 def write_preview(model: RobotModel, path: str | Path, *, title: str = "") -> None:
-    """Write a PNG picture of the robot (about 800 x 600 pixels)."""
-    fig = Figure(figsize=(8, 6), dpi=100)
+    """Write a PNG picture of the robot (640 x 480 pixels)."""
+    fig = Figure(figsize=(8, 6), dpi=80)
     ax = fig.add_axes((0.0, 0.0, 1.0, 0.93 if title else 1.0))
     draw_model(ax, model)
     if title:
         fig.suptitle(title)
-    fig.savefig(path)
+    fig.savefig(path, pil_kwargs={"compress_level": 1})  # fast to write; size matters less
