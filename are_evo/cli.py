@@ -530,6 +530,40 @@ def cmd_runs(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_best(args: argparse.Namespace) -> int:
+    from are_evo.database import FILENAME, DatabaseError, RunDatabase
+    from exports.bundle import ExportError, export_bundle
+
+    if args.n < 1:
+        raise InputError(f"-n: must be at least 1, got {args.n}")
+    try:
+        database = RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True)
+    except DatabaseError as exc:
+        raise InputError(str(exc)) from None
+    with database:
+        rows = database.query("SELECT id, fitness FROM evaluation WHERE status = 'ok' AND "
+                              "counted = 1 ORDER BY fitness DESC, id ASC LIMIT ?", (args.n,))
+        genomes = database.genomes([row["id"] for row in rows])
+    if not rows:
+        raise InputError(f"{args.run_dir}: the run has no evaluated design yet")
+    target = Path(args.output)
+    if target.exists() and any(target.iterdir()) and not args.overwrite:
+        raise InputError(f"{target}: exists and is not empty; pass --overwrite to replace it")
+    printer = _printer(args)
+    for rank, row in enumerate(rows, 1):
+        genome = genomes[row["id"]]
+        folder = target / f"{rank:02d}_id{row['id']}"
+        try:
+            bundle = export_bundle(_decode(genome, args), folder, genome=genome,
+                                   printer=printer, overwrite=args.overwrite)
+        except ExportError as exc:
+            raise InputError(str(exc)) from None
+        verdict = "printable" if bundle.report.printable else "NOT printable"
+        print(f"{rank}. evaluation {row['id']}: fitness {row['fitness']:.4f} -> {folder}/ "
+              f"({verdict})")
+    return 0
+
+
 def _parameter_vector(text: str) -> np.ndarray:
     try:
         values = json.loads(text)
@@ -636,6 +670,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="draw the arena from above with the robot's path")
     _decode_options(p)
     p.set_defaults(func=cmd_sim)
+
+    p = sub.add_parser("best", help="export the best designs of a run as bundles",
+                       description="Export the K fittest evaluated designs of a run, each "
+                                   "as an export bundle in DIR/<rank>_id<id>/.")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("-n", type=int, default=3, help="how many designs (default 3)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+    p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
+    _decode_options(p)
+    p.set_defaults(func=cmd_best)
 
     p = sub.add_parser("view", help="open the interactive MuJoCo viewer on a robot",
                        description="Open MuJoCo's viewer on a robot in a task's arena "

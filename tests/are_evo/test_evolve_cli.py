@@ -241,3 +241,22 @@ def test_report_of_a_run_of_failed_evaluations(tmp_path, capsys):
     assert run("runs", tmp_path) == 0
     report = capsys.readouterr().out
     assert "3 failed" in report and "(failed)" in report
+
+
+def test_best_exports_the_fittest_designs(tmp_path, capsys):
+    run_dir, out = tmp_path / "run", tmp_path / "best"
+    assert run("evolve", run_dir, "--budget", 6, "--executor", "serial", *SMALL) == 0
+    capsys.readouterr()
+    assert run("best", run_dir, "-n", 2, "-o", out) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2 and lines[0].startswith("1. evaluation")
+    bundles = sorted(out.iterdir())
+    assert [b.name[:3] for b in bundles] == ["01_", "02_"]
+    for bundle in bundles:
+        assert (bundle / "robot.urdf").exists() and (bundle / "genome.json").exists()
+    fitness = [float(line.split("fitness ")[1].split()[0]) for line in lines]
+    assert fitness == sorted(fitness, reverse=True)
+    assert run("best", run_dir, "-n", 2, "-o", out) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert run("best", tmp_path / "nothing", "-o", tmp_path / "x") == 2
+    assert run("best", run_dir, "-n", 0, "-o", tmp_path / "y") == 2
