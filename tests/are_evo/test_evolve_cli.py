@@ -190,7 +190,7 @@ def test_kill_9_then_resume_gives_exactly_the_budget(tmp_path, executor):
 
 @pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path):
-    run_dir, budget = tmp_path / "run", 60
+    run_dir, budget = tmp_path / "run", 300  # large enough not to finish before the signal
     process = start(run_dir, "--budget", budget, "--workers", 2, *SMALL, "--duration", 10)
     wait_for(run_dir, 5, process)
     report = subprocess.run([ARE, "runs", str(run_dir)], capture_output=True, text=True)
