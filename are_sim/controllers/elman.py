@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from are_sim.controllers.fixed import _count
+from are_sim.controllers.fixed import _count, checked_inputs
 
 __all__ = ["Elman"]
 
@@ -166,13 +166,7 @@ class Elman:
             ValueError: If ``inputs`` does not hold exactly ``n_inputs`` values in one
                 dimension.
         """
-        x = np.asarray(inputs, dtype=np.float64)
-        if x.shape != self._x.shape:
-            raise ValueError(
-                f"step expects {self.n_inputs} input values (shape ({self.n_inputs},)), "
-                f"got shape {x.shape}"
-            )
-        self._x[...] = x
+        self._x[...] = checked_inputs(inputs, self.n_inputs)
         a = self._a
         _dot(self._w1, self._z, out=a)
         _tanh(a, out=self._ctx)

@@ -31,6 +31,19 @@ FloatArray = NDArray[np.float64]
 _dot, _tanh = np.dot, np.tanh
 
 
+def checked_inputs(inputs: ArrayLike, n_inputs: int) -> NDArray[np.float64]:
+    """``inputs`` as a float array of shape (n_inputs,).
+
+    Raises:
+        ValueError: it does not hold exactly ``n_inputs`` values in one dimension.
+    """
+    x = np.asarray(inputs, dtype=np.float64)
+    if x.shape != (n_inputs,):
+        raise ValueError(f"step expects {n_inputs} input values (shape ({n_inputs},)), "
+                         f"got shape {x.shape}")
+    return x
+
+
 def _count(name: str, value: object) -> int:
     """``value`` as an int >= 1, else ValueError naming the argument."""
     if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
@@ -112,13 +125,7 @@ class FixedController:
             ValueError: If ``inputs`` does not hold exactly ``n_inputs`` values in one
                 dimension.
         """
-        x = np.asarray(inputs, dtype=np.float64)
-        if x.shape != self._x.shape:
-            raise ValueError(
-                f"step expects {self.n_inputs} input values (shape ({self.n_inputs},)), "
-                f"got shape {x.shape}"
-            )
-        self._x[...] = x
+        self._x[...] = checked_inputs(inputs, self.n_inputs)
         h = self._h
         _dot(self._w1, self._u, out=h)
         _tanh(h, out=h)
