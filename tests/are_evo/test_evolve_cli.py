@@ -190,6 +190,9 @@ def test_kill_9_then_resume_gives_exactly_the_budget(tmp_path, executor):
 
 @pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path):
+    # a small run first compiles and caches the numba kernels: with a cold cache the
+    # workers' first episodes take seconds and the timing below would not hold
+    assert run("evolve", tmp_path / "warm", "--budget", 4, "--executor", "serial", *SMALL) == 0
     run_dir, budget = tmp_path / "run", 300  # large enough not to finish before the signal
     process = start(run_dir, "--budget", budget, "--workers", 2, *SMALL, "--duration", 10)
     wait_for(run_dir, 5, process)
