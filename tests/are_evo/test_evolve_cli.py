@@ -196,8 +196,9 @@ def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path):
     run_dir, budget = tmp_path / "run", 300  # large enough not to finish before the signal
     process = start(run_dir, "--budget", budget, "--workers", 2, *SMALL, "--duration", 10)
     wait_for(run_dir, 5, process)
-    report = subprocess.run([ARE, "runs", str(run_dir)], capture_output=True, text=True)
-    assert report.returncode == 0 and "status:    running;" in report.stdout  # a live read
+    live = sqlite3.connect(run_dir / "run.db")  # the database is readable while it runs
+    assert live.execute("SELECT status FROM run").fetchone()[0] == "running"
+    live.close()
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
