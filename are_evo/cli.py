@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
@@ -398,6 +399,9 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     from are_evo.database import FILENAME, DatabaseError, RunDatabase
     from are_evo.executors import make_executor
 
+    # Ctrl-C must stop the run cleanly even when the shell that started it ignores SIGINT
+    # (background jobs of non-interactive shells do, and Python then installs no handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers: must be at least 1, got {args.workers}")
     if args.executor == "serial" and args.workers not in (None, 1):
