@@ -596,6 +596,10 @@ def _decode_options(parser: argparse.ArgumentParser) -> None:
                         help="component catalogue JSON (default: the shipped one)")
 
 
+def _printer_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``are`` and its commands."""
     parser = argparse.ArgumentParser(
@@ -635,7 +639,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Build the printed chassis and check it for printing. "
                                    "Exit status 0: printable, 1: not printable, 2: bad input.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
-    p.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+    _printer_option(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     _decode_options(p)
     p.set_defaults(func=cmd_check)
@@ -646,7 +650,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "preview.png into a directory.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+    _printer_option(p)
     p.add_argument("--formats", default="stl,urdf,usd,mjcf",
                    help="comma-separated subset of stl,urdf,usd,mjcf (default: all)")
     p.add_argument("--force", action="store_true", help="export a non-viable design too")
@@ -681,7 +685,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", type=int, default=3, help="how many designs (default 3)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
-    p.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
+    _printer_option(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
     _decode_options(p)
     p.set_defaults(func=cmd_best)
