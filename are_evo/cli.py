@@ -730,7 +730,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-n", "--top", type=int, default=5,
                    help="how many of the best designs to list (default 5)")
     p.set_defaults(func=cmd_runs)
+
+    for register in command_groups():
+        register(sub)
     return parser
+
+
+def command_groups() -> list[Callable[[argparse._SubParsersAction], None]]:
+    """The ``register(sub)`` functions of the command modules beside this file.
+
+    Each module adds its own sub-commands; they import this module's helpers
+    (``InputError``, ``load_robot``...), hence the import here rather than at the top.
+    """
+    groups: list[Callable[[argparse._SubParsersAction], None]] = []
+    return groups
 
 
 def main(argv: Sequence[str] | None = None) -> int:
