@@ -110,15 +110,24 @@ def design_summary(design: Design) -> str:
 
 
 def cmd_quickstart(args: argparse.Namespace) -> int:
-    genome = Genome.random(np.random.default_rng(args.seed))
-    design = _decode(genome, args)
-    print(f"A random ARE robot (seed {args.seed}):")
-    print(design_summary(design))
-    if args.output:
-        write_text_atomic(Path(args.output) / "genome.json", genome.to_json())
-        write_text_atomic(Path(args.output) / "design.json", design.to_json())
-        print(f"wrote {args.output}/genome.json and {args.output}/design.json")
-    return 0
+    from are_evo.database import FILENAME
+
+    out = Path(args.output)
+    run_dir, best_dir = out / "run", out / "best"
+    evolve = argparse.Namespace(
+        run_dir=str(run_dir), method="mehk", budget=args.budget, population=args.population,
+        duration=args.duration, seed=args.seed, executor="process", workers=args.workers,
+        address=None, resume=(run_dir / FILENAME).exists())
+    status = cmd_evolve(evolve)
+    if status != 0:
+        return status
+    status = cmd_best(argparse.Namespace(
+        run_dir=str(run_dir), n=1, output=str(best_dir), printer=None, overwrite=True,
+        voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None))
+    if status == 0:
+        print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
+              f"(chassis.stl, robot.urdf, robot.usda, robot.xml, report.md)")
+    return status
 
 
 def cmd_random(args: argparse.Namespace) -> int:
@@ -606,12 +615,21 @@ def build_parser() -> argparse.ArgumentParser:
         prog="are", description="ARE toolkit: evolve manufacturable voxel robots.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("quickstart", help="make a random robot and print its design",
-                       description="Make a random robot on the embedded defaults and print "
-                                   "its design summary.")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("-o", "--output", metavar="DIR", help="also write genome.json, design.json")
-    _decode_options(p)
+    p = sub.add_parser("quickstart", help="a small MEHK run, then export its best robot",
+                       description="Evolve robots with MEHK on the embedded defaults (a "
+                                   "small budget, a local process pool, DIR/run/run.db), then "
+                                   "export the best one as a bundle in DIR/best/. Run it "
+                                   "again to continue a stopped run.")
+    p.add_argument("-o", "--output", default="are-quickstart", metavar="DIR",
+                   help="where the run and the exported robot go (default %(default)s)")
+    p.add_argument("--budget", type=int, default=200,
+                   help="counted evaluations (default %(default)s)")
+    p.add_argument("--population", type=int, default=20,
+                   help="population size (default %(default)s)")
+    p.add_argument("--duration", type=float, default=300.0,
+                   help="simulated seconds per evaluation (default %(default)g)")
+    p.add_argument("--workers", type=int, help="evaluations at once (default: one per core)")
+    p.add_argument("--seed", type=int, default=0, help="the run's seed (default 0)")
     p.set_defaults(func=cmd_quickstart)
 
     p = sub.add_parser("random", help="write a random genome",
@@ -743,6 +761,8 @@ def command_groups() -> list[Callable[[argparse._SubParsersAction], None]]:
     (``InputError``, ``load_robot``...), hence the import here rather than at the top.
     """
     groups: list[Callable[[argparse._SubParsersAction], None]] = []
+    from are_evo.report_cli import register as register_report
+    groups.append(register_report)
     return groups
 
 

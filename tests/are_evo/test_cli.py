@@ -39,10 +39,16 @@ def test_same_seed_same_bytes_across_processes(tmp_path):
     assert designs[0] == designs[1]
 
 
-def test_quickstart(tmp_path, capsys):
-    assert run("quickstart", "-o", tmp_path) == 0
-    assert "A random ARE robot" in capsys.readouterr().out
-    assert (tmp_path / "genome.json").exists() and (tmp_path / "design.json").exists()
+def test_quickstart_evolves_then_exports_the_best(tmp_path, capsys):
+    small = ("--budget", 6, "--population", 3, "--duration", 2, "--workers", 1)
+    assert run("quickstart", "-o", tmp_path, *small) == 0
+    out = capsys.readouterr().out
+    assert "finished: 6 counted evaluations" in out
+    (bundle,) = (tmp_path / "best").iterdir()
+    assert (bundle / "chassis.stl").stat().st_size > 0 and (bundle / "robot.urdf").exists()
+    # a second call continues (here: finds the finished run) instead of refusing the folder
+    assert run("quickstart", "-o", tmp_path, *small) == 0
+    assert "the run is finished (6/6" in capsys.readouterr().out
 
 
 def _genome_doc(tmp_path):
