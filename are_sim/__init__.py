@@ -1,18 +1,24 @@
 """MuJoCo simulation of ARE robots: scenes (arena + robot), tasks, controllers, episodes.
 
 The robot's MuJoCo model comes from :func:`are_design.mjspec.robot_mjspec`, the builder
-the MJCF export uses, so what is simulated is what is exported and printed.
+the MJCF export uses, so what is simulated is what is exported and printed. Importing
+the package registers the Gymnasium environments of :data:`GYM_ENV_IDS` where gymnasium
+is installed; ``are_sim.RobotTaskEnv`` (:mod:`are_sim.gym_env`) is imported on first use.
 """
 
-from are_sim.episode import CONTROLLERS, EpisodeResult, make_controller, run_episode
+import are_design.mjspec  # noqa: F401  (first: picks EGL where there is no display, before MuJoCo)
+from are_sim.episode import CONTROLLERS, EpisodeResult, EpisodeSim, make_controller, run_episode
 from are_sim.scene import RobotIO, Scene, build_scene
 from are_sim.tasks import TASKS, Task, TaskScore, Trajectory, arena_extent, get_task
 
 __all__ = [
     "CONTROLLERS",
+    "GYM_ENV_IDS",
     "TASKS",
     "EpisodeResult",
+    "EpisodeSim",
     "RobotIO",
+    "RobotTaskEnv",
     "Scene",
     "Task",
     "TaskScore",
@@ -21,5 +27,46 @@ __all__ = [
     "build_scene",
     "get_task",
     "make_controller",
+    "register_gym_envs",
     "run_episode",
 ]
+
+GYM_ENV_IDS = {
+    "are/Locomotion-v0": "locomotion",
+    "are/Rough-v0": "rough",
+    "are/Hill-v0": "hill",
+    "are/Push-v0": "push",
+    "are/Explore-v0": "explore",
+}
+"""Gymnasium id -> task of :class:`are_sim.gym_env.RobotTaskEnv`
+(``gymnasium.make(id, robot=...)``)."""
+
+
+def register_gym_envs() -> bool:
+    """Register the environments of :data:`GYM_ENV_IDS` with gymnasium (done on import).
+
+    Ids already registered are left as they are. gymnasium is imported only here, and
+    :mod:`are_sim.gym_env` only when an environment is made.
+
+    Returns:
+        True, or False when gymnasium is not installed (nothing is registered).
+    """
+    try:
+        import gymnasium
+    except ImportError:
+        return False
+    for env_id, task in GYM_ENV_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point="are_sim.gym_env:RobotTaskEnv",
+                               kwargs={"task": task})
+    return True
+
+
+def __getattr__(name: str):
+    if name == "RobotTaskEnv":  # imported on first use: it needs gymnasium
+        from are_sim.gym_env import RobotTaskEnv
+        return RobotTaskEnv
+    raise AttributeError(f"module 'are_sim' has no attribute {name!r}")
+
+
+register_gym_envs()

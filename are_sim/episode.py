@@ -8,6 +8,8 @@ and the recording and the instability checks are another (:func:`are_sim._kernel
 so that an episode costs little more than MuJoCo replaying its controls. The sensor and
 motor noise of the whole episode is drawn up front, in the order per-step draws would
 take it (each step's inputs, then its outputs), so the same seed gives the same episode.
+The pieces of a control step are :class:`EpisodeSim`'s, shared with the Gymnasium
+environment (:mod:`are_sim.gym_env`), which runs the same episode step by step.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from are_sim.controllers.mapping import (
     WHEEL_MAX_VELOCITY,
 )
 from are_sim.scene import SIM_TIMESTEP, RobotIO, Scene, build_scene
-from are_sim.tasks import Trajectory
+from are_sim.tasks import TaskScore, Trajectory
 
 CONTROL_PERIOD = 0.1
 """Seconds between two controller steps (ARE)."""
@@ -164,6 +166,93 @@ class _Motors:
                 OSCILLATOR_AMPLITUDE)
 
 
+class EpisodeSim:
+    """The simulation of one episode, step by step: what :func:`run_episode` and
+    :class:`are_sim.gym_env.RobotTaskEnv` both run.
+
+    Construction makes the ``MjData``, runs ``mj_forward`` and records the start pose
+    (sample 0). Each control step is then :meth:`inputs` (the noisy controller inputs),
+    :meth:`actuate` (outputs to ``data.ctrl``), :meth:`physics` (one
+    ``mj_step(model, data, nstep=substeps)``) and :meth:`record` (the base and tracked
+    bodies, and the instability test); :meth:`score` scores the samples so far.
+
+    Args:
+        scene: the scene, built for ``task``.
+        task: a task of :mod:`are_sim.tasks`.
+        duration: simulated seconds; the episode has ``round(duration / 0.1)`` control steps.
+        joints: how a limb output is read: ``"position"`` (homeokinesis) or
+            ``"frequency"`` (the fixed and Elman controllers' joint oscillator).
+    """
+
+    def __init__(self, scene: Scene, task, duration: float, joints: str) -> None:
+        self.task = task
+        self.model = model = scene.model
+        io = scene.io
+        self.data = data = mujoco.MjData(model)
+        self.substeps = max(1, round(CONTROL_PERIOD / model.opt.timestep))
+        self.n_control = round(duration / CONTROL_PERIOD)
+        self.sensing = _Sensing(scene, _body_id(model, getattr(task, "emitter", None)))
+        self.tracked = {name: model.body(name).id for name in task.tracked}
+        self.motors = _Motors(io, joints)
+        self.n_in, self.n_out = io.n_inputs, io.n_outputs
+        self.bodies = np.array([scene.base_body, *self.tracked.values()], dtype=np.int64)
+        self.traj = np.empty((len(self.bodies), self.n_control + 1, 3))
+        self.start_z = float(scene.start[2])
+        self.sense_args = self.sensing.kernel_args(data)
+        self.motor_args = self.motors.kernel_args()
+        self.done = 0
+        # views into data, bound once (each attribute access of MjData makes a new one)
+        self._record_args = (data.xpos, self.bodies, self.traj, data.warning.number,
+                             _UNSTABLE, self.start_z, FLY_HEIGHT)
+        mujoco.mj_forward(model, data)
+        _kernels.record(0, *self._record_args)
+
+    def draw_noise(self, rng: np.random.Generator, rows: int) -> np.ndarray:
+        """The sensor and motor noise of ``rows`` control steps, (rows, inputs + outputs).
+
+        Row ``k`` holds step ``k``'s input noise, then its output noise, in the order
+        per-step draws would take them: the first rows of a longer draw are the same.
+        """
+        return rng.normal(0.0, NOISE_SIGMA, (rows, self.n_in + self.n_out))
+
+    def inputs(self, noise: np.ndarray) -> np.ndarray:
+        """The controller inputs now plus ``noise`` (one value per input), a new array;
+        the IR bits are brought up to date first where the task has an emitter."""
+        if self.sensing.with_ir:
+            self.sensing.infrared(self.data)
+        return _kernels.sense_new(*self.sense_args, noise)
+
+    def actuate(self, outputs: np.ndarray, noise: np.ndarray, t: float) -> None:
+        """Write the actuator targets of ``outputs`` (float64, one per motor) plus
+        ``noise`` at episode time ``t`` into ``data.ctrl``."""
+        _kernels.actuate(outputs, noise, *self.motor_args, t, self.motors.actuators,
+                         self.data.ctrl)
+
+    def physics(self) -> None:
+        """Run the physics of one control period: one ``mj_step`` call of ``substeps``."""
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+
+    def record(self) -> bool:
+        """Count the control step and record its sample; True when it went unstable."""
+        self.done += 1
+        return _kernels.record(self.done, *self._record_args)
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated seconds of the control steps done."""
+        return self.done * self.substeps * self.model.opt.timestep
+
+    def trajectory(self) -> Trajectory:
+        """The samples recorded so far (the start and one per control step done)."""
+        done, traj = self.done, self.traj
+        return Trajectory(np.arange(done + 1) * CONTROL_PERIOD, traj[0, :done + 1],
+                          {k: traj[1 + i, :done + 1] for i, k in enumerate(self.tracked)})
+
+    def score(self) -> TaskScore:
+        """The task's score of the samples so far (valid while no step was unstable)."""
+        return self.task.score(self.trajectory())
+
+
 def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
                 duration: float | None = None, seed: int = 0, *,
                 params: np.ndarray | None = None, controller_options: dict | None = None,
@@ -201,14 +290,8 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
         return EpisodeResult(0.0, "failed", 0.0, time.perf_counter() - started, 0, 0,
                              task.name, str(controller),
                              error=f"{type(exc).__name__}: {exc}")
-    model, io = scene.model, scene.io
-    data = mujoco.MjData(model)
+    io = scene.io
     rng = np.random.default_rng(seed)
-    substeps = max(1, round(CONTROL_PERIOD / model.opt.timestep))
-    n_control = round(duration / CONTROL_PERIOD)
-    emitter = _body_id(model, getattr(task, "emitter", None))
-    sensing = _Sensing(scene, emitter)
-    tracked = {name: model.body(name).id for name in task.tracked}
     name = controller if isinstance(controller, str) else type(controller).__name__
     if not io.n_outputs:
         brain = None
@@ -218,65 +301,55 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
     else:
         brain = controller
         brain.reset()
-    motors = _Motors(io, "frequency" if name in ("fixed", "elman") else "position")
-    n_in, n_out = io.n_inputs, io.n_outputs
+    sim = EpisodeSim(scene, task, duration,
+                     "frequency" if name in ("fixed", "elman") else "position")
+    model, data, sensing = sim.model, sim.data, sim.sensing
+    n_control, n_in, n_out = sim.n_control, sim.n_in, sim.n_out
     # The noise of every step, drawn now as the steps would draw it: inputs, outputs.
-    noise = rng.normal(0.0, NOISE_SIGMA, (n_control, n_in + n_out)) if brain is not None \
-        else np.zeros((0, 0))
-    bodies = np.array([scene.base_body, *tracked.values()], dtype=np.int64)
-    traj = np.empty((len(bodies), n_control + 1, 3))
-    ctrl, xpos = data.ctrl, data.xpos
-    warnings = data.warning.number
-    sense, actuate, record = _kernels.sense_new, _kernels.actuate, _kernels.record
-    mj_step = mujoco.mj_step
-    start_z = float(scene.start[2])
-    mujoco.mj_forward(model, data)
-    record(0, xpos, bodies, traj, warnings, _UNSTABLE, start_z, FLY_HEIGHT)
-    sense_args = sensing.kernel_args(data)
-    motor_args = motors.kernel_args()
+    noise = sim.draw_noise(rng, n_control) if brain is not None else np.zeros((0, 0))
+    ctrl = data.ctrl
+    inputs, actuate, physics, record = sim.inputs, sim.actuate, sim.physics, sim.record
     fused = None
     if type(brain) is Homeokinesis:  # the whole control step in one compiled call
         if (brain.n_sensors, brain.n_motors) != (n_in, n_out):
             raise ValueError(f"the controller has {brain.n_sensors} inputs and "
                              f"{brain.n_motors} outputs; the robot {n_in} and {n_out}")
         x, y = np.empty(n_in), np.empty(n_out)
-        fused = (*sense_args, *motor_args)
-        hk_args = (motors.actuators, ctrl, x, y, *brain._kernel_args)
+        fused = (*sim.sense_args, *sim.motor_args)
+        hk_args = (sim.motors.actuators, ctrl, x, y, *brain._kernel_args)
         hk_control = _kernels.hk_control
-    status, done = "ok", 0
+    status = "ok"
     for step in range(n_control):
         if brain is not None:
-            if sensing.with_ir:
-                sensing.infrared(data)
             t = step * CONTROL_PERIOD
             if fused is not None:
+                if sensing.with_ir:
+                    sensing.infrared(data)
                 hk_control(step, noise, *fused, t, *hk_args)
             else:
                 row = noise[step]
-                out = np.asarray(brain.step(sense(*sense_args, row[:n_in])), dtype=np.float64)
+                out = np.asarray(brain.step(inputs(row[:n_in])), dtype=np.float64)
                 if out.shape != (n_out,):
                     raise ValueError(f"the controller returned {out.shape} outputs for "
                                      f"{n_out} motors")
-                actuate(out, row[n_in:], *motor_args, t, motors.actuators, ctrl)
+                actuate(out, row[n_in:], t)
             if controls_out is not None:
                 controls_out.append(ctrl.copy())
-        mj_step(model, data, nstep=substeps)
+        physics()
         if on_control_step is not None:
             on_control_step(model, data)
-        done = step + 1
-        if record(done, xpos, bodies, traj, warnings, _UNSTABLE, start_z, FLY_HEIGHT):
+        if record():
             status = "unstable"
             break
     wall = time.perf_counter() - started
-    sim_time = done * substeps * model.opt.timestep
+    done, sim_time = sim.done, sim.sim_time
     if status != "ok":
-        return EpisodeResult(0.0, status, sim_time, wall, done * substeps, done, task.name,
-                             name)
-    trajectory = Trajectory(np.arange(done + 1) * CONTROL_PERIOD, traj[0, :done + 1],
-                            {k: traj[1 + i, :done + 1] for i, k in enumerate(tracked)})
+        return EpisodeResult(0.0, status, sim_time, wall, done * sim.substeps, done,
+                             task.name, name)
+    trajectory = sim.trajectory()
     scored = task.score(trajectory)
-    return EpisodeResult(float(scored.score), status, sim_time, wall, done * substeps, done,
-                         task.name, name, dict(scored.summary),
+    return EpisodeResult(float(scored.score), status, sim_time, wall, done * sim.substeps,
+                         done, task.name, name, dict(scored.summary),
                          trajectory=trajectory if keep_trajectory else None)
 
 
