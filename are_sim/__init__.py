@@ -6,6 +6,8 @@ the package registers the Gymnasium environments of :data:`GYM_ENV_IDS` where gy
 is installed; ``are_sim.RobotTaskEnv`` (:mod:`are_sim.gym_env`) is imported on first use.
 """
 
+import logging
+
 import are_design.mjspec  # noqa: F401  (first: picks EGL where there is no display, before MuJoCo)
 from are_sim.episode import CONTROLLERS, EpisodeResult, EpisodeSim, make_controller, run_episode
 from are_sim.scene import RobotIO, Scene, build_scene
@@ -69,4 +71,21 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'are_sim' has no attribute {name!r}")
 
 
+def _log_mujoco_warning(message: str) -> None:
+    logging.getLogger("are_sim.mujoco").info("%s", message)
+
+
+def _route_mujoco_warnings() -> None:
+    """Send MuJoCo's warnings to Python's logging (logger ``are_sim.mujoco``).
+
+    MuJoCo's own handler prints each warning and appends it to MUJOCO_LOG.TXT in the
+    working directory; an episode reads the warning counters itself (status
+    ``unstable``), so the message only reaches a user who asks for it (level INFO).
+    """
+    import mujoco
+
+    mujoco.set_mju_user_warning(_log_mujoco_warning)
+
+
+_route_mujoco_warnings()
 register_gym_envs()
