@@ -1,34 +1,45 @@
-"""Evolution, runs and the command line of the ARE toolkit."""
+"""Evolution, runs, downstream training, reports and the command line of the ARE toolkit.
 
-from are_evo.ame import AME, Candidate, RunConfig, drive
-from are_evo.database import DatabaseError, RunDatabase, RunInfo
-from are_evo.evaluation import METHODS, episode_seed, evaluate
-from are_evo.executors import (
-    EXECUTORS,
-    Executor,
-    ProcessExecutor,
-    RayExecutor,
-    SerialExecutor,
-    WorkerLost,
-    make_executor,
-)
+The public names below are imported on first use (PEP 562), so that ``are`` and its
+worker processes load only the modules a command needs (the report alone pulls in
+matplotlib and scipy.stats).
+"""
 
-__all__ = [
-    "AME",
-    "EXECUTORS",
-    "METHODS",
-    "Candidate",
-    "DatabaseError",
-    "Executor",
-    "ProcessExecutor",
-    "RayExecutor",
-    "RunConfig",
-    "RunDatabase",
-    "RunInfo",
-    "SerialExecutor",
-    "WorkerLost",
-    "drive",
-    "episode_seed",
-    "evaluate",
-    "make_executor",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: Public name -> the module that defines it.
+_EXPORTS = {
+    "are_evo.ame": ("AME", "Candidate", "RunConfig", "drive"),
+    "are_evo.campaign": ("CampaignConfig",),
+    "are_evo.database": ("DatabaseError", "RunDatabase", "RunInfo"),
+    "are_evo.evaluation": ("METHODS", "episode_seed", "evaluate"),
+    "are_evo.executors": ("EXECUTORS", "Executor", "ProcessExecutor", "RayExecutor",
+                          "SerialExecutor", "WorkerLost", "make_executor"),
+    "are_evo.ncmaes": ("NCMAES", "GenerationRecord", "novelty", "novelty_weight"),
+    "are_evo.report": ("ReportError", "ReportFigure", "RunData", "brunner_munzel",
+                       "load_run", "load_runs", "report_figures", "write_report"),
+    "are_evo.selection": ("Selection", "pareto_front", "picks", "select_run", "sparsity",
+                          "write_selection"),
+    "are_evo.training": ("JobResult", "TrainConfig", "TrainDatabase", "TrainJob",
+                         "TrainProgress", "evaluate_controller", "train"),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'are_evo' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+

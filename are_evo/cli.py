@@ -177,6 +177,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     from exports.bundle import ExportError, export_bundle
+    from exports.slicer import SlicerError
 
     design, genome = load_robot(args.robot, args)
     if not design.viable and not args.force:
@@ -186,13 +187,16 @@ def cmd_export(args: argparse.Namespace) -> int:
     try:
         bundle = export_bundle(design, args.output, genome=genome, catalogue=_catalogue(args),
                                printer=_printer(args), formats=formats,
-                               overwrite=args.overwrite)
+                               overwrite=args.overwrite, use_slicer=args.slice)
     except ExportError as exc:
         raise InputError(str(exc)) from None
+    except SlicerError as exc:
+        raise InputError(f"--slice: {exc}") from None
     print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
     for name in bundle.files:
         print(f"  {name}")
     print(bundle.report.summary())
+    print(f"assembly: {bundle.plan.verdict()}")
     return 0
 
 
@@ -406,16 +410,8 @@ def _duration(seconds: float) -> str:
 def cmd_evolve(args: argparse.Namespace) -> int:
     from are_evo.ame import drive
     from are_evo.database import FILENAME, DatabaseError, RunDatabase
-    from are_evo.executors import make_executor
 
-    # Ctrl-C must stop the run cleanly even when the shell that started it ignores SIGINT
-    # (background jobs of non-interactive shells do, and Python then installs no handler)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be at least 1, got {args.workers}")
-    if args.executor == "serial" and args.workers not in (None, 1):
-        raise InputError(f"--workers {args.workers}: the serial executor runs one "
-                         "evaluation at a time")
+    _check_executor_options(args)
     run_dir = Path(args.run_dir)
     with ExitStack() as stack:
         if args.resume:
@@ -428,11 +424,8 @@ def cmd_evolve(args: argparse.Namespace) -> int:
                 return 0
         else:
             config = _new_config(run_dir, args)
-        try:  # after the checks above: this may start a Ray
-            executor = stack.enter_context(make_executor(args.executor, args.workers,
-                                                         args.address))
-        except ValueError as exc:
-            raise InputError(f"--executor {args.executor}: {exc}") from None
+        # after the checks above: this may start a Ray
+        executor = stack.enter_context(_open_executor(args))
         if not args.resume:
             ame = config.new_loop()
             try:
@@ -609,6 +602,53 @@ def _printer_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--printer", help="printer profile: taz6 (default), mk4, x1c")
 
 
+def _executor_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--executor``, ``--workers`` and ``--address`` (read by :func:`_open_executor`)."""
+    parser.add_argument("--executor", choices=["serial", "process", "ray"], default="process",
+                        help="process: a pool of worker processes (default), serial: in "
+                             "process, ray: a Ray cluster (pip install 'are-toolkit[ray]')")
+    parser.add_argument("--workers", type=int,
+                        help="evaluations at once (default: one per core; ray: the "
+                             "cluster's CPUs)")
+    parser.add_argument("--address", metavar="ADDR",
+                        help="the Ray cluster to join, e.g. auto or HEAD:6379 (default: "
+                             "start a local Ray)")
+
+
+def _check_executor_options(args: argparse.Namespace) -> None:
+    """Check the options of :func:`_executor_options`, and let Ctrl-C stop the work.
+
+    Raises:
+        InputError: ``--workers`` below 1, or above 1 with the serial executor.
+    """
+    # Ctrl-C must stop the work cleanly even when the shell that started it ignores SIGINT
+    # (background jobs of non-interactive shells do, and Python then installs no handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be at least 1, got {args.workers}")
+    if args.executor == "serial" and args.workers not in (None, 1):
+        raise InputError(f"--workers {args.workers}: the serial executor runs one "
+                         "evaluation at a time")
+
+
+def _open_executor(args: argparse.Namespace):
+    """The executor that the options of :func:`_executor_options` name, started (a Ray
+    may start: call it after every other check).
+
+    Returns:
+        an :class:`are_evo.executors.Executor` (close it, or use it as a context manager).
+
+    Raises:
+        InputError: the executor cannot start (e.g. Ray is not installed).
+    """
+    from are_evo.executors import make_executor
+
+    try:
+        return make_executor(args.executor, args.workers, args.address)
+    except ValueError as exc:
+        raise InputError(f"--executor {args.executor}: {exc}") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``are`` and its commands."""
     parser = argparse.ArgumentParser(
@@ -664,13 +704,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export", help="write the export bundle of a robot",
                        description="Write chassis.stl, parts/, robot.urdf, robot.usda, "
-                                   "robot.xml, design.json, report.json, report.md and "
-                                   "preview.png into a directory.")
+                                   "robot.xml, design.json, report.json, report.md, "
+                                   "preview.png, bom.csv, blueprint.csv and the assembly "
+                                   "sheet (assembly.html, assembly.pdf, assembly/) into a "
+                                   "directory.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     _printer_option(p)
-    p.add_argument("--formats", default="stl,urdf,usd,mjcf",
-                   help="comma-separated subset of stl,urdf,usd,mjcf (default: all)")
+    p.add_argument("--formats", default="stl,urdf,usd,mjcf,bom,blueprint,assembly",
+                   help="comma-separated subset of stl,urdf,usd,mjcf,bom,blueprint,assembly "
+                        "(default: all)")
+    p.add_argument("--slice", action="store_true",
+                   help="the bill of materials takes print time and filament from an "
+                        "installed slicer (PrusaSlicer or CuraEngine)")
     p.add_argument("--force", action="store_true", help="export a non-viable design too")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing, non-empty output directory")
@@ -728,15 +774,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float,
                    help="simulated seconds per evaluation (default 1200)")
     p.add_argument("--seed", type=int, help="the run's seed (default 0)")
-    p.add_argument("--executor", choices=["serial", "process", "ray"], default="process",
-                   help="process: a pool of worker processes (default), serial: in "
-                        "process, ray: a Ray cluster (pip install 'are-toolkit[ray]')")
-    p.add_argument("--workers", type=int,
-                   help="evaluations at once (default: one per core; ray: the cluster's "
-                        "CPUs)")
-    p.add_argument("--address", metavar="ADDR",
-                   help="the Ray cluster to join, e.g. auto or HEAD:6379 (default: start "
-                        "a local Ray)")
+    _executor_options(p)
     p.add_argument("--resume", action="store_true",
                    help="continue the run in RUN_DIR where it stopped")
     p.set_defaults(func=cmd_evolve)
@@ -763,6 +801,14 @@ def command_groups() -> list[Callable[[argparse._SubParsersAction], None]]:
     groups: list[Callable[[argparse._SubParsersAction], None]] = []
     from are_evo.report_cli import register as register_report
     groups.append(register_report)
+    from are_evo.select_cli import register as register_select
+    groups.append(register_select)
+    from are_evo.train_cli import register as register_train
+    groups.append(register_train)
+    from are_evo.campaign_cli import register as register_campaign
+    groups.append(register_campaign)
+    from are_evo.bom_cli import register as register_bom
+    groups.append(register_bom)
     return groups
 
 
@@ -774,6 +820,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"are: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout left (`are runs RUN | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

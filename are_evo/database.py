@@ -18,7 +18,6 @@ by anyone while the run goes on. Tables:
 
 from __future__ import annotations
 
-import fcntl
 import importlib.metadata
 import json
 import os
@@ -32,6 +31,14 @@ from typing import Any
 
 from are_design import ORGAN_TYPES, Genome
 from are_evo.ame import Candidate
+from are_evo.sqlite_store import (
+    DatabaseError,
+    SQLiteStore,
+    StoreFormat,
+    json_or_null,
+    lock_path,
+    take_lock,
+)
 
 FILENAME = "run.db"
 APPLICATION_ID = 0x41524531  # "ARE1": marks the file as an ARE run database
@@ -83,11 +90,6 @@ ORGAN_COLUMNS = {"wheel": "wheels", "limb": "limbs", "sensor": "sensors", "casto
 assert set(ORGAN_COLUMNS) == set(ORGAN_TYPES)
 
 
-class DatabaseError(Exception):
-    """A file that is not a readable ARE run database, or one that another driver holds;
-    the message says why."""
-
-
 @dataclass(frozen=True)
 class RunInfo:
     """The ``run`` row.
@@ -124,41 +126,13 @@ def package_versions() -> dict[str, str]:
             "mujoco": mujoco.__version__, "are-toolkit": toolkit}
 
 
-def _connect(path: Path, *, readonly: bool = False) -> sqlite3.Connection:
-    uri = f"{path.resolve().as_uri()}?mode={'ro' if readonly else 'rw'}"
-    conn = sqlite3.connect(uri, uri=True, timeout=30.0)
-    conn.execute("PRAGMA busy_timeout = 30000")
-    if not readonly:
-        conn.execute("PRAGMA synchronous = FULL")  # a commit survives a power cut
-    return conn
-
-
-def _lock_path(path: Path) -> Path:
-    return path.with_name(f"{path.name}.lock")
-
-
-def _take_lock(path: Path) -> int:
-    """Hold the driver's lock of the database at ``path``: its file descriptor.
-
-    Raises:
-        DatabaseError: another process holds it.
-    """
-    fd = os.open(_lock_path(path), os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        os.close(fd)
-        raise DatabaseError(f"{path}: another 'are evolve' is driving this run") from None
-    return fd
-
-
 def driver_running(path: str | Path) -> bool:
     """Whether a driver holds the run database at ``path`` open for writing now."""
     path = Path(path)
-    if not _lock_path(path).exists():
+    if not lock_path(path).exists():
         return False
     try:
-        os.close(_take_lock(path))
+        os.close(take_lock(path, RunDatabase.FORMAT.driver))
     except DatabaseError:
         return True
     return False
@@ -167,21 +141,20 @@ def driver_running(path: str | Path) -> bool:
 def only_leftovers(run_dir: str | Path) -> bool:
     """Whether a directory holds nothing but what a :meth:`RunDatabase.create` killed
     before it finished leaves behind (its lock, its temporary file), or nothing at all."""
-    return all(p.name == _lock_path(Path(FILENAME)).name or p.name.startswith(f".{FILENAME}.")
+    return all(p.name == lock_path(Path(FILENAME)).name or p.name.startswith(f".{FILENAME}.")
                for p in Path(run_dir).iterdir())
 
 
-class RunDatabase:
+class RunDatabase(SQLiteStore):
     """A run's database, open for the driver (read-write) or a reader (read-only).
 
     Open one with :meth:`create` or :meth:`open`; close it with :meth:`close` (or use
     it as a context manager).
     """
 
-    def __init__(self, conn: sqlite3.Connection, path: Path, lock: int | None) -> None:
-        self._conn = conn
-        self._lock = lock
-        self.path = path
+    FORMAT = StoreFormat(APPLICATION_ID, SCHEMA_VERSION, _SCHEMA, kind="run database",
+                         driver="'are evolve' is driving this run",
+                         rows=(("run", "run"), ("state", "saved state")))
 
     # -- opening --------------------------------------------------------------------------
 
@@ -200,83 +173,17 @@ class RunDatabase:
             FileExistsError: the file exists.
             DatabaseError: another driver holds its lock.
         """
-        path = Path(path)
-        if path.exists():
-            raise FileExistsError(f"{path} exists")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        lock = _take_lock(path)
-        temp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        temp.unlink(missing_ok=True)
-        try:
-            conn = sqlite3.connect(temp)
-            try:
-                conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
-                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
-                conn.execute("PRAGMA journal_mode = WAL")  # stored in the file
-                conn.executescript(_SCHEMA)
-                now = time.time()
-                with conn:
-                    conn.execute("INSERT INTO run (id, config, seed, versions, started, "
-                                 "status, executor, workers) "
-                                 "VALUES (1, ?, ?, ?, ?, 'running', ?, ?)",
-                                 (json.dumps(dict(config)), int(config["seed"]),
-                                  json.dumps(package_versions()), now, executor, workers))
-                    conn.execute("INSERT INTO state (id, ame, saved_at) VALUES (1, ?, ?)",
-                                 (json.dumps(dict(state)), now))
-            finally:
-                conn.close()  # the last connection: the WAL is checkpointed and removed
-            os.replace(temp, path)
-        except BaseException:
-            os.close(lock)
-            raise
-        finally:
-            for leftover in (temp, Path(f"{temp}-wal"), Path(f"{temp}-shm")):
-                leftover.unlink(missing_ok=True)
-        return cls(_connect(path), path, lock)
+        def fill(conn: sqlite3.Connection) -> None:
+            now = time.time()
+            conn.execute("INSERT INTO run (id, config, seed, versions, started, "
+                         "status, executor, workers) "
+                         "VALUES (1, ?, ?, ?, ?, 'running', ?, ?)",
+                         (json.dumps(dict(config)), int(config["seed"]),
+                          json.dumps(package_versions()), now, executor, workers))
+            conn.execute("INSERT INTO state (id, ame, saved_at) VALUES (1, ?, ?)",
+                         (json.dumps(dict(state)), now))
 
-    @classmethod
-    def open(cls, path: str | Path, *, readonly: bool = False) -> RunDatabase:
-        """Open an existing run database.
-
-        Args:
-            path: the database file.
-            readonly: open for reading only (a report while the run goes on); else take
-                the driver's lock.
-
-        Raises:
-            DatabaseError: no such file, not an SQLite file, not an ARE run database, or
-                (for writing) another driver holds it.
-        """
-        path = Path(path)
-        if not path.is_file():
-            raise DatabaseError(f"{path}: no run database here")
-        lock = None if readonly else _take_lock(path)
-        conn = None
-        try:
-            conn = _connect(path, readonly=readonly)
-            _check(conn, path)
-        except BaseException as exc:
-            if conn is not None:
-                conn.close()
-            if lock is not None:
-                os.close(lock)
-            if isinstance(exc, sqlite3.DatabaseError):
-                raise DatabaseError(f"{path}: corrupt or not a run database ({exc})") from None
-            raise
-        return cls(conn, path, lock)
-
-    def close(self) -> None:
-        """Close the connection (the last one checkpoints the WAL) and free the lock."""
-        self._conn.close()
-        if self._lock is not None:
-            os.close(self._lock)
-            self._lock = None
-
-    def __enter__(self) -> RunDatabase:
-        return self
-
-    def __exit__(self, *_: object) -> None:
-        self.close()
+        return cls._create(path, fill)
 
     # -- writing (the driver) -----------------------------------------------------------
 
@@ -301,10 +208,10 @@ class RunDatabase:
             "status": result["status"], "counted": int(counted),
             "wall_time_s": result["wall_time_s"], "sim_time_s": result["sim_time_s"],
             "worker": result.get("worker"), "voxel_count": result.get("voxel_count"),
-            "extents": _json_or_null(result.get("extents")),
+            "extents": json_or_null(result.get("extents")),
             **{column: organs.get(kind) for kind, column in ORGAN_COLUMNS.items()},
-            "descriptor": _json_or_null(result.get("descriptor")),
-            "summary": _json_or_null(result.get("summary")),
+            "descriptor": json_or_null(result.get("descriptor")),
+            "summary": json_or_null(result.get("summary")),
             "error": result.get("error") or "", "recorded_at": time.time(),
         }
         names = ", ".join(row)
@@ -351,32 +258,3 @@ class RunDatabase:
             "SELECT id, genome FROM evaluation WHERE id IN (SELECT value FROM json_each(?))",
             (json.dumps(wanted),))
         return {i: Genome.from_json(text) for i, text in rows}
-
-    def query(self, sql: str, parameters: Iterable[Any] = ()) -> list[sqlite3.Row]:
-        """Rows of a read query, addressable by column name."""
-        cursor = self._conn.cursor()
-        cursor.row_factory = sqlite3.Row
-        return cursor.execute(sql, tuple(parameters)).fetchall()
-
-    def journal_mode(self) -> str:
-        """SQLite's journal mode of the file (``wal``)."""
-        return self._conn.execute("PRAGMA journal_mode").fetchone()[0]
-
-
-def _check(conn: sqlite3.Connection, path: Path) -> None:
-    """Raise DatabaseError unless ``conn`` is on an ARE run database of this version."""
-    (app,), (version,) = (conn.execute(f"PRAGMA {p}").fetchone()
-                          for p in ("application_id", "user_version"))
-    if app != APPLICATION_ID:
-        raise DatabaseError(f"{path}: not an ARE run database")
-    if version != SCHEMA_VERSION:
-        raise DatabaseError(f"{path}: run database version {version}; this toolkit "
-                            f"reads version {SCHEMA_VERSION}")
-    if conn.execute("SELECT count(*) FROM run").fetchone()[0] != 1:
-        raise DatabaseError(f"{path}: the run database has no run")
-    if conn.execute("SELECT count(*) FROM state").fetchone()[0] != 1:
-        raise DatabaseError(f"{path}: the run database has no saved state")
-
-
-def _json_or_null(value: Any) -> str | None:
-    return None if value is None else json.dumps(value)

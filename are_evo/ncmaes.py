@@ -1,0 +1,306 @@
+"""NCMA-ES: CMA-ES with a novelty bonus that fades out, as ask/tell (``evolution.md``).
+
+The downstream training searches the flat parameter vector of an Elman controller
+(:meth:`are_sim.controllers.elman.Elman.n_params`) with CMA-ES (the ``cma`` package):
+bounds [-1, 1], initial step 1, population 50, budget 10000 evaluations (the paper; all
+keyword options). Each candidate's value, maximised, is
+
+    w_n * novelty + (1 - w_n) * score,    w_n = max(0, 1 - novelty_step * generation)
+
+so generation 0 is pure novelty and, with the default step 0.05, generation 20 and
+later pure task score. Novelty (:func:`novelty`) is the mean distance of a candidate's
+behaviour (the robot's final position normalised by the arena's extent) to its ``k``
+(15) nearest among the generation and the archive; after each generation a behaviour
+enters the archive if its novelty exceeds 0.9, or else with probability 0.4.
+
+A candidate without a behaviour (an unstable or failed episode) has value 0, the
+lowest there is: no novelty, no neighbour of the others, never archived.
+
+Restarts: when CMA-ES stops by its own criteria (flat values, a step too small to
+matter...) before the budget is spent, it starts again from a new random mean with step
+1; the first ``restarts`` of those double the population (IPOP, off by default), later
+ones keep it. The novelty schedule counts generations over the whole search.
+
+Every random draw (the initial means, CMA-ES's samples, the archive's coin flips) comes
+from the generator passed in, in an order fixed by the values told: a search replayed
+by telling the same values asks exactly the same candidates, which is how a stopped
+training resumes (:mod:`are_evo.training`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+__all__ = ["NCMAES", "GenerationRecord", "novelty", "novelty_weight"]
+
+#: A behaviour with a novelty above this always enters the archive.
+ARCHIVE_NOVELTY = 0.9
+#: The probability that any other behaviour enters it.
+ARCHIVE_PROBABILITY = 0.4
+
+
+def novelty_weight(generation: int, *, step: float = 0.05) -> float:
+    """The weight of novelty in a generation's values: ``max(0, 1 - step * generation)``.
+
+    Args:
+        generation: the generation, 0-based.
+        step: how much weight moves from novelty to score each generation (0.05: pure
+            score from generation 20; 0 keeps pure novelty).
+
+    Returns:
+        the weight in [0, 1]; the score's is one minus it.
+
+    Raises:
+        ValueError: a negative generation, or a step that is negative or not finite.
+    """
+    if generation < 0:
+        raise ValueError(f"generation must be 0 or more, got {generation}")
+    if not (math.isfinite(step) and step >= 0):
+        raise ValueError(f"step must be a finite number of at least 0, got {step}")
+    return max(0.0, 1.0 - step * generation)
+
+
+def novelty(behaviours: ArrayLike, archive: ArrayLike, *, k: int = 15) -> NDArray[np.float64]:
+    """Each behaviour's mean distance to its ``k`` nearest among the others and the archive.
+
+    A behaviour is never its own neighbour; an equal behaviour of another candidate is
+    one at distance 0. With fewer than ``k`` others available, the mean is over all of
+    them; a behaviour with none scores 0.
+
+    Args:
+        behaviours: (n, d) behaviours of the current generation.
+        archive: (m, d) archived behaviours (m may be 0).
+        k: how many neighbours to average, at least 1.
+
+    Returns:
+        (n,) novelty of each behaviour (Euclidean distances).
+
+    Raises:
+        ValueError: ``k`` below 1, arrays that are not 2-D with the same number of
+            columns, or non-finite values.
+    """
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+        raise ValueError(f"k must be an integer of at least 1, got {k!r}")
+    points = np.asarray(behaviours, dtype=np.float64)
+    if points.ndim != 2:
+        raise ValueError(f"behaviours must be (n, d), got shape {points.shape}")
+    stored = np.asarray(archive, dtype=np.float64)
+    if stored.size == 0:
+        stored = np.zeros((0, points.shape[1]))
+    if stored.ndim != 2 or stored.shape[1] != points.shape[1]:
+        raise ValueError(f"archive must be (m, {points.shape[1]}), got shape {stored.shape}")
+    if not (np.isfinite(points).all() and np.isfinite(stored).all()):
+        raise ValueError("behaviours and archive must be finite")
+    everyone = np.concatenate([points, stored])
+    others = min(k, len(everyone) - 1)
+    if len(points) == 0 or others == 0:
+        return np.zeros(len(points))
+    # the nearest of each query is a point at distance 0 (itself, or an equal one)
+    distances, _ = cKDTree(everyone).query(points, k=others + 1)
+    return distances[:, 1:].mean(axis=1)
+
+
+@dataclass(frozen=True)
+class GenerationRecord:
+    """What one told generation gave (a row of the learning curve).
+
+    Attributes:
+        generation: its number, 0-based over the whole search.
+        evaluations: evaluations told so far, this generation's included.
+        novelty_weight: the weight of novelty in its values.
+        scores: (n,) the task scores told.
+        novelty: (n,) each candidate's novelty (0 without a behaviour).
+        values: (n,) the values CMA-ES maximised.
+        archived: (n,) whether each behaviour entered the archive.
+        best_score: the generation's best task score.
+        mean_score: its mean task score.
+        best_so_far: the best task score of the search up to this generation.
+        archive_size: behaviours in the archive after it.
+        population: the population it was asked with (IPOP doubles it).
+        restarted: whether CMA-ES stopped after it and was started again.
+    """
+
+    generation: int
+    evaluations: int
+    novelty_weight: float
+    scores: NDArray[np.float64]
+    novelty: NDArray[np.float64]
+    values: NDArray[np.float64]
+    archived: NDArray[np.bool_]
+    best_score: float
+    mean_score: float
+    best_so_far: float
+    archive_size: int
+    population: int
+    restarted: bool
+
+
+class NCMAES:
+    """Novelty-driven CMA-ES over a box, as ask/tell.
+
+    ``ask()`` gives the candidates of the next generation (every one, as a matrix), and
+    ``tell(scores, behaviours)`` their results, before the next ``ask()``. The last
+    generation is cut to what is left of the budget, so exactly ``budget`` candidates
+    are asked in all.
+
+    Args:
+        n_params: the search vector's length (``Elman.n_params(n_in, n_out, hidden=6)``).
+        rng: the source of every random draw.
+        population: candidates per generation (CMA-ES's lambda), at least 2.
+        budget: evaluations in all, at least 1.
+        novelty_step: see :func:`novelty_weight`.
+        k: neighbours of the novelty, at least 1.
+        restarts: restarts that double the population (IPOP); 0 turns IPOP off.
+        sigma0: CMA-ES's initial step.
+        bounds: (low, high) of every parameter.
+
+    Raises:
+        ValueError: a size, budget, step or count out of range (the message says which),
+            bounds with low >= high.
+    """
+
+    def __init__(self, n_params: int, rng: np.random.Generator, *, population: int = 50,
+                 budget: int = 10000, novelty_step: float = 0.05, k: int = 15,
+                 restarts: int = 0, sigma0: float = 1.0,
+                 bounds: tuple[float, float] = (-1.0, 1.0)) -> None:
+        for name, value, least in (("n_params", n_params, 1), ("population", population, 2),
+                                   ("budget", budget, 1), ("k", k, 1),
+                                   ("restarts", restarts, 0)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) \
+                    or value < least:
+                raise ValueError(f"{name} must be an integer of at least {least}, got "
+                                 f"{value!r}")
+        novelty_weight(0, step=novelty_step)  # checks the step
+        if not (math.isfinite(sigma0) and sigma0 > 0):
+            raise ValueError(f"sigma0 must be a positive number, got {sigma0}")
+        low, high = (float(b) for b in bounds)
+        if not low < high:
+            raise ValueError(f"bounds must be (low, high) with low < high, got {bounds}")
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError("rng must be a numpy.random.Generator "
+                            f"(numpy.random.default_rng(seed)), got {type(rng).__name__}")
+        self.n_params, self.budget, self.k = int(n_params), int(budget), int(k)
+        self.novelty_step, self.restarts, self.sigma0 = float(novelty_step), int(restarts), \
+            float(sigma0)
+        self.bounds = (low, high)
+        self._rng = rng
+        self.population = int(population)
+        self.restarts_done = 0
+        self.generation = 0
+        self.evaluations = 0
+        self._archive = np.zeros((0, 2))
+        self._asked: NDArray[np.float64] | None = None
+        self.best_score = -math.inf
+        self.best_params: NDArray[np.float64] | None = None
+        self._es = self._start()
+
+    def _start(self) -> Any:
+        """A fresh CMA-ES at a random mean, sampling from a child of the generator."""
+        import cma  # here: it imports scipy.stats, a second every ``are`` command would pay
+
+        low, high = self.bounds
+        mean = self._rng.uniform(low, high, self.n_params)
+        sampler = self._rng.spawn(1)[0]
+        options = {
+            "bounds": [low, high], "popsize": self.population, "seed": math.nan,
+            "randn": lambda *shape: sampler.standard_normal(shape),
+            "verbose": -9, "verb_log": 0, "verb_disp": 0,
+            "maxiter": math.inf, "maxfevals": math.inf,
+        }
+        return cma.CMAEvolutionStrategy(mean, self.sigma0, options)
+
+    # -- the loop -----------------------------------------------------------------------
+
+    @property
+    def done(self) -> bool:
+        """Whether the whole budget has been told."""
+        return self.evaluations >= self.budget
+
+    @property
+    def archive(self) -> NDArray[np.float64]:
+        """The archived behaviours, (m, 2), oldest first (a copy)."""
+        return self._archive.copy()
+
+    def ask(self) -> NDArray[np.float64]:
+        """The candidates of the next generation.
+
+        Returns:
+            (n, n_params) parameter vectors inside the bounds; n is the population, or
+            what is left of the budget when that is less.
+
+        Raises:
+            RuntimeError: the budget is spent, or the last generation was not told.
+        """
+        if self.done:
+            raise RuntimeError(f"the budget of {self.budget} evaluations is spent")
+        if self._asked is not None:
+            raise RuntimeError("tell the results of the asked generation before asking again")
+        asked = np.array(self._es.ask(), dtype=np.float64)
+        self._asked = asked[:self.budget - self.evaluations]
+        return self._asked.copy()
+
+    def tell(self, scores: ArrayLike, behaviours: ArrayLike) -> GenerationRecord:
+        """Take the results of the asked generation.
+
+        Args:
+            scores: (n,) each candidate's task score, finite (0 for a failed episode).
+            behaviours: (n, 2) each one's final position normalised by the arena's
+                extent; a row of NaN for a candidate without one.
+
+        Returns:
+            the generation's record.
+
+        Raises:
+            RuntimeError: nothing was asked.
+            ValueError: shapes that do not match the asked generation, non-finite scores,
+                a behaviour row that is partly NaN or infinite.
+        """
+        if self._asked is None:
+            raise RuntimeError("ask a generation before telling its results")
+        n = len(self._asked)
+        score = np.asarray(scores, dtype=np.float64)
+        where = np.asarray(behaviours, dtype=np.float64)
+        if score.shape != (n,) or where.shape != (n, 2):
+            raise ValueError(f"expected {n} scores and ({n}, 2) behaviours, got shapes "
+                             f"{score.shape} and {where.shape}")
+        if not np.isfinite(score).all():
+            raise ValueError("scores must be finite (tell 0 for a failed episode)")
+        known = np.isfinite(where).all(axis=1)
+        if not (known | np.isnan(where).all(axis=1)).all():
+            raise ValueError("a behaviour must be two finite numbers, or two NaN for none")
+        weight = novelty_weight(self.generation, step=self.novelty_step)
+        novel = np.zeros(n)
+        novel[known] = novelty(where[known], self._archive, k=self.k)
+        values = np.where(known, weight * novel + (1.0 - weight) * score, 0.0)
+        coins = self._rng.random(int(known.sum()))
+        archived = np.zeros(n, dtype=bool)
+        archived[known] = (novel[known] > ARCHIVE_NOVELTY) | (coins < ARCHIVE_PROBABILITY)
+        self._archive = np.concatenate([self._archive, where[archived]])
+        best = int(np.argmax(score))
+        if score[best] > self.best_score:
+            self.best_score, self.best_params = float(score[best]), self._asked[best].copy()
+        self.evaluations += n
+        asked_with, restarted = self.population, False
+        if n == self.population:  # a cut last generation is not told to CMA-ES
+            self._es.tell(list(self._asked), list(-values))
+            if self._es.stop() and not self.done:
+                if self.restarts_done < self.restarts:
+                    self.restarts_done += 1
+                    self.population *= 2
+                self._es = self._start()
+                restarted = True
+        record = GenerationRecord(
+            generation=self.generation, evaluations=self.evaluations, novelty_weight=weight,
+            scores=score, novelty=novel, values=values, archived=archived,
+            best_score=float(score[best]), mean_score=float(score.mean()),
+            best_so_far=self.best_score, archive_size=len(self._archive),
+            population=asked_with, restarted=restarted)
+        self._asked = None
+        self.generation += 1
+        return record

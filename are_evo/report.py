@@ -1,0 +1,1132 @@
+"""The paper's figures and one HTML page, drawn from run databases only.
+
+:func:`load_runs` reads run directories (``run.db``, and beside it ``selection.json`` and
+``train.db`` when they exist) or campaign directories (their run subdirectories) into
+:class:`RunData`; one function per figure turns the runs into a :class:`ReportFigure`
+(a matplotlib figure and a caption with the numbers behind it, or no figure and the reason
+why); :func:`write_report` writes every figure as PNG and SVG and ``index.html``.
+
+Computation time is the wall clock of a run as its database saw it: the last recorded
+evaluation's time minus the run's start (so a pause between sessions counts); the summed
+wall time of the evaluations (CPU time, whatever the workers) is given beside it.
+In the SVG files, axes, lines and text are vectors; hexbins, large point clouds and the
+rendered robots are embedded pictures (the files stay small for 10000-evaluation runs).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+import sqlite3
+import warnings
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib.figure import Figure
+from scipy import stats
+
+from are_design import FormatError, Genome, build, decode
+from are_evo.database import FILENAME, DatabaseError, RunDatabase
+from are_evo.selection import SELECTION_FILENAME, select_run
+from exports.files import atomic_write, write_text_atomic
+from exports.preview import draw_model
+
+SELECTION_FILE = SELECTION_FILENAME
+TRAIN_FILE = "train.db"
+#: The downstream tasks, in the order their panels are drawn.
+TASKS = ("locomotion", "rough", "hill", "push")
+#: The organ counts of figure 2, with their ``evaluation`` columns.
+ORGANS = (("sensors", "sensors"), ("wheels", "wheels"), ("limbs", "limbs"))
+#: The chassis quantities of figure 3: label, unit scale.
+CHASSIS = (("width x (cm)", 100.0), ("depth y (cm)", 100.0), ("height z (cm)", 100.0),
+           ("voxel count", 1.0))
+#: At most this many points enter a kernel density estimate (a random subsample).
+KDE_POINTS = 2000
+#: Gallery robots drawn by default.
+GALLERY_DEFAULT = 12
+_COLOURS = {"mehk": "#1f77b4", "mefc": "#ff7f0e"}
+_OTHER_COLOURS = ("#2ca02c", "#d62728", "#9467bd", "#8c564b")
+#: Point clouds larger than this are rasterized inside the SVG files.
+_VECTOR_POINTS = 500
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+class ReportError(Exception):
+    """A directory that holds no run, or a file that cannot be read: the message is the
+    whole line to print (``FILE: problem``)."""
+
+
+# -- the data ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluations:
+    """A run's counted evaluations that have a score, as aligned arrays.
+
+    Attributes:
+        ids: evaluation ids.
+        fitness: exploration scores.
+        ok: whether the episode's status was ``ok`` (else unstable or failed).
+        wall_time_s: each evaluation's wall time.
+        voxel_count: voxels of the chassis (NaN where unknown).
+        extents: (n, 3) chassis extents x, y, z in metres (NaN where unknown).
+        organs: organ column (``sensors``, ``wheels``, ``limbs``) -> counts (NaN unknown).
+    """
+
+    ids: np.ndarray
+    fitness: np.ndarray
+    ok: np.ndarray
+    wall_time_s: np.ndarray
+    voxel_count: np.ndarray
+    extents: np.ndarray
+    organs: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
+@dataclass(frozen=True, eq=False)
+class SelectionData:
+    """A run's selection for downstream training (``selection.json``'s content).
+
+    Attributes:
+        threshold: the fitness threshold.
+        front: evaluation ids of the Pareto front, in front order.
+        picks: pick name (``fittest``, ``middle``, ``sparsest``) -> evaluation id.
+        ids, fitness, sparsity: every design above the threshold.
+        source: ``selection.json``, or ``computed`` (by :func:`are_evo.selection.select_run`,
+            for a run without the file).
+    """
+
+    threshold: float
+    front: tuple[int, ...]
+    picks: dict[str, int]
+    ids: np.ndarray
+    fitness: np.ndarray
+    sparsity: np.ndarray
+    source: str
+
+
+@dataclass(frozen=True, eq=False)
+class JobData:
+    """One (robot, task) training job of a ``train.db``.
+
+    Attributes:
+        id: the job's id.
+        robot: the pick name or robot file stem.
+        evaluation_id: the run.db evaluation it came from, if known.
+        method: ``mehk``/``mefc`` (the run's method when the row has none).
+        task: the downstream task.
+        status: pending, running, done or failed.
+        best_score: the best task score (None until known).
+        evaluations: evaluations done.
+        wall_time_s: the job's wall time.
+        curve: (k, 2) cumulative evaluations and best-so-far score per generation.
+    """
+
+    id: int
+    robot: str
+    evaluation_id: int | None
+    method: str
+    task: str
+    status: str
+    best_score: float | None
+    evaluations: int
+    wall_time_s: float
+    curve: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """What the report needs of one run.
+
+    Attributes:
+        name: the run's label (its directory name, with its parent's when two clash).
+        directory: the run directory.
+        method: the run's method (from its configuration).
+        config: the stored configuration.
+        started: the run's start (Unix time).
+        status: ``running``, ``interrupted`` or ``finished``.
+        evaluated: evaluations recorded (counted or not).
+        last_recorded: the time of the last recorded evaluation (None before the first).
+        evaluations: the counted evaluations with a score.
+        genomes: the genomes of the best design and of the picks, by evaluation id.
+        selection: the selection, if stored (or computed), else None.
+        jobs: the training jobs of the run's ``train.db`` (empty without one).
+    """
+
+    name: str
+    directory: Path
+    method: str
+    config: dict[str, Any]
+    started: float
+    status: str
+    evaluated: int
+    last_recorded: float | None
+    evaluations: Evaluations
+    genomes: dict[int, Genome]
+    selection: SelectionData | None
+    jobs: tuple[JobData, ...]
+
+    @property
+    def best_id(self) -> int | None:
+        """The id of the fittest design whose episode was ``ok`` (None if none)."""
+        return _best(self.evaluations)
+
+    @property
+    def best_score(self) -> float | None:
+        """The best exploration score (None before any ``ok`` evaluation)."""
+        ev = self.evaluations
+        return float(ev.fitness[ev.ok].max()) if ev.ok.any() else None
+
+    @property
+    def hours(self) -> float | None:
+        """Wall clock hours: last recorded evaluation minus the run's start."""
+        return None if self.last_recorded is None else (self.last_recorded - self.started) / 3600
+
+    @property
+    def cpu_hours(self) -> float:
+        """The summed wall time of the counted evaluations, in hours."""
+        return float(self.evaluations.wall_time_s.sum()) / 3600
+
+
+def find_runs(paths: Iterable[str | Path]) -> list[Path]:
+    """The run directories named by run or campaign directories.
+
+    Args:
+        paths: run directories (holding ``run.db``) or campaign directories (whose
+            subdirectories holding ``run.db`` are the runs).
+
+    Returns:
+        the run directories, in argument order (a campaign's sorted by name), each once.
+
+    Raises:
+        ReportError: a path that is not a directory, or one with no run.db in it or in
+            its subdirectories.
+    """
+    found: list[Path] = []
+    for given in paths:
+        path = Path(given)
+        if not path.is_dir():
+            problem = "is a file, expected a run or campaign directory" if path.exists() \
+                else "no such directory"
+            raise ReportError(f"{path}: {problem}")
+        if (path / FILENAME).is_file():
+            runs = [path]
+        else:
+            runs = sorted(p for p in path.iterdir() if (p / FILENAME).is_file())
+        if not runs:
+            raise ReportError(f"{path}: no {FILENAME} here or in its subdirectories")
+        found += [r for r in runs if r.resolve() not in {f.resolve() for f in found}]
+    return found
+
+
+def load_runs(paths: Iterable[str | Path]) -> list[RunData]:
+    """Read every run named by ``paths`` (see :func:`find_runs`).
+
+    Args:
+        paths: run or campaign directories.
+
+    Returns:
+        the runs, named by their directory (with the parent's name where two clash).
+
+    Raises:
+        ReportError: no run under a path, or a database or file that cannot be read.
+    """
+    directories = find_runs(paths)
+    names = [d.name for d in directories]
+    runs = []
+    for directory in directories:
+        name = directory.name
+        if names.count(name) > 1:
+            name = f"{directory.resolve().parent.name}/{name}"
+        runs.append(load_run(directory, name=name))
+    return runs
+
+
+def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
+    """Read one run directory: ``run.db``, and ``selection.json``/``train.db`` if there.
+
+    Args:
+        directory: the run directory.
+        name: its label (default: the directory's name).
+
+    Returns:
+        the run's data.
+
+    Raises:
+        ReportError: a missing or corrupt run database, selection or training database.
+    """
+    directory = Path(directory)
+    path = directory / FILENAME
+    try:
+        database = RunDatabase.open(path, readonly=True)
+    except DatabaseError as exc:
+        raise ReportError(str(exc)) from None
+    with database:
+        try:
+            info = database.run_info()
+            evaluations = _read_evaluations(database)
+            evaluated, last = database.query(
+                "SELECT count(*), max(recorded_at) FROM evaluation")[0]
+            selection = _read_selection(directory)
+            wanted = [i for i in (_best(evaluations),) if i is not None]
+            wanted += list(selection.picks.values()) if selection else []
+            genomes = database.genomes(wanted)
+        except (sqlite3.DatabaseError, ValueError, TypeError, KeyError) as exc:
+            raise ReportError(f"{path}: corrupt run database ({exc})") from None
+        except FormatError as exc:
+            raise ReportError(f"{path}: a stored genome is unreadable ({exc})") from None
+    for pick, i in (selection.picks.items() if selection else ()):
+        if i not in genomes or i not in selection.ids:
+            raise ReportError(f"{directory / SELECTION_FILE}: pick {pick} is evaluation {i}, "
+                              f"which is not " + ("among its designs" if i in genomes
+                                                  else f"an evaluation of {path}"))
+    method = str(info.config.get("method", "unknown"))
+    jobs = _read_train(directory / TRAIN_FILE, method)
+    return RunData(name=name or directory.name, directory=directory, method=method,
+                   config=info.config, started=info.started, status=info.status,
+                   evaluated=int(evaluated), last_recorded=last, evaluations=evaluations,
+                   genomes=genomes, selection=selection, jobs=jobs)
+
+
+def _best(ev: Evaluations) -> int | None:
+    if not ev.ok.any():
+        return None
+    return int(ev.ids[int(np.argmax(np.where(ev.ok, ev.fitness, -np.inf)))])
+
+
+def _read_evaluations(database: RunDatabase) -> Evaluations:
+    rows = database.query(
+        "SELECT id, fitness, status, wall_time_s, voxel_count, extents, sensors, wheels, "
+        "limbs FROM evaluation WHERE counted = 1 AND fitness IS NOT NULL ORDER BY id")
+
+    def column(key: str) -> np.ndarray:
+        return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+
+    extents = np.full((len(rows), 3), np.nan)
+    for k, row in enumerate(rows):
+        if row["extents"] is not None:
+            extents[k] = json.loads(row["extents"])
+    return Evaluations(
+        ids=np.array([r["id"] for r in rows], dtype=np.int64), fitness=column("fitness"),
+        ok=np.array([r["status"] == "ok" for r in rows], dtype=bool),
+        wall_time_s=column("wall_time_s"), voxel_count=column("voxel_count"),
+        extents=extents, organs={key: column(key) for key, _ in ORGANS})
+
+
+def _read_selection(directory: Path) -> SelectionData | None:
+    path = directory / SELECTION_FILE
+    if not path.is_file():
+        return _computed_selection(directory)
+    try:
+        doc = json.loads(path.read_text())
+        designs = doc["designs"]
+        selection = SelectionData(
+            threshold=float(doc["threshold"]), front=tuple(int(i) for i in doc["front"]),
+            picks={str(k): int(v) for k, v in doc["picks"].items()},
+            ids=np.array([int(d["id"]) for d in designs], dtype=np.int64),
+            fitness=np.array([float(d["fitness"]) for d in designs]),
+            sparsity=np.array([float(d["sparsity"]) for d in designs]),
+            source=SELECTION_FILE)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ReportError(f"{path}: cannot read ({exc})") from None
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise ReportError(f"{path}: not a selection document (expected threshold, front, "
+                          f"picks, designs; {type(exc).__name__}: {exc})") from None
+    return selection
+
+
+def _computed_selection(directory: Path) -> SelectionData | None:
+    """The selection :func:`are_evo.selection.select_run` makes (None: no design is above
+    the method's threshold)."""
+    try:
+        doc = select_run(directory).to_dict()
+    except DatabaseError as exc:
+        raise ReportError(str(exc)) from None
+    except ValueError:
+        return None
+    return SelectionData(threshold=float(doc["threshold"]), front=tuple(doc["front"]),
+                     picks=dict(doc["picks"]),
+                     ids=np.array([d["id"] for d in doc["designs"]], dtype=np.int64),
+                     fitness=np.array([d["fitness"] for d in doc["designs"]], dtype=float),
+                     sparsity=np.array([d["sparsity"] for d in doc["designs"]], dtype=float),
+                     source="computed")
+
+
+def _read_train(path: Path, run_method: str) -> tuple[JobData, ...]:
+    if not path.is_file():
+        return ()
+    try:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0)
+    except sqlite3.Error as exc:
+        raise ReportError(f"{path}: cannot open ({exc})") from None
+    try:
+        jobs = conn.execute("SELECT id, robot, evaluation_id, method, task, status, "
+                            "best_score, evaluations, wall_time_s FROM job "
+                            "ORDER BY id").fetchall()
+        curves: dict[int, list[tuple[float, float]]] = {}
+        for job_id, evaluations, best in conn.execute(
+                "SELECT job_id, evaluations, best_so_far FROM generation "
+                "ORDER BY job_id, generation"):
+            curves.setdefault(job_id, []).append(
+                (float(evaluations), math.nan if best is None else float(best)))
+    except sqlite3.DatabaseError as exc:
+        raise ReportError(f"{path}: corrupt or not a training database ({exc})") from None
+    finally:
+        conn.close()
+    return tuple(
+        JobData(id=int(i), robot=str(robot), evaluation_id=None if ev is None else int(ev),
+                 method=str(method or run_method), task=str(task), status=str(status),
+                 best_score=None if best is None else float(best),
+                 evaluations=int(n or 0), wall_time_s=float(wall or 0.0),
+                 curve=np.array(curves.get(i, []), dtype=float).reshape(-1, 2))
+        for i, robot, ev, method, task, status, best, n, wall in jobs)
+
+
+# -- helpers of the figures -----------------------------------------------------------
+
+
+def methods_of(runs: Sequence[RunData]) -> list[str]:
+    """The methods of ``runs``: ``mehk``, ``mefc`` first, then any other, sorted."""
+    present = {r.method for r in runs}
+    return [m for m in ("mehk", "mefc") if m in present] + sorted(present - {"mehk", "mefc"})
+
+
+def method_colour(method: str, methods: Sequence[str]) -> str:
+    """The colour of a method in every figure."""
+    if method in _COLOURS:
+        return _COLOURS[method]
+    others = [m for m in methods if m not in _COLOURS]
+    return _OTHER_COLOURS[others.index(method) % len(_OTHER_COLOURS)]
+
+
+def brunner_munzel(a: Sequence[float], b: Sequence[float]) -> tuple[float | None, str]:
+    """The two-sided Brunner-Munzel test of two samples, for a caption.
+
+    Args:
+        a, b: the samples.
+
+    Returns:
+        the p-value and ``"p = ..."``, or None and ``"n/a (reason)"`` when the test is
+        undefined (fewer than 2 values in a sample, all values identical, no spread).
+    """
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if min(len(x), len(y)) < 2:
+        return None, f"n/a (n = {len(x)} vs {len(y)}; the test needs 2 per method)"
+    if np.ptp(np.concatenate([x, y])) == 0:
+        return None, "n/a (all scores identical)"
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        p = float(stats.brunnermunzel(x, y).pvalue)
+    if not math.isfinite(p):
+        return None, "n/a (the samples do not overlap and neither varies: undefined)"
+    return p, f"p = {p:.3g}"
+
+
+def _label(method: str) -> str:
+    return method.upper()
+
+
+def _median(values: Iterable[float | None]) -> float | None:
+    kept = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.median(kept)) if kept else None
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+def _spread(n: int, width: float = 0.24) -> np.ndarray:
+    """Horizontal offsets of a strip of ``n`` points (deterministic, no jitter)."""
+    return np.linspace(-width / 2, width / 2, n) if n > 1 else np.zeros(n)
+
+
+def _pooled(runs: Sequence[RunData], method: str) -> Evaluations:
+    chosen = [r.evaluations for r in runs if r.method == method]
+    return Evaluations(
+        ids=np.concatenate([e.ids for e in chosen]),
+        fitness=np.concatenate([e.fitness for e in chosen]),
+        ok=np.concatenate([e.ok for e in chosen]),
+        wall_time_s=np.concatenate([e.wall_time_s for e in chosen]),
+        voxel_count=np.concatenate([e.voxel_count for e in chosen]),
+        extents=np.concatenate([e.extents for e in chosen]),
+        organs={k: np.concatenate([e.organs[k] for e in chosen]) for k, _ in ORGANS})
+
+
+def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
+               all_methods: Sequence[str]) -> None:
+    """A box per method with its points beside it."""
+    positions = np.arange(len(groups), dtype=float)
+    kept = [(p, g) for p, g in zip(positions, groups, strict=True) if len(g)]
+    if kept:
+        ax.boxplot([g for _, g in kept], positions=[p for p, _ in kept], widths=0.5,
+                   showfliers=False, manage_ticks=False,
+                   medianprops={"color": "black"})
+    for p, g, m in zip(positions, groups, methods, strict=True):
+        ax.scatter(p + _spread(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
+                   color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
+    ax.set_xticks(positions, [_label(m) for m in methods])
+    ax.set_xlim(-0.6, len(groups) - 0.4)
+
+
+@dataclass(frozen=True, eq=False)
+class ReportFigure:
+    """One figure of the report.
+
+    Attributes:
+        name: the file stem (``NAME.png``, ``NAME.svg``).
+        title: the heading.
+        caption: what it shows and the numbers behind it; when ``figure`` is None, why it
+            was left out.
+        figure: the matplotlib figure, or None when there is no data for it.
+    """
+
+    name: str
+    title: str
+    caption: str
+    figure: Figure | None
+
+
+# -- the figures ----------------------------------------------------------------------
+
+_TIME_MEASURE = ("computation time = last recorded evaluation minus the run's start "
+                 "(wall clock, pauses between sessions included)")
+
+
+def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
+    """Figure 1: computation time and best exploration score per replicate, per method.
+
+    Args:
+        runs: the runs.
+
+    Returns:
+        the figure (left out when no run has an evaluation yet).
+    """
+    name, title = "time_and_score", "Computation time and best exploration score"
+    scored = [r for r in runs if r.best_score is not None]
+    if not scored:
+        return ReportFigure(name, title, "Left out: no run has a scored evaluation yet.", None)
+    methods = methods_of(scored)
+    hours = [np.array([r.hours for r in scored if r.method == m]) for m in methods]
+    best = [np.array([r.best_score for r in scored if r.method == m]) for m in methods]
+    fig = Figure(figsize=(9, 4), dpi=100, layout="constrained")
+    ax_time, ax_best = fig.subplots(1, 2)
+    _strip_box(ax_time, hours, methods, methods)
+    ax_time.set_ylabel("hours (last result - start)")
+    ax_time.set_title("computation time per replicate")
+    _strip_box(ax_best, best, methods, methods)
+    ax_best.set_ylabel("best exploration score")
+    ax_best.set_title("best exploration score per replicate")
+    parts = [f"{_label(m)}: n = {len(b)} replicates, median best score {_fmt(_median(b))}, "
+             f"median time {_fmt(_median(h))} h"
+             for m, h, b in zip(methods, hours, best, strict=True)]
+    test = ""
+    if {"mehk", "mefc"} <= set(methods):
+        _, text = brunner_munzel(best[methods.index("mehk")], best[methods.index("mefc")])
+        test = f" Best score, MEHK vs MEFC, Brunner-Munzel: {text}."
+        ax_best.set_title(f"best exploration score per replicate\nMEHK vs MEFC, "
+                          f"Brunner-Munzel {text}", fontsize=9)
+    caption = (f"Each point is one replicate; boxes show quartiles. Left: {_TIME_MEASURE}. "
+               f"Right: the best exploration score of the run. " + "; ".join(parts) + "."
+               + test + " The paper: median 0.8 (MEHK) vs 0.45 (MEFC), about 40 h per run.")
+    return ReportFigure(name, title, caption, fig)
+
+
+def figure_organs(runs: Sequence[RunData]) -> ReportFigure:
+    """Figure 2: share of robots and exploration score by number of sensors, wheels and
+    limbs, per method (all counted evaluations of each method's runs, pooled).
+
+    Args:
+        runs: the runs.
+
+    Returns:
+        the figure (left out without counted evaluations).
+    """
+    name, title = "organs", "Share of robots and score by number of sensors, wheels, limbs"
+    with_data = [r for r in runs if len(r.evaluations)]
+    if not with_data:
+        return ReportFigure(name, title, "Left out: no counted evaluation in any run.", None)
+    methods = methods_of(with_data)
+    pooled = {m: _pooled(with_data, m) for m in methods}
+    fig = Figure(figsize=(13, 7), dpi=100, layout="constrained")
+    axes = fig.subplots(2, len(ORGANS), squeeze=False)
+    width = 0.8 / len(methods)
+    modes = []
+    for col, (key, label) in enumerate(ORGANS):
+        top, bottom = axes[0, col], axes[1, col]
+        counts = {m: pooled[m].organs[key] for m in methods}
+        known = np.concatenate([c[np.isfinite(c)] for c in counts.values()])
+        values = np.arange(int(known.max()) + 1 if len(known) else 1)
+        for k, m in enumerate(methods):
+            c, fit = counts[m], pooled[m].fitness
+            finite = np.isfinite(c)
+            c, fit = c[finite].astype(int), fit[finite]
+            offset = (k - (len(methods) - 1) / 2) * width
+            colour = method_colour(m, methods)
+            share = np.bincount(c, minlength=len(values))[:len(values)] / max(len(c), 1)
+            top.bar(values + offset, share, width=width, color=colour, label=_label(m))
+            groups = [(v + offset, fit[c == v]) for v in values if (c == v).any()]
+            if groups:
+                box = bottom.boxplot([g for _, g in groups], positions=[p for p, _ in groups],
+                                     widths=width * 0.9, showfliers=False, manage_ticks=False,
+                                     patch_artist=True, medianprops={"color": "black"})
+                for patch in box["boxes"]:
+                    patch.set_facecolor(colour)
+                    patch.set_alpha(0.7)
+            if len(c):
+                modes.append(f"{_label(m)} most often {int(np.bincount(c).argmax())} {label}")
+        for ax in (top, bottom):
+            ax.set_xticks(values)
+            ax.set_xlabel(f"number of {label}")
+        top.set_ylabel("share of robots")
+        bottom.set_ylabel("exploration score")
+    axes[0, 0].legend()
+    sizes = ", ".join(f"{_label(m)} {len(pooled[m])} robots from "
+                      f"{sum(r.method == m for r in with_data)} runs" for m in methods)
+    caption = (f"Top: the share of evaluated robots (counted evaluations, replicates pooled) "
+               f"with each number of organs; bottom: their exploration scores (boxes: "
+               f"quartiles, whiskers 1.5 IQR). n: {sizes}. " + "; ".join(modes) + ".")
+    return ReportFigure(name, title, caption, fig)
+
+
+def _kde_contours(ax: Any, x: np.ndarray, y: np.ndarray, extent: tuple[float, ...],
+                  rng: np.random.Generator) -> bool:
+    """Draw the contours of a 2-D Gaussian KDE of (x, y); False when it is degenerate."""
+    if len(x) < 3:
+        return False
+    if len(x) > KDE_POINTS:
+        keep = rng.choice(len(x), size=KDE_POINTS, replace=False)
+        x, y = x[keep], y[keep]
+    try:
+        kde = stats.gaussian_kde(np.vstack([x, y]))
+    except (np.linalg.LinAlgError, ValueError):
+        return False
+    gx, gy = np.meshgrid(np.linspace(extent[0], extent[1], 50),
+                         np.linspace(extent[2], extent[3], 50))
+    density = kde(np.vstack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
+    if not np.isfinite(density).all() or np.ptp(density) == 0:
+        return False
+    ax.contour(gx, gy, density, levels=5, colors="black", linewidths=0.8)
+    return True
+
+
+def figure_chassis(runs: Sequence[RunData], *, rng: np.random.Generator) -> ReportFigure:
+    """Figure 3: exploration score against chassis width, depth, height and voxel count,
+    as hexbin counts with the contours of a 2-D kernel density estimate, per method.
+
+    Args:
+        runs: the runs.
+        rng: draws the subsample of at most :data:`KDE_POINTS` points for each KDE.
+
+    Returns:
+        the figure (left out without counted evaluations that have chassis traits).
+    """
+    name, title = "chassis", "Exploration score against chassis size"
+    with_data = [r for r in runs if np.isfinite(r.evaluations.voxel_count).any()]
+    if not with_data:
+        return ReportFigure(name, title, "Left out: no counted evaluation with chassis "
+                            "traits in any run.", None)
+    methods = methods_of(with_data)
+    pooled = {m: _pooled(with_data, m) for m in methods}
+
+    def quantities(ev: Evaluations) -> list[np.ndarray]:
+        return [ev.extents[:, k] * CHASSIS[k][1] for k in range(3)] + [ev.voxel_count]
+
+    per_method = {m: quantities(pooled[m]) for m in methods}
+    fig = Figure(figsize=(14, 3.3 * len(methods)), dpi=100, layout="constrained")
+    axes = fig.subplots(len(methods), len(CHASSIS), squeeze=False)
+    notes, degenerate = [], []
+    for col, (label, _) in enumerate(CHASSIS):
+        xs = np.concatenate([per_method[m][col] for m in methods])
+        xs = xs[np.isfinite(xs)]
+        lo, hi = float(xs.min()), float(xs.max())
+        pad = 0.05 * (hi - lo) or max(abs(lo) * 0.05, 0.5)
+        extent = (lo - pad, hi + pad, -0.05, 1.05)
+        for row, m in enumerate(methods):
+            ax = axes[row, col]
+            x, y = per_method[m][col], pooled[m].fitness
+            finite = np.isfinite(x) & np.isfinite(y)
+            x, y = x[finite], y[finite]
+            if len(x):
+                cmap = {"mehk": "Blues", "mefc": "Oranges"}.get(m, "Greens")
+                ax.hexbin(x, y, gridsize=18, extent=extent, mincnt=1, vmin=0, cmap=cmap,
+                          rasterized=True)
+            if not _kde_contours(ax, x, y, extent, rng):
+                degenerate.append(f"{_label(m)} {label}")
+            ax.set_xlim(extent[0], extent[1])
+            ax.set_ylim(extent[2], extent[3])
+            ax.set_xlabel(label)
+            ax.set_ylabel(f"{_label(m)}: exploration score")
+            if len(x) > 2 and np.ptp(x) > 0 and np.ptp(y) > 0:
+                rho = float(stats.spearmanr(x, y).statistic)
+                ax.set_title(f"Spearman rho {rho:+.2f} (n = {len(x)})", fontsize=9)
+                notes.append(f"{_label(m)} {label} rho {rho:+.2f}")
+    sizes = ", ".join(f"{_label(m)} n = {len(pooled[m])}" for m in methods)
+    caption = (f"Hexagons count the counted evaluations (replicates pooled; {sizes}); black "
+               f"lines are contours of a Gaussian kernel density estimate (scipy "
+               f"gaussian_kde on at most {KDE_POINTS} points drawn at random). Spearman rank "
+               f"correlations with the score: " + ("; ".join(notes) or "none (no spread)")
+               + "." + (f" No KDE where the data are degenerate: {', '.join(degenerate)}."
+                        if degenerate else ""))
+    return ReportFigure(name, title, caption, fig)
+
+
+def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
+    """Figure 4: each run's fitness-sparsity Pareto front and its three picks.
+
+    Args:
+        runs: the runs (those with a selection are drawn).
+
+    Returns:
+        the figure (left out when no run has a selection).
+    """
+    name, title = "pareto", "Fitness-sparsity Pareto fronts and the picks"
+    chosen = [r for r in runs if r.selection is not None]
+    if not chosen:
+        return ReportFigure(name, title, f"Left out: no run has a {SELECTION_FILE} (written "
+                            "by 'are select' or 'are train') or a design above its method's "
+                            "fitness threshold to select from.", None)
+    methods = methods_of(runs)
+    cols = min(4, len(chosen))
+    rows = math.ceil(len(chosen) / cols)
+    fig = Figure(figsize=(3.6 * cols, 3.2 * rows), dpi=100, layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    parts = []
+    for ax, run in zip(axes, chosen, strict=False):
+        sel = run.selection
+        assert sel is not None
+        colour = method_colour(run.method, methods)
+        ax.scatter(sel.fitness, sel.sparsity, s=8, color="0.7", label="above threshold",
+                   rasterized=len(sel.ids) > _VECTOR_POINTS)
+        where = {int(i): k for k, i in enumerate(sel.ids)}
+        front = [where[i] for i in sel.front if i in where]
+        ax.plot(sel.fitness[front], sel.sparsity[front], "o-", color=colour, ms=4,
+                label="front")
+        for pick, i in sel.picks.items():
+            if i in where:
+                k = where[i]
+                ax.scatter(sel.fitness[k], sel.sparsity[k], s=90, marker="*", color="black",
+                           zorder=4)
+                ax.annotate(pick, (sel.fitness[k], sel.sparsity[k]), fontsize=8,
+                            xytext=(4, 4), textcoords="offset points")
+        ax.set_title(f"{run.name} ({_label(run.method)})", fontsize=9)
+        ax.set_xlabel("fitness (exploration score)")
+        ax.set_ylabel("sparsity")
+        picks = ", ".join(f"{p} #{i}" for p, i in sel.picks.items())
+        parts.append(f"{run.name}: {len(sel.ids)} designs above {sel.threshold:g}, front of "
+                     f"{len(sel.front)}; {picks} ({sel.source})")
+    for ax in axes[len(chosen):]:
+        ax.set_visible(False)
+    axes[0].legend(fontsize=7)
+    caption = ("Grey: the designs above the method's fitness threshold; line: the Pareto "
+               "front of (fitness, sparsity = mean distance to the 15 nearest descriptors); "
+               "stars: the three picks. " + "; ".join(parts) + ".")
+    return ReportFigure(name, title, caption, fig)
+
+
+def _left_out_training(runs: Sequence[RunData], name: str, title: str,
+                       not_yet: str) -> ReportFigure:
+    """A training figure left out: no run has a train.db, or (else) ``not_yet``."""
+    reason = "no run has a train.db" if not any(r.jobs for r in runs) else not_yet
+    return ReportFigure(name, title, f"Left out: {reason}.", None)
+
+
+def _tasks_of(jobs: Iterable[JobData]) -> list[str]:
+    present = {j.task for j in jobs}
+    return [t for t in TASKS if t in present] + sorted(present - set(TASKS))
+
+
+def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
+    """Figure 5: downstream best scores per task as violins per method, with the
+    Brunner-Munzel p-value between MEHK and MEFC on each panel.
+
+    Args:
+        runs: the runs (their finished training jobs are drawn).
+
+    Returns:
+        the figure (left out when no training job is done).
+    """
+    name, title = "downstream", "Downstream best scores per task"
+    jobs = [j for r in runs for j in r.jobs if j.status == "done" and j.best_score is not None]
+    if not jobs:
+        return _left_out_training(runs, name, title, "no training job is done yet")
+    tasks = _tasks_of(jobs)
+    methods = methods_of(runs)
+    fig = Figure(figsize=(max(3.8 * len(tasks), 5.0), 4), dpi=100, layout="constrained")
+    axes = fig.subplots(1, len(tasks), squeeze=False)[0]
+    parts = []
+    for ax, task in zip(axes, tasks, strict=True):
+        groups = [np.array([j.best_score for j in jobs if j.task == task and j.method == m])
+                  for m in methods]
+        for k, (m, g) in enumerate(zip(methods, groups, strict=True)):
+            colour = method_colour(m, methods)
+            if len(g) > 1 and np.ptp(g) > 0:
+                body = ax.violinplot([g], positions=[k], showmedians=True, widths=0.7)
+                for patch in body["bodies"]:
+                    patch.set_facecolor(colour)
+                    patch.set_alpha(0.5)
+            ax.scatter(k + _spread(len(g), 0.16), np.sort(g), s=14, color=colour, zorder=3)
+        ax.set_xticks(range(len(methods)), [_label(m) for m in methods])
+        ax.set_xlim(-0.6, len(methods) - 0.4)
+        ax.set_ylabel("best score")
+        if {"mehk", "mefc"} <= set(methods):
+            _, text = brunner_munzel(groups[methods.index("mehk")],
+                                     groups[methods.index("mefc")])
+        else:
+            text = f"n/a (only {', '.join(_label(m) for m in methods)})"
+        ax.set_title(f"{task}\nBrunner-Munzel {text}", fontsize=8)
+        counts = ", ".join(f"{_label(m)} n = {len(g)} median {_fmt(_median(g.tolist()))}"
+                           for m, g in zip(methods, groups, strict=True))
+        parts.append(f"{task}: {counts}; {text}")
+    unfinished = sum(1 for r in runs for j in r.jobs) - len(jobs)
+    caption = ("The best task score each NCMA-ES job reached, one point per (robot, task) "
+               "job; violins where a method has two or more distinct scores. Brunner-Munzel "
+               "test between MEHK and MEFC (two-sided). " + "; ".join(parts) + "."
+               + (f" {unfinished} job(s) not done are left out." if unfinished else ""))
+    return ReportFigure(name, title, caption, fig)
+
+
+def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
+    """Figure 6: NCMA-ES learning curves (best so far against evaluations), per task, a
+    line per job, coloured by method.
+
+    Args:
+        runs: the runs.
+
+    Returns:
+        the figure (left out when no job has a generation recorded).
+    """
+    name, title = "learning", "NCMA-ES learning curves"
+    jobs = [j for r in runs for j in r.jobs if len(j.curve)]
+    if not jobs:
+        return _left_out_training(runs, name, title, "no training generation is recorded yet")
+    tasks = _tasks_of(jobs)
+    methods = methods_of(runs)
+    fig = Figure(figsize=(3.6 * len(tasks), 3.6), dpi=100, layout="constrained")
+    axes = fig.subplots(1, len(tasks), squeeze=False)[0]
+    parts = []
+    for ax, task in zip(axes, tasks, strict=True):
+        for m in methods:
+            mine = [j for j in jobs if j.task == task and j.method == m]
+            for k, job in enumerate(mine):
+                ax.plot(job.curve[:, 0], job.curve[:, 1], color=method_colour(m, methods),
+                        lw=1.2, alpha=0.8, label=_label(m) if k == 0 else None)
+            if mine:
+                final = _median(float(j.curve[-1, 1]) for j in mine)
+                parts.append(f"{task} {_label(m)}: {len(mine)} jobs, median final best "
+                             f"{_fmt(final)}")
+        ax.set_title(task)
+        ax.set_xlabel("evaluations")
+        ax.set_ylabel("best score so far")
+        ax.legend(fontsize=8)
+    caption = ("Best task score so far against the cumulative number of evaluations, one "
+               "line per (robot, task) job, coloured by the method that evolved the robot. "
+               + "; ".join(parts) + ".")
+    return ReportFigure(name, title, caption, fig)
+
+
+@dataclass(frozen=True, eq=False)
+class GalleryEntry:
+    """A robot of the gallery.
+
+    Attributes:
+        run: the run's name.
+        method: its method.
+        evaluation_id: its evaluation in the run.
+        labels: why it is shown (``best``, pick names).
+        fitness: its exploration score.
+        genome: its genome.
+        downstream: task -> best downstream score, from the run's finished jobs.
+    """
+
+    run: str
+    method: str
+    evaluation_id: int
+    labels: tuple[str, ...]
+    fitness: float
+    genome: Genome
+    downstream: dict[str, float]
+
+
+def gallery_entries(runs: Sequence[RunData], n: int) -> list[GalleryEntry]:
+    """The robots of the gallery: the best design of every run, then the picks, at most n.
+
+    Args:
+        runs: the runs.
+        n: the most robots to show.
+
+    Returns:
+        the entries (a design that is both best and a pick is shown once, with both names).
+    """
+    chosen: dict[tuple[int, int], list[str]] = {}
+    for k, run in enumerate(runs):
+        if run.best_id is not None:
+            chosen[(k, run.best_id)] = ["best"]
+    for k, run in enumerate(runs):
+        for pick, i in (run.selection.picks.items() if run.selection else ()):
+            chosen.setdefault((k, i), []).append(pick)
+    entries = []
+    for (k, i), labels in list(chosen.items())[:n]:
+        run = runs[k]
+        downstream: dict[str, float] = {}
+        for job in run.jobs:
+            if job.evaluation_id == i and job.best_score is not None and job.status == "done":
+                downstream[job.task] = max(job.best_score, downstream.get(job.task, -math.inf))
+        entries.append(GalleryEntry(run.name, run.method, i, tuple(labels),
+                                    _fitness_of(run, i), run.genomes[i], downstream))
+    return entries
+
+
+def _fitness_of(run: RunData, evaluation_id: int) -> float:
+    """The exploration score of a run's best design or of one of its picks."""
+    where = np.flatnonzero(run.evaluations.ids == evaluation_id)
+    if len(where):
+        return float(run.evaluations.fitness[where[0]])
+    selection = run.selection  # a pick: load_run checked it is among the selection's designs
+    assert selection is not None
+    return float(selection.fitness[np.flatnonzero(selection.ids == evaluation_id)[0]])
+
+
+def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> ReportFigure:
+    """Figure 7: rendered robots with their scores (see :func:`gallery_entries`).
+
+    Args:
+        runs: the runs.
+        n: the most robots to draw.
+
+    Returns:
+        the figure (left out when n is 0 or no run has a scored design).
+
+    Raises:
+        ValueError: n below 0 (pass 0 to leave the gallery out).
+    """
+    name, title = "gallery", "Gallery of robots"
+    if n < 0:
+        raise ValueError(f"n must be at least 0 (0 leaves the gallery out), got {n}")
+    if n == 0:
+        return ReportFigure(name, title, "Left out: a gallery of 0 robots was asked for.",
+                            None)
+    entries = gallery_entries(runs, n)
+    if not entries:
+        return ReportFigure(name, title, "Left out: no run has a scored design yet.", None)
+    methods = methods_of(runs)
+    cols = min(4, len(entries))
+    rows = math.ceil(len(entries) / cols)
+    fig = Figure(figsize=(3.2 * cols, 3.4 * rows), dpi=100, layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    for ax, entry in zip(axes, entries, strict=False):
+        draw_model(ax, build(decode(entry.genome)))
+        for shaded in ax.collections:  # thousands of triangles: a picture inside the SVG
+            shaded.set_rasterized(True)
+        scores = f"explore {entry.fitness:.3f}"
+        if entry.downstream:
+            scores += "\n" + ", ".join(f"{t} {s:.2f}" for t, s in entry.downstream.items())
+        ax.set_title(f"{entry.run} #{entry.evaluation_id} ({', '.join(entry.labels)})\n"
+                     f"{scores}", fontsize=8, color=method_colour(entry.method, methods))
+    for ax in axes[len(entries):]:
+        ax.set_visible(False)
+    total = sum(r.best_id is not None for r in runs)
+    caption = (f"{len(entries)} robots, decoded from their genomes in run.db and drawn by the "
+               f"toolkit's preview renderer: the best design of each run ({total} runs have "
+               f"one), then the selection's picks; titles give the exploration score and, for "
+               f"trained robots, the best downstream score per task. "
+               + "; ".join(f"{e.run} #{e.evaluation_id} {'/'.join(e.labels)} "
+                           f"{e.fitness:.3f}" for e in entries) + ".")
+    return ReportFigure(name, title, caption, fig)
+
+
+# -- the report -------------------------------------------------------------------------
+
+
+def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
+                   rng: np.random.Generator) -> Iterator[ReportFigure]:
+    """Every figure of the report, in order, each drawn when asked for (a figure without
+    data has no drawing).
+
+    Args:
+        runs: the runs.
+        gallery: the most robots in the gallery (0: none).
+        rng: the random source of the KDE subsamples.
+
+    Yields:
+        the seven figures.
+    """
+    yield figure_time_and_score(runs)
+    yield figure_organs(runs)
+    yield figure_chassis(runs, rng=rng)
+    yield figure_pareto(runs)
+    yield figure_downstream(runs)
+    yield figure_learning(runs)
+    yield figure_gallery(runs, n=gallery)
+
+
+def method_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:
+    """One row per method: replicates, evaluations, median best score, median time.
+
+    Args:
+        runs: the runs.
+
+    Returns:
+        dicts with ``method``, ``replicates``, ``evaluated``, ``counted`` (with a score),
+        ``median_best``, ``median_hours`` (wall clock) and ``median_cpu_hours``.
+    """
+    rows = []
+    for m in methods_of(runs):
+        mine = [r for r in runs if r.method == m]
+        rows.append({"method": m, "replicates": len(mine),
+                     "evaluated": sum(r.evaluated for r in mine),
+                     "counted": sum(len(r.evaluations) for r in mine),
+                     "median_best": _median(r.best_score for r in mine),
+                     "median_hours": _median(r.hours for r in mine),
+                     "median_cpu_hours": _median(r.cpu_hours for r in mine)})
+    return rows
+
+
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1100px;
+       color: #222; line-height: 1.45; padding: 0 1em; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 2em; }
+table { border-collapse: collapse; margin: 1em 0; font-size: 0.92em; }
+th, td { border: 1px solid #ccc; padding: 0.3em 0.7em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+th { background: #f0f0f0; }
+figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.92em; color: #333; }
+.missing { color: #8a4b00; font-style: italic; }
+"""
+
+
+def _cell(value: Any, digits: int = 3) -> str:
+    if isinstance(value, float):
+        return _fmt(value, digits)
+    return html.escape("-" if value is None else str(value))
+
+
+def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> str:
+    """The report page: the summary per method and per run, then every figure.
+
+    Args:
+        runs: the runs.
+        figures: the figures (drawn ones are shown as ``NAME.png`` linking ``NAME.svg``).
+
+    Returns:
+        a self-contained HTML document (inline CSS, relative links only).
+    """
+    e = html.escape
+    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+           "<title>ARE report</title>", f"<style>{_CSS}</style>", "</head>", "<body>",
+           "<h1>ARE report: morpho-evolution and downstream training</h1>",
+           f"<p>{len(runs)} run(s), drawn from their databases only (run.db, and "
+           f"{SELECTION_FILE} and {TRAIN_FILE} where present). {e(_TIME_MEASURE)}; "
+           "CPU hours = the summed wall time of the counted evaluations.</p>",
+           "<h2>Summary per method</h2>", "<table>",
+           "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"
+           "<th>counted, scored</th><th>median best exploration score</th>"
+           "<th>median wall time (h)</th><th>median CPU time (h)</th></tr>"]
+    for row in method_summary(runs):
+        out.append("<tr>" + "".join(f"<td>{_cell(row[k])}</td>" for k in (
+            "method", "replicates", "evaluated", "counted", "median_best", "median_hours",
+            "median_cpu_hours")) + "</tr>")
+    out += ["</table>", "<h2>Runs</h2>", "<table>",
+            "<tr><th>run</th><th>method</th><th>status</th><th>budget</th>"
+            "<th>counted, scored</th><th>best score</th><th>wall time (h)</th>"
+            "<th>selection</th><th>training jobs (done)</th></tr>"]
+    for run in runs:
+        done = sum(j.status == "done" for j in run.jobs)
+        cells = [run.name, run.method, run.status, run.config.get("budget"),
+                 len(run.evaluations), run.best_score, run.hours,
+                 run.selection.source if run.selection else "none",
+                 f"{len(run.jobs)} ({done})"]
+        out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells) + "</tr>")
+    out.append("</table>")
+    for k, fig in enumerate(figures, 1):
+        out.append(f'<section id="{e(fig.name)}">')
+        out.append(f"<h2>{k}. {e(fig.title)}</h2>")
+        if fig.figure is None:
+            out.append(f'<p class="missing">{e(fig.caption)}</p>')
+        else:
+            png, svg = e(f"{fig.name}.png"), e(f"{fig.name}.svg")
+            out += ["<figure>", f'<a href="{svg}"><img src="{png}" alt="{e(fig.title)}"></a>',
+                    f'<figcaption>{e(fig.caption)} <a href="{svg}">SVG</a></figcaption>',
+                    "</figure>"]
+        out.append("</section>")
+    out += ["</body>", "</html>", ""]
+    return "\n".join(out)
+
+
+def _check_png(path: Path) -> None:
+    with path.open("rb") as f:
+        if f.read(8) != _PNG_SIGNATURE:
+            raise ValueError(f"{path}: not a PNG")
+
+
+def _check_svg(path: Path) -> None:
+    if b"<svg" not in path.read_bytes()[:4096]:
+        raise ValueError(f"{path}: not an SVG")
+
+
+def save_figure(figure: Figure, stem: str | Path) -> list[Path]:
+    """Write a figure as ``STEM.png`` and ``STEM.svg``, each atomically and reproducibly
+    (no date in the SVG, fixed element ids).
+
+    Args:
+        figure: the figure.
+        stem: the path without suffix.
+
+    Returns:
+        the two paths written.
+    """
+    stem = Path(stem)
+    png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
+    with mpl.rc_context({"svg.hashsalt": "are-report"}):
+        atomic_write(png, lambda t: figure.savefig(t, format="png", dpi=100,
+                                                   metadata={"Software": None}), _check_png)
+        atomic_write(svg, lambda t: figure.savefig(t, format="svg",
+                                                   metadata={"Date": None}), _check_svg)
+    return [png, svg]
+
+
+def write_report(runs: Sequence[RunData], out: str | Path, *, gallery: int = GALLERY_DEFAULT,
+                 rng: np.random.Generator,
+                 on_write: Callable[[Path], None] | None = None) -> list[Path]:
+    """Draw every figure and write them and ``index.html`` into ``out``.
+
+    Args:
+        runs: the runs (:func:`load_runs`).
+        out: the output directory (created; files of the same names are replaced).
+        gallery: the most robots in the gallery (0: none).
+        rng: the random source of the KDE subsamples (same seed, same files).
+        on_write: called with each path once written (progress).
+
+    Returns:
+        the paths written, ``index.html`` last.
+
+    Raises:
+        ValueError: no runs, or a gallery size below 0.
+    """
+    if not runs:
+        raise ValueError("no runs to report on; pass at least one run (load_runs)")
+    if gallery < 0:
+        raise ValueError(f"gallery must be at least 0 (0 leaves it out), got {gallery}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    figures = []
+    for fig in report_figures(runs, gallery=gallery, rng=rng):
+        figures.append(fig)
+        if fig.figure is not None:
+            for path in save_figure(fig.figure, out / fig.name):
+                written.append(path)
+                if on_write:
+                    on_write(path)
+    index = write_text_atomic(out / "index.html", render_index(runs, figures))
+    written.append(index)
+    if on_write:
+        on_write(index)
+    return written

@@ -1,0 +1,298 @@
+"""``are report``: figures from tiny hand-made runs, selections and training databases."""
+
+import contextlib
+import io
+import json
+import sqlite3
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from are_design import decode
+from are_evo.ame import RunConfig
+from are_evo.cli import main
+from are_evo.database import RunDatabase
+from are_evo.report import (
+    ReportError,
+    brunner_munzel,
+    figure_chassis,
+    figure_downstream,
+    gallery_entries,
+    load_run,
+    load_runs,
+    save_figure,
+)
+
+FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
+           "gallery")
+TRAIN_TASKS = ("locomotion", "hill")
+
+_TRAIN_SCHEMA = """
+CREATE TABLE train (id INTEGER PRIMARY KEY, config TEXT, versions TEXT, seed INTEGER,
+                    started REAL, ended REAL, status TEXT);
+CREATE TABLE job (id INTEGER PRIMARY KEY, robot TEXT, evaluation_id INTEGER, method TEXT,
+                  task TEXT, design TEXT, status TEXT, best_score REAL, best_params TEXT,
+                  evaluations INTEGER, wall_time_s REAL);
+CREATE TABLE generation (job_id INTEGER, generation INTEGER, evaluations INTEGER,
+                         novelty_weight REAL, best_score REAL, mean_score REAL,
+                         best_so_far REAL, PRIMARY KEY (job_id, generation));
+CREATE TABLE candidate (job_id INTEGER, generation INTEGER, k INTEGER, score REAL,
+                        behaviour TEXT, status TEXT, PRIMARY KEY (job_id, generation, k));
+"""
+
+
+def make_run(run_dir: Path, method: str, seed: int, *, n: int = 14) -> dict[int, float]:
+    """A run of real random genomes with synthetic scores: the counted ones' fitness by
+    id, fittest first."""
+    config = RunConfig(method=method, budget=10, population=4, duration=5.0, seed=seed)
+    ame = config.new_loop()
+    rng = np.random.default_rng(seed)
+    scored = []
+    with RunDatabase.create(run_dir / "run.db", config.to_dict(), ame.state(),
+                            executor="serial", workers=1) as database:
+        for _ in range(n):
+            candidate = ame.ask()
+            design = decode(candidate.genome)
+            traits = design.traits
+            result = {"fitness": float(rng.uniform(0.3, 0.95)) if design.viable else None,
+                      "status": "ok" if design.viable else "non-viable",
+                      "wall_time_s": float(rng.uniform(1, 3)), "sim_time_s": 5.0,
+                      "voxel_count": traits.voxel_count, "extents": list(traits.extents),
+                      "organ_counts": dict(traits.organ_counts),
+                      "descriptor": [list(p) for p in design.descriptor],
+                      "summary": {}, "error": "", "worker": "test:1"}
+            counted = ame.tell(candidate, result)
+            database.record(candidate, result, counted, ame.state())
+            if counted:
+                scored.append((candidate.id, result["fitness"]))
+        database.set_status("finished")
+    return dict(sorted(scored, key=lambda pair: -pair[1]))
+
+
+def write_selection(run_dir: Path, method: str, fitness: dict[int, float]) -> dict[str, int]:
+    """A selection.json: every design above 0.3, the three fittest as the front."""
+    ids = [i for i, f in fitness.items() if f > 0.3]
+    front = ids[:3]
+    picks = {"fittest": front[0], "middle": front[1], "sparsest": front[2]}
+    doc = {"threshold": 0.3, "method": method, "k": 15, "front": front, "picks": picks,
+           "designs": [{"id": i, "fitness": fitness[i], "sparsity": 1.0 + 0.5 * k if k < 3
+                        else 0.5} for k, i in enumerate(ids)]}  # the rest: dominated
+    (run_dir / "selection.json").write_text(json.dumps(doc))
+    return picks
+
+
+def write_train(run_dir: Path, method: str, picks: dict[str, int], seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    conn = sqlite3.connect(run_dir / "train.db")
+    conn.execute("PRAGMA journal_mode = WAL")
+    conn.executescript(_TRAIN_SCHEMA)
+    with conn:
+        conn.execute("INSERT INTO train VALUES (1, '{}', '{}', ?, 0, 1, 'done')", (seed,))
+        job = 0
+        for robot, evaluation_id in picks.items():
+            for task in TRAIN_TASKS:
+                job += 1
+                curve = np.maximum.accumulate(rng.uniform(0, 0.6, 4))
+                conn.execute("INSERT INTO job VALUES (?, ?, ?, ?, ?, '{}', 'done', ?, '[]', "
+                             "200, 9.5)", (job, robot, evaluation_id, method, task,
+                                           float(curve[-1])))
+                for g, best in enumerate(curve):
+                    conn.execute("INSERT INTO generation VALUES (?, ?, ?, 1.0, ?, ?, ?)",
+                                 (job, g, 50 * (g + 1), float(best), float(best) / 2,
+                                  float(best)))
+    conn.close()
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """A campaign directory with one MEHK and one MEFC run, each with selection and
+    training database."""
+    root = tmp_path_factory.mktemp("campaign")
+    (root / "campaign.json").write_text("{}")
+    for k, method in enumerate(("mehk", "mefc")):
+        run_dir = root / f"{method}-01"
+        ids = make_run(run_dir, method, seed=10 + k)
+        picks = write_selection(run_dir, method, ids)
+        write_train(run_dir, method, picks, seed=k)
+    return root
+
+
+class _Links(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.links = []
+
+    def handle_starttag(self, tag, attrs):
+        self.links += [v for k, v in attrs if k in ("src", "href")]
+
+
+@pytest.fixture(scope="module")
+def report(campaign, tmp_path_factory):
+    """``are report CAMPAIGN``: its exit status, output directory and standard output."""
+    out = tmp_path_factory.mktemp("report")
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        status = main(["report", str(campaign), "-o", str(out), "--gallery", "3"])
+    return status, out, printed.getvalue()
+
+
+def test_every_figure_and_an_index_whose_links_exist(report):
+    status, out, _ = report
+    assert status == 0
+    for name in FIGURES:
+        assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+        assert b"<svg" in (out / f"{name}.svg").read_bytes()[:4096]
+    page = (out / "index.html").read_text()
+    parser = _Links()
+    parser.feed(page)
+    assert len(parser.links) >= 3 * len(FIGURES)
+    for link in parser.links:
+        assert "://" not in link and not link.startswith("/")
+        assert (out / link).is_file(), link
+    assert "<script" not in page and "<link" not in page
+    # the numbers: n per method, the test on each downstream panel, the summary table
+    assert "MEHK: n = 1 replicates" in page and "MEFC: n = 1 replicates" in page
+    assert page.count("Brunner-Munzel") >= len(TRAIN_TASKS)
+    assert "median best exploration score" in page
+    assert not list(out.glob(".*"))  # no temporary file left behind
+
+
+def test_the_command_prints_each_file(report):
+    _, out, printed = report
+    lines = printed.splitlines()
+    assert lines[0] == "read 2 run(s): 1 mehk, 1 mefc"  # the campaign expanded to its runs
+    written = {Path(line.removeprefix("wrote ")).name for line in lines[1:]}
+    assert written == {f"{n}.{e}" for n in FIGURES for e in ("png", "svg")} | {"index.html"}
+    assert all(Path(line.removeprefix("wrote ")).parent == out for line in lines[1:])
+
+
+def test_campaign_expands_to_its_runs(campaign):
+    runs = load_runs([campaign])
+    assert [(r.name, r.method) for r in runs] == [("mefc-01", "mefc"), ("mehk-01", "mehk")]
+    assert all(r.selection.source == "selection.json" for r in runs)
+    assert {j.task for r in runs for j in r.jobs} == set(TRAIN_TASKS)
+    assert all(len(j.curve) == 4 for r in runs for j in r.jobs)
+    # a run named twice, directly and through its campaign, is read once
+    assert len(load_runs([campaign / "mehk-01", campaign])) == 2
+
+
+def test_without_training_the_figures_are_left_out_with_a_reason(tmp_path, capsys):
+    run_dir = tmp_path / "mehk-01"
+    make_run(run_dir, "mehk", seed=3, n=10)
+    out = tmp_path / "out"
+    assert main(["report", str(run_dir), "-o", str(out), "--gallery", "0"]) == 0
+    page = (out / "index.html").read_text()
+    for name in ("downstream", "learning", "gallery"):
+        assert not (out / f"{name}.png").exists() and not (out / f"{name}.svg").exists()
+    assert page.count("Left out: no run has a train.db.") == 2
+    assert "Left out: a gallery of 0 robots was asked for." in page
+    assert (out / "time_and_score.png").exists() and (out / "pareto.svg").exists()
+
+
+def test_selection_is_computed_without_selection_json(tmp_path):
+    run_dir = tmp_path / "mefc-01"
+    make_run(run_dir, "mefc", seed=4, n=10)
+    run = load_run(run_dir)
+    assert run.selection is not None and run.selection.source == "computed"
+    assert set(run.selection.picks) == {"fittest", "middle", "sparsest"}
+    assert run.selection.fitness.min() > 0.2  # MEFC's threshold
+
+
+def test_gallery_shows_each_best_then_the_picks(campaign):
+    runs = load_runs([campaign])
+    entries = gallery_entries(runs, 10)
+    assert [e.labels[0] for e in entries[:2]] == ["best", "best"]
+    assert entries[0].labels == ("best", "fittest")  # the fittest pick is the best design
+    assert len(entries) == 2 * 3  # 2 bests (= fittest), 2 middles, 2 sparsests
+    assert set(entries[0].downstream) == set(TRAIN_TASKS)
+    assert len(gallery_entries(runs, 3)) == 3
+
+
+def test_no_run_db_is_one_line_and_exit_2(tmp_path, capsys):
+    (tmp_path / "empty" / "sub").mkdir(parents=True)
+    out = tmp_path / "out"
+    assert main(["report", str(tmp_path / "empty"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"are: {tmp_path / 'empty'}: no run.db here or in its subdirectories\n"
+    assert not out.exists()
+    assert main(["report", str(tmp_path / "missing"), "-o", str(out)]) == 2
+    assert "no such directory" in capsys.readouterr().err
+
+
+def test_corrupt_files_are_one_line_and_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "run.db").write_bytes(b"not a database at all" * 100)
+    out = tmp_path / "out"
+    assert main(["report", str(bad), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"are: {bad / 'run.db'}: ") and err.count("\n") == 1
+    run_dir = tmp_path / "run"
+    make_run(run_dir, "mehk", seed=5, n=6)
+    (run_dir / "selection.json").write_text('{"threshold": 0.4}')
+    assert main(["report", str(run_dir), "-o", str(out)]) == 2
+    assert "selection.json: not a selection document" in capsys.readouterr().err
+    (run_dir / "selection.json").unlink()
+    (run_dir / "train.db").write_bytes(b"garbage" * 1000)
+    assert main(["report", str(run_dir), "-o", str(out)]) == 2
+    assert "train.db: corrupt or not a training database" in capsys.readouterr().err
+    assert main(["report", str(run_dir), "-o", str(out), "--gallery", "-1"]) == 2
+    assert not out.exists()
+
+
+def test_brunner_munzel_and_its_undefined_cases():
+    from scipy.stats import brunnermunzel
+
+    a, b = [0.1, 0.4, 0.35, 0.8], [0.2, 0.6, 0.9, 0.7]
+    p, text = brunner_munzel(a, b)
+    assert p == pytest.approx(brunnermunzel(a, b).pvalue) and text == f"p = {p:.3g}"
+    assert brunner_munzel([0.5], [0.1, 0.2]) == (None, "n/a (n = 1 vs 2; the test needs 2 "
+                                                       "per method)")
+    assert brunner_munzel([0.3, 0.3], [0.3, 0.3]) == (None, "n/a (all scores identical)")
+    p, text = brunner_munzel([0.1, 0.1], [0.9, 0.9])
+    assert p is None and text.startswith("n/a (")
+
+
+def test_downstream_panels_say_na_when_too_few(campaign):
+    runs = load_runs([campaign])
+    fig = figure_downstream(runs)
+    assert fig.figure is not None
+    # one job per (method, task, pick): 3 per method and task, so the test is defined
+    assert fig.caption.count("p = ") + fig.caption.count("n/a") == len(TRAIN_TASKS)
+    only_mehk = figure_downstream([r for r in runs if r.method == "mehk"])
+    assert only_mehk.caption.count("n/a (only MEHK)") == len(TRAIN_TASKS)
+
+
+def test_same_seed_same_bytes(campaign, tmp_path):
+    runs = load_runs([campaign])
+    paths = []
+    for k in range(2):
+        fig = figure_chassis(runs, rng=np.random.default_rng(7))
+        paths.append(save_figure(fig.figure, tmp_path / f"c{k}"))
+    for first, second in zip(*paths, strict=True):
+        assert first.read_bytes() == second.read_bytes()
+
+
+def test_unknown_pick_is_refused(tmp_path):
+    run_dir = tmp_path / "run"
+    ids = make_run(run_dir, "mehk", seed=6, n=8)
+    write_selection(run_dir, "mehk", ids)
+    doc = json.loads((run_dir / "selection.json").read_text())
+    doc["picks"]["middle"] = 9999
+    (run_dir / "selection.json").write_text(json.dumps(doc))
+    with pytest.raises(ReportError, match="pick middle is evaluation 9999"):
+        load_run(run_dir)
+
+
+def test_a_run_without_evaluations_gives_a_page_of_reasons(tmp_path, capsys):
+    config = RunConfig(budget=10, population=4, duration=5.0)
+    RunDatabase.create(tmp_path / "run" / "run.db", config.to_dict(),
+                       config.new_loop().state(), executor="serial", workers=1).close()
+    out = tmp_path / "out"
+    assert main(["report", str(tmp_path / "run"), "-o", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["index.html"]
+    page = (out / "index.html").read_text()
+    assert page.count('class="missing">Left out: ') == len(FIGURES)
+    assert "<img" not in page

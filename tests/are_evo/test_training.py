@@ -1,0 +1,372 @@
+"""Downstream training: the worker, the driver and its database, resume, ``are train``."""
+
+import itertools
+import json
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from are_design import Design, decode
+from are_design.grid import BASE_RING, HEAD_COLUMN, N
+from are_design.organs import make_organ
+from are_evo.ame import RunConfig
+from are_evo.cli import main
+from are_evo.database import DatabaseError, RunDatabase
+from are_evo.training import (
+    FILENAME,
+    TrainConfig,
+    TrainDatabase,
+    TrainJob,
+    _scene,
+    controller_size,
+    evaluate_controller,
+    train,
+)
+
+S = 0.0198
+# columns that depend on timing or the machine, not on the training's decisions
+TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
+TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5}
+
+
+def roller() -> Design:
+    """A two-layer slab around the head with a wheel at each corner of the +-y faces:
+    it rolls along x, the corridor's axis."""
+    voxels = np.zeros((N, N, N), dtype=bool)
+    voxels[2:9, 2:9, 0:2] = True
+    voxels &= ~HEAD_COLUMN
+    voxels |= BASE_RING
+    organs = tuple(make_organ("wheel", (sx * 3, sy * 3, -4), (0, sy), S)
+                   for sx in (1, -1) for sy in (1, -1))
+    return Design(voxels, organs, (), S, True, "", {})
+
+
+@pytest.fixture(scope="module")
+def design_json():
+    return roller().to_json()
+
+
+def table(path, name, order):
+    conn = sqlite3.connect(path)
+    conn.row_factory = sqlite3.Row
+    found = [{k: r[k] for k in r.keys() if k not in TIMED}
+             for r in conn.execute(f"SELECT * FROM {name} ORDER BY {order}")]
+    conn.close()
+    return found
+
+
+def rows(train_dir):
+    """Every table of a training without the timing columns."""
+    path = Path(train_dir) / FILENAME
+    return {name: table(path, name, order) for name, order in
+            (("train", "id"), ("job", "id"), ("generation", "job_id, generation"),
+             ("candidate", "job_id, generation, k"))}
+
+
+# -- the worker -----------------------------------------------------------------------
+
+
+def test_the_worker_runs_one_episode_and_caches_the_scene(design_json):
+    n_in, n_out, n_params = controller_size(design_json, "locomotion")
+    assert (n_in, n_out, n_params) == (4, 4, 6 * (4 + 6 + 1) + 4 * 7)
+    params = np.random.default_rng(0).uniform(-1, 1, n_params).tolist()
+    hits = _scene.cache_info().hits
+    a = evaluate_controller(design_json, params, task="locomotion", duration=2.0, seed=3)
+    b = evaluate_controller(design_json, params, task="locomotion", duration=2.0, seed=3)
+    assert _scene.cache_info().hits >= hits + 2  # built by controller_size, reused since
+    assert a["status"] == "ok" and a["error"] == "" and 0.0 <= a["score"] <= 1.0
+    assert {k: v for k, v in a.items() if k not in TIMED} == \
+        {k: v for k, v in b.items() if k not in TIMED}
+    assert len(a["behaviour"]) == 2 and all(0.0 <= v <= 1.0 for v in a["behaviour"])
+    assert a["sim_time_s"] == pytest.approx(2.0) and a["wall_time_s"] > 0
+    json.dumps(a)  # plain data
+
+
+@pytest.mark.parametrize(("design", "params", "task"), [
+    ("not json", [0.0] * 94, "locomotion"), (None, [0.0] * 3, "locomotion"),
+    (None, [0.0] * 94, "nowhere")])
+def test_the_worker_never_raises(design_json, design, params, task):
+    result = evaluate_controller(design or design_json, params, task=task, duration=1.0,
+                                 seed=0)
+    assert result["status"] == "failed" and result["score"] == 0.0
+    assert result["behaviour"] is None and result["error"]
+
+
+def test_a_robot_without_motors_cannot_train():
+    bare = Design(roller().voxels, (), (), S, False, "no wheel and no limb", {})
+    with pytest.raises(ValueError, match="outputs"):
+        controller_size(bare.to_json(), "locomotion")
+
+
+# -- the driver -----------------------------------------------------------------------
+
+
+def test_ncmaes_improves_the_locomotion_score(tmp_path, design_json):
+    """Pure score from generation 1 on (novelty_step 1): the best of the last
+    generations beats the best of generation 0, random controllers, by far."""
+    [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
+                  executor="serial", budget=48, population=8, duration=10.0, seed=0,
+                  novelty_step=1.0)
+    assert job.status == "done" and job.evaluations == 48 and len(job.curve) == 6
+    generations = table(tmp_path / FILENAME, "generation", "generation")
+    first = generations[0]["best_score"]
+    assert max(g["best_score"] for g in generations[-2:]) > 2 * first
+    assert job.best_score == generations[-1]["best_so_far"] > 2 * first
+    # the best controller replays to its score (same episode seed, same scene)
+    conn = sqlite3.connect(tmp_path / FILENAME)
+    (seed,) = conn.execute("SELECT seed FROM candidate WHERE score = ?",
+                           (job.best_score,)).fetchone()
+    conn.close()
+    again = evaluate_controller(design_json, list(job.best_params), task="locomotion",
+                                duration=10.0, seed=seed)
+    assert again["score"] == job.best_score
+
+
+def test_the_database_follows_the_contract(tmp_path, design_json):
+    jobs = [TrainJob("roller", "locomotion", design_json, 17, "mehk"),
+            TrainJob("roller", "push", design_json, 17, "mehk")]
+    results = train(tmp_path, jobs, executor="serial", **TINY)
+    with TrainDatabase.open(tmp_path / FILENAME, readonly=True) as database:
+        assert database.journal_mode() == "wal"
+    found = rows(tmp_path)
+    [run] = found["train"]
+    assert run["status"] == "done" and run["seed"] == 5
+    config = json.loads(run["config"])
+    assert {k: config[k] for k in TINY} == TINY and config["tasks"] == ["locomotion", "push"]
+    assert config["executor"] == "serial" and "numpy" in json.loads(run["versions"])
+    for job, result in zip(found["job"], results, strict=True):
+        assert job["robot"] == "roller" and job["evaluation_id"] == 17
+        assert job["method"] == "mehk" and job["design"] == design_json
+        assert job["status"] == "done" and job["evaluations"] == 14
+        assert len(json.loads(job["best_params"])) == 94
+        assert job["best_score"] == result.best_score
+    curve = [g for g in found["generation"] if g["job_id"] == 1]
+    assert [g["evaluations"] for g in curve] == [4, 8, 12, 14]
+    assert [g["novelty_weight"] for g in curve] == pytest.approx([1.0, 0.95, 0.9, 0.85])
+    assert all(a["best_so_far"] <= b["best_so_far"] for a, b in itertools.pairwise(curve))
+    candidates = [c for c in found["candidate"] if c["job_id"] == 1]
+    assert len(candidates) == 14
+    for c in candidates:
+        assert c["status"] == "ok" and len(json.loads(c["behaviour"])) == 2
+    for g in curve:
+        scores = [c["score"] for c in candidates if c["generation"] == g["generation"]]
+        assert g["best_score"] == max(scores)
+        assert g["mean_score"] == pytest.approx(np.mean(scores))
+
+
+def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json):
+    bare = Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json()
+    calls = []
+
+    def flaky(design, params, **options):
+        calls.append(1)
+        if len(calls) % 3 == 0:
+            raise RuntimeError("boom")
+        return evaluate_controller(design, params, **options)
+
+    results = train(tmp_path, [TrainJob("bare", "hill", bare),
+                               TrainJob("roller", "hill", design_json)],
+                    executor="serial", evaluator=flaky, **TINY)
+    assert [r.status for r in results] == ["failed", "done"]
+    assert "outputs" in results[0].error and results[0].evaluations == 0
+    assert results[1].evaluations == 14
+    failed = [c for c in rows(tmp_path)["candidate"] if c["status"] == "failed"]
+    assert len(failed) == 14 // 3
+    assert all(c["score"] == 0.0 and c["behaviour"] is None and "boom" in c["error"]
+               for c in failed)
+
+
+class Interrupt:
+    """An evaluator that stops the training (as Ctrl-C would) at its n-th call."""
+
+    def __init__(self, n):
+        self.n, self.calls = n, 0
+
+    def __call__(self, *args, **options):
+        self.calls += 1
+        if self.calls == self.n:
+            raise KeyboardInterrupt
+        return evaluate_controller(*args, **options)
+
+
+def test_a_stopped_training_resumes_to_exactly_the_same_rows(tmp_path, design_json):
+    jobs = [TrainJob("roller", "locomotion", design_json),
+            TrainJob("roller", "rough", design_json)]
+    train(tmp_path / "whole", jobs, executor="serial", **TINY)
+    stopped = tmp_path / "stopped"
+    # n-th call of each session: in job 1's second generation (4 done); at job 2's first
+    # candidate (job 1's last 10 done first); right after job 2's first generation
+    for n, committed in ((7, [4, 0]), (11, [14, 0]), (5, [14, 4])):
+        with pytest.raises(KeyboardInterrupt):
+            train(stopped, jobs, executor="serial", resume=(stopped / FILENAME).exists(),
+                  evaluator=Interrupt(n), **TINY)
+        found = rows(stopped)
+        assert found["train"][0]["status"] == "stopped"
+        assert [j["evaluations"] for j in found["job"]] == committed
+    results = train(stopped, None, executor="serial", resume=True, **TINY)
+    assert [r.evaluations for r in results] == [14, 14]
+    assert rows(stopped) == rows(tmp_path / "whole")
+    # a finished training resumes to itself
+    assert train(stopped, jobs, executor="serial", resume=True, **TINY) == results
+
+
+def test_resume_and_start_refusals(tmp_path, design_json):
+    jobs = [TrainJob("roller", "hill", design_json)]
+    with pytest.raises(ValueError, match="no training to resume"):
+        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+    with pytest.raises(ValueError, match="no jobs"):
+        train(tmp_path, [], executor="serial", **TINY)
+    with pytest.raises(KeyboardInterrupt):
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(2), **TINY)
+    with pytest.raises(ValueError, match="exists"):
+        train(tmp_path, jobs, executor="serial", **TINY)
+    with pytest.raises(ValueError, match="budget 20"):
+        train(tmp_path, jobs, executor="serial", resume=True, **{**TINY, "budget": 20})
+    with pytest.raises(ValueError, match="other robots"):
+        train(tmp_path, [TrainJob("roller", "push", design_json)], executor="serial",
+              resume=True, **TINY)
+    with TrainDatabase.open(tmp_path / FILENAME), pytest.raises(DatabaseError,
+                                                                match="another"):
+        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+    with pytest.raises(ValueError, match="downstream task"):
+        TrainJob("roller", "explore", design_json)
+    with pytest.raises(ValueError, match="population"):
+        TrainConfig(population=1)
+
+
+def test_open_refuses_what_is_not_a_training_database(tmp_path):
+    with pytest.raises(DatabaseError, match="no training database"):
+        TrainDatabase.open(tmp_path / FILENAME)
+    (tmp_path / FILENAME).write_text("hello")
+    with pytest.raises(DatabaseError, match="corrupt"):
+        TrainDatabase.open(tmp_path / FILENAME, readonly=True)
+
+
+def test_two_processes_give_the_rows_of_the_serial_executor(tmp_path, design_json):
+    jobs = [TrainJob("roller", "locomotion", design_json),
+            TrainJob("roller", "push", design_json)]
+    seen = []
+    train(tmp_path / "serial", jobs, executor="serial", **TINY)
+    train(tmp_path / "process", jobs, executor="process", workers=2, progress=seen.append,
+          **TINY)
+    assert rows(tmp_path / "process")["candidate"] == rows(tmp_path / "serial")["candidate"]
+    assert rows(tmp_path / "process")["job"] == rows(tmp_path / "serial")["job"]
+    assert [p.evaluations for p in seen] == list(range(1, 29))
+    assert seen[-1].jobs_done == 2 and seen[-1].total == 28
+
+
+# -- are train ------------------------------------------------------------------------
+
+
+def make_run(run_dir, fitness):
+    """A finished run database whose first viable random designs have these fitness
+    values (non-viable ones recorded as such)."""
+    config = RunConfig(method="mefc", budget=100, population=10, duration=5.0, seed=4)
+    ame = config.new_loop()
+    ids = []
+    with RunDatabase.create(run_dir / "run.db", config.to_dict(), ame.state(),
+                            executor="serial", workers=1) as database:
+        while len(ids) < len(fitness):
+            candidate = ame.ask()
+            design = decode(candidate.genome)
+            result = {"fitness": fitness[len(ids)] if design.viable else None,
+                      "status": "ok" if design.viable else "non-viable",
+                      "wall_time_s": 0.1, "sim_time_s": 5.0, "error": "",
+                      "descriptor": [list(p) for p in design.descriptor]}
+            database.record(candidate, result, ame.tell(candidate, result), ame.state())
+            if design.viable:
+                ids.append(candidate.id)
+        database.set_status("finished")
+    return ids
+
+
+ARGS = ["--executor", "serial", "--budget", "6", "--population", "3", "--duration", "1"]
+
+
+def test_are_train_a_robot_file(tmp_path, design_json, capsys):
+    robot = tmp_path / "roller.json"
+    robot.write_text(design_json)
+    out = tmp_path / "out"
+    assert main(["train", str(robot), "--task", "locomotion,hill", "-o", str(out), *ARGS]) == 0
+    printed = capsys.readouterr().out
+    assert "roller" in printed and "done" in printed
+    params = json.loads((out / "trained" / "roller-hill.params.json").read_text())
+    assert len(params) == 94
+    assert (out / "trained" / "roller.design.json").read_text() == design_json
+    # the controller runs under 'are sim'
+    assert main(["sim", str(robot), "--task", "hill", "--controller", "elman", "--params",
+                 str(out / "trained" / "roller-hill.params.json"), "--duration", "1"]) == 0
+    assert main(["train", str(robot), "-o", str(out), "--resume"]) == 0  # finished: as is
+    assert [j["evaluations"] for j in rows(out)["job"]] == [6, 6]
+
+
+def test_are_train_a_run_trains_its_three_picks(tmp_path, capsys):
+    ids = make_run(tmp_path, [0.5, 0.3, 0.8])
+    assert main(["train", str(tmp_path), "--task", "push", *ARGS]) == 0
+    selection = json.loads((tmp_path / "selection.json").read_text())
+    assert selection["method"] == "mefc" and set(selection["picks"].values()) <= set(ids)
+    jobs = rows(tmp_path)["job"]
+    assert [j["robot"] for j in jobs] == ["fittest", "middle", "sparsest"]
+    for job in jobs:
+        assert job["evaluation_id"] == selection["picks"][job["robot"]]
+        assert job["method"] == "mefc" and job["task"] == "push"
+        assert job["status"] == "done" and job["evaluations"] == 6
+    assert main(["train", str(tmp_path), "--resume"]) == 0
+
+
+def test_are_train_ctrl_c_then_resume(tmp_path, design_json, capsys, monkeypatch):
+    import are_evo.training as training
+
+    robot = tmp_path / "roller.json"
+    robot.write_text(design_json)
+    out = tmp_path / "out"
+    real, calls = training.run_episode, []
+
+    def interrupted(*args, **options):
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(*args, **options)
+
+    monkeypatch.setattr(training, "run_episode", interrupted)
+    assert main(["train", str(robot), "--task", "rough", "-o", str(out), *ARGS]) == 130
+    err = capsys.readouterr().err
+    assert f"are train {robot} -o {out} --resume" in err
+    assert main(["train", str(robot), "--task", "rough", "-o", str(out), *ARGS]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert main(["train", str(robot), "-o", str(out), "--resume", "--budget", "7"]) == 2
+    assert "started with 6" in capsys.readouterr().err
+    assert main(["train", str(robot), "-o", str(out), "--resume"]) == 0
+    assert [j["evaluations"] for j in rows(out)["job"]] == [6]
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["MISSING"], "no such file or directory"),
+    (["ROBOT", "--task", "hill"], "needs -o DIR"),
+    (["ROBOT", "--task", "walk", "-o", "OUT"], "--task walk"),
+    (["ROBOT", "-o", "OUT"], "--task: say which"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--budget", "0"], "budget must be"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--population", "1"], "population must be"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--duration", "-1"], "duration must be"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--workers", "0"], "--workers"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--resume"], "no training database"),
+    (["ROBOT", "--task", "hill", "-o", "ROBOT"], "is a file"),
+    (["BARE", "--task", "hill", "-o", "OUT"], "not viable"),
+    (["NOTJSON", "--task", "hill", "-o", "OUT"], "NOTJSON"),
+    (["DIR", "--task", "hill"], "not a run directory"),
+    (["DIR", "--task", "hill", "-o", "OUT"], "trains in place"),
+])
+def test_are_train_refuses_bad_input(tmp_path, design_json, capsys, argv, message):
+    (tmp_path / "ROBOT").write_text(design_json)
+    (tmp_path / "BARE").write_text(
+        Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json())
+    (tmp_path / "NOTJSON").write_text("{")
+    (tmp_path / "DIR").mkdir()
+    argv = [str(tmp_path / a) if a in ("MISSING", "ROBOT", "BARE", "NOTJSON", "DIR", "OUT")
+            else a for a in argv]
+    assert main(["train", *argv, "--executor", "serial"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("are: ") and err.count("\n") == 1 and message in err
+    assert not (tmp_path / "OUT").exists()
