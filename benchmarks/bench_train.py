@@ -1,7 +1,14 @@
 """Downstream training cost: wall time per candidate evaluation on each task (default
-durations, serial, one core), and evaluations per second of a training on N workers.
+durations, serial, one core), evaluations per second of a training on N workers, and
+the projected cost of the paper's whole protocol (``are campaign`` at full size).
 
     python benchmarks/bench_train.py [--designs 3] [--evaluations 3] [--workers 2]
+
+The projection multiplies the median wall time of one evaluation (one core) by the
+paper's counts: per run 10000 evolution evaluations of 1200 s (MEHK) and 10000 NCMA-ES
+evaluations for each of 3 picks x 4 tasks; 30 replicates x 2 methods. It prints CPU
+hours and the wall time on C cores assuming perfect scaling (``bench_evolve.py``
+measures the real scaling: about 2.2x on 2 workers, so this is close).
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ import time
 import numpy as np
 
 from are_design import Genome, decode
+from are_evo.evaluation import evaluate
 from are_evo.training import (
     DOWNSTREAM_TASKS,
     TrainJob,
@@ -22,18 +30,20 @@ from are_evo.training import (
 )
 
 
-def viable_designs(count: int, seed: int) -> list[str]:
-    """The first ``count`` viable random designs of a seed, as JSON."""
+def viable_genomes(count: int, seed: int) -> list[Genome]:
+    """The first ``count`` random genomes of a seed whose designs are viable."""
     rng = np.random.default_rng(seed)
     found = []
     while len(found) < count:
-        design = decode(Genome.random(rng))
-        if design.viable:
-            found.append(design.to_json())
+        genome = Genome.random(rng)
+        if decode(genome).viable:
+            found.append(genome)
     return found
 
 
-def per_task(designs: list[str], evaluations: int) -> None:
+def per_task(designs: list[str], evaluations: int) -> dict[str, float]:
+    """Print and return the median seconds of one evaluation per downstream task."""
+    medians = {}
     rng = np.random.default_rng(1)
     print(f"(a) one evaluation (random Elman controller, the task's duration), serial; "
           f"{len(designs)} designs x {evaluations} evaluations each, after one warm-up")
@@ -48,8 +58,32 @@ def per_task(designs: list[str], evaluations: int) -> None:
                                              task=task, duration=None, seed=seed)
                 walls.append(result["wall_time_s"])
                 statuses[result["status"]] = statuses.get(result["status"], 0) + 1
-        print(f"  {task:<10} median {np.median(walls):6.3f} s, max {max(walls):6.3f} s "
+        medians[task] = float(np.median(walls))
+        print(f"  {task:<10} median {medians[task]:6.3f} s, max {max(walls):6.3f} s "
               f"per evaluation; statuses {statuses}")
+    return medians
+
+
+def evolution_evaluation(genomes: list[str]) -> float:
+    """Print and return the median seconds of one MEHK evaluation of 1200 s."""
+    walls = [evaluate(g, method="mehk", duration=1200.0, seed=k)["wall_time_s"]
+             for k, g in enumerate(genomes)]
+    print(f"(c) one MEHK evolution evaluation (1200 s explore), serial; {len(walls)} "
+          f"designs: median {np.median(walls):6.3f} s")
+    return float(np.median(walls))
+
+
+def projection(evolve_s: float, train_s: dict[str, float]) -> None:
+    per_run_evolve = 10000 * evolve_s / 3600
+    per_run_train = 10000 * 3 * sum(train_s.values()) / 3600
+    runs = 30 * 2
+    total = runs * (per_run_evolve + per_run_train)
+    print("(d) the paper's protocol at full size (30 replicates x 2 methods):")
+    print(f"  per run: evolution {per_run_evolve:6.1f} CPU h, downstream training "
+          f"{per_run_train:6.1f} CPU h (3 picks x 4 tasks x 10000 evaluations)")
+    print(f"  whole campaign: {total:7.0f} CPU h = "
+          + ", ".join(f"{total / cores:6.1f} h on {cores} cores"
+                      for cores in (2, 64, 256)))
 
 
 def throughput(design: str, workers: int, budget: int) -> None:
@@ -74,10 +108,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--budget", type=int, default=20)
     args = parser.parse_args()
-    designs = viable_designs(args.designs, seed=0)
-    per_task(designs, args.evaluations)
+    designs = [decode(g).to_json() for g in viable_genomes(args.designs, seed=0)]
+    train_s = per_task(designs, args.evaluations)
     throughput(designs[0], args.workers, args.budget)
-    print("paper budget: 10000 evaluations per robot and task, 3 robots x 4 tasks per run")
+    genomes = [g.to_json() for g in viable_genomes(args.designs * args.evaluations, seed=2)]
+    projection(evolution_evaluation(genomes), train_s)
 
 
 if __name__ == "__main__":
