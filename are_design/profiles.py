@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from importlib import resources
 
@@ -28,7 +29,10 @@ class Material:
 @dataclass(frozen=True)
 class Printer:
     """A printer: build volume (m), nozzle and layer height (m), the steepest overhang it
-    prints without support (degrees from vertical) and a typical extrusion speed (m/s)."""
+    prints without support (degrees from vertical), a typical extrusion speed (m/s), and
+    for the print-time model (:meth:`print_time`) the most molten plastic its hot end
+    delivers (``max_flow``, m^3/s), the time of each layer change (s) and of the start
+    (heating, levelling; s)."""
 
     key: str
     name: str
@@ -37,6 +41,32 @@ class Printer:
     layer_height: float
     overhang_angle: float
     speed: float
+    max_flow: float
+    layer_time: float
+    start_time: float
+
+    @property
+    def flow(self) -> float:
+        """Extrusion rate (m^3/s): lines one nozzle wide and one layer high at ``speed``,
+        capped by ``max_flow``."""
+        return min(self.nozzle * self.layer_height * self.speed, self.max_flow)
+
+    def print_time(self, extruded_volume: float, height: float) -> float:
+        """Estimated print time (s) of a part: start, one layer change per layer, and the
+        extruded plastic at :attr:`flow`. Acceleration and travel moves inside a layer
+        are not modelled (a slicer's estimate is usually longer).
+
+        Args:
+            extruded_volume: plastic laid down, m^3 (solid volume times fill fraction).
+            height: the part's height on the bed, m.
+
+        Raises:
+            ValueError: a negative volume or height.
+        """
+        if extruded_volume < 0 or height < 0:
+            raise ValueError(f"volume and height must be >= 0, got {extruded_volume}, {height}")
+        layers = math.ceil(height / self.layer_height - 1e-9)
+        return self.start_time + layers * self.layer_time + extruded_volume / self.flow
 
 
 @dataclass(frozen=True)
@@ -76,6 +106,8 @@ def load_profiles() -> Profiles:
                              float(v["filament_diameter"])) for k, v in doc["materials"].items()}
     printers = {k: Printer(k, v["name"], tuple(float(x) for x in v["build_volume"]),
                            float(v["nozzle"]), float(v["layer_height"]),
-                           float(v["overhang_angle"]), float(v["speed"]))
+                           float(v["overhang_angle"]), float(v["speed"]),
+                           float(v["max_flow"]), float(v["layer_time"]),
+                           float(v["start_time"]))
                 for k, v in doc["printers"].items()}
     return Profiles(materials, printers, doc["default_printer"], doc["default_material"])

@@ -4,11 +4,18 @@ Each writer validates the ``RobotModel`` first, writes through a temporary file,
 what it wrote back with an independent reader (trimesh, yourdfpy and MuJoCo, pxr
 UsdValidation, MuJoCo) and replaces the target only when every check passes; any
 failure raises ``are_design.robot_model.ModelError`` naming the file and the problem.
+Beside them: the bill of materials (``bom``), the mounting order (``mounting``), ARE's
+blueprint and its reader (``blueprint``); the assembly sheet is ``exports.assembly``.
 """
 
+from exports.blueprint import read_blueprint, write_blueprint
+from exports.bom import BillOfMaterials, bill_of_materials, design_bill_of_materials
 from exports.mjcf import write_mjcf
+from exports.mounting import MountingPlan, mounting_plan
 from exports.stl import write_stl
 from exports.urdf import load_urdf_mujoco, write_urdf
 from exports.usd import write_usd
 
-__all__ = ["load_urdf_mujoco", "write_mjcf", "write_stl", "write_urdf", "write_usd"]
+__all__ = ["BillOfMaterials", "MountingPlan", "bill_of_materials", "design_bill_of_materials",
+           "load_urdf_mujoco", "mounting_plan", "read_blueprint", "write_blueprint",
+           "write_mjcf", "write_stl", "write_urdf", "write_usd"]

@@ -15,15 +15,34 @@ from pathlib import Path
 
 from are_design import Catalogue, Design, Genome
 from are_design.printability import PrintabilityReport, check_design
-from are_design.profiles import Printer
+from are_design.profiles import Printer, load_profiles
 from are_design.robot_model import ModelError, RobotModel
+from exports.assembly import write_assembly
+from exports.blueprint import write_blueprint
+from exports.bom import BillOfMaterials, bill_of_materials
+from exports.files import write_text_atomic
 from exports.mjcf import write_mjcf
+from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
+from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
 from exports.stl import write_stl
 from exports.urdf import write_urdf
 from exports.usd import write_usd
 
-FORMATS = ("stl", "urdf", "usd", "mjcf")
+FORMATS = ("stl", "urdf", "usd", "mjcf", "bom", "blueprint", "assembly")
+"""What a bundle can hold; ``bom`` is bom.csv, ``assembly`` the assembly sheet (HTML, PDF
+and its picture). report.md always carries the bill of materials."""
+LINKS = {
+    "chassis.stl": "the part to print (mm, +z up, no support)",
+    "bom.csv": "the bill of materials",
+    "blueprint.csv": "ARE's layout of the organs (0,type,x,y,z,rx,ry,rz; metres, radians)",
+    "report.md": "printability report and bill of materials",
+    "robot.urdf": "the robot for ROS and other simulators",
+    "robot.usda": "the robot for Omniverse / Isaac",
+    "robot.xml": "the MJCF the simulator runs",
+    "design.json": "the design",
+}
+"""Files the assembly sheet lists when the bundle has them, with what each is for."""
 
 
 class ExportError(ValueError):
@@ -32,12 +51,15 @@ class ExportError(ValueError):
 
 @dataclass(frozen=True)
 class Bundle:
-    """What an export wrote: the directory, its files (relative paths) and the report."""
+    """What an export wrote: the directory, its files (relative paths), the printability
+    report, the robot, its mounting plan and bill of materials."""
 
     directory: Path
     files: tuple[str, ...]
     report: PrintabilityReport
     model: RobotModel
+    plan: MountingPlan
+    bom: BillOfMaterials
 
 
 def mesh_files(model: RobotModel) -> dict[str, str]:
@@ -48,7 +70,8 @@ def mesh_files(model: RobotModel) -> dict[str, str]:
 
 def export_bundle(design: Design, directory: str | Path, *, genome: Genome | None = None,
                   catalogue: Catalogue | None = None, printer: Printer | None = None,
-                  formats: Sequence[str] = FORMATS, overwrite: bool = False) -> Bundle:
+                  formats: Sequence[str] = FORMATS, overwrite: bool = False,
+                  use_slicer: bool = False) -> Bundle:
     """Write the bundle of one robot into ``directory``.
 
     Args:
@@ -57,15 +80,18 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         genome: the genome, written as ``genome.json`` for provenance when given.
         catalogue: the component catalogue (default: shipped).
         printer: the printer profile for the report (default: the shipped default).
-        formats: any of stl, urdf, usd, mjcf (the STL parts are written whenever URDF or
+        formats: any of :data:`FORMATS` (the STL parts are written whenever URDF or
             MJCF, which reference them, is asked for).
         overwrite: replace a non-empty directory.
+        use_slicer: take the chassis' print time and filament in the bill of materials
+            from an installed slicer (PrusaSlicer or CuraEngine) instead of the model.
 
     Returns:
         what was written.
 
     Raises:
         ExportError: bad formats, or a non-empty directory without ``overwrite``.
+        SlicerError: ``use_slicer`` and no slicer is installed, or it failed.
         ModelError: a writer's validation failed (nothing is left behind).
     """
     unknown = set(formats) - set(FORMATS)
@@ -74,31 +100,57 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
     target = Path(directory)
     if target.exists() and (not target.is_dir() or any(target.iterdir())) and not overwrite:
         raise ExportError(f"{target}: exists and is not empty; pass --overwrite to replace it")
+    if use_slicer:
+        find_slicer()  # before any work
+    catalogue = catalogue or Catalogue.default()
+    printer = printer or load_profiles().printer()
     model, verdict = check_design(design, catalogue=catalogue, printer=printer)
+    plan = mounting_plan(design, catalogue=catalogue)
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
     umask = os.umask(0)
     os.umask(umask)
     staging.chmod(0o777 & ~umask)  # mkdtemp makes it private; the bundle is an ordinary dir
     try:
-        files = _write_all(model, design, genome, verdict, staging, set(formats))
+        meshes = _write_meshes(model, staging, set(formats))
+        sliced = _slice(model, staging, printer) if use_slicer else None
+        bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
+        files = _write_all(model, design, genome, verdict, plan, bom, catalogue, staging,
+                           set(formats), meshes)
         _replace_dir(staging, target)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    return Bundle(target, tuple(files), verdict, model)
+    return Bundle(target, tuple(files), verdict, model, plan, bom)
+
+
+def _slice(model: RobotModel, staging: Path, printer: Printer) -> SlicerEstimate:
+    """The slicer's estimate for the chassis (its STL from the bundle, or a temporary one)."""
+    material = load_profiles().material(model.material)
+    if (staging / "chassis.stl").is_file():
+        return slice_estimate(staging / "chassis.stl", printer, material)
+    with tempfile.TemporaryDirectory(prefix="are-slice-") as tmp:
+        chassis = next(v.mesh for v in model.base.visuals if v.name == "chassis")
+        return slice_estimate(write_stl(chassis, Path(tmp) / "chassis.stl"), printer, material)
+
+
+def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, str]:
+    """The STL files (when STL, URDF or MJCF is asked for): visual name -> path."""
+    if not formats & {"stl", "urdf", "mjcf"}:
+        return {}
+    meshes = mesh_files(model)
+    (out / "parts").mkdir()
+    for link in model.links:
+        for visual in link.visuals:
+            write_stl(visual.mesh, out / meshes[visual.name])
+    return meshes
 
 
 def _write_all(model: RobotModel, design: Design, genome: Genome | None,
-               verdict: PrintabilityReport, out: Path, formats: set[str]) -> list[str]:
-    files = []
-    meshes = mesh_files(model)
-    if formats & {"stl", "urdf", "mjcf"}:
-        (out / "parts").mkdir()
-        for link in model.links:
-            for visual in link.visuals:
-                write_stl(visual.mesh, out / meshes[visual.name])
-                files.append(meshes[visual.name])
+               verdict: PrintabilityReport, plan: MountingPlan, bom: BillOfMaterials,
+               catalogue: Catalogue, out: Path, formats: set[str], meshes: dict[str, str]
+               ) -> list[str]:
+    files = list(meshes.values())
     if "urdf" in formats:
         write_urdf(model, out / "robot.urdf", mesh_files=meshes)
         files.append("robot.urdf")
@@ -114,10 +166,20 @@ def _write_all(model: RobotModel, design: Design, genome: Genome | None,
         (out / "genome.json").write_text(genome.to_json())
         files.append("genome.json")
     (out / "report.json").write_text(verdict.to_json())
-    (out / "report.md").write_text(verdict.to_markdown())
-    write_preview(model, out / "preview.png", title=f"{len(design.organs)} organs, "
-                  f"{design.traits.voxel_count} voxels")
+    (out / "report.md").write_text(verdict.to_markdown() + "\n" + bom.to_markdown())
+    title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
+    write_preview(model, out / "preview.png", title=title)
     files += ["report.json", "report.md", "preview.png"]
+    if "bom" in formats:
+        write_text_atomic(out / "bom.csv", bom.to_csv())
+        files.append("bom.csv")
+    if "blueprint" in formats:
+        write_blueprint(model, out / "blueprint.csv", plan=plan, catalogue=catalogue)
+        files.append("blueprint.csv")
+    if "assembly" in formats:
+        links = {name: what for name, what in LINKS.items() if name in files}
+        files += write_assembly(model, design, plan, bom, out, links=links,
+                                catalogue=catalogue, title=f"Assembly sheet: {title}")
     extra = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
     return sorted(set(files) | set(extra))
 
@@ -133,4 +195,5 @@ def _replace_dir(staging: Path, target: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
-__all__ = ["FORMATS", "Bundle", "ExportError", "ModelError", "export_bundle", "mesh_files"]
+__all__ = ["FORMATS", "LINKS", "Bundle", "ExportError", "ModelError", "export_bundle",
+           "mesh_files"]

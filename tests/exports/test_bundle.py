@@ -30,7 +30,8 @@ def bundle(request, tmp_path_factory):
 def test_bundle_holds_every_file(bundle):
     d = bundle.directory
     for name in ("chassis.stl", "robot.urdf", "robot.usda", "robot.xml", "design.json",
-                 "genome.json", "report.json", "report.md", "preview.png"):
+                 "genome.json", "report.json", "report.md", "preview.png", "bom.csv",
+                 "blueprint.csv", "assembly.html", "assembly.pdf", "assembly/views.png"):
         assert (d / name).is_file(), name
     assert sorted(p.name for p in (d / "parts").glob("*.stl"))
     assert json.loads((d / "report.json").read_text())["printable"] == bundle.report.printable

@@ -1,0 +1,129 @@
+"""Optional print-time and filament estimates from an installed slicer (``--slice``).
+
+PrusaSlicer (``prusa-slicer`` or ``PrusaSlicer`` on PATH) is preferred, CuraEngine
+(``CuraEngine``, with its ``fdmprinter.def.json`` found on ``CURA_ENGINE_SEARCH_PATH``)
+otherwise. The chassis is sliced as exported (+z up, no support) with the printer
+profile's nozzle and layer height and the material's fill fraction as infill; the
+slicer's own time and filament figures are read from the G-code it writes.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from are_design.profiles import Material, Printer
+
+PRUSA = ("prusa-slicer", "PrusaSlicer")
+CURA = ("CuraEngine",)
+TIMEOUT_S = 600.0
+
+
+class SlicerError(ValueError):
+    """No slicer is installed, or it failed (the message says which and why)."""
+
+
+@dataclass(frozen=True)
+class SlicerEstimate:
+    """What a slicer reports for one part: time (s), filament length (m), its name."""
+
+    time: float
+    filament_length: float
+    slicer: str
+
+
+def find_slicer() -> tuple[str, str]:
+    """The slicer to use: ("prusa" or "cura", executable path).
+
+    Raises:
+        SlicerError: neither PrusaSlicer nor CuraEngine is on PATH.
+    """
+    for kind, names in (("prusa", PRUSA), ("cura", CURA)):
+        for name in names:
+            found = shutil.which(name)
+            if found:
+                return kind, found
+    raise SlicerError("no slicer found on PATH (install PrusaSlicer as prusa-slicer, or "
+                      "CuraEngine); leave out --slice for the built-in estimate")
+
+
+def slice_estimate(stl: str | Path, printer: Printer, material: Material) -> SlicerEstimate:
+    """Slice an STL with the installed slicer and read its time and filament estimate.
+
+    Args:
+        stl: the part, in millimetres, in print orientation.
+        printer: nozzle and layer height to slice with.
+        material: filament diameter and fill fraction (used as infill density).
+
+    Returns:
+        the slicer's estimate.
+
+    Raises:
+        SlicerError: no slicer, the slicer failed, or its G-code carries no estimate.
+    """
+    kind, exe = find_slicer()
+    infill = f"{100 * material.fill_fraction:.0f}"
+    with tempfile.TemporaryDirectory(prefix="are-slice-") as tmp:
+        gcode = Path(tmp) / "part.gcode"
+        if kind == "prusa":
+            cmd = [exe, "--export-gcode", "--support-material=0",
+                   f"--nozzle-diameter={printer.nozzle * 1000:g}",
+                   f"--layer-height={printer.layer_height * 1000:g}",
+                   f"--first-layer-height={printer.layer_height * 1000:g}",
+                   f"--filament-diameter={material.filament_diameter * 1000:g}",
+                   f"--fill-density={infill}%", "--output", str(gcode), str(stl)]
+        else:
+            cmd = [exe, "slice", "-j", "fdmprinter.def.json",
+                   "-s", f"machine_nozzle_size={printer.nozzle * 1000:g}",
+                   "-s", f"layer_height={printer.layer_height * 1000:g}",
+                   "-s", f"layer_height_0={printer.layer_height * 1000:g}",
+                   "-s", f"material_diameter={material.filament_diameter * 1000:g}",
+                   "-s", f"infill_sparse_density={infill}", "-s", "support_enable=false",
+                   "-l", str(stl), "-o", str(gcode)]
+        try:
+            done = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S,
+                                  check=False)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise SlicerError(f"{Path(exe).name} did not run: {exc}") from None
+        if done.returncode != 0 or not gcode.is_file():
+            last = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
+            raise SlicerError(f"{Path(exe).name} failed (exit {done.returncode}): {last[0]}")
+        text = gcode.read_text(errors="replace")
+    return parse_gcode_estimate(text, Path(exe).name)
+
+
+def parse_gcode_estimate(text: str, slicer: str) -> SlicerEstimate:
+    """Read a slicer's time and filament estimate from G-code comments.
+
+    PrusaSlicer writes ``; estimated printing time (normal mode) = 1d 2h 3m 4s`` and
+    ``; filament used [mm] = 1234.5``; CuraEngine writes ``;TIME:12345`` and
+    ``;Filament used: 1.2345m``.
+
+    Raises:
+        SlicerError: the G-code carries no time or no filament figure.
+    """
+    time = length = None
+    prusa = re.search(r"^; estimated printing time \(normal mode\) = (.+)$", text, re.M)
+    if prusa:
+        units = {"d": 86400, "h": 3600, "m": 60, "s": 1}
+        time = sum(int(n) * units[u] for n, u in re.findall(r"(\d+)([dhms])", prusa.group(1)))
+    cura = re.search(r"^;TIME:(\d+(?:\.\d+)?)\s*$", text, re.M)
+    if cura:
+        time = float(cura.group(1))
+    mm = re.search(r"^; filament used \[mm\] = ([\d.]+)", text, re.M)
+    if mm:
+        length = float(mm.group(1)) / 1000
+    metres = re.search(r"^;Filament used: ([\d.]+)m", text, re.M)
+    if metres:
+        length = float(metres.group(1))
+    if time is None or length is None:
+        raise SlicerError(f"{slicer} wrote no print-time or filament estimate in its G-code")
+    return SlicerEstimate(float(time), length, slicer)
+
+
+__all__ = ["SlicerError", "SlicerEstimate", "find_slicer", "parse_gcode_estimate",
+           "slice_estimate"]

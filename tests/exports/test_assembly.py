@@ -1,0 +1,110 @@
+"""The assembly sheet in an exported bundle: files, references, table, verdict."""
+
+import csv
+import io
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+from mounting_cases import hook_catalogue, hook_design
+from PIL import Image
+
+from are_design import Genome, decode
+from exports.blueprint import parse_blueprint
+from exports.bundle import export_bundle
+from exports.mounting import HEAD
+
+
+class References(HTMLParser):
+    """Every src and href of a page, and the text of its table cells."""
+
+    def __init__(self):
+        super().__init__()
+        self.refs, self.cells, self._cell = [], [], None
+
+    def handle_starttag(self, tag, attrs):
+        self.refs += [value for name, value in attrs if name in ("src", "href")]
+        if tag == "td":
+            self._cell = ""
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell += data
+
+    def handle_endtag(self, tag):
+        if tag == "td":
+            self.cells.append(self._cell)
+            self._cell = None
+
+
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    genome = Genome.random(np.random.default_rng(11))
+    return export_bundle(decode(genome), tmp_path_factory.mktemp("b") / "robot", genome=genome)
+
+
+def page(bundle):
+    parser = References()
+    parser.feed((bundle.directory / "assembly.html").read_text())
+    return parser
+
+
+def test_the_page_references_only_files_that_exist(bundle):
+    refs = page(bundle).refs
+    assert "assembly/views.png" in refs and "assembly.pdf" in refs and "bom.csv" in refs
+    for ref in refs:
+        assert "://" not in ref and not ref.startswith("/"), ref
+        assert (bundle.directory / ref).is_file(), ref
+        assert ref in bundle.files
+    assert "<script" not in (bundle.directory / "assembly.html").read_text()
+
+
+def test_the_sheet_files(bundle):
+    d = bundle.directory
+    assert (d / "assembly.pdf").read_bytes()[:5] == b"%PDF-"
+    with Image.open(d / "assembly" / "views.png") as image:
+        assert image.format == "PNG" and image.width >= 800 and image.height >= 300
+    for name in ("assembly.html", "assembly.pdf", "assembly/views.png", "bom.csv",
+                 "blueprint.csv"):
+        assert name in bundle.files
+
+
+def test_the_table_lists_the_parts_in_mounting_order(bundle):
+    cells = page(bundle).cells
+    plan, model = bundle.plan, bundle.model
+    names = ["head" if p == HEAD else model.organs[p].links[0].rsplit("_", 1)[0]
+             for p in plan.order]
+    steps = [cells.index(name) for name in names]
+    assert steps == sorted(steps)  # the rows come in mounting order
+    assert cells[steps[0] - 1] == "1"
+    rows = parse_blueprint((bundle.directory / "blueprint.csv").read_text())
+    for row, part in zip(rows[1:], [p for p in plan.order if p != HEAD], strict=True):
+        name = model.organs[part].links[0].rsplit("_", 1)[0]
+        position = cells[cells.index(name) + 2]
+        assert position == " ".join(f"{v * 1000:.1f}" for v in row[2:5])
+
+
+def test_report_carries_the_bill_of_materials(bundle):
+    report = (bundle.directory / "report.md").read_text()
+    assert "# Printability" in report and "# Bill of materials" in report
+    assert "| total |  | " in report
+    assert "**Assembly**: assemblable" in report
+
+
+def test_a_robot_that_cannot_be_assembled_is_flagged_everywhere(tmp_path):
+    bundle = export_bundle(hook_design(), tmp_path / "robot", catalogue=hook_catalogue())
+    d = bundle.directory
+    assert not bundle.plan.assemblable
+    rows = list(csv.DictReader(io.StringIO((d / "bom.csv").read_text())))
+    assert rows[-1]["part"] == "assembly" and rows[-1]["note"].startswith("NOT assemblable")
+    assert "**Assembly**: NOT assemblable" in (d / "report.md").read_text()
+    html = (d / "assembly.html").read_text()
+    assert "NOT assemblable: no order exists for organ 0, organ 1" in html
+    assert (d / "assembly.pdf").is_file()
+
+
+def test_formats_can_leave_the_sheet_out(tmp_path):
+    design = decode(Genome.random(np.random.default_rng(3)))
+    bundle = export_bundle(design, tmp_path / "robot", formats=["stl", "bom"])
+    assert "bom.csv" in bundle.files and "assembly.html" not in bundle.files
+    assert not (tmp_path / "robot" / "blueprint.csv").exists()
