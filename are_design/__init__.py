@@ -10,7 +10,7 @@ from are_design.design import Design, Traits
 from are_design.errors import FormatError
 from are_design.genome import Genome, Neuron
 from are_design.organs import MAX_LIMBS, MAX_ORGANS, RULES, Organ, Rejection, Slot, find_slots
-from are_design.printability import PrintabilityReport, report
+from are_design.printability import PrintabilityReport, check_design, report
 from are_design.profiles import Material, Printer, load_profiles
 from are_design.repress import RepressReport, repress
 from are_design.robot_model import Inertial, Joint, Link, ModelError, RobotModel, Visual
@@ -43,6 +43,7 @@ __all__ = [
     "Traits",
     "Visual",
     "build",
+    "check_design",
     "decode",
     "find_slots",
     "load_profiles",

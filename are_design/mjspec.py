@@ -75,7 +75,8 @@ def rotation_between(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     """The smallest rotation (3, 3) taking unit vector ``source`` onto unit vector ``target``.
 
     Args:
-        source, target: unit vectors (3,).
+        source: unit vector (3,).
+        target: unit vector (3,).
 
     Returns:
         R with ``R @ source == target`` (a half turn about a perpendicular axis when they

@@ -23,7 +23,9 @@ if TYPE_CHECKING:
     from are_design.design import Design
 
 MAX_ORGANS = 8
+"""The most organs a design carries (the head not counted)."""
 MAX_LIMBS = 4
+"""The most limbs among those organs."""
 LIMB = ORGAN_TYPES.index("limb")
 RULES = ("limb_limit", "below_floor", "intersects_chassis", "intersects_head",
          "intersects_organ", "not_accessible")

@@ -35,6 +35,7 @@ import numpy as np
 from are_design import Genome
 from are_evo.evaluation import METHODS, TASK, episode_seed, evaluate, failed_result
 from are_evo.executors import Executor, WorkerLost
+from are_sim import get_task
 
 if TYPE_CHECKING:  # the database module imports this one
     from are_evo.database import RunDatabase
@@ -271,7 +272,8 @@ class RunConfig:
         tournament: members drawn per tournament.
         duration: simulated seconds per evaluation (the paper: 1200).
         seed: seeds the loop; each episode's seed derives from it and the candidate id.
-        task: the task evaluated (the exploration task).
+        task: the task evaluated: ``explore`` (the paper's), another shipped task, or
+            your own as ``"package.module:factory"`` (see :func:`are_sim.get_task`).
 
     Raises:
         ValueError: an unknown method or task, sizes below 1, a budget below the
@@ -290,8 +292,7 @@ class RunConfig:
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; expected "
                              + " or ".join(sorted(METHODS)))
-        if self.task != TASK:
-            raise ValueError(f"the evolution task is {TASK!r}, got {self.task!r}")
+        get_task(self.task)  # raises ValueError for a task that cannot be built
         for name in ("population", "tournament", "budget"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
@@ -358,7 +359,7 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
 
     def submit(candidate: Candidate, attempt: int) -> None:
         future = executor.submit(evaluator, candidate.genome.to_json(), method=config.method,
-                                 duration=config.duration,
+                                 duration=config.duration, task=config.task,
                                  seed=episode_seed(config.seed, candidate.id))
         running[future] = (candidate, attempt)
 

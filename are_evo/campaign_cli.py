@@ -115,7 +115,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         print(f"are campaign: run {step}/{len(runs)}: {name}", flush=True)
         status = cmd_evolve(argparse.Namespace(
             run_dir=str(run_dir), method=method, budget=config.budget,
-            population=config.population, duration=config.duration, seed=replicate,
+            population=config.population, duration=config.duration, seed=replicate, task=None,
             resume=(run_dir / RUN_DB).exists(), **execution))
         if status != 0:
             return status

@@ -116,8 +116,8 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
     run_dir, best_dir = out / "run", out / "best"
     evolve = argparse.Namespace(
         run_dir=str(run_dir), method="mehk", budget=args.budget, population=args.population,
-        duration=args.duration, seed=args.seed, executor="process", workers=args.workers,
-        address=None, resume=(run_dir / FILENAME).exists())
+        duration=args.duration, seed=args.seed, task=None, executor="process",
+        workers=args.workers, address=None, resume=(run_dir / FILENAME).exists())
     status = cmd_evolve(evolve)
     if status != 0:
         return status
@@ -279,7 +279,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 #: The options of ``are evolve`` that are part of a run's configuration, and their flags.
 _CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--population",
-                 "duration": "--duration", "seed": "--seed"}
+                 "duration": "--duration", "seed": "--seed", "task": "--task"}
 
 
 def _new_config(run_dir: Path, args: argparse.Namespace):
@@ -773,6 +773,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--population", type=int, help="population size (default 100)")
     p.add_argument("--duration", type=float,
                    help="simulated seconds per evaluation (default 1200)")
+    p.add_argument("--task", help="the task scored: explore (default: the paper's), another "
+                                  "shipped task, or your own as package.module:factory")
     p.add_argument("--seed", type=int, help="the run's seed (default 0)")
     _executor_options(p)
     p.add_argument("--resume", action="store_true",

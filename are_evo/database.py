@@ -167,7 +167,8 @@ class RunDatabase(SQLiteStore):
             path: the database file (``RUN_DIR/run.db``); must not exist.
             config: the full configuration (with a ``seed``).
             state: the loop's initial state.
-            executor, workers: where this session evaluates.
+            executor: where this session evaluates (the executor's name).
+            workers: how many evaluations this session runs at once.
 
         Raises:
             FileExistsError: the file exists.
@@ -227,7 +228,8 @@ class RunDatabase(SQLiteStore):
 
         Args:
             status: the new status; ``interrupted`` and ``finished`` set the end time.
-            executor, workers: the session's, when it starts.
+            executor: the session's executor, when it starts.
+            workers: the session's worker count, when it starts.
         """
         ended = None if status == "running" else time.time()
         with self._conn:

@@ -17,11 +17,11 @@ import numpy as np
 from are_design import Genome, build, decode
 from are_sim import get_task, run_episode
 
-#: The evolution methods and the controller each evaluates with.
 METHODS = {"mehk": "hk", "mefc": "fixed"}
+"""The evolution methods and the controller each evaluates with."""
 
-#: The task every evolution evaluation runs.
 TASK = "explore"
+"""The task evolution evaluates by default (a run's configuration may name another)."""
 
 #: The statuses of an evaluation: the episode's, and ``non-viable`` (nothing simulated).
 STATUSES = ("ok", "unstable", "failed", "non-viable")
@@ -45,8 +45,9 @@ def episode_seed(run_seed: int, candidate_id: int) -> int:
     return int(np.random.SeedSequence([run_seed, candidate_id]).generate_state(1)[0])
 
 
-def evaluate(genome_json: str, *, method: str, duration: float, seed: int) -> dict[str, Any]:
-    """Evaluate a genome on the exploration task with a fresh controller.
+def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
+             task: str = TASK) -> dict[str, Any]:
+    """Evaluate a genome on a task (the exploration task) with a fresh controller.
 
     Never raises: an error anywhere (a malformed genome, a model MuJoCo refuses, a bug)
     gives status ``failed`` and the error text.
@@ -56,9 +57,11 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int) -> di
         method: ``mehk`` (homeokinetic controller) or ``mefc`` (fixed random controller).
         duration: simulated seconds of the episode.
         seed: seeds the controller and the sensor and motor noise.
+        task: the task's name for :func:`are_sim.get_task` (a shipped one, or
+            ``"package.module:factory"``).
 
     Returns:
-        a dict with ``fitness`` (the exploration score; None when non-viable), ``status``
+        a dict with ``fitness`` (the task's score; None when non-viable), ``status``
         (one of :data:`STATUSES`), ``wall_time_s``, ``sim_time_s``, ``voxel_count``,
         ``extents`` ([x, y, z] m), ``organ_counts`` (type -> count), ``descriptor``
         ([flat index, code] pairs), ``summary`` (the episode's; for a non-viable design,
@@ -67,7 +70,7 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int) -> di
     started = time.perf_counter()
     result = failed_result("", worker_name())
     try:
-        result.update(_evaluate(genome_json, method, duration, seed))
+        result.update(_evaluate(genome_json, method, duration, seed, task))
     except Exception as exc:  # one bad evaluation is recorded, never stops a run
         result["error"] = f"{type(exc).__name__}: {exc}"
     result["wall_time_s"] = time.perf_counter() - started
@@ -89,7 +92,8 @@ def failed_result(error: str, worker: str = "") -> dict[str, Any]:
             "summary": {}, "error": error, "worker": worker}
 
 
-def _evaluate(genome_json: str, method: str, duration: float, seed: int) -> dict[str, Any]:
+def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: str
+              ) -> dict[str, Any]:
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
     design = decode(Genome.from_json(genome_json))
@@ -102,7 +106,7 @@ def _evaluate(genome_json: str, method: str, duration: float, seed: int) -> dict
     if not design.viable:
         return {**out, "fitness": None, "status": "non-viable",
                 "summary": {"reason": design.reason}}
-    episode = run_episode(build(design), get_task(TASK), METHODS[method], duration, seed)
+    episode = run_episode(build(design), get_task(task), METHODS[method], duration, seed)
     return {**out, "fitness": float(episode.score), "status": episode.status,
             "sim_time_s": float(episode.sim_time_s), "summary": episode.summary,
             "error": episode.error}

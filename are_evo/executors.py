@@ -27,6 +27,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 EXECUTORS = ("serial", "process", "ray")
+"""The executors' names, for :func:`make_executor`."""
 
 
 class WorkerLost(Exception):

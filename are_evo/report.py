@@ -410,7 +410,8 @@ def brunner_munzel(a: Sequence[float], b: Sequence[float]) -> tuple[float | None
     """The two-sided Brunner-Munzel test of two samples, for a caption.
 
     Args:
-        a, b: the samples.
+        a: the first sample.
+        b: the second sample.
 
     Returns:
         the p-value and ``"p = ..."``, or None and ``"n/a (reason)"`` when the test is

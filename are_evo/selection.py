@@ -210,7 +210,8 @@ def picks(front: Sequence[int] | np.ndarray, fitness: Sequence[float] | np.ndarr
 
     Args:
         front: positions of the front's members, fittest end first.
-        fitness, sparsity: the values of every design, indexed by those positions.
+        fitness: the fitness of every design, indexed by those positions.
+        sparsity: the sparsity of every design, indexed the same way.
 
     Returns:
         ``{"fittest": i, "middle": j, "sparsest": k}``, positions (they may repeat).

@@ -394,7 +394,8 @@ class TrainDatabase(SQLiteStore):
             n_params: each job's parameter count (None for a job that cannot train).
             errors: each job's reason it cannot train ("" for the others; those jobs
                 are created ``failed``).
-            executor, workers: where this session evaluates.
+            executor: where this session evaluates (the executor's name).
+            workers: how many evaluations this session runs at once.
 
         Raises:
             FileExistsError: the file exists.

@@ -39,6 +39,7 @@ from are_sim.tasks import TaskScore, Trajectory
 CONTROL_PERIOD = 0.1
 """Seconds between two controller steps (ARE)."""
 CONTROLLERS = ("hk", "fixed", "elman")
+"""Controller names of :func:`make_controller` and :func:`run_episode`."""
 _UNSTABLE = np.array([mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                       mujoco.mjtWarning.mjWARN_BADQPOS], dtype=np.int64)
 FLY_HEIGHT = 1.0
@@ -178,7 +179,7 @@ class EpisodeSim:
 
     Args:
         scene: the scene, built for ``task``.
-        task: a task of :mod:`are_sim.tasks`.
+        task (are_sim.tasks.Task): a task of :mod:`are_sim.tasks`.
         duration: simulated seconds; the episode has ``round(duration / 0.1)`` control steps.
         joints: how a limb output is read: ``"position"`` (homeokinesis) or
             ``"frequency"`` (the fixed and Elman controllers' joint oscillator).
@@ -264,7 +265,7 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
 
     Args:
         robot: the robot (or a scene already built for this task).
-        task: a task of :mod:`are_sim.tasks`.
+        task (are_sim.tasks.Task): a task of :mod:`are_sim.tasks`.
         controller: ``hk``, ``fixed`` or ``elman`` (see :func:`make_controller`), or any
             object with ``reset()`` and ``step(inputs) -> outputs`` in [-1, 1] whose limb
             outputs are positions (as homeokinesis').

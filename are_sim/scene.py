@@ -96,7 +96,8 @@ def build_scene(robot: RobotModel, task, *, timestep: float = SIM_TIMESTEP) -> S
 
     Args:
         robot: the robot model.
-        task: a task of :mod:`are_sim.tasks` (it adds its arena and gives the start).
+        task (are_sim.tasks.Task): a task of :mod:`are_sim.tasks` (it adds its arena and
+            gives the start).
         timestep: physics time step, s.
 
     Returns:

@@ -25,6 +25,7 @@ Example:
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -370,9 +371,29 @@ TASKS: dict[str, Callable[..., Task]] = {
 def get_task(name: str, **options: Any) -> Task:
     """The task called ``name``, built by its factory with ``options``.
 
+    Args:
+        name: a shipped task (:data:`TASKS`), or your own as ``"package.module:factory"``:
+            a function importable in every worker process (on ``PYTHONPATH`` or
+            installed) that takes the same keywords as the shipped factories
+            (``duration`` and the arena's) and returns a :class:`Task`.
+        options: keywords for the factory.
+
     Raises:
-        ValueError: ``name`` is not in :data:`TASKS` (the message lists the valid names).
+        ValueError: an unknown name (the message lists the valid names), a factory that
+            cannot be imported, or one that does not return a :class:`Task`.
     """
-    if name not in TASKS:
-        raise ValueError(f"unknown task {name!r}; valid tasks: {', '.join(TASKS)}")
-    return TASKS[name](**options)
+    if name in TASKS:
+        return TASKS[name](**options)
+    module_name, colon, attribute = name.partition(":")
+    if not colon or not module_name or not attribute:
+        raise ValueError(f"unknown task {name!r}; valid tasks: {', '.join(TASKS)}, or your "
+                         "own as 'package.module:factory'")
+    try:
+        factory = getattr(importlib.import_module(module_name), attribute)
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"task {name!r}: cannot import it ({exc})") from None
+    task = factory(**options)
+    if not isinstance(task, Task):
+        raise ValueError(f"task {name!r}: the factory returned {type(task).__name__}, "
+                         "not an are_sim.Task")
+    return task

@@ -8,14 +8,31 @@ Beside them: the bill of materials (``bom``), the mounting order (``mounting``),
 blueprint and its reader (``blueprint``); the assembly sheet is ``exports.assembly``.
 """
 
+import are_design.mjspec  # noqa: F401  (first: picks EGL where there is no display, before MuJoCo)
 from exports.blueprint import read_blueprint, write_blueprint
 from exports.bom import BillOfMaterials, bill_of_materials, design_bill_of_materials
+from exports.bundle import FORMATS, Bundle, ExportError, export_bundle
 from exports.mjcf import write_mjcf
 from exports.mounting import MountingPlan, mounting_plan
 from exports.stl import write_stl
 from exports.urdf import load_urdf_mujoco, write_urdf
 from exports.usd import write_usd
 
-__all__ = ["BillOfMaterials", "MountingPlan", "bill_of_materials", "design_bill_of_materials",
-           "load_urdf_mujoco", "mounting_plan", "read_blueprint", "write_blueprint",
-           "write_mjcf", "write_stl", "write_urdf", "write_usd"]
+__all__ = [
+    "FORMATS",
+    "BillOfMaterials",
+    "Bundle",
+    "ExportError",
+    "MountingPlan",
+    "bill_of_materials",
+    "design_bill_of_materials",
+    "export_bundle",
+    "load_urdf_mujoco",
+    "mounting_plan",
+    "read_blueprint",
+    "write_blueprint",
+    "write_mjcf",
+    "write_stl",
+    "write_urdf",
+    "write_usd",
+]

@@ -339,7 +339,10 @@ def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
     """Write the sheet into a bundle directory: views picture, PDF, HTML.
 
     Args:
-        model, design, plan, bom: the robot, its design, mounting plan and bill.
+        model: the robot.
+        design: its design.
+        plan: its mounting plan.
+        bom: its bill of materials.
         directory: the bundle directory.
         links: files of the bundle to list on the page (relative path -> what it is); the
             sheet adds its PDF.

@@ -24,7 +24,7 @@ def atomic_write(path: str | Path, write: Callable[[Path], None],
         ``path`` as a Path.
 
     Raises:
-        whatever ``write`` or ``check`` raise; ``path`` is then left untouched.
+        Exception: whatever ``write`` or ``check`` raise; ``path`` is then left untouched.
     """
     path = Path(path)
     # a fresh name the writer creates itself, so the file gets the usual permissions

@@ -35,7 +35,8 @@ def draw_model(ax: Axes, model: RobotModel, *, azimuth: float = -60.0,
     Args:
         ax: the matplotlib axes (its aspect is set equal, its frame hidden).
         model: the robot.
-        azimuth, elevation: the view direction, degrees.
+        azimuth: the view direction's azimuth, degrees.
+        elevation: the view direction's elevation, degrees.
         labels: optional text per link name, drawn at the link's centre.
     """
     view = view_rotation(azimuth, elevation)

@@ -203,7 +203,7 @@ def test_from_state_refuses_malformed_states():
     ({"population": 0}, "at least 1"),
     ({"duration": 0.0}, "positive"),
     ({"duration": float("nan")}, "positive"),
-    ({"task": "push"}, "evolution task"),
+    ({"task": "swim"}, "unknown task"),
 ])
 def test_run_config_refuses(options, message):
     with pytest.raises(ValueError, match=message):

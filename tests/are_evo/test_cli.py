@@ -1,6 +1,7 @@
 """The ``are`` command line: the design commands and their handling of bad input."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -262,3 +263,16 @@ def test_sim_films_an_episode(tmp_path, capsys):
     assert run("sim", g, "--duration", 1, "--video", video) == 0, capsys.readouterr().err
     data = video.read_bytes()
     assert len(data) > 1000 and data[4:8] == b"ftyp"  # an MP4 container
+
+
+def test_video_without_mujoco_gl_set(tmp_path):
+    """`are sim --video` picks EGL itself (mujoco must not be imported before that)."""
+    exe = str(Path(sys.executable).with_name("are"))
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    genome, video = tmp_path / "g.json", tmp_path / "v.mp4"
+    subprocess.run([exe, "random", "--seed", "3", "-o", str(genome)], check=True, env=env,
+                   capture_output=True)
+    done = subprocess.run([exe, "sim", str(genome), "--duration", "1", "--video", str(video)],
+                          env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert video.stat().st_size > 1000
