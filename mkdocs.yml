@@ -61,6 +61,8 @@ nav:
       - Runs, selection, training: guide/runs.md
   - How-to (examples): guide/howto.md
   - Command line: cli.md
+  - Performance: performance.md
+  - Architecture: architecture.md
   - API reference:
       - Overview: api/index.md
       - are_design: api/are_design.md

@@ -9,16 +9,19 @@ turns the recorded trajectory into a score in [0, 1]. Here: a 2 x 2 m arena spli
 wall with a gap in the middle, and a score for getting close to a goal on the far side
 of the wall (1 - closest distance / starting distance).
 
-`are evolve` and are_evo.drive evaluate the exploration task only (RunConfig refuses
-another), so this example writes the steady-state loop itself with are_evo.AME's
-ask/tell and evaluates each design with are_sim.run_episode, one at a time, without a
-run database. It writes the best genome to DIR/best_genome.json and its path to
-DIR/best_path.png.
+Evolution takes the task by name: ``RunConfig(task="08_custom_task:goal_task")`` here,
+``are evolve RUN_DIR --task my_package.my_tasks:goal_task`` on the command line. The
+name is "module:factory", and every worker process imports the module (this folder is
+on the workers' import path because this script runs from it; elsewhere, install your
+module or put it on PYTHONPATH). The run goes to DIR/run/run.db like any other run
+(example 04's evolve(), resumable); this script then replays the best design to draw its
+path (DIR/best_path.png) and writes its genome (DIR/best_genome.json).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import sys
 from dataclasses import dataclass
@@ -28,12 +31,14 @@ from typing import Any, ClassVar
 import numpy as np
 from matplotlib.figure import Figure
 
-from are_design import build, decode
-from are_evo import AME, episode_seed
+from are_design import Genome, build, decode
+from are_evo import RunConfig, RunDatabase, episode_seed, make_executor
 from are_sim import Task, Trajectory, run_episode
 from are_sim.arenas import WALL_THICKNESS, Arena, Extent, Wall  # not re-exported by are_sim
 from are_sim.pictures import draw_top  # draw_trajectory knows only the shipped tasks
 from exports.files import write_text_atomic
+
+local = importlib.import_module("04_local_experiment")  # its evolve(): run or resume
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -73,8 +78,12 @@ class ReachGoal:
         return 1.0 - distance.min() / distance[0], {"closest_m": float(distance.min())}
 
 
-def goal_task(duration: float) -> Task:
-    """The task: start 0.6 m left of the wall facing +x, the goal 0.6 m right of it."""
+def goal_task(*, duration: float = 120.0) -> Task:
+    """The task: start 0.6 m left of the wall facing +x, the goal 0.6 m right of it.
+
+    The factory evolution calls by name (``08_custom_task:goal_task``): keywords only,
+    with defaults, as the shipped factories of ``are_sim.tasks``.
+    """
     return Task(name="goal", arena=SplitArena(), start=(-0.6, 0.0), yaw=0.0,
                 duration=duration, scorer=ReachGoal())
 
@@ -89,36 +98,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="the run's seed (default 0)")
     parser.add_argument("-o", "--output", type=Path, default=Path("08_custom_task"),
                         help="output directory (default ./08_custom_task)")
+    parser.add_argument("--workers", type=int, help="evaluations at once (default: per core)")
     parser.add_argument("--quick", action="store_true",
                         help="3 evaluations of 3 s, population 2")
     args = parser.parse_args(argv)
     budget, population, duration = (3, 2, 3.0) if args.quick else (
         args.budget, args.population, args.duration)
 
-    task = goal_task(duration)
-    ame = AME(np.random.default_rng(args.seed), population_size=population, budget=budget)
-    best = None  # (fitness, candidate, trajectory)
-    print(f"evolving for the goal task: budget {budget}, population {population}, "
-          f"{duration:g} s episodes under homeokinesis")
-    while not ame.done:
-        candidate = ame.ask()
-        design = decode(candidate.genome)
-        if not design.viable:  # does not count; a new random genome takes its place
-            ame.tell(candidate, {"status": "non-viable"})
-            continue
-        result = run_episode(build(design), task, "hk", duration,
-                             seed=episode_seed(args.seed, candidate.id),
-                             keep_trajectory=True)
-        ame.tell(candidate, {"status": result.status, "fitness": result.score})
-        if best is None or result.score > best[0]:
-            best = (result.score, candidate, result.trajectory)
-        print(f"  {ame.counted}/{budget}: design {candidate.id} score {result.score:.4f} "
-              f"({result.status}), closest {result.summary.get('closest_m', math.nan):.3f} m",
-              flush=True)
+    config = RunConfig(method="mehk", budget=budget, population=population,
+                       duration=duration, seed=args.seed, task="08_custom_task:goal_task")
+    run_dir = args.output / "run"
+    with make_executor("process", args.workers) as executor:
+        local.evolve(run_dir, config, executor, "process")
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        (row,) = database.query("SELECT id, fitness FROM evaluation WHERE status = 'ok' "
+                                "AND counted = 1 ORDER BY fitness DESC, id LIMIT 1")
+        genome = database.genomes([row["id"]])[row["id"]]
+    task = goal_task(duration=duration)
+    replay = run_episode(build(decode(genome)), task, "hk", duration,
+                         seed=episode_seed(args.seed, row["id"]), keep_trajectory=True)
+    print(f"best: design {row['id']}, score {row['fitness']:.4f} in the run, "
+          f"{replay.score:.4f} replayed; closest {replay.summary['closest_m']:.3f} m")
+    save_best(args.output, genome, task, replay.trajectory, row["id"], replay.score)
+    return 0
 
-    score, candidate, trajectory = best
-    genome_file = write_text_atomic(args.output / "best_genome.json",
-                                    candidate.genome.to_json())
+
+def save_best(out: Path, genome: Genome, task: Task, trajectory: Trajectory | None,
+              design_id: int, score: float) -> None:
+    """Write the best genome and a picture of its path from above."""
+    genome_file = write_text_atomic(out / "best_genome.json", genome.to_json())
     figure = Figure(figsize=(6.5, 6.0), layout="constrained")
     ax = figure.subplots()
     draw_top(ax, task)
@@ -127,11 +135,10 @@ def main(argv: list[str] | None = None) -> int:
         ax.plot(trajectory.base[:, 0], trajectory.base[:, 1], color="crimson", lw=1.5,
                 label="best robot's path")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"goal task, best design {candidate.id}: score {score:.3f}", fontsize=10)
-    picture = args.output / "best_path.png"
+    ax.set_title(f"goal task, best design {design_id}: score {score:.3f}", fontsize=10)
+    picture = out / "best_path.png"
     figure.savefig(picture, dpi=110)
-    print(f"best: design {candidate.id}, score {score:.4f}; wrote {genome_file} and {picture}")
-    return 0
+    print(f"wrote {genome_file} and {picture}")
 
 
 if __name__ == "__main__":

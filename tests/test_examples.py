@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -144,7 +146,12 @@ def check_08_custom_task(tmp_path: Path) -> None:
     stdout = run_example("08_custom_task", out).stdout
     Genome.from_json((out / "best_genome.json").read_text())
     assert_png(out / "best_path.png")
-    assert stdout.count("score") >= 3
+    with sqlite3.connect(out / "run" / "run.db") as db:
+        config = json.loads(db.execute("SELECT config FROM run").fetchone()[0])
+        (counted,) = db.execute("SELECT count(*) FROM evaluation WHERE counted = 1").fetchone()
+    assert config["task"] == "08_custom_task:goal_task" and counted == 3
+    run_score, replayed = re.search(r"score (\S+) in the run, (\S+) replayed", stdout).groups()
+    assert run_score == replayed  # the replay of the best design gives its recorded score
 
 
 CHECKS = {name.removeprefix("check_"): check for name, check in globals().items()
