@@ -61,6 +61,7 @@ nav:
       - Runs, selection, training: guide/runs.md
   - How-to (examples): guide/howto.md
   - Command line: cli.md
+  - A reduced campaign: campaign.md
   - Performance: performance.md
   - Architecture: architecture.md
   - API reference:

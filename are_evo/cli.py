@@ -126,7 +126,8 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
         voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None))
     if status == 0:
         print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
-              f"(chassis.stl, robot.urdf, robot.usda, robot.xml, report.md)")
+              f"(chassis.stl, robot.urdf, robot.usda, robot.xml, report.md, "
+              "bom.csv, assembly.html)")
     return status
 
 
