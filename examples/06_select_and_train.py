@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"Elman controller: score {replay.score:.3f}").savefig(picture, dpi=110)
     print(f"replayed: score {replay.score:.4f} ({replay.status}); wrote {picture}")
     print(f"replay it yourself: are sim {design_file} --task {args.task} --controller elman "
-          f"--params {params_file}")
+          f"--params {params_file} --duration {duration:g} --seed 1")
     return 0
 
 
