@@ -3,7 +3,9 @@
 The robot's MuJoCo model comes from :func:`are_design.mjspec.robot_mjspec`, the builder
 the MJCF export uses, so what is simulated is what is exported and printed. Importing
 the package registers the Gymnasium environments of :data:`GYM_ENV_IDS` where gymnasium
-is installed; ``are_sim.RobotTaskEnv`` (:mod:`are_sim.gym_env`) is imported on first use.
+is installed. ``RobotTaskEnv`` (:mod:`are_sim.gym_env`), the video recorder
+(:mod:`are_sim.render`) and the pictures (:mod:`are_sim.pictures`, matplotlib) are
+imported on first use, so that evaluation workers load neither gymnasium nor matplotlib.
 """
 
 import logging
@@ -19,14 +21,19 @@ __all__ = [
     "TASKS",
     "EpisodeResult",
     "EpisodeSim",
+    "RenderError",
     "RobotIO",
     "RobotTaskEnv",
     "Scene",
     "Task",
     "TaskScore",
     "Trajectory",
+    "VideoRecorder",
     "arena_extent",
     "build_scene",
+    "draw",
+    "draw_top",
+    "draw_trajectory",
     "get_task",
     "make_controller",
     "register_gym_envs",
@@ -64,11 +71,21 @@ def register_gym_envs() -> bool:
     return True
 
 
+_LAZY = {"RobotTaskEnv": "are_sim.gym_env", "RenderError": "are_sim.render",
+         "VideoRecorder": "are_sim.render", "draw": "are_sim.pictures",
+         "draw_top": "are_sim.pictures", "draw_trajectory": "are_sim.pictures"}
+"""Public name -> the module it is imported from on first use."""
+
+
 def __getattr__(name: str):
-    if name == "RobotTaskEnv":  # imported on first use: it needs gymnasium
-        from are_sim.gym_env import RobotTaskEnv
-        return RobotTaskEnv
-    raise AttributeError(f"module 'are_sim' has no attribute {name!r}")
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'are_sim' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
 
 
 def _log_mujoco_warning(message: str) -> None:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from are_design import Genome, decode, load_profiles
-from exports.bundle import export_bundle  # `exports` re-exports only the single writers
+from exports import export_bundle
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,8 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import Design, FormatError, Genome, decode, load_profiles
-from are_design.printability import check_design  # builds the robot and checks assembly too
+from are_design import Design, FormatError, Genome, check_design, decode, load_profiles
 from exports.files import write_text_atomic
 
 

@@ -22,9 +22,15 @@ from pathlib import Path
 import numpy as np
 
 from are_design import Design, Genome, build, decode
-from are_sim import TASKS, build_scene, get_task, run_episode
-from are_sim.pictures import draw_trajectory  # not re-exported by are_sim
-from are_sim.render import RenderError, VideoRecorder  # not re-exported by are_sim
+from are_sim import (
+    TASKS,
+    RenderError,
+    VideoRecorder,
+    build_scene,
+    draw_trajectory,
+    get_task,
+    run_episode,
+)
 from exports.files import write_text_atomic
 
 

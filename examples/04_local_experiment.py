@@ -21,7 +21,7 @@ from pathlib import Path
 
 from are_design import decode
 from are_evo import AME, Executor, RunConfig, RunDatabase, drive, make_executor
-from exports.bundle import export_bundle  # `exports` re-exports only the single writers
+from exports import export_bundle
 
 
 def evolve(run_dir: Path, config: RunConfig, executor: Executor, executor_name: str) -> AME:

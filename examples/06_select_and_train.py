@@ -26,8 +26,7 @@ from pathlib import Path
 from are_design import Genome, build, decode
 from are_evo import RunDatabase, TrainJob, make_executor, select_run, train, write_selection
 from are_evo.selection import DEFAULT_THRESHOLDS  # the paper's thresholds, for 1200 s runs
-from are_sim import get_task, run_episode
-from are_sim.pictures import draw_trajectory  # not re-exported by are_sim
+from are_sim import draw_trajectory, get_task, run_episode
 from exports.files import write_text_atomic
 
 local = importlib.import_module("04_local_experiment")  # examples/ is on the import path

@@ -26,7 +26,7 @@ import numpy as np
 
 from are_design import Catalogue, Genome, build, decode, load_profiles
 from are_sim import get_task, run_episode
-from exports.bundle import export_bundle  # `exports` re-exports only the single writers
+from exports import export_bundle
 from exports.files import write_text_atomic
 
 

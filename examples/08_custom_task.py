@@ -33,9 +33,8 @@ from matplotlib.figure import Figure
 
 from are_design import Genome, build, decode
 from are_evo import RunConfig, RunDatabase, episode_seed, make_executor
-from are_sim import Task, Trajectory, run_episode
+from are_sim import Task, Trajectory, draw_top, run_episode  # draw_top: any task's arena
 from are_sim.arenas import WALL_THICKNESS, Arena, Extent, Wall  # not re-exported by are_sim
-from are_sim.pictures import draw_top  # draw_trajectory knows only the shipped tasks
 from exports.files import write_text_atomic
 
 local = importlib.import_module("04_local_experiment")  # its evolve(): run or resume
