@@ -1,8 +1,9 @@
 """``are campaign``: evolve, select and train every replicate of every method, resumably.
 
 Each step is the command a user would run by hand (``are evolve``, ``are select``'s
-selection, ``are train``) on the same executor; a step that is already complete is
-skipped, so the same command line continues a stopped campaign from where it was.
+selection, ``are train``), parsed from its command line, on the same executor; a step
+that is already complete is skipped, so the same command line continues a stopped
+campaign from where it was.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ from are_evo.cli import (
     InputError,
     _check_executor_options,
     _executor_options,
-    cmd_evolve,
+    executor_argv,
+    run_command,
     write_text_atomic,
 )
 
@@ -102,21 +104,21 @@ def _config(directory: Path, args: argparse.Namespace):
 def cmd_campaign(args: argparse.Namespace) -> int:
     from are_evo.database import FILENAME as RUN_DB
     from are_evo.selection import SELECTION_FILENAME, select_run, write_selection
-    from are_evo.train_cli import cmd_train
     from are_evo.training import FILENAME as TRAIN_DB
 
     _check_executor_options(args)
     directory = Path(args.directory)
     config = _config(directory, args)
     runs = config.runs()
-    execution = {"executor": args.executor, "workers": args.workers, "address": args.address}
+    execution = executor_argv(args)
     for step, (method, replicate, name) in enumerate(runs, 1):
         run_dir = directory / name
         print(f"are campaign: run {step}/{len(runs)}: {name}", flush=True)
-        status = cmd_evolve(argparse.Namespace(
-            run_dir=str(run_dir), method=method, budget=config.budget,
-            population=config.population, duration=config.duration, seed=replicate, task=None,
-            resume=(run_dir / RUN_DB).exists(), **execution))
+        status = run_command(
+            ["evolve", run_dir, "--method", method, "--budget", config.budget,
+             "--population", config.population, "--duration", config.duration,
+             "--seed", replicate, *execution]
+            + (["--resume"] if (run_dir / RUN_DB).exists() else []))
         if status != 0:
             return status
         if not (run_dir / SELECTION_FILENAME).exists():
@@ -126,11 +128,11 @@ def cmd_campaign(args: argparse.Namespace) -> int:
                 raise InputError(f"{run_dir}: {exc}; lower it with --thresholds") from None
             write_selection(run_dir, selection)
             print(f"are campaign: {name}: picks " + json.dumps(selection.picks), flush=True)
-        status = cmd_train(argparse.Namespace(
-            source=str(run_dir), task=",".join(config.tasks), budget=config.train_budget,
-            population=config.train_population, duration=None, seed=replicate,
-            novelty_step=config.novelty_step, resume=(run_dir / TRAIN_DB).exists(),
-            output=None, **execution))
+        status = run_command(
+            ["train", run_dir, "--task", ",".join(config.tasks),
+             "--budget", config.train_budget, "--population", config.train_population,
+             "--seed", replicate, "--novelty-step", config.novelty_step, *execution]
+            + (["--resume"] if (run_dir / TRAIN_DB).exists() else []))
         if status != 0:
             return status
     print(f"are campaign: {directory}: all {len(runs)} runs evolved, selected and trained; "

@@ -114,16 +114,15 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
 
     out = Path(args.output)
     run_dir, best_dir = out / "run", out / "best"
-    evolve = argparse.Namespace(
-        run_dir=str(run_dir), method="mehk", budget=args.budget, population=args.population,
-        duration=args.duration, seed=args.seed, task=None, executor="process",
-        workers=args.workers, address=None, resume=(run_dir / FILENAME).exists())
-    status = cmd_evolve(evolve)
+    evolve = ["evolve", run_dir, "--method", "mehk", "--budget", args.budget,
+              "--population", args.population, "--duration", args.duration,
+              "--seed", args.seed, "--executor", "process"]
+    evolve += ["--workers", args.workers] if args.workers is not None else []
+    evolve += ["--resume"] if (run_dir / FILENAME).exists() else []
+    status = run_command(evolve)
     if status != 0:
         return status
-    status = cmd_best(argparse.Namespace(
-        run_dir=str(run_dir), n=1, output=str(best_dir), printer=None, overwrite=True,
-        voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None))
+    status = run_command(["best", run_dir, "-n", 1, "-o", best_dir, "--overwrite"])
     if status == 0:
         print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
               f"(chassis.stl, robot.urdf, robot.usda, robot.xml, report.md, "
@@ -632,6 +631,13 @@ def _check_executor_options(args: argparse.Namespace) -> None:
                          "evaluation at a time")
 
 
+def executor_argv(args: argparse.Namespace) -> list[str]:
+    """The options of :func:`_executor_options` as given, to pass on to another command."""
+    argv = ["--executor", args.executor]
+    argv += ["--workers", str(args.workers)] if args.workers is not None else []
+    return argv + (["--address", args.address] if args.address else [])
+
+
 def _open_executor(args: argparse.Namespace):
     """The executor that the options of :func:`_executor_options` name, started (a Ray
     may start: call it after every other check).
@@ -813,6 +819,13 @@ def command_groups() -> list[Callable[[argparse._SubParsersAction], None]]:
     from are_evo.bom_cli import register as register_bom
     groups.append(register_bom)
     return groups
+
+
+def run_command(argv: Sequence[object]) -> int:
+    """Run one ``are`` command from inside another, parsed exactly as on the command line
+    (so every option gets its default); an InputError goes on to the outer :func:`main`."""
+    args = build_parser().parse_args([str(a) for a in argv])
+    return args.func(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
