@@ -23,8 +23,8 @@ _EXPORTS = {
                        "load_run", "load_runs", "report_figures", "write_report"),
     "are_evo.selection": ("Selection", "pareto_front", "picks", "select_run", "sparsity",
                           "write_selection"),
-    "are_evo.training": ("JobResult", "TrainConfig", "TrainDatabase", "TrainJob",
-                         "TrainProgress", "evaluate_controller", "train"),
+    "are_evo.training": ("DOWNSTREAM_TASKS", "JobResult", "TrainConfig", "TrainDatabase",
+                         "TrainJob", "TrainProgress", "evaluate_controller", "train"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 

@@ -33,13 +33,11 @@ from scipy import stats
 from are_design import FormatError, Genome, build, decode
 from are_evo.database import FILENAME, DatabaseError, RunDatabase
 from are_evo.selection import SELECTION_FILENAME, select_run
+from are_evo.training import DOWNSTREAM_TASKS
+from are_evo.training import FILENAME as TRAIN_FILENAME
 from exports.files import atomic_write, write_text_atomic
 from exports.preview import draw_model
 
-SELECTION_FILE = SELECTION_FILENAME
-TRAIN_FILE = "train.db"
-#: The downstream tasks, in the order their panels are drawn.
-TASKS = ("locomotion", "rough", "hill", "push")
 #: The organ counts of figure 2, with their ``evaluation`` columns.
 ORGANS = (("sensors", "sensors"), ("wheels", "wheels"), ("limbs", "limbs"))
 #: The chassis quantities of figure 3: label, unit scale.
@@ -284,11 +282,11 @@ def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
             raise ReportError(f"{path}: a stored genome is unreadable ({exc})") from None
     for pick, i in (selection.picks.items() if selection else ()):
         if i not in genomes or i not in selection.ids:
-            raise ReportError(f"{directory / SELECTION_FILE}: pick {pick} is evaluation {i}, "
+            raise ReportError(f"{directory / SELECTION_FILENAME}: pick {pick} is evaluation {i}, "
                               f"which is not " + ("among its designs" if i in genomes
                                                   else f"an evaluation of {path}"))
     method = str(info.config.get("method", "unknown"))
-    jobs = _read_train(directory / TRAIN_FILE, method)
+    jobs = _read_train(directory / TRAIN_FILENAME, method)
     return RunData(name=name or directory.name, directory=directory, method=method,
                    config=info.config, started=info.started, status=info.status,
                    evaluated=int(evaluated), last_recorded=last, evaluations=evaluations,
@@ -321,7 +319,7 @@ def _read_evaluations(database: RunDatabase) -> Evaluations:
 
 
 def _read_selection(directory: Path) -> SelectionData | None:
-    path = directory / SELECTION_FILE
+    path = directory / SELECTION_FILENAME
     if not path.is_file():
         return _computed_selection(directory)
     try:
@@ -333,7 +331,7 @@ def _read_selection(directory: Path) -> SelectionData | None:
             ids=np.array([int(d["id"]) for d in designs], dtype=np.int64),
             fitness=np.array([float(d["fitness"]) for d in designs]),
             sparsity=np.array([float(d["sparsity"]) for d in designs]),
-            source=SELECTION_FILE)
+            source=SELECTION_FILENAME)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ReportError(f"{path}: cannot read ({exc})") from None
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
@@ -690,7 +688,7 @@ def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
     name, title = "pareto", "Fitness-sparsity Pareto fronts and the picks"
     chosen = [r for r in runs if r.selection is not None]
     if not chosen:
-        return ReportFigure(name, title, f"Left out: no run has a {SELECTION_FILE} (written "
+        return ReportFigure(name, title, f"Left out: no run has a {SELECTION_FILENAME} (written "
                             "by 'are select' or 'are train') or a design above its method's "
                             "fitness threshold to select from.", None)
     methods = methods_of(runs)
@@ -740,7 +738,8 @@ def _left_out_training(runs: Sequence[RunData], name: str, title: str,
 
 def _tasks_of(jobs: Iterable[JobData]) -> list[str]:
     present = {j.task for j in jobs}
-    return [t for t in TASKS if t in present] + sorted(present - set(TASKS))
+    return [t for t in DOWNSTREAM_TASKS if t in present] + sorted(
+        present - set(DOWNSTREAM_TASKS))
 
 
 def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
@@ -1024,7 +1023,7 @@ def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> st
            "<title>ARE report</title>", f"<style>{_CSS}</style>", "</head>", "<body>",
            "<h1>ARE report: morpho-evolution and downstream training</h1>",
            f"<p>{len(runs)} run(s), drawn from their databases only (run.db, and "
-           f"{SELECTION_FILE} and {TRAIN_FILE} where present). {e(_TIME_MEASURE)}; "
+           f"{SELECTION_FILENAME} and {TRAIN_FILENAME} where present). {e(_TIME_MEASURE)}; "
            "CPU hours = the summed wall time of the counted evaluations.</p>",
            "<h2>Summary per method</h2>", "<table>",
            "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"

@@ -70,8 +70,8 @@ from are_sim.controllers import Elman
 FILENAME = "train.db"
 APPLICATION_ID = 0x41525431  # "ART1": marks the file as an ARE training database
 SCHEMA_VERSION = 1
-#: The downstream tasks (``--task all``).
 DOWNSTREAM_TASKS = ("locomotion", "rough", "hill", "push")
+"""The downstream tasks (``--task all``), in the order the report draws them."""
 #: Hidden neurons of the trained Elman controller (the paper).
 HIDDEN = 6
 #: The statuses of a job.

@@ -24,13 +24,20 @@ import sys
 from pathlib import Path
 
 from are_design import Genome, build, decode
-from are_evo import RunDatabase, TrainJob, make_executor, select_run, train, write_selection
+from are_evo import (
+    DOWNSTREAM_TASKS,
+    RunDatabase,
+    TrainJob,
+    make_executor,
+    select_run,
+    train,
+    write_selection,
+)
 from are_evo.selection import DEFAULT_THRESHOLDS  # the paper's thresholds, for 1200 s runs
 from are_sim import draw_trajectory, get_task, run_episode
 from exports.files import write_text_atomic
 
 local = importlib.import_module("04_local_experiment")  # examples/ is on the import path
-TASKS = ("locomotion", "rough", "hill", "push")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="a run directory (default ./04_local_experiment/run)")
     parser.add_argument("--pick", choices=["fittest", "middle", "sparsest"],
                         default="fittest", help="which pick to train (default fittest)")
-    parser.add_argument("--task", choices=TASKS, default="locomotion",
+    parser.add_argument("--task", choices=DOWNSTREAM_TASKS, default="locomotion",
                         help="the downstream task (default locomotion)")
     parser.add_argument("--budget", type=int, default=200,
                         help="training episodes (default 200; the paper: 10000)")
