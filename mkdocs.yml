@@ -59,6 +59,15 @@ nav:
       - Controllers: guide/controllers.md
       - Evolution: guide/evolution.md
       - Runs, selection, training: guide/runs.md
+  - Method:
+      - Overview: method/index.md
+      - Design space: method/design-space.md
+      - Components: method/components.md
+      - Fabrication: method/fabrication.md
+      - Simulation: method/simulation.md
+      - Homeokinesis: method/homeokinesis.md
+      - Evolution: method/evolution.md
+      - Selection, training, analysis: method/downstream.md
   - How-to (examples): guide/howto.md
   - Command line: cli.md
   - A reduced campaign: campaign.md

@@ -202,7 +202,7 @@ class Catalogue:
 
     @classmethod
     def default(cls) -> Catalogue:
-        """The catalogue shipped with the toolkit (components.md's numbers)."""
+        """The catalogue shipped with the toolkit (the numbers of docs/method/components.md)."""
         text = resources.files("are_design").joinpath("data/components.json").read_text()
         return cls.from_json(text, source="are_design/data/components.json")
 

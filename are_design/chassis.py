@@ -1,4 +1,6 @@
-"""The printed chassis solid: voxels + 45 degree support - mount holes (fabrication.md).
+"""The printed chassis solid: voxels + 45 degree support - mount holes.
+
+The rules are in docs/method/fabrication.md ("The chassis solid").
 
 **Construction.** The voxel union and the support material (:mod:`are_design.fillets`)
 are meshed directly from the grid with numpy, never by a boolean union of cubes. Every

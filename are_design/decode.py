@@ -1,4 +1,4 @@
-"""``decode``: genome -> repaired ``Design`` (design-space.md, steps 1-9)."""
+"""``decode``: genome -> repaired ``Design`` (docs/method/design-space.md, steps 1-9)."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """The 45 degree support rule that lets the repaired voxel chassis print without support.
 
-The repress rule (design-space.md, step 5) keeps a voxel when any of the 9 cells below it
-is filled, so a voxel may sit over an empty cell: a horizontal underside one voxel wide.
-Every such empty cell gets *support material*, part of the printed solid.
+The repress rule (docs/method/design-space.md, step 5) keeps a voxel when any of the 9
+cells below it is filled, so a voxel may sit over an empty cell: a horizontal underside
+one voxel wide. Every such empty cell gets *support material*, part of the printed solid.
 
 **The rule.** A support cell is an empty cell whose upper neighbour is filled (in layer k,
 ``B_k = F_{k+1} & ~F_k``, F the filled voxels). In its layer, the support fills the part

@@ -30,7 +30,10 @@ FIRST_HIDDEN_ID = N_IN + N_OUT
 OUTPUT_IDS = tuple(range(N_IN, FIRST_HIDDEN_ID))
 
 P0_SCALE = 5.0
-"""Scale of the slope parameter p0, chosen by the random-genome benchmark (design-space.md)."""
+"""Scale of the slope parameter p0, chosen by the random-genome benchmark.
+
+See docs/method/design-space.md ("What random genomes must give") and docs/design.md.
+"""
 
 DECISION_LEVEL = {"sine": 0.0, "sigmoid": 0.0, "gaussian": 1.0, "linear": 0.0}
 """The value that splits each activation's outputs into "high" and "low".

@@ -1,4 +1,4 @@
-"""Organ slots and organ acceptance (design-space.md, steps 7-8)."""
+"""Organ slots and organ acceptance (docs/method/design-space.md, steps 7-8)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""The printability report (fabrication.md): every check a value, a limit and pass/fail.
+"""The printability report: every check a value, a limit and pass/fail.
+
+The checks are those of docs/method/fabrication.md ("Printability report").
 
 Computed from the printed chassis solid of a ``RobotModel`` (and the design for the
 assembly check). Lengths in the report are millimetres, areas mm^2, volumes mm^3, mass

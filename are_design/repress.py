@@ -1,7 +1,7 @@
-"""The repress rules (design-space.md, steps 2-6) on boolean (11, 11, 11) grids.
+"""The repress rules (docs/method/design-space.md, steps 2-6) on boolean (11, 11, 11) grids.
 
 Every function is pure: it takes a grid and returns a new one. ``repress`` chains them
-in the spec's order and repeats the fill-only repairs until nothing changes.
+in the method's order and repeats the fill-only repairs until nothing changes.
 """
 
 from __future__ import annotations
@@ -190,7 +190,7 @@ def fill_cavities(grid: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 def repress(cppn: np.ndarray) -> tuple[np.ndarray, RepressReport]:
-    """Steps 2-6 of design-space.md on the CPPN's chassis grid.
+    """Steps 2-6 of docs/method/design-space.md on the CPPN's chassis grid.
 
     Args:
         cppn: boolean (11, 11, 11), True where the chassis output exceeds the threshold.

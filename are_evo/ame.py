@@ -7,7 +7,7 @@ does it with an executor of :mod:`are_evo.executors` and records every result in
 :class:`~are_evo.database.RunDatabase` together with the loop's state, so that a run
 killed at any instant resumes (:meth:`AME.from_state`).
 
-The rules (``shared/spec/evolution.md``):
+The rules (``docs/method/evolution.md``):
 
 * the queue starts with ``population_size`` random genomes; ``ask()`` takes the oldest;
   when it is empty, a new design is made: a random genome while the population is not

@@ -1,4 +1,6 @@
-"""NCMA-ES: CMA-ES with a novelty bonus that fades out, as ask/tell (``evolution.md``).
+"""NCMA-ES: CMA-ES with a novelty bonus that fades out, as ask/tell.
+
+The method is in ``docs/method/downstream.md`` ("NCMA-ES").
 
 The downstream training searches the flat parameter vector of an Elman controller
 (:meth:`are_sim.controllers.elman.Elman.n_params`) with CMA-ES (the ``cma`` package):

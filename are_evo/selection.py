@@ -1,6 +1,6 @@
 """Selection of diverse, fit robots from a run for downstream training.
 
-The method of evolution.md (Selection for downstream tasks): keep the designs whose
+The method of docs/method/downstream.md (Selection for downstream tasks): keep the designs whose
 fitness is above a threshold (0.4 for MEHK, 0.2 for MEFC), score each one's *sparsity*
 (the mean Euclidean distance from its morphological descriptor to its 15 nearest
 neighbours among all evaluated designs of the run), take the Pareto front of (fitness,
@@ -33,7 +33,7 @@ from exports.files import write_text_atomic
 
 #: Cells of the dense descriptor (11 x 11 x 11).
 DESCRIPTOR_SIZE = N**3
-#: The default fitness threshold per method (evolution.md).
+#: The default fitness threshold per method (docs/method/downstream.md).
 DEFAULT_THRESHOLDS = {"mehk": 0.4, "mefc": 0.2}
 #: Neighbours averaged in the sparsity score (the paper's 15).
 DEFAULT_K = 15
@@ -283,7 +283,7 @@ def _check_threshold(threshold: float) -> float:
 
 def select_run(run_dir: str | Path, *, threshold: float | None = None,
                k: int = DEFAULT_K) -> Selection:
-    """Select the fit and diverse designs of a run (evolution.md, Selection).
+    """Select the fit and diverse designs of a run (docs/method/downstream.md, Selection).
 
     Reads ``RUN_DIR/run.db`` read-only, so it works while the run goes on (on the
     evaluations committed so far). The sparsity's reference set is every simulated

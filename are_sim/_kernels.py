@@ -1,8 +1,8 @@
 """The compiled (numba) inner loops of an episode.
 
-* :func:`sox_step`, the homeokinesis ("Sox") step of ``spec/homeokinesis.md``, with its
+* :func:`sox_step`, the homeokinesis ("Sox") step of ``docs/method/homeokinesis.md``, with its
   small dense linear algebra written out (LU with partial pivoting, Householder QR,
-  the spec's Gram-matrix pseudo-inverse for singular or non-finite cases);
+  the method's Gram-matrix pseudo-inverse for singular or non-finite cases);
 * :func:`sense` and :func:`actuate`, the controller's view of ``data.sensordata`` and
   its writes to ``data.ctrl`` (the rules of :mod:`are_sim.controllers.mapping`);
 * :func:`hk_control`, one whole control step under homeokinesis (sense, noise, step,
@@ -213,7 +213,7 @@ def _lu_inverse(r, out):
 
 @njit(**_OPTS)
 def inverse(r):
-    """The spec's inverse: ``r^-1``; only if that is not finite, ``(r + 1e-8 I)^-1``.
+    """The method's inverse: ``r^-1``; only if that is not finite, ``(r + 1e-8 I)^-1``.
 
     If even the regularised matrix is singular (a state that is already not finite)
     the result is all NaN, so that the failure shows.
@@ -234,7 +234,7 @@ def inverse(r):
 
 @njit(**_OPTS)
 def pinv(m):
-    """The spec's pseudo-inverse: ``(M^T M)^-1 M^T`` for tall ``M``, else ``M^T (M M^T)^-1``."""
+    """The method's pseudo-inverse: ``(M^T M)^-1 M^T`` for tall ``M``, else ``M^T (M M^T)^-1``."""
     rows, cols = m.shape
     if rows > cols:
         return _matmul(inverse(_matmul(m.T, m)), m.T)
@@ -291,12 +291,12 @@ def _reflect(hv, beta, k, vec):
 
 @njit(**_OPTS)
 def _solve_eta(a, xi, eta, lu, piv, q, hv, beta, rhs):
-    """``eta = pinv(A) xi`` into ``eta`` (length m), pinv as the spec defines it.
+    """``eta = pinv(A) xi`` into ``eta`` (length m), pinv as the method defines it.
 
     Square invertible A: an LU solve (``pinv(A) = A^-1``). Otherwise, for an A of full
     rank, ``pinv(A) xi`` is the least-squares (tall A) or minimum-norm (wide A) solution
     of ``A eta = xi``, here by Householder QR. Only where that fails (rank deficiency) or
-    is not finite does the spec's Gram-matrix rule, with its regularisation, decide.
+    is not finite does the method's Gram-matrix rule, with its regularisation, decide.
     """
     n, m = a.shape
     ok = True
@@ -343,7 +343,7 @@ def _solve_eta(a, xi, eta, lu, piv, q, hv, beta, rhs):
 
 @njit(**_OPTS)
 def _v_chi_general(L, xi, a, c, pseudo, v, chi):
-    """``v = Li xi`` and ``chi = Li^T v`` with the spec's ``Li``; returns ``v^T v``.
+    """``v = Li xi`` and ``chi = Li^T v`` with the method's ``Li``; returns ``v^T v``.
 
     Used for the motor-space variants (pseudo 1-3) and, for pseudo 0, when L is
     singular or ``L^-1 xi`` not finite.
@@ -369,7 +369,9 @@ def _v_chi_general(L, xi, a, c, pseudo, v, chi):
 
 @njit(**_OPTS)
 def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv, q, hv):
-    """One call of the homeokinesis controller: ``y = step(x)`` (spec, "One call").
+    """One call of the homeokinesis controller: ``y = step(x)``.
+
+    The steps are those of docs/method/homeokinesis.md, "One call".
 
     Args:
         x: the n sensor values.
@@ -414,7 +416,9 @@ def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv
 
 @njit(**_OPTS)
 def _learn(c, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv):
-    """One learning step with the newest buffer slot ``c`` (spec, step 4).
+    """One learning step with the newest buffer slot ``c``.
+
+    This is step 4 of docs/method/homeokinesis.md, "One call".
 
     Every quantity is computed with the parameters as they were before the update; the
     updates themselves are element-wise, so each is applied where it is computed.
@@ -479,7 +483,7 @@ def _learn(c, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv):
             if math.isfinite(vv):
                 _copy(v, chi)
                 _lu_solve_transposed(lu, piv, chi)
-    if not math.isfinite(vv):  # a motor-space variant, or the spec's rule for a bad L
+    if not math.isfinite(vv):  # a motor-space variant, or the method's rule for a bad L
         vv = _v_chi_general(L, xi, A, C, pseudo, v, chi)
 
     # mu = g (.) A^T chi; ey = mu (.) (C v) (.) y_h (epsrel (.) y_h without 2 sense).

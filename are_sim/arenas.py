@@ -1,7 +1,10 @@
-"""The arenas of the ARE tasks, added to a robot's ``mujoco.MjSpec`` (``simulation.md``).
+"""The arenas of the ARE tasks, added to a robot's ``mujoco.MjSpec``.
+
+The tasks are those of ``docs/method/simulation.md`` ("Arenas and tasks"); ``docs/arenas.md``
+describes the arenas as built here, the exploration arena's obstacle layout included.
 
 Every arena is a frozen dataclass of keyword-only options whose defaults are the
-specification's; ``arena.build(spec)`` adds it to ``spec.worldbody``. Building is
+method's; ``arena.build(spec)`` adds it to ``spec.worldbody``. Building is
 deterministic: the same options give the same model (and the same ``spec.to_xml()``),
 the rough terrain's bumps included (they come from a seeded generator).
 
@@ -410,7 +413,7 @@ class PushingArena(CorridorArena):
     Args:
         cube_x, cube_y: where the cube's centre starts, m.
         cube_size: side of the cube, m.
-        cube_mass: its mass, kg (the specification gives none; 0.1 kg is a light
+        cube_mass: its mass, kg (the method gives none; 0.1 kg is a light
             printed cube).
     """
 

@@ -1,4 +1,7 @@
-"""The ARE tasks: an arena, a start pose, a duration and a score (``simulation.md``).
+"""The ARE tasks: an arena, a start pose, a duration and a score.
+
+The tasks are those of ``docs/method/simulation.md`` ("Arenas and tasks"), as built in
+``docs/arenas.md``.
 
 A :class:`Task` is made of separate pieces, as in dm_control's composer: the arena (which
 builds itself into the robot's ``MjSpec``, :mod:`are_sim.arenas`), the robot's start

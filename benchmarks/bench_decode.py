@@ -1,4 +1,6 @@
-"""Decode benchmark: time per genome and what 1000 random genomes give (design-space.md).
+"""Decode benchmark: time per genome and what 1000 random genomes give.
+
+The targets are those of docs/method/design-space.md ("What random genomes must give").
 
 Run: ``python benchmarks/bench_decode.py [--genomes 1000] [--seed 0]``. Prints the median
 decode time (repair included), the share of viable and of distinct designs, and the

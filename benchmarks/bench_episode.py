@@ -1,4 +1,4 @@
-"""Episode benchmark (simulation.md, "Timing"): exploration episodes under homeokinesis.
+"""Episode benchmark (docs/method/simulation.md, "Timing"): exploration under homeokinesis.
 
 Run: ``python benchmarks/bench_episode.py [--designs 10] [--duration 1200] [--timestep S]``.
 For random viable designs it prints (a) the wall time of a full exploration episode,

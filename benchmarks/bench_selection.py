@@ -1,4 +1,6 @@
-"""Selection benchmark: the sparsity score of 1000 and 10000 designs (evolution.md).
+"""Selection benchmark: the sparsity score of 1000 and 10000 designs.
+
+The target is that of docs/method/downstream.md ("Selection for downstream tasks").
 
 Run: ``python benchmarks/bench_selection.py [--pool 300] [--sizes 1000 10000] [--seed 0]``.
 The descriptors are drawn like a run's: ``--pool`` random genomes are decoded, and each
@@ -70,7 +72,7 @@ def main() -> None:
               f"{float(np.median(times)):.3f} s of {args.repeats} (CPU best {min(cpu):.3f} s); "
               f"{matrix.nnz} non-zeros, {distinct:.1%} distinct; score median "
               f"{float(np.median(scores)):.3f}, max {float(scores.max()):.3f}")
-    print("target: 10000 designs in seconds (evolution.md)")
+    print("target: 10000 designs in seconds (docs/method/downstream.md)")
 
 
 if __name__ == "__main__":

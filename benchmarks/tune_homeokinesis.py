@@ -1,4 +1,4 @@
-"""Which homeokinesis settings explore best? (homeokinesis.md: tune the shipped defaults.)
+"""Which homeokinesis settings explore best? (docs/method/homeokinesis.md, "Profiles".)
 
 Run: ``python benchmarks/tune_homeokinesis.py [--designs 12] [--duration 300]``. Runs the
 same random viable designs on the exploration task under several settings (the MEHK

@@ -1,4 +1,6 @@
-"""The export bundle of one robot (fabrication.md): print files, robot descriptions, report.
+"""The export bundle of one robot: print files, robot descriptions, report.
+
+The files are those of docs/method/fabrication.md ("The export bundle").
 
 Everything is written into a temporary directory beside the target and renamed into
 place at the end, so a failed export leaves nothing half-written.

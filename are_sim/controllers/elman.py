@@ -1,4 +1,4 @@
-"""The Elman network of the downstream training (``spec/simulation.md``, Controllers).
+"""The Elman network of the downstream training (``docs/method/simulation.md``, Controllers).
 
 A hidden layer of tanh neurons that also sees its own previous state (the context),
 and tanh outputs:
@@ -6,7 +6,7 @@ and tanh outputs:
     h_t = tanh(W_ih x_t + W_ch h_{t-1} + b_h),    y_t = tanh(W_ho h_t + b_o),
 
 with ``h_{-1} = 0`` after :meth:`Elman.reset`. All weights and biases form one flat
-vector, the search vector of NCMA-ES (``spec/evolution.md``), whose box is [-1, 1]. The
+vector, the search vector of NCMA-ES (``docs/method/downstream.md``), whose box is [-1, 1]. The
 order of that vector (matrices row-major, one row per receiving neuron):
 
     ===========  ========================  ===================================

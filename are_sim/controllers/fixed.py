@@ -1,4 +1,4 @@
-"""The fixed random controller of the MEFC baseline (``spec/simulation.md``, Controllers).
+"""The fixed random controller of the MEFC baseline (``docs/method/simulation.md``, Controllers).
 
 A feed-forward network with one hidden layer of tanh neurons and tanh outputs,
 

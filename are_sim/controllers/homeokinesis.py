@@ -1,4 +1,6 @@
-"""The homeokinetic "Sox" controller of Der and Martius, as fixed by ``spec/homeokinesis.md``.
+"""The homeokinetic "Sox" controller of Der and Martius.
+
+The method, equation by equation, is ``docs/method/homeokinesis.md``.
 
 The controller maps ``n`` sensor values ``x`` to ``m`` motor values
 ``y = tanh(C x + h)`` and learns, every call, a forward model
@@ -16,7 +18,7 @@ tens of microseconds of some forty small numpy calls:
   square ``L`` are LU solves with ``L`` (``pinv(L) = L^-1``), ``pinv(A) xi`` is an LU
   solve (square A) or the least-squares / minimum-norm solution by Householder QR
   (full-rank A), and only where these meet a singular or non-finite case does the
-  spec's Gram-matrix rule (with its ``1e-8 I`` regularisation) decide;
+  method's Gram-matrix rule (with its ``1e-8 I`` regularisation) decide;
 * every update is element-wise once its vectors are known, so each is clipped and
   applied where it is computed, the cubic damping of A and C right after;
 * the state lives in plain arrays the episode runner hands to its own compiled control
@@ -25,8 +27,9 @@ tens of microseconds of some forty small numpy calls:
 The first call in a fresh environment compiles the kernels (seconds); numba caches
 them on disk (``cache=True``), so later processes load them in a fraction of that.
 
-The results agree with the literal formulas of the spec up to rounding; the tests
-replay the C++ reference traces to 1e-9 and compare with a literal transcription.
+The results agree with the literal formulas of the method up to rounding; the tests
+replay the C++ reference traces (``tests/data/homeokinesis/``) to 1e-9 and compare with a
+literal transcription.
 
 Example:
     >>> import numpy as np
@@ -248,7 +251,7 @@ def _inverse(r: FloatArray) -> FloatArray:
 
 
 def pinv(m: FloatArray) -> FloatArray:
-    """The spec's pseudo-inverse: ``(M^T M)^-1 M^T`` for tall ``M``, else ``M^T (M M^T)^-1``.
+    """The method's pseudo-inverse: ``(M^T M)^-1 M^T`` for tall ``M``, else ``M^T (M M^T)^-1``.
 
     The Gram matrix is inverted plainly and regularised with ``1e-8 I`` only if that
     inverse is not finite (a nearly singular but finite one is kept).
@@ -271,7 +274,7 @@ class Homeokinesis:
     Every call of :meth:`step` emits ``y = tanh(C (x_s + creativity v_avg) + h)`` for the
     (optionally smoothed) sensors ``x_s`` and, after the first ten calls, learns the
     forward model ``A, S, b`` and the controller ``C, h`` exactly as
-    ``spec/homeokinesis.md`` describes.
+    ``docs/method/homeokinesis.md`` describes.
 
     Attributes (read-only copies): ``C`` (m x n), ``h`` (m), ``A`` (n x m), ``S`` (n x n),
     ``b`` (n), ``L`` (n x n, the loop Jacobian of the last learning step, zero before),

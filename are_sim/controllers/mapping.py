@@ -1,4 +1,4 @@
-"""Glue between the simulated robot and its controller (``spec/simulation.md``).
+"""Glue between the simulated robot and its controller (``docs/method/simulation.md``).
 
 Every controller works in normalised units, about [-1, 1]; this module converts, for
 all channels at once (numpy, no loop per motor or sensor):
@@ -10,7 +10,7 @@ all channels at once (numpy, no loop per motor or sensor):
   kind                    scale            input
   ======================  ===============  ===========================================
   ``"wheel"``             max velocity     angular velocity / 6 rad/s (the choice the
-                          (6 rad/s)        spec leaves open: velocity, not angle, is
+                          (6 rad/s)        method leaves open: velocity, not angle, is
                                            what homeokinesis works best with)
   ``"joint"``             pi/2 rad         joint angle / (pi/2)
   ``"proximity"``         1                range reading, already in [0, 1]

@@ -1,4 +1,4 @@
-"""An independent checker of every design rule (design-space.md), for the tests.
+"""An independent checker of every design rule (docs/method/design-space.md), for the tests.
 
 It is written without the decoder's helpers: plain loops over the grid, and point
 sampling for the organ solids, so that a bug in the decoder's fast paths cannot hide
@@ -101,7 +101,7 @@ def _inside_shape(shape: dict, pts: np.ndarray, margin: float) -> np.ndarray:
 
 
 def rule_violations(design: Design, catalogue: Catalogue) -> list[str]:
-    """Every broken rule of design-space.md, as readable strings (empty when all hold)."""
+    """Every broken rule of docs/method/design-space.md, as readable strings (empty if none)."""
     g = design.voxels
     bad: list[str] = []
     coords = [tuple(int(v) for v in c) for c in np.argwhere(g)]

@@ -66,7 +66,7 @@ def test_limb_axes_are_horizontal_then_vertical(robots):
 
 
 def test_chassis_mass_is_calibrated_to_ares_figure():
-    """1.16 g per 19.8 mm voxel (components.md) for a chassis without support or holes."""
+    """1.16 g per 19.8 mm voxel (docs/method/components.md), chassis without support or holes."""
     design = decode(Genome.random(np.random.default_rng(0)))
     from dataclasses import replace
     bare = replace(design, organs=())

@@ -1,4 +1,7 @@
-"""The printed chassis solid, its 45 degree support and its collision pieces (fabrication.md)."""
+"""The printed chassis solid, its 45 degree support and its collision pieces.
+
+The rules are those of docs/method/fabrication.md ("The chassis solid").
+"""
 
 from functools import cache
 

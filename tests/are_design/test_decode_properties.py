@@ -1,4 +1,4 @@
-"""Property-based tests: every decoded design obeys every rule (design-space.md)."""
+"""Property-based tests: every decoded design obeys every rule (docs/method/design-space.md)."""
 
 from dataclasses import replace
 

@@ -1,7 +1,7 @@
 """Tests of the fixed (MEFC) and Elman controllers and of the output/sensor mapping.
 
 Hand-computed networks and oscillator steps check the formulas of
-``spec/simulation.md`` (Controllers, Actuators and sensors); the rest checks shapes,
+``docs/method/simulation.md`` (Controllers, Actuators and sensors); the rest checks shapes,
 ranges, seeding, round trips and argument errors.
 """
 

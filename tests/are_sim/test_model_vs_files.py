@@ -1,4 +1,4 @@
-"""The simulator's model against the exported files (simulation.md, "The model")."""
+"""The simulator's model against the exported files (docs/method/simulation.md, "The model")."""
 
 import mujoco
 import numpy as np

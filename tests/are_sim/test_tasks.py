@@ -1,5 +1,5 @@
 """Arenas and tasks: they compile, hold a falling box quietly, are deterministic, and score
-synthetic trajectories as ``simulation.md`` says."""
+synthetic trajectories as ``docs/method/simulation.md`` says."""
 
 from __future__ import annotations
 
