@@ -1,6 +1,7 @@
-"""Tests of the homeokinetic (Sox) controller against spec/homeokinesis.md.
+"""Tests of the homeokinetic (Sox) controller against docs/method/homeokinesis.md.
 
-* Every reference trace recorded from the original C++ Sox controller is replayed
+* Every reference trace recorded from the original C++ Sox controller
+  (``tests/data/homeokinesis/``, see its README) is replayed
   (motor outputs and the internal parameters its ``.keys`` file names, to 1e-9 over
   the first 2000 steps).
 * A literal, unoptimised transcription of the spec (below) cross-checks the fast
@@ -12,7 +13,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
@@ -25,12 +25,8 @@ from are_sim.controllers.homeokinesis import MEHK_PROFILE, Homeokinesis, pinv
 # --------------------------------------------------------------------------- traces
 
 
-def reference_dir() -> Path:
-    """The reference-trace directory: $ARE_REFERENCE_DIR, else ../shared/... of the repo."""
-    env = os.environ.get("ARE_REFERENCE_DIR")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[3] / "shared" / "reference" / "homeokinesis"
+REFERENCE_DIR = Path(__file__).resolve().parents[1] / "data" / "homeokinesis"
+"""The reference traces shipped with the suite (``tests/data/homeokinesis/README.md``)."""
 
 
 # The traces of the reference README: (n, m, inertia, parameters that differ from Sox's).
@@ -50,18 +46,15 @@ def _trace_names() -> list[str]:
     """The known traces plus any other trace found in the directory (which must fail
     until its parameters are added to TRACES)."""
     names = set(TRACES)
-    ref = reference_dir()
+    ref = REFERENCE_DIR
     if ref.is_dir():
         names |= {p.name[: -len(".keys")] for p in ref.glob("*.keys")}
     return sorted(names)
 
 
 def test_reference_directory_is_present() -> None:
-    ref = reference_dir()
-    assert ref.is_dir(), (
-        f"reference traces not found at {ref}; set ARE_REFERENCE_DIR to the directory "
-        "holding the homeokinesis traces"
-    )
+    ref = REFERENCE_DIR
+    assert ref.is_dir(), f"reference traces not found at {ref}"
     for name in TRACES:
         assert (ref / f"{name}.txt.gz").is_file(), f"missing trace {name}.txt.gz in {ref}"
         assert (ref / f"{name}.keys").is_file(), f"missing {name}.keys in {ref}"
@@ -79,8 +72,8 @@ def _state_value(arrays: dict[str, np.ndarray], key: str) -> float:
 
 @pytest.mark.parametrize("name", _trace_names())
 def test_reference_trace(name: str) -> None:
-    ref = reference_dir()
-    assert ref.is_dir(), f"reference traces not found at {ref} (set ARE_REFERENCE_DIR)"
+    ref = REFERENCE_DIR
+    assert ref.is_dir(), f"reference traces not found at {ref}"
     assert name in TRACES, f"trace {name!r} in {ref} has no parameters: add it to TRACES"
     n, m, inertia, params = TRACES[name]
     trace = np.loadtxt(ref / f"{name}.txt.gz", ndmin=2)
@@ -147,7 +140,7 @@ def _plain_pinv(mat: np.ndarray) -> np.ndarray:
 
 
 class LiteralSox:
-    """spec/homeokinesis.md, "One call", line by line (slow, for comparison only)."""
+    """docs/method/homeokinesis.md, "One call", line by line (slow, for comparison only)."""
 
     def __init__(self, n: int, m: int, rng: np.random.Generator | None = None, **kw: Any):
         p = {

@@ -38,6 +38,15 @@ def build(task: Task) -> mujoco.MjSpec:
     return spec
 
 
+def footprint_floor(task: Task, samples: int = 11) -> np.ndarray:
+    """Floor heights (m) on a ``samples`` x ``samples`` grid over the probe's footprint at
+    the start, turned by the task's yaw."""
+    (x, y), c, s = task.start, math.cos(task.yaw), math.sin(task.yaw)
+    u, v = np.meshgrid(*[np.linspace(-PROBE_HALF, PROBE_HALF, samples)] * 2)
+    return np.array([task.floor_height(x + c * a - s * b, y + s * a + c * b)
+                     for a, b in zip(u.ravel(), v.ravel(), strict=True)])
+
+
 def line(start: tuple[float, float, float], end: tuple[float, float, float],
          duration: float = 240.0, samples: int = 2401) -> Trajectory:
     """A straight-line base trajectory at constant speed, sampled every control step."""
@@ -53,9 +62,15 @@ def test_task_compiles_and_a_box_settles_at_the_start_without_warnings(name: str
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, nstep=round(1.0 / model.opt.timestep))
     assert all(w.number == 0 for w in data.warning)
-    box = data.body("probe").xpos
-    assert np.allclose(box[:2], task.start, atol=2e-3)
-    assert box[2] == pytest.approx(task.floor_height(*task.start) + PROBE_HALF, abs=2e-3)
+    # A box at rest on a slope tilts with it, which moves its centre downhill by
+    # PROBE_HALF sin(tilt) (3 mm on the hill's foot): the point that stays at the start is
+    # the centre of its bottom face, which rests between the lowest and the highest floor
+    # under its footprint (a flat face bridges a curved floor).
+    box = data.body("probe")
+    foot = box.xpos - box.xmat.reshape(3, 3)[:, 2] * PROBE_HALF
+    assert np.allclose(foot[:2], task.start, atol=2e-3)
+    floor = footprint_floor(task)
+    assert floor.min() - 2e-3 <= foot[2] <= floor.max() + 2e-3
     assert arena_extent(task).contains(task.start)
     for body in task.tracked:
         assert model.body(body).id > 0
