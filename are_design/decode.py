@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict
 
 import numpy as np
@@ -10,8 +11,8 @@ from are_design.catalogue import ORGAN_TYPES, Catalogue
 from are_design.design import Design
 from are_design.genome import Genome
 from are_design.grid import DEFAULT_VOXEL_SIZE, N, normalised_inputs
-from are_design.organs import accept_organs
-from are_design.repress import apply_base, repress
+from are_design.organs import Organ, Rejection, accept_organs, place_organs
+from are_design.repress import RepressReport, apply_base, repress
 
 _INPUTS = normalised_inputs()
 
@@ -68,6 +69,45 @@ def decode(genome: Genome, *, voxel_size: float = DEFAULT_VOXEL_SIZE,
     voxels, report = repress(chassis)
     organs, rejected = accept_organs(voxels, organ_types, strength, catalogue=catalogue,
                                      voxel_size=voxel_size)
+    return _design(voxels, report, organs, rejected, voxel_size)
+
+
+def compose_design(chassis: np.ndarray, placements: Sequence[tuple[str, tuple[int, int, int],
+                                                                   tuple[int, int]]], *,
+                   voxel_size: float = DEFAULT_VOXEL_SIZE,
+                   catalogue: Catalogue | None = None) -> Design:
+    """A hand-built design: a chassis grid and organs chosen by hand, through the same
+    repress rules and organ rules as a decoded genome (steps 2-9).
+
+    Args:
+        chassis: boolean (11, 11, 11) grid indexed ``[x+5, y+5, z+5]``, before repair.
+        placements: (organ type, grid voxel (x, y, z), outward normal (nx, ny)) per
+            candidate organ, tried in this order (see :func:`are_design.organs.place_organs`).
+        voxel_size: voxel edge in metres.
+        catalogue: organ envelopes; the shipped default when None.
+
+    Returns:
+        the design; a candidate that breaks a rule is in ``rejected``, with the rule.
+
+    Raises:
+        ValueError: for a grid of the wrong shape, a voxel size the head cannot fit, or a
+            placement that is not a slot of the repaired chassis.
+    """
+    chassis = np.asarray(chassis, dtype=bool)
+    if chassis.shape != (N, N, N):
+        raise ValueError(f"chassis must be a boolean ({N}, {N}, {N}) grid, "
+                         f"got shape {chassis.shape}")
+    catalogue = catalogue or _default_catalogue()
+    catalogue.check_voxel_size(voxel_size)
+    voxels, report = repress(chassis)
+    organs, rejected = place_organs(voxels, placements, catalogue=catalogue,
+                                    voxel_size=voxel_size)
+    return _design(voxels, report, organs, rejected, voxel_size)
+
+
+def _design(voxels: np.ndarray, report: RepressReport, organs: list[Organ],
+            rejected: list[Rejection], voxel_size: float) -> Design:
+    """The design of a repaired grid and its organs, with its viability (step 9)."""
     has_motion = any(o.type in ("wheel", "limb") for o in organs)
     reason = "" if has_motion else "no wheel and no limb"
     repairs = {k: int(v) for k, v in asdict(report).items()}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -133,9 +134,6 @@ def accept_organs(voxels: np.ndarray, organ_types: np.ndarray, strength: np.ndar
                   ) -> tuple[list[Organ], list[Rejection]]:
     """Step 8: walk the slots in order and accept organs that break no rule.
 
-    The tests against the fixed chassis and head are done for all slots at once; only
-    the tests against organs accepted so far run in the walk.
-
     Args:
         voxels: boolean (11, 11, 11) repaired grid.
         organ_types: int (11, 11, 11), index into :data:`ORGAN_TYPES` (the CPPN argmax).
@@ -146,12 +144,63 @@ def accept_organs(voxels: np.ndarray, organ_types: np.ndarray, strength: np.ndar
     Returns:
         the accepted organs (at most 8, at most 4 limbs) and the rejected candidates.
     """
-    eps = catalogue.intersection_tolerance
     slots = _slot_array(voxels, strength)
     types = organ_types[slots[:, 0], slots[:, 1], slots[:, 2]]
+    return _walk(slots, types, voxels, catalogue, voxel_size)
+
+
+def place_organs(voxels: np.ndarray, placements: Sequence[tuple[str, tuple[int, int, int],
+                                                                tuple[int, int]]], *,
+                 catalogue: Catalogue, voxel_size: float
+                 ) -> tuple[list[Organ], list[Rejection]]:
+    """Step 8 for organs chosen by hand: the same rules, on the given slots in order.
+
+    A hand-built design (such as the reference robots) obeys exactly what a decoded one
+    does; only the candidates and their order are the caller's, not the CPPN's.
+
+    Args:
+        voxels: boolean (11, 11, 11) repaired grid.
+        placements: (organ type, grid voxel (x, y, z) in -5..5, outward normal (nx, ny))
+            per candidate, in the order to try them.
+        catalogue: the component envelopes and tolerances.
+        voxel_size: voxel edge in metres.
+
+    Returns:
+        the accepted organs and the rejected candidates, as :func:`accept_organs`.
+
+    Raises:
+        ValueError: for an unknown organ type, or a placement that is not a slot (a
+            chassis voxel whose face with that normal is free).
+    """
+    free = {tuple(row) for row in _slot_array(voxels, np.zeros(voxels.shape)).tolist()}
+    rows, types = [], []
+    for organ, voxel, normal in placements:
+        if organ not in ORGAN_TYPES:
+            raise ValueError(f"unknown organ type {organ!r}; use one of "
+                             f"{', '.join(ORGAN_TYPES)}")
+        row = (*(int(v) + HALF for v in voxel), NORMALS.index(tuple(normal))
+               if tuple(normal) in NORMALS else -1)
+        if row not in free:
+            raise ValueError(f"{organ} at voxel {tuple(voxel)} normal {tuple(normal)} is not "
+                             "a slot: pass a chassis voxel whose face on that side is free")
+        rows.append(row)
+        types.append(ORGAN_TYPES.index(organ))
+    slots = np.array(rows, dtype=np.int64).reshape(-1, 4)
+    return _walk(slots, np.array(types, dtype=np.int64), voxels, catalogue, voxel_size)
+
+
+def _walk(slots: np.ndarray, types: np.ndarray, voxels: np.ndarray, catalogue: Catalogue,
+          voxel_size: float) -> tuple[list[Organ], list[Rejection]]:
+    """Accept, in order, the candidates ``types`` (k,) on ``slots`` (k, 4) that break no
+    rule. The tests against the fixed chassis and head are done for a z layer of slots
+    at once (a run of slots on one layer); only the tests against organs accepted so far
+    run in the walk."""
+    eps = catalogue.intersection_tolerance
     grid = slots[:, :3] - HALF
     tests = _FixedTests(slots, types, voxels, catalogue, voxel_size)
-    layer_end = np.searchsorted(slots[:, 2], slots[:, 2], side="right").tolist()
+    run_ends = np.append(np.flatnonzero(np.diff(slots[:, 2])) + 1, len(slots))
+    layer_end = run_ends[np.searchsorted(run_ends, np.arange(len(slots)), side="right")]
+    layer_end = layer_end.tolist()  # the end of the run of slots on i's z layer
     done = 0  # slots[:done] have their fixed tests computed
 
     others: PlacedShapes | None = None  # the shapes of every organ accepted so far
