@@ -71,6 +71,7 @@ nav:
   - How-to (examples): guide/howto.md
   - Command line: cli.md
   - A reduced campaign: campaign.md
+  - Homeokinesis experiments: homeokinesis.md
   - Performance: performance.md
   - Architecture: architecture.md
   - API reference:

@@ -36,6 +36,7 @@ from are_design import Genome
 from are_evo.evaluation import METHODS, TASK, episode_seed, evaluate, failed_result
 from are_evo.executors import Executor, WorkerLost
 from are_sim import get_task
+from are_sim.profiles import DEFAULT_PROFILE, get_profile
 
 if TYPE_CHECKING:  # the database module imports this one
     from are_evo.database import RunDatabase
@@ -274,6 +275,8 @@ class RunConfig:
         seed: seeds the loop; each episode's seed derives from it and the candidate id.
         task: the task evaluated: ``explore`` (the paper's), another shipped task, or
             your own as ``"package.module:factory"`` (see :func:`are_sim.get_task`).
+        profile: the controller profile of the episodes (:data:`are_sim.profiles.PROFILES`:
+            how the controllers see and drive the body, homeokinesis' settings).
 
     Raises:
         ValueError: an unknown method or task, sizes below 1, a budget below the
@@ -287,12 +290,14 @@ class RunConfig:
     duration: float = 1200.0
     seed: int = 0
     task: str = TASK
+    profile: str = DEFAULT_PROFILE
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; expected "
                              + " or ".join(sorted(METHODS)))
         get_task(self.task)  # raises ValueError for a task that cannot be built
+        get_profile(self.profile)  # ... and for an unknown profile
         for name in ("population", "tournament", "budget"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
@@ -360,6 +365,7 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
     def submit(candidate: Candidate, attempt: int) -> None:
         future = executor.submit(evaluator, candidate.genome.to_json(), method=config.method,
                                  duration=config.duration, task=config.task,
+                                 profile=config.profile,
                                  seed=episode_seed(config.seed, candidate.id))
         running[future] = (candidate, attempt)
 

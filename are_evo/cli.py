@@ -279,7 +279,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 #: The options of ``are evolve`` that are part of a run's configuration, and their flags.
 _CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--population",
-                 "duration": "--duration", "seed": "--seed", "task": "--task"}
+                 "duration": "--duration", "seed": "--seed", "task": "--task",
+                 "profile": "--profile"}
 
 
 def _new_config(run_dir: Path, args: argparse.Namespace):
@@ -783,6 +784,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--task", help="the task scored: explore (default: the paper's), another "
                                   "shipped task, or your own as package.module:factory")
     p.add_argument("--seed", type=int, help="the run's seed (default 0)")
+    from are_sim.profiles import DEFAULT_PROFILE, PROFILES
+
+    p.add_argument("--profile", choices=list(PROFILES),
+                   help="how the controllers see and drive the body: " + ", ".join(PROFILES)
+                   + f" (default {DEFAULT_PROFILE}; docs/homeokinesis.md)")
     _executor_options(p)
     p.add_argument("--resume", action="store_true",
                    help="continue the run in RUN_DIR where it stopped")

@@ -16,6 +16,7 @@ import numpy as np
 
 from are_design import Genome, build, decode
 from are_sim import get_task, run_episode
+from are_sim.profiles import DEFAULT_PROFILE
 
 METHODS = {"mehk": "hk", "mefc": "fixed"}
 """The evolution methods and the controller each evaluates with."""
@@ -46,7 +47,7 @@ def episode_seed(run_seed: int, candidate_id: int) -> int:
 
 
 def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
-             task: str = TASK) -> dict[str, Any]:
+             task: str = TASK, profile: str = DEFAULT_PROFILE) -> dict[str, Any]:
     """Evaluate a genome on a task (the exploration task) with a fresh controller.
 
     Never raises: an error anywhere (a malformed genome, a model MuJoCo refuses, a bug)
@@ -59,6 +60,7 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
         seed: seeds the controller and the sensor and motor noise.
         task: the task's name for :func:`are_sim.get_task` (a shipped one, or
             ``"package.module:factory"``).
+        profile: the controller profile (:data:`are_sim.profiles.PROFILES`).
 
     Returns:
         a dict with ``fitness`` (the task's score; None when non-viable), ``status``
@@ -70,7 +72,7 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
     started = time.perf_counter()
     result = failed_result("", worker_name())
     try:
-        result.update(_evaluate(genome_json, method, duration, seed, task))
+        result.update(_evaluate(genome_json, method, duration, seed, task, profile))
     except Exception as exc:  # one bad evaluation is recorded, never stops a run
         result["error"] = f"{type(exc).__name__}: {exc}"
     result["wall_time_s"] = time.perf_counter() - started
@@ -92,8 +94,8 @@ def failed_result(error: str, worker: str = "") -> dict[str, Any]:
             "summary": {}, "error": error, "worker": worker}
 
 
-def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: str
-              ) -> dict[str, Any]:
+def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: str,
+              profile: str) -> dict[str, Any]:
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
     design = decode(Genome.from_json(genome_json))
@@ -106,7 +108,8 @@ def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: s
     if not design.viable:
         return {**out, "fitness": None, "status": "non-viable",
                 "summary": {"reason": design.reason}}
-    episode = run_episode(build(design), get_task(task), METHODS[method], duration, seed)
+    episode = run_episode(build(design), get_task(task), METHODS[method], duration, seed,
+                          profile=profile)
     return {**out, "fitness": float(episode.score), "status": episode.status,
             "sim_time_s": float(episode.sim_time_s), "summary": episode.summary,
             "error": episode.error}

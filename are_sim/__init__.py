@@ -12,19 +12,26 @@ import logging
 
 import are_design.mjspec  # noqa: F401  (first: picks EGL where there is no display, before MuJoCo)
 from are_sim.episode import CONTROLLERS, EpisodeResult, EpisodeSim, make_controller, run_episode
+from are_sim.explorer import ScriptedExplorer
+from are_sim.profiles import DEFAULT_PROFILE, PROFILES, Embodiment, Profile, get_profile
 from are_sim.scene import RobotIO, Scene, build_scene
 from are_sim.tasks import TASKS, Task, TaskScore, Trajectory, arena_extent, get_task
 
 __all__ = [
     "CONTROLLERS",
+    "DEFAULT_PROFILE",
     "GYM_ENV_IDS",
+    "PROFILES",
     "TASKS",
+    "Embodiment",
     "EpisodeResult",
     "EpisodeSim",
+    "Profile",
     "RenderError",
     "RobotIO",
     "RobotTaskEnv",
     "Scene",
+    "ScriptedExplorer",
     "Task",
     "TaskScore",
     "Trajectory",
@@ -34,6 +41,7 @@ __all__ = [
     "draw",
     "draw_top",
     "draw_trajectory",
+    "get_profile",
     "get_task",
     "make_controller",
     "register_gym_envs",

@@ -41,14 +41,16 @@ F_Q_H1 = 10  # -2 sense factor_h
 F_M2SENSE = 11  # -2 sense
 F_DAMP_A = 12  # damping if A is learned, else 0
 F_DAMP_C = 13  # damping if C is learned, else 0
-N_FLOAT = 14
+F_CLIP_C = 14  # limit of each element of the C step (0.05 Sox, 0.1 ARE)
+N_FLOAT = 15
 
 # The integer parameters (``ip``).
 I_S4AVG = 0
 I_S4DELAY = 1
 I_PSEUDO = 2
 I_LOGARITHMIC = 3
-N_INT = 4
+I_LEARN_FIRST = 4  # 1: learn before acting, from the first call (ARE's port); 0: Sox
+N_INT = 5
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -371,7 +373,9 @@ def _v_chi_general(L, xi, a, c, pseudo, v, chi):
 def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv, q, hv):
     """One call of the homeokinesis controller: ``y = step(x)``.
 
-    The steps are those of docs/method/homeokinesis.md, "One call".
+    The steps are those of docs/method/homeokinesis.md, "One call"; with
+    ``ip[I_LEARN_FIRST]`` the learning step comes first, on every call (ARE's port: its
+    prediction error is then ``x_{t-10} - (A y_{t-9} + S x_{t-9} + b)``).
 
     Args:
         x: the n sensor values.
@@ -388,6 +392,8 @@ def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv
     m = y.shape[0]
     t = ist[0]
     slot = t % BUFFER_SIZE
+    if ip[I_LEARN_FIRST]:  # ARE: learn now, the newest slot still holding x, y of t - 10
+        _learn(slot, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv)
     xs = xbuf[slot]
     s4avg = ip[I_S4AVG]
     if s4avg > 1:  # x_smooth += (x - x_smooth) / s4avg, into this slot
@@ -410,7 +416,7 @@ def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv
         ybuf[slot, k] = y[k]
     t += 1
     ist[0] = t
-    if t > BUFFER_SIZE:
+    if t > BUFFER_SIZE and not ip[I_LEARN_FIRST]:
         _learn(slot, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv)
 
 
@@ -545,10 +551,11 @@ def _learn(c, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv):
         q_h0 = fp[F_Q_H0]
         q_h1 = fp[F_Q_H1]
         damp_c = fp[F_DAMP_C]
+        clip_c = fp[F_CLIP_C]
         for k in range(m):
             h[k] += _clip(q_h0 * g0[k] + q_h1 * g1[k], 0.05)
             for j in range(n):
-                cc = C[k, j] + _clip(vh[j] * g0[k] + (x[j] * m2sense) * g1[k], 0.05)
+                cc = C[k, j] + _clip(vh[j] * g0[k] + (x[j] * m2sense) * g1[k], clip_c)
                 if damp_c != 0.0:  # C += clip_0.05(damping (C_native - C)^3)
                     e = (1.2 if j == k else 0.0) - cc
                     cc += _clip(e * e * e * damp_c, 0.05)
@@ -558,37 +565,43 @@ def _learn(c, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv):
 # --------------------------------------------------------------- episode glue
 
 
-@njit(**_OPTS)
-def sense(sensordata, joint_adr, joint_scale, range_adr, range_max, ir, noise, x):
-    """The controller inputs, with their noise, into ``x``.
+# Input channel kinds of sense() (are_sim.profiles.IN_*).
+_IN_SCALED, _IN_ANGLE, _IN_NEARNESS, _IN_DISTANCE, _IN_IR = 0, 1, 2, 3, 4
 
-    Wheel velocities and joint angles divided by their scales and clipped to [-1, 1],
-    then per range sensor its proximity ``1 - clip(distance / range, 0, 1)`` (0 when
-    nothing is in range) and its IR bit; ``noise`` (one value per input) is added.
+
+@njit(**_OPTS)
+def sense(sensordata, kind, adr, scale, ir, noise, x):
+    """The controller inputs, with their noise, into ``x``: one per channel.
+
+    Channel ``c`` reads ``sensordata[adr[c]]`` as its ``kind[c]`` says: scaled (divided by
+    ``scale[c]``, clipped to [-1, 1]), an angle (wrapped to [-pi, pi)), a rangefinder's
+    nearness ``1 - clip(d / scale[c], 0, 1)`` or its distance ``d`` (both 0 when nothing
+    is within ``scale[c]``), or the IR bit ``ir[adr[c]]``; ``noise[c]`` is added.
     """
-    nj = joint_adr.shape[0]
-    for i in range(nj):
-        x[i] = _clip(sensordata[joint_adr[i]] / joint_scale[i], 1.0) + noise[i]
-    for s in range(range_adr.shape[0]):
-        dist = sensordata[range_adr[s]]
-        if dist < 0.0:
-            prox = 0.0
+    for c in range(kind.shape[0]):
+        k = kind[c]
+        if k == _IN_IR:
+            value = ir[adr[c]]
         else:
-            r = dist / range_max[s]
-            if r > 1.0:
-                r = 1.0
-            elif r < 0.0:
-                r = 0.0
-            prox = 1.0 - r
-        x[nj + 2 * s] = prox + noise[nj + 2 * s]
-        x[nj + 2 * s + 1] = ir[s] + noise[nj + 2 * s + 1]
+            v = sensordata[adr[c]]
+            if k == _IN_SCALED:
+                value = _clip(v / scale[c], 1.0)
+            elif k == _IN_ANGLE:
+                value = v - 2.0 * math.pi * math.floor((v + math.pi) / (2.0 * math.pi))
+            elif v < 0.0 or v > scale[c]:  # nothing within range
+                value = 0.0
+            elif k == _IN_NEARNESS:
+                value = 1.0 - v / scale[c]
+            else:
+                value = v
+        x[c] = value + noise[c]
 
 
 @njit(**_OPTS)
-def sense_new(sensordata, joint_adr, joint_scale, range_adr, range_max, ir, noise):
+def sense_new(sensordata, kind, adr, scale, ir, noise):
     """:func:`sense` into a new array."""
     x = np.empty(noise.shape[0])
-    sense(sensordata, joint_adr, joint_scale, range_adr, range_max, ir, noise, x)
+    sense(sensordata, kind, adr, scale, ir, noise, x)
     return x
 
 
@@ -615,7 +628,7 @@ def actuate(y, noise, scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl
 
 
 @njit(**_OPTS)
-def hk_control(step, noise, sensordata, joint_adr, joint_scale, range_adr, range_max, ir,
+def hk_control(step, noise, sensordata, kind, adr, in_scale, ir,
                scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl, x, y,
                A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv, q, hv):
     """One control step under homeokinesis: :func:`sense`, :func:`sox_step`, :func:`actuate`.
@@ -624,7 +637,7 @@ def hk_control(step, noise, sensordata, joint_adr, joint_scale, range_adr, range
     """
     n = x.shape[0]
     row = noise[step]
-    sense(sensordata, joint_adr, joint_scale, range_adr, range_max, ir, row[:n], x)
+    sense(sensordata, kind, adr, in_scale, ir, row[:n], x)
     sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv, q, hv)
     actuate(y, row[n:], scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl)
 

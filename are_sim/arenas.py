@@ -18,7 +18,8 @@ Conventions (units SI, angles in radians):
   task's cube, the free body :data:`EMITTER` (with a site of the same name at its centre);
 * contact parameters are MuJoCo's defaults (friction 1, 0.005, 0.0001).
 
-Arenas: :class:`ExplorationArena` (2 x 2 m with obstacles), :class:`CorridorArena`
+Arenas: :class:`ExplorationArena` (2 x 2 m with obstacles, laid out as ARE's scene or as a
+pinwheel), :class:`CorridorArena`
 (12 x 2 m), :class:`RoughCorridorArena` (the corridor on a height field whose bumps grow
 along it), :class:`HillArena` (4 x 4 m around a round hill), :class:`PushingArena` (the
 corridor and a 10 cm cube that emits IR).
@@ -38,7 +39,11 @@ from scipy.interpolate import RegularGridInterpolator
 from scipy.ndimage import gaussian_filter
 
 __all__ = [
+    "ARE_EDGE_WALLS",
+    "ARE_INNER_WALLS",
+    "ARE_OBSTACLE_THICKNESS",
     "EMITTER",
+    "EXPLORATION_LAYOUTS",
     "TERRAIN_BASE",
     "WALL_HEIGHT",
     "WALL_THICKNESS",
@@ -189,6 +194,8 @@ class Arena(ABC):
     """
 
     emitter: ClassVar[str | None] = None
+    floor_friction: float = 1.0
+    """Sliding friction of the floor (MuJoCo takes the larger of two geoms' values)."""
 
     @property
     @abstractmethod
@@ -225,7 +232,8 @@ class Arena(ABC):
         spec.worldbody.add_geom(name="arena_floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 pos=[cx, cy, 0.0 if terrain is None else -TERRAIN_BASE],
                                 size=[sx / 2 + 0.5, sy / 2 + 0.5, _CHECKER],
-                                material="arena_floor")
+                                material="arena_floor",
+                                friction=[self.floor_friction, 0.005, 0.0001])
         if terrain is not None:
             terrain.add_to(spec, "arena_terrain")
         for wall in self.walls():
@@ -236,30 +244,66 @@ class Arena(ABC):
                                  diffuse=[0.6, 0.6, 0.6], castshadow=False)
 
 
+EXPLORATION_LAYOUTS = ("are", "pinwheel")
+"""The obstacle layouts of :class:`ExplorationArena`: ARE's scene, or a regular pinwheel."""
+
+_S = math.sqrt(0.5)
+ARE_INNER_WALLS = (((0.15, -0.60), (_S, -_S)), ((-0.10, -0.60), (-_S, -_S)),
+                   ((0.10, 0.60), (_S, _S)), ((-0.15, 0.60), (-_S, _S)),
+                   ((-0.60, 0.15), (-_S, _S)), ((-0.60, -0.10), (-_S, -_S)),
+                   ((0.60, -0.15), (_S, -_S)), ((0.60, 0.10), (_S, _S)))
+"""ARE's diagonal walls (scene ``exp_side_obstacles_hard``): centre (x, y) and the
+direction of the long side, m; two walls at +-45 degrees on each axis, 0.6 m out."""
+ARE_EDGE_WALLS = ((-0.85, 0.275), (-0.85, -0.225), (-0.225, -0.85), (0.275, -0.85),
+                  (0.85, 0.225), (0.85, -0.275), (-0.275, 0.85), (0.225, 0.85))
+"""Centres (x, y) of ARE's short walls, m, each at right angles to the nearest outer wall
+and reaching from 0.725 to 0.975 m out from the centre."""
+ARE_OBSTACLE_THICKNESS = 0.003
+"""Thickness of ARE's obstacles, m."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class ExplorationArena(Arena):
     """The exploration arena: a walled square with obstacles, centred on the origin.
 
-    Obstacles (all ``WALL_HEIGHT`` high, placed regularly):
+    ``layout="are"`` (the default) lays the obstacles out as ARE's scene for the paper's
+    experiments (``exp_side_obstacles_hard``), all ``WALL_HEIGHT`` high and 3 mm thick:
+
+    * 8 walls of ``inner_length`` (0.35 m) at 45 degrees, in pairs across each axis about
+      0.6 m out (:data:`ARE_INNER_WALLS`); between each pair a gap of about 0.13 m lets
+      little through, while the diagonals are open;
+    * 8 walls of ``edge_length`` (0.25 m) standing out of the outer walls at right angles
+      to them, two on each side (:data:`ARE_EDGE_WALLS`).
+
+    ``layout="pinwheel"`` (the toolkit's first layout) places them regularly:
 
     * ``inner_walls`` walls of ``inner_length`` centred on a circle of ``inner_radius``
       at angles ``pi (2k + 1) / inner_walls`` (22.5 + 45 k degrees with 8), each turned
-      45 degrees from its radial line (diagonal to the centre: a pinwheel), named
-      ``arena_obstacle_<k>``;
+      45 degrees from its radial line (diagonal to the centre: a pinwheel);
     * ``edge_walls`` walls of ``edge_length`` standing out of the outer walls, at right
       angles to them, where the rays at angles ``pi (2k + 1) / edge_walls`` from the centre
-      meet the walls (with 10: 3 on the walls y = +-size/2, 2 on x = +-size/2), named
-      ``arena_obstacle_<inner_walls + k>``.
+      meet the walls (with 10: 3 on the walls y = +-size/2, 2 on x = +-size/2).
 
-    With the defaults the narrowest gap between two obstacles is 0.13 m (an inner wall's
-    tip and an edge wall) and the passages through the inner ring are 0.28 m wide.
+    With the pinwheel's defaults the narrowest gap between two obstacles is 0.13 m (an
+    inner wall's tip and an edge wall) and the passages through the inner ring are
+    0.28 m wide. Obstacles are named ``arena_obstacle_<k>``, inner walls first.
 
     Args:
+        layout: one of :data:`EXPLORATION_LAYOUTS`.
         size: side of the square floor inside the walls, m.
-        inner_walls, inner_length, inner_radius: the walls around the centre (count, m, m).
-        edge_walls, edge_length: the walls near the edge (count, m).
+        inner_walls, inner_length, inner_radius: the walls around the centre (count, m, m;
+            the count and radius are the pinwheel's).
+        edge_walls, edge_length: the walls near the edge (count, m; the count is the
+            pinwheel's).
+        floor_friction: sliding friction of the floor (MuJoCo's default 1; ARE's tiled
+            floor had a very high one).
+
+    Raises:
+        ValueError: for an unknown layout or a friction that is not finite and > 0.
     """
 
+    layout: str = "are"
+    floor_friction: float = 1.0
     size: float = 2.0
     inner_walls: int = 8
     inner_length: float = 0.35
@@ -267,32 +311,54 @@ class ExplorationArena(Arena):
     edge_walls: int = 10
     edge_length: float = 0.25
 
+    def __post_init__(self) -> None:
+        if self.layout not in EXPLORATION_LAYOUTS:
+            raise ValueError(f"unknown exploration layout {self.layout!r}; use one of "
+                             f"{', '.join(EXPLORATION_LAYOUTS)}")
+        if not (math.isfinite(self.floor_friction) and self.floor_friction > 0):
+            raise ValueError(f"floor_friction must be finite and > 0, got "
+                             f"{self.floor_friction!r}")
+
     @property
     def extent(self) -> Extent:
         half = self.size / 2
         return Extent(-half, half, -half, half)
 
     def walls(self) -> tuple[Wall, ...]:
-        walls = list(_outer_walls(self.extent))
+        obstacles = self._are() if self.layout == "are" else self._pinwheel()
+        return (*_outer_walls(self.extent),
+                *(Wall(f"arena_obstacle_{k}", centre, length, yaw, thickness=thickness)
+                  for k, (centre, length, yaw, thickness) in enumerate(obstacles)))
+
+    def _are(self) -> list[tuple[tuple[float, float], float, float, float]]:
+        """ARE's obstacles as (centre, length, yaw, thickness)."""
+        t = ARE_OBSTACLE_THICKNESS
+        inner = [(centre, self.inner_length, math.atan2(d[1], d[0]), t)
+                 for centre, d in ARE_INNER_WALLS]
+        edge = [((x, y), self.edge_length, 0.0 if abs(x) > abs(y) else math.pi / 2, t)
+                for x, y in ARE_EDGE_WALLS]
+        return inner + edge
+
+    def _pinwheel(self) -> list[tuple[tuple[float, float], float, float, float]]:
+        """The regular layout's obstacles as (centre, length, yaw, thickness)."""
+        obstacles = []
         for k in range(self.inner_walls):
             angle = math.pi * (2 * k + 1) / self.inner_walls
-            walls.append(Wall(f"arena_obstacle_{k}",
-                              (self.inner_radius * math.cos(angle),
+            obstacles.append(((self.inner_radius * math.cos(angle),
                                self.inner_radius * math.sin(angle)),
-                              self.inner_length, angle + math.pi / 4))
+                              self.inner_length, angle + math.pi / 4, WALL_THICKNESS))
         half = self.size / 2
+        inset = half - self.edge_length / 2
         for k in range(self.edge_walls):
             angle = math.pi * (2 * k + 1) / self.edge_walls
             c, s = math.cos(angle), math.sin(angle)
-            name = f"arena_obstacle_{self.inner_walls + k}"
-            inset = half - self.edge_length / 2
             if abs(c) >= abs(s):  # meets a wall x = +-half
-                walls.append(Wall(name, (math.copysign(inset, c), half * s / abs(c)),
-                                  self.edge_length, 0.0))
+                obstacles.append(((math.copysign(inset, c), half * s / abs(c)),
+                                  self.edge_length, 0.0, WALL_THICKNESS))
             else:  # meets a wall y = +-half
-                walls.append(Wall(name, (half * c / abs(s), math.copysign(inset, s)),
-                                  self.edge_length, math.pi / 2))
-        return tuple(walls)
+                obstacles.append(((half * c / abs(s), math.copysign(inset, s)),
+                                  self.edge_length, math.pi / 2, WALL_THICKNESS))
+        return obstacles
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -33,6 +33,7 @@ from are_sim.controllers.mapping import (
     OSCILLATOR_AMPLITUDE,
     WHEEL_MAX_VELOCITY,
 )
+from are_sim.profiles import DEFAULT_PROFILE, IN_IR, Embodiment, Profile, get_profile
 from are_sim.scene import SIM_TIMESTEP, RobotIO, Scene, build_scene
 from are_sim.tasks import TaskScore, Trajectory
 
@@ -81,7 +82,8 @@ def make_controller(kind: str, n_inputs: int, n_outputs: int, *, rng: np.random.
             MEFC baseline) or ``elman`` (needs ``params``; random in [-1, 1] when None).
         rng: the source of the controller's random draws.
         params: the Elman network's flat parameter vector.
-        options: homeokinesis keywords that replace the MEHK preset's values.
+        options: homeokinesis keywords that replace the MEHK preset's values (a
+            profile's, :mod:`are_sim.profiles`, are such keywords).
     """
     if kind == "hk":
         return Homeokinesis.mehk(n_inputs, n_outputs, rng=rng, **(options or {}))
@@ -97,33 +99,31 @@ def make_controller(kind: str, n_inputs: int, n_outputs: int, *, rng: np.random.
 class _Sensing:
     """Where the controller inputs of one scene come from; :func:`_kernels.sense` reads them.
 
-    Wheel velocities / top speed and joint angles / limit, clipped to [-1, 1], then
-    (proximity, IR) pairs; proximity is 1 - distance / range (1 = touching, 0 = nothing
+    The channels and their order are the embodiment's (:meth:`Embodiment.channels`);
+    the toolkit's: wheel angles (rad), joint angles / limit clipped to [-1, 1], then
+    (proximity, IR) pairs, proximity 1 - distance / range (1 = touching, 0 = nothing
     within range).
     """
 
-    def __init__(self, scene: Scene, emitter: int | None) -> None:
+    def __init__(self, scene: Scene, emitter: int | None, embodiment: Embodiment) -> None:
         self.io = io = scene.io
         self.model = scene.model
         self.emitter = emitter
         self.ir = np.zeros(len(io.range_adr))
         self.geomid = np.zeros(1, dtype=np.int32)
-        self.joints = np.concatenate([io.wheel_vel, io.limb_pos]).astype(np.int64)
-        self.scales = np.concatenate([io.wheel_max, io.limb_limit]).astype(np.float64)
-        self.range_adr = np.asarray(io.range_adr, dtype=np.int64)
-        self.range_max = np.asarray(io.range_max, dtype=np.float64)
-        self.with_ir = emitter is not None and len(io.range_adr) > 0
+        self.kind, self.adr, self.scale, self.labels = embodiment.channels(io, io.wheel_pos)
+        self.n_inputs = len(self.kind)
+        self.with_ir = emitter is not None and bool((self.kind == IN_IR).any())
 
     def kernel_args(self, data: mujoco.MjData) -> tuple:
         """The arguments of :func:`_kernels.sense` before its noise."""
-        return (data.sensordata, self.joints, self.scales, self.range_adr, self.range_max,
-                self.ir)
+        return (data.sensordata, self.kind, self.adr, self.scale, self.ir)
 
     def read(self, data: mujoco.MjData) -> np.ndarray:
         """The inputs now, without noise (the IR bits updated first where there are any)."""
         if self.with_ir:
             self.infrared(data)
-        return _kernels.sense_new(*self.kernel_args(data), np.zeros(self.io.n_inputs))
+        return _kernels.sense_new(*self.kernel_args(data), np.zeros(self.n_inputs))
 
     def infrared(self, data: mujoco.MjData) -> None:
         """IR bit: the emitter lies in the sensor's cylinder and the ray to it is clear."""
@@ -183,19 +183,23 @@ class EpisodeSim:
         duration: simulated seconds; the episode has ``round(duration / 0.1)`` control steps.
         joints: how a limb output is read: ``"position"`` (homeokinesis) or
             ``"frequency"`` (the fixed and Elman controllers' joint oscillator).
+        embodiment: how the inputs are read (:class:`are_sim.profiles.Embodiment`;
+            default: the toolkit profile's for homeokinesis).
     """
 
-    def __init__(self, scene: Scene, task, duration: float, joints: str) -> None:
+    def __init__(self, scene: Scene, task, duration: float, joints: str,
+                 embodiment: Embodiment | None = None) -> None:
         self.task = task
         self.model = model = scene.model
         io = scene.io
         self.data = data = mujoco.MjData(model)
         self.substeps = max(1, round(CONTROL_PERIOD / model.opt.timestep))
         self.n_control = round(duration / CONTROL_PERIOD)
-        self.sensing = _Sensing(scene, _body_id(model, getattr(task, "emitter", None)))
+        self.sensing = _Sensing(scene, _body_id(model, getattr(task, "emitter", None)),
+                                embodiment or Embodiment())
         self.tracked = {name: model.body(name).id for name in task.tracked}
         self.motors = _Motors(io, joints)
-        self.n_in, self.n_out = io.n_inputs, io.n_outputs
+        self.n_in, self.n_out = self.sensing.n_inputs, io.n_outputs
         self.bodies = np.array([scene.base_body, *self.tracked.values()], dtype=np.int64)
         self.traj = np.empty((len(self.bodies), self.n_control + 1, 3))
         self.start_z = float(scene.start[2])
@@ -257,7 +261,7 @@ class EpisodeSim:
 def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
                 duration: float | None = None, seed: int = 0, *,
                 params: np.ndarray | None = None, controller_options: dict | None = None,
-                timestep: float = SIM_TIMESTEP,
+                profile: str | Profile = DEFAULT_PROFILE, timestep: float = SIM_TIMESTEP,
                 controls_out: list | None = None, keep_trajectory: bool = False,
                 on_control_step: Callable[[mujoco.MjModel, mujoco.MjData], None] | None = None
                 ) -> EpisodeResult:
@@ -272,7 +276,10 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
         duration: simulated seconds (default: the task's).
         seed: seeds the controller's draws and the sensor and motor noise.
         params: the Elman parameters, for ``controller="elman"``.
-        controller_options: homeokinesis keywords replacing the MEHK preset's.
+        controller_options: homeokinesis keywords replacing the profile's.
+        profile: the controller profile (:data:`are_sim.profiles.PROFILES`, or a
+            :class:`~are_sim.profiles.Profile`): the embodiment the controller gets
+            (:meth:`~are_sim.profiles.Profile.embodiment_for`) and homeokinesis' keywords.
         timestep: physics time step, s.
         controls_out: if a list is given, each control step's ``data.ctrl`` is appended.
         keep_trajectory: return the recorded trajectory in the result.
@@ -294,16 +301,18 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
     io = scene.io
     rng = np.random.default_rng(seed)
     name = controller if isinstance(controller, str) else type(controller).__name__
+    chosen = get_profile(profile)
+    embodiment = chosen.embodiment_for(name)
+    sim = EpisodeSim(scene, task, duration, embodiment.limb_mode(name), embodiment)
     if not io.n_outputs:
         brain = None
     elif isinstance(controller, str):
-        brain = make_controller(controller, io.n_inputs, io.n_outputs, rng=rng, params=params,
-                                options=controller_options)
+        options = {**chosen.homeokinesis, **(controller_options or {})}
+        brain = make_controller(controller, sim.n_in, io.n_outputs, rng=rng, params=params,
+                                options=options)
     else:
         brain = controller
         brain.reset()
-    sim = EpisodeSim(scene, task, duration,
-                     "frequency" if name in ("fixed", "elman") else "position")
     model, data, sensing = sim.model, sim.data, sim.sensing
     n_control, n_in, n_out = sim.n_control, sim.n_in, sim.n_out
     # The noise of every step, drawn now as the steps would draw it: inputs, outputs.

@@ -6,12 +6,12 @@ same :class:`~are_sim.episode.EpisodeSim`: scene, 0.1 s control period with one
 score), with the policy in place of the controller, so a policy trained here is measured
 the way NCMA-ES measures an Elman network:
 
-* **observation**: the controller inputs (float64, one per input, in the order of
-  :class:`~are_sim.scene.RobotIO`): wheel velocities / 6 rad/s and joint angles / (pi/2)
-  clipped to [-1, 1], then per sensor its proximity and IR bit, each plus the episode's
-  Gaussian noise (sigma 0.01). The noise is not clipped (run_episode does not clip it
-  either), so the space is [-1 - 10 sigma, 1 + 10 sigma] = [-1.1, 1.1]; a value leaves
-  [-1, 1] by a few hundredths at most.
+* **observation**: the controller inputs (float64, one per input, in the order of the
+  default profile's embodiment for trained controllers, :mod:`are_sim.profiles`): wheel
+  velocities / 6 rad/s and joint angles / (pi/2) clipped to [-1, 1], then per sensor its
+  proximity and IR bit, each plus the episode's Gaussian noise (sigma 0.01). The noise is
+  not clipped (run_episode does not clip it either), so the space is each channel's range
+  widened by 10 sigma: [-1.1, 1.1]; a value leaves [-1, 1] by a few hundredths at most.
 * **action**: one command per motor in [-1, 1], read as the fixed and Elman
   controllers' outputs are (``joints="frequency"``: wheel velocity x 6 rad/s, limb joints
   driven by the frequency oscillator) or as homeokinesis' (``joints="position"``: limb
@@ -57,14 +57,18 @@ from gymnasium import spaces
 from are_design import Design, FormatError, Genome, RobotModel, build, decode
 from are_sim.controllers.mapping import NOISE_SIGMA
 from are_sim.episode import CONTROL_PERIOD, EpisodeSim
+from are_sim.profiles import DEFAULT_PROFILE, get_profile
 from are_sim.render import RenderError
 from are_sim.scene import Scene, build_scene
 from are_sim.tasks import Task, get_task
 
-__all__ = ["OBSERVATION_BOUND", "RobotTaskEnv", "load_robot_model"]
+__all__ = ["OBSERVATION_BOUND", "OBSERVATION_MARGIN", "RobotTaskEnv", "load_robot_model"]
 
-OBSERVATION_BOUND = 1.0 + 10.0 * NOISE_SIGMA
-"""Bound of the observation space: the inputs' [-1, 1] widened by 10 noise sigmas."""
+OBSERVATION_MARGIN = 10.0 * NOISE_SIGMA
+"""How far the observation space reaches beyond each input's range: 10 noise sigmas."""
+OBSERVATION_BOUND = 1.0 + OBSERVATION_MARGIN
+"""Bound of the normalised inputs' observations: [-1, 1] widened by the margin (wheel
+angles reach +-pi, distances the sensor's range, each widened the same way)."""
 JOINT_MODES = ("frequency", "position")
 
 
@@ -173,8 +177,9 @@ class RobotTaskEnv(gymnasium.Env):
         self.joints = joints
         self.render_mode = render_mode
         self.size = (int(height), int(width))
-        self.observation_space = spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND,
-                                            (io.n_inputs,), np.float64)
+        self.embodiment = get_profile(DEFAULT_PROFILE).embodiment_for("policy")
+        low, high = self.embodiment.bounds(io, OBSERVATION_MARGIN)
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (io.n_outputs,), np.float64)
         self._sim: EpisodeSim | None = None
         self._noise = np.zeros((0, 0))
@@ -202,7 +207,8 @@ class RobotTaskEnv(gymnasium.Env):
             the first observation and the info (score 0, status ``ok``, time 0).
         """
         super().reset(seed=seed)
-        sim = self._sim = EpisodeSim(self.scene, self.task, self.duration, self.joints)
+        sim = self._sim = EpisodeSim(self.scene, self.task, self.duration, self.joints,
+                                     self.embodiment)
         # every step's noise up front (one row more, for the last observation): the
         # first rows are the ones run_episode draws from the same generator
         self._noise = sim.draw_noise(self.np_random, sim.n_control + 1)

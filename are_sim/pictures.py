@@ -18,7 +18,7 @@ from are_sim.arenas import HillArena, PushingArena, RoughCorridorArena
 from are_sim.tasks import Task, Trajectory, VisitedCells
 
 TITLES = {
-    "explore": "exploration: 2 x 2 m, 18 obstacles, 1200 s, score = visited cells / 64",
+    "explore": "exploration: 2 x 2 m, {obstacles} obstacles, 1200 s, score = visited cells / 64",
     "locomotion": "locomotion: 12 x 2 m corridor, 240 s, score = forward progress / 11 m",
     "rough": "rough locomotion: bumps grow along the corridor, 240 s, score = progress / 11 m",
     "hill": "hill climbing: 4 x 4 m, hill 0.5 m high, 120 s, score = height gained / 0.55 m",
@@ -107,7 +107,8 @@ def draw(task: Task) -> Figure:
     else:
         top = figure.subplots()
     draw_top(top, task)
-    figure.suptitle(TITLES[task.name], fontsize=10)
+    obstacles = sum(w.name.startswith("arena_obstacle") for w in task.arena.walls())
+    figure.suptitle(TITLES[task.name].format(obstacles=obstacles), fontsize=10)
     return figure
 
 

@@ -17,10 +17,13 @@ import numpy as np
 from are_design.mjspec import robot_mjspec, spec_to_xml
 from are_design.robot_model import RobotModel
 
-SIM_TIMESTEP = 0.02
-"""Physics time step of the simulator, s: the largest that passed the stability test
-(``benchmarks/bench_episode.py --stability``: 200 random viable designs, 1200 s of
-exploration under homeokinesis, no unstable episode), and ARE's own (Bullet, 0.02 s)."""
+SIM_TIMESTEP = 0.005
+"""Physics time step of the simulator, s: ARE's own (its Bullet engine took 0.005 s steps
+inside each 0.02 s simulator step) and the largest at which wheels keep their grip. At
+0.01 s and 0.02 s the contacts of a chassis resting on the floor chatter and the wheels
+slip: the reference car made 0.046 and 0.022 m/s on a full "drive straight" command
+against 0.109 m/s here, and covered far less of the exploration arena
+(``docs/homeokinesis.md``)."""
 START_CLEARANCE = 0.002
 """Gap (m) left under the robot's lowest collision point at the start; it settles at once."""
 
@@ -29,13 +32,15 @@ START_CLEARANCE = 0.002
 class RobotIO:
     """Where the controller's inputs and outputs live in the compiled model.
 
-    Inputs: every wheel's joint velocity, then every limb joint's angle, then each sensor's
-    proximity reading and IR bit (organ order within each group). Outputs: every wheel's
-    velocity target, then every limb joint's position target. The arrays index
-    ``data.sensordata``, ``data.ctrl`` and the model's sites and bodies.
+    Inputs (in the toolkit profile's order, :mod:`are_sim.profiles`): every wheel's joint
+    velocity, then every limb joint's angle, then each sensor's proximity reading and IR
+    bit (organ order within each group). Outputs: every wheel's velocity target, then
+    every limb joint's position target. The arrays index ``data.sensordata``,
+    ``data.ctrl`` and the model's sites and bodies.
     """
 
     wheel_vel: np.ndarray  # sensordata addresses of wheel joint velocities
+    wheel_pos: np.ndarray  # sensordata addresses of wheel joint angles
     wheel_max: np.ndarray  # rad/s
     limb_pos: np.ndarray  # sensordata addresses of limb joint angles
     limb_limit: np.ndarray  # rad (upper limit; limits are symmetric)
@@ -121,7 +126,7 @@ def build_scene(robot: RobotModel, task, *, timestep: float = SIM_TIMESTEP) -> S
 def robot_io(robot: RobotModel, model: mujoco.MjModel) -> RobotIO:
     """The controller's view of a compiled robot (see :class:`RobotIO`)."""
     joints = {j.name: j for j in robot.joints}
-    wheel_vel, wheel_max, wheel_ctrl = [], [], []
+    wheel_vel, wheel_max, wheel_ctrl, wheel_pos = [], [], [], []
     limb_pos, limb_limit, limb_ctrl = [], [], []
     range_adr, range_max, range_sites, range_bodies, ir_radius = [], [], [], [], []
     labels: dict[str, list[str]] = {"wheel": [], "limb": [], "sensor": []}
@@ -131,6 +136,7 @@ def robot_io(robot: RobotModel, model: mujoco.MjModel) -> RobotIO:
             if joint.kind == "continuous":
                 labels["wheel"].append(f"{name} velocity")
                 wheel_vel.append(model.sensor(f"{name}_vel").adr[0])
+                wheel_pos.append(model.sensor(f"{name}_pos").adr[0])
                 wheel_max.append(joint.velocity)
                 wheel_ctrl.append(model.actuator(name).id)
             else:
@@ -149,8 +155,8 @@ def robot_io(robot: RobotModel, model: mujoco.MjModel) -> RobotIO:
     def ints(values: list) -> np.ndarray:
         return np.array(values, dtype=int)
 
-    return RobotIO(ints(wheel_vel), np.array(wheel_max, dtype=float), ints(limb_pos),
-                   np.array(limb_limit, dtype=float), ints(range_adr),
+    return RobotIO(ints(wheel_vel), ints(wheel_pos), np.array(wheel_max, dtype=float),
+                   ints(limb_pos), np.array(limb_limit, dtype=float), ints(range_adr),
                    np.array(range_max, dtype=float), ints(range_sites), ints(range_bodies),
                    np.array(ir_radius, dtype=float), ints(wheel_ctrl), ints(limb_ctrl),
                    tuple(labels["wheel"] + labels["limb"] + labels["sensor"]))

@@ -52,7 +52,16 @@ from scipy.linalg import lapack
 
 from are_sim import _kernels as _k
 
-__all__ = ["BUFFER_SIZE", "MAX_STEPS", "MEHK_PROFILE", "SOX_DEFAULTS", "Homeokinesis", "pinv"]
+__all__ = [
+    "ARE_PROFILE",
+    "BUFFER_SIZE",
+    "MAX_STEPS",
+    "MEHK_PROFILE",
+    "SOX_DEFAULTS",
+    "UPDATES",
+    "Homeokinesis",
+    "pinv",
+]
 
 #: Number of entries in the sensor and motor ring buffers.
 BUFFER_SIZE = _k.BUFFER_SIZE
@@ -80,6 +89,8 @@ SOX_DEFAULTS: dict[str, Any] = {
     "factor_b": 1.0,
     "factor_h": 1.0,
     "init_noise": 0.0,
+    "init_bias_noise": None,
+    "update": "sox",
 }
 
 #: What the ARE homeokinesis experiments set (the MEHK profile); the rest is Sox's.
@@ -96,6 +107,15 @@ MEHK_PROFILE: dict[str, Any] = {
     "steps4averaging": MAX_STEPS,
     "steps4delay": MAX_STEPS,
 }
+
+#: The update orders of ``update``: ``"sox"`` (LpzRobots: act, then learn once the buffer
+#: is full; C steps clipped to +-0.05) and ``"are"`` (ARE's C++ port: learn, then act, from
+#: the first call; C steps clipped to +-0.1).
+UPDATES = ("sox", "are")
+
+#: ARE's own MEHK controller (its C++ port as its MEHK runs used it): the MEHK profile
+#: with ARE's update order and the initial noise of its port (uniform in [-1, 1] on b, h).
+ARE_PROFILE: dict[str, Any] = {**MEHK_PROFILE, "update": "are", "init_bias_noise": 1.0}
 
 # The original (LpzRobots) parameter names, so that a user who passes one is told the
 # keyword to use instead.
@@ -116,7 +136,7 @@ _SOX_NAMES: dict[str, str] = {
 }
 
 _BOOL_KEYS = ("use_extended_model", "logarithmic")
-_NONNEG_KEYS = ("eps_c", "eps_a", "damping", "init_noise")
+_NONNEG_KEYS = ("eps_c", "eps_a", "damping", "init_noise", "init_bias_noise")
 _REAL_KEYS = (
     "init_feedback_strength",
     "sense",
@@ -172,6 +192,8 @@ def _validate_params(params: dict[str, Any]) -> dict[str, Any]:
         if not isinstance(value, bool | np.bool_):
             raise ValueError(f"{key} must be True or False, got {value!r}")
         out[key] = bool(value)
+    if out["init_bias_noise"] is None:
+        out["init_bias_noise"] = out["init_noise"]
     for key in _REAL_KEYS + _NONNEG_KEYS:
         value = out[key]
         if not _is_real(value) or not math.isfinite(float(value)):
@@ -179,6 +201,9 @@ def _validate_params(params: dict[str, Any]) -> dict[str, Any]:
         out[key] = float(value)
         if key in _NONNEG_KEYS and out[key] < 0.0:
             raise ValueError(f"{key} must be >= 0, got {value!r}; pass 0 to switch it off")
+    if out["update"] not in UPDATES:
+        raise ValueError(f"update must be one of {', '.join(map(repr, UPDATES))}, "
+                         f"got {out['update']!r}")
     if out["causeaware"] is None:
         out["causeaware"] = 0.01 if out["use_extended_model"] else 0.0
     value = out["causeaware"]
@@ -292,9 +317,10 @@ class Homeokinesis:
             ``sense``, ``creativity``, ``damping``, ``causeaware`` (None: 0.01 with the
             extended model, else 0), ``harmony``, ``pseudo`` (0-3), ``logarithmic``,
             ``steps4averaging``, ``steps4delay`` (integers >= 1, clipped to 9),
-            ``factor_s``, ``factor_b``, ``factor_h`` and ``init_noise`` (amplitude of
-            the uniform noise ``init_noise * U[-1, 1]`` added to A, S, C, b, h at the
-            start, drawn in that order).
+            ``factor_s``, ``factor_b``, ``factor_h``, ``init_noise`` (amplitude of
+            the uniform noise ``init_noise * U[-1, 1]`` added to A, S, C at the start),
+            ``init_bias_noise`` (the same for b and h; None: ``init_noise``; the five
+            drawn in the order A, S, C, b, h) and ``update`` (see :data:`UPDATES`).
 
     Raises:
         ValueError: For an unknown keyword, a bad value, bad sizes, or
@@ -318,16 +344,18 @@ class Homeokinesis:
 
         # Initial parameter noise, drawn once so that reset() reproduces it.
         self._noise: dict[str, FloatArray] | None = None
-        if p["init_noise"] > 0.0:
+        if p["init_noise"] > 0.0 or p["init_bias_noise"] > 0.0:
             if rng is None:
                 raise ValueError(
                     "init_noise > 0 needs a seeded source of noise: pass "
                     "rng=numpy.random.default_rng(seed) or rng=<int seed>"
                 )
             gen = _as_generator(rng)
-            amp = p["init_noise"]
-            shapes = {"A": (n, m), "S": (n, n), "C": (m, n), "b": (n,), "h": (m,)}
-            self._noise = {k: amp * gen.uniform(-1.0, 1.0, shape) for k, shape in shapes.items()}
+            amp, bias = p["init_noise"], p["init_bias_noise"]
+            shapes = {"A": (n, m, amp), "S": (n, n, amp), "C": (m, n, amp), "b": (n, bias),
+                      "h": (m, bias)}
+            self._noise = {k: shape[-1] * gen.uniform(-1.0, 1.0, shape[:-1])
+                           for k, shape in shapes.items()}
         elif rng is not None:
             _as_generator(rng)  # still reject a bad rng argument
 
@@ -358,11 +386,13 @@ class Homeokinesis:
         fp[_k.F_M2SENSE] = -2.0 * p["sense"]
         fp[_k.F_DAMP_A] = p["damping"] if p["eps_a"] > 0.0 else 0.0
         fp[_k.F_DAMP_C] = p["damping"] if p["eps_c"] > 0.0 else 0.0
+        fp[_k.F_CLIP_C] = 0.1 if p["update"] == "are" else 0.05
         ip = np.zeros(_k.N_INT, dtype=np.int64)
         ip[_k.I_S4AVG] = p["steps4averaging"]
         ip[_k.I_S4DELAY] = p["steps4delay"]
         ip[_k.I_PSEUDO] = p["pseudo"]
         ip[_k.I_LOGARITHMIC] = int(p["logarithmic"])
+        ip[_k.I_LEARN_FIRST] = int(p["update"] == "are")
         big, small = max(n, m), min(n, m)
         #: The arguments of the compiled step after ``(x, y)`` (see ``_kernels.sox_step``).
         self._kernel_args = (

@@ -107,22 +107,31 @@ def test_compiled_actuation_is_the_motor_map():
 
 
 def test_compiled_sensing_is_the_numpy_rule():
-    """Joint channels clip(raw / scale), then (1 - clip(dist / range, 0, 1), IR) pairs."""
+    """Each channel as its kind says: clip(raw / scale), an angle wrapped to [-pi, pi),
+    nearness 1 - d / range or distance d (0 out of range), the IR bit; plus noise."""
     from are_sim import _kernels
+    from are_sim.profiles import IN_ANGLE, IN_DISTANCE, IN_IR, IN_NEARNESS, IN_SCALED
 
     rng = np.random.default_rng(1)
     sensordata = rng.uniform(-8.0, 8.0, 12)
-    sensordata[[7, 9]] = [-1.0, 0.05]  # nothing in range; something close
-    joints, scales = np.array([0, 3, 5]), np.array([6.0, 1.57, 6.0])
-    ranges, range_max = np.array([7, 9, 2]), np.array([0.3, 0.3, 20.0])
-    ir = np.array([1.0, 0.0, 1.0])
-    noise = rng.normal(0.0, 0.01, 9)
-    x = _kernels.sense_new(sensordata, joints, scales, ranges, range_max, ir, noise)
-    dist = sensordata[ranges]
-    prox = np.where(dist < 0, 0.0, 1.0 - np.clip(dist / range_max, 0.0, 1.0))
-    expected = np.concatenate([np.clip(sensordata[joints] / scales, -1, 1),
-                               np.column_stack([prox, ir]).ravel()]) + noise
-    np.testing.assert_array_equal(x, expected)
+    sensordata[[7, 9, 10]] = [-1.0, 0.05, 0.5]  # nothing in range; close; beyond 0.3 m
+    kind = np.array([IN_SCALED, IN_SCALED, IN_ANGLE, IN_NEARNESS, IN_NEARNESS, IN_NEARNESS,
+                     IN_DISTANCE, IN_DISTANCE, IN_DISTANCE, IN_IR, IN_IR])
+    adr = np.array([0, 3, 5, 7, 9, 10, 7, 9, 10, 0, 1])
+    scale = np.array([6.0, 1.57, 1.0, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 1.0, 1.0])
+    ir = np.array([1.0, 0.0])
+    noise = rng.normal(0.0, 0.01, len(kind))
+    x = _kernels.sense_new(sensordata, kind, adr, scale, ir, noise)
+    d = sensordata[[7, 9, 10]]
+    found = (d >= 0) & (d <= 0.3)
+    expected = np.concatenate([
+        np.clip(sensordata[[0, 3]] / scale[:2], -1, 1),
+        [np.angle(np.exp(1j * sensordata[5]))],
+        np.where(found, 1.0 - d / 0.3, 0.0),
+        np.where(found, d, 0.0),
+        ir]) + noise
+    np.testing.assert_allclose(x, expected, rtol=0, atol=1e-15)
+    assert -np.pi <= x[2] - noise[2] < np.pi
 
 
 def test_fused_homeokinesis_step_equals_the_python_path(wheeler, monkeypatch):
@@ -178,3 +187,34 @@ def test_record_flags_warnings_nan_and_flying():
     assert _kernels.record(2, xpos, bodies, traj, *args)
     xpos[1, 2] = np.nan
     assert _kernels.record(2, xpos, bodies, traj, *args)
+
+
+class Constant:
+    """A controller whose outputs never change."""
+
+    def __init__(self, outputs: np.ndarray) -> None:
+        self.outputs = outputs
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, inputs: np.ndarray) -> np.ndarray:
+        return self.outputs
+
+
+@pytest.mark.parametrize(("name", "share"), [("car", 0.5), ("four_wheeler", 0.8)])
+def test_wheels_drive_a_robot_near_their_rim_speed(name: str, share: float) -> None:
+    """At the shipped physics step a robot driven straight at full wheel speed keeps most
+    of its wheels' rim speed (6 rad/s x 30 mm = 0.18 m/s): its wheels grip. (At 0.02 s
+    the contacts chatter, the wheels slip, and the car made 0.02 m/s.)"""
+    from are_design import reference_design
+    from are_sim import build_scene
+    from are_sim.explorer import ScriptedExplorer
+
+    task = get_task("locomotion")
+    scene = build_scene(build(reference_design(name)), task)
+    forward = ScriptedExplorer(scene, rng=np.random.default_rng(0)).forward
+    result = run_episode(scene, task, Constant(forward), 20.0, seed=0, keep_trajectory=True)
+    base = result.trajectory.base
+    speed = np.linalg.norm(base[200, :2] - base[40, :2]) / 16.0  # after the first 4 s
+    assert speed >= share * 6.0 * 0.03

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from are_sim.controllers import Homeokinesis as ExportedHomeokinesis
-from are_sim.controllers.homeokinesis import MEHK_PROFILE, Homeokinesis, pinv
+from are_sim.controllers.homeokinesis import ARE_PROFILE, MEHK_PROFILE, Homeokinesis, pinv
 
 # --------------------------------------------------------------------------- traces
 
@@ -161,8 +161,12 @@ class LiteralSox:
             "factor_b": 1.0,
             "factor_h": 1.0,
             "init_noise": 0.0,
+            "init_bias_noise": None,
+            "update": "sox",
         }
         p.update(kw)
+        if p["init_bias_noise"] is None:
+            p["init_bias_noise"] = p["init_noise"]
         if p["causeaware"] is None:
             p["causeaware"] = 0.01 if p["use_extended_model"] else 0.0
         self.p, self.n, self.m = p, n, m
@@ -171,11 +175,12 @@ class LiteralSox:
         self.C = p["init_feedback_strength"] * np.eye(m, n)
         self.b = np.zeros(n)
         self.h = np.zeros(m)
-        if p["init_noise"] > 0:
+        if p["init_noise"] > 0 or p["init_bias_noise"] > 0:
             assert rng is not None
             for name in ("A", "S", "C", "b", "h"):
                 arr = getattr(self, name)
-                setattr(self, name, arr + p["init_noise"] * rng.uniform(-1, 1, arr.shape))
+                amp = p["init_bias_noise"] if name in ("b", "h") else p["init_noise"]
+                setattr(self, name, arr + amp * rng.uniform(-1, 1, arr.shape))
         self.v_avg = np.zeros(n)
         self.x_smooth = np.zeros(n)
         self.xbuf = np.zeros((10, n))
@@ -183,7 +188,11 @@ class LiteralSox:
         self.t = 0
 
     def step(self, x_in: np.ndarray) -> np.ndarray:
-        p, n, m = self.p, self.n, self.m
+        """Sox: act, then learn from the newest slot once ten calls have filled the
+        buffer. ARE's port: learn from the slot about to be overwritten, then act."""
+        p = self.p
+        if p["update"] == "are":
+            self._learn(self.t % 10)
         s4avg = min(max(p["steps4averaging"], 1), 9)
         if s4avg > 1:
             self.x_smooth = self.x_smooth + (x_in - self.x_smooth) / s4avg
@@ -193,9 +202,12 @@ class LiteralSox:
         y = np.tanh(self.C @ (self.x_smooth + p["creativity"] * self.v_avg) + self.h)
         self.ybuf[self.t % 10] = y
         self.t += 1
-        if self.t <= 10:
-            return y
-        c = (self.t - 1) % 10
+        if p["update"] == "sox" and self.t > 10:
+            self._learn((self.t - 1) % 10)
+        return y
+
+    def _learn(self, c: int) -> None:
+        p, n, m = self.p, self.n, self.m
         d = min(max(p["steps4delay"], 1), 9)
         x_f, x, y_e = self.xbuf[c], self.xbuf[(c - d) % 10], self.ybuf[(c - d) % 10]
         A, S, C, b, h = self.A, self.S, self.C, self.b, self.h
@@ -231,8 +243,9 @@ class LiteralSox:
                 )
             b = b + np.clip(eps_a * p["factor_b"] * xi - damping * b, -0.1, 0.1)
         if eps_c > 0:
+            clip_c = 0.1 if p["update"] == "are" else 0.05
             C = C + np.clip(
-                ee * eps_c * (np.outer(mu, v_hat) - np.outer(epsrel * y_h, x)), -0.05, 0.05
+                ee * eps_c * (np.outer(mu, v_hat) - np.outer(epsrel * y_h, x)), -clip_c, clip_c
             )
             if damping:
                 C = C + np.clip(damping * (1.2 * np.eye(m, n) - C) ** 3, -0.05, 0.05)
@@ -240,7 +253,6 @@ class LiteralSox:
                 ee * eps_c * p["factor_h"] * (p["harmony"] * mu - epsrel * y_h), -0.05, 0.05
             )
         self.A, self.S, self.C, self.b, self.h = A, S, C, b, h
-        return y
 
 
 # name: (n, m, parameters[, steps]). Rounding differences (the fast code solves with
@@ -253,6 +265,9 @@ CROSS_CHECKS: dict[str, tuple[Any, ...]] = {
     "4x4 no extended model": (4, 4, {"use_extended_model": False, "causeaware": 0.02}),
     "mehk 5x3": (5, 3, dict(MEHK_PROFILE)),
     "mehk 2x4": (2, 4, dict(MEHK_PROFILE)),
+    "are 5x3": (5, 3, dict(ARE_PROFILE)),
+    "are 2x4": (2, 4, dict(ARE_PROFILE)),
+    "are update, sox defaults": (3, 3, {"update": "are"}),
     "pseudo 1": (4, 3, {"pseudo": 1}),
     "pseudo 2": (4, 3, {"pseudo": 2}),
     "pseudo 3": (3, 3, {"pseudo": 3}),
@@ -534,6 +549,8 @@ def test_unknown_keyword_says_what_to_pass(kwargs: dict[str, Any], hint: str) ->
         {"logarithmic": 1},
         {"causeaware": float("inf")},
         {"init_noise": 0.1},  # needs an rng
+        {"init_bias_noise": -0.5},
+        {"update": "lpz"},
     ],
 )
 def test_bad_values_raise(kwargs: dict[str, Any]) -> None:

@@ -10,7 +10,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from are_sim.arenas import EMITTER, WALL_THICKNESS, ExplorationArena, Extent
+from are_sim.arenas import (
+    ARE_INNER_WALLS,
+    ARE_OBSTACLE_THICKNESS,
+    EMITTER,
+    WALL_THICKNESS,
+    ExplorationArena,
+    Extent,
+)
 from are_sim.tasks import TASKS, Task, Trajectory, arena_extent, get_task
 
 PROBE_HALF = 0.05
@@ -124,8 +131,42 @@ def test_terrain_shapes() -> None:
     assert band_max == sorted(band_max) and band_max[-1] <= 0.04
 
 
-def test_exploration_layout() -> None:
+def test_are_exploration_layout() -> None:
+    """ARE's scene: 8 diagonal walls in pairs about 0.6 m out on each axis, 8 short walls
+    off the outer walls; the diagonals are open, the pairs' gaps narrow."""
     arena = ExplorationArena()
+    assert arena.layout == "are"
+    walls = arena.walls()
+    obstacles = [w for w in walls if w.name.startswith("arena_obstacle")]
+    assert len(walls) == 4 + 16 and len(obstacles) == 16
+    assert {w.thickness for w in obstacles} == {ARE_OBSTACLE_THICKNESS}
+    inner, edge = obstacles[:8], obstacles[8:]
+    assert {w.length for w in inner} == {0.35} and {w.length for w in edge} == {0.25}
+    assert [w.centre for w in inner] == [c for c, _ in ARE_INNER_WALLS]
+    assert np.allclose([abs(math.cos(w.yaw)) for w in inner], math.sqrt(0.5))
+    for w in edge:  # at right angles to the nearest outer wall, 0.725 to 0.975 m out
+        along = np.array([math.cos(w.yaw), math.sin(w.yaw)])
+        ends = np.abs(np.asarray(w.centre) + np.outer([-0.5, 0.5], along) * w.length)
+        assert np.allclose(np.sort(ends.max(axis=1)), [0.725, 0.975])
+    assert all(arena.extent.contains(w.corners(), margin=1e-9).all() for w in obstacles)
+
+    def blocked(points: np.ndarray) -> bool:  # any point inside an obstacle's footprint
+        for w in obstacles:
+            c, s = math.cos(w.yaw), math.sin(w.yaw)
+            local = (points - np.asarray(w.centre)) @ np.array([[c, -s], [s, c]])
+            if np.any((np.abs(local[:, 0]) <= w.length / 2)
+                      & (np.abs(local[:, 1]) <= w.thickness / 2 + 0.05)):  # a 10 cm robot
+                return True
+        return False
+
+    ray = np.linspace(0.0, 0.95, 400)[:, None]
+    for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        assert not blocked(ray * np.array([sx, sy]))  # from the centre to a corner
+    assert blocked(ray * np.array([1.0, 0.0]))  # along an axis, the walls' tips are met
+
+
+def test_pinwheel_exploration_layout() -> None:
+    arena = ExplorationArena(layout="pinwheel")
     walls = arena.walls()
     obstacles = [w for w in walls if w.name.startswith("arena_obstacle")]
     assert len(walls) == 4 + 18 and len(obstacles) == 18
@@ -141,6 +182,18 @@ def test_exploration_layout() -> None:
     gaps = [np.linalg.norm(a[:, None] - b[None], axis=-1).min()
             for k, a in enumerate(lines) for b in lines[k + 1:]]
     assert min(gaps) - WALL_THICKNESS > 0.12
+
+
+@pytest.mark.parametrize(("options", "match"), [({"layout": "maze"}, "are, pinwheel"),
+                                                ({"floor_friction": 0.0}, "floor_friction")])
+def test_bad_exploration_options_raise(options: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        ExplorationArena(**options)
+
+
+def test_floor_friction_reaches_the_model() -> None:
+    model = build(get_task("explore", floor_friction=3.0)).compile()
+    assert model.geom("arena_floor").friction[0] == 3.0
 
 
 def test_building_is_deterministic() -> None:
