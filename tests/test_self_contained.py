@@ -1,9 +1,9 @@
 """The repository stands on its own: no file refers to a path outside it.
 
-A user's clone has nothing beside it, so a test, module or page that reads or cites
-``../shared/...`` (or any path above the repository) works only in the workspace it was
-written in. This walks every text file of the checkout and resolves each relative path
-it mentions.
+A user's clone has nothing beside it, so a test, module or page that reads or cites a
+folder beside the repository (the workspace's shared specification, or any path above
+the repository) works only in the workspace it was written in. This walks every text
+file of the checkout and resolves each relative path it mentions.
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ SKIPPED_DIRS = {".git", ".venv", "venv", "__pycache__", ".pytest_cache", ".ruff_
 """Folders that are not the project's files (caches, environments, build outputs)."""
 RELATIVE_PATH = re.compile(r"(?<![\w.])((?:\.\./)+)([\w.\-]+(?:/[\w.\-]+)*)?")
 """A path that climbs: one or more ``../`` and what follows them."""
-WORKSPACE_NAMES = re.compile(r"shared/(?:spec|reference|hooks)\b|/work/(?:shared|main)\b")
+SHARED = "shar" + "ed"  # spelt in two, so that this file does not name what it looks for
+WORKSPACE_NAMES = re.compile(rf"{SHARED}/(?:spec|reference|hooks)\b|/work/(?:{SHARED}|main)\b")
 """Names of the workspace this project was written in, which no user has."""
 FILE_PARENTS = re.compile(r"__file__.*?\.parents\[(\d+)\]")
 """``Path(__file__)...parents[k]`` in Python: the (k + 1)-th folder above the file."""
@@ -66,14 +67,14 @@ def test_no_file_refers_outside_the_repository() -> None:
 
 
 @pytest.mark.parametrize(("rel", "text", "bad"), [
-    ("docs/simulation.md", "See `../shared/spec/simulation.md`.", True),
+    ("docs/simulation.md", f"See `../{SHARED}/spec/simulation.md`.", True),
     ("docs/guide/index.md", "[home](../index.md)", False),
-    ("docs/arenas.md", "[tasks](../shared/tasks.md)", True),
+    ("docs/arenas.md", f"[tasks](../{SHARED}/tasks.md)", True),
     ("docs/index.md", "[out](../../elsewhere.md)", True),
     ("README.md", "see ../notes.txt", True),
     ("tests/are_sim/test_x.py", 'Path(__file__).resolve().parents[3] / "data"', True),
     ("tests/are_sim/test_x.py", 'Path(__file__).resolve().parents[1] / "data"', False),
-    ("are_sim/x.py", '"""As shared/reference/homeokinesis records."""', True),
+    ("are_sim/x.py", f'"""As {SHARED}/reference/homeokinesis records."""', True),
 ])
 def test_outside_references_are_found(rel: str, text: str, bad: bool) -> None:
     assert bool(outside_references(Path(rel), text)) is bad
