@@ -24,17 +24,17 @@ def four_wheeler() -> Design:
     return Design(voxels, organs, (), S, True, "", {})
 
 
-class Still:
-    """A controller that commands nothing: every motor output is 0."""
+class Constant:
+    """A controller whose outputs never change."""
 
-    def __init__(self, n_outputs: int) -> None:
-        self.n = n_outputs
+    def __init__(self, outputs: np.ndarray) -> None:
+        self.outputs = outputs
 
     def reset(self) -> None:
         pass
 
     def step(self, inputs: np.ndarray) -> np.ndarray:
-        return np.zeros(self.n)
+        return self.outputs
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def wheeler():
 def test_homeokinesis_makes_a_four_wheeler_explore(wheeler):
     task = get_task("explore")
     moving = run_episode(wheeler, task, "hk", 300.0, seed=1)
-    still = run_episode(wheeler, task, Still(4), 300.0, seed=1)
+    still = run_episode(wheeler, task, Constant(np.zeros(4)), 300.0, seed=1)
     assert moving.status == still.status == "ok"
     # the start is the corner of four cells: a still robot's jitter visits those four
     assert still.summary["cells_visited"] <= 4
@@ -187,19 +187,6 @@ def test_record_flags_warnings_nan_and_flying():
     assert _kernels.record(2, xpos, bodies, traj, *args)
     xpos[1, 2] = np.nan
     assert _kernels.record(2, xpos, bodies, traj, *args)
-
-
-class Constant:
-    """A controller whose outputs never change."""
-
-    def __init__(self, outputs: np.ndarray) -> None:
-        self.outputs = outputs
-
-    def reset(self) -> None:
-        pass
-
-    def step(self, inputs: np.ndarray) -> np.ndarray:
-        return self.outputs
 
 
 @pytest.mark.parametrize(("name", "share"), [("car", 0.5), ("four_wheeler", 0.8)])
