@@ -34,10 +34,13 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from are_design.robot_model import RobotModel
 from are_sim.controllers.mapping import CONTROL_DT
-from are_sim.scene import Scene
+from are_sim.episode import run_episode
+from are_sim.scene import SIM_TIMESTEP, Scene, build_scene
+from are_sim.tasks import get_task
 
-__all__ = ["ScriptedExplorer"]
+__all__ = ["HeldCommand", "ScriptedExplorer", "straight_drive_speed"]
 
 STUCK_SPEED = 0.02
 """Speed along the driving direction (m/s) below which the base counts as stuck."""
@@ -152,3 +155,48 @@ def _unit_command(speeds: np.ndarray) -> np.ndarray:
     """``speeds`` scaled so the largest magnitude is 1 (all zero stays zero)."""
     peak = float(np.abs(speeds).max()) if speeds.size else 0.0
     return speeds / peak if peak > 1e-9 else np.zeros_like(speeds)
+
+
+class HeldCommand:
+    """A controller that gives the same outputs at every step (``reset`` changes nothing).
+
+    Args:
+        outputs: one value per motor, in [-1, 1].
+    """
+
+    def __init__(self, outputs: ArrayLike) -> None:
+        self.outputs = np.asarray(outputs, dtype=np.float64)
+
+    def reset(self) -> None:
+        """Nothing to reset."""
+
+    def step(self, inputs: ArrayLike) -> NDArray[np.float64]:
+        """The held outputs, whatever the inputs."""
+        del inputs
+        return self.outputs
+
+
+def straight_drive_speed(robot: RobotModel, *, timestep: float = SIM_TIMESTEP,
+                         duration: float = 20.0, settle: float = 4.0) -> float:
+    """How fast a robot goes when its wheels are driven straight at full speed, m/s.
+
+    The robot gets the scripted explorer's "forward" command, held for ``duration``
+    seconds on the flat corridor; the result is its base's speed from ``settle`` seconds
+    on. Wheels that grip give most of their rim speed (6 rad/s x 30 mm = 0.18 m/s).
+
+    Args:
+        robot: the robot (with wheels; without, the speed is that of a still robot).
+        timestep: physics time step, s.
+        duration: length of the drive, s.
+        settle: when the measurement starts, s.
+    """
+    task = get_task("locomotion")
+    scene = build_scene(robot, task, timestep=timestep)
+    forward = ScriptedExplorer(scene, rng=np.random.default_rng(0)).forward
+    n_limbs = len(scene.io.limb_ctrl)
+    result = run_episode(scene, task, HeldCommand(np.concatenate([forward, np.zeros(n_limbs)])),
+                         duration, seed=0, keep_trajectory=True)
+    trajectory = result.trajectory
+    start = int(np.searchsorted(trajectory.times, settle))
+    moved = np.linalg.norm(trajectory.base[-1, :2] - trajectory.base[start, :2])
+    return float(moved / (trajectory.times[-1] - trajectory.times[start]))

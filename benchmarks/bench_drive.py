@@ -11,36 +11,11 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from are_design import build, reference_design
-from are_sim import ScriptedExplorer, build_scene, get_task, run_episode
+from are_sim.explorer import straight_drive_speed
 
 RIM_SPEED = 6.0 * 0.03
 """The wheels' rim speed at full command, m/s."""
-
-
-class Constant:
-    """A controller whose outputs never change."""
-
-    def __init__(self, outputs: np.ndarray) -> None:
-        self.outputs = outputs
-
-    def reset(self) -> None:
-        pass
-
-    def step(self, inputs: np.ndarray) -> np.ndarray:
-        return self.outputs
-
-
-def drive_speed(name: str, timestep: float) -> float:
-    """Base speed (m/s) between 4 s and 20 s of robot ``name`` driven straight."""
-    task = get_task("locomotion")
-    scene = build_scene(build(reference_design(name)), task, timestep=timestep)
-    forward = ScriptedExplorer(scene, rng=np.random.default_rng(0)).forward
-    result = run_episode(scene, task, Constant(forward), 20.0, seed=0, keep_trajectory=True)
-    base = result.trajectory.base
-    return float(np.linalg.norm(base[200, :2] - base[40, :2]) / 16.0)
 
 
 def main() -> None:
@@ -51,7 +26,9 @@ def main() -> None:
     print(f"driven straight at full wheel speed (rim speed {RIM_SPEED:.2f} m/s), base speed "
           "from 4 s to 20 s:")
     for name in args.robots:
-        cells = [f"{dt:g} s: {drive_speed(name, dt):.3f} m/s" for dt in args.timesteps]
+        robot = build(reference_design(name))
+        cells = [f"{dt:g} s: {straight_drive_speed(robot, timestep=dt):.3f} m/s"
+                 for dt in args.timesteps]
         print(f"  {name:<13} " + " | ".join(cells))
 
 

@@ -7,6 +7,7 @@ from are_design import Design, Genome, build, decode
 from are_design.grid import BASE_RING, HEAD_COLUMN, N
 from are_design.organs import make_organ
 from are_sim.episode import run_episode
+from are_sim.explorer import HeldCommand, straight_drive_speed
 from are_sim.scene import SIM_TIMESTEP
 from are_sim.tasks import get_task
 
@@ -24,19 +25,6 @@ def four_wheeler() -> Design:
     return Design(voxels, organs, (), S, True, "", {})
 
 
-class Constant:
-    """A controller whose outputs never change."""
-
-    def __init__(self, outputs: np.ndarray) -> None:
-        self.outputs = outputs
-
-    def reset(self) -> None:
-        pass
-
-    def step(self, inputs: np.ndarray) -> np.ndarray:
-        return self.outputs
-
-
 @pytest.fixture(scope="module")
 def wheeler():
     return build(four_wheeler())
@@ -46,7 +34,7 @@ def wheeler():
 def test_homeokinesis_makes_a_four_wheeler_explore(wheeler):
     task = get_task("explore")
     moving = run_episode(wheeler, task, "hk", 300.0, seed=1)
-    still = run_episode(wheeler, task, Constant(np.zeros(4)), 300.0, seed=1)
+    still = run_episode(wheeler, task, HeldCommand(np.zeros(4)), 300.0, seed=1)
     assert moving.status == still.status == "ok"
     # the start is the corner of four cells: a still robot's jitter visits those four
     assert still.summary["cells_visited"] <= 4
@@ -195,13 +183,6 @@ def test_wheels_drive_a_robot_near_their_rim_speed(name: str, share: float) -> N
     of its wheels' rim speed (6 rad/s x 30 mm = 0.18 m/s): its wheels grip. (At 0.02 s
     the contacts chatter, the wheels slip, and the car made 0.02 m/s.)"""
     from are_design import reference_design
-    from are_sim import build_scene
-    from are_sim.explorer import ScriptedExplorer
 
-    task = get_task("locomotion")
-    scene = build_scene(build(reference_design(name)), task)
-    forward = ScriptedExplorer(scene, rng=np.random.default_rng(0)).forward
-    result = run_episode(scene, task, Constant(forward), 20.0, seed=0, keep_trajectory=True)
-    base = result.trajectory.base
-    speed = np.linalg.norm(base[200, :2] - base[40, :2]) / 16.0  # after the first 4 s
+    speed = straight_drive_speed(build(reference_design(name)))
     assert speed >= share * 6.0 * 0.03
