@@ -2,7 +2,7 @@
 
 The rules are in docs/method/fabrication.md ("The chassis solid").
 
-**Construction.** The voxel union and the support material (:mod:`are_design.fillets`)
+**Construction.** The voxel union and the support material (:mod:`are_design.support`)
 are meshed directly from the grid with numpy, never by a boolean union of cubes. Every
 vertex lies on the half-voxel lattice. The support's triangles have only primitive edges
 (a unit step, or a diagonal of a half-voxel square or cube), so no lattice point lies
@@ -56,7 +56,8 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
-from are_design.fillets import (
+from are_design.grid import DEFAULT_VOXEL_SIZE, HALF, N, grid_origin
+from are_design.support import (
     RING,
     TOP,
     cell_volumes,
@@ -64,7 +65,6 @@ from are_design.fillets import (
     support_cells,
     underside,
 )
-from are_design.grid import DEFAULT_VOXEL_SIZE, HALF, N, grid_origin
 
 VOLUME_TOLERANCE = 1e-3
 """Largest relative difference between the solid's volume and the analytic volume."""
@@ -496,7 +496,7 @@ def support_pieces(cells: np.ndarray, ring: np.ndarray,
 
     Args:
         cells: int (m, 3) grid indices of the support cells.
-        ring: int (m, 8) their ring heights (:func:`are_design.fillets.ring_heights`).
+        ring: int (m, 8) their ring heights (:func:`are_design.support.ring_heights`).
         voxel_size: voxel edge in metres.
 
     Returns:

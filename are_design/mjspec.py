@@ -1,9 +1,11 @@
 """The MuJoCo model of a ``RobotModel``, built with ``mujoco.MjSpec`` (never from text).
 
 Both the MJCF export and the simulator use :func:`robot_mjspec`, so the robot that is
-evaluated is the robot that is exported. The helpers that place primitives and joints
-(:func:`shape_frame`, :func:`rotation_between`, :func:`convex_hull`,
-:func:`actuator_gains`) are shared with the URDF and USD writers.
+evaluated is the robot that is exported. What the MJCF shares with the URDF and USD
+writers, and needs no MuJoCo, is elsewhere: primitive frames, rotations, quaternions,
+convex hulls, mesh units and asset names in :mod:`are_design.geometry`, the servo gains
+in :mod:`are_design.servos`. Importing this module does not choose MuJoCo's OpenGL
+backend (:mod:`are_design.offscreen` does).
 
 Conventions of the built model (units SI):
 
@@ -15,32 +17,34 @@ Conventions of the built model (units SI):
 * masses and inertias are taken as given (``inertiafromgeom`` false), with the full
   inertia about the centre of mass;
 * one hinge per moving joint; one actuator per organ joint, named as the joint (wheels:
-  velocity servo, limbs: position servo, gains from :func:`actuator_gains`); sensors
-  ``<joint>_pos`` / ``<joint>_vel`` for every moving joint and a rangefinder
-  ``<link>_range`` (site of the same name, +z along the sensing direction) per sensor
-  organ;
+  velocity servo, limbs: position servo, gains from
+  :func:`are_design.servos.actuator_gains`); sensors ``<joint>_pos`` / ``<joint>_vel``
+  for every moving joint and a rangefinder ``<link>_range`` (site of the same name, +z
+  along the sensing direction) per sensor organ;
 * integrator ``implicitfast`` and time step :data:`TIMESTEP` (the simulator may change
-  both); the servo gains below are stable with an implicit integrator at that step.
+  both); the servo gains are stable with an implicit integrator at that step.
 """
 
 from __future__ import annotations
 
 import ctypes
-import os
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"  # headless: offscreen rendering; must precede MuJoCo
-
 import mujoco
 import numpy as np
-import trimesh
-from scipy.spatial import ConvexHull, QhullError
 
-from are_design.catalogue import Shape
+from are_design.geometry import (
+    MESH_SCALE,
+    check_visual_names,
+    convex_hull,
+    convex_mesh_name,
+    quaternion,
+    rotation_between,
+    shape_frame,
+)
 from are_design.robot_model import (
     Collision,
     ConvexPiece,
@@ -50,18 +54,10 @@ from are_design.robot_model import (
     RobotModel,
     SensorSite,
 )
+from are_design.servos import actuator_gains
 
 TIMESTEP = 0.005
 """Default physics time step, s (simulation.md: start from 0.005 s)."""
-WHEEL_SATURATION = 0.25
-"""Velocity error, as a fraction of the wheel's top speed, at which its torque saturates:
-the wheel servo gain is ``kv = effort / (WHEEL_SATURATION * velocity)`` (N m s/rad)."""
-LIMB_SATURATION = 0.1
-"""Position error (rad) at which a limb servo's torque saturates: ``kp = effort /
-LIMB_SATURATION`` (N m/rad); its damping gain makes the servo critically damped for the
-inertia it moves at rest (:func:`axis_inertia`)."""
-MESH_SCALE = 0.001
-"""Mesh files are in millimetres; everything in memory is in metres."""
 VISUAL_GROUP = 1
 """MuJoCo geom group of the visual (printed) meshes; collision geoms are in group 0."""
 
@@ -69,109 +65,6 @@ XML_PRECISION = 17
 """Significant digits of the numbers in written XML (round-trips a double)."""
 
 _E = np.eye(3)
-
-
-def rotation_between(source: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """The smallest rotation (3, 3) taking unit vector ``source`` onto unit vector ``target``.
-
-    Args:
-        source: unit vector (3,).
-        target: unit vector (3,).
-
-    Returns:
-        R with ``R @ source == target`` (a half turn about a perpendicular axis when they
-        are opposite).
-    """
-    source, target = np.asarray(source, float), np.asarray(target, float)
-    cross, cos = np.cross(source, target), float(source @ target)
-    if cos < -1 + 1e-12:
-        perpendicular = np.cross(source, _E[np.abs(source).argmin()])
-        perpendicular /= np.linalg.norm(perpendicular)
-        return 2 * np.outer(perpendicular, perpendicular) - _E
-    skew = np.array([[0, -cross[2], cross[1]], [cross[2], 0, -cross[0]],
-                     [-cross[1], cross[0], 0]])
-    return _E + skew + skew @ skew / (1 + cos)
-
-
-def shape_frame(shape: Shape) -> tuple[np.ndarray, np.ndarray]:
-    """Where a primitive's own frame sits in its link frame.
-
-    Boxes and spheres keep the link's axes; a cylinder's own frame has +z along its axis
-    (the convention of MuJoCo, URDF and a USD cylinder of axis Z).
-
-    Returns:
-        centre (3,) in metres and rotation (3, 3) whose columns are the primitive's axes.
-    """
-    rotation = rotation_between(_E[2], _E[shape.axis]) if shape.kind == "cylinder" else _E
-    return np.asarray(shape.centre, float), rotation
-
-
-def convex_hull(piece: ConvexPiece, where: str) -> trimesh.Trimesh:
-    """The closed hull mesh of a convex collision piece (link frame, metres), outward wound.
-
-    Raises:
-        ModelError: the piece has no volume (fewer than 4 points, or flat).
-    """
-    points = np.asarray(piece.vertices, float)
-    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 4:
-        raise ModelError(f"{where}: a convex piece needs at least 4 points (k, 3)")
-    try:
-        hull = ConvexHull(points)
-    except QhullError:
-        raise ModelError(f"{where}: convex piece is flat (no volume)") from None
-    faces = hull.simplices.copy()
-    a, b, c = (points[faces[:, k]] for k in range(3))
-    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
-    faces[inward] = faces[inward, ::-1]
-    used, faces = np.unique(faces, return_inverse=True)
-    return trimesh.Trimesh(points[used], faces.reshape(-1, 3), process=False)
-
-
-def quaternion(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (3, 3)."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, float).ravel())
-    return quat
-
-
-def subtree(model: RobotModel, link: str) -> list[str]:
-    """Names of ``link`` and every link below it."""
-    names = [link]
-    for joint in model.joints:  # parents come before children
-        if joint.parent in names:
-            names.append(joint.child)
-    return names
-
-
-def axis_inertia(model: RobotModel, joint: Joint) -> float:
-    """Moment of inertia (kg m^2) about a joint's axis of everything it moves, at rest.
-
-    Includes the joint's armature.
-    """
-    poses = model.link_poses()
-    pivot = poses[joint.child]
-    axis = pivot[:3, :3] @ joint.axis
-    total = joint.armature
-    for name in subtree(model, joint.child):
-        pose, inertial = poses[name], model.link(name).inertial
-        offset = pose[:3, :3] @ inertial.com + pose[:3, 3] - pivot[:3, 3]
-        radial = offset - (offset @ axis) * axis
-        spin = pose[:3, :3] @ inertial.inertia @ pose[:3, :3].T
-        total += axis @ spin @ axis + inertial.mass * radial @ radial
-    return float(total)
-
-
-def actuator_gains(model: RobotModel, joint: Joint) -> tuple[float, float]:
-    """Servo gains of a moving joint: (kp in N m/rad, kv in N m s/rad).
-
-    A continuous joint (wheel) gets a velocity servo, ``kp = 0``; a revolute joint (limb)
-    a critically damped position servo. See :data:`WHEEL_SATURATION` and
-    :data:`LIMB_SATURATION`.
-    """
-    if joint.kind == "continuous":
-        return 0.0, joint.effort / (WHEEL_SATURATION * joint.velocity)
-    kp = joint.effort / LIMB_SATURATION
-    return kp, 2.0 * float(np.sqrt(kp * axis_inertia(model, joint)))
 
 
 def robot_mjspec(model: RobotModel, *,
@@ -218,20 +111,6 @@ def robot_mjspec(model: RobotModel, *,
     return spec
 
 
-def check_visual_names(model: RobotModel) -> None:
-    """Refuse two visuals of the same name: each is one mesh asset, file and prim.
-
-    Raises:
-        ModelError: naming the repeated visual.
-    """
-    seen: set[str] = set()
-    for link in model.links:
-        for visual in link.visuals:
-            if visual.name in seen:
-                raise ModelError(f"link {link.name!r}: visual name {visual.name!r} is used twice")
-            seen.add(visual.name)
-
-
 def _add_meshes(spec: mujoco.MjSpec, model: RobotModel,
                 mesh_files: Mapping[str, str] | None) -> None:
     check_visual_names(model)
@@ -250,11 +129,6 @@ def _add_meshes(spec: mujoco.MjSpec, model: RobotModel,
             if isinstance(piece, ConvexPiece):
                 hull = convex_hull(piece, f"link {link.name!r} collision {k}")
                 spec.add_mesh(name=convex_mesh_name(link.name, k), uservert=hull.vertices.ravel())
-
-
-def convex_mesh_name(link: str, k: int) -> str:
-    """Name of the mesh asset (and file stem) of collision piece ``k`` of ``link``."""
-    return f"{link}_convex_{k}"
 
 
 def _fill_body(body: mujoco.MjsBody, link: Link) -> None:

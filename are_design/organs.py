@@ -16,9 +16,9 @@ from are_design.catalogue import (
     PlacedShapes,
     mount_rotation,
 )
-from are_design.fillets import support_cells
 from are_design.grid import HALF, N, voxel_centres
 from are_design.overlap import VoxelQuery, shapes_hit_box, shapes_meet_boxes, shapes_vs_shapes
+from are_design.support import support_cells
 
 if TYPE_CHECKING:
     from are_design.design import Design
@@ -102,7 +102,7 @@ def _slot_array(voxels: np.ndarray, strength: np.ndarray) -> np.ndarray:
 
 def printed_cells(voxels: np.ndarray) -> np.ndarray:
     """The cells the printed chassis occupies: the voxels and every cell that gets support
-    material under an overhang (see :mod:`are_design.fillets`). Organs must keep clear of
+    material under an overhang (see :mod:`are_design.support`). Organs must keep clear of
     all of them."""
     return voxels | support_cells(voxels)
 

@@ -10,7 +10,7 @@ imported on first use, so that evaluation workers load neither gymnasium nor mat
 
 import logging
 
-import are_design.mjspec  # noqa: F401  (first: picks EGL where there is no display, before MuJoCo)
+import are_design.offscreen  # noqa: F401  (first: EGL where there is no display, before MuJoCo)
 from are_sim.episode import CONTROLLERS, EpisodeResult, EpisodeSim, make_controller, run_episode
 from are_sim.explorer import ScriptedExplorer
 from are_sim.profiles import DEFAULT_PROFILE, PROFILES, Embodiment, Profile, get_profile

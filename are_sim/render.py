@@ -2,8 +2,8 @@
 
 Offscreen OpenGL needs ``MUJOCO_GL=egl`` (Debian packages ``libegl1`` and
 ``libegl-mesa0``: Mesa's software EGL works without a GPU) or ``MUJOCO_GL=osmesa``
-(``libosmesa6``), set before MuJoCo is imported; :mod:`are_design.mjspec` sets ``egl``
-when there is no display and nothing is set.
+(``libosmesa6``), set before MuJoCo is imported; :mod:`are_design.offscreen`, which the
+package imports first, sets ``egl`` when there is no display and nothing is set.
 """
 
 from __future__ import annotations

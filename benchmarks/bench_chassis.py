@@ -27,7 +27,7 @@ from are_design.chassis import (
     collision_volume,
     expected_euler_number,
 )
-from are_design.fillets import support_cells, underside
+from are_design.support import support_cells, underside
 
 OVERHANG = np.cos(np.deg2rad(45.0 - 1e-6))
 

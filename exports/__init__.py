@@ -8,7 +8,7 @@ Beside them: the bill of materials (``bom``), the mounting order (``mounting``),
 blueprint and its reader (``blueprint``); the assembly sheet is ``exports.assembly``.
 """
 
-import are_design.mjspec  # noqa: F401  (first: picks EGL where there is no display, before MuJoCo)
+import are_design.offscreen  # noqa: F401  (first: EGL where there is no display, before MuJoCo)
 from exports.blueprint import read_blueprint, write_blueprint
 from exports.bom import BillOfMaterials, bill_of_materials, design_bill_of_materials
 from exports.bundle import FORMATS, Bundle, ExportError, export_bundle

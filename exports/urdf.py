@@ -21,7 +21,7 @@ import numpy as np
 import yourdfpy
 
 from are_design.catalogue import Shape
-from are_design.mjspec import (
+from are_design.geometry import (
     MESH_SCALE,
     check_visual_names,
     convex_hull,

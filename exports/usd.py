@@ -14,7 +14,7 @@ Units: metres (stage metersPerUnit 1, meshes in metres, no scale op), kilograms
 (kilogramsPerUnit 1), up axis Z; angles in degrees as UsdPhysics wants (joint limits,
 drive gains per degree). Rigid bodies are siblings (not nested), each placed in the robot
 frame, as articulation importers expect. A revolute joint's frame has its X axis along
-the joint axis. Drive gains are :func:`are_design.mjspec.actuator_gains` converted to
+the joint axis. Drive gains are :func:`are_design.servos.actuator_gains` converted to
 degrees: wheels a velocity drive (stiffness 0), limbs a position drive.
 """
 
@@ -27,8 +27,7 @@ import trimesh
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdPhysics, UsdValidation, Vt
 
 from are_design.catalogue import Shape
-from are_design.mjspec import (
-    actuator_gains,
+from are_design.geometry import (
     check_visual_names,
     convex_hull,
     quaternion,
@@ -36,6 +35,7 @@ from are_design.mjspec import (
     shape_frame,
 )
 from are_design.robot_model import Collision, ConvexPiece, Joint, Link, ModelError, RobotModel
+from are_design.servos import actuator_gains
 from exports.files import atomic_write
 
 VALIDATOR_KEYWORDS = ("UsdPhysicsValidators", "UsdCoreValidators")

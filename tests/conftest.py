@@ -1,4 +1,4 @@
-"""Suite-wide setup: import the toolkit's MuJoCo builder first, so that its choice of
-headless offscreen rendering (MUJOCO_GL=egl without a display) precedes MuJoCo's import."""
+"""Suite-wide setup: choose MuJoCo's headless offscreen rendering (MUJOCO_GL=egl without a
+display, :mod:`are_design.offscreen`) before any test imports MuJoCo."""
 
-import are_design.mjspec  # noqa: F401
+import are_design.offscreen  # noqa: F401

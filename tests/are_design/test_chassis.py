@@ -25,9 +25,9 @@ from are_design.chassis import (
     collision_volume,
     expected_euler_number,
 )
-from are_design.fillets import support_cells
 from are_design.grid import BASE_RING, DEFAULT_VOXEL_SIZE, HEAD_COLUMN, N, grid_origin
 from are_design.repress import repress
+from are_design.support import support_cells
 
 S = DEFAULT_VOXEL_SIZE
 SEEDS = (0, 1, 2, 3, 4, 7, 11, 42)

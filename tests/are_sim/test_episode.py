@@ -95,9 +95,11 @@ def test_compiled_actuation_is_the_motor_map():
 
 
 def test_compiled_sensing_is_the_numpy_rule():
-    """Each channel as its kind says: clip(raw / scale), an angle wrapped to [-pi, pi),
-    nearness 1 - d / range or distance d (0 out of range), the IR bit; plus noise."""
+    """Each channel as its kind says (are_sim.controllers.reference.sense): clip(raw /
+    scale), an angle wrapped to [-pi, pi), nearness 1 - d / range or distance d (0 out of
+    range), the IR bit; plus noise."""
     from are_sim import _kernels
+    from are_sim.controllers import reference
     from are_sim.profiles import IN_ANGLE, IN_DISTANCE, IN_IR, IN_NEARNESS, IN_SCALED
 
     rng = np.random.default_rng(1)
@@ -110,16 +112,16 @@ def test_compiled_sensing_is_the_numpy_rule():
     ir = np.array([1.0, 0.0])
     noise = rng.normal(0.0, 0.01, len(kind))
     x = _kernels.sense_new(sensordata, kind, adr, scale, ir, noise)
-    d = sensordata[[7, 9, 10]]
-    found = (d >= 0) & (d <= 0.3)
-    expected = np.concatenate([
-        np.clip(sensordata[[0, 3]] / scale[:2], -1, 1),
-        [np.angle(np.exp(1j * sensordata[5]))],
-        np.where(found, 1.0 - d / 0.3, 0.0),
-        np.where(found, d, 0.0),
-        ir]) + noise
+    expected = reference.sense(sensordata, kind, adr, scale, ir, noise)
     np.testing.assert_allclose(x, expected, rtol=0, atol=1e-15)
     assert -np.pi <= x[2] - noise[2] < np.pi
+    np.testing.assert_array_equal(x[[3, 6, 5, 8]] - noise[[3, 6, 5, 8]], 0.0)  # none in range
+    # the wrap's boundary and the range's ends, as the kernel treats them
+    edges = np.array([np.pi, -np.pi, 3 * np.pi, 0.0, 0.3, -0.0])
+    kind = np.array([IN_ANGLE] * 3 + [IN_NEARNESS] * 3)
+    adr, scale, zero = np.arange(6), np.array([1.0] * 3 + [0.3] * 3), np.zeros(6)
+    np.testing.assert_array_equal(_kernels.sense_new(edges, kind, adr, scale, ir, zero),
+                                  reference.sense(edges, kind, adr, scale, ir, zero))
 
 
 def test_fused_homeokinesis_step_equals_the_python_path(wheeler, monkeypatch):

@@ -4,8 +4,9 @@
   (``tests/data/homeokinesis/``, see its README) is replayed
   (motor outputs and the internal parameters its ``.keys`` file names, to 1e-9 over
   the first 2000 steps).
-* A literal, unoptimised transcription of the spec (below) cross-checks the fast
-  implementation on the configurations the traces do not cover (wide and tall
+* The literal, unoptimised transcription of the spec
+  (``are_sim.controllers.reference.Sox``) replays the same traces, and cross-checks the
+  fast implementation on the configurations the traces do not cover (wide and tall
   matrices, MEHK, pseudo 1-3, harmony, factors, delays, strong damping).
 * The controller step is minus half the gradient of the time-loop error (finite
   differences), plus behaviour, reset and argument checks.
@@ -21,6 +22,7 @@ import pytest
 
 from are_sim.controllers import Homeokinesis as ExportedHomeokinesis
 from are_sim.controllers.homeokinesis import ARE_PROFILE, MEHK_PROFILE, Homeokinesis, pinv
+from are_sim.controllers.reference import Sox
 
 # --------------------------------------------------------------------------- traces
 
@@ -70,8 +72,13 @@ def _state_value(arrays: dict[str, np.ndarray], key: str) -> float:
     return float(arr.reshape(-1)[np.ravel_multi_index(idx, (arr.size,))])
 
 
+IMPLEMENTATIONS = {"fast": Homeokinesis, "reference": Sox}
+"""The compiled controller and the spec's literal transcription replay the same traces."""
+
+
+@pytest.mark.parametrize("implementation", sorted(IMPLEMENTATIONS))
 @pytest.mark.parametrize("name", _trace_names())
-def test_reference_trace(name: str) -> None:
+def test_reference_trace(name: str, implementation: str) -> None:
     ref = REFERENCE_DIR
     assert ref.is_dir(), f"reference traces not found at {ref}"
     assert name in TRACES, f"trace {name!r} in {ref} has no parameters: add it to TRACES"
@@ -84,7 +91,7 @@ def test_reference_trace(name: str) -> None:
     assert noise.shape[0] >= steps and noise.shape[1] == n
     np.testing.assert_array_equal(trace[:, 0], np.arange(steps))
 
-    ctrl = Homeokinesis(n, m, **params)
+    ctrl = IMPLEMENTATIONS[implementation](n, m, **params)
     x = np.zeros(n)
     idx = np.arange(n) % m
     seen = np.empty((steps, n))
@@ -123,136 +130,7 @@ def test_reference_trace(name: str) -> None:
     np.testing.assert_allclose(motors, ref_motors, rtol=0, atol=1e-6)
 
 
-# --------------------------------------------------- a literal transcription of the spec
-
-
-def _plain_pinv(mat: np.ndarray) -> np.ndarray:
-    rows, cols = mat.shape
-    r = mat.T @ mat if rows > cols else mat @ mat.T
-    try:
-        ri = np.linalg.inv(r)
-        ok = bool(np.isfinite(ri).all())
-    except np.linalg.LinAlgError:
-        ok = False
-    if not ok:
-        ri = np.linalg.inv(r + 1e-8 * np.eye(r.shape[0]))
-    return ri @ mat.T if rows > cols else mat.T @ ri
-
-
-class LiteralSox:
-    """docs/method/homeokinesis.md, "One call", line by line (slow, for comparison only)."""
-
-    def __init__(self, n: int, m: int, rng: np.random.Generator | None = None, **kw: Any):
-        p = {
-            "init_feedback_strength": 1.0,
-            "use_extended_model": True,
-            "eps_c": 0.1,
-            "eps_a": 0.1,
-            "sense": 1.0,
-            "creativity": 0.0,
-            "damping": 1e-5,
-            "causeaware": None,
-            "harmony": 0.0,
-            "pseudo": 0,
-            "logarithmic": False,
-            "steps4averaging": 1,
-            "steps4delay": 1,
-            "factor_s": 1.0,
-            "factor_b": 1.0,
-            "factor_h": 1.0,
-            "init_noise": 0.0,
-            "init_bias_noise": None,
-            "update": "sox",
-        }
-        p.update(kw)
-        if p["init_bias_noise"] is None:
-            p["init_bias_noise"] = p["init_noise"]
-        if p["causeaware"] is None:
-            p["causeaware"] = 0.01 if p["use_extended_model"] else 0.0
-        self.p, self.n, self.m = p, n, m
-        self.A = np.eye(n, m)
-        self.S = 0.05 * np.eye(n)
-        self.C = p["init_feedback_strength"] * np.eye(m, n)
-        self.b = np.zeros(n)
-        self.h = np.zeros(m)
-        if p["init_noise"] > 0 or p["init_bias_noise"] > 0:
-            assert rng is not None
-            for name in ("A", "S", "C", "b", "h"):
-                arr = getattr(self, name)
-                amp = p["init_bias_noise"] if name in ("b", "h") else p["init_noise"]
-                setattr(self, name, arr + amp * rng.uniform(-1, 1, arr.shape))
-        self.v_avg = np.zeros(n)
-        self.x_smooth = np.zeros(n)
-        self.xbuf = np.zeros((10, n))
-        self.ybuf = np.zeros((10, m))
-        self.t = 0
-
-    def step(self, x_in: np.ndarray) -> np.ndarray:
-        """Sox: act, then learn from the newest slot once ten calls have filled the
-        buffer. ARE's port: learn from the slot about to be overwritten, then act."""
-        p = self.p
-        if p["update"] == "are":
-            self._learn(self.t % 10)
-        s4avg = min(max(p["steps4averaging"], 1), 9)
-        if s4avg > 1:
-            self.x_smooth = self.x_smooth + (x_in - self.x_smooth) / s4avg
-        else:
-            self.x_smooth = np.array(x_in, dtype=float)
-        self.xbuf[self.t % 10] = self.x_smooth
-        y = np.tanh(self.C @ (self.x_smooth + p["creativity"] * self.v_avg) + self.h)
-        self.ybuf[self.t % 10] = y
-        self.t += 1
-        if p["update"] == "sox" and self.t > 10:
-            self._learn((self.t - 1) % 10)
-        return y
-
-    def _learn(self, c: int) -> None:
-        p, n, m = self.p, self.n, self.m
-        d = min(max(p["steps4delay"], 1), 9)
-        x_f, x, y_e = self.xbuf[c], self.xbuf[(c - d) % 10], self.ybuf[(c - d) % 10]
-        A, S, C, b, h = self.A, self.S, self.C, self.b, self.h
-        xi = x_f - (A @ y_e + b + S @ x)
-        y_h = np.tanh(C @ x + h)
-        g = 1 - y_h**2
-        L = A @ np.diag(g) @ C + S
-        eta = _plain_pinv(A) @ xi
-        y_hat = y_h + p["causeaware"] * eta
-        if p["pseudo"] == 0:
-            Li = _plain_pinv(L)
-        elif p["pseudo"] == 1:
-            Li = C.T @ np.linalg.inv(A.T @ L @ C.T) @ A.T
-        elif p["pseudo"] == 2:
-            Li = A @ np.linalg.inv(A.T @ L @ A) @ A.T
-        else:
-            Li = A @ np.linalg.inv(C @ L @ A) @ C
-        v = Li @ xi
-        chi = Li.T @ v
-        mu = np.diag(g) @ A.T @ chi
-        epsrel = 2 * p["sense"] * (mu * (C @ v))
-        v_hat = v + p["harmony"] * x
-        self.v_avg = self.v_avg + 0.1 * (v - self.v_avg)
-        ee = 0.1 / (v @ v + 0.001) if p["logarithmic"] else 1.0
-        eps_a, eps_c, damping = p["eps_a"], p["eps_c"], p["damping"]
-        if eps_a > 0:
-            A = A + np.clip(eps_a * np.outer(xi, y_hat), -0.1, 0.1)
-            if damping:
-                A = A + np.clip(damping * (np.eye(n, m) - A) ** 3, -0.1, 0.1)
-            if p["use_extended_model"]:
-                S = S + np.clip(
-                    eps_a * p["factor_s"] * np.outer(xi, x) - 10 * damping * S, -0.1, 0.1
-                )
-            b = b + np.clip(eps_a * p["factor_b"] * xi - damping * b, -0.1, 0.1)
-        if eps_c > 0:
-            clip_c = 0.1 if p["update"] == "are" else 0.05
-            C = C + np.clip(
-                ee * eps_c * (np.outer(mu, v_hat) - np.outer(epsrel * y_h, x)), -clip_c, clip_c
-            )
-            if damping:
-                C = C + np.clip(damping * (1.2 * np.eye(m, n) - C) ** 3, -0.05, 0.05)
-            h = h + np.clip(
-                ee * eps_c * p["factor_h"] * (p["harmony"] * mu - epsrel * y_h), -0.05, 0.05
-            )
-        self.A, self.S, self.C, self.b, self.h = A, S, C, b, h
+# ------------------------------------- the literal transcription of the spec (reference.Sox)
 
 
 # name: (n, m, parameters[, steps]). Rounding differences (the fast code solves with
@@ -301,7 +179,7 @@ def test_matches_literal_spec(case: str) -> None:
     n, m, params, *rest = CROSS_CHECKS[case]
     steps = rest[0] if rest else 400
     fast = Homeokinesis(n, m, rng=np.random.default_rng(7), **params)
-    slow = LiteralSox(n, m, rng=np.random.default_rng(7), **params)
+    slow = Sox(n, m, rng=np.random.default_rng(7), **params)
     np.testing.assert_array_equal(fast.C, slow.C)  # same initial noise, same order
     np.testing.assert_array_equal(fast.S, slow.S)
     noise = np.random.default_rng(3).uniform(-0.05, 0.05, (steps, n))
@@ -603,7 +481,7 @@ def test_degenerate_state_takes_the_spec_rule(n: int, m: int, pseudo: int) -> No
     makes them 0: the model learns, C only feels its damping. (The steps after it are
     ill-conditioned on purpose, so the comparison stops here.)"""
     fast = Homeokinesis(n, m, pseudo=pseudo, causeaware=0.05)
-    slow = LiteralSox(n, m, pseudo=0, causeaware=0.05)  # every Li is 0 here
+    slow = Sox(n, m, pseudo=0, causeaware=0.05)  # every Li is 0 here
     for name in ("A", "S", "C"):
         getattr(fast, f"_{name}")[...] = 0.0
         setattr(slow, name, np.zeros_like(getattr(slow, name)))

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 import trimesh
 import yourdfpy
-from hypothesis import example, given
+from hypothesis import given
 from hypothesis import strategies as st
 from pxr import Gf, Usd, UsdGeom, UsdPhysics
 from scipy.spatial.transform import Rotation
 
 from are_design.catalogue import Shape, mount_rotation
-from are_design.mjspec import robot_mjspec, rotation_between
+from are_design.mjspec import robot_mjspec
 from are_design.robot_model import (
     ConvexPiece,
     Inertial,
@@ -380,20 +380,6 @@ def test_mjspec_steps_stably_at_full_command(robot: RobotModel) -> None:
     hip = compiled.joint("limb1_hip").qposadr[0]
     assert data.qvel[wheel] > 4.0  # the wheel spins up towards 6 rad/s
     assert abs(data.qpos[hip] - HALF_PI) < 0.2  # the hip servo reaches its target
-
-
-unit_vectors = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).filter(
-    lambda v: np.linalg.norm(v) > 0.1).map(lambda v: v / np.linalg.norm(v))
-
-
-@given(unit_vectors, unit_vectors)
-@example(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0]))  # opposite
-def test_rotation_between_takes_one_direction_onto_another(a: np.ndarray,
-                                                           b: np.ndarray) -> None:
-    rotation = rotation_between(a, b)
-    assert np.allclose(rotation @ a, b, atol=1e-9)
-    assert np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9)
-    assert np.isclose(np.linalg.det(rotation), 1.0)
 
 
 @given(st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),

@@ -1,0 +1,224 @@
+"""The packages' layering, read from the source: no module imports upward.
+
+``docs/architecture.md`` states the layering::
+
+    are_design  <--  exports
+                <--  are_sim          (exports and are_sim do not import each other)
+    are_evo     imports all three; the command line sits on top of everything
+
+Every ``.py`` module of the four packages is parsed with ``ast`` (nothing is imported)
+and every import in it is collected: at module level and inside functions or
+``TYPE_CHECKING`` blocks, ``import x.y`` and ``from x import y`` (whose ``y`` may be a
+module, so ``x.y`` counts too), relative imports resolved against the module's package.
+The test fails, naming ``file:line`` and the import, when
+
+* ``are_design`` imports ``are_sim``, ``exports`` or ``are_evo``;
+* ``exports`` imports ``are_sim`` or ``are_evo``;
+* ``are_sim`` imports ``exports`` or ``are_evo``;
+* a module outside the command line imports the command line. The command line is the
+  module or package ``are_evo.cli`` and everything in it, and, while the commands still
+  live beside it, every ``are_evo`` module whose file name ends in ``_cli.py``.
+
+Imports through strings (``importlib.import_module``, entry points) are not seen.
+"""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("are_design", "are_sim", "exports", "are_evo")
+FORBIDDEN: dict[str, tuple[str, ...]] = {
+    "are_design": ("are_sim", "exports", "are_evo"),
+    "exports": ("are_sim", "are_evo"),
+    "are_sim": ("exports", "are_evo"),
+}
+"""package -> the packages it must not import (are_evo may import the other three)."""
+CLI = "are_evo.cli"
+
+
+@dataclass(frozen=True)
+class Import:
+    """One imported module: the line it is on, the statement as written, and the full
+    dotted name it may load."""
+
+    line: int
+    statement: str
+    module: str
+
+
+def module_name(path: Path, root: Path = ROOT) -> tuple[str, bool]:
+    """The dotted name of a source file under ``root`` and whether it is a package."""
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    is_package = parts[-1] == "__init__"
+    if is_package:
+        parts.pop()
+    return ".".join(parts), is_package
+
+
+def imports_of(source: str, module: str, is_package: bool = False) -> list[Import]:
+    """Every module an import statement of ``source`` (the text of ``module``) may load.
+
+    ``from x import y`` yields ``x`` and ``x.y`` (``y`` may be a submodule); a relative
+    import is resolved against the package of ``module`` (the module itself when it is
+    a package's ``__init__``).
+    """
+    package = module.split(".") if is_package else module.split(".")[:-1]
+    found: list[Import] = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                found.append(Import(node.lineno, f"import {alias.name}", alias.name))
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                up = node.level - 1
+                if up > len(package) - 1:
+                    raise ValueError(f"{module}:{node.lineno}: relative import beyond the top")
+                base = package[: len(package) - up]
+                target = ".".join([*base, *([node.module] if node.module else [])])
+            else:
+                target = node.module or ""
+            names = ", ".join(alias.name for alias in node.names)
+            statement = f"from {'.' * node.level}{node.module or ''} import {names}"
+            if node.module:
+                found.append(Import(node.lineno, statement, target))
+            for alias in node.names:
+                if alias.name != "*":
+                    found.append(Import(node.lineno, statement, f"{target}.{alias.name}"))
+    return sorted(found, key=lambda item: (item.line, item.module))
+
+
+def _within(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def is_cli(module: str) -> bool:
+    """Whether a module belongs to the command line (``are_evo.cli`` as a module or a
+    package, or an ``are_evo`` module named ``*_cli``)."""
+    return _within(module, CLI) or (_within(module, "are_evo")
+                                    and module.rsplit(".", 1)[-1].endswith("_cli"))
+
+
+def violations(source: str, module: str, is_package: bool = False) -> list[str]:
+    """The imports of ``module`` that break a rule, as ``line: statement (the rule)``."""
+    top = module.split(".")[0]
+    bad: dict[tuple[int, str], str] = {}  # one per statement: its first broken rule
+    for item in imports_of(source, module, is_package):
+        target = item.module.split(".")[0]
+        if target in FORBIDDEN.get(top, ()):
+            rule = f"{top} must not import {target}"
+        elif is_cli(item.module) and not is_cli(module):
+            rule = f"only the command line imports {item.module}"
+        else:
+            continue
+        bad.setdefault((item.line, item.statement), f"{item.line}: {item.statement} ({rule})")
+    return list(bad.values())
+
+
+def _sources() -> list[Path]:
+    files = sorted(p for package in PACKAGES for p in (ROOT / package).rglob("*.py"))
+    return [p for p in files if "__pycache__" not in p.parts]
+
+
+def test_the_packages_are_found() -> None:
+    names = {module_name(path)[0] for path in _sources()}
+    for package in PACKAGES:
+        assert package in names, f"{package}/__init__.py not found under {ROOT}"
+    assert len(names) > 40
+
+
+def test_no_module_imports_upward() -> None:
+    found = []
+    for path in _sources():
+        module, is_package = module_name(path)
+        source = path.read_text(encoding="utf-8")
+        found += [f"{path.relative_to(ROOT)}:{v}" for v in violations(source, module, is_package)]
+    assert not found, "upward imports:\n" + "\n".join(found)
+
+
+# ------------------------------------------------------ each rule can fail, and allows
+
+
+@pytest.mark.parametrize(("module", "is_package", "source", "expected"), [
+    # are_design sits at the bottom
+    ("are_design.build", False, "import are_sim", ["1: import are_sim"]),
+    ("are_design.build", False, "from exports.stl import write_stl",
+     ["1: from exports.stl import write_stl"]),
+    ("are_design.build", False, "def f():\n    import are_evo.ame\n",
+     ["2: import are_evo.ame"]),  # inside a function
+    ("are_design.build", False,
+     "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from are_sim import Task\n",
+     ["3: from are_sim import Task"]),
+    ("are_design.build", False, "import are_sim.scene as scene", ["1: import are_sim.scene"]),
+    ("are_design.build", False, "import numpy\nfrom are_design.grid import N\nfrom . import grid",
+     []),
+    # exports and are_sim do not import each other, nor are_evo
+    ("exports.bundle", False, "from are_sim.scene import build_scene",
+     ["1: from are_sim.scene import build_scene"]),
+    ("exports", True, "from are_evo import cli", ["1: from are_evo import cli"]),
+    ("are_sim.episode", False, "import exports.files", ["1: import exports.files"]),
+    ("are_sim.controllers", True, "from exports import write_urdf, write_usd",
+     ["1: from exports import write_urdf, write_usd"]),  # once per statement
+    ("are_sim.episode", False, "import are_evo", ["1: import are_evo"]),
+    ("exports.bundle", False, "from are_design.mjspec import robot_mjspec\nfrom . import stl", []),
+    ("are_sim.controllers.reference", False,
+     "from .homeokinesis import SOX_DEFAULTS\nfrom are_design import build", []),
+    # only the command line imports the command line, in either layout
+    ("are_evo.campaign", False, "from are_evo.cli import run_command",
+     ["1: from are_evo.cli import run_command"]),
+    ("are_evo.campaign", False, "from are_evo import cli", ["1: from are_evo import cli"]),
+    ("are_evo.campaign", False, "from . import cli", ["1: from . import cli"]),
+    ("are_evo.campaign", False, "import are_evo.cli.evolution",
+     ["1: import are_evo.cli.evolution"]),
+    ("are_evo.campaign", False, "from .select_cli import add_commands",
+     ["1: from .select_cli import add_commands"]),
+    ("are_evo.run", False, "def f():\n    from are_evo.cli.common import load\n",
+     ["2: from are_evo.cli.common import load"]),
+    ("are_sim.episode", False, "from are_evo.cli import main",
+     ["1: from are_evo.cli import main (are_sim must not import are_evo)"]),
+    ("are_evo.select_cli", False, "from are_evo.cli import ExitCode", []),  # today's layout
+    ("are_evo.cli.evolution", False, "from .common import load\nfrom are_evo.cli import x",
+     []),  # the package layout
+    ("are_evo.cli", True, "from . import evolution, design\nfrom .common import load", []),
+    ("are_evo.campaign", False,
+     "from are_evo.run import evolve\nfrom are_evo import ame\nimport exports, are_sim", []),
+    ("are_evo.climate", False, "import are_evo.client", []),  # names that merely start so
+])
+def test_rules_on_synthetic_sources(module: str, is_package: bool, source: str,
+                                    expected: list[str]) -> None:
+    found = violations(source, module, is_package)
+    assert len(found) == len(expected), found
+    for text, prefix in zip(found, expected, strict=True):
+        assert text.startswith(prefix), (text, prefix)
+
+
+@pytest.mark.parametrize(("module", "is_package", "source", "imported"), [
+    ("are_evo.cli.design", False, "from ..run import evolve",
+     ["are_evo.run", "are_evo.run.evolve"]),
+    ("are_evo.cli", True, "from .common import load", ["are_evo.cli.common",
+                                                       "are_evo.cli.common.load"]),
+    ("are_evo.cli", False, "from . import common", ["are_evo.common"]),  # cli.py
+    ("exports", True, "import are_design.offscreen as gl", ["are_design.offscreen"]),
+    ("are_sim.scene", False, "from are_design import *", ["are_design"]),
+])
+def test_imports_are_resolved(module: str, is_package: bool, source: str,
+                              imported: list[str]) -> None:
+    assert [item.module for item in imports_of(source, module, is_package)] == imported
+
+
+def test_a_relative_import_beyond_the_top_is_an_error() -> None:
+    with pytest.raises(ValueError, match="beyond the top"):
+        imports_of("from ... import x", "are_sim.episode")
+
+
+def test_module_names() -> None:
+    assert module_name(ROOT / "are_evo" / "cli" / "__init__.py") == ("are_evo.cli", True)
+    assert module_name(ROOT / "are_evo" / "cli.py") == ("are_evo.cli", False)
+    assert module_name(ROOT / "are_sim" / "controllers" / "reference.py") == (
+        "are_sim.controllers.reference", False)
+    assert is_cli("are_evo.cli") and is_cli("are_evo.cli.common") and is_cli("are_evo.bom_cli")
+    assert not is_cli("are_evo.client") and not is_cli("exports.bom_cli")
