@@ -29,6 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from are_design import ORGAN_TYPES, Genome
 from are_evo.ame import Candidate
 from are_evo.sqlite_store import (
@@ -111,6 +113,108 @@ class RunInfo:
     status: str
     executor: str | None
     workers: int | None
+
+
+@dataclass(frozen=True)
+class EvaluationRow:
+    """One recorded evaluation, without its genome and its JSON columns.
+
+    Attributes:
+        id: the candidate's id; parent_id: its parent's (None for a random genome).
+        fitness: the score (None for a non-viable design).
+        status: ``ok``, ``unstable``, ``failed`` or ``non-viable``.
+        counted: whether it counted against the budget.
+        voxel_count, wheels, limbs, sensors, castors: the design's traits (None where
+            the design was never decoded that far).
+    """
+
+    id: int
+    parent_id: int | None
+    fitness: float | None
+    status: str
+    counted: bool
+    voxel_count: int | None
+    wheels: int | None
+    limbs: int | None
+    sensors: int | None
+    castors: int | None
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """A run at a glance, as its database holds it (:meth:`RunDatabase.summary`).
+
+    Attributes:
+        info: the ``run`` row (configuration, status, versions, times).
+        counted: evaluations counted against the budget.
+        by_status: evaluation status -> how many were recorded.
+        wall_time_median_s, wall_time_total_s: wall time of the simulated evaluations
+            (every status but ``non-viable``); None without any.
+        first_recorded, last_recorded: Unix times of the first and last result (None
+            without any).
+        best: the fittest counted evaluation (None without any).
+    """
+
+    info: RunInfo
+    counted: int
+    by_status: dict[str, int]
+    wall_time_median_s: float | None
+    wall_time_total_s: float
+    first_recorded: float | None
+    last_recorded: float | None
+    best: EvaluationRow | None
+
+    @property
+    def evaluated(self) -> int:
+        """Every recorded evaluation, counted or not."""
+        return sum(self.by_status.values())
+
+    @property
+    def budget(self) -> int:
+        """The run's budget of counted evaluations."""
+        return int(self.info.config["budget"])
+
+    @property
+    def finished(self) -> bool:
+        """Whether the whole budget is counted."""
+        return self.counted >= self.budget
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluations:
+    """A run's counted evaluations that have a score, as aligned arrays in id order.
+
+    Attributes:
+        ids: evaluation ids, (n,) int64.
+        fitness: exploration scores, (n,).
+        ok: whether the episode's status was ``ok`` (else unstable or failed), (n,) bool.
+        wall_time_s: each evaluation's wall time, s, (n,).
+        voxel_count: voxels of the chassis, (n,) (NaN where unknown).
+        extents: chassis extents x, y, z, m, (n, 3) (NaN where unknown).
+        organs: organ count column (``wheels``, ``limbs``, ``sensors``, ``castors``) ->
+            counts, (n,) (NaN where unknown).
+    """
+
+    ids: np.ndarray
+    fitness: np.ndarray
+    ok: np.ndarray
+    wall_time_s: np.ndarray
+    voxel_count: np.ndarray
+    extents: np.ndarray
+    organs: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
+_ROW_COLUMNS = ("id, parent_id, fitness, status, counted, voxel_count, wheels, limbs, "
+                "sensors, castors")
+
+
+def _row(row: sqlite3.Row) -> EvaluationRow:
+    return EvaluationRow(row["id"], row["parent_id"], row["fitness"], row["status"],
+                         bool(row["counted"]), row["voxel_count"], row["wheels"],
+                         row["limbs"], row["sensors"], row["castors"])
 
 
 def package_versions() -> dict[str, str]:
@@ -260,3 +364,72 @@ class RunDatabase(SQLiteStore):
             "SELECT id, genome FROM evaluation WHERE id IN (SELECT value FROM json_each(?))",
             (json.dumps(wanted),))
         return {i: Genome.from_json(text) for i, text in rows}
+
+    def counted(self) -> int:
+        """How many evaluations counted against the budget."""
+        return self._conn.execute("SELECT count(*) FROM evaluation WHERE counted = 1"
+                                  ).fetchone()[0]
+
+    def best(self, n: int, *, ok_only: bool = True) -> list[EvaluationRow]:
+        """The ``n`` fittest counted evaluations, fittest first (the lower id of equals).
+
+        Args:
+            n: how many (at least 0).
+            ok_only: only episodes that ended ``ok`` (an unstable episode's score is not
+                trusted); False: every status.
+        """
+        status = "AND status = 'ok' " if ok_only else ""
+        rows = self.query(f"SELECT {_ROW_COLUMNS} FROM evaluation WHERE counted = 1 {status}"
+                          "ORDER BY fitness DESC, id LIMIT ?", (int(n),))
+        return [_row(row) for row in rows]
+
+    def summary(self) -> RunSummary:
+        """The run at a glance: its ``run`` row, budget used, timings, the fittest design."""
+        by_status = dict(self._conn.execute(
+            "SELECT status, count(*) FROM evaluation GROUP BY status").fetchall())
+        walls = [w for (w,) in self._conn.execute(
+            "SELECT wall_time_s FROM evaluation WHERE status != 'non-viable'")]
+        first, last = self._conn.execute(
+            "SELECT min(recorded_at), max(recorded_at) FROM evaluation").fetchone()
+        best = self.best(1, ok_only=False)
+        return RunSummary(self.run_info(), self.counted(), by_status,
+                          float(np.median(walls)) if walls else None, float(sum(walls)),
+                          first, last, best[0] if best else None)
+
+    def counted_evaluations(self) -> Evaluations:
+        """Every counted evaluation that has a score, as arrays (see :class:`Evaluations`)."""
+        organ_columns = tuple(ORGAN_COLUMNS.values())
+        rows = self.query("SELECT id, fitness, status, wall_time_s, voxel_count, extents, "
+                          f"{', '.join(organ_columns)} FROM evaluation "
+                          "WHERE counted = 1 AND fitness IS NOT NULL ORDER BY id")
+
+        def column(key: str) -> np.ndarray:
+            return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+
+        extents = np.full((len(rows), 3), np.nan)
+        for k, row in enumerate(rows):
+            if row["extents"] is not None:
+                extents[k] = json.loads(row["extents"])
+        return Evaluations(
+            ids=np.array([r["id"] for r in rows], dtype=np.int64), fitness=column("fitness"),
+            ok=np.array([r["status"] == "ok" for r in rows], dtype=bool),
+            wall_time_s=column("wall_time_s"), voxel_count=column("voxel_count"),
+            extents=extents, organs={key: column(key) for key in organ_columns})
+
+    def descriptors(self, statuses: Iterable[str]) -> list[tuple[int, float | None, str, Any]]:
+        """The evaluations of the given statuses that have a descriptor, counted or not,
+        in id order, as (id, fitness, status, descriptor decoded from JSON).
+
+        Raises:
+            DatabaseError: a descriptor that is not JSON.
+        """
+        wanted = list(statuses)
+        marks = ", ".join("?" * len(wanted))
+        rows = self.query(f"SELECT id, fitness, status, descriptor FROM evaluation WHERE "
+                          f"status IN ({marks}) AND descriptor IS NOT NULL ORDER BY id", wanted)
+        try:
+            return [(r["id"], r["fitness"], r["status"], json.loads(r["descriptor"]))
+                    for r in rows]
+        except json.JSONDecodeError as exc:
+            raise DatabaseError(f"{self.path}: malformed descriptor in the evaluation table "
+                                f"({exc})") from None

@@ -314,12 +314,9 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
     _check_k(k)
     path = Path(run_dir) / FILENAME
     with RunDatabase.open(path, readonly=True) as database:
-        marks = ", ".join("?" * len(EVALUATED_STATUSES))
         try:
             method = str(database.run_info().config.get("method"))
-            found = database.query(
-                f"SELECT id, fitness, status, descriptor FROM evaluation WHERE status IN "
-                f"({marks}) AND descriptor IS NOT NULL ORDER BY id", EVALUATED_STATUSES)
+            found = database.descriptors(EVALUATED_STATUSES)
         except sqlite3.DatabaseError as exc:
             raise DatabaseError(f"{path}: corrupt run database ({exc})") from None
     if threshold is None:
@@ -327,12 +324,12 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
             raise DatabaseError(f"{path}: unknown method {method!r} in the run's configuration")
         threshold = DEFAULT_THRESHOLDS[method]
     try:
-        matrix = descriptor_matrix([json.loads(row["descriptor"]) for row in found])
-    except (json.JSONDecodeError, ValueError) as exc:
+        matrix = descriptor_matrix([descriptor for *_, descriptor in found])
+    except ValueError as exc:
         raise DatabaseError(f"{path}: malformed descriptor in the evaluation table ({exc})") \
             from None
-    fitness = np.array([math.nan if row["fitness"] is None else row["fitness"] for row in found])
-    is_ok = np.array([row["status"] == "ok" for row in found], dtype=bool)
+    fitness = np.array([math.nan if f is None else f for _, f, _, _ in found])
+    is_ok = np.array([status == "ok" for _, _, status, _ in found], dtype=bool)
     chosen = np.flatnonzero(is_ok & (fitness > threshold))
     if chosen.size == 0:
         ok = fitness[is_ok]
@@ -343,7 +340,7 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
     kept = fitness[chosen]
     front = pareto_front(kept, scores)
     chosen_picks = picks(front, kept, scores)
-    ids = [int(found[i]["id"]) for i in chosen]
+    ids = [int(found[i][0]) for i in chosen]
     return Selection(threshold=threshold, method=method, k=int(k), ids=tuple(ids),
                      fitness=tuple(float(v) for v in kept),
                      sparsity=tuple(float(v) for v in scores),

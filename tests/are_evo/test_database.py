@@ -125,3 +125,41 @@ def test_open_refuses_what_is_not_a_run_database(tmp_path):
     with pytest.raises(DatabaseError, match="not an ARE run database"):
         RunDatabase.open(other, readonly=True)
 
+
+
+def _record(database, ame, fitness, status="ok", counted=None):
+    candidate = ame.ask()
+    result = {**RESULT, "fitness": fitness, "status": status}
+    told = ame.tell(candidate, result)
+    database.record(candidate, result, told if counted is None else counted, ame.state())
+    return candidate.id
+
+
+def test_best_summary_and_evaluations_read_what_was_recorded(run):
+    database, _, ame = run
+    ids = [_record(database, ame, f, s) for f, s in
+           ((0.25, "ok"), (0.75, "unstable"), (0.5, "ok"), (None, "non-viable"))]
+    assert [row.id for row in database.best(5)] == [ids[2], ids[0]]  # ok only
+    assert [row.id for row in database.best(2, ok_only=False)] == [ids[1], ids[2]]
+    assert database.best(0) == []
+    row = database.best(1)[0]
+    assert (row.fitness, row.status, row.counted, row.wheels, row.voxel_count) == (
+        0.5, "ok", True, 2, 321)
+    summary = database.summary()
+    assert summary.counted == database.counted() == 3 and summary.evaluated == 4
+    assert summary.by_status == {"ok": 2, "unstable": 1, "non-viable": 1}
+    assert summary.best.id == ids[1] and summary.budget == 10 and not summary.finished
+    assert summary.wall_time_median_s == 0.5 and summary.wall_time_total_s == 1.5
+    assert summary.first_recorded <= summary.last_recorded
+    table = database.counted_evaluations()
+    assert list(table.ids) == ids[:3] and list(table.ok) == [True, False, True]
+    assert table.extents.shape == (3, 3) and list(table.organs["sensors"]) == [3, 3, 3]
+    described = database.descriptors(["ok"])
+    assert [(i, status) for i, _, status, _ in described] == [(ids[0], "ok"), (ids[2], "ok")]
+    assert described[0][3] == RESULT["descriptor"]
+
+
+def test_an_empty_run_summarises(run):
+    summary = run[0].summary()
+    assert (summary.counted, summary.evaluated, summary.best) == (0, 0, None)
+    assert summary.wall_time_median_s is None and summary.first_recorded is None

@@ -24,24 +24,11 @@ from are_evo.report import (
     load_runs,
     save_figure,
 )
+from are_evo.training import TrainDatabase
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
            "gallery")
 TRAIN_TASKS = ("locomotion", "hill")
-
-_TRAIN_SCHEMA = """
-CREATE TABLE train (id INTEGER PRIMARY KEY, config TEXT, versions TEXT, seed INTEGER,
-                    started REAL, ended REAL, status TEXT);
-CREATE TABLE job (id INTEGER PRIMARY KEY, robot TEXT, evaluation_id INTEGER, method TEXT,
-                  task TEXT, design TEXT, status TEXT, best_score REAL, best_params TEXT,
-                  evaluations INTEGER, wall_time_s REAL);
-CREATE TABLE generation (job_id INTEGER, generation INTEGER, evaluations INTEGER,
-                         novelty_weight REAL, best_score REAL, mean_score REAL,
-                         best_so_far REAL, PRIMARY KEY (job_id, generation));
-CREATE TABLE candidate (job_id INTEGER, generation INTEGER, k INTEGER, score REAL,
-                        behaviour TEXT, status TEXT, PRIMARY KEY (job_id, generation, k));
-"""
-
 
 def make_run(run_dir: Path, method: str, seed: int, *, n: int = 14) -> dict[int, float]:
     """A run of real random genomes with synthetic scores: the counted ones' fitness by
@@ -84,24 +71,29 @@ def write_selection(run_dir: Path, method: str, fitness: dict[int, float]) -> di
 
 
 def write_train(run_dir: Path, method: str, picks: dict[str, int], seed: int) -> None:
+    """A train.db of the real schema with synthetic jobs and learning curves."""
     rng = np.random.default_rng(seed)
+    form = TrainDatabase.FORMAT
     conn = sqlite3.connect(run_dir / "train.db")
     conn.execute("PRAGMA journal_mode = WAL")
-    conn.executescript(_TRAIN_SCHEMA)
+    conn.executescript(form.schema)
+    conn.execute(f"PRAGMA application_id = {form.application_id}")
+    conn.execute(f"PRAGMA user_version = {form.version}")
     with conn:
-        conn.execute("INSERT INTO train VALUES (1, '{}', '{}', ?, 0, 1, 'done')", (seed,))
+        conn.execute("INSERT INTO train (id, config, versions, seed, started, ended, status) "
+                     "VALUES (1, '{}', '{}', ?, 0, 1, 'done')", (seed,))
         job = 0
         for robot, evaluation_id in picks.items():
             for task in TRAIN_TASKS:
                 job += 1
                 curve = np.maximum.accumulate(rng.uniform(0, 0.6, 4))
                 conn.execute("INSERT INTO job VALUES (?, ?, ?, ?, ?, '{}', 'done', ?, '[]', "
-                             "200, 9.5)", (job, robot, evaluation_id, method, task,
-                                           float(curve[-1])))
+                             "200, 9.5, 10, '')", (job, robot, evaluation_id, method, task,
+                                                   float(curve[-1])))
                 for g, best in enumerate(curve):
-                    conn.execute("INSERT INTO generation VALUES (?, ?, ?, 1.0, ?, ?, ?)",
-                                 (job, g, 50 * (g + 1), float(best), float(best) / 2,
-                                  float(best)))
+                    conn.execute("INSERT INTO generation VALUES (?, ?, ?, 1.0, ?, ?, ?, 50, "
+                                 "0, 0, 0)", (job, g, 50 * (g + 1), float(best),
+                                              float(best) / 2, float(best)))
     conn.close()
 
 

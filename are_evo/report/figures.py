@@ -1,41 +1,30 @@
-"""The paper's figures and one HTML page, drawn from run databases only.
+"""The figures of the report: one function per figure, their helpers and statistics.
 
-:func:`load_runs` reads run directories (``run.db``, and beside it ``selection.json`` and
-``train.db`` when they exist) or campaign directories (their run subdirectories) into
-:class:`RunData`; one function per figure turns the runs into a :class:`ReportFigure`
-(a matplotlib figure and a caption with the numbers behind it, or no figure and the reason
-why); :func:`write_report` writes every figure as PNG and SVG and ``index.html``.
-
-Computation time is the wall clock of a run as its database saw it: the last recorded
-evaluation's time minus the run's start (so a pause between sessions counts); the summed
-wall time of the evaluations (CPU time, whatever the workers) is given beside it.
-In the SVG files, axes, lines and text are vectors; hexbins, large point clouds and the
-rendered robots are embedded pictures (the files stay small for 10000-evaluation runs).
+Each ``figure_*`` function turns the runs (:class:`are_evo.report.data.RunData`) into a
+:class:`ReportFigure`: a matplotlib figure and a caption with the numbers behind it, or
+no figure and the reason why. :func:`report_figures` yields all seven in order;
+:func:`method_summary` gives the numbers of the page's summary table; :func:`brunner_munzel`
+is the test the captions quote. In the SVG files, axes, lines and text are vectors;
+hexbins, large point clouds and the rendered robots are rasterized.
 """
 
 from __future__ import annotations
 
-import html
-import json
 import math
-import sqlite3
 import warnings
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 from scipy import stats
 
-from are_design import FormatError, Genome, build, decode
-from are_evo.database import FILENAME, DatabaseError, RunDatabase
-from are_evo.selection import SELECTION_FILENAME, select_run
+from are_design import Genome, build, decode
+from are_evo.database import Evaluations
+from are_evo.report.data import JobData, RunData
+from are_evo.selection import SELECTION_FILENAME
 from are_evo.training import DOWNSTREAM_TASKS
-from are_evo.training import FILENAME as TRAIN_FILENAME
-from exports.files import atomic_write, write_text_atomic
 from exports.preview import draw_model
 
 #: The organ counts of figure 2, with their ``evaluation`` columns.
@@ -51,340 +40,9 @@ _COLOURS = {"mehk": "#1f77b4", "mefc": "#ff7f0e"}
 _OTHER_COLOURS = ("#2ca02c", "#d62728", "#9467bd", "#8c564b")
 #: Point clouds larger than this are rasterized inside the SVG files.
 _VECTOR_POINTS = 500
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-
-
-class ReportError(Exception):
-    """A directory that holds no run, or a file that cannot be read: the message is the
-    whole line to print (``FILE: problem``)."""
-
-
-# -- the data ---------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class Evaluations:
-    """A run's counted evaluations that have a score, as aligned arrays.
-
-    Attributes:
-        ids: evaluation ids.
-        fitness: exploration scores.
-        ok: whether the episode's status was ``ok`` (else unstable or failed).
-        wall_time_s: each evaluation's wall time.
-        voxel_count: voxels of the chassis (NaN where unknown).
-        extents: (n, 3) chassis extents x, y, z in metres (NaN where unknown).
-        organs: organ column (``sensors``, ``wheels``, ``limbs``) -> counts (NaN unknown).
-    """
-
-    ids: np.ndarray
-    fitness: np.ndarray
-    ok: np.ndarray
-    wall_time_s: np.ndarray
-    voxel_count: np.ndarray
-    extents: np.ndarray
-    organs: dict[str, np.ndarray]
-
-    def __len__(self) -> int:
-        return len(self.ids)
-
-
-@dataclass(frozen=True, eq=False)
-class SelectionData:
-    """A run's selection for downstream training (``selection.json``'s content).
-
-    Attributes:
-        threshold: the fitness threshold.
-        front: evaluation ids of the Pareto front, in front order.
-        picks: pick name (``fittest``, ``middle``, ``sparsest``) -> evaluation id.
-        ids, fitness, sparsity: every design above the threshold.
-        source: ``selection.json``, or ``computed`` (by :func:`are_evo.selection.select_run`,
-            for a run without the file).
-    """
-
-    threshold: float
-    front: tuple[int, ...]
-    picks: dict[str, int]
-    ids: np.ndarray
-    fitness: np.ndarray
-    sparsity: np.ndarray
-    source: str
-
-
-@dataclass(frozen=True, eq=False)
-class JobData:
-    """One (robot, task) training job of a ``train.db``.
-
-    Attributes:
-        id: the job's id.
-        robot: the pick name or robot file stem.
-        evaluation_id: the run.db evaluation it came from, if known.
-        method: ``mehk``/``mefc`` (the run's method when the row has none).
-        task: the downstream task.
-        status: pending, running, done or failed.
-        best_score: the best task score (None until known).
-        evaluations: evaluations done.
-        wall_time_s: the job's wall time.
-        curve: (k, 2) cumulative evaluations and best-so-far score per generation.
-    """
-
-    id: int
-    robot: str
-    evaluation_id: int | None
-    method: str
-    task: str
-    status: str
-    best_score: float | None
-    evaluations: int
-    wall_time_s: float
-    curve: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
-class RunData:
-    """What the report needs of one run.
-
-    Attributes:
-        name: the run's label (its directory name, with its parent's when two clash).
-        directory: the run directory.
-        method: the run's method (from its configuration).
-        config: the stored configuration.
-        started: the run's start (Unix time).
-        status: ``running``, ``interrupted`` or ``finished``.
-        evaluated: evaluations recorded (counted or not).
-        last_recorded: the time of the last recorded evaluation (None before the first).
-        evaluations: the counted evaluations with a score.
-        genomes: the genomes of the best design and of the picks, by evaluation id.
-        selection: the selection, if stored (or computed), else None.
-        jobs: the training jobs of the run's ``train.db`` (empty without one).
-    """
-
-    name: str
-    directory: Path
-    method: str
-    config: dict[str, Any]
-    started: float
-    status: str
-    evaluated: int
-    last_recorded: float | None
-    evaluations: Evaluations
-    genomes: dict[int, Genome]
-    selection: SelectionData | None
-    jobs: tuple[JobData, ...]
-
-    @property
-    def best_id(self) -> int | None:
-        """The id of the fittest design whose episode was ``ok`` (None if none)."""
-        return _best(self.evaluations)
-
-    @property
-    def best_score(self) -> float | None:
-        """The best exploration score (None before any ``ok`` evaluation)."""
-        ev = self.evaluations
-        return float(ev.fitness[ev.ok].max()) if ev.ok.any() else None
-
-    @property
-    def hours(self) -> float | None:
-        """Wall clock hours: last recorded evaluation minus the run's start."""
-        return None if self.last_recorded is None else (self.last_recorded - self.started) / 3600
-
-    @property
-    def cpu_hours(self) -> float:
-        """The summed wall time of the counted evaluations, in hours."""
-        return float(self.evaluations.wall_time_s.sum()) / 3600
-
-
-def find_runs(paths: Iterable[str | Path]) -> list[Path]:
-    """The run directories named by run or campaign directories.
-
-    Args:
-        paths: run directories (holding ``run.db``) or campaign directories (whose
-            subdirectories holding ``run.db`` are the runs).
-
-    Returns:
-        the run directories, in argument order (a campaign's sorted by name), each once.
-
-    Raises:
-        ReportError: a path that is not a directory, or one with no run.db in it or in
-            its subdirectories.
-    """
-    found: list[Path] = []
-    for given in paths:
-        path = Path(given)
-        if not path.is_dir():
-            problem = "is a file, expected a run or campaign directory" if path.exists() \
-                else "no such directory"
-            raise ReportError(f"{path}: {problem}")
-        if (path / FILENAME).is_file():
-            runs = [path]
-        else:
-            runs = sorted(p for p in path.iterdir() if (p / FILENAME).is_file())
-        if not runs:
-            raise ReportError(f"{path}: no {FILENAME} here or in its subdirectories")
-        found += [r for r in runs if r.resolve() not in {f.resolve() for f in found}]
-    return found
-
-
-def load_runs(paths: Iterable[str | Path]) -> list[RunData]:
-    """Read every run named by ``paths`` (see :func:`find_runs`).
-
-    Args:
-        paths: run or campaign directories.
-
-    Returns:
-        the runs, named by their directory (with the parent's name where two clash).
-
-    Raises:
-        ReportError: no run under a path, or a database or file that cannot be read.
-    """
-    directories = find_runs(paths)
-    names = [d.name for d in directories]
-    runs = []
-    for directory in directories:
-        name = directory.name
-        if names.count(name) > 1:
-            name = f"{directory.resolve().parent.name}/{name}"
-        runs.append(load_run(directory, name=name))
-    return runs
-
-
-def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
-    """Read one run directory: ``run.db``, and ``selection.json``/``train.db`` if there.
-
-    Args:
-        directory: the run directory.
-        name: its label (default: the directory's name).
-
-    Returns:
-        the run's data.
-
-    Raises:
-        ReportError: a missing or corrupt run database, selection or training database.
-    """
-    directory = Path(directory)
-    path = directory / FILENAME
-    try:
-        database = RunDatabase.open(path, readonly=True)
-    except DatabaseError as exc:
-        raise ReportError(str(exc)) from None
-    with database:
-        try:
-            info = database.run_info()
-            evaluations = _read_evaluations(database)
-            evaluated, last = database.query(
-                "SELECT count(*), max(recorded_at) FROM evaluation")[0]
-            selection = _read_selection(directory)
-            wanted = [i for i in (_best(evaluations),) if i is not None]
-            wanted += list(selection.picks.values()) if selection else []
-            genomes = database.genomes(wanted)
-        except (sqlite3.DatabaseError, ValueError, TypeError, KeyError) as exc:
-            raise ReportError(f"{path}: corrupt run database ({exc})") from None
-        except FormatError as exc:
-            raise ReportError(f"{path}: a stored genome is unreadable ({exc})") from None
-    for pick, i in (selection.picks.items() if selection else ()):
-        if i not in genomes or i not in selection.ids:
-            raise ReportError(f"{directory / SELECTION_FILENAME}: pick {pick} is evaluation {i}, "
-                              f"which is not " + ("among its designs" if i in genomes
-                                                  else f"an evaluation of {path}"))
-    method = str(info.config.get("method", "unknown"))
-    jobs = _read_train(directory / TRAIN_FILENAME, method)
-    return RunData(name=name or directory.name, directory=directory, method=method,
-                   config=info.config, started=info.started, status=info.status,
-                   evaluated=int(evaluated), last_recorded=last, evaluations=evaluations,
-                   genomes=genomes, selection=selection, jobs=jobs)
-
-
-def _best(ev: Evaluations) -> int | None:
-    if not ev.ok.any():
-        return None
-    return int(ev.ids[int(np.argmax(np.where(ev.ok, ev.fitness, -np.inf)))])
-
-
-def _read_evaluations(database: RunDatabase) -> Evaluations:
-    rows = database.query(
-        "SELECT id, fitness, status, wall_time_s, voxel_count, extents, sensors, wheels, "
-        "limbs FROM evaluation WHERE counted = 1 AND fitness IS NOT NULL ORDER BY id")
-
-    def column(key: str) -> np.ndarray:
-        return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
-
-    extents = np.full((len(rows), 3), np.nan)
-    for k, row in enumerate(rows):
-        if row["extents"] is not None:
-            extents[k] = json.loads(row["extents"])
-    return Evaluations(
-        ids=np.array([r["id"] for r in rows], dtype=np.int64), fitness=column("fitness"),
-        ok=np.array([r["status"] == "ok" for r in rows], dtype=bool),
-        wall_time_s=column("wall_time_s"), voxel_count=column("voxel_count"),
-        extents=extents, organs={key: column(key) for key, _ in ORGANS})
-
-
-def _read_selection(directory: Path) -> SelectionData | None:
-    path = directory / SELECTION_FILENAME
-    if not path.is_file():
-        return _computed_selection(directory)
-    try:
-        doc = json.loads(path.read_text())
-        designs = doc["designs"]
-        selection = SelectionData(
-            threshold=float(doc["threshold"]), front=tuple(int(i) for i in doc["front"]),
-            picks={str(k): int(v) for k, v in doc["picks"].items()},
-            ids=np.array([int(d["id"]) for d in designs], dtype=np.int64),
-            fitness=np.array([float(d["fitness"]) for d in designs]),
-            sparsity=np.array([float(d["sparsity"]) for d in designs]),
-            source=SELECTION_FILENAME)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ReportError(f"{path}: cannot read ({exc})") from None
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise ReportError(f"{path}: not a selection document (expected threshold, front, "
-                          f"picks, designs; {type(exc).__name__}: {exc})") from None
-    return selection
-
-
-def _computed_selection(directory: Path) -> SelectionData | None:
-    """The selection :func:`are_evo.selection.select_run` makes (None: no design is above
-    the method's threshold)."""
-    try:
-        doc = select_run(directory).to_dict()
-    except DatabaseError as exc:
-        raise ReportError(str(exc)) from None
-    except ValueError:
-        return None
-    return SelectionData(threshold=float(doc["threshold"]), front=tuple(doc["front"]),
-                     picks=dict(doc["picks"]),
-                     ids=np.array([d["id"] for d in doc["designs"]], dtype=np.int64),
-                     fitness=np.array([d["fitness"] for d in doc["designs"]], dtype=float),
-                     sparsity=np.array([d["sparsity"] for d in doc["designs"]], dtype=float),
-                     source="computed")
-
-
-def _read_train(path: Path, run_method: str) -> tuple[JobData, ...]:
-    if not path.is_file():
-        return ()
-    try:
-        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0)
-    except sqlite3.Error as exc:
-        raise ReportError(f"{path}: cannot open ({exc})") from None
-    try:
-        jobs = conn.execute("SELECT id, robot, evaluation_id, method, task, status, "
-                            "best_score, evaluations, wall_time_s FROM job "
-                            "ORDER BY id").fetchall()
-        curves: dict[int, list[tuple[float, float]]] = {}
-        for job_id, evaluations, best in conn.execute(
-                "SELECT job_id, evaluations, best_so_far FROM generation "
-                "ORDER BY job_id, generation"):
-            curves.setdefault(job_id, []).append(
-                (float(evaluations), math.nan if best is None else float(best)))
-    except sqlite3.DatabaseError as exc:
-        raise ReportError(f"{path}: corrupt or not a training database ({exc})") from None
-    finally:
-        conn.close()
-    return tuple(
-        JobData(id=int(i), robot=str(robot), evaluation_id=None if ev is None else int(ev),
-                 method=str(method or run_method), task=str(task), status=str(status),
-                 best_score=None if best is None else float(best),
-                 evaluations=int(n or 0), wall_time_s=float(wall or 0.0),
-                 curve=np.array(curves.get(i, []), dtype=float).reshape(-1, 2))
-        for i, robot, ev, method, task, status, best, n, wall in jobs)
+#: How the report measures a run's computation time (words of a caption and of the page).
+TIME_MEASURE = ("computation time = last recorded evaluation minus the run's start "
+                "(wall clock, pauses between sessions included)")
 
 
 # -- helpers of the figures -----------------------------------------------------------
@@ -437,7 +95,9 @@ def _median(values: Iterable[float | None]) -> float | None:
     return float(np.median(kept)) if kept else None
 
 
-def _fmt(value: float | None, digits: int = 3) -> str:
+def format_number(value: float | None, digits: int = 3) -> str:
+    """A number for a caption or a table cell: ``digits`` significant digits, ``-`` for
+    None."""
     return "-" if value is None else f"{value:.{digits}g}"
 
 
@@ -494,9 +154,6 @@ class ReportFigure:
 
 # -- the figures ----------------------------------------------------------------------
 
-_TIME_MEASURE = ("computation time = last recorded evaluation minus the run's start "
-                 "(wall clock, pauses between sessions included)")
-
 
 def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
     """Figure 1: computation time and best exploration score per replicate, per method.
@@ -522,8 +179,8 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
     _strip_box(ax_best, best, methods, methods)
     ax_best.set_ylabel("best exploration score")
     ax_best.set_title("best exploration score per replicate")
-    parts = [f"{_label(m)}: n = {len(b)} replicates, median best score {_fmt(_median(b))}, "
-             f"median time {_fmt(_median(h))} h"
+    parts = [f"{_label(m)}: n = {len(b)} replicates, median best score "
+             f"{format_number(_median(b))}, median time {format_number(_median(h))} h"
              for m, h, b in zip(methods, hours, best, strict=True)]
     test = ""
     if {"mehk", "mefc"} <= set(methods):
@@ -531,7 +188,7 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
         test = f" Best score, MEHK vs MEFC, Brunner-Munzel: {text}."
         ax_best.set_title(f"best exploration score per replicate\nMEHK vs MEFC, "
                           f"Brunner-Munzel {text}", fontsize=9)
-    caption = (f"Each point is one replicate; boxes show quartiles. Left: {_TIME_MEASURE}. "
+    caption = (f"Each point is one replicate; boxes show quartiles. Left: {TIME_MEASURE}. "
                f"Right: the best exploration score of the run. " + "; ".join(parts) + "."
                + test + " The paper: median 0.8 (MEHK) vs 0.45 (MEFC), about 40 h per run.")
     return ReportFigure(name, title, caption, fig)
@@ -781,7 +438,7 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
         else:
             text = f"n/a (only {', '.join(_label(m) for m in methods)})"
         ax.set_title(f"{task}\nBrunner-Munzel {text}", fontsize=8)
-        counts = ", ".join(f"{_label(m)} n = {len(g)} median {_fmt(_median(g.tolist()))}"
+        counts = ", ".join(f"{_label(m)} n = {len(g)} median {format_number(_median(g.tolist()))}"
                            for m, g in zip(methods, groups, strict=True))
         parts.append(f"{task}: {counts}; {text}")
     unfinished = sum(1 for r in runs for j in r.jobs) - len(jobs)
@@ -820,7 +477,7 @@ def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
             if mine:
                 final = _median(float(j.curve[-1, 1]) for j in mine)
                 parts.append(f"{task} {_label(m)}: {len(mine)} jobs, median final best "
-                             f"{_fmt(final)}")
+                             f"{format_number(final)}")
         ax.set_title(task)
         ax.set_xlabel("evaluations")
         ax.set_ylabel("best score so far")
@@ -941,7 +598,7 @@ def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> Repo
     return ReportFigure(name, title, caption, fig)
 
 
-# -- the report -------------------------------------------------------------------------
+# -- every figure, and the summary table ------------------------------------------------
 
 
 def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
@@ -986,147 +643,3 @@ def method_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:
                      "median_hours": _median(r.hours for r in mine),
                      "median_cpu_hours": _median(r.cpu_hours for r in mine)})
     return rows
-
-
-_CSS = """
-body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1100px;
-       color: #222; line-height: 1.45; padding: 0 1em; }
-h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 2em; }
-table { border-collapse: collapse; margin: 1em 0; font-size: 0.92em; }
-th, td { border: 1px solid #ccc; padding: 0.3em 0.7em; text-align: right; }
-th:first-child, td:first-child { text-align: left; }
-th { background: #f0f0f0; }
-figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
-figcaption { font-size: 0.92em; color: #333; }
-.missing { color: #8a4b00; font-style: italic; }
-"""
-
-
-def _cell(value: Any, digits: int = 3) -> str:
-    if isinstance(value, float):
-        return _fmt(value, digits)
-    return html.escape("-" if value is None else str(value))
-
-
-def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> str:
-    """The report page: the summary per method and per run, then every figure.
-
-    Args:
-        runs: the runs.
-        figures: the figures (drawn ones are shown as ``NAME.png`` linking ``NAME.svg``).
-
-    Returns:
-        a self-contained HTML document (inline CSS, relative links only).
-    """
-    e = html.escape
-    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
-           "<title>ARE report</title>", f"<style>{_CSS}</style>", "</head>", "<body>",
-           "<h1>ARE report: morpho-evolution and downstream training</h1>",
-           f"<p>{len(runs)} run(s), drawn from their databases only (run.db, and "
-           f"{SELECTION_FILENAME} and {TRAIN_FILENAME} where present). {e(_TIME_MEASURE)}; "
-           "CPU hours = the summed wall time of the counted evaluations.</p>",
-           "<h2>Summary per method</h2>", "<table>",
-           "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"
-           "<th>counted, scored</th><th>median best exploration score</th>"
-           "<th>median wall time (h)</th><th>median CPU time (h)</th></tr>"]
-    for row in method_summary(runs):
-        out.append("<tr>" + "".join(f"<td>{_cell(row[k])}</td>" for k in (
-            "method", "replicates", "evaluated", "counted", "median_best", "median_hours",
-            "median_cpu_hours")) + "</tr>")
-    out += ["</table>", "<h2>Runs</h2>", "<table>",
-            "<tr><th>run</th><th>method</th><th>status</th><th>budget</th>"
-            "<th>counted, scored</th><th>best score</th><th>wall time (h)</th>"
-            "<th>selection</th><th>training jobs (done)</th></tr>"]
-    for run in runs:
-        done = sum(j.status == "done" for j in run.jobs)
-        cells = [run.name, run.method, run.status, run.config.get("budget"),
-                 len(run.evaluations), run.best_score, run.hours,
-                 run.selection.source if run.selection else "none",
-                 f"{len(run.jobs)} ({done})"]
-        out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells) + "</tr>")
-    out.append("</table>")
-    for k, fig in enumerate(figures, 1):
-        out.append(f'<section id="{e(fig.name)}">')
-        out.append(f"<h2>{k}. {e(fig.title)}</h2>")
-        if fig.figure is None:
-            out.append(f'<p class="missing">{e(fig.caption)}</p>')
-        else:
-            png, svg = e(f"{fig.name}.png"), e(f"{fig.name}.svg")
-            out += ["<figure>", f'<a href="{svg}"><img src="{png}" alt="{e(fig.title)}"></a>',
-                    f'<figcaption>{e(fig.caption)} <a href="{svg}">SVG</a></figcaption>',
-                    "</figure>"]
-        out.append("</section>")
-    out += ["</body>", "</html>", ""]
-    return "\n".join(out)
-
-
-def _check_png(path: Path) -> None:
-    with path.open("rb") as f:
-        if f.read(8) != _PNG_SIGNATURE:
-            raise ValueError(f"{path}: not a PNG")
-
-
-def _check_svg(path: Path) -> None:
-    if b"<svg" not in path.read_bytes()[:4096]:
-        raise ValueError(f"{path}: not an SVG")
-
-
-def save_figure(figure: Figure, stem: str | Path) -> list[Path]:
-    """Write a figure as ``STEM.png`` and ``STEM.svg``, each atomically and reproducibly
-    (no date in the SVG, fixed element ids).
-
-    Args:
-        figure: the figure.
-        stem: the path without suffix.
-
-    Returns:
-        the two paths written.
-    """
-    stem = Path(stem)
-    png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
-    with mpl.rc_context({"svg.hashsalt": "are-report"}):
-        atomic_write(png, lambda t: figure.savefig(t, format="png", dpi=100,
-                                                   metadata={"Software": None}), _check_png)
-        atomic_write(svg, lambda t: figure.savefig(t, format="svg",
-                                                   metadata={"Date": None}), _check_svg)
-    return [png, svg]
-
-
-def write_report(runs: Sequence[RunData], out: str | Path, *, gallery: int = GALLERY_DEFAULT,
-                 rng: np.random.Generator,
-                 on_write: Callable[[Path], None] | None = None) -> list[Path]:
-    """Draw every figure and write them and ``index.html`` into ``out``.
-
-    Args:
-        runs: the runs (:func:`load_runs`).
-        out: the output directory (created; files of the same names are replaced).
-        gallery: the most robots in the gallery (0: none).
-        rng: the random source of the KDE subsamples (same seed, same files).
-        on_write: called with each path once written (progress).
-
-    Returns:
-        the paths written, ``index.html`` last.
-
-    Raises:
-        ValueError: no runs, or a gallery size below 0.
-    """
-    if not runs:
-        raise ValueError("no runs to report on; pass at least one run (load_runs)")
-    if gallery < 0:
-        raise ValueError(f"gallery must be at least 0 (0 leaves it out), got {gallery}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
-    figures = []
-    for fig in report_figures(runs, gallery=gallery, rng=rng):
-        figures.append(fig)
-        if fig.figure is not None:
-            for path in save_figure(fig.figure, out / fig.name):
-                written.append(path)
-                if on_write:
-                    on_write(path)
-    index = write_text_atomic(out / "index.html", render_index(runs, figures))
-    written.append(index)
-    if on_write:
-        on_write(index)
-    return written

@@ -1,0 +1,95 @@
+"""The paper's figures and one HTML page, drawn from run databases only.
+
+:func:`load_runs` reads run directories (``run.db``, and beside it ``selection.json`` and
+``train.db`` when they exist) or campaign directories (their run subdirectories) into
+:class:`RunData`; one function per figure turns the runs into a :class:`ReportFigure`
+(a matplotlib figure and a caption with the numbers behind it, or no figure and the reason
+why); :func:`write_report` writes every figure as PNG and SVG and ``index.html``.
+
+Computation time is the wall clock of a run as its database saw it: the last recorded
+evaluation's time minus the run's start (so a pause between sessions counts); the summed
+wall time of the evaluations (CPU time, whatever the workers) is given beside it.
+In the SVG files, axes, lines and text are vectors; hexbins, large point clouds and the
+rendered robots are embedded pictures (the files stay small for 10000-evaluation runs).
+
+The package has one module per job, each importing only the ones before it:
+
+* :mod:`are_evo.report.data`: reading runs and campaigns (:class:`RunData`,
+  :class:`SelectionData`, :class:`JobData`, :class:`ReportError`, :func:`find_runs`,
+  :func:`load_runs`, :func:`load_run`);
+* :mod:`are_evo.report.figures`: :class:`ReportFigure`, one function per figure, the
+  gallery's robots, the colours, the statistics (:func:`brunner_munzel`,
+  :func:`method_summary`) and :func:`report_figures`;
+* :mod:`are_evo.report.page`: the files: :func:`save_figure` (PNG and SVG),
+  :func:`render_index` (``index.html``) and :func:`write_report`.
+
+Import these names from ``are_evo.report`` itself, which re-exports them (its
+``__all__``). ``format_number`` and ``TIME_MEASURE`` of :mod:`are_evo.report.figures`
+serve only the figures and the page, and are not re-exported.
+"""
+
+from __future__ import annotations
+
+from are_evo.report.data import (
+    JobData,
+    ReportError,
+    RunData,
+    SelectionData,
+    find_runs,
+    load_run,
+    load_runs,
+)
+from are_evo.report.figures import (
+    CHASSIS,
+    GALLERY_DEFAULT,
+    KDE_POINTS,
+    ORGANS,
+    GalleryEntry,
+    ReportFigure,
+    brunner_munzel,
+    figure_chassis,
+    figure_downstream,
+    figure_gallery,
+    figure_learning,
+    figure_organs,
+    figure_pareto,
+    figure_time_and_score,
+    gallery_entries,
+    method_colour,
+    method_summary,
+    methods_of,
+    report_figures,
+)
+from are_evo.report.page import render_index, save_figure, write_report
+
+__all__ = [
+    "CHASSIS",
+    "GALLERY_DEFAULT",
+    "KDE_POINTS",
+    "ORGANS",
+    "GalleryEntry",
+    "JobData",
+    "ReportError",
+    "ReportFigure",
+    "RunData",
+    "SelectionData",
+    "brunner_munzel",
+    "figure_chassis",
+    "figure_downstream",
+    "figure_gallery",
+    "figure_learning",
+    "figure_organs",
+    "figure_pareto",
+    "figure_time_and_score",
+    "find_runs",
+    "gallery_entries",
+    "load_run",
+    "load_runs",
+    "method_colour",
+    "method_summary",
+    "methods_of",
+    "render_index",
+    "report_figures",
+    "save_figure",
+    "write_report",
+]

@@ -1,0 +1,177 @@
+"""The report's files: every figure as PNG and SVG, and ``index.html``.
+
+:func:`save_figure` writes one figure, atomically and reproducibly; :func:`render_index`
+makes the page (the summary per method and per run, then every figure with its caption);
+:func:`write_report` draws every figure of :func:`are_evo.report.figures.report_figures`
+and writes them and ``index.html`` into a directory.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib.figure import Figure
+
+from are_evo.report.data import RunData
+from are_evo.report.figures import (
+    GALLERY_DEFAULT,
+    TIME_MEASURE,
+    ReportFigure,
+    format_number,
+    method_summary,
+    report_figures,
+)
+from are_evo.selection import SELECTION_FILENAME
+from are_evo.training import FILENAME as TRAIN_FILENAME
+from exports.files import atomic_write, write_text_atomic
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1100px;
+       color: #222; line-height: 1.45; padding: 0 1em; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 2em; }
+table { border-collapse: collapse; margin: 1em 0; font-size: 0.92em; }
+th, td { border: 1px solid #ccc; padding: 0.3em 0.7em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+th { background: #f0f0f0; }
+figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.92em; color: #333; }
+.missing { color: #8a4b00; font-style: italic; }
+"""
+
+
+def _cell(value: Any, digits: int = 3) -> str:
+    if isinstance(value, float):
+        return format_number(value, digits)
+    return html.escape("-" if value is None else str(value))
+
+
+def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> str:
+    """The report page: the summary per method and per run, then every figure.
+
+    Args:
+        runs: the runs.
+        figures: the figures (drawn ones are shown as ``NAME.png`` linking ``NAME.svg``).
+
+    Returns:
+        a self-contained HTML document (inline CSS, relative links only).
+    """
+    e = html.escape
+    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+           "<title>ARE report</title>", f"<style>{_CSS}</style>", "</head>", "<body>",
+           "<h1>ARE report: morpho-evolution and downstream training</h1>",
+           f"<p>{len(runs)} run(s), drawn from their databases only (run.db, and "
+           f"{SELECTION_FILENAME} and {TRAIN_FILENAME} where present). {e(TIME_MEASURE)}; "
+           "CPU hours = the summed wall time of the counted evaluations.</p>",
+           "<h2>Summary per method</h2>", "<table>",
+           "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"
+           "<th>counted, scored</th><th>median best exploration score</th>"
+           "<th>median wall time (h)</th><th>median CPU time (h)</th></tr>"]
+    for row in method_summary(runs):
+        out.append("<tr>" + "".join(f"<td>{_cell(row[k])}</td>" for k in (
+            "method", "replicates", "evaluated", "counted", "median_best", "median_hours",
+            "median_cpu_hours")) + "</tr>")
+    out += ["</table>", "<h2>Runs</h2>", "<table>",
+            "<tr><th>run</th><th>method</th><th>status</th><th>budget</th>"
+            "<th>counted, scored</th><th>best score</th><th>wall time (h)</th>"
+            "<th>selection</th><th>training jobs (done)</th></tr>"]
+    for run in runs:
+        done = sum(j.status == "done" for j in run.jobs)
+        cells = [run.name, run.method, run.status, run.config.get("budget"),
+                 len(run.evaluations), run.best_score, run.hours,
+                 run.selection.source if run.selection else "none",
+                 f"{len(run.jobs)} ({done})"]
+        out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells) + "</tr>")
+    out.append("</table>")
+    for k, fig in enumerate(figures, 1):
+        out.append(f'<section id="{e(fig.name)}">')
+        out.append(f"<h2>{k}. {e(fig.title)}</h2>")
+        if fig.figure is None:
+            out.append(f'<p class="missing">{e(fig.caption)}</p>')
+        else:
+            png, svg = e(f"{fig.name}.png"), e(f"{fig.name}.svg")
+            out += ["<figure>", f'<a href="{svg}"><img src="{png}" alt="{e(fig.title)}"></a>',
+                    f'<figcaption>{e(fig.caption)} <a href="{svg}">SVG</a></figcaption>',
+                    "</figure>"]
+        out.append("</section>")
+    out += ["</body>", "</html>", ""]
+    return "\n".join(out)
+
+
+def _check_png(path: Path) -> None:
+    with path.open("rb") as f:
+        if f.read(8) != _PNG_SIGNATURE:
+            raise ValueError(f"{path}: not a PNG")
+
+
+def _check_svg(path: Path) -> None:
+    if b"<svg" not in path.read_bytes()[:4096]:
+        raise ValueError(f"{path}: not an SVG")
+
+
+def save_figure(figure: Figure, stem: str | Path) -> list[Path]:
+    """Write a figure as ``STEM.png`` and ``STEM.svg``, each atomically and reproducibly
+    (no date in the SVG, fixed element ids).
+
+    Args:
+        figure: the figure.
+        stem: the path without suffix.
+
+    Returns:
+        the two paths written.
+    """
+    stem = Path(stem)
+    png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
+    with mpl.rc_context({"svg.hashsalt": "are-report"}):
+        atomic_write(png, lambda t: figure.savefig(t, format="png", dpi=100,
+                                                   metadata={"Software": None}), _check_png)
+        atomic_write(svg, lambda t: figure.savefig(t, format="svg",
+                                                   metadata={"Date": None}), _check_svg)
+    return [png, svg]
+
+
+def write_report(runs: Sequence[RunData], out: str | Path, *, gallery: int = GALLERY_DEFAULT,
+                 rng: np.random.Generator,
+                 on_write: Callable[[Path], None] | None = None) -> list[Path]:
+    """Draw every figure and write them and ``index.html`` into ``out``.
+
+    Args:
+        runs: the runs (:func:`load_runs`).
+        out: the output directory (created; files of the same names are replaced).
+        gallery: the most robots in the gallery (0: none).
+        rng: the random source of the KDE subsamples (same seed, same files).
+        on_write: called with each path once written (progress).
+
+    Returns:
+        the paths written, ``index.html`` last.
+
+    Raises:
+        ValueError: no runs, or a gallery size below 0.
+    """
+    if not runs:
+        raise ValueError("no runs to report on; pass at least one run (load_runs)")
+    if gallery < 0:
+        raise ValueError(f"gallery must be at least 0 (0 leaves it out), got {gallery}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    figures = []
+    for fig in report_figures(runs, gallery=gallery, rng=rng):
+        figures.append(fig)
+        if fig.figure is not None:
+            for path in save_figure(fig.figure, out / fig.name):
+                written.append(path)
+                if on_write:
+                    on_write(path)
+    index = write_text_atomic(out / "index.html", render_index(runs, figures))
+    written.append(index)
+    if on_write:
+        on_write(index)
+    return written
