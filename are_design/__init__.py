@@ -14,6 +14,7 @@ from are_design.printability import PrintabilityReport, check_design, report
 from are_design.profiles import Material, Printer, load_profiles
 from are_design.reference import REFERENCE_ROBOTS, reference_design
 from are_design.repress import RepressReport, repress
+from are_design.robot_file import load_robot, robot_from_json
 from are_design.robot_model import Inertial, Joint, Link, ModelError, RobotModel, Visual
 
 __all__ = [
@@ -50,8 +51,10 @@ __all__ = [
     "decode",
     "find_slots",
     "load_profiles",
+    "load_robot",
     "query_cppn",
     "reference_design",
     "report",
     "repress",
+    "robot_from_json",
 ]

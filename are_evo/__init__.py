@@ -14,17 +14,22 @@ from typing import Any
 _EXPORTS = {
     "are_evo.ame": ("AME", "Candidate", "RunConfig", "drive"),
     "are_evo.campaign": ("CampaignConfig",),
-    "are_evo.database": ("DatabaseError", "RunDatabase", "RunInfo"),
+    "are_evo.database": ("DatabaseError", "EvaluationRow", "Evaluations", "RunDatabase",
+                         "RunInfo", "RunSummary"),
     "are_evo.evaluation": ("METHODS", "episode_seed", "evaluate"),
-    "are_evo.executors": ("EXECUTORS", "Executor", "ProcessExecutor", "RayExecutor",
-                          "SerialExecutor", "WorkerLost", "make_executor"),
+    "are_evo.executors": ("EXECUTORS", "Dispatcher", "Executor", "ProcessExecutor",
+                          "RayExecutor", "SerialExecutor", "WorkerLost", "executor_name",
+                          "make_executor"),
     "are_evo.ncmaes": ("NCMAES", "GenerationRecord", "novelty", "novelty_weight"),
     "are_evo.report": ("ReportError", "ReportFigure", "RunData", "brunner_munzel",
                        "load_run", "load_runs", "report_figures", "write_report"),
+    "are_evo.run": ("RunProgress", "check_new_run_dir", "evolve", "export_best",
+                    "run_config"),
     "are_evo.selection": ("Selection", "pareto_front", "picks", "select_run", "sparsity",
                           "write_selection"),
     "are_evo.training": ("DOWNSTREAM_TASKS", "JobResult", "TrainConfig", "TrainDatabase",
-                         "TrainJob", "TrainProgress", "evaluate_controller", "train"),
+                         "TrainJob", "TrainProgress", "evaluate_controller", "run_jobs",
+                         "train", "write_trained"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 

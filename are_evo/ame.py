@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable, Mapping
-from concurrent.futures import Future
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -34,7 +33,7 @@ import numpy as np
 
 from are_design import Genome
 from are_evo.evaluation import METHODS, TASK, episode_seed, evaluate, failed_result
-from are_evo.executors import Executor, WorkerLost
+from are_evo.executors import Dispatcher, Executor
 from are_sim import get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
 
@@ -360,32 +359,21 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
             candidates in flight are in the saved queue.
         RuntimeError: the loop has candidates in flight that were asked elsewhere.
     """
-    running: dict[Future, tuple[Candidate, int]] = {}
-
-    def submit(candidate: Candidate, attempt: int) -> None:
-        future = executor.submit(evaluator, candidate.genome.to_json(), method=config.method,
-                                 duration=config.duration, task=config.task,
-                                 profile=config.profile,
-                                 seed=episode_seed(config.seed, candidate.id))
-        running[future] = (candidate, attempt)
-
+    dispatcher = Dispatcher(executor, failed_result, max_attempts=max_attempts)
+    asked: dict[int, Candidate] = {}
     while not ame.done:
-        while len(running) < executor.workers and ame.remaining > 0:
-            submit(ame.ask(), 1)
-        if not running:
+        while dispatcher.idle and ame.remaining > 0:
+            candidate = ame.ask()
+            asked[candidate.id] = candidate
+            dispatcher.submit(candidate.id, evaluator, candidate.genome.to_json(),
+                              method=config.method, duration=config.duration,
+                              task=config.task, profile=config.profile,
+                              seed=episode_seed(config.seed, candidate.id))
+        if not len(dispatcher):
             raise RuntimeError("the loop has candidates in flight that this driver did not "
                                "ask: drive a fresh or restored loop")
-        for future in sorted(executor.wait_first(running), key=lambda f: running[f][0].id):
-            candidate, attempt = running.pop(future)
-            try:
-                result = executor.result(future)
-            except WorkerLost as exc:
-                if attempt < max_attempts:
-                    submit(candidate, attempt + 1)
-                    continue
-                result = failed_result(f"its worker died {attempt} times ({exc})")
-            except Exception as exc:  # an evaluator that raised: this evaluation failed
-                result = failed_result(f"{type(exc).__name__}: {exc}")
+        for candidate_id, result in dispatcher.finished():
+            candidate = asked.pop(candidate_id)
             counted = ame.tell(candidate, result)
             database.record(candidate, result, counted, ame.state())
             if on_record is not None:

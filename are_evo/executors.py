@@ -11,6 +11,9 @@ not failed: the driver runs it again). Implementations:
   default; a worker that dies breaks the pool, which is replaced.
 * :class:`RayExecutor` (``ray``): tasks on a Ray cluster, or on a local Ray it starts
   (the optional extra ``[ray]``); a Ray object reference gives a concurrent future.
+
+:class:`Dispatcher` is the loop evolution and training share on top of an executor:
+calls in flight under keys, results taken as they finish, lost workers retried.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import os
 import signal
 import threading
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Hashable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import Connection
@@ -243,6 +246,12 @@ class RayExecutor(Executor):
             self._ray.shutdown()
 
 
+def executor_name(executor: Executor) -> str:
+    """The name :func:`make_executor` knows an executor by (else its class name)."""
+    names = {SerialExecutor: "serial", ProcessExecutor: "process", RayExecutor: "ray"}
+    return names.get(type(executor), type(executor).__name__)
+
+
 def make_executor(name: str, workers: int | None = None, address: str | None = None
                   ) -> Executor:
     """An executor by name.
@@ -266,3 +275,69 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
     if name == "ray":
         return RayExecutor(workers, address)
     raise ValueError(f"unknown executor {name!r}; expected one of {', '.join(EXECUTORS)}")
+
+
+class Dispatcher:
+    """Calls in flight on an executor, each under a key; the shared loop of evolution
+    (:func:`are_evo.ame.drive`) and training (:func:`are_evo.training.train`).
+
+    :meth:`finished` waits for the first calls to finish and gives their results. A call
+    whose worker died is submitted again, up to ``max_attempts`` times in all; after
+    that, or when the call raised, its result is ``failed(error)``: one evaluation
+    fails, the run goes on.
+
+    Args:
+        executor: where the calls run.
+        failed: the result to record for a call that never answered, from the error text.
+        max_attempts: submissions of one call lost to dead workers before it fails.
+    """
+
+    def __init__(self, executor: Executor, failed: Callable[[str], Any], *,
+                 max_attempts: int = 3) -> None:
+        if max_attempts < 1:
+            raise ValueError(f"max_attempts must be at least 1, got {max_attempts}")
+        self.executor = executor
+        self._failed, self._max_attempts = failed, max_attempts
+        self._running: dict[Future, tuple[Hashable, Callable[[], Future], int]] = {}
+
+    def __len__(self) -> int:
+        return len(self._running)
+
+    @property
+    def idle(self) -> int:
+        """Workers without a call in flight."""
+        return max(0, self.executor.workers - len(self._running))
+
+    def submit(self, key: Hashable, fn: Callable[..., Any], /, *args: Any,
+               **kwargs: Any) -> None:
+        """Start ``fn(*args, **kwargs)`` under ``key`` (keys must be unique and sortable)."""
+        self._start(key, lambda: self.executor.submit(fn, *args, **kwargs), 1)
+
+    def _start(self, key: Hashable, start: Callable[[], Future], attempt: int) -> None:
+        self._running[start()] = (key, start, attempt)
+
+    def finished(self) -> list[tuple[Hashable, Any]]:
+        """Wait until at least one call has an answer; (key, result) of the calls that
+        finished, in key order (a resubmitted call gives nothing until it answers).
+
+        Raises:
+            RuntimeError: nothing is in flight.
+        """
+        if not self._running:
+            raise RuntimeError("no call in flight: submit one before waiting")
+        done: list[tuple[Hashable, Any]] = []
+        while not done and self._running:
+            ready = self.executor.wait_first(self._running)
+            for future in sorted(ready, key=lambda f: self._running[f][0]):
+                key, start, attempt = self._running.pop(future)
+                try:
+                    result = self.executor.result(future)
+                except WorkerLost as exc:
+                    if attempt < self._max_attempts:
+                        self._start(key, start, attempt + 1)
+                        continue
+                    result = self._failed(f"its worker died {attempt} times ({exc})")
+                except Exception as exc:  # a call that raised: this one failed
+                    result = self._failed(f"{type(exc).__name__}: {exc}")
+                done.append((key, result))
+        return done

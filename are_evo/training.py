@@ -51,21 +51,23 @@ import math
 import sqlite3
 import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import Future
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from are_design import Design, build
-from are_evo.database import package_versions
+from are_design import Design, build, decode
+from are_evo.database import FILENAME as RUN_FILENAME
+from are_evo.database import RunDatabase, package_versions
 from are_evo.evaluation import worker_name
-from are_evo.executors import Executor, WorkerLost, make_executor
+from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
 from are_evo.ncmaes import NCMAES, GenerationRecord
+from are_evo.selection import SELECTION_FILENAME, select_run, write_selection
 from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null
 from are_sim import Scene, Task, build_scene, get_task, run_episode
 from are_sim.controllers import Elman
+from exports.files import write_text_atomic
 
 FILENAME = "train.db"
 APPLICATION_ID = 0x41525431  # "ART1": marks the file as an ARE training database
@@ -554,11 +556,6 @@ def _replay(database: TrainDatabase, config: TrainConfig, job: JobResult) -> NCM
     return search
 
 
-def _executor_name(executor: Executor) -> str:
-    names = {"SerialExecutor": "serial", "ProcessExecutor": "process", "RayExecutor": "ray"}
-    return names.get(type(executor).__name__, type(executor).__name__)
-
-
 def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
           executor: Executor | str = "process", workers: int | None = None,
           budget: int = 10000, population: int = 50, duration: float | None = None,
@@ -623,7 +620,7 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
 
 def _open(path: Path, config: TrainConfig, jobs: Sequence[TrainJob] | None,
           executor: Executor, resume: bool) -> TrainDatabase:
-    name = _executor_name(executor)
+    name = executor_name(executor)
     if not resume:
         sizes: list[int | None] = []
         errors: list[str] = []
@@ -680,21 +677,18 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
     done_evaluations = sum(config.budget if j.status == "failed" else j.evaluations
                            for j in stored)
     total = config.budget * len(stored)
-    running: dict[Future, tuple[_Job, int, int]] = {}
-
-    def submit(job: _Job, k: int, attempt: int) -> None:
-        future = executor.submit(evaluator, job.job.design, job.asked[k].tolist(),
-                                 task=job.job.task, duration=config.duration,
-                                 seed=job.seeds[k])
-        running[future] = (job, k, attempt)
+    dispatcher = Dispatcher(executor, failed_evaluation, max_attempts=max_attempts)
+    in_flight: dict[int, _Job] = {}
 
     def start(job: _Job) -> None:
         job.asked = job.search.ask()
         g = job.search.generation
         job.seeds = [candidate_seed(config.seed, job.id, g, k) for k in range(len(job.asked))]
         job.results = [None] * len(job.asked)
+        in_flight[job.id] = job
         for k in range(len(job.asked)):
-            submit(job, k, 1)
+            dispatcher.submit((job.id, k), evaluator, job.job.design, job.asked[k].tolist(),
+                              task=job.job.task, duration=config.duration, seed=job.seeds[k])
 
     def finish(job: _Job) -> bool:
         """Tell and commit a complete generation; whether the job is done."""
@@ -710,26 +704,17 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
         return done
 
     try:
-        while waiting or running:
-            while waiting and len(running) < executor.workers:
+        while waiting or len(dispatcher):
+            while waiting and dispatcher.idle:
                 job = waiting.pop(0)
                 database.set_job_status(job.id, "running")
                 start(job)
-            for future in sorted(executor.wait_first(running),
-                                 key=lambda f: (running[f][0].id, running[f][1])):
-                job, k, attempt = running.pop(future)
-                try:
-                    result = executor.result(future)
-                except WorkerLost as exc:
-                    if attempt < max_attempts:
-                        submit(job, k, attempt + 1)
-                        continue
-                    result = failed_evaluation(f"its worker died {attempt} times ({exc})")
-                except Exception as exc:  # an evaluator that raised: this one failed
-                    result = failed_evaluation(f"{type(exc).__name__}: {exc}")
+            for (job_id, k), result in dispatcher.finished():
+                job = in_flight[job_id]
                 job.results[k] = result
                 done_evaluations += 1
                 if all(r is not None for r in job.results):
+                    del in_flight[job_id]
                     if finish(job):
                         finished += 1
                     else:
@@ -743,3 +728,60 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
     if database.status() != "done":
         database.set_status("done")
     return database.jobs()
+
+
+# -- the jobs of a run, and what a training leaves ------------------------------------
+
+def run_jobs(run_dir: str | Path, tasks: Sequence[str]) -> list[TrainJob]:
+    """The jobs of a run's three picks on ``tasks``, in pick then task order.
+
+    The picks are those of ``RUN_DIR/selection.json``; without one, the run's selection
+    (:func:`are_evo.selection.select_run`) is made and written first.
+
+    Raises:
+        ValueError: a selection that cannot be read or made (the message names the file),
+            or a pick that is not an evaluation of the run.
+        DatabaseError: the run database cannot be read.
+    """
+    run_dir = Path(run_dir)
+    selection_path = run_dir / SELECTION_FILENAME
+    try:
+        if selection_path.exists():
+            doc = json.loads(selection_path.read_text())
+            picks, method = {str(k): int(v) for k, v in doc["picks"].items()}, doc["method"]
+        else:
+            selection = select_run(run_dir)
+            write_selection(run_dir, selection)
+            picks, method = selection.picks, selection.method
+        with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
+            genomes = database.genomes(picks.values())
+    except (json.JSONDecodeError, KeyError, TypeError, AttributeError, ValueError) as exc:
+        where = selection_path if selection_path.exists() else run_dir
+        raise ValueError(f"{where}: cannot select the designs to train ({exc})") from None
+    missing = sorted(set(picks.values()) - set(genomes))
+    if missing:
+        raise ValueError(f"{selection_path}: evaluation {missing[0]} is not in "
+                         f"{run_dir / RUN_FILENAME}")
+    designs = {name: decode(genomes[i]).to_json() for name, i in picks.items()}
+    return [TrainJob(name, task, designs[name], picks[name], method)
+            for name in picks for task in tasks]
+
+
+def write_trained(train_dir: str | Path, results: Sequence[JobResult]) -> list[Path]:
+    """Write the best controller of each job that has one, and each robot's design, to
+    ``TRAIN_DIR/trained/``: ``<robot>-<task>.params.json`` (for ``are sim --controller
+    elman --params``) beside ``<robot>.design.json``.
+
+    Returns:
+        the files written.
+    """
+    out = Path(train_dir) / "trained"
+    written = []
+    for result in results:
+        if result.best_params is None:
+            continue
+        robot = result.job.robot
+        written.append(write_text_atomic(out / f"{robot}.design.json", result.job.design))
+        written.append(write_text_atomic(out / f"{robot}-{result.job.task}.params.json",
+                                         json.dumps(list(result.best_params)) + "\n"))
+    return written

@@ -16,28 +16,13 @@ shipped printer profile (left out with --quick).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from are_design import Design, FormatError, Genome, check_design, decode, load_profiles
+from are_design import FormatError, Genome, check_design, decode, load_profiles, load_robot
 from exports.files import write_text_atomic
-
-
-def load_design(path: Path) -> Design:
-    """A design from a design file, or decoded from a genome file.
-
-    Raises:
-        FormatError: the file is neither (the message says why).
-    """
-    text = path.read_text()
-    try:
-        kind = json.loads(text).get("format")
-    except (json.JSONDecodeError, AttributeError):
-        kind = None
-    return Design.from_json(text) if kind == "are-design" else decode(Genome.from_json(text))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
                                   decode(Genome.random(np.random.default_rng(3))).to_json())
         print(f"wrote {robot} (no ROBOT.json given: a random genome's design)")
     try:
-        design = load_design(robot)
+        design, _ = load_robot(robot)  # a design file, or a genome decoded
     except (OSError, FormatError) as exc:
         print(f"{robot}: {exc}", file=sys.stderr)
         return 2

@@ -14,14 +14,13 @@ exploration, the cells it visited) and DIR/result.json.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
 
-from are_design import Design, Genome, build, decode
+from are_design import Genome, build, decode, load_robot
 from are_sim import (
     TASKS,
     RenderError,
@@ -54,9 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.robot is None:
         design = decode(Genome.random(np.random.default_rng(4)))
     else:
-        text = args.robot.read_text()
-        is_design = json.loads(text).get("format") == "are-design"
-        design = Design.from_json(text) if is_design else decode(Genome.from_json(text))
+        design, _ = load_robot(args.robot)  # a design file, or a genome decoded
     task = get_task(args.task)
     scene = build_scene(build(design), task)  # the robot in the task's arena
     args.output.mkdir(parents=True, exist_ok=True)

@@ -19,79 +19,48 @@ import argparse
 import sys
 from pathlib import Path
 
-from are_design import decode
-from are_evo import AME, Executor, RunConfig, RunDatabase, drive, make_executor
-from exports import export_bundle
+from are_evo import (
+    Executor,
+    RunConfig,
+    RunProgress,
+    evolve,
+    executor_name,
+    export_best,
+    make_executor,
+)
 
 
-def evolve(run_dir: Path, config: RunConfig, executor: Executor, executor_name: str) -> AME:
-    """Run the evolution in ``run_dir`` to the end of its budget, or resume it there.
-
-    Args:
-        run_dir: the run directory (its database is ``run_dir/run.db``).
-        config: the configuration of a new run (a resumed run keeps its own).
-        executor: where the evaluations run.
-        executor_name: its name, stored in the database (``process``, ``ray``...).
-
-    Returns:
-        the loop, finished.
-    """
-    path = run_dir / "run.db"
-    if path.exists():  # a run stopped earlier: its loop as last committed
-        database = RunDatabase.open(path)
-        config = RunConfig.from_dict(database.run_info().config)
-        state = database.state()
-        ame = AME.from_state(state, database.genomes(i for i, _ in state["population"]))
-        print(f"resuming {run_dir} at {ame.counted}/{ame.budget} counted evaluations")
-    else:
-        ame = config.new_loop()
-        run_dir.mkdir(parents=True, exist_ok=True)
-        database = RunDatabase.create(path, config.to_dict(), ame.state(),
-                                      executor=executor_name, workers=executor.workers)
+def run(run_dir: Path, config: RunConfig, executor: Executor) -> None:
+    """Run the evolution in ``run_dir`` to the end of its budget, or resume it there
+    (a resumed run keeps its own configuration), printing every tenth of the budget."""
+    resume = (run_dir / "run.db").exists()
     every = max(1, config.budget // 10)
 
-    def progress(_candidate, _result, counted: bool) -> None:
-        if counted and (ame.counted % every == 0 or ame.done):
-            best = max(ame.population.values())
-            print(f"  {ame.counted}/{ame.budget} counted ({ame.told} evaluated), "
-                  f"best fitness {best:.4f}", flush=True)
+    def progress(state: RunProgress) -> None:
+        if state.last is None:  # the session starts
+            if resume:
+                print(f"resuming {run_dir} at {state.counted}/{state.budget} counted "
+                      "evaluations")
+            if not state.done:
+                print(f"evolving: {state.config.method}, budget {state.budget}, population "
+                      f"{state.config.population}, {state.config.duration:g} s episodes, on "
+                      f"{state.workers} {executor_name(executor)} worker(s)", flush=True)
+        elif state.last[2] and (state.counted % every == 0 or state.done):
+            print(f"  {state.counted}/{state.budget} counted ({state.evaluated} evaluated), "
+                  f"best fitness {state.best:.4f}", flush=True)
 
-    with database:
-        database.set_status("running", executor=executor_name, workers=executor.workers)
-        if not ame.done:
-            print(f"evolving: {config.method}, budget {config.budget}, population "
-                  f"{config.population}, {config.duration:g} s episodes, on "
-                  f"{executor.workers} {executor_name} worker(s)", flush=True)
-        try:
-            drive(ame, executor, database, config, on_record=progress)
-        except KeyboardInterrupt:  # every finished evaluation is already committed
-            executor.close(abandon=True)
-            database.set_status("interrupted")
-            raise
-        database.set_status("finished")
-    return ame
+    summary = evolve(run_dir, None if resume else config, executor=executor, resume=resume,
+                     on_record=progress)
+    print(f"finished: {summary.counted} counted evaluations, best fitness "
+          f"{summary.best.fitness:.4f}")
 
 
-def export_best(run_dir: Path, out: Path, n: int) -> list[Path]:
-    """Export the ``n`` fittest designs of a run (counted, episode ``ok``) as bundles.
-
-    Returns:
-        the bundle directories, fittest first (``out/<rank>_id<evaluation id>``).
-    """
-    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
-        rows = database.query("SELECT id, fitness FROM evaluation WHERE status = 'ok' AND "
-                              "counted = 1 ORDER BY fitness DESC, id LIMIT ?", (n,))
-        genomes = database.genomes(row["id"] for row in rows)
-    folders = []
-    for rank, row in enumerate(rows, 1):
-        genome = genomes[row["id"]]
-        bundle = export_bundle(decode(genome), out / f"{rank:02d}_id{row['id']}",
-                               genome=genome, overwrite=True)
+def export(run_dir: Path, out: Path, n: int) -> None:
+    """Export the ``n`` fittest designs of a run as bundles ``out/<rank>_id<id>/``."""
+    for rank, (row, bundle) in enumerate(export_best(run_dir, out, n, overwrite=True), 1):
         verdict = "printable" if bundle.report.printable else "NOT printable"
-        print(f"{rank}. evaluation {row['id']}: fitness {row['fitness']:.4f} -> "
+        print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> "
               f"{bundle.directory}/ ({verdict})")
-        folders.append(bundle.directory)
-    return folders
 
 
 def parser(name: str, doc: str) -> argparse.ArgumentParser:
@@ -126,13 +95,13 @@ def main(argv: list[str] | None = None) -> int:
     run_dir = args.output / "run"
     try:
         with make_executor("process", args.workers) as executor:
-            evolve(run_dir, config, executor, "process")
+            run(run_dir, config, executor)
     except KeyboardInterrupt:
         print(f"interrupted; run the same command again to continue {run_dir}",
               file=sys.stderr)
         return 130
     print(f"run database: {run_dir / 'run.db'} (see `are runs {run_dir}`)")
-    export_best(run_dir, args.output / "best", n_best)
+    export(run_dir, args.output / "best", n_best)
     return 0
 
 

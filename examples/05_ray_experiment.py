@@ -34,13 +34,13 @@ def main(argv: list[str] | None = None) -> int:
     run_dir = args.output / "run"
     try:  # one evaluation per cluster CPU, unless --workers says otherwise
         with make_executor("ray", args.workers, args.address) as executor:
-            local.evolve(run_dir, config, executor, "ray")
+            local.run(run_dir, config, executor)
     except KeyboardInterrupt:
         print(f"interrupted; run the same command again to continue {run_dir}",
               file=sys.stderr)
         return 130
     print(f"run database: {run_dir / 'run.db'} (see `are runs {run_dir}`)")
-    local.export_best(run_dir, args.output / "best", n_best)
+    local.export(run_dir, args.output / "best", n_best)
     return 0
 
 

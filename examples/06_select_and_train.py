@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         config, _ = local.settings(local.parser("04_local_experiment", local.__doc__)
                                    .parse_args(["--quick"] if args.quick else []))
         with make_executor("process", args.workers) as executor:
-            local.evolve(run_dir, config, executor, "process")
+            local.run(run_dir, config, executor)
 
     with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
         run = database.run_info().config

@@ -108,17 +108,16 @@ def main(argv: list[str] | None = None) -> int:
                        duration=duration, seed=args.seed, task="08_custom_task:goal_task")
     run_dir = args.output / "run"
     with make_executor("process", args.workers) as executor:
-        local.evolve(run_dir, config, executor, "process")
+        local.run(run_dir, config, executor)
     with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
-        (row,) = database.query("SELECT id, fitness FROM evaluation WHERE status = 'ok' "
-                                "AND counted = 1 ORDER BY fitness DESC, id LIMIT 1")
-        genome = database.genomes([row["id"]])[row["id"]]
+        (row,) = database.best(1)
+        genome = database.genomes([row.id])[row.id]
     task = goal_task(duration=duration)
     replay = run_episode(build(decode(genome)), task, "hk", duration,
-                         seed=episode_seed(args.seed, row["id"]), keep_trajectory=True)
-    print(f"best: design {row['id']}, score {row['fitness']:.4f} in the run, "
+                         seed=episode_seed(args.seed, row.id), keep_trajectory=True)
+    print(f"best: design {row.id}, score {row.fitness:.4f} in the run, "
           f"{replay.score:.4f} replayed; closest {replay.summary['closest_m']:.3f} m")
-    save_best(args.output, genome, task, replay.trajectory, row["id"], replay.score)
+    save_best(args.output, genome, task, replay.trajectory, row.id, replay.score)
     return 0
 
 

@@ -59,7 +59,7 @@ def assert_bundle(folder: Path) -> None:
 def assert_run(run_dir: Path, budget: int) -> None:
     with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
         assert database.run_info().status == "finished"
-        (counted,) = database.query("SELECT count(*) FROM evaluation WHERE counted = 1")[0]
+        counted = database.counted()
     assert counted == budget
 
 

@@ -171,3 +171,44 @@ def test_ray_executor_on_a_local_ray(tmp_path):
     marker = tmp_path / "died"
     rows = _run(tmp_path, executor, partial(evaluate_dying_once, marker=marker))
     assert marker.exists() and all(r["status"] != "failed" for r in rows)
+
+
+class Flaky(SerialExecutor):
+    """A serial executor whose calls named in ``lose`` lose their worker that many times."""
+
+    def __init__(self, lose):
+        super().__init__()
+        self.lose = dict(lose)
+
+    def result(self, future):
+        value = future.result()
+        if self.lose.get(value, 0) > 0:
+            self.lose[value] -= 1
+            raise WorkerLost(f"lost {value}")
+        return value
+
+
+def test_dispatcher_retries_lost_workers_and_records_failures():
+    from are_evo.executors import Dispatcher
+
+    dispatcher = Dispatcher(Flaky({4: 1}), lambda error: f"failed: {error}", max_attempts=3)
+    for key in (3, 1, 2, 4):
+        dispatcher.submit(key, lambda k: k * k if k != 4 else (_ for _ in ()).throw(
+            ValueError("no")), key)
+    assert dispatcher.idle == 0 and len(dispatcher) == 4
+    done = dispatcher.finished()  # key 2 lost its worker: submitted again, not given
+    assert done == [(1, 1), (3, 9), (4, "failed: ValueError: no")]  # in key order
+    assert len(dispatcher) == 1 and dispatcher.finished() == [(2, 4)]
+    assert len(dispatcher) == 0
+    with pytest.raises(RuntimeError, match="no call in flight"):
+        dispatcher.finished()
+
+
+def test_dispatcher_gives_up_after_max_attempts():
+    from are_evo.executors import Dispatcher
+
+    dispatcher = Dispatcher(Flaky({9: 5}), lambda error: f"failed: {error}", max_attempts=3)
+    dispatcher.submit("a", square, 3)
+    assert dispatcher.finished() == [("a", "failed: its worker died 3 times (lost 9)")]
+    with pytest.raises(ValueError, match="max_attempts"):
+        Dispatcher(SerialExecutor(), str, max_attempts=0)

@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from are_evo.ame import AME
-from are_evo.cli import _Progress, main
+from are_evo.ame import AME, RunConfig
+from are_evo.cli import main
+from are_evo.cli.evolution import Progress
+from are_evo.run import RunProgress
 
 ARE = str(Path(sys.executable).with_name("are"))  # the installed console script
 SMALL = ["--population", "4", "--duration", "2", "--seed", "3"]
@@ -222,11 +224,20 @@ class Terminal(io.StringIO):
 ])
 def test_progress_on_a_terminal_and_elsewhere(stream, expected):
     ame = AME(np.random.default_rng(0), population_size=2, budget=4)
-    progress = _Progress(ame, stream, every_s=0.0)
+    config = RunConfig(budget=4, population=2)
+    progress = Progress(stream, every_s=0.0)
+
+    def state(last):
+        fitness = list(ame.population.values())
+        return RunProgress(config, ame.counted, ame.told, max(fitness, default=None),
+                           float(np.median(fitness)) if fitness else None, 1, False, last)
+
+    progress(state(None))
     for fitness in (0.2, 0.4):
         candidate = ame.ask()
-        progress.update(candidate, {}, ame.tell(candidate, {"status": "ok",
-                                                           "fitness": fitness}))
+        result = {"status": "ok", "fitness": fitness}
+        counted = ame.tell(candidate, result)
+        progress(state((candidate, result, counted)))
     progress.close()
     assert expected in stream.getvalue() and "best 0.4000" in stream.getvalue()
 

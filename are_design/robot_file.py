@@ -1,0 +1,64 @@
+"""A robot file: a design document, or a genome to decode into one.
+
+Every command and example that takes "a genome or a design file" reads it here: a JSON
+object whose ``format`` is ``are-design`` is a :class:`~are_design.design.Design`; any
+other text is read as a :class:`~are_design.genome.Genome` and decoded.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from are_design.catalogue import Catalogue
+from are_design.decode import decode
+from are_design.design import Design
+from are_design.genome import Genome
+from are_design.grid import DEFAULT_VOXEL_SIZE
+
+DESIGN_FORMAT = "are-design"
+"""The ``format`` field of a design document."""
+
+
+def is_design_document(text: str) -> bool:
+    """Whether ``text`` is a JSON object with ``"format": "are-design"``."""
+    if not text.lstrip().startswith("{"):
+        return False
+    try:
+        return json.loads(text).get("format") == DESIGN_FORMAT
+    except (json.JSONDecodeError, AttributeError):
+        return False
+
+
+def robot_from_json(text: str, *, voxel_size: float = DEFAULT_VOXEL_SIZE,
+                    catalogue: Catalogue | None = None) -> tuple[Design, Genome | None]:
+    """The design a robot file's text describes.
+
+    Args:
+        text: a design document, or a genome document.
+        voxel_size: voxel edge (m) a genome is decoded with (a design has its own).
+        catalogue: the components a genome is decoded with (default: the shipped ones).
+
+    Returns:
+        (design, genome): the genome is None for a design document.
+
+    Raises:
+        FormatError: the text is neither document (the message says what is wrong).
+        ValueError: a voxel size the decoder refuses.
+    """
+    if is_design_document(text):
+        return Design.from_json(text), None
+    genome = Genome.from_json(text)
+    return decode(genome, voxel_size=voxel_size, catalogue=catalogue), genome
+
+
+def load_robot(path: str | Path, *, voxel_size: float = DEFAULT_VOXEL_SIZE,
+               catalogue: Catalogue | None = None) -> tuple[Design, Genome | None]:
+    """Read a robot file (see :func:`robot_from_json` for the arguments and results).
+
+    Raises:
+        OSError: the file cannot be read.
+        FormatError, ValueError: as :func:`robot_from_json`.
+    """
+    return robot_from_json(Path(path).read_text(encoding="utf-8"), voxel_size=voxel_size,
+                           catalogue=catalogue)

@@ -1,0 +1,57 @@
+"""The ``are`` command line: a thin shell over the library.
+
+One module per command group, each adding its commands to the parser and turning bad
+input into :class:`~are_evo.cli.common.InputError`:
+
+* :mod:`~are_evo.cli.design`: ``random``, ``mutate``, ``design``, ``check``, ``export``,
+  ``bom`` (design and fabrication);
+* :mod:`~are_evo.cli.simulation`: ``sim``, ``view``;
+* :mod:`~are_evo.cli.evolution`: ``quickstart``, ``evolve``, ``runs``, ``best``;
+* :mod:`~are_evo.cli.downstream`: ``select``, ``train``, ``campaign``, ``report``;
+* :mod:`~are_evo.cli.common`: input loading, the shared options, formatting.
+
+Every command reads its inputs fully and checks them before it writes anything; bad input
+ends with one line on stderr (``are: FILE: problem``) and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+
+from are_evo.cli import design, downstream, evolution, simulation
+from are_evo.cli.common import EXIT_BAD_INPUT, InputError
+
+__all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "main"]
+
+#: Every command's ``add_*(sub)`` function, in the order ``are --help`` lists them.
+COMMANDS = (evolution.add_quickstart, design.add_random, design.add_mutate, design.add_design,
+            design.add_check, design.add_export, simulation.add_sim, evolution.add_best,
+            simulation.add_view, evolution.add_evolve, evolution.add_runs,
+            downstream.add_report, downstream.add_select, downstream.add_train,
+            downstream.add_campaign, design.add_bom)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``are`` and its commands."""
+    parser = argparse.ArgumentParser(
+        prog="are", description="ARE toolkit: evolve manufacturable voxel robots.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in COMMANDS:
+        add(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``are`` command line; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"are: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout left (`are runs RUN | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1

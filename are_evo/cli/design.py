@@ -1,0 +1,209 @@
+"""Design and fabrication commands: ``are random``, ``mutate``, ``design``, ``check``,
+``export`` and ``bom``. They need nothing from evolution."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from are_design import Design, Genome
+from are_evo.cli.common import (
+    InputError,
+    add_decode_options,
+    add_printer_option,
+    catalogue,
+    decode_genome,
+    load_genome,
+    load_robot,
+    printer,
+)
+from exports.files import write_text_atomic
+
+
+def design_summary(design: Design) -> str:
+    """A readable summary: voxels, extents, organs by type, viability, repairs."""
+    traits = design.traits
+    ex = " x ".join(f"{v * 1000:.1f}" for v in traits.extents)
+    organs = ", ".join(f"{n} {t}" for t, n in traits.organ_counts.items())
+    lines = [
+        f"voxels:    {traits.voxel_count} (edge {design.voxel_size * 1000:.1f} mm)",
+        f"extents:   {ex} mm (x, y, z)",
+        f"organs:    {len(design.organs)}: {organs}",
+        "viable:    " + ("yes" if design.viable else f"no ({design.reason})"),
+    ]
+    r = design.repairs
+    lines.append(
+        "repress:   CPPN chassis {cppn_voxels} voxels{base}; removed {removed_head_column} in "
+        "the head column, {removed_disconnected} disconnected, {removed_overhang} "
+        "overhanging; filled {filled_manifold} for manifold contact, {filled_cavity} "
+        "cavity".format(**r, base=" (did not touch the base ring: ring only)"
+                        if r.get("base_replaced") else ""))
+    counts: dict[str, int] = {}
+    for rejection in design.rejected:
+        counts[rejection.rule] = counts.get(rejection.rule, 0) + 1
+    rejected = ", ".join(f"{n} {rule}" for rule, n in sorted(counts.items())) or "none"
+    lines.append(f"rejected:  {len(design.rejected)} organ candidates ({rejected})")
+    for k, organ in enumerate(design.organs):
+        x, y, z = organ.voxel
+        lines.append(f"  organ {k}: {organ.type:<6} voxel ({x:+d}, {y:+d}, {z:+d}) "
+                     f"normal ({organ.normal[0]:+d}, {organ.normal[1]:+d}, 0)")
+    return "\n".join(lines)
+
+
+def cmd_random(args: argparse.Namespace) -> int:
+    genome = Genome.random(np.random.default_rng(args.seed))
+    write_text_atomic(args.output, genome.to_json())
+    print(f"wrote {args.output}: {len(genome.hidden)} hidden neurons, {len(genome.links)} links")
+    return 0
+
+
+def cmd_mutate(args: argparse.Namespace) -> int:
+    child = load_genome(args.genome).mutate(np.random.default_rng(args.seed))
+    write_text_atomic(args.output, child.to_json())
+    print(f"wrote {args.output}: {len(child.hidden)} hidden neurons, {len(child.links)} links")
+    return 0
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    design = decode_genome(load_genome(args.genome), args)
+    if args.output:
+        write_text_atomic(args.output, design.to_json())
+    if args.json:
+        sys.stdout.write(design.to_json())
+    else:
+        print(design_summary(design))
+        if args.output:
+            print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from are_design.printability import check_design
+
+    design, _ = load_robot(args.robot, args)
+    _, verdict = check_design(design, catalogue=catalogue(args), printer=printer(args))
+    print(verdict.to_json() if args.json else verdict.summary(), end="\n" * (not args.json))
+    return 0 if verdict.printable else 1
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from exports.bundle import ExportError, export_bundle
+    from exports.slicer import SlicerError
+
+    design, genome = load_robot(args.robot, args)
+    if not design.viable and not args.force:
+        raise InputError(f"{args.robot}: the design is not viable ({design.reason}); "
+                         "pass --force to export it anyway")
+    formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+    try:
+        bundle = export_bundle(design, args.output, genome=genome, catalogue=catalogue(args),
+                               printer=printer(args), formats=formats,
+                               overwrite=args.overwrite, use_slicer=args.slice)
+    except ExportError as exc:
+        raise InputError(str(exc)) from None
+    except SlicerError as exc:
+        raise InputError(f"--slice: {exc}") from None
+    print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
+    for name in bundle.files:
+        print(f"  {name}")
+    print(bundle.report.summary())
+    print(f"assembly: {bundle.plan.verdict()}")
+    return 0
+
+
+def cmd_bom(args: argparse.Namespace) -> int:
+    """Print the bill of materials (a table, or CSV with ``--csv``)."""
+    from exports.bom import design_bill_of_materials
+    from exports.slicer import SlicerError
+
+    design, _ = load_robot(args.robot, args)
+    try:
+        bom = design_bill_of_materials(design, catalogue=catalogue(args),
+                                       printer=printer(args), use_slicer=args.slice)
+    except SlicerError as exc:
+        raise InputError(f"--slice: {exc}") from None
+    print(bom.to_csv() if args.csv else bom.to_text(), end="" if args.csv else "\n")
+    return 0
+
+
+# -- the parsers --------------------------------------------------------------------------
+
+
+def add_random(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("random", help="write a random genome",
+                       description="Write a random CPPN genome (JSON).")
+    p.add_argument("--seed", type=int, required=True, help="random seed")
+    p.add_argument("-o", "--output", required=True, metavar="GENOME.json")
+    p.set_defaults(func=cmd_random)
+
+
+def add_mutate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("mutate", help="write a mutated copy of a genome",
+                       description="Mutate a genome (parameters and structure) into a child.")
+    p.add_argument("genome", metavar="GENOME.json")
+    p.add_argument("--seed", type=int, required=True, help="random seed")
+    p.add_argument("-o", "--output", required=True, metavar="CHILD.json")
+    p.set_defaults(func=cmd_mutate)
+
+
+def add_design(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("design", help="decode a genome and summarise the design",
+                       description="Decode a genome through the repress rules into a design.")
+    p.add_argument("genome", metavar="GENOME.json")
+    p.add_argument("-o", "--output", metavar="DESIGN.json", help="write the design JSON")
+    p.add_argument("--json", action="store_true", help="print the design JSON on stdout")
+    add_decode_options(p)
+    p.set_defaults(func=cmd_design)
+
+
+def add_check(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("check", help="print the printability report of a robot",
+                       description="Build the printed chassis and check it for printing. "
+                                   "Exit status 0: printable, 1: not printable, 2: bad input.")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    add_printer_option(p)
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_decode_options(p)
+    p.set_defaults(func=cmd_check)
+
+
+def add_export(sub: argparse._SubParsersAction) -> None:
+    from exports.bundle import FORMATS
+
+    p = sub.add_parser("export", help="write the export bundle of a robot",
+                       description="Write chassis.stl, parts/, robot.urdf, robot.usda, "
+                                   "robot.xml, design.json, report.json, report.md, "
+                                   "preview.png, bom.csv, blueprint.csv and the assembly "
+                                   "sheet (assembly.html, assembly.pdf, assembly/) into a "
+                                   "directory.")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    add_printer_option(p)
+    p.add_argument("--formats", default=",".join(FORMATS),
+                   help=f"comma-separated subset of {','.join(FORMATS)} (default: all)")
+    p.add_argument("--slice", action="store_true",
+                   help="the bill of materials takes print time and filament from an "
+                        "installed slicer (PrusaSlicer or CuraEngine)")
+    p.add_argument("--force", action="store_true", help="export a non-viable design too")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing, non-empty output directory")
+    add_decode_options(p)
+    p.set_defaults(func=cmd_export)
+
+
+def add_bom(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bom", help="print the bill of materials of a robot",
+                       description="Build the robot and print every part with count and "
+                                   "mass, the chassis' volume, filament and print time on "
+                                   "the printer, the fasteners, the totals and whether it "
+                                   "can be assembled.")
+    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
+    add_printer_option(p)
+    p.add_argument("--csv", action="store_true", help="print bom.csv instead of a table")
+    p.add_argument("--slice", action="store_true",
+                   help="print time and filament from an installed slicer (PrusaSlicer or "
+                        "CuraEngine) instead of the built-in model")
+    add_decode_options(p)
+    p.set_defaults(func=cmd_bom)

@@ -1,0 +1,522 @@
+"""Downstream commands: ``are select`` (the fit and diverse picks of a run), ``train``
+(NCMA-ES of Elman controllers), ``campaign`` (the paper's protocol, resumably) and
+``report`` (its figures and HTML page)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from are_design.grid import DEFAULT_VOXEL_SIZE
+from are_evo.campaign import CampaignConfig
+from are_evo.cli.common import (
+    InputError,
+    add_decode_options,
+    add_executor_options,
+    add_printer_option,
+    check_executor_options,
+    check_kept,
+    decode_genome,
+    default_of,
+    format_duration,
+    load_robot,
+    open_executor,
+    printer,
+)
+from are_evo.cli.evolution import new_config, run_evolution
+from are_evo.database import FILENAME as RUN_FILENAME
+from are_evo.database import DatabaseError, RunDatabase
+from are_evo.selection import (
+    DEFAULT_K,
+    DEFAULT_THRESHOLDS,
+    SELECTION_FILENAME,
+    select_run,
+    write_selection,
+)
+from are_evo.training import DOWNSTREAM_TASKS, FILENAME, TrainConfig
+from exports.files import write_text_atomic
+
+# the folders ``are select -o`` writes: DIR/<pick>_id<evaluation id>
+_PICK_FOLDER = re.compile(r"(fittest|middle|sparsest)_id[0-9]+")
+TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
+#: The options of ``are train`` that are part of a training's configuration.
+TRAIN_FLAGS = {"budget": "--budget", "population": "--population",
+               "duration": "--duration", "seed": "--seed", "novelty_step": "--novelty-step"}
+#: The options of ``are campaign`` that are part of its configuration.
+CAMPAIGN_FLAGS = {"replicates": "--replicates", "methods": "--methods", "budget": "--budget",
+                  "population": "--population", "duration": "--duration", "tasks": "--tasks",
+                  "thresholds": "--thresholds", "train_budget": "--train-budget",
+                  "train_population": "--train-population", "novelty_step": "--novelty-step"}
+
+
+# -- select -------------------------------------------------------------------------------
+
+
+def cmd_select(args: argparse.Namespace) -> int:
+    """Select a run's designs (print, write ``selection.json``, export the picks)."""
+    from exports.bundle import ExportError, export_bundle
+
+    if args.threshold is not None and not 0.0 <= args.threshold <= 1.0:
+        raise InputError(f"--threshold: must be in [0, 1], got {args.threshold:g}")
+    if args.k < 1:
+        raise InputError(f"-k: must be at least 1, got {args.k}")
+    target = Path(args.output) if args.output else None
+    if target is not None and target.exists():
+        if not target.is_dir():
+            raise InputError(f"{target}: exists and is not a directory")
+        if any(target.iterdir()) and not args.overwrite:
+            raise InputError(f"{target}: exists and is not empty; pass --overwrite to "
+                             "replace its bundles")
+    profile = printer(args)
+    try:
+        selection = select_run(args.run_dir, threshold=args.threshold, k=args.k)
+    except (DatabaseError, ValueError) as exc:
+        raise InputError(str(exc)) from None
+    designs = {}
+    if target is not None:  # decoded before anything is written: bad options stop here
+        with RunDatabase.open(Path(args.run_dir) / RUN_FILENAME, readonly=True) as database:
+            genomes = database.genomes(set(selection.picks.values()))
+        designs = {i: (decode_genome(genome, args), genome) for i, genome in genomes.items()}
+    by_id = dict(zip(selection.ids, zip(selection.fitness, selection.sparsity, strict=True),
+                     strict=True))
+    print(f"threshold: fitness above {selection.threshold:g} ({selection.method}); "
+          f"{len(selection.ids)} design(s) passed; sparsity over k = {selection.k} "
+          "neighbours among all evaluated designs")
+    print(f"front ({len(selection.front)}, fittest end first):")
+    print(f"  {'id':>6} {'fitness':>8} {'sparsity':>8}")
+    for i in selection.front:
+        print(f"  {i:>6} {by_id[i][0]:>8.4f} {by_id[i][1]:>8.4f}")
+    print("picks:")
+    for name, i in selection.picks.items():
+        print(f"  {name:<8} evaluation {i}: fitness {by_id[i][0]:.4f}, "
+              f"sparsity {by_id[i][1]:.4f}")
+    try:
+        path = write_selection(args.run_dir, selection)
+    except OSError as exc:
+        raise InputError(f"{Path(args.run_dir) / SELECTION_FILENAME}: cannot write ({exc})") \
+            from None
+    print(f"wrote {path}")
+    if target is None:
+        return 0
+    for name, i in selection.picks.items():
+        design, genome = designs[i]
+        folder = target / f"{name}_id{i}"
+        try:
+            bundle = export_bundle(design, folder, genome=genome,
+                                   printer=profile, overwrite=args.overwrite)
+        except ExportError as exc:
+            raise InputError(str(exc)) from None
+        verdict = "printable" if bundle.report.printable else "NOT printable"
+        print(f"{name}: evaluation {i} -> {folder}/ ({verdict})")
+    current = {f"{name}_id{i}" for name, i in selection.picks.items()}
+    for stale in sorted(target.iterdir()):  # picks of an earlier selection (--overwrite)
+        if stale.is_dir() and _PICK_FOLDER.fullmatch(stale.name) and stale.name not in current:
+            shutil.rmtree(stale)
+            print(f"removed {stale}/ (a pick of an earlier selection)")
+    return 0
+
+
+# -- train --------------------------------------------------------------------------------
+
+
+def parse_tasks(text: str | None) -> tuple[str, ...] | None:
+    """``--task``/``--tasks``: downstream task names, comma-separated, or ``all``."""
+    if text is None:
+        return None
+    if text == "all":
+        return DOWNSTREAM_TASKS
+    names = tuple(dict.fromkeys(t.strip() for t in text.split(",") if t.strip()))
+    unknown = [t for t in names if t not in DOWNSTREAM_TASKS]
+    if unknown or not names:
+        raise InputError(f"--task {text}: expected {TASK_HELP}")
+    return names
+
+
+def _run_jobs(run_dir: Path, tasks: tuple[str, ...]) -> list:
+    from are_evo.training import run_jobs
+
+    try:
+        return run_jobs(run_dir, tasks)
+    except (ValueError, DatabaseError) as exc:
+        raise InputError(str(exc)) from None
+
+
+def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
+    """The jobs of one robot file on ``tasks``."""
+    from are_evo.training import TrainJob
+
+    design, _ = load_robot(path, argparse.Namespace(voxel_size=DEFAULT_VOXEL_SIZE,
+                                                    catalogue=None))
+    if not design.viable:
+        raise InputError(f"{path}: the design is not viable ({design.reason}); nothing "
+                         "to train")
+    return [TrainJob(Path(path).stem, task, design.to_json()) for task in tasks]
+
+
+class TrainProgressView:
+    """A bar over all jobs' evaluations on a terminal, else a log line every ``every_s``."""
+
+    def __init__(self, stream=None, every_s: float = 30.0) -> None:
+        self._stream = stream or sys.stdout
+        self._every_s, self._last = every_s, time.monotonic()
+        self._bar = None
+        self._state = None
+
+    def update(self, state) -> None:
+        """After each evaluation result (the ``progress`` callback of ``train``)."""
+        self._state = state
+        if self._stream.isatty():
+            if self._bar is None:
+                from tqdm import tqdm
+
+                self._bar = tqdm(total=state.total, initial=state.evaluations - 1,
+                                 file=self._stream, unit="eval", dynamic_ncols=True)
+            self._bar.update(state.evaluations - self._bar.n)
+            self._bar.set_postfix_str(self._best(state))
+        elif time.monotonic() - self._last >= self._every_s:
+            self._last = time.monotonic()
+            print(f"are train: {self.line()}", file=self._stream, flush=True)
+
+    @staticmethod
+    def _best(state) -> str:
+        top = max(state.best.values(), default=None)
+        return f"jobs {state.jobs_done}/{state.jobs}" + (
+            "" if top is None else f", best score {top:.4f}")
+
+    def line(self) -> str:
+        """The progress as one line."""
+        state = self._state
+        return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
+
+    def close(self) -> None:
+        """End the bar (or write the last log line)."""
+        if self._bar is not None:
+            self._bar.close()
+        elif self._state is not None:
+            print(f"are train: {self.line()}", file=self._stream, flush=True)
+
+
+def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
+                 args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
+    """Train with :func:`are_evo.training.train` on the executor ``args`` names
+    (``jobs`` None: the stored ones, on resume), print each job's result and write the
+    best controllers; the exit status (130 on Ctrl-C)."""
+    from are_evo.training import TrainDatabase, train, write_trained
+
+    path = train_dir / FILENAME
+    if jobs is None:
+        try:
+            with TrainDatabase.open(path, readonly=True) as database:
+                job_count = len(database.jobs())
+        except DatabaseError as exc:
+            raise InputError(str(exc)) from None
+    else:
+        job_count = len(jobs)
+    executor = open_executor(args)
+    progress = TrainProgressView()
+    with executor:
+        print(f"are train: {train_dir}: {job_count} job(s), budget {config.budget} each, "
+              f"population {config.population}, seed {config.seed}, on {executor.workers} "
+              f"{args.executor} worker(s)", flush=True)
+        try:
+            results = train(train_dir, jobs, executor=executor, budget=config.budget,
+                            population=config.population, duration=config.duration,
+                            seed=config.seed, novelty_step=config.novelty_step,
+                            restarts=config.restarts, resume=resume,
+                            progress=progress.update)
+        except KeyboardInterrupt:
+            executor.close(abandon=True)
+            progress.close()
+            print(f"are train: interrupted; every finished generation is saved in {path}. "
+                  f"Resume with: {resume_hint}", file=sys.stderr)
+            return 130
+        except (ValueError, DatabaseError) as exc:
+            raise InputError(str(exc)) from None
+        progress.close()
+    write_trained(train_dir, results)
+    for result in results:
+        score = "-" if result.best_score is None else f"{result.best_score:.4f}"
+        extra = f" ({result.error})" if result.error else ""
+        print(f"  {result.job.robot:<12} {result.job.task:<10} {result.status:<7} best "
+              f"{score} after {result.evaluations} evaluations, "
+              f"{format_duration(result.wall_time_s)} of episodes{extra}")
+    print(f"done: results in {path}, best controllers in {train_dir / 'trained'}/")
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from are_evo.training import TrainDatabase
+
+    check_executor_options(args)
+    source = Path(args.source)
+    is_run = source.is_dir()
+    if not source.exists():
+        raise InputError(f"{source}: no such file or directory")
+    if is_run:
+        if args.output:
+            raise InputError(f"-o {args.output}: a run directory trains in place "
+                             f"({source}/{FILENAME}); leave -o out")
+        if not (source / RUN_FILENAME).is_file():
+            raise InputError(f"{source}: not a run directory (no run.db)")
+        train_dir = source
+    elif not args.output:
+        raise InputError(f"{source}: training a robot file needs -o DIR (where train.db goes)")
+    else:
+        train_dir = Path(args.output)
+        if train_dir.exists() and not train_dir.is_dir():
+            raise InputError(f"{train_dir}: is a file, expected a directory")
+    path = train_dir / FILENAME
+    tasks = parse_tasks(args.task)
+    given = {k: getattr(args, k) for k in TRAIN_FLAGS if getattr(args, k) is not None}
+    if args.resume:
+        try:
+            with TrainDatabase.open(path, readonly=True) as database:
+                stored, jobs_stored = database.config(), database.jobs()
+            config = TrainConfig.from_dict(stored)
+        except (DatabaseError, ValueError, TypeError, KeyError) as exc:
+            raise InputError(str(exc) if isinstance(exc, DatabaseError)
+                             else f"{path}: corrupt training configuration ({exc})") from None
+        check_kept(given, config, TRAIN_FLAGS, "training")
+        if tasks is not None and set(tasks) != {j.job.task for j in jobs_stored}:
+            raise InputError(f"--task {args.task}: the training was started for "
+                             + ", ".join(sorted({j.job.task for j in jobs_stored})))
+        jobs = None if is_run else _file_jobs(args.source, tuple(dict.fromkeys(
+            j.job.task for j in jobs_stored)))
+    else:
+        if path.exists():
+            raise InputError(f"{path}: a training is there; pass --resume to continue it, "
+                             "or choose another directory")
+        if tasks is None:
+            raise InputError("--task: say which tasks to train on: " + TASK_HELP)
+        try:
+            config = TrainConfig(**given)
+        except ValueError as exc:
+            raise InputError(f"train: {exc}") from None
+        jobs = _run_jobs(source, tasks) if is_run else _file_jobs(args.source, tasks)
+    resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
+        + " --resume"
+    return run_training(train_dir, jobs, config, args, resume=args.resume,
+                        resume_hint=resume_hint)
+
+
+# -- campaign -----------------------------------------------------------------------------
+
+
+def _campaign_given(args: argparse.Namespace) -> dict:
+    """The campaign's configuration values given on the command line, parsed."""
+    given = {k: getattr(args, k) for k in CAMPAIGN_FLAGS if getattr(args, k) is not None}
+    if "methods" in given:
+        given["methods"] = tuple(m.strip() for m in given["methods"].split(",") if m.strip())
+    if "tasks" in given:
+        given["tasks"] = parse_tasks(given["tasks"])
+    if "thresholds" in given:
+        try:
+            pairs = [item.split("=") for item in given["thresholds"].split(",")]
+            given["thresholds"] = {m.strip(): float(t) for m, t in pairs}
+        except ValueError:
+            raise InputError(f"--thresholds {args.thresholds}: expected METHOD=VALUE pairs, "
+                             "e.g. mehk=0.4,mefc=0.2") from None
+    return given
+
+
+def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig:
+    """The campaign's configuration: the stored one (checked against the flags) or new."""
+    from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
+
+    path = directory / CAMPAIGN_FILENAME
+    given = _campaign_given(args)
+    if path.exists():
+        try:
+            config = CampaignConfig.from_json(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{path}: {exc}") from None
+        check_kept(given, config, CAMPAIGN_FLAGS, "campaign", continued="continued",
+                   shown=vars(args))
+        return config
+    if directory.exists() and not directory.is_dir():
+        raise InputError(f"{directory}: is a file, expected a campaign directory")
+    try:
+        config = CampaignConfig(**given)
+    except ValueError as exc:
+        raise InputError(f"campaign: {exc}") from None
+    write_text_atomic(path, config.to_json())
+    return config
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    check_executor_options(args)
+    directory = Path(args.directory)
+    config = _campaign_config(directory, args)
+    runs = config.runs()
+    for step, (method, replicate, name) in enumerate(runs, 1):
+        run_dir = directory / name
+        print(f"are campaign: run {step}/{len(runs)}: {name}", flush=True)
+        resume = (run_dir / RUN_FILENAME).exists()
+        given = {"method": method, "budget": config.budget, "population": config.population,
+                 "duration": config.duration, "seed": replicate}
+        status = run_evolution(run_dir, new_config(run_dir, given, resume=resume), args,
+                               resume=resume)
+        if status != 0:
+            return status
+        if not (run_dir / SELECTION_FILENAME).exists():
+            try:
+                selection = select_run(run_dir, threshold=config.threshold(method))
+            except ValueError as exc:
+                raise InputError(f"{run_dir}: {exc}; lower it with --thresholds") from None
+            write_selection(run_dir, selection)
+            print(f"are campaign: {name}: picks " + json.dumps(selection.picks), flush=True)
+        train_config = TrainConfig(budget=config.train_budget,
+                                   population=config.train_population, seed=replicate,
+                                   novelty_step=config.novelty_step)
+        resume = (run_dir / FILENAME).exists()
+        jobs = None if resume else _run_jobs(run_dir, config.tasks)
+        status = run_training(run_dir, jobs, train_config, args, resume=resume,
+                              resume_hint=f"are campaign {directory}")
+        if status != 0:
+            return status
+    print(f"are campaign: {directory}: all {len(runs)} runs evolved, selected and trained; "
+          f"draw the figures with: are report {directory} -o {directory}/report")
+    return 0
+
+
+# -- report -------------------------------------------------------------------------------
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from are_evo.report import ReportError, load_runs, method_summary, write_report
+
+    if args.gallery < 0:
+        raise InputError(f"--gallery: must be at least 0 (0 leaves it out), got {args.gallery}")
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: is a file, expected an output directory")
+    try:
+        runs = load_runs(args.dirs)
+    except ReportError as exc:
+        raise InputError(str(exc)) from None
+    methods = ", ".join(f"{row['replicates']} {row['method']}" for row in method_summary(runs))
+    print(f"read {len(runs)} run(s): {methods}", flush=True)
+    write_report(runs, out, gallery=args.gallery, rng=np.random.default_rng(args.seed),
+                 on_write=lambda path: print(f"wrote {path}", flush=True))
+    return 0
+
+
+# -- the parsers --------------------------------------------------------------------------
+
+
+def add_report(sub: argparse._SubParsersAction) -> None:
+    from are_evo.report import GALLERY_DEFAULT
+
+    p = sub.add_parser(
+        "report", help="draw the figures and the HTML report of runs or campaigns",
+        description="Draw the paper's figures (PNG and SVG) from run databases, with "
+                    "selection.json and train.db where present, and an index.html that "
+                    "shows them all. Each argument is a run directory (with run.db) or a "
+                    "campaign directory (its subdirectories with run.db are its runs).")
+    p.add_argument("dirs", nargs="+", metavar="DIR_OR_RUNS",
+                   help="run or campaign directories")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="the output directory (created; files of the same name replaced)")
+    p.add_argument("--gallery", type=int, default=GALLERY_DEFAULT, metavar="N",
+                   help="the most robots in the gallery: each run's best, then the "
+                        "picks (default %(default)s; 0 leaves it out)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the random subsample of each density estimate (default 0)")
+    p.set_defaults(func=cmd_report)
+
+
+def add_select(sub: argparse._SubParsersAction) -> None:
+    thresholds = ", ".join(f"{t:g} for {m}" for m, t in DEFAULT_THRESHOLDS.items())
+    p = sub.add_parser(
+        "select", help="pick fit and diverse designs of a run (Pareto front)",
+        description="Keep a run's designs whose fitness is above a threshold, score each "
+                    "one's sparsity (mean distance of its morphological descriptor to its "
+                    "K nearest among all evaluated designs), take the Pareto front of "
+                    "(fitness, sparsity) and pick its fittest end, its middle and its "
+                    "sparsest end. Writes RUN_DIR/selection.json; with -o, exports each "
+                    "pick as a bundle DIR/<pick>_id<id>/. Works while the run goes on.")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("-o", "--output", metavar="DIR", help="export the three picks here")
+    p.add_argument("--threshold", type=float, metavar="T",
+                   help=f"fitness to exceed, in [0, 1] (default: {thresholds})")
+    p.add_argument("-k", type=int, default=DEFAULT_K, metavar="K",
+                   help="neighbours averaged in the sparsity (default %(default)s)")
+    add_printer_option(p)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace existing bundles (and remove the pick folders of an "
+                        "earlier selection)")
+    add_decode_options(p)
+    p.set_defaults(func=cmd_select)
+
+
+def add_train(sub: argparse._SubParsersAction) -> None:
+    def default(name: str) -> str:
+        return f"default {default_of(TrainConfig, name):g}"
+
+    p = sub.add_parser(
+        "train", help="train Elman controllers with NCMA-ES on the downstream tasks",
+        description="NCMA-ES (CMA-ES with a fading novelty bonus) of an Elman controller "
+                    "per robot and task. ROBOT: a genome or design file, results in -o "
+                    "DIR/train.db; RUN_DIR: the run's three picks (fittest, middle, "
+                    "sparsest), results in RUN_DIR/train.db. A training stopped in any "
+                    "way continues with --resume.")
+    p.add_argument("source", metavar="ROBOT_OR_RUN_DIR")
+    p.add_argument("--task", help=f"the tasks: {TASK_HELP} (required unless --resume)")
+    p.add_argument("--budget", type=int,
+                   help=f"evaluations per robot and task ({default('budget')})")
+    p.add_argument("--population", type=int, help=f"NCMA-ES population ({default('population')})")
+    p.add_argument("--duration", type=float,
+                   help="simulated seconds per episode (default: the task's, 240 s; hill 120 s)")
+    p.add_argument("--seed", type=int, help=f"the training's seed ({default('seed')})")
+    p.add_argument("--novelty-step", type=float,
+                   help="weight moved from novelty to the task score per generation "
+                        f"({default('novelty_step')}: pure score from generation "
+                        f"{round(1 / default_of(TrainConfig, 'novelty_step'))})")
+    add_executor_options(p)
+    p.add_argument("--resume", action="store_true", help="continue the training where it "
+                                                         "stopped")
+    p.add_argument("-o", "--output", metavar="DIR",
+                   help="the training directory for a robot file (required then)")
+    p.set_defaults(func=cmd_train)
+
+
+def add_campaign(sub: argparse._SubParsersAction) -> None:
+    def default(name: str) -> str:
+        value = default_of(CampaignConfig, name)
+        return f"default {','.join(value) if isinstance(value, tuple) else format(value, 'g')}"
+
+    p = sub.add_parser(
+        "campaign", help="the paper's protocol: evolve, select and train every replicate",
+        description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
+                    "select its three picks, train them on every downstream task with "
+                    "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
+                    "command again to continue a stopped campaign. Then: are report DIR.")
+    p.add_argument("directory", metavar="DIR")
+    p.add_argument("--replicates", type=int, help=f"runs per method ({default('replicates')})")
+    p.add_argument("--methods", help=f"comma-separated methods ({default('methods')})")
+    p.add_argument("--budget", type=int, help=f"counted evaluations per run ({default('budget')})")
+    p.add_argument("--population", type=int,
+                   help=f"evolution population ({default('population')})")
+    p.add_argument("--duration", type=float,
+                   help=f"simulated seconds per evolution episode ({default('duration')})")
+    thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
+    p.add_argument("--thresholds",
+                   help=f"selection fitness thresholds, e.g. {thresholds} (default: "
+                        "those, scaled by duration/1200 for episodes shorter than 1200 s)")
+    p.add_argument("--tasks", help="downstream tasks, comma-separated or all (default all)")
+    p.add_argument("--train-budget", type=int,
+                   help=f"NCMA-ES evaluations per pick and task ({default('train_budget')})")
+    p.add_argument("--train-population", type=int,
+                   help=f"NCMA-ES population ({default('train_population')})")
+    p.add_argument("--novelty-step", type=float,
+                   help="novelty weight moved to the score per generation "
+                        f"({default('novelty_step')})")
+    add_executor_options(p)
+    p.set_defaults(func=cmd_campaign)

@@ -1,0 +1,377 @@
+"""Evolution commands: ``are quickstart``, ``evolve``, ``runs`` and ``best``, each a shell
+around :mod:`are_evo.run` and :class:`are_evo.database.RunDatabase`."""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import sys
+import time
+from pathlib import Path
+
+from are_design.grid import DEFAULT_VOXEL_SIZE
+from are_evo.ame import RunConfig
+from are_evo.cli.common import (
+    InputError,
+    add_decode_options,
+    add_executor_options,
+    add_printer_option,
+    catalogue,
+    check_executor_options,
+    check_kept,
+    default_of,
+    format_duration,
+    printer,
+)
+from are_evo.database import FILENAME, DatabaseError, RunDatabase, driver_running
+from are_evo.evaluation import METHODS
+
+#: The options of ``are evolve`` that are part of a run's configuration, and their flags.
+CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--population",
+                "duration": "--duration", "seed": "--seed", "task": "--task",
+                "profile": "--profile"}
+
+
+def fitness_line(best: float | None, median: float | None) -> str:
+    """``best B, median M`` of a population (or that it is empty)."""
+    if best is None:
+        return "no population yet"
+    return f"best {best:.4f}, median {median:.4f}"
+
+
+class Progress:
+    """The live progress of ``are evolve``: a bar on a terminal, else a log line every
+    ``every_s`` seconds (and at the end). Call it with each
+    :class:`~are_evo.run.RunProgress` (it is :func:`are_evo.run.evolve`'s ``on_record``).
+
+    Args:
+        stream: where to write (default: standard output).
+        every_s: seconds between log lines off a terminal.
+    """
+
+    def __init__(self, stream=None, every_s: float = 30.0) -> None:
+        self._clock = time.monotonic
+        self._stream, self._every_s = stream or sys.stdout, every_s
+        self._start = self._last_line = self._clock()
+        self._start_counted = 0
+        self._bar = None
+        self.state = None
+        """The latest progress given (None before any)."""
+
+    def __call__(self, state) -> None:
+        if self.state is None:
+            self._start, self._start_counted = self._clock(), state.counted
+            self._last_line = self._start
+            if self._stream.isatty():
+                from tqdm import tqdm
+
+                self._bar = tqdm(total=state.budget, initial=state.counted, file=self._stream,
+                                 unit="eval", dynamic_ncols=True,
+                                 bar_format="{n_fmt}/{total_fmt} |{bar}| {percentage:3.0f}% "
+                                            "[{elapsed}<{remaining}{postfix}]")
+        self.state = state
+        if state.last is None:
+            return
+        if self._bar is not None:
+            self._bar.update(int(state.last[2]))
+            self._bar.set_postfix_str(f"{self.rate_per_minute():.1f} eval/min, "
+                                      f"{fitness_line(state.best, state.median)}")
+        elif self._clock() - self._last_line >= self._every_s:
+            self._last_line = self._clock()
+            print(f"are evolve: {self.line()}", file=self._stream, flush=True)
+
+    def rate_per_minute(self) -> float:
+        """Counted evaluations per minute in this session."""
+        elapsed = self._clock() - self._start
+        counted = self.state.counted - self._start_counted if self.state else 0
+        return 60.0 * counted / elapsed if elapsed else 0.0
+
+    def line(self) -> str:
+        """The progress as one line: counts, rate, fitness, ETA."""
+        state, rate = self.state, self.rate_per_minute()
+        left = state.budget - state.counted
+        eta = f"{format_duration(60.0 * left / rate)}" if rate > 0 else "unknown"
+        return (f"{state.counted}/{state.budget} counted ({state.evaluated} evaluated, "
+                f"{state.evaluated - state.counted} not counted), {rate:.1f} evaluations/min, "
+                f"{fitness_line(state.best, state.median)}, ETA {eta}")
+
+    def close(self) -> None:
+        """End the bar (or write the last log line)."""
+        if self._bar is not None:
+            self._bar.close()
+        elif self.state is not None:
+            print(f"are evolve: {self.line()}", file=self._stream, flush=True)
+
+
+def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namespace, *,
+                  resume: bool) -> int:
+    """Drive a run with :func:`are_evo.run.evolve` on the executor that ``args`` names
+    (:func:`~are_evo.cli.common.add_executor_options`), printing its progress.
+
+    Returns:
+        the exit status: 0, or 130 after Ctrl-C.
+    """
+    from are_evo.run import evolve
+
+    progress = Progress()
+    first: list = []
+
+    def on_record(state) -> None:
+        if not first:
+            first.append(state)
+            if state.done:  # a finished run: nothing to drive
+                return
+            print(f"are evolve: {run_dir}: {state.config.method}, population "
+                  f"{state.config.population}, {state.config.duration:g} s episodes, seed "
+                  f"{state.config.seed}; {'resumed at' if resume else 'starting'} "
+                  f"{state.counted}/{state.budget} counted evaluations on {state.workers} "
+                  f"{args.executor} worker(s)", flush=True)
+        progress(state)
+
+    try:
+        summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
+                         address=args.address, resume=resume, on_record=on_record)
+    except KeyboardInterrupt:
+        progress.close()
+        where = f"{progress.state.counted}/{progress.state.budget}" if progress.state else "0"
+        print(f"are evolve: interrupted at {where} counted evaluations; every finished "
+              f"evaluation is saved. Resume with: are evolve {run_dir} --resume",
+              file=sys.stderr)
+        return 130
+    except (ValueError, DatabaseError) as exc:
+        raise InputError(str(exc)) from None
+    if first and first[0].done:
+        print(f"{run_dir}: the run is finished ({summary.counted}/{summary.budget} counted "
+              f"evaluations); see 'are runs {run_dir}'")
+        return 0
+    progress.close()
+    state = progress.state
+    print(f"finished: {summary.counted} counted evaluations ({summary.evaluated} evaluated), "
+          f"{fitness_line(state.best, state.median)}; see 'are runs {run_dir}'")
+    return 0
+
+
+def cmd_evolve(args: argparse.Namespace) -> int:
+    check_executor_options(args)
+    run_dir = Path(args.run_dir)
+    given = {k: getattr(args, k) for k in CONFIG_FLAGS if getattr(args, k) is not None}
+    return run_evolution(run_dir, new_config(run_dir, given, resume=args.resume), args,
+                         resume=args.resume)
+
+
+def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
+    """The configuration of a new run from the options given (by :data:`CONFIG_FLAGS`
+    name); for a resumed run, None once the options given are checked against the
+    stored configuration."""
+    if resume:
+        from are_evo.run import run_config
+
+        try:
+            stored = run_config(run_dir)
+        except DatabaseError as exc:
+            raise InputError(str(exc)) from None
+        check_kept(given, stored, CONFIG_FLAGS, "run")
+        return None
+    from are_evo.run import check_new_run_dir
+
+    try:
+        check_new_run_dir(run_dir)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    try:
+        return RunConfig(**given)
+    except ValueError as exc:
+        raise InputError(f"evolve: {exc}") from None
+
+
+def cmd_quickstart(args: argparse.Namespace) -> int:
+    out = Path(args.output)
+    run_dir, best_dir = out / "run", out / "best"
+    args.executor, args.address = "process", None
+    check_executor_options(args)
+    resume = (run_dir / FILENAME).exists()
+    given = {"method": "mehk", "budget": args.budget, "population": args.population,
+             "duration": args.duration, "seed": args.seed}
+    status = run_evolution(run_dir, new_config(run_dir, given, resume=resume), args,
+                           resume=resume)
+    if status != 0:
+        return status
+    export_best(run_dir, best_dir, 1, args, overwrite=True)
+    print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
+          f"(chassis.stl, robot.urdf, robot.usda, robot.xml, report.md, "
+          "bom.csv, assembly.html)")
+    return 0
+
+
+def run_report(database: RunDatabase, *, top: int = 5, driving: bool = False) -> str:
+    """A run's status as text: configuration, budget used, timings, the best designs.
+
+    Args:
+        database: the run's database (read-only is enough).
+        top: how many of the best designs to list.
+        driving: whether a driver holds the run now.
+
+    Returns:
+        the report, several lines.
+    """
+    summary = database.summary()
+    info, config = summary.info, summary.info.config
+    status = info.status
+    if status == "running" and not driving:
+        status = "stopped without finishing (killed?): continue it with --resume"
+    counts = summary.by_status
+    lines = [
+        f"run:       {config['method']}, budget {config['budget']}, population "
+        f"{config['population']}, tournament {config['tournament']}, {config['duration']:g} s "
+        f"episodes of {config['task']}, seed {info.seed}",
+        f"status:    {status}; started {_stamp(info.started)}, ended {_stamp(info.ended)}; "
+        f"last session: {info.executor}, {info.workers} worker(s)",
+        "versions:  " + ", ".join(f"{k} {v}" for k, v in info.versions.items()),
+        f"budget:    {summary.counted}/{config['budget']} counted evaluations; "
+        f"{summary.evaluated} evaluated: "
+        + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("ok", "unstable", "failed",
+                                                        "non-viable")),
+    ]
+    if summary.wall_time_median_s is not None:
+        first, last = summary.first_recorded, summary.last_recorded
+        span = (last - first) / 60.0
+        rate = f", {summary.counted / span:.1f} counted per minute" if span > 0 else ""
+        lines.append(f"timings:   evaluation wall time median {summary.wall_time_median_s:.2f} "
+                     f"s, total {format_duration(summary.wall_time_total_s)}; first to last "
+                     f"result {format_duration(last - first)}{rate}")
+    rows = database.best(top, ok_only=False)
+    if rows:
+        lines.append(f"best {len(rows)}:")
+        lines.append(f"  {'id':>6} {'parent':>6} {'fitness':>8} {'voxels':>6} {'wheels':>6} "
+                     f"{'limbs':>5} {'sensors':>7} {'castors':>7}")
+        for r in rows:
+            def cell(value):
+                return "-" if value is None else value
+
+            lines.append(f"  {r.id:>6} {cell(r.parent_id):>6} {r.fitness:>8.4f} "
+                         f"{cell(r.voxel_count):>6} {cell(r.wheels):>6} "
+                         f"{cell(r.limbs):>5} {cell(r.sensors):>7} {cell(r.castors):>7}"
+                         + ("" if r.status == "ok" else f"  ({r.status})"))
+    return "\n".join(lines)
+
+
+def _stamp(unix_time: float | None) -> str:
+    if unix_time is None:
+        return "-"
+    return datetime.datetime.fromtimestamp(unix_time).strftime("%Y-%m-%d %H:%M:%S")
+
+
+def cmd_runs(args: argparse.Namespace) -> int:
+    if args.top < 0:
+        raise InputError(f"--top: must be at least 0, got {args.top}")
+    path = Path(args.run_dir) / FILENAME
+    try:
+        database = RunDatabase.open(path, readonly=True)
+    except DatabaseError as exc:
+        raise InputError(str(exc)) from None
+    with database:
+        print(run_report(database, top=args.top, driving=driver_running(path)))
+    return 0
+
+
+def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
+                overwrite: bool) -> None:
+    """Export a run's ``n`` fittest designs (:func:`are_evo.run.export_best`), printing
+    each bundle."""
+    from are_evo.run import export_best as export
+
+    def say(rank, row, bundle) -> None:
+        verdict = "printable" if bundle.report.printable else "NOT printable"
+        print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> {bundle.directory}/ "
+              f"({verdict})")
+
+    try:
+        export(run_dir, out, n, printer=printer(args), catalogue=catalogue(args),
+               voxel_size=args.voxel_size, overwrite=overwrite, on_export=say)
+    except (ValueError, DatabaseError) as exc:  # exports' ExportError is a ValueError
+        raise InputError(str(exc)) from None
+
+
+def cmd_best(args: argparse.Namespace) -> int:
+    if args.n < 1:
+        raise InputError(f"-n: must be at least 1, got {args.n}")
+    export_best(Path(args.run_dir), Path(args.output), args.n, args, overwrite=args.overwrite)
+    return 0
+
+
+# -- the parsers --------------------------------------------------------------------------
+
+
+def add_quickstart(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("quickstart", help="a small MEHK run, then export its best robot",
+                       description="Evolve robots with MEHK on the embedded defaults (a "
+                                   "small budget, a local process pool, DIR/run/run.db), then "
+                                   "export the best one as a bundle in DIR/best/. Run it "
+                                   "again to continue a stopped run.")
+    p.add_argument("-o", "--output", default="are-quickstart", metavar="DIR",
+                   help="where the run and the exported robot go (default %(default)s)")
+    p.add_argument("--budget", type=int, default=200,
+                   help="counted evaluations (default %(default)s)")
+    p.add_argument("--population", type=int, default=20,
+                   help="population size (default %(default)s)")
+    p.add_argument("--duration", type=float, default=300.0,
+                   help="simulated seconds per evaluation (default %(default)g)")
+    p.add_argument("--workers", type=int, help="evaluations at once (default: one per core)")
+    p.add_argument("--seed", type=int, default=default_of(RunConfig, "seed"),
+                   help="the run's seed (default %(default)s)")
+    p.set_defaults(func=cmd_quickstart, voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
+                   printer=None)
+
+
+def add_best(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("best", help="export the best designs of a run as bundles",
+                       description="Export the K fittest evaluated designs of a run, each "
+                                   "as an export bundle in DIR/<rank>_id<id>/.")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("-n", type=int, default=3, help="how many designs (default 3)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    add_printer_option(p)
+    p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
+    add_decode_options(p)
+    p.set_defaults(func=cmd_best)
+
+
+def add_evolve(sub: argparse._SubParsersAction) -> None:
+    from are_sim.profiles import DEFAULT_PROFILE, PROFILES
+
+    def default(name: str) -> str:
+        return f"default {default_of(RunConfig, name):g}"
+
+    methods = list(METHODS)
+    p = sub.add_parser("evolve", help="run (or resume) an evolution: MEHK or MEFC",
+                       description="Asynchronous morpho-evolution on the exploration task; "
+                                   "every result goes to RUN_DIR/run.db (SQLite). A run "
+                                   "stopped in any way continues with --resume.")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a new (or empty) run directory")
+    p.add_argument("--method", choices=methods,
+                   help="mehk: homeokinetic controller (default), mefc: fixed random one")
+    p.add_argument("--budget", type=int, help=f"counted evaluations ({default('budget')})")
+    p.add_argument("--population", type=int, help=f"population size ({default('population')})")
+    p.add_argument("--duration", type=float,
+                   help=f"simulated seconds per evaluation ({default('duration')})")
+    p.add_argument("--task", help=f"the task scored: {default_of(RunConfig, 'task')} (default: "
+                                  "the paper's), another shipped task, or your own as "
+                                  "package.module:factory")
+    p.add_argument("--seed", type=int, help=f"the run's seed ({default('seed')})")
+    p.add_argument("--profile", choices=list(PROFILES),
+                   help="how the controllers see and drive the body: " + ", ".join(PROFILES)
+                   + f" (default {DEFAULT_PROFILE}; docs/homeokinesis.md)")
+    add_executor_options(p)
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in RUN_DIR where it stopped")
+    p.set_defaults(func=cmd_evolve)
+
+
+def add_runs(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("runs", help="print a run's status, timings and best designs",
+                       description="Print a run's configuration, budget used, timings and "
+                                   "best designs (also while it runs).")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("-n", "--top", type=int, default=5,
+                   help="how many of the best designs to list (default 5)")
+    p.set_defaults(func=cmd_runs)

@@ -1,0 +1,259 @@
+"""A run of morpho-evolution as one library call: create, resume, interrupt, summarise.
+
+:func:`evolve` is to evolution what :func:`are_evo.training.train` is to training: it
+checks the run directory, opens (or creates) ``RUN_DIR/run.db``, drives the loop to the
+end of its budget on an executor (:func:`are_evo.ame.drive`) and returns the run's
+:class:`~are_evo.database.RunSummary`. ``are evolve``, ``are quickstart``,
+``are campaign`` and the examples all go through it.
+
+A run stopped in any way (Ctrl-C, a kill, a power cut) continues with ``resume=True``:
+every finished evaluation was committed together with the loop's state, so the resumed
+run ends exactly where the uninterrupted one would have.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sqlite3
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from are_design import Catalogue, Printer, decode
+from are_design.grid import DEFAULT_VOXEL_SIZE
+from are_evo.ame import AME, Candidate, RunConfig, drive
+from are_evo.database import (
+    FILENAME,
+    DatabaseError,
+    EvaluationRow,
+    RunDatabase,
+    RunSummary,
+    only_leftovers,
+)
+from are_evo.executors import Executor, executor_name, make_executor
+from exports.bundle import Bundle, export_bundle
+
+
+@dataclass(frozen=True)
+class RunProgress:
+    """Where a run stands, given to :func:`evolve`'s ``on_record``.
+
+    Attributes:
+        config: the run's configuration.
+        counted: evaluations counted against the budget so far.
+        evaluated: every evaluation told so far, counted or not.
+        best, median: the population's best and median fitness (None while empty).
+        workers: evaluations at once in this session.
+        resumed: whether this session continues a stored run.
+        last: the evaluation just recorded, as (candidate, result, counted); None in the
+            call made once when the session starts, before any result.
+    """
+
+    config: RunConfig
+    counted: int
+    evaluated: int
+    best: float | None
+    median: float | None
+    workers: int
+    resumed: bool
+    last: tuple[Candidate, dict[str, Any], bool] | None = None
+
+    @property
+    def budget(self) -> int:
+        """The run's budget of counted evaluations."""
+        return self.config.budget
+
+    @property
+    def done(self) -> bool:
+        """Whether the whole budget is counted."""
+        return self.counted >= self.config.budget
+
+
+def run_config(run_dir: str | Path) -> RunConfig:
+    """The configuration a run was started with.
+
+    Raises:
+        DatabaseError: no run database in ``run_dir``, or one that cannot be read.
+    """
+    path = Path(run_dir) / FILENAME
+    with RunDatabase.open(path, readonly=True) as database:
+        try:
+            return RunConfig.from_dict(database.run_info().config)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise DatabaseError(f"{path}: corrupt run configuration ({exc})") from None
+
+
+def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
+           executor: Executor | str = "process", workers: int | None = None,
+           address: str | None = None, resume: bool = False,
+           on_record: Callable[[RunProgress], None] | None = None) -> RunSummary:
+    """Run an evolution to the end of its budget, recording every result in
+    ``run_dir/run.db``; or continue a stopped one.
+
+    Ctrl-C (KeyboardInterrupt) abandons the evaluations in flight, marks the run
+    ``interrupted`` and is passed on; everything told before it is committed.
+
+    Args:
+        run_dir: the run directory: new or empty for a new run (created if needed).
+        config: the configuration of a new run (default :class:`RunConfig`'s); on
+            resume, None keeps the stored one, and one given must equal it.
+        executor: where evaluations run: an :class:`~are_evo.executors.Executor` (left
+            open), or a name for :func:`~are_evo.executors.make_executor` (started with
+            ``workers`` and ``address`` once every check has passed, closed here).
+        workers: the worker count, with an executor name.
+        address: the Ray cluster to join, with ``executor="ray"``.
+        resume: continue the run stored in ``run_dir``.
+        on_record: called once when the session starts (``last`` None) and after each
+            committed result, with a :class:`RunProgress`.
+
+    Returns:
+        the run's summary once its budget is counted.
+
+    Raises:
+        ValueError: a new run in a directory that holds something (a run: pass
+            ``resume=True``), a resume of another configuration, or a bad executor.
+        DatabaseError: the run database cannot be read (resume), is corrupt, or another
+            driver holds it.
+        KeyboardInterrupt: passed on once the run is marked ``interrupted``.
+    """
+    run_dir = Path(run_dir)
+    with contextlib.ExitStack() as stack:
+        if resume:
+            database, ame = _resumed(run_dir, config)
+            stack.enter_context(database)
+            config = RunConfig.from_dict(database.run_info().config)
+        else:
+            config = config or RunConfig()
+            check_new_run_dir(run_dir)
+            database = ame = None
+        if resume and ame.done:  # nothing left to evaluate: no executor to start
+            database.set_status("finished")
+            _report(on_record, config, ame, 0, resume, None)
+            return database.summary()
+        pool = executor if isinstance(executor, Executor) else \
+            stack.enter_context(make_executor(executor, workers, address))
+        name = executor_name(pool)
+        if database is None:
+            ame = config.new_loop()
+            run_dir.mkdir(parents=True, exist_ok=True)
+            try:
+                database = stack.enter_context(RunDatabase.create(
+                    run_dir / FILENAME, config.to_dict(), ame.state(), executor=name,
+                    workers=pool.workers))
+            except FileExistsError as exc:
+                raise ValueError(f"{run_dir / FILENAME}: exists ({exc})") from None
+        database.set_status("running", executor=name, workers=pool.workers)
+        _report(on_record, config, ame, pool.workers, resume, None)
+        try:
+            drive(ame, pool, database, config, on_record=lambda *last: _report(
+                on_record, config, ame, pool.workers, resume, last))
+        except KeyboardInterrupt:
+            pool.close(abandon=True)
+            database.set_status("interrupted")
+            raise
+        database.set_status("finished")
+        return database.summary()
+
+
+def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
+                printer: Printer | None = None, catalogue: Catalogue | None = None,
+                voxel_size: float = DEFAULT_VOXEL_SIZE, overwrite: bool = False,
+                on_export: Callable[[int, EvaluationRow, Bundle], None] | None = None
+                ) -> list[tuple[EvaluationRow, Bundle]]:
+    """Export the ``n`` fittest designs of a run (counted, episode ``ok``) as bundles
+    ``out/<rank>_id<evaluation id>/``, fittest first.
+
+    Args:
+        run_dir: the run directory (also while the run goes on).
+        out: where the bundles go.
+        n: how many designs (at least 1).
+        printer: the printer profile the bundles are checked for (default: the shipped
+            default).
+        catalogue: the components the genomes are decoded with (default: the shipped ones).
+        voxel_size: the voxel edge (m) the genomes are decoded with.
+        overwrite: replace bundles in a non-empty ``out``.
+        on_export: called with (rank, evaluation, bundle) after each bundle.
+
+    Returns:
+        (evaluation, bundle) per design, fittest first.
+
+    Raises:
+        ValueError: ``n`` below 1, a run without an evaluated design, or a non-empty
+            ``out`` without ``overwrite``.
+        DatabaseError: the run database cannot be read.
+        exports.bundle.ExportError: a bundle cannot be written.
+    """
+    if n < 1:
+        raise ValueError(f"n must be at least 1, got {n}")
+    with RunDatabase.open(Path(run_dir) / FILENAME, readonly=True) as database:
+        rows = database.best(n)
+        genomes = database.genomes(row.id for row in rows)
+    if not rows:
+        raise ValueError(f"{run_dir}: the run has no evaluated design yet")
+    target = Path(out)
+    if target.exists() and any(target.iterdir()) and not overwrite:
+        raise ValueError(f"{target}: exists and is not empty; pass --overwrite to replace it")
+    exported = []
+    for rank, row in enumerate(rows, 1):
+        genome = genomes[row.id]
+        design = decode(genome, voxel_size=voxel_size, catalogue=catalogue)
+        bundle = export_bundle(design, target / f"{rank:02d}_id{row.id}", genome=genome,
+                               catalogue=catalogue, printer=printer, overwrite=overwrite)
+        exported.append((row, bundle))
+        if on_export is not None:
+            on_export(rank, row, bundle)
+    return exported
+
+
+def _report(on_record: Callable[[RunProgress], None] | None, config: RunConfig, ame: AME,
+            workers: int, resumed: bool, last: tuple | None) -> None:
+    if on_record is not None:
+        fitness = list(ame.population.values())
+        on_record(RunProgress(config, ame.counted, ame.told, max(fitness) if fitness else None,
+                              float(np.median(fitness)) if fitness else None, workers,
+                              resumed, last))
+
+
+def check_new_run_dir(run_dir: str | Path) -> None:
+    """Refuse a directory a new run cannot go in.
+
+    Raises:
+        ValueError: ``run_dir`` is a file, or holds anything but what a creation killed
+            before it finished leaves behind (a run: the message says to resume it).
+    """
+    run_dir = Path(run_dir)
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ValueError(f"{run_dir}: is a file, expected a run directory")
+    if run_dir.exists() and not only_leftovers(run_dir):
+        hint = " (it holds a run: pass --resume to continue it)" if (
+            run_dir / FILENAME).exists() else ""
+        raise ValueError(f"{run_dir}: exists and is not empty{hint}; choose a new RUN_DIR")
+
+
+def _resumed(run_dir: Path, config: RunConfig | None) -> tuple[RunDatabase, AME]:
+    """A stored run's database (open for the driver) and its loop as last committed."""
+    database = RunDatabase.open(run_dir / FILENAME)
+    try:
+        stored = RunConfig.from_dict(database.run_info().config)
+        state = database.state()
+        ame = AME.from_state(state, database.genomes(i for i, _ in state["population"]))
+        if database.counted() != ame.counted:
+            raise DatabaseError(f"{database.path}: corrupt run state ({database.counted()} "
+                                f"counted evaluations recorded, {ame.counted} in the saved "
+                                "state)")
+    except (ValueError, KeyError, TypeError, sqlite3.DatabaseError) as exc:
+        database.close()
+        raise DatabaseError(f"{database.path}: corrupt run state ({exc})") from None
+    except BaseException:
+        database.close()
+        raise
+    if config is not None and config != stored:
+        database.close()
+        differ = [f"{k} {v!r} (stored {getattr(stored, k)!r})"
+                  for k, v in config.to_dict().items() if getattr(stored, k) != v]
+        raise ValueError(f"{database.path}: a resumed run keeps its configuration; given "
+                         f"{', '.join(differ)}")
+    return database, ame
