@@ -70,6 +70,7 @@ nav:
       - Selection, training, analysis: method/downstream.md
   - How-to (examples): guide/howto.md
   - Command line: cli.md
+  - Trust and safety: trust.md
   - A reduced campaign: campaign.md
   - Homeokinesis experiments: homeokinesis.md
   - Performance: performance.md

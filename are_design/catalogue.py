@@ -11,16 +11,21 @@ intersection tests can be exact and vectorised.
 
 from __future__ import annotations
 
-import json
+import math
+import numbers
+import re
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
+from are_design.chassis import MountHoles
 from are_design.errors import FormatError
+from are_design.grid import HEAD_HALF_WIDTH, LENGTH_ROUNDING, N
+from are_design.jsonio import load_json
 
 ORGAN_TYPES = ("wheel", "limb", "sensor", "castor")
 """The organ types, in the order of the CPPN's organ outputs."""
@@ -30,6 +35,12 @@ NORMALS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 """Outward face normals that may carry an organ, as (nx, ny)."""
 
 CORRIDOR_TOP = 10.0  # metres: "up to the top of the build volume", far above any robot
+_HEAD_COLUMN_VOXELS = 2 * HEAD_HALF_WIDTH + 1  # the head column's width in voxels
+LINK_NAME = re.compile(r"[A-Za-z0-9_]{1,64}")
+"""What a component link's ``name`` may be: 1 to 64 ASCII letters, digits or ``_``. A
+link's name becomes part of file names in an export bundle (``parts/wheel0_mount.stl``)
+and of URDF, MJCF and USD names, so nothing else (no ``/``, ``\\``, ``.``, space or
+control character) is accepted; names of one component must differ, ignoring case."""
 
 
 def mount_rotation(normal: tuple[int, int]) -> np.ndarray:
@@ -213,11 +224,17 @@ class Catalogue:
 
     @classmethod
     def from_json(cls, text: str, *, source: str = "") -> Catalogue:
-        """Parse and validate a catalogue document (``"format": "are-catalogue"``)."""
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"not JSON ({exc.msg} at line {exc.lineno})") from None
+        """Parse and validate a catalogue document (``"format": "are-catalogue"``).
+
+        The text is read by :func:`are_design.jsonio.load_json` (size and nesting limits).
+        Each component link's ``name`` must match :data:`LINK_NAME` (1 to 64 ASCII
+        letters, digits or ``_``; it becomes a file name in an export bundle), and the
+        names of one component must differ, ignoring case.
+
+        Raises:
+            FormatError: naming the field and the problem.
+        """
+        doc = load_json(text)
         if not isinstance(doc, dict) or doc.get("format") != "are-catalogue":
             raise FormatError("not a component catalogue (format must be 'are-catalogue')")
         if doc.get("version") != 1:
@@ -237,24 +254,69 @@ class Catalogue:
                 intersection_tolerance=float(doc.get("intersection_tolerance", 1e-4)),
                 source=source,
             )
+        except FormatError:
+            raise
         except KeyError as exc:
             raise FormatError(f"missing field {exc.args[0]!r}") from None
         except (TypeError, ValueError) as exc:
             raise FormatError(f"bad value: {exc}") from None
 
+    def voxel_size_range(self) -> tuple[float, float]:
+        """The voxel edges (m) a robot of this catalogue can be decoded and made with.
+
+        The smallest is the larger of what the head needs (its width plus
+        ``head_clearance`` each side within the 5-voxel head column) and what the mount
+        holes need (:attr:`are_design.chassis.MountHoles.smallest_voxel`: 18.4 mm for the
+        M3 pattern). The largest keeps the whole robot, the 11-voxel chassis and the
+        organs on its top layer, below :data:`CORRIDOR_TOP`, the height up to which the
+        organ rules test the assembly corridors.
+
+        Returns:
+            (smallest, largest), metres; 18.4 mm and 909.09 mm for the shipped catalogue.
+        """
+        head = (max(self.head_size[:2]) + 2 * self.head_clearance) / _HEAD_COLUMN_VOXELS
+        reach = max(float((p.centre[:, 2] + p.half[:, 2]).max()) for p in self._placed.values())
+        largest = min(CORRIDOR_TOP / N, (CORRIDOR_TOP - reach) / (N - 0.5))
+        return max(head, MountHoles().smallest_voxel), largest
+
     def check_voxel_size(self, voxel_size: float) -> None:
-        """Refuse a voxel edge whose 5 x 5 head column cannot hold the head.
+        """Refuse a voxel edge this catalogue's robots cannot be made with: not a positive
+        finite number, or outside :meth:`voxel_size_range` (a head column too narrow for
+        the head, voxel faces too small for the mount holes, or a robot taller than the
+        assembly corridors the organ rules test).
 
         Raises:
-            ValueError: the head (plus clearance) is wider than the column.
+            ValueError: saying why, and the range of sizes to use instead, in mm.
         """
-        column = 5 * voxel_size
+        lo, hi = self.voxel_size_range()
+        which = f"catalogue {self.name!r}" if self.name else "this catalogue"
+        use = f"use a voxel size from {lo * 1e3:.2f} to {hi * 1e3:.2f} mm (the range of {which})"
+        if not lo <= hi + LENGTH_ROUNDING:
+            raise ValueError(f"no voxel size fits {which}: its head and the mount holes need "
+                             f"at least {lo * 1e3:.2f} mm, its organs' corridors allow at most "
+                             f"{hi * 1e3:.2f} mm; use a smaller head or organs")
+        if isinstance(voxel_size, bool) or not isinstance(voxel_size, numbers.Real):
+            raise ValueError(f"voxel size {voxel_size!r} is not a number of metres; {use}")
+        if not (math.isfinite(voxel_size) and voxel_size > 0):
+            raise ValueError(f"voxel size {voxel_size!r} m is not a positive finite length; "
+                             f"{use}")
+        column = _HEAD_COLUMN_VOXELS * voxel_size
         need = max(self.head_size[:2]) + 2 * self.head_clearance
-        if column < need:
+        if column < need - LENGTH_ROUNDING:
             raise ValueError(
                 f"voxel size {voxel_size * 1000:.2f} mm gives a {column * 1000:.1f} mm head "
-                f"column, too narrow for the {max(self.head_size[:2]) * 1000:.0f} mm head; "
-                f"use a voxel of at least {need / 5 * 1000:.2f} mm or a smaller head")
+                f"column, too narrow for the {max(self.head_size[:2]) * 1000:.0f} mm head and "
+                f"{self.head_clearance * 1000:g} mm clearance each side; {use}")
+        holes = MountHoles()
+        if voxel_size < holes.smallest_voxel - LENGTH_ROUNDING:
+            raise ValueError(
+                f"voxel size {voxel_size * 1000:.2f} mm: a voxel face is too small for the "
+                f"mount holes ({holes.diameter * 1e3:g} mm, {holes.spacing * 1e3:g} mm apart, "
+                f"{holes.wall * 1e3:g} mm of wall to the face's edges); {use}")
+        if voxel_size > hi + LENGTH_ROUNDING:
+            raise ValueError(
+                f"voxel size {voxel_size:g} m: the robot would reach above {CORRIDOR_TOP:g} m,"
+                f" the top of the assembly corridors the organ rules test; {use}")
 
     @cached_property
     def _placed(self) -> dict[tuple[str, tuple[int, int]], PlacedShapes]:
@@ -297,6 +359,12 @@ class Catalogue:
         del voxel_size  # the head sits on the floor plane whatever the voxel size
         half = np.array(self.head_size) / 2
         return np.array([-half[0], -half[1], 0.0]), np.array([half[0], half[1], 2 * half[2]])
+
+
+@cache
+def default_catalogue() -> Catalogue:
+    """The shipped catalogue (:meth:`Catalogue.default`), read once and shared."""
+    return Catalogue.default()
 
 
 def _shapes(raw: list[dict[str, Any]]) -> tuple[Shape, ...]:
@@ -345,10 +413,26 @@ def _joint(raw: dict[str, Any], where: str) -> JointSpec:
     return joint
 
 
+def _link_name(raw: Any, component: str, k: int, taken: dict[str, int]) -> str:
+    """A link's name, refused unless it matches :data:`LINK_NAME` and is new in its
+    component (``taken``: the names so far, case-folded, to their link index)."""
+    where = f"components.{component}.links[{k}].name"
+    if not isinstance(raw, str) or not LINK_NAME.fullmatch(raw):
+        raise FormatError(f"{where} {raw!r}: a link name becomes a file name in the export "
+                          "bundle; use 1 to 64 ASCII letters, digits or '_'")
+    if raw.casefold() in taken:
+        raise FormatError(f"{where} {raw!r}: link {taken[raw.casefold()]} has the same name "
+                          "(names must differ, ignoring case: each becomes a file name)")
+    taken[raw.casefold()] = k
+    return raw
+
+
 def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> Component:
     links = []
+    taken: dict[str, int] = {}
     for k, raw in enumerate(entry["links"]):
         where = f"{name} link {k}"
+        link_name = _link_name(raw["name"], name, k, taken)
         mass = float(raw["mass"])
         shapes = _shapes(raw["shapes"])
         if k == 0 and entry.get("connector", True):
@@ -359,7 +443,7 @@ def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> C
         if (k == 0) != ("joint" not in raw):
             raise FormatError(f"{where}: the first link is fixed, every later one needs a joint")
         joint = _joint(raw["joint"], where) if k else None
-        links.append(ComponentLink(str(raw["name"]), mass, shapes, joint))
+        links.append(ComponentLink(link_name, mass, shapes, joint))
     if not links:
         raise FormatError(f"{name}: a component needs at least one link")
     sensor = entry.get("sensor")

@@ -56,7 +56,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
-from are_design.grid import DEFAULT_VOXEL_SIZE, HALF, N, grid_origin
+from are_design.grid import DEFAULT_VOXEL_SIZE, HALF, LENGTH_ROUNDING, N, grid_origin
 from are_design.support import (
     RING,
     TOP,
@@ -123,6 +123,15 @@ class MountHoles:
         """Hole axes' positions (2,) along the mount frame's x."""
         return np.array([-self.spacing / 2, self.spacing / 2])
 
+    @property
+    def smallest_voxel(self) -> float:
+        """The least voxel edge (m) whose face holds the pattern with ``wall`` to spare at
+        the sides (beside the outer holes), above (over the teardrop's apex) and behind
+        (past the holes' depth): what :meth:`check` accepts."""
+        r = self.diameter / 2
+        return max(2 * (self.spacing / 2 + r + self.wall), 2 * (r * np.sqrt(2.0) + self.wall),
+                   self.depth + self.wall)
+
     def check(self, voxel_size: float) -> None:
         """Refuse a hole pattern that leaves less than ``wall`` to the voxel face's edges.
 
@@ -135,7 +144,8 @@ class MountHoles:
         side = half - (self.spacing / 2 + r)
         top = half - r * np.sqrt(2.0)
         back = voxel_size - self.depth
-        if min(side, top, back) < self.wall or self.spacing < 2 * r + self.wall:
+        if (not min(side, top, back) >= self.wall - LENGTH_ROUNDING
+                or self.spacing < 2 * r + self.wall):
             raise ValueError(
                 f"mount holes (diameter {self.diameter * 1e3:.1f} mm, {self.spacing * 1e3:.1f}"
                 f" mm apart, {self.depth * 1e3:.1f} mm deep) leave walls of "

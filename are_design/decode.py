@@ -7,11 +7,11 @@ from dataclasses import asdict
 
 import numpy as np
 
-from are_design.catalogue import ORGAN_TYPES, Catalogue
+from are_design.catalogue import ORGAN_TYPES, Catalogue, default_catalogue
 from are_design.design import Design
 from are_design.genome import Genome
 from are_design.grid import DEFAULT_VOXEL_SIZE, N, normalised_inputs
-from are_design.organs import Organ, Rejection, accept_organs, place_organs
+from are_design.organs import Organ, Rejection, accept_organs, place_organs, viability
 from are_design.repress import RepressReport, apply_base, repress
 
 _INPUTS = normalised_inputs()
@@ -61,9 +61,13 @@ def decode(genome: Genome, *, voxel_size: float = DEFAULT_VOXEL_SIZE,
         the design; check ``design.viable`` (a design without wheel and limb is not).
 
     Raises:
-        ValueError: the voxel size cannot hold the catalogue's head.
+        ValueError: a voxel size outside the catalogue's range
+            (:meth:`~are_design.catalogue.Catalogue.voxel_size_range`: not a positive
+            finite number, a head column too narrow for the head, voxel faces too small
+            for the mount holes, or a robot taller than the assembly corridors); the
+            message gives the range to use, in mm.
     """
-    catalogue = catalogue or _default_catalogue()
+    catalogue = catalogue or default_catalogue()
     catalogue.check_voxel_size(voxel_size)
     chassis, organ_types, strength = query_cppn(genome, chassis_threshold=chassis_threshold)
     voxels, report = repress(chassis)
@@ -90,14 +94,15 @@ def compose_design(chassis: np.ndarray, placements: Sequence[tuple[str, tuple[in
         the design; a candidate that breaks a rule is in ``rejected``, with the rule.
 
     Raises:
-        ValueError: for a grid of the wrong shape, a voxel size the head cannot fit, or a
-            placement that is not a slot of the repaired chassis.
+        ValueError: for a grid of the wrong shape, a voxel size outside the catalogue's
+            range (as :func:`decode`), or a placement that is not a slot of the repaired
+            chassis.
     """
     chassis = np.asarray(chassis, dtype=bool)
     if chassis.shape != (N, N, N):
         raise ValueError(f"chassis must be a boolean ({N}, {N}, {N}) grid, "
                          f"got shape {chassis.shape}")
-    catalogue = catalogue or _default_catalogue()
+    catalogue = catalogue or default_catalogue()
     catalogue.check_voxel_size(voxel_size)
     voxels, report = repress(chassis)
     organs, rejected = place_organs(voxels, placements, catalogue=catalogue,
@@ -108,17 +113,7 @@ def compose_design(chassis: np.ndarray, placements: Sequence[tuple[str, tuple[in
 def _design(voxels: np.ndarray, report: RepressReport, organs: list[Organ],
             rejected: list[Rejection], voxel_size: float) -> Design:
     """The design of a repaired grid and its organs, with its viability (step 9)."""
-    has_motion = any(o.type in ("wheel", "limb") for o in organs)
-    reason = "" if has_motion else "no wheel and no limb"
+    has_motion, reason = viability(organs)
     repairs = {k: int(v) for k, v in asdict(report).items()}
     return Design(voxels, tuple(organs), tuple(rejected), voxel_size, has_motion, reason,
                   repairs)
-
-
-_CATALOGUE: list[Catalogue] = []
-
-
-def _default_catalogue() -> Catalogue:
-    if not _CATALOGUE:
-        _CATALOGUE.append(Catalogue.default())
-    return _CATALOGUE[0]

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from are_design.errors import FormatError
+from are_design.jsonio import load_json
 
 FORMAT = "are-genome"
 VERSION = 1
@@ -195,15 +196,14 @@ class Genome:
     def from_json(cls, text: str) -> Genome:
         """Read and validate a genome document.
 
+        The text is read by :func:`are_design.jsonio.load_json` (size and nesting limits).
+
         Raises:
-            FormatError: not JSON, wrong format or version, missing fields, non-finite or
-                out-of-range numbers, unknown nodes, cycles, wrong input/output counts.
+            FormatError: not JSON, too long or too deeply nested, wrong format or version,
+                missing fields, non-finite or out-of-range numbers, unknown nodes, cycles,
+                wrong input/output counts.
         """
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"not JSON ({exc.msg} at line {exc.lineno})") from None
-        return cls.from_dict(doc)
+        return cls.from_dict(load_json(text, allow_nan=True))  # from_dict names the field
 
     @classmethod
     def from_dict(cls, doc: Any) -> Genome:

@@ -50,7 +50,11 @@ def rotation_between(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     if cos < -1 + 1e-12:
         perpendicular = np.cross(source, _E[np.abs(source).argmin()])
         perpendicular /= np.linalg.norm(perpendicular)
-        return 2 * np.outer(perpendicular, perpendicular) - _E
+        half = 2 * np.outer(perpendicular, perpendicular) - _E
+        if np.array_equal(-source, target):
+            return half
+        # nearly opposite: the half turn onto -source, then the small rest onto target
+        return rotation_between(-source, target) @ half
     skew = np.array([[0, -cross[2], cross[1]], [cross[2], 0, -cross[0]],
                      [-cross[1], cross[0], 0]])
     return _E + skew + skew @ skew / (1 + cos)

@@ -14,6 +14,9 @@ HALF = 5
 DEFAULT_VOXEL_SIZE = 0.0198
 HEAD_HALF_WIDTH = 2  # the head column is |x| <= 2, |y| <= 2
 RING_HALF_WIDTH = 3  # the base ring is |x| <= 3, |y| <= 3 minus the head column
+LENGTH_ROUNDING = 1e-12
+"""Metres a length may miss a limit by through float rounding and still meet it (so an
+18.4 mm voxel holds a pattern that needs exactly 18.4 mm)."""
 
 _axis = np.arange(N) - HALF
 GRID_X, GRID_Y, GRID_Z = np.meshgrid(_axis, _axis, _axis, indexing="ij")

@@ -31,6 +31,21 @@ LIMB = ORGAN_TYPES.index("limb")
 RULES = ("limb_limit", "below_floor", "intersects_chassis", "intersects_head",
          "intersects_organ", "not_accessible")
 """Rejection rules, in the order they are tested."""
+RULE_MEANINGS = {
+    "limb_limit": f"a design carries at most {MAX_LIMBS} limbs",
+    "below_floor": "it reaches below the floor",
+    "intersects_chassis": "it meets the printed chassis (its voxels or their support)",
+    "intersects_head": "it meets the head",
+    "intersects_organ": "it meets an organ placed before it",
+    "not_accessible": "its assembly corridor from above is blocked",
+}
+"""What each rule of :data:`RULES` refuses, for messages."""
+VIABILITY_RULE = "needs_motion"
+"""Step 9: a design is viable when it carries a wheel or a limb."""
+MOTION_TYPES = ("wheel", "limb")
+"""The organ types that move a robot."""
+NOT_VIABLE = "no wheel and no limb"
+"""The reason a design without :data:`MOTION_TYPES` is not viable."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +84,17 @@ class Rejection:
     voxel: tuple[int, int, int]
     normal: tuple[int, int]
     rule: str
+
+
+def viability(organs: Sequence[Organ]) -> tuple[bool, str]:
+    """Step 9 (rule :data:`VIABILITY_RULE`): whether a design with these organs is viable.
+
+    Returns:
+        (viable, reason): viable when an organ is a wheel or a limb; the reason is ""
+        then, else :data:`NOT_VIABLE`.
+    """
+    moves = any(o.type in MOTION_TYPES for o in organs)
+    return moves, "" if moves else NOT_VIABLE
 
 
 def find_slots(voxels: np.ndarray, strength: np.ndarray) -> list[Slot]:

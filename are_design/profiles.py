@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from importlib import resources
 
 from are_design.errors import FormatError
+from are_design.jsonio import load_json
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ class Profiles:
 
 def load_profiles() -> Profiles:
     """The profiles shipped with the toolkit."""
-    doc = json.loads(resources.files("are_design").joinpath("data/profiles.json").read_text())
+    doc = load_json(resources.files("are_design").joinpath("data/profiles.json").read_text())
     if doc.get("format") != "are-profiles" or doc.get("version") != 1:
         raise FormatError("data/profiles.json is not an are-profiles version 1 document")
     materials = {k: Material(k, float(v["density"]), float(v["fill_fraction"]),

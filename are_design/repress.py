@@ -12,7 +12,7 @@ from itertools import product
 import numpy as np
 from scipy import ndimage
 
-from are_design.grid import BASE_RING, HEAD_COLUMN, N
+from are_design.grid import BASE_RING, HALF, HEAD_COLUMN, N
 
 FACE_STRUCTURE = ndimage.generate_binary_structure(3, 1)
 """6-connectivity: voxels that share a face."""
@@ -221,3 +221,60 @@ def repress(cppn: np.ndarray) -> tuple[np.ndarray, RepressReport]:
     report = RepressReport(int(cppn.sum()), base_replaced, removed_head, removed_disconnected,
                            removed_overhang, filled_manifold, filled_cavity)
     return grid, report
+
+
+CHASSIS_RULES = ("base_ring", "head_column", "connected", "supported", "manifold",
+                 "no_cavity")
+"""The invariants every repaired chassis keeps (steps 2-6), in the order they are tested:
+the base ring filled, the head column empty, every voxel face-connected to the ring, every
+voxel above the bottom layer on one of the 9 below it, every 2 x 2 x 2 block manifold, no
+enclosed cavity."""
+
+
+def chassis_violation(grid: np.ndarray) -> tuple[str, str] | None:
+    """The first invariant of :data:`CHASSIS_RULES` that ``grid`` breaks.
+
+    A grid breaks none of them exactly when :func:`repress` leaves it unchanged, so this
+    says whether a grid is one the decoder can produce, without the CPPN.
+
+    Args:
+        grid: boolean (11, 11, 11), indexed ``[x+5, y+5, z+5]``.
+
+    Returns:
+        None when the grid keeps every invariant, else (rule, what is wrong) where the
+        text names a voxel in grid coordinates (x, y, z in -5..5).
+    """
+    grid = np.asarray(grid, dtype=bool)
+    if not grid.any():
+        return "base_ring", "no voxels: a chassis holds at least the 24 of the base ring"
+    missing = BASE_RING & ~grid
+    if missing.any():
+        return "base_ring", f"base ring voxel {_cell(missing)} is empty"
+    head = grid & HEAD_COLUMN
+    if head.any():
+        return "head_column", (f"voxel {_cell(head)} is in the head column (|x|, |y| <= "
+                               "2), which stays empty")
+    loose = grid & ~connected_to_base(grid)
+    if loose.any():
+        return "connected", f"voxel {_cell(loose)} is not face-connected to the base ring"
+    hanging = grid & ~supported(grid)
+    if hanging.any():
+        return "supported", (f"voxel {_cell(hanging)} overhangs: none of the 9 cells below "
+                             "it is filled")
+    points = non_manifold_points(grid)
+    if len(points):
+        lo = tuple(int(v) for v in points[0] - 1 - HALF)
+        hi = tuple(v + 1 for v in lo)
+        return "manifold", (f"voxels meet only along an edge or at a corner in the 2 x 2 x 2 "
+                            f"block from {lo} to {hi}")
+    cavity = fill_cavities(grid)[0] & ~grid
+    if cavity.any():
+        return "no_cavity", f"empty cell {_cell(cavity)} is enclosed by the chassis"
+    return None
+
+
+def _cell(mask: np.ndarray) -> tuple[int, int, int]:
+    """The lowest marked cell (then least x, y), in grid coordinates."""
+    cells = np.argwhere(mask)
+    first = cells[np.lexsort((cells[:, 1], cells[:, 0], cells[:, 2]))[0]]
+    return tuple(int(v) - HALF for v in first)

@@ -24,8 +24,10 @@ The rules (``docs/method/evolution.md``):
 from __future__ import annotations
 
 import math
+import re
 from collections import deque
 from collections.abc import Callable, Mapping
+from contextvars import ContextVar
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -34,7 +36,7 @@ import numpy as np
 from are_design import Genome
 from are_evo.evaluation import METHODS, TASK, episode_seed, evaluate, failed_result
 from are_evo.executors import Dispatcher, Executor
-from are_sim import get_task
+from are_sim import TASKS, get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
 
 if TYPE_CHECKING:  # the database module imports this one
@@ -261,6 +263,18 @@ class AME:
 # -- a run: configuration and driver --------------------------------------------------
 
 
+def is_custom_task(name: str) -> bool:
+    """Whether a task name is code to import (``package.module:factory``, see
+    :func:`are_sim.get_task`) rather than a shipped task of :data:`are_sim.TASKS`."""
+    return name not in TASKS
+
+
+# the form of a custom task's name: module path (dotted) and factory
+_TASK_NAME = re.compile(r"\w+(\.\w+)*:\w+")
+# False while RunConfig.from_dict(..., import_task=False) builds a configuration
+_IMPORT_TASK: ContextVar[bool] = ContextVar("are_evo_import_task", default=True)
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Everything that decides a run's results (the run database stores it).
@@ -273,7 +287,9 @@ class RunConfig:
         duration: simulated seconds per evaluation (the paper: 1200).
         seed: seeds the loop; each episode's seed derives from it and the candidate id.
         task: the task evaluated: ``explore`` (the paper's), another shipped task, or
-            your own as ``"package.module:factory"`` (see :func:`are_sim.get_task`).
+            your own as ``"package.module:factory"`` (see :func:`are_sim.get_task`). Your
+            own task is code: making the configuration imports its module (but
+            :meth:`from_dict` with ``import_task=False``), as every evaluation does.
         profile: the controller profile of the episodes (:data:`are_sim.profiles.PROFILES`:
             how the controllers see and drive the body, homeokinesis' settings).
 
@@ -295,7 +311,15 @@ class RunConfig:
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; expected "
                              + " or ".join(sorted(METHODS)))
-        get_task(self.task)  # raises ValueError for a task that cannot be built
+        if not isinstance(self.task, str):
+            raise ValueError(f"task must be a task name, got {self.task!r}")
+        built = _IMPORT_TASK.get() or not is_custom_task(self.task)
+        if built:
+            get_task(self.task)  # raises ValueError for a task that cannot be built
+        elif not _TASK_NAME.fullmatch(self.task):
+            raise ValueError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASKS)}, "
+                             "or your own as 'package.module:factory'")
+        object.__setattr__(self, "_task_built", built)  # not a field: not compared
         get_profile(self.profile)  # ... and for an unknown profile
         for name in ("population", "tournament", "budget"):
             if getattr(self, name) < 1:
@@ -305,13 +329,26 @@ class RunConfig:
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ValueError(f"duration must be positive seconds, got {self.duration}")
 
+    @property
+    def task_built(self) -> bool:
+        """Whether the task was built (its module imported) when this configuration was
+        made: always, but for a custom task read with ``from_dict(import_task=False)``."""
+        return self._task_built
+
     def to_dict(self) -> dict[str, Any]:
         """The configuration as plain JSON data."""
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, doc: Mapping[str, Any]) -> RunConfig:
+    def from_dict(cls, doc: Mapping[str, Any], *, import_task: bool = True) -> RunConfig:
         """A configuration from :meth:`to_dict`'s data.
+
+        Args:
+            doc: the data.
+            import_task: build the task to check it, as the constructor does. False
+                checks only the form of a custom task's name (``package.module:factory``)
+                and imports nothing: for a configuration read from a file or a run
+                database, whose custom task is code that must not run unless trusted.
 
         Raises:
             ValueError: unknown or missing fields, or values refused as by the constructor.
@@ -319,10 +356,13 @@ class RunConfig:
         unknown = set(doc) - set(cls.__dataclass_fields__)
         if unknown:
             raise ValueError(f"unknown configuration fields {sorted(unknown)}")
+        token = _IMPORT_TASK.set(bool(import_task))
         try:
             return cls(**doc)
         except TypeError as exc:
             raise ValueError(f"malformed configuration ({exc})") from None
+        finally:
+            _IMPORT_TASK.reset(token)
 
     def new_loop(self) -> AME:
         """A fresh loop for this configuration, seeded with :attr:`seed`."""

@@ -12,6 +12,7 @@ import json
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from are_design.jsonio import load_json
 from are_evo.evaluation import METHODS
 from are_evo.selection import DEFAULT_THRESHOLDS
 from are_evo.training import DOWNSTREAM_TASKS
@@ -102,10 +103,7 @@ class CampaignConfig:
         Raises:
             ValueError: not a campaign document, or values the constructor refuses.
         """
-        try:
-            doc: dict[str, Any] = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"not JSON ({exc.msg} at line {exc.lineno})") from None
+        doc: dict[str, Any] = load_json(text)  # its FormatError is a ValueError
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise ValueError(f"not a campaign file (format {FORMAT!r} expected)")
         fields = {k: doc[k] for k in cls.__dataclass_fields__ if k in doc}

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import importlib.metadata
 import json
-import os
 import platform
 import sqlite3
 import time
@@ -31,15 +30,16 @@ from typing import Any
 
 import numpy as np
 
-from are_design import ORGAN_TYPES, Genome
+from are_design import ORGAN_TYPES, FormatError, Genome
 from are_evo.ame import Candidate
 from are_evo.sqlite_store import (
     DatabaseError,
     SQLiteStore,
     StoreFormat,
     json_or_null,
+    lock_held,
     lock_path,
-    take_lock,
+    reading,
 )
 
 FILENAME = "run.db"
@@ -231,15 +231,12 @@ def package_versions() -> dict[str, str]:
 
 
 def driver_running(path: str | Path) -> bool:
-    """Whether a driver holds the run database at ``path`` open for writing now."""
-    path = Path(path)
-    if not lock_path(path).exists():
-        return False
+    """Whether a driver holds the run database at ``path`` open for writing now (False
+    where its lock file cannot be read: nobody can tell)."""
     try:
-        os.close(take_lock(path, RunDatabase.FORMAT.driver))
-    except DatabaseError:
-        return True
-    return False
+        return lock_held(Path(path))
+    except OSError:
+        return False
 
 
 def only_leftovers(run_dir: str | Path) -> bool:
@@ -344,6 +341,7 @@ class RunDatabase(SQLiteStore):
 
     # -- reading --------------------------------------------------------------------------
 
+    @reading
     def run_info(self) -> RunInfo:
         """The ``run`` row."""
         config, seed, versions, started, ended, status, executor, workers = \
@@ -352,24 +350,40 @@ class RunDatabase(SQLiteStore):
         return RunInfo(json.loads(config), seed, json.loads(versions), started, ended,
                        status, executor, workers)
 
+    @reading
     def state(self) -> dict[str, Any]:
         """The loop's last committed state."""
         (text,) = self._conn.execute("SELECT ame FROM state WHERE id = 1").fetchone()
         return json.loads(text)
 
+    @reading
     def genomes(self, ids: Iterable[int]) -> dict[int, Genome]:
-        """The genomes of recorded evaluations, by id (missing ids are left out)."""
+        """The genomes of recorded evaluations, by id (missing ids are left out).
+
+        Raises:
+            DatabaseError: a stored genome that this toolkit cannot read (of another
+                version, or malformed); the message names the file and the evaluation.
+        """
         wanted = [int(i) for i in ids]
         rows = self._conn.execute(
             "SELECT id, genome FROM evaluation WHERE id IN (SELECT value FROM json_each(?))",
             (json.dumps(wanted),))
-        return {i: Genome.from_json(text) for i, text in rows}
+        genomes = {}
+        for i, text in rows:
+            try:
+                genomes[i] = Genome.from_json(text)
+            except (FormatError, TypeError, RecursionError) as exc:
+                raise DatabaseError(f"{self.path}: the genome of evaluation {i} cannot be "
+                                    f"read ({exc})") from None
+        return genomes
 
+    @reading
     def counted(self) -> int:
         """How many evaluations counted against the budget."""
         return self._conn.execute("SELECT count(*) FROM evaluation WHERE counted = 1"
                                   ).fetchone()[0]
 
+    @reading
     def best(self, n: int, *, ok_only: bool = True) -> list[EvaluationRow]:
         """The ``n`` fittest counted evaluations, fittest first (the lower id of equals).
 
@@ -383,6 +397,7 @@ class RunDatabase(SQLiteStore):
                           "ORDER BY fitness DESC, id LIMIT ?", (int(n),))
         return [_row(row) for row in rows]
 
+    @reading
     def summary(self) -> RunSummary:
         """The run at a glance: its ``run`` row, budget used, timings, the fittest design."""
         by_status = dict(self._conn.execute(
@@ -396,6 +411,7 @@ class RunDatabase(SQLiteStore):
                           float(np.median(walls)) if walls else None, float(sum(walls)),
                           first, last, best[0] if best else None)
 
+    @reading
     def counted_evaluations(self) -> Evaluations:
         """Every counted evaluation that has a score, as arrays (see :class:`Evaluations`)."""
         organ_columns = tuple(ORGAN_COLUMNS.values())
@@ -416,6 +432,7 @@ class RunDatabase(SQLiteStore):
             wall_time_s=column("wall_time_s"), voxel_count=column("voxel_count"),
             extents=extents, organs={key: column(key) for key in organ_columns})
 
+    @reading
     def descriptors(self, statuses: Iterable[str]) -> list[tuple[int, float | None, str, Any]]:
         """The evaluations of the given statuses that have a descriptor, counted or not,
         in id order, as (id, fitness, status, descriptor decoded from JSON).

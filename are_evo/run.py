@@ -14,6 +14,8 @@ run ends exactly where the uninterrupted one would have.
 from __future__ import annotations
 
 import contextlib
+import re
+import shutil
 import sqlite3
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,7 +26,7 @@ import numpy as np
 
 from are_design import Catalogue, Printer, decode
 from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_evo.ame import AME, Candidate, RunConfig, drive
+from are_evo.ame import AME, Candidate, RunConfig, drive, is_custom_task
 from are_evo.database import (
     FILENAME,
     DatabaseError,
@@ -73,22 +75,35 @@ class RunProgress:
 
 
 def run_config(run_dir: str | Path) -> RunConfig:
-    """The configuration a run was started with.
+    """The configuration a run was started with, read without importing anything: a
+    custom task (``package.module:factory``) is checked for its form only, not imported
+    (see :func:`evolve`'s ``trust_task``).
 
     Raises:
         DatabaseError: no run database in ``run_dir``, or one that cannot be read.
     """
     path = Path(run_dir) / FILENAME
     with RunDatabase.open(path, readonly=True) as database:
-        try:
-            return RunConfig.from_dict(database.run_info().config)
-        except (ValueError, KeyError, TypeError) as exc:
-            raise DatabaseError(f"{path}: corrupt run configuration ({exc})") from None
+        return _stored_config(database)
+
+
+def _stored_config(database: RunDatabase) -> RunConfig:
+    """The run's stored configuration; a custom task is not imported."""
+    try:
+        return RunConfig.from_dict(database.run_info().config, import_task=False)
+    except (ValueError, KeyError, TypeError, AttributeError, sqlite3.DatabaseError) as exc:
+        raise DatabaseError(f"{database.path}: corrupt run configuration ({exc})") from None
+
+
+def _untrusted_task(path: str | Path, task: str) -> str:
+    """The refusal to resume a run whose task is code nobody vouched for (one line)."""
+    return (f"{path}: the run's task {task!r} is code (a Python module); resuming imports "
+            f"it: pass --task {task} again, or --trust-task, if you trust it")
 
 
 def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
            executor: Executor | str = "process", workers: int | None = None,
-           address: str | None = None, resume: bool = False,
+           address: str | None = None, resume: bool = False, trust_task: bool = False,
            on_record: Callable[[RunProgress], None] | None = None) -> RunSummary:
     """Run an evolution to the end of its budget, recording every result in
     ``run_dir/run.db``; or continue a stopped one.
@@ -106,6 +121,12 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         workers: the worker count, with an executor name.
         address: the Ray cluster to join, with ``executor="ray"``.
         resume: continue the run stored in ``run_dir``.
+        trust_task: on resume, import the stored task even when it is your own
+            (``package.module:factory``), which runs that module's code. Without it such
+            a run resumes only when ``config`` is given with that task (you named it
+            again); a shipped task (:data:`are_sim.TASKS`) needs no trust, nor does a
+            finished run (nothing is evaluated, nothing imported). A run directory
+            someone sent you may name any module: resume it only if you trust it.
         on_record: called once when the session starts (``last`` None) and after each
             committed result, with a :class:`RunProgress`.
 
@@ -114,7 +135,10 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
 
     Raises:
         ValueError: a new run in a directory that holds something (a run: pass
-            ``resume=True``), a resume of another configuration, or a bad executor.
+            ``resume=True``), a resume of another configuration, a resume of a run whose
+            custom task is neither trusted nor named again (``PATH: the run's task
+            'pkg.mod:factory' is code (a Python module); resuming imports it: ...``), a
+            stored task that cannot be imported, or a bad executor.
         DatabaseError: the run database cannot be read (resume), is corrupt, or another
             driver holds it.
         KeyboardInterrupt: passed on once the run is marked ``interrupted``.
@@ -122,9 +146,8 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
     run_dir = Path(run_dir)
     with contextlib.ExitStack() as stack:
         if resume:
-            database, ame = _resumed(run_dir, config)
+            database, ame, config = _resumed(run_dir, config, trust_task)
             stack.enter_context(database)
-            config = RunConfig.from_dict(database.run_info().config)
         else:
             config = config or RunConfig()
             check_new_run_dir(run_dir)
@@ -158,6 +181,10 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         return database.summary()
 
 
+BEST_FOLDER = re.compile(r"[0-9]{2,}_id[0-9]+")
+"""The names of the bundle folders :func:`export_best` writes: ``<rank>_id<evaluation id>``."""
+
+
 def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
                 printer: Printer | None = None, catalogue: Catalogue | None = None,
                 voxel_size: float = DEFAULT_VOXEL_SIZE, overwrite: bool = False,
@@ -174,7 +201,9 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
             default).
         catalogue: the components the genomes are decoded with (default: the shipped ones).
         voxel_size: the voxel edge (m) the genomes are decoded with.
-        overwrite: replace bundles in a non-empty ``out``.
+        overwrite: replace bundles in a non-empty ``out``; the bundles of an earlier
+            export there (folders named as :data:`BEST_FOLDER`) that this one does not
+            write are removed, so that ``out`` holds this run's best only.
         on_export: called with (rank, evaluation, bundle) after each bundle.
 
     Returns:
@@ -191,6 +220,9 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
     with RunDatabase.open(Path(run_dir) / FILENAME, readonly=True) as database:
         rows = database.best(n)
         genomes = database.genomes(row.id for row in rows)
+        if any(isinstance(row.id, bool) or not isinstance(row.id, int) for row in rows):
+            # the folder names hold only the rank and the id: digits, nothing from a path
+            raise DatabaseError(f"{database.path}: an evaluation id that is not a number")
     if not rows:
         raise ValueError(f"{run_dir}: the run has no evaluated design yet")
     target = Path(out)
@@ -205,6 +237,10 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
         exported.append((row, bundle))
         if on_export is not None:
             on_export(rank, row, bundle)
+    current = {bundle.directory.name for _, bundle in exported}
+    for stale in sorted(target.iterdir()):  # bundles of an earlier export (overwrite)
+        if stale.is_dir() and BEST_FOLDER.fullmatch(stale.name) and stale.name not in current:
+            shutil.rmtree(stale)
     return exported
 
 
@@ -233,27 +269,42 @@ def check_new_run_dir(run_dir: str | Path) -> None:
         raise ValueError(f"{run_dir}: exists and is not empty{hint}; choose a new RUN_DIR")
 
 
-def _resumed(run_dir: Path, config: RunConfig | None) -> tuple[RunDatabase, AME]:
-    """A stored run's database (open for the driver) and its loop as last committed."""
+def _resumed(run_dir: Path, config: RunConfig | None, trust_task: bool
+             ) -> tuple[RunDatabase, AME, RunConfig]:
+    """A stored run's database (open for the driver), its loop as last committed and its
+    configuration; its task is imported only when evaluations are left, once trusted
+    (see :func:`evolve`)."""
     database = RunDatabase.open(run_dir / FILENAME)
     try:
-        stored = RunConfig.from_dict(database.run_info().config)
-        state = database.state()
-        ame = AME.from_state(state, database.genomes(i for i, _ in state["population"]))
-        if database.counted() != ame.counted:
-            raise DatabaseError(f"{database.path}: corrupt run state ({database.counted()} "
-                                f"counted evaluations recorded, {ame.counted} in the saved "
-                                "state)")
-    except (ValueError, KeyError, TypeError, sqlite3.DatabaseError) as exc:
-        database.close()
-        raise DatabaseError(f"{database.path}: corrupt run state ({exc})") from None
+        stored = _stored_config(database)  # imports nothing
+        if config is not None and config != stored:
+            differ = [f"{k} {v!r} (stored {getattr(stored, k)!r})"
+                      for k, v in config.to_dict().items() if getattr(stored, k) != v]
+            raise ValueError(f"{database.path}: a resumed run keeps its configuration; "
+                             f"given {', '.join(differ)}")
+        ame = _stored_loop(database)
+        if not ame.done:  # evaluations to come: the task is needed, and so trust in it
+            named = config is not None and config.task_built  # not one read from a file
+            if is_custom_task(stored.task) and not named and not trust_task:
+                raise ValueError(_untrusted_task(database.path, stored.task))
+            try:
+                stored = RunConfig.from_dict(stored.to_dict())  # trusted: build the task
+            except ValueError as exc:
+                raise ValueError(f"{database.path}: {exc}") from None
     except BaseException:
         database.close()
         raise
-    if config is not None and config != stored:
-        database.close()
-        differ = [f"{k} {v!r} (stored {getattr(stored, k)!r})"
-                  for k, v in config.to_dict().items() if getattr(stored, k) != v]
-        raise ValueError(f"{database.path}: a resumed run keeps its configuration; given "
-                         f"{', '.join(differ)}")
-    return database, ame
+    return database, ame, stored
+
+
+def _stored_loop(database: RunDatabase) -> AME:
+    """The loop as last committed, checked against the evaluations recorded."""
+    try:
+        state = database.state()
+        ame = AME.from_state(state, database.genomes(i for i, _ in state["population"]))
+    except (ValueError, KeyError, TypeError, sqlite3.DatabaseError) as exc:
+        raise DatabaseError(f"{database.path}: corrupt run state ({exc})") from None
+    if database.counted() != ame.counted:
+        raise DatabaseError(f"{database.path}: corrupt run state ({database.counted()} "
+                            f"counted evaluations recorded, {ame.counted} in the saved state)")
+    return ame

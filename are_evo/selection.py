@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse
 
 from are_design.grid import N
+from are_design.jsonio import load_json
 from are_evo.database import FILENAME, DatabaseError, RunDatabase
 from exports.files import write_text_atomic
 
@@ -346,6 +347,57 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
                      sparsity=tuple(float(v) for v in scores),
                      front=tuple(ids[i] for i in front),
                      picks={name: ids[i] for name, i in chosen_picks.items()})
+
+
+def check_picks(picks: Any) -> dict[str, int]:
+    """The picks of a selection document, checked: each name one of :data:`PICK_NAMES`
+    (they name files, e.g. the training's ``trained/fittest.design.json``), each id a
+    whole number.
+
+    Args:
+        picks: the document's ``picks`` value.
+
+    Returns:
+        pick name -> evaluation id.
+
+    Raises:
+        ValueError: not an object, an empty one, another name, or an id that is not a
+            whole number.
+    """
+    if not isinstance(picks, dict) or not picks:
+        raise ValueError(f"picks must map {', '.join(PICK_NAMES)} to evaluation ids")
+    for name, i in picks.items():
+        if name not in PICK_NAMES:
+            raise ValueError(f"unknown pick name {str(name)[:80]!r}; expected "
+                             f"{', '.join(PICK_NAMES)}")
+        if isinstance(i, bool) or not isinstance(i, int):
+            raise ValueError(f"pick {name}: evaluation id {str(i)[:80]!r} is not a whole "
+                             "number")
+    return dict(picks)
+
+
+def read_picks(run_dir: str | Path) -> tuple[dict[str, int], str]:
+    """The picks and the method of ``RUN_DIR/selection.json``.
+
+    Returns:
+        (pick name -> evaluation id, the run's method).
+
+    Raises:
+        ValueError: the file cannot be read or is not a selection document (the message
+            names the file), or a pick that :func:`check_picks` refuses.
+    """
+    path = Path(run_dir) / SELECTION_FILENAME
+    try:
+        doc = load_json(path.read_text())
+        picks, method = check_picks(doc["picks"]), doc["method"]
+        if not isinstance(method, str):
+            raise ValueError(f"method {str(method)[:80]!r} is not a name")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError(f"{path}: cannot read ({exc})") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: not a selection document ({type(exc).__name__}: "
+                         f"{exc})") from None
+    return picks, method
 
 
 def write_selection(run_dir: str | Path, selection: Selection) -> Path:

@@ -2,15 +2,18 @@
 
 A database is one SQLite file in WAL mode, written by one driver only: the driver holds
 an exclusive ``flock`` on ``FILE.lock`` while the database is open for writing (released
-when the driver ends, however it ends); anyone may read it meanwhile. A new database is
-built in a temporary file beside it (format marks, schema, initial rows) and moved into
-place, so that it exists complete or not at all. Its ``application_id`` marks its kind,
-its ``user_version`` the schema version; :meth:`SQLiteStore.open` checks both.
+when the driver ends, however it ends); anyone may read it meanwhile, and a finished one
+can be read where its directory cannot be written (opened ``immutable``, see
+:meth:`SQLiteStore.open`). A new database is built in a temporary file beside it (format
+marks, schema, initial rows) and moved into place, so that it exists complete or not at
+all. Its ``application_id`` marks its kind, its ``user_version`` the schema version;
+:meth:`SQLiteStore.open` checks both.
 """
 
 from __future__ import annotations
 
 import fcntl
+import functools
 import json
 import os
 import sqlite3
@@ -48,18 +51,23 @@ class StoreFormat:
     rows: tuple[tuple[str, str], ...]
 
 
-def connect(path: Path, *, readonly: bool) -> sqlite3.Connection:
+def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.Connection:
     """A connection to an existing database file, waiting up to 30 s on a busy one.
 
     Args:
         path: the file.
         readonly: open it for reading only; else for writing, with every commit
             synchronous (it survives a power cut).
+        immutable: (read-only) SQLite's ``immutable=1``: no lock, no ``-wal`` or ``-shm``
+            file read or made; only for a file nothing writes and whose write-ahead log
+            is empty (see :meth:`SQLiteStore.open`).
 
     Raises:
         sqlite3.OperationalError: the file cannot be opened.
     """
-    uri = f"{path.resolve().as_uri()}?mode={'ro' if readonly else 'rw'}"
+    query = f"mode={'ro' if readonly or immutable else 'rw'}" + (
+        "&immutable=1" if immutable else "")
+    uri = f"{path.resolve().as_uri()}?{query}"
     conn = sqlite3.connect(uri, uri=True, timeout=30.0)
     conn.execute("PRAGMA busy_timeout = 30000")
     if not readonly:
@@ -82,13 +90,79 @@ def take_lock(path: Path, driver: str) -> int:
     Raises:
         DatabaseError: another process holds it (``PATH: another DRIVER``).
     """
-    fd = os.open(lock_path(path), os.O_RDWR | os.O_CREAT, 0o644)
+    lock = lock_path(path)
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise DatabaseError(f"{path}: cannot take the driver's lock {lock.name} "
+                            f"({exc.strerror}); a run or training is written only where "
+                            "its directory can be written") from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         os.close(fd)
         raise DatabaseError(f"{path}: another {driver}") from None
     return fd
+
+
+def lock_held(path: Path) -> bool:
+    """Whether a driver holds the lock of the database at ``path`` now.
+
+    Probes the lock file read-only, creating nothing, so that it works where the caller
+    cannot write (a missing lock file: no driver).
+
+    Raises:
+        OSError: the lock file exists but cannot be opened for reading.
+    """
+    try:
+        fd = os.open(lock_path(path), os.O_RDONLY)
+    except FileNotFoundError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)  # frees the probe's shared lock too
+    return False
+
+
+def _at_rest(path: Path) -> bool:
+    """Whether no driver holds ``path`` and its write-ahead log holds nothing: a reader
+    may then open it ``immutable``, which makes no ``-wal`` or ``-shm`` file beside it (a
+    driver that starts while such a reader reads may give it an error, never wrong data
+    written)."""
+    try:
+        if lock_held(path):
+            return False
+    except OSError:
+        return False
+    wal = Path(f"{path}-wal")
+    return not wal.exists() or wal.stat().st_size == 0
+
+
+def _writable_beside(path: Path) -> bool:
+    """Whether SQLite can make and write the ``-wal`` and ``-shm`` files of ``path``."""
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        return False
+    return all(os.access(f, os.W_OK) for f in (Path(f"{path}-wal"), Path(f"{path}-shm"))
+               if f.exists())
+
+
+def reading(method: Callable[..., Any]) -> Callable[..., Any]:
+    """Mark a reading method of a store: SQLite's errors and undecodable values in what it
+    reads become one :class:`DatabaseError` naming the file (``corrupt KIND``)."""
+    @functools.wraps(method)
+    def read(self: SQLiteStore, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return method(self, *args, **kwargs)
+        except DatabaseError:
+            raise
+        except (sqlite3.DatabaseError, UnicodeDecodeError, ValueError, TypeError,
+                KeyError) as exc:
+            raise DatabaseError(f"{self.path}: corrupt {self.FORMAT.kind} "
+                                f"({type(exc).__name__}: {exc})") from None
+    return read
 
 
 def json_or_null(value: Any) -> str | None:
@@ -154,6 +228,14 @@ class SQLiteStore:
     def open(cls, path: str | Path, *, readonly: bool = False) -> Self:
         """Open an existing database.
 
+        A reader works while the driver goes on, and on a database in a directory it
+        cannot write (an archive, a shared or read-only folder). Where no driver holds
+        the lock and the write-ahead log is empty, the file is opened ``immutable``
+        (nothing made beside it, nothing locked: reading leaves no trace); else as a
+        WAL reader, which needs the ``-shm`` file: where SQLite cannot make it, the read
+        is refused with the reason (a driver writing, or commits left in the log by a
+        driver that was killed, which only a writer can fold in).
+
         Args:
             path: the database file.
             readonly: open for reading only (while its driver goes on); else take the
@@ -161,7 +243,9 @@ class SQLiteStore:
 
         Raises:
             DatabaseError: no such file, not an SQLite file, not a database of this kind
-                or version, or (for writing) another driver holds it.
+                or version, (for writing) another driver holds it or its lock cannot be
+                made, or (for reading, in a directory that cannot be written) its
+                write-ahead log holds commits, or its driver is writing it.
         """
         path = Path(path)
         kind = cls.FORMAT.kind
@@ -170,8 +254,19 @@ class SQLiteStore:
         lock = None if readonly else take_lock(path, cls.FORMAT.driver)
         conn = None
         try:
+            if readonly and _at_rest(path):  # nothing writes it: read it as it is
+                conn = connect(path, readonly=True, immutable=True)
+                cls._check(conn, path)
+                return cls(conn, path, lock)
             conn = connect(path, readonly=readonly)
-            cls._check(conn, path)
+            try:
+                cls._check(conn, path)
+            except sqlite3.OperationalError as exc:
+                if not readonly or _writable_beside(path):
+                    raise
+                conn.close()
+                conn = None
+                conn = cls._immutable_reader(path, exc)
         except BaseException as exc:
             if conn is not None:
                 conn.close()
@@ -181,6 +276,47 @@ class SQLiteStore:
                 raise DatabaseError(f"{path}: corrupt or not a {kind} ({exc})") from None
             raise
         return cls(conn, path, lock)
+
+    @classmethod
+    def _immutable_reader(cls, path: Path, refused: sqlite3.OperationalError
+                          ) -> sqlite3.Connection:
+        """An ``immutable`` connection to a database whose directory cannot be written,
+        once it is sure that nothing writes it and its write-ahead log is empty.
+
+        Args:
+            path: the database file.
+            refused: why the ordinary read-only connection failed.
+
+        Raises:
+            DatabaseError: a driver holds the lock (or its lock file cannot be read), or
+                the write-ahead log holds commits not yet in the file.
+            sqlite3.DatabaseError: the file cannot be read even so.
+        """
+        try:
+            driving = lock_held(path)
+        except OSError as exc:
+            raise DatabaseError(f"{path}: cannot be read here: its directory cannot be "
+                                "written, and its lock file cannot be read to tell whether "
+                                f"a driver is writing it ({exc.strerror})") from None
+        if driving:
+            raise DatabaseError(f"{path}: cannot be read while {cls.FORMAT.driver}: its "
+                                f"directory cannot be written ({refused}); read it once "
+                                "the driver has ended") from None
+        wal = Path(f"{path}-wal")
+        size = wal.stat().st_size if wal.exists() else 0
+        if size:
+            raise DatabaseError(f"{path}: its write-ahead log {wal.name} holds {size} bytes "
+                                "of commits not yet in the file (its driver was stopped "
+                                "before it could fold them in), and its directory cannot "
+                                "be written to fold them in now; copy the directory "
+                                "somewhere writable and read the copy")
+        conn = connect(path, readonly=True, immutable=True)
+        try:
+            cls._check(conn, path)
+        except BaseException:
+            conn.close()
+            raise
+        return conn
 
     @classmethod
     def _check(cls, conn: sqlite3.Connection, path: Path) -> None:
@@ -210,6 +346,7 @@ class SQLiteStore:
     def __exit__(self, *_: object) -> None:
         self.close()
 
+    @reading
     def query(self, sql: str, parameters: Iterable[Any] = ()) -> list[sqlite3.Row]:
         """Rows of a read query, addressable by column name."""
         cursor = self._conn.cursor()
@@ -217,5 +354,10 @@ class SQLiteStore:
         return cursor.execute(sql, tuple(parameters)).fetchall()
 
     def journal_mode(self) -> str:
-        """SQLite's journal mode of the file (``wal``)."""
+        """The file's journal mode (``wal``), as its header records it (bytes 18 and 19
+        are 2 in WAL mode): an ``immutable`` reader's connection would say ``delete``."""
+        with open(self.path, "rb") as file:
+            header = file.read(20)
+        if len(header) == 20 and header[18] == header[19] == 2:
+            return "wal"
         return self._conn.execute("PRAGMA journal_mode").fetchone()[0]

@@ -48,6 +48,7 @@ import contextlib
 import functools
 import json
 import math
+import re
 import sqlite3
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -63,8 +64,8 @@ from are_evo.database import RunDatabase, package_versions
 from are_evo.evaluation import worker_name
 from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
 from are_evo.ncmaes import NCMAES, GenerationRecord
-from are_evo.selection import SELECTION_FILENAME, select_run, write_selection
-from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null
+from are_evo.selection import SELECTION_FILENAME, read_picks, select_run, write_selection
+from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null, reading
 from are_sim import Scene, Task, build_scene, get_task, run_episode
 from are_sim.controllers import Elman
 from exports.files import write_text_atomic
@@ -78,6 +79,10 @@ DOWNSTREAM_TASKS = ("locomotion", "rough", "hill", "push")
 HIDDEN = 6
 #: The statuses of a job.
 JOB_STATUSES = ("pending", "running", "done", "failed")
+#: A robot's name (a pick name, or a robot file's stem): it names the files of
+#: ``TRAIN_DIR/trained/``, so it is a plain file name: letters, digits, ``_``, ``-`` and
+#: ``.``, beginning with a letter, a digit or ``_``, at most 64 characters.
+ROBOT_NAME = re.compile(r"\w[\w.-]{0,63}")
 
 _SCHEMA = """
 CREATE TABLE train (
@@ -152,6 +157,20 @@ def _task(name: str) -> Task:
 def _scene(design_json: str, task: str) -> Scene:
     """The scene of a design in a task's arena, built once per process."""
     return build_scene(build(Design.from_json(design_json)), _task(task))
+
+
+def check_robot_name(name: Any) -> str:
+    """A robot's name, checked against :data:`ROBOT_NAME`.
+
+    Raises:
+        ValueError: a name that is not a plain file name of that form (a path, a name
+            beginning with ``.`` or ``-``, spaces, more than 64 characters).
+    """
+    if not isinstance(name, str) or not ROBOT_NAME.fullmatch(name):
+        raise ValueError(f"robot name {str(name)[:80]!r}: expected at most 64 letters, "
+                         "digits, '_', '-' or '.', beginning with a letter, a digit or '_' "
+                         "(it names files)")
+    return name
 
 
 def controller_size(design_json: str, task: str) -> tuple[int, int, int]:
@@ -302,11 +321,15 @@ class TrainJob:
     """One robot to train on one task.
 
     Attributes:
-        robot: its name: ``fittest``, ``middle``, ``sparsest`` or a robot file's stem.
+        robot: its name: ``fittest``, ``middle``, ``sparsest`` or a robot file's stem
+            (:data:`ROBOT_NAME`: it names the files :func:`write_trained` writes).
         task: a downstream task (:data:`DOWNSTREAM_TASKS`).
         design: the design document (JSON text).
         evaluation_id: the run.db evaluation it came from (None for a robot file).
         method: that run's method, ``mehk`` or ``mefc`` (None for a robot file).
+
+    Raises:
+        ValueError: a robot name that is not a plain file name, an unknown task.
     """
 
     robot: str
@@ -316,6 +339,7 @@ class TrainJob:
     method: str | None = None
 
     def __post_init__(self) -> None:
+        check_robot_name(self.robot)
         if self.task not in DOWNSTREAM_TASKS:
             raise ValueError(f"unknown downstream task {self.task!r}; expected one of "
                              f"{', '.join(DOWNSTREAM_TASKS)}")
@@ -478,36 +502,52 @@ class TrainDatabase(SQLiteStore):
 
     # -- reading ------------------------------------------------------------------------
 
+    @reading
     def config(self) -> dict[str, Any]:
         """The stored configuration (``train.config``)."""
         (text,) = self._conn.execute("SELECT config FROM train WHERE id = 1").fetchone()
         return json.loads(text)
 
+    @reading
     def status(self) -> str:
         """The training's status."""
         return self._conn.execute("SELECT status FROM train WHERE id = 1").fetchone()[0]
 
+    @reading
     def jobs(self) -> list[JobResult]:
-        """Every job with its progress and learning curve, in id order."""
+        """Every job with its progress and learning curve, in id order.
+
+        Raises:
+            DatabaseError: a job that :class:`TrainJob` refuses (a robot name that is not
+                a plain file name, an unknown task), or malformed parameters.
+        """
         curves: dict[int, list[tuple[int, float]]] = {}
         for job_id, evaluations, best in self._conn.execute(
                 "SELECT job_id, evaluations, best_so_far FROM generation "
                 "ORDER BY job_id, generation"):
             curves.setdefault(job_id, []).append((evaluations, best))
-        return [JobResult(i, TrainJob(robot, task, design, evaluation_id, method), status,
-                          best, None if params is None else tuple(json.loads(params)),
-                          evaluations, wall, error, tuple(curves.get(i, ())))
-                for i, robot, evaluation_id, method, task, design, status, best, params,
+        jobs = []
+        for i, robot, evaluation_id, method, task, design, status, best, params, \
                 evaluations, wall, error in self._conn.execute(
                     "SELECT id, robot, evaluation_id, method, task, design, status, "
                     "best_score, best_params, evaluations, wall_time_s, error FROM job "
-                    "ORDER BY id")]
+                    "ORDER BY id"):
+            try:
+                job = TrainJob(robot, task, design, evaluation_id, method)
+                stored = None if params is None else tuple(json.loads(params))
+            except (ValueError, TypeError, RecursionError) as exc:
+                raise DatabaseError(f"{self.path}: job {i} cannot be read ({exc})") from None
+            jobs.append(JobResult(i, job, status, best, stored, evaluations, wall, error,
+                                  tuple(curves.get(i, ()))))
+        return jobs
 
+    @reading
     def n_params(self, job_id: int) -> int | None:
         """A job's parameter count (None for a job that could not train)."""
         return self._conn.execute("SELECT n_params FROM job WHERE id = ?",
                                   (job_id,)).fetchone()[0]
 
+    @reading
     def recorded(self, job_id: int) -> list[tuple[np.ndarray, np.ndarray]]:
         """A job's committed generations: (scores, behaviours with NaN rows for none)."""
         generations: dict[int, list[tuple[float, Any]]] = {}
@@ -735,29 +775,30 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
 def run_jobs(run_dir: str | Path, tasks: Sequence[str]) -> list[TrainJob]:
     """The jobs of a run's three picks on ``tasks``, in pick then task order.
 
-    The picks are those of ``RUN_DIR/selection.json``; without one, the run's selection
+    The picks are those of ``RUN_DIR/selection.json`` (read by
+    :func:`are_evo.selection.read_picks`: only the pick names ``fittest``, ``middle`` and
+    ``sparsest``, which name the trained files); without one, the run's selection
     (:func:`are_evo.selection.select_run`) is made and written first.
 
     Raises:
         ValueError: a selection that cannot be read or made (the message names the file),
-            or a pick that is not an evaluation of the run.
-        DatabaseError: the run database cannot be read.
+            an unknown pick name, or a pick that is not an evaluation of the run.
+        DatabaseError: the run database cannot be read (or a pick's genome).
     """
     run_dir = Path(run_dir)
     selection_path = run_dir / SELECTION_FILENAME
-    try:
-        if selection_path.exists():
-            doc = json.loads(selection_path.read_text())
-            picks, method = {str(k): int(v) for k, v in doc["picks"].items()}, doc["method"]
-        else:
+    if selection_path.exists():
+        picks, method = read_picks(run_dir)
+    else:
+        try:
             selection = select_run(run_dir)
-            write_selection(run_dir, selection)
-            picks, method = selection.picks, selection.method
-        with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
-            genomes = database.genomes(picks.values())
-    except (json.JSONDecodeError, KeyError, TypeError, AttributeError, ValueError) as exc:
-        where = selection_path if selection_path.exists() else run_dir
-        raise ValueError(f"{where}: cannot select the designs to train ({exc})") from None
+        except ValueError as exc:
+            raise ValueError(f"{run_dir}: cannot select the designs to train ({exc})") \
+                from None
+        write_selection(run_dir, selection)
+        picks, method = selection.picks, selection.method
+    with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
+        genomes = database.genomes(picks.values())
     missing = sorted(set(picks.values()) - set(genomes))
     if missing:
         raise ValueError(f"{selection_path}: evaluation {missing[0]} is not in "
@@ -772,16 +813,47 @@ def write_trained(train_dir: str | Path, results: Sequence[JobResult]) -> list[P
     ``TRAIN_DIR/trained/``: ``<robot>-<task>.params.json`` (for ``are sim --controller
     elman --params``) beside ``<robot>.design.json``.
 
+    Every path is checked before anything is written: each file lies directly in
+    ``TRAIN_DIR/trained`` (resolved; ``trained`` may not be a link out of ``TRAIN_DIR``).
+
     Returns:
         the files written.
+
+    Raises:
+        ValueError: a robot name that is not a plain file name (:data:`ROBOT_NAME`), or
+            a path that would leave ``TRAIN_DIR/trained``; nothing is written then.
     """
     out = Path(train_dir) / "trained"
-    written = []
+    root = Path(train_dir).resolve() / "trained"
+    if out.resolve() != root:
+        raise ValueError(f"{out}: leads out of {train_dir} (a link?); refusing to write "
+                         "the trained controllers there")
+    planned = []
     for result in results:
         if result.best_params is None:
             continue
-        robot = result.job.robot
-        written.append(write_text_atomic(out / f"{robot}.design.json", result.job.design))
-        written.append(write_text_atomic(out / f"{robot}-{result.job.task}.params.json",
-                                         json.dumps(list(result.best_params)) + "\n"))
-    return written
+        robot = check_robot_name(result.job.robot)
+        for name, text in ((f"{robot}.design.json", result.job.design),
+                           (f"{robot}-{result.job.task}.params.json",
+                            json.dumps(list(result.best_params)) + "\n")):
+            planned.append((file_in(out, name, root), text))
+    return [write_text_atomic(path, text) for path, text in planned]
+
+
+def file_in(directory: Path, name: str, root: Path | None = None) -> Path:
+    """``directory / name``, proven to be a file directly in ``directory``.
+
+    Args:
+        directory: where the file goes.
+        name: the file's name, from data.
+        root: ``directory`` resolved, if known.
+
+    Raises:
+        ValueError: a name that is a path (a separator, absolute, ``..``) or whose folder
+            resolves elsewhere.
+    """
+    path = directory / name
+    if name in ("", ".", "..") or path.name != name or \
+            path.parent.resolve() != (root or directory.resolve()):
+        raise ValueError(f"{path}: not a file of {directory}; refusing to write it")
+    return path

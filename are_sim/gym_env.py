@@ -44,7 +44,6 @@ Example (``genome.json`` from ``are random -o genome.json``; more in ``docs/rl.m
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any, ClassVar
@@ -54,7 +53,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from are_design import Design, FormatError, Genome, RobotModel, build, decode
+from are_design import Design, FormatError, RobotModel, build, robot_from_json
 from are_sim.controllers.mapping import NOISE_SIGMA
 from are_sim.episode import CONTROL_PERIOD, EpisodeSim
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
@@ -106,12 +105,7 @@ def load_robot_model(robot: RobotModel | Design | str | Path) -> RobotModel:
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: cannot read ({exc})") from None
     try:
-        kind = json.loads(text).get("format") if text.lstrip().startswith("{") else None
-    except json.JSONDecodeError:
-        kind = None
-    try:
-        design = Design.from_json(text) if kind == "are-design" else decode(
-            Genome.from_json(text))
+        design, _ = robot_from_json(text)
         return build(design)
     except (FormatError, ValueError) as exc:
         raise ValueError(f"{path}: {exc}") from None

@@ -32,7 +32,8 @@ from are_evo import (
 
 def run(run_dir: Path, config: RunConfig, executor: Executor) -> None:
     """Run the evolution in ``run_dir`` to the end of its budget, or resume it there
-    (a resumed run keeps its own configuration), printing every tenth of the budget."""
+    (with the configuration it was started with: naming it again also trusts its task),
+    printing every tenth of the budget."""
     resume = (run_dir / "run.db").exists()
     every = max(1, config.budget // 10)
 
@@ -49,8 +50,7 @@ def run(run_dir: Path, config: RunConfig, executor: Executor) -> None:
             print(f"  {state.counted}/{state.budget} counted ({state.evaluated} evaluated), "
                   f"best fitness {state.best:.4f}", flush=True)
 
-    summary = evolve(run_dir, None if resume else config, executor=executor, resume=resume,
-                     on_record=progress)
+    summary = evolve(run_dir, config, executor=executor, resume=resume, on_record=progress)
     print(f"finished: {summary.counted} counted evaluations, best fitness "
           f"{summary.best.fitness:.4f}")
 

@@ -92,7 +92,8 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         what was written.
 
     Raises:
-        ExportError: bad formats, or a non-empty directory without ``overwrite``.
+        ExportError: bad formats, a non-empty directory without ``overwrite``, or the
+            current directory (or one holding it), which would be replaced.
         SlicerError: ``use_slicer`` and no slicer is installed, or it failed.
         ModelError: a writer's validation failed (nothing is left behind).
     """
@@ -102,14 +103,18 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
     target = Path(directory)
     if target.exists() and (not target.is_dir() or any(target.iterdir())) and not overwrite:
         raise ExportError(f"{target}: exists and is not empty; pass --overwrite to replace it")
+    if target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
+        raise ExportError(f"{target}: is the current directory or holds it, which the bundle "
+                          "would replace; choose another directory")
+    place = target.absolute()  # "dir/." or "dir/.." have no name to put a staging folder by
     if use_slicer:
         find_slicer()  # before any work
     catalogue = catalogue or Catalogue.default()
     printer = printer or load_profiles().printer()
     model, verdict = check_design(design, catalogue=catalogue, printer=printer)
     plan = mounting_plan(design, catalogue=catalogue)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
+    place.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(dir=place.parent, prefix=f".{place.name}."))
     umask = os.umask(0)
     os.umask(umask)
     staging.chmod(0o777 & ~umask)  # mkdtemp makes it private; the bundle is an ordinary dir
@@ -119,7 +124,7 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
         files = _write_all(model, design, genome, verdict, plan, bom, catalogue, staging,
                            set(formats), meshes)
-        _replace_dir(staging, target)
+        _replace_dir(staging, place)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise

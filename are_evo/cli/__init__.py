@@ -22,7 +22,8 @@ import sys
 from collections.abc import Sequence
 
 from are_evo.cli import design, downstream, evolution, simulation
-from are_evo.cli.common import EXIT_BAD_INPUT, InputError
+from are_evo.cli.common import EXIT_BAD_INPUT, InputError, Parser
+from are_evo.sqlite_store import DatabaseError
 
 __all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "main"]
 
@@ -36,7 +37,7 @@ COMMANDS = (evolution.add_quickstart, design.add_random, design.add_mutate, desi
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``are`` and its commands."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="are", description="ARE toolkit: evolve manufacturable voxel robots.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in COMMANDS:
@@ -45,13 +46,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``are`` command line; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    """Run the ``are`` command line; returns the exit status (2 for bad input, with one
+    line on stderr; 0 after ``--help``)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, or the parser's one-line error
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         return args.func(args)
-    except InputError as exc:
+    except (InputError, DatabaseError) as exc:  # a database read after the checks, too
         print(f"are: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader of stdout left (`are runs RUN | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except OSError as exc:  # a write the checks before the work could not foresee
+        where = exc.filename or "are"
+        print(f"are: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT

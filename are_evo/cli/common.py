@@ -9,7 +9,8 @@ Bad input ends a command with one line on stderr (``are: FILE: problem``) and ex
 from __future__ import annotations
 
 import argparse
-import json
+import math
+import os
 import signal
 from collections.abc import Callable
 from dataclasses import fields
@@ -20,14 +21,90 @@ import numpy as np
 
 from are_design import Catalogue, Design, FormatError, Genome, robot_from_json
 from are_design.grid import DEFAULT_VOXEL_SIZE
+from are_design.jsonio import load_json
 from are_evo.executors import EXECUTORS
 from exports.files import atomic_write
 
 EXIT_BAD_INPUT = 2
+MAX_SEED = 2**63 - 1
+"""The largest seed: seeds are stored as SQLite integers (signed 64 bits)."""
+MAX_DURATION_S = 86400.0
+"""The longest episode an option accepts, simulated seconds (a day; the paper's: 1200)."""
+MAX_COUNT = 10**9
+"""The largest count an option accepts (budgets, populations, workers, designs)."""
 
 
 class InputError(Exception):
     """Bad user input: the message is the whole line to print."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr, as every bad input's
+    (``are: --OPTION: problem (see 'are CMD --help')``), with exit status
+    :data:`EXIT_BAD_INPUT`; its sub-commands' parsers are of this class too."""
+
+    def error(self, message: str):
+        problem = message.removeprefix("argument ")
+        self.exit(EXIT_BAD_INPUT, f"are: {problem} (see '{self.prog} --help')\n")
+
+
+# -- number options: one set of validators, given to add_argument as type= ---------------
+
+
+def count(low: int = 1, high: int = MAX_COUNT) -> Callable[[str], int]:
+    """A whole number in [low, high], for counts (budgets, populations, designs)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"expected a whole number from {low} to {high}, got {text!r}")
+        return value
+
+    parse.__name__ = "count"  # argparse names the type in some messages
+    return parse
+
+
+seed = count(0, MAX_SEED)
+"""A seed: a whole number from 0 to :data:`MAX_SEED`."""
+
+
+def real(low: float, high: float, *, low_open: bool = False, what: str = "a number"
+         ) -> Callable[[str], float]:
+    """A finite number in [low, high] (or (low, high] with ``low_open``)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        inside = (value > low if low_open else value >= low) and value <= high
+        if not (math.isfinite(value) and inside):
+            bounds = f"{'above' if low_open else 'from'} {low:g} {'up ' if low_open else ''}to "\
+                     f"{high:g}"
+            raise argparse.ArgumentTypeError(f"expected {what} {bounds}, got {text!r}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+seconds = real(0.0, MAX_DURATION_S, low_open=True, what="simulated seconds")
+"""A positive, finite duration up to :data:`MAX_DURATION_S` seconds."""
+fraction = real(0.0, 1.0, what="a number")
+"""A finite number in [0, 1]."""
+metres = real(0.0, 1.0, low_open=True, what="metres")
+"""A positive, finite length up to 1 m (the decoder checks the voxel sizes it can make)."""
+step = real(0.0, 1.0, what="a weight step")
+"""A finite weight step in [0, 1]."""
+
+
+def name(text: str) -> str:
+    """A non-empty name (e.g. a printer profile's key)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a name, got an empty one")
+    return text
 
 
 def default_of(config: type, name: str) -> Any:
@@ -64,8 +141,15 @@ def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], wha
 
 
 def read_text(path: str) -> str:
-    """A file's text, or InputError naming the file and the problem."""
+    """A file's text, or InputError naming the file and the problem (also for a file
+    larger than any document the toolkit reads, :data:`are_design.jsonio.MAX_JSON_CHARS`,
+    refused before it is read)."""
+    from are_design.jsonio import MAX_JSON_CHARS
+
     try:
+        if Path(path).stat().st_size > MAX_JSON_CHARS:
+            raise InputError(f"{path}: larger than {MAX_JSON_CHARS // 2**20} MiB, more than "
+                             "any document the toolkit reads")
         return Path(path).read_text()
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
@@ -131,13 +215,13 @@ def parameter_vector(text: str) -> np.ndarray:
     Raises:
         FormatError: anything else.
     """
-    try:
-        values = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"not JSON ({exc.msg} at line {exc.lineno})") from None
+    values = load_json(text)
     if isinstance(values, dict):
         values = values.get("params")
-    vector = np.asarray(values, dtype=float) if isinstance(values, list) else None
+    try:
+        vector = np.asarray(values, dtype=float) if isinstance(values, list) else None
+    except (TypeError, ValueError):
+        vector = None
     if vector is None or vector.ndim != 1 or not np.all(np.isfinite(vector)):
         raise FormatError("expected a JSON list of finite numbers (or {\"params\": [...]})")
     return vector
@@ -149,12 +233,71 @@ def save_npy(path: str, array: np.ndarray) -> None:
     atomic_write(path, lambda temp: np.save(temp, array), lambda temp: None)
 
 
+# -- output paths: checked before the work starts ----------------------------------------
+
+
+def _writable_place(target: Path, option: str) -> None:
+    """Refuse a path whose nearest existing ancestor is a file or cannot be written."""
+    ancestor = target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"{option} {target}: {ancestor} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {target}: cannot write in {ancestor} (permission denied)")
+
+
+def check_output_file(path: str | Path, option: str) -> Path:
+    """Refuse, before any work, a file that cannot be written: an existing directory, a
+    path under a file, a folder without write permission.
+
+    Args:
+        path: the file to write.
+        option: the option that named it, for the message (``-o``, ``--video``...).
+
+    Raises:
+        InputError: naming the option, the path and the problem.
+    """
+    target = Path(path)
+    if target.is_dir():
+        raise InputError(f"{option} {target}: is a directory, expected a file")
+    if target.exists() and not os.access(target, os.W_OK):
+        raise InputError(f"{option} {target}: cannot write it (permission denied)")
+    _writable_place(target, option)
+    return target
+
+
+def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
+                     replaces: bool = True) -> Path:
+    """Refuse, before any work, a directory a command cannot fill: a file, a place
+    without write permission; for a command that ``replaces`` the directory, also a
+    non-empty one without ``overwrite`` and the current directory (or one holding it).
+
+    Raises:
+        InputError: naming the option, the path and the problem.
+    """
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise InputError(f"{option} {target}: is a file, expected a directory")
+    if replaces and target.exists() and any(target.iterdir()):
+        if not overwrite:
+            raise InputError(f"{option} {target}: exists and is not empty; pass --overwrite "
+                             "to replace it")
+        if Path.cwd().resolve().is_relative_to(target.resolve()):
+            raise InputError(f"{option} {target}: is the current directory or holds it, "
+                             "which --overwrite would replace; choose another directory")
+    if target.exists() and not os.access(target, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {target}: cannot write in it (permission denied)")
+    _writable_place(target, option)
+    return target
+
+
 # -- shared options ---------------------------------------------------------------------
 
 
 def add_decode_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--voxel-size`` and ``--catalogue`` (read by :func:`load_robot`)."""
-    parser.add_argument("--voxel-size", type=float, default=DEFAULT_VOXEL_SIZE,
+    parser.add_argument("--voxel-size", type=metres, default=DEFAULT_VOXEL_SIZE,
                         help="voxel edge in metres (default %(default)s)")
     parser.add_argument("--catalogue", metavar="FILE",
                         help="component catalogue JSON (default: the shipped one)")
@@ -167,7 +310,7 @@ def add_printer_option(parser: argparse.ArgumentParser) -> None:
     profiles = load_profiles()
     names = ", ".join(k + " (default)" * (k == profiles.default_printer)
                       for k in profiles.printers)
-    parser.add_argument("--printer", help=f"printer profile: {names}")
+    parser.add_argument("--printer", type=name, help=f"printer profile: {names}")
 
 
 _EXECUTOR_HELP = {"process": "a pool of worker processes", "serial": "in process",
@@ -180,7 +323,7 @@ def add_executor_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--executor", choices=list(EXECUTORS), default="process",
                         help=", ".join(f"{name}: {text}" + " (default)" * (name == "process")
                                        for name, text in _EXECUTOR_HELP.items()))
-    parser.add_argument("--workers", type=int,
+    parser.add_argument("--workers", type=count(),
                         help="evaluations at once (default: one per core; ray: the "
                              "cluster's CPUs)")
     parser.add_argument("--address", metavar="ADDR",
@@ -192,13 +335,11 @@ def check_executor_options(args: argparse.Namespace) -> None:
     """Check the options of :func:`add_executor_options`, and let Ctrl-C stop the work.
 
     Raises:
-        InputError: ``--workers`` below 1, or above 1 with the serial executor.
+        InputError: ``--workers`` above 1 with the serial executor.
     """
     # Ctrl-C must stop the work cleanly even when the shell that started it ignores SIGINT
     # (background jobs of non-interactive shells do, and Python then installs no handler)
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be at least 1, got {args.workers}")
     if args.executor == "serial" and args.workers not in (None, 1):
         raise InputError(f"--workers {args.workers}: the serial executor runs one "
                          "evaluation at a time")

@@ -14,10 +14,13 @@ from are_evo.cli.common import (
     add_decode_options,
     add_printer_option,
     catalogue,
+    check_output_dir,
+    check_output_file,
     decode_genome,
     load_genome,
     load_robot,
     printer,
+    seed,
 )
 from exports.files import write_text_atomic
 
@@ -53,6 +56,7 @@ def design_summary(design: Design) -> str:
 
 
 def cmd_random(args: argparse.Namespace) -> int:
+    check_output_file(args.output, "-o")
     genome = Genome.random(np.random.default_rng(args.seed))
     write_text_atomic(args.output, genome.to_json())
     print(f"wrote {args.output}: {len(genome.hidden)} hidden neurons, {len(genome.links)} links")
@@ -60,14 +64,19 @@ def cmd_random(args: argparse.Namespace) -> int:
 
 
 def cmd_mutate(args: argparse.Namespace) -> int:
-    child = load_genome(args.genome).mutate(np.random.default_rng(args.seed))
+    parent = load_genome(args.genome)
+    check_output_file(args.output, "-o")
+    child = parent.mutate(np.random.default_rng(args.seed))
     write_text_atomic(args.output, child.to_json())
     print(f"wrote {args.output}: {len(child.hidden)} hidden neurons, {len(child.links)} links")
     return 0
 
 
 def cmd_design(args: argparse.Namespace) -> int:
-    design = decode_genome(load_genome(args.genome), args)
+    genome = load_genome(args.genome)
+    if args.output:
+        check_output_file(args.output, "-o")
+    design = decode_genome(genome, args)
     if args.output:
         write_text_atomic(args.output, design.to_json())
     if args.json:
@@ -97,6 +106,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise InputError(f"{args.robot}: the design is not viable ({design.reason}); "
                          "pass --force to export it anyway")
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+    check_output_dir(args.output, "-o", overwrite=args.overwrite)
     try:
         bundle = export_bundle(design, args.output, genome=genome, catalogue=catalogue(args),
                                printer=printer(args), formats=formats,
@@ -134,7 +144,7 @@ def cmd_bom(args: argparse.Namespace) -> int:
 def add_random(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("random", help="write a random genome",
                        description="Write a random CPPN genome (JSON).")
-    p.add_argument("--seed", type=int, required=True, help="random seed")
+    p.add_argument("--seed", type=seed, required=True, help="random seed")
     p.add_argument("-o", "--output", required=True, metavar="GENOME.json")
     p.set_defaults(func=cmd_random)
 
@@ -143,7 +153,7 @@ def add_mutate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("mutate", help="write a mutated copy of a genome",
                        description="Mutate a genome (parameters and structure) into a child.")
     p.add_argument("genome", metavar="GENOME.json")
-    p.add_argument("--seed", type=int, required=True, help="random seed")
+    p.add_argument("--seed", type=seed, required=True, help="random seed")
     p.add_argument("-o", "--output", required=True, metavar="CHILD.json")
     p.set_defaults(func=cmd_mutate)
 

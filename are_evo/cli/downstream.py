@@ -23,12 +23,18 @@ from are_evo.cli.common import (
     add_printer_option,
     check_executor_options,
     check_kept,
+    check_output_dir,
+    count,
     decode_genome,
     default_of,
     format_duration,
+    fraction,
     load_robot,
     open_executor,
     printer,
+    seconds,
+    seed,
+    step,
 )
 from are_evo.cli.evolution import new_config, run_evolution
 from are_evo.database import FILENAME as RUN_FILENAME
@@ -63,17 +69,8 @@ def cmd_select(args: argparse.Namespace) -> int:
     """Select a run's designs (print, write ``selection.json``, export the picks)."""
     from exports.bundle import ExportError, export_bundle
 
-    if args.threshold is not None and not 0.0 <= args.threshold <= 1.0:
-        raise InputError(f"--threshold: must be in [0, 1], got {args.threshold:g}")
-    if args.k < 1:
-        raise InputError(f"-k: must be at least 1, got {args.k}")
-    target = Path(args.output) if args.output else None
-    if target is not None and target.exists():
-        if not target.is_dir():
-            raise InputError(f"{target}: exists and is not a directory")
-        if any(target.iterdir()) and not args.overwrite:
-            raise InputError(f"{target}: exists and is not empty; pass --overwrite to "
-                             "replace its bundles")
+    target = check_output_dir(args.output, "-o", overwrite=args.overwrite) \
+        if args.output else None
     profile = printer(args)
     try:
         selection = select_run(args.run_dir, threshold=args.threshold, k=args.k)
@@ -81,8 +78,11 @@ def cmd_select(args: argparse.Namespace) -> int:
         raise InputError(str(exc)) from None
     designs = {}
     if target is not None:  # decoded before anything is written: bad options stop here
-        with RunDatabase.open(Path(args.run_dir) / RUN_FILENAME, readonly=True) as database:
-            genomes = database.genomes(set(selection.picks.values()))
+        try:
+            with RunDatabase.open(Path(args.run_dir) / RUN_FILENAME, readonly=True) as database:
+                genomes = database.genomes(set(selection.picks.values()))
+        except DatabaseError as exc:
+            raise InputError(str(exc)) from None
         designs = {i: (decode_genome(genome, args), genome) for i, genome in genomes.items()}
     by_id = dict(zip(selection.ids, zip(selection.fitness, selection.sparsity, strict=True),
                      strict=True))
@@ -157,7 +157,10 @@ def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
     if not design.viable:
         raise InputError(f"{path}: the design is not viable ({design.reason}); nothing "
                          "to train")
-    return [TrainJob(Path(path).stem, task, design.to_json()) for task in tasks]
+    try:
+        return [TrainJob(Path(path).stem, task, design.to_json()) for task in tasks]
+    except ValueError as exc:  # the file's name names the outputs
+        raise InputError(f"{path}: {exc}; rename the file") from None
 
 
 class TrainProgressView:
@@ -269,9 +272,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     elif not args.output:
         raise InputError(f"{source}: training a robot file needs -o DIR (where train.db goes)")
     else:
-        train_dir = Path(args.output)
-        if train_dir.exists() and not train_dir.is_dir():
-            raise InputError(f"{train_dir}: is a file, expected a directory")
+        train_dir = check_output_dir(args.output, "-o", replaces=False)
     path = train_dir / FILENAME
     tasks = parse_tasks(args.task)
     given = {k: getattr(args, k) for k in TRAIN_FLAGS if getattr(args, k) is not None}
@@ -352,12 +353,12 @@ def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfi
 
 def cmd_campaign(args: argparse.Namespace) -> int:
     check_executor_options(args)
-    directory = Path(args.directory)
+    directory = check_output_dir(args.directory, "DIR", replaces=False)
     config = _campaign_config(directory, args)
     runs = config.runs()
-    for step, (method, replicate, name) in enumerate(runs, 1):
+    for number, (method, replicate, name) in enumerate(runs, 1):
         run_dir = directory / name
-        print(f"are campaign: run {step}/{len(runs)}: {name}", flush=True)
+        print(f"are campaign: run {number}/{len(runs)}: {name}", flush=True)
         resume = (run_dir / RUN_FILENAME).exists()
         given = {"method": method, "budget": config.budget, "population": config.population,
                  "duration": config.duration, "seed": replicate}
@@ -392,11 +393,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from are_evo.report import ReportError, load_runs, method_summary, write_report
 
-    if args.gallery < 0:
-        raise InputError(f"--gallery: must be at least 0 (0 leaves it out), got {args.gallery}")
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: is a file, expected an output directory")
+    out = check_output_dir(args.output, "-o", replaces=False)
     try:
         runs = load_runs(args.dirs)
     except ReportError as exc:
@@ -424,10 +421,10 @@ def add_report(sub: argparse._SubParsersAction) -> None:
                    help="run or campaign directories")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="the output directory (created; files of the same name replaced)")
-    p.add_argument("--gallery", type=int, default=GALLERY_DEFAULT, metavar="N",
+    p.add_argument("--gallery", type=count(0), default=GALLERY_DEFAULT, metavar="N",
                    help="the most robots in the gallery: each run's best, then the "
                         "picks (default %(default)s; 0 leaves it out)")
-    p.add_argument("--seed", type=int, default=0,
+    p.add_argument("--seed", type=seed, default=0,
                    help="seed of the random subsample of each density estimate (default 0)")
     p.set_defaults(func=cmd_report)
 
@@ -444,9 +441,9 @@ def add_select(sub: argparse._SubParsersAction) -> None:
                     "pick as a bundle DIR/<pick>_id<id>/. Works while the run goes on.")
     p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-o", "--output", metavar="DIR", help="export the three picks here")
-    p.add_argument("--threshold", type=float, metavar="T",
+    p.add_argument("--threshold", type=fraction, metavar="T",
                    help=f"fitness to exceed, in [0, 1] (default: {thresholds})")
-    p.add_argument("-k", type=int, default=DEFAULT_K, metavar="K",
+    p.add_argument("-k", type=count(), default=DEFAULT_K, metavar="K",
                    help="neighbours averaged in the sparsity (default %(default)s)")
     add_printer_option(p)
     p.add_argument("--overwrite", action="store_true",
@@ -469,13 +466,14 @@ def add_train(sub: argparse._SubParsersAction) -> None:
                     "way continues with --resume.")
     p.add_argument("source", metavar="ROBOT_OR_RUN_DIR")
     p.add_argument("--task", help=f"the tasks: {TASK_HELP} (required unless --resume)")
-    p.add_argument("--budget", type=int,
+    p.add_argument("--budget", type=count(),
                    help=f"evaluations per robot and task ({default('budget')})")
-    p.add_argument("--population", type=int, help=f"NCMA-ES population ({default('population')})")
-    p.add_argument("--duration", type=float,
+    p.add_argument("--population", type=count(),
+                   help=f"NCMA-ES population ({default('population')})")
+    p.add_argument("--duration", type=seconds,
                    help="simulated seconds per episode (default: the task's, 240 s; hill 120 s)")
-    p.add_argument("--seed", type=int, help=f"the training's seed ({default('seed')})")
-    p.add_argument("--novelty-step", type=float,
+    p.add_argument("--seed", type=seed, help=f"the training's seed ({default('seed')})")
+    p.add_argument("--novelty-step", type=step,
                    help="weight moved from novelty to the task score per generation "
                         f"({default('novelty_step')}: pure score from generation "
                         f"{round(1 / default_of(TrainConfig, 'novelty_step'))})")
@@ -499,23 +497,24 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
                     "command again to continue a stopped campaign. Then: are report DIR.")
     p.add_argument("directory", metavar="DIR")
-    p.add_argument("--replicates", type=int, help=f"runs per method ({default('replicates')})")
+    p.add_argument("--replicates", type=count(), help=f"runs per method ({default('replicates')})")
     p.add_argument("--methods", help=f"comma-separated methods ({default('methods')})")
-    p.add_argument("--budget", type=int, help=f"counted evaluations per run ({default('budget')})")
-    p.add_argument("--population", type=int,
+    p.add_argument("--budget", type=count(),
+                   help=f"counted evaluations per run ({default('budget')})")
+    p.add_argument("--population", type=count(),
                    help=f"evolution population ({default('population')})")
-    p.add_argument("--duration", type=float,
+    p.add_argument("--duration", type=seconds,
                    help=f"simulated seconds per evolution episode ({default('duration')})")
     thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
     p.add_argument("--thresholds",
                    help=f"selection fitness thresholds, e.g. {thresholds} (default: "
                         "those, scaled by duration/1200 for episodes shorter than 1200 s)")
     p.add_argument("--tasks", help="downstream tasks, comma-separated or all (default all)")
-    p.add_argument("--train-budget", type=int,
+    p.add_argument("--train-budget", type=count(),
                    help=f"NCMA-ES evaluations per pick and task ({default('train_budget')})")
-    p.add_argument("--train-population", type=int,
+    p.add_argument("--train-population", type=count(),
                    help=f"NCMA-ES population ({default('train_population')})")
-    p.add_argument("--novelty-step", type=float,
+    p.add_argument("--novelty-step", type=step,
                    help="novelty weight moved to the score per generation "
                         f"({default('novelty_step')})")
     add_executor_options(p)

@@ -19,9 +19,13 @@ from are_evo.cli.common import (
     catalogue,
     check_executor_options,
     check_kept,
+    check_output_dir,
+    count,
     default_of,
     format_duration,
     printer,
+    seconds,
+    seed,
 )
 from are_evo.database import FILENAME, DatabaseError, RunDatabase, driver_running
 from are_evo.evaluation import METHODS
@@ -104,9 +108,10 @@ class Progress:
 
 
 def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namespace, *,
-                  resume: bool) -> int:
+                  resume: bool, trust_task: bool = False) -> int:
     """Drive a run with :func:`are_evo.run.evolve` on the executor that ``args`` names
-    (:func:`~are_evo.cli.common.add_executor_options`), printing its progress.
+    (:func:`~are_evo.cli.common.add_executor_options`), printing its progress;
+    ``trust_task``: import a resumed run's own task (:func:`are_evo.run.evolve`).
 
     Returns:
         the exit status: 0, or 130 after Ctrl-C.
@@ -130,7 +135,8 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
 
     try:
         summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
-                         address=args.address, resume=resume, on_record=on_record)
+                         address=args.address, resume=resume, on_record=on_record,
+                         trust_task=trust_task)
     except KeyboardInterrupt:
         progress.close()
         where = f"{progress.state.counted}/{progress.state.budget}" if progress.state else "0"
@@ -153,10 +159,12 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
 
 def cmd_evolve(args: argparse.Namespace) -> int:
     check_executor_options(args)
-    run_dir = Path(args.run_dir)
+    run_dir = check_output_dir(args.run_dir, "RUN_DIR", replaces=False)
     given = {k: getattr(args, k) for k in CONFIG_FLAGS if getattr(args, k) is not None}
-    return run_evolution(run_dir, new_config(run_dir, given, resume=args.resume), args,
-                         resume=args.resume)
+    config = new_config(run_dir, given, resume=args.resume)
+    # a resumed run's own task is code: imported if the user names it again or trusts it
+    trusted = args.trust_task or (args.resume and args.task is not None)
+    return run_evolution(run_dir, config, args, resume=args.resume, trust_task=trusted)
 
 
 def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
@@ -262,8 +270,6 @@ def _stamp(unix_time: float | None) -> str:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
-    if args.top < 0:
-        raise InputError(f"--top: must be at least 0, got {args.top}")
     path = Path(args.run_dir) / FILENAME
     try:
         database = RunDatabase.open(path, readonly=True)
@@ -293,8 +299,7 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
 
 
 def cmd_best(args: argparse.Namespace) -> int:
-    if args.n < 1:
-        raise InputError(f"-n: must be at least 1, got {args.n}")
+    check_output_dir(args.output, "-o", overwrite=args.overwrite)
     export_best(Path(args.run_dir), Path(args.output), args.n, args, overwrite=args.overwrite)
     return 0
 
@@ -310,14 +315,14 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
                                    "again to continue a stopped run.")
     p.add_argument("-o", "--output", default="are-quickstart", metavar="DIR",
                    help="where the run and the exported robot go (default %(default)s)")
-    p.add_argument("--budget", type=int, default=200,
+    p.add_argument("--budget", type=count(), default=200,
                    help="counted evaluations (default %(default)s)")
-    p.add_argument("--population", type=int, default=20,
+    p.add_argument("--population", type=count(), default=20,
                    help="population size (default %(default)s)")
-    p.add_argument("--duration", type=float, default=300.0,
+    p.add_argument("--duration", type=seconds, default=300.0,
                    help="simulated seconds per evaluation (default %(default)g)")
-    p.add_argument("--workers", type=int, help="evaluations at once (default: one per core)")
-    p.add_argument("--seed", type=int, default=default_of(RunConfig, "seed"),
+    p.add_argument("--workers", type=count(), help="evaluations at once (default: one per core)")
+    p.add_argument("--seed", type=seed, default=default_of(RunConfig, "seed"),
                    help="the run's seed (default %(default)s)")
     p.set_defaults(func=cmd_quickstart, voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
                    printer=None)
@@ -328,7 +333,7 @@ def add_best(sub: argparse._SubParsersAction) -> None:
                        description="Export the K fittest evaluated designs of a run, each "
                                    "as an export bundle in DIR/<rank>_id<id>/.")
     p.add_argument("run_dir", metavar="RUN_DIR")
-    p.add_argument("-n", type=int, default=3, help="how many designs (default 3)")
+    p.add_argument("-n", type=count(), default=3, help="how many designs (default 3)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     add_printer_option(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
@@ -350,20 +355,24 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
     p.add_argument("run_dir", metavar="RUN_DIR", help="a new (or empty) run directory")
     p.add_argument("--method", choices=methods,
                    help="mehk: homeokinetic controller (default), mefc: fixed random one")
-    p.add_argument("--budget", type=int, help=f"counted evaluations ({default('budget')})")
-    p.add_argument("--population", type=int, help=f"population size ({default('population')})")
-    p.add_argument("--duration", type=float,
+    p.add_argument("--budget", type=count(), help=f"counted evaluations ({default('budget')})")
+    p.add_argument("--population", type=count(), help=f"population size ({default('population')})")
+    p.add_argument("--duration", type=seconds,
                    help=f"simulated seconds per evaluation ({default('duration')})")
     p.add_argument("--task", help=f"the task scored: {default_of(RunConfig, 'task')} (default: "
                                   "the paper's), another shipped task, or your own as "
                                   "package.module:factory")
-    p.add_argument("--seed", type=int, help=f"the run's seed ({default('seed')})")
+    p.add_argument("--seed", type=seed, help=f"the run's seed ({default('seed')})")
     p.add_argument("--profile", choices=list(PROFILES),
                    help="how the controllers see and drive the body: " + ", ".join(PROFILES)
                    + f" (default {DEFAULT_PROFILE}; docs/homeokinesis.md)")
     add_executor_options(p)
     p.add_argument("--resume", action="store_true",
                    help="continue the run in RUN_DIR where it stopped")
+    p.add_argument("--trust-task", action="store_true",
+                   help="on --resume, import the run's own task (package.module:factory) "
+                        "without naming it again: it is code, run it only if you trust "
+                        "whoever made the run")
     p.set_defaults(func=cmd_evolve)
 
 
@@ -372,6 +381,6 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                        description="Print a run's configuration, budget used, timings and "
                                    "best designs (also while it runs).")
     p.add_argument("run_dir", metavar="RUN_DIR")
-    p.add_argument("-n", "--top", type=int, default=5,
+    p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
     p.set_defaults(func=cmd_runs)

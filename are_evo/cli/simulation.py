@@ -14,10 +14,13 @@ from are_evo.cli.common import (
     InputError,
     add_decode_options,
     catalogue,
+    check_output_file,
     load,
     load_robot,
     parameter_vector,
     save_npy,
+    seconds,
+    seed,
 )
 from exports.files import write_text_atomic
 
@@ -46,8 +49,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
     design, task = _robot_and_task(args)
     params = load(args.params, parameter_vector) if args.params else None
-    if args.duration is not None and not args.duration > 0:
-        raise InputError(f"--duration: must be positive seconds, got {args.duration}")
+    for option in ("scene_out", "controls_out", "video", "trajectory_out"):
+        if getattr(args, option):
+            check_output_file(getattr(args, option), "--" + option.replace("_", "-"))
     scene = _scene(design, task, args)
     if args.scene_out:
         write_text_atomic(args.scene_out, scene.to_xml())
@@ -118,8 +122,8 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", default="hk", choices=list(CONTROLLERS),
                    help="hk: homeokinesis (default), fixed: random network, elman: --params")
     p.add_argument("--params", metavar="P.json", help="Elman parameters (a JSON list)")
-    p.add_argument("--duration", type=float, help="simulated seconds (default: the task's)")
-    p.add_argument("--seed", type=int, default=0, help="seed of controller and noise")
+    p.add_argument("--duration", type=seconds, help="simulated seconds (default: the task's)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of controller and noise")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--scene-out", metavar="SCENE.xml", help="write the simulated scene MJCF")
     p.add_argument("--controls-out", metavar="CONTROLS.npy",

@@ -20,9 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from are_design import FormatError, Genome
+from are_design import Genome
+from are_design.jsonio import load_json
 from are_evo.database import FILENAME, DatabaseError, Evaluations, RunDatabase
-from are_evo.selection import SELECTION_FILENAME, select_run
+from are_evo.selection import SELECTION_FILENAME, check_picks, select_run
 from are_evo.training import FILENAME as TRAIN_FILENAME
 from are_evo.training import TrainDatabase
 
@@ -223,10 +224,10 @@ def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
             wanted = [i for i in (_best(evaluations),) if i is not None]
             wanted += list(selection.picks.values()) if selection else []
             genomes = database.genomes(wanted)
+        except DatabaseError as exc:  # a stored genome of another version, a computed
+            raise ReportError(str(exc)) from None  # selection's malformed descriptor
         except (sqlite3.DatabaseError, ValueError, TypeError, KeyError) as exc:
             raise ReportError(f"{path}: corrupt run database ({exc})") from None
-        except FormatError as exc:
-            raise ReportError(f"{path}: a stored genome is unreadable ({exc})") from None
     for pick, i in (selection.picks.items() if selection else ()):
         if i not in genomes or i not in selection.ids:
             raise ReportError(f"{directory / SELECTION_FILENAME}: pick {pick} is evaluation {i}, "
@@ -251,16 +252,16 @@ def _read_selection(directory: Path) -> SelectionData | None:
     if not path.is_file():
         return _computed_selection(directory)
     try:
-        doc = json.loads(path.read_text())
+        doc = load_json(path.read_text())
         designs = doc["designs"]
         selection = SelectionData(
             threshold=float(doc["threshold"]), front=tuple(int(i) for i in doc["front"]),
-            picks={str(k): int(v) for k, v in doc["picks"].items()},
+            picks=check_picks(doc["picks"]),  # fittest, middle, sparsest only
             ids=np.array([int(d["id"]) for d in designs], dtype=np.int64),
             fitness=np.array([float(d["fitness"]) for d in designs]),
             sparsity=np.array([float(d["sparsity"]) for d in designs]),
             source=SELECTION_FILENAME)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ReportError(f"{path}: cannot read ({exc})") from None
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ReportError(f"{path}: not a selection document (expected threshold, front, "

@@ -90,6 +90,14 @@ def _label(method: str) -> str:
     return method.upper()
 
 
+def _plain(text: object) -> str:
+    """Text that matplotlib draws as it is: every ``$`` escaped, so that a name from the
+    data (a run directory such as ``run$1$``, a method, a pick) never starts mathtext,
+    which would misdraw it or fail on its syntax. For the figures' texts only (captions
+    are HTML)."""
+    return str(text).replace("$", r"\$")
+
+
 def _median(values: Iterable[float | None]) -> float | None:
     kept = [v for v in values if v is not None and math.isfinite(v)]
     return float(np.median(kept)) if kept else None
@@ -130,7 +138,7 @@ def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
     for p, g, m in zip(positions, groups, methods, strict=True):
         ax.scatter(p + _spread(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
                    color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
-    ax.set_xticks(positions, [_label(m) for m in methods])
+    ax.set_xticks(positions, [_plain(_label(m)) for m in methods])
     ax.set_xlim(-0.6, len(groups) - 0.4)
 
 
@@ -186,8 +194,8 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
     if {"mehk", "mefc"} <= set(methods):
         _, text = brunner_munzel(best[methods.index("mehk")], best[methods.index("mefc")])
         test = f" Best score, MEHK vs MEFC, Brunner-Munzel: {text}."
-        ax_best.set_title(f"best exploration score per replicate\nMEHK vs MEFC, "
-                          f"Brunner-Munzel {text}", fontsize=9)
+        ax_best.set_title(_plain(f"best exploration score per replicate\nMEHK vs MEFC, "
+                                f"Brunner-Munzel {text}"), fontsize=9)
     caption = (f"Each point is one replicate; boxes show quartiles. Left: {TIME_MEASURE}. "
                f"Right: the best exploration score of the run. " + "; ".join(parts) + "."
                + test + " The paper: median 0.8 (MEHK) vs 0.45 (MEFC), about 40 h per run.")
@@ -226,7 +234,7 @@ def figure_organs(runs: Sequence[RunData]) -> ReportFigure:
             offset = (k - (len(methods) - 1) / 2) * width
             colour = method_colour(m, methods)
             share = np.bincount(c, minlength=len(values))[:len(values)] / max(len(c), 1)
-            top.bar(values + offset, share, width=width, color=colour, label=_label(m))
+            top.bar(values + offset, share, width=width, color=colour, label=_plain(_label(m)))
             groups = [(v + offset, fit[c == v]) for v in values if (c == v).any()]
             if groups:
                 box = bottom.boxplot([g for _, g in groups], positions=[p for p, _ in groups],
@@ -318,7 +326,7 @@ def figure_chassis(runs: Sequence[RunData], *, rng: np.random.Generator) -> Repo
             ax.set_xlim(extent[0], extent[1])
             ax.set_ylim(extent[2], extent[3])
             ax.set_xlabel(label)
-            ax.set_ylabel(f"{_label(m)}: exploration score")
+            ax.set_ylabel(_plain(f"{_label(m)}: exploration score"))
             if len(x) > 2 and np.ptp(x) > 0 and np.ptp(y) > 0:
                 rho = float(stats.spearmanr(x, y).statistic)
                 ax.set_title(f"Spearman rho {rho:+.2f} (n = {len(x)})", fontsize=9)
@@ -369,9 +377,9 @@ def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
                 k = where[i]
                 ax.scatter(sel.fitness[k], sel.sparsity[k], s=90, marker="*", color="black",
                            zorder=4)
-                ax.annotate(pick, (sel.fitness[k], sel.sparsity[k]), fontsize=8,
+                ax.annotate(_plain(pick), (sel.fitness[k], sel.sparsity[k]), fontsize=8,
                             xytext=(4, 4), textcoords="offset points")
-        ax.set_title(f"{run.name} ({_label(run.method)})", fontsize=9)
+        ax.set_title(_plain(f"{run.name} ({_label(run.method)})"), fontsize=9)
         ax.set_xlabel("fitness (exploration score)")
         ax.set_ylabel("sparsity")
         picks = ", ".join(f"{p} #{i}" for p, i in sel.picks.items())
@@ -429,7 +437,7 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
                     patch.set_facecolor(colour)
                     patch.set_alpha(0.5)
             ax.scatter(k + _spread(len(g), 0.16), np.sort(g), s=14, color=colour, zorder=3)
-        ax.set_xticks(range(len(methods)), [_label(m) for m in methods])
+        ax.set_xticks(range(len(methods)), [_plain(_label(m)) for m in methods])
         ax.set_xlim(-0.6, len(methods) - 0.4)
         ax.set_ylabel("best score")
         if {"mehk", "mefc"} <= set(methods):
@@ -437,7 +445,7 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
                                      groups[methods.index("mefc")])
         else:
             text = f"n/a (only {', '.join(_label(m) for m in methods)})"
-        ax.set_title(f"{task}\nBrunner-Munzel {text}", fontsize=8)
+        ax.set_title(_plain(f"{task}\nBrunner-Munzel {text}"), fontsize=8)
         counts = ", ".join(f"{_label(m)} n = {len(g)} median {format_number(_median(g.tolist()))}"
                            for m, g in zip(methods, groups, strict=True))
         parts.append(f"{task}: {counts}; {text}")
@@ -473,12 +481,12 @@ def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
             mine = [j for j in jobs if j.task == task and j.method == m]
             for k, job in enumerate(mine):
                 ax.plot(job.curve[:, 0], job.curve[:, 1], color=method_colour(m, methods),
-                        lw=1.2, alpha=0.8, label=_label(m) if k == 0 else None)
+                        lw=1.2, alpha=0.8, label=_plain(_label(m)) if k == 0 else None)
             if mine:
                 final = _median(float(j.curve[-1, 1]) for j in mine)
                 parts.append(f"{task} {_label(m)}: {len(mine)} jobs, median final best "
                              f"{format_number(final)}")
-        ax.set_title(task)
+        ax.set_title(_plain(task))
         ax.set_xlabel("evaluations")
         ax.set_ylabel("best score so far")
         ax.legend(fontsize=8)
@@ -584,8 +592,8 @@ def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> Repo
         scores = f"explore {entry.fitness:.3f}"
         if entry.downstream:
             scores += "\n" + ", ".join(f"{t} {s:.2f}" for t, s in entry.downstream.items())
-        ax.set_title(f"{entry.run} #{entry.evaluation_id} ({', '.join(entry.labels)})\n"
-                     f"{scores}", fontsize=8, color=method_colour(entry.method, methods))
+        ax.set_title(_plain(f"{entry.run} #{entry.evaluation_id} ({', '.join(entry.labels)})"
+                           f"\n{scores}"), fontsize=8, color=method_colour(entry.method, methods))
     for ax in axes[len(entries):]:
         ax.set_visible(False)
     total = sum(r.best_id is not None for r in runs)

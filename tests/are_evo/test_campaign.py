@@ -73,7 +73,7 @@ def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):
     (["--thresholds", "mehk"], "expected METHOD=VALUE pairs"),
     (["--methods", "mehk,xx"], "methods mehk,xx: expected distinct names"),
     (["--tasks", "swim"], "--task swim"),
-    (["--workers", "0"], "--workers: must be at least 1"),
+    (["--workers", "0"], "--workers: expected a whole number from 1"),
 ])
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys, argv, message):
     assert main(["campaign", str(tmp_path / "c"), *argv]) == 2

@@ -59,3 +59,23 @@ def test_a_run_evolves_for_the_custom_task(task_module, tmp_path, capsys):
     assert main(["evolve", str(run_dir), "--resume", "--task", "explore"]) == 2
     assert "--task explore: the run was started with my_tasks:far_away" in \
         capsys.readouterr().err
+
+
+def test_a_stored_configuration_is_read_without_importing_its_task(task_module):
+    import sys
+
+    doc = RunConfig(task=f"{task_module}:far_away", budget=4, population=2).to_dict()
+    sys.modules.pop(task_module)
+    read = RunConfig.from_dict(doc, import_task=False)
+    assert read.task == f"{task_module}:far_away" and not read.task_built
+    assert task_module not in sys.modules
+    missing = RunConfig.from_dict({**doc, "task": "no_such_module:f"}, import_task=False)
+    assert not missing.task_built  # not imported, so not known to be missing
+    assert RunConfig.from_dict(doc).task_built and task_module in sys.modules
+    shipped = RunConfig.from_dict({**doc, "task": "hill"}, import_task=False)
+    assert shipped.task_built  # a shipped task is built: it is no one's code
+    for bad in ("swim", "a b:c", "mod:", ":f", "mod:f\nx", "mod:f:g"):
+        with pytest.raises(ValueError, match="unknown task"):
+            RunConfig.from_dict({**doc, "task": bad}, import_task=False)
+    with pytest.raises(ValueError, match="task must be a task name"):
+        RunConfig.from_dict({**doc, "task": 5}, import_task=False)

@@ -1,11 +1,19 @@
 """The run database: schema, WAL mode, atomic records, readers while it is written."""
 
+import ctypes
 import json
+import os
+import shutil
 import sqlite3
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from are_design import decode
 from are_evo.ame import AME, RunConfig
 from are_evo.database import DatabaseError, RunDatabase, driver_running
 
@@ -81,7 +89,7 @@ def test_readable_while_the_driver_writes(run):
             (n,) = reader.query("SELECT count(*) FROM evaluation")[0]
             assert n == ame.told  # each commit is visible at once
         assert reader.state()["counted"] == 3
-        with pytest.raises(sqlite3.OperationalError, match="readonly"):
+        with pytest.raises(DatabaseError, match="readonly"):  # a reader cannot write
             reader.query("DELETE FROM evaluation")
 
 
@@ -163,3 +171,254 @@ def test_an_empty_run_summarises(run):
     summary = run[0].summary()
     assert (summary.counted, summary.evaluated, summary.best) == (0, 0, None)
     assert summary.wall_time_median_s is None and summary.first_recorded is None
+
+
+# -- a run the reader cannot write (an archive, a shared folder) -------------------------
+#
+# The test runs each reader in a child process that the permission bits bind. Run as a
+# user, chmod alone does it. Run as root (CI containers), chmod binds nobody, so the
+# child drops CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH and CAP_FOWNER from its capability
+# bounding set before it starts Python: root is then held to the owner's bits of its
+# own files like anyone, and SQLite really cannot make the -shm file beside run.db.
+# Where neither works (no prctl), the tests skip; the child proves first that it cannot
+# create a file in the directory.
+
+REPO = Path(__file__).resolve().parents[2]
+_PR_CAPBSET_DROP = 24
+_DAC_CAPABILITIES = (1, 2, 3)  # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH, CAP_FOWNER
+
+
+def _bound_by_permissions() -> None:
+    """In the child, before exec: as root, give up what bypasses the permission bits."""
+    if os.geteuid() == 0:
+        libc = ctypes.CDLL(None, use_errno=True)
+        for capability in _DAC_CAPABILITIES:
+            if libc.prctl(_PR_CAPBSET_DROP, capability, 0, 0, 0) != 0:
+                raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
+
+
+def unprivileged(code: str, *args: Path) -> dict:
+    """Run ``code`` (which prints one JSON line) in a child bound by the permission bits,
+    with the directory ``args[0]`` checked to be unwritable for it; its JSON."""
+    probe = textwrap.dedent("""
+        import json, os, sys
+        try:
+            open(os.path.join(sys.argv[1], "probe"), "x").close()
+        except PermissionError:
+            pass
+        else:
+            print(json.dumps({"can_write": True}))
+            sys.exit(0)
+    """) + textwrap.dedent(code)
+    try:
+        done = subprocess.run([sys.executable, "-c", probe, *map(str, args)], cwd=REPO,
+                              env={**os.environ, "PYTHONPATH": str(REPO)},
+                              capture_output=True, text=True, timeout=300,
+                              preexec_fn=_bound_by_permissions)
+    except (OSError, subprocess.SubprocessError) as exc:
+        pytest.skip(f"cannot start a child bound by the permission bits here ({exc})")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    if result.get("can_write"):
+        pytest.skip("this system lets the child write a read-only directory (root "
+                    "without a capability bounding set?)")
+    return result
+
+
+def make_run(run_dir: Path, n: int = 12) -> None:
+    """A finished run of real random genomes with synthetic scores, and beside it a
+    training database of one job (failed: nothing to evaluate)."""
+    from are_evo.training import TrainDatabase, TrainJob
+
+    config = RunConfig(budget=10, population=3, duration=5.0, seed=5)
+    ame = config.new_loop()
+    rng = np.random.default_rng(5)
+    with RunDatabase.create(run_dir / "run.db", config.to_dict(), ame.state(),
+                            executor="serial", workers=1) as database:
+        for _ in range(n):
+            candidate = ame.ask()
+            design = decode(candidate.genome)
+            result = {**RESULT, "fitness": float(rng.uniform(0.5, 0.9)) if design.viable
+                      else None, "status": "ok" if design.viable else "non-viable",
+                      "descriptor": [list(p) for p in design.descriptor]}
+            database.record(candidate, result, ame.tell(candidate, result), ame.state())
+        database.set_status("finished")
+    job = TrainJob("fittest", "hill", design.to_json(), candidate.id, "mehk")
+    TrainDatabase.create(run_dir / "train.db", {"seed": 0}, [job], [None], ["untrained"],
+                         executor="serial", workers=1).close()
+
+
+def freeze(directory: Path) -> list[str]:
+    """Make a directory and its files read-only (like an archive); its file names."""
+    for path in directory.iterdir():
+        path.chmod(0o444)
+    directory.chmod(0o555)
+    return sorted(p.name for p in directory.iterdir())
+
+
+@pytest.fixture
+def archived(tmp_path):
+    """A finished run in a directory (``tmp_path/run``) that the readers cannot write;
+    writable again after the test."""
+    run_dir = tmp_path / "run"
+    make_run(run_dir)
+    yield run_dir
+    for directory in tmp_path.iterdir():
+        if directory.is_dir():
+            directory.chmod(0o755)
+
+
+READERS = """
+from are_evo.database import DatabaseError, RunDatabase, driver_running
+from are_evo.report import load_run
+from are_evo.run import evolve, export_best, run_config
+from are_evo.selection import select_run
+
+run, out = sys.argv[1], sys.argv[2]
+path = os.path.join(run, "run.db")
+seen = {}
+with RunDatabase.open(path, readonly=True) as database:
+    seen["counted"] = database.counted()
+    seen["best"] = [row.id for row in database.best(3)]
+seen["driving"] = driver_running(path)
+seen["config"] = run_config(run).to_dict()
+seen["picks"] = select_run(run).picks
+seen["exported"] = [row.id for row, _ in export_best(run, out, 1)]
+report = load_run(run)  # run.db, the selection it computes, train.db
+seen["report"] = [report.evaluated, [job.robot for job in report.jobs]]
+try:
+    evolve(run, resume=True, executor="serial")
+except DatabaseError as exc:
+    seen["resume"] = str(exc)
+seen["files"] = sorted(os.listdir(run))
+print(json.dumps(seen))
+"""
+
+
+@pytest.mark.parametrize("read_before", [False, True])
+def test_an_archived_run_is_read_by_every_reader(archived, tmp_path, read_before):
+    """``read_before``: an ordinary SQLite reader (another program) opened it before it
+    was archived and left its empty -wal and -shm files; else only run.db is there (its
+    driver's last close removed them, and this toolkit's readers make none)."""
+    from are_evo.run import run_config
+    from are_evo.selection import select_run
+    from are_evo.training import TrainDatabase
+
+    with RunDatabase.open(archived / "run.db", readonly=True) as database:
+        counted, best = database.counted(), [row.id for row in database.best(3)]
+        evaluated = database.summary().evaluated
+    expected_picks = select_run(archived).picks
+    with TrainDatabase.open(archived / "train.db", readonly=True) as database:
+        assert [job.job.robot for job in database.jobs()] == ["fittest"]
+    for name in ("run.db", "train.db"):
+        for suffix in ("-wal", "-shm"):
+            leftover = archived / f"{name}{suffix}"
+            assert not leftover.exists()  # the readers above left no trace
+            if read_before:
+                leftover.touch()
+    files = freeze(archived)
+    assert ("run.db-wal" in files) == read_before
+    seen = unprivileged(READERS, archived, tmp_path / "best")
+    assert (seen["counted"], seen["best"]) == (counted, best) and not seen["driving"]
+    assert seen["config"] == run_config(archived).to_dict()
+    assert seen["picks"] == expected_picks and seen["exported"] == best[:1]
+    assert seen["report"] == [evaluated, ["fittest"]]
+    assert seen["resume"] == (f"{archived / 'run.db'}: cannot take the driver's lock "
+                              "run.db.lock (Permission denied); a run or training is "
+                              "written only where its directory can be written")
+    assert seen["files"] == files  # nothing made beside it
+
+
+def test_an_archived_run_with_commits_left_in_its_log_says_so(archived, tmp_path):
+    """A run copied while its driver had commits in the write-ahead log (not folded into
+    run.db): immutable would read the old file, so the reader refuses in one line; with
+    the -shm file copied too, SQLite reads the log."""
+    conn = sqlite3.connect(archived / "run.db")
+    conn.execute("PRAGMA wal_autocheckpoint = 0")
+    with conn:
+        conn.execute("UPDATE run SET status = 'in the log'")
+    logged, with_shm = tmp_path / "logged", tmp_path / "with_shm"
+    for copy, names in ((logged, ("run.db", "run.db-wal")),
+                        (with_shm, ("run.db", "run.db-wal", "run.db-shm"))):
+        copy.mkdir()
+        for name in names:
+            shutil.copy(archived / name, copy / name)
+    conn.close()
+    size = (logged / "run.db-wal").stat().st_size
+    assert size > 0
+    freeze(logged)
+    freeze(with_shm)
+    code = """
+    from are_evo.database import DatabaseError, RunDatabase
+    seen = {}
+    for run in sys.argv[1:]:
+        try:
+            with RunDatabase.open(os.path.join(run, "run.db"), readonly=True) as database:
+                seen[run] = database.run_info().status
+        except DatabaseError as exc:
+            seen[run] = str(exc)
+    print(json.dumps(seen))
+    """
+    seen = unprivileged(code, logged, with_shm)
+    assert seen[str(logged)] == (
+        f"{logged / 'run.db'}: its write-ahead log run.db-wal holds {size} bytes of commits "
+        "not yet in the file (its driver was stopped before it could fold them in), and "
+        "its directory cannot be written to fold them in now; copy the directory "
+        "somewhere writable and read the copy")
+    assert seen[str(with_shm)] == "in the log"
+
+
+def test_a_driven_run_in_an_unwritable_directory_is_not_read_immutable(archived):
+    from are_evo.sqlite_store import take_lock
+
+    lock = take_lock(archived / "run.db", "test")  # as a driver would
+    try:
+        freeze(archived)
+        code = """
+        from are_evo.database import DatabaseError, RunDatabase, driver_running
+        try:
+            RunDatabase.open(os.path.join(sys.argv[1], "run.db"), readonly=True).close()
+            seen = {"opened": True}
+        except DatabaseError as exc:
+            seen = {"refused": str(exc)}
+        seen["driving"] = driver_running(os.path.join(sys.argv[1], "run.db"))
+        print(json.dumps(seen))
+        """
+        seen = unprivileged(code, archived)
+    finally:
+        os.close(lock)
+    assert seen["driving"]
+    assert seen["refused"].startswith(f"{archived / 'run.db'}: cannot be read while 'are "
+                                      "evolve' is driving this run: its directory cannot be "
+                                      "written (")
+    assert seen["refused"].endswith("); read it once the driver has ended")
+
+
+def test_a_genome_of_a_future_version_is_a_database_error(run):
+    database, _, ame = run
+    first = _record(database, ame, 0.5)
+    second = _record(database, ame, 0.75)
+    doc = json.loads(database.query("SELECT genome FROM evaluation WHERE id = ?",
+                                    (second,))[0][0])
+    with database._conn:
+        database._conn.execute("UPDATE evaluation SET genome = ? WHERE id = ?",
+                               (json.dumps({**doc, "version": 99}), second))
+    assert list(database.genomes([first])) == [first]
+    with pytest.raises(DatabaseError) as refused:
+        database.genomes([first, second])
+    assert str(refused.value) == (f"{database.path}: the genome of evaluation {second} "
+                                  "cannot be read (unsupported genome version 99; this "
+                                  "toolkit reads version 1)")
+    database.set_status("finished")
+    database.close()
+    from are_evo.run import evolve, export_best
+
+    run_dir = database.path.parent
+    with pytest.raises(DatabaseError, match=f"the genome of evaluation {second} cannot"):
+        export_best(run_dir, run_dir.parent / "best", 1)  # are best
+    with pytest.raises(DatabaseError, match=f"the genome of evaluation {second} cannot"):
+        evolve(run_dir, resume=True, executor="serial")  # a member of the population
+    from are_evo.report import ReportError, load_run
+
+    with pytest.raises(ReportError, match=f"the genome of evaluation {second} cannot"):
+        load_run(run_dir)

@@ -288,3 +288,48 @@ def test_a_run_without_evaluations_gives_a_page_of_reasons(tmp_path, capsys):
     page = (out / "index.html").read_text()
     assert page.count('class="missing">Left out: ') == len(FIGURES)
     assert "<img" not in page
+
+
+# -- names from the data: drawn as they are, never as mathtext ---------------------------
+
+
+def test_run_names_with_mathtext_specials_are_drawn_as_they_are(tmp_path):
+    """``x$^$`` made matplotlib parse mathtext (and fail); ``run$1`` and ``a_b^c`` are
+    names a user may give; all are drawn literally."""
+    from are_evo.report import figure_gallery, figure_pareto, write_report
+
+    names = ("run$1", "a_b^c", "x$^$", r"y$\frac$")
+    for k, name in enumerate(names):
+        method = ("mehk", "mefc")[k % 2]
+        run_dir = tmp_path / "campaign" / name
+        picks = write_selection(run_dir, method, make_run(run_dir, method, seed=20 + k))
+        write_train(run_dir, method, picks, seed=k)
+    runs = load_runs([tmp_path / "campaign"])
+    assert sorted(r.name for r in runs) == sorted(names)
+    written = write_report(runs, tmp_path / "out", gallery=4, rng=np.random.default_rng(1))
+    assert sorted(p.name for p in written) == sorted(
+        [f"{f}.{s}" for f in FIGURES for s in ("png", "svg")] + ["index.html"])
+    titles = [ax.get_title() for ax in figure_pareto(runs).figure.axes if ax.get_visible()]
+    assert sorted(titles) == sorted(f"{name.replace('$', chr(92) + '$')} "
+                                    f"({r.method.upper()})" for name, r in
+                                    zip([r.name for r in runs], runs, strict=True))
+    for ax in figure_gallery(runs, n=4).figure.axes:
+        if ax.get_visible():  # matplotlib shows the name, with each \$ as $
+            text = ax.title
+            shown, math = text._preprocess_math(text.get_text())
+            assert math is False and shown.split(" #")[0] in names
+    page = (tmp_path / "out" / "index.html").read_text()
+    assert "x$^$" in page and "\\$" not in page  # the captions are HTML: no escapes
+
+
+def test_a_pick_name_from_a_hand_edited_selection_is_refused(tmp_path):
+    run_dir = tmp_path / "run"
+    ids = make_run(run_dir, "mehk", seed=6, n=8)
+    write_selection(run_dir, "mehk", ids)
+    doc = json.loads((run_dir / "selection.json").read_text())
+    up = "../"  # spelt so, so that no file here names a path above the repository
+    doc["picks"][f"{up}{up}x"] = doc["picks"].pop("middle")
+    (run_dir / "selection.json").write_text(json.dumps(doc))
+    with pytest.raises(ReportError, match=r"not a selection document .*unknown pick name "
+                                          r"'\.\./\.\./x'"):
+        load_run(run_dir)

@@ -63,3 +63,138 @@ def test_refused_directories_and_configurations(tmp_path):
     other = RunConfig(budget=6, population=2, duration=2.0, seed=3)
     with pytest.raises(ValueError, match="keeps its configuration; given budget 6"):
         evolve(tmp_path / "run", other, executor=Refusing(), resume=True)
+
+
+# -- trust: a custom task stored in a run is code, imported on resume only when trusted ---
+
+TASK_MODULE = '''
+import pathlib
+
+pathlib.Path(__file__).with_suffix(".imported").touch()  # the proof that it ran
+
+from are_sim.tasks import get_task
+
+
+def small(*, duration=60.0):
+    return get_task("explore", duration=duration)
+'''
+
+
+@pytest.fixture
+def custom_run(tmp_path, monkeypatch):
+    """A run of the custom task ``trust_me:small`` stopped after 2 of its 4 counted
+    evaluations; the module is then forgotten (not in sys.modules, its proof removed)."""
+    import importlib
+    import sys
+
+    (tmp_path / "trust_me.py").write_text(TASK_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    importlib.invalidate_caches()
+    sys.modules.pop("trust_me", None)
+    config = RunConfig(budget=4, population=2, duration=2.0, seed=3, task="trust_me:small")
+
+    def stop_after_two(state):
+        if state.counted == 2 and state.last is not None:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        evolve(tmp_path / "run", config, executor=SerialExecutor(), on_record=stop_after_two)
+    del sys.modules["trust_me"]
+    proof = tmp_path / "trust_me.imported"
+    proof.unlink()
+    yield tmp_path / "run", config, proof
+    sys.modules.pop("trust_me", None)
+
+
+def test_resuming_a_custom_task_needs_trust(custom_run):
+    import sys
+
+    run_dir, config, proof = custom_run
+    stored = run_config(run_dir)  # reads the configuration without importing the task
+    assert stored == config and not stored.task_built
+    assert not proof.exists() and "trust_me" not in sys.modules
+    message = (f"{run_dir / 'run.db'}: the run's task 'trust_me:small' is code (a Python "
+               "module); resuming imports it: pass --task trust_me:small again, or "
+               "--trust-task, if you trust it")
+    with pytest.raises(ValueError) as refused:
+        evolve(run_dir, executor=Refusing(), resume=True)
+    assert str(refused.value) == message
+    with pytest.raises(ValueError) as refused:  # a configuration read back is not a vouch
+        evolve(run_dir, stored, executor=Refusing(), resume=True)
+    assert str(refused.value) == message
+    other = RunConfig(budget=4, population=2, duration=2.0, seed=3)  # explore
+    with pytest.raises(ValueError, match="keeps its configuration; given task 'explore' "
+                                         r"\(stored 'trust_me:small'\)"):
+        evolve(run_dir, other, executor=Refusing(), resume=True)
+    assert not proof.exists() and "trust_me" not in sys.modules
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        assert database.run_info().status == "interrupted" and database.counted() == 2
+
+
+def test_trust_task_resumes_a_custom_task(custom_run):
+    run_dir, _, proof = custom_run
+    summary = evolve(run_dir, executor=SerialExecutor(), resume=True, trust_task=True)
+    assert summary.counted == 4 and summary.info.status == "finished" and proof.exists()
+
+
+def test_naming_the_task_again_resumes_it(custom_run):
+    run_dir, config, proof = custom_run
+    again = RunConfig(**config.to_dict())  # what --task trust_me:small builds: imports it
+    assert again.task_built and proof.exists()
+    summary = evolve(run_dir, again, executor=SerialExecutor(), resume=True)
+    assert summary.counted == 4 and summary.info.status == "finished"
+
+
+def test_a_task_planted_in_a_run_database_never_runs_unasked(tmp_path, monkeypatch):
+    """A run directory someone sent: its stored task names a module that is on the path."""
+    import json
+    import sqlite3
+    import sys
+
+    (tmp_path / "planted.py").write_text(
+        "import pathlib\npathlib.Path(__file__).with_suffix('.imported').touch()\n"
+        "def factory(**options):\n    return 42\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "planted", raising=False)
+
+    def stop_after_two(state):
+        if state.counted == 2 and state.last is not None:
+            raise KeyboardInterrupt
+
+    evolve(tmp_path / "done", CONFIG, executor=SerialExecutor())
+    with pytest.raises(KeyboardInterrupt):
+        evolve(tmp_path / "run", CONFIG, executor=SerialExecutor(), on_record=stop_after_two)
+    for run_dir in (tmp_path / "done", tmp_path / "run"):
+        with sqlite3.connect(run_dir / "run.db") as db:
+            db.execute("UPDATE run SET config = ?",
+                       (json.dumps({**CONFIG.to_dict(), "task": "planted:factory"}),))
+        db.close()
+        assert run_config(run_dir).task == "planted:factory"
+    # a finished run evaluates nothing: it resumes without importing anything
+    assert evolve(tmp_path / "done", executor=Refusing(), resume=True).counted == 4
+    with pytest.raises(ValueError, match="the run's task 'planted:factory' is code"):
+        evolve(tmp_path / "run", executor=Refusing(), resume=True)
+    assert "planted" not in sys.modules and not (tmp_path / "planted.imported").exists()
+    with pytest.raises(ValueError, match=r"run\.db: task 'planted:factory': the factory "
+                                         "returned int"):
+        evolve(tmp_path / "run", executor=Refusing(), resume=True, trust_task=True)
+    assert (tmp_path / "planted.imported").exists()  # trusted: imported, and checked
+
+
+@pytest.mark.parametrize("task", ["planted:factory\nrm -rf /", "no colon", 5, ["x"]])
+def test_a_malformed_stored_task_is_a_corrupt_configuration(tmp_path, task):
+    import json
+    import sqlite3
+
+    from are_evo.database import DatabaseError
+
+    evolve(tmp_path / "run", CONFIG, executor=SerialExecutor())
+    with sqlite3.connect(tmp_path / "run" / "run.db") as db:
+        db.execute("UPDATE run SET config = ?", (json.dumps({**CONFIG.to_dict(),
+                                                             "task": task}),))
+    db.close()
+    for read in (lambda: run_config(tmp_path / "run"),
+                 lambda: evolve(tmp_path / "run", executor=Refusing(), resume=True)):
+        with pytest.raises(DatabaseError, match="corrupt run configuration") as refused:
+            read()
+        assert "\n" not in str(refused.value).replace("\\n", "")

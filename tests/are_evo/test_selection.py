@@ -292,12 +292,12 @@ def test_are_select_prints_writes_and_exports(tmp_path, capsys):
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["--threshold", "1.5"], "--threshold: must be in [0, 1], got 1.5"),
-    (["--threshold", "-0.1"], "--threshold: must be in [0, 1], got -0.1"),
-    (["-k", "0"], "-k: must be at least 1, got 0"),
+    (["--threshold", "1.5"], "--threshold: expected a number from 0 to 1, got '1.5'"),
+    (["--threshold", "-0.1"], "--threshold: expected a number from 0 to 1, got '-0.1'"),
+    (["-k", "0"], "-k: expected a whole number from 1 to 1000000000, got '0'"),
     (["--threshold", "0.99"], "no design has a fitness above 0.99"),
     (["--printer", "nope"], "--printer:"),
-    (["-o", "FILE"], "exists and is not a directory"),
+    (["-o", "FILE"], "is a file, expected a directory"),
     (["-o", "PICKS", "--voxel-size", "-1"], "--voxel-size:"),
 ])
 def test_are_select_refuses_bad_input(tmp_path, capsys, argv, message):

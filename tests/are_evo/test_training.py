@@ -347,9 +347,9 @@ def test_are_train_ctrl_c_then_resume(tmp_path, design_json, capsys, monkeypatch
     (["ROBOT", "--task", "hill"], "needs -o DIR"),
     (["ROBOT", "--task", "walk", "-o", "OUT"], "--task walk"),
     (["ROBOT", "-o", "OUT"], "--task: say which"),
-    (["ROBOT", "--task", "hill", "-o", "OUT", "--budget", "0"], "budget must be"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--budget", "0"], "--budget: expected a whole"),
     (["ROBOT", "--task", "hill", "-o", "OUT", "--population", "1"], "population must be"),
-    (["ROBOT", "--task", "hill", "-o", "OUT", "--duration", "-1"], "duration must be"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--duration", "-1"], "--duration: expected"),
     (["ROBOT", "--task", "hill", "-o", "OUT", "--workers", "0"], "--workers"),
     (["ROBOT", "--task", "hill", "-o", "OUT", "--resume"], "no training database"),
     (["ROBOT", "--task", "hill", "-o", "ROBOT"], "is a file"),
@@ -370,3 +370,116 @@ def test_are_train_refuses_bad_input(tmp_path, design_json, capsys, argv, messag
     err = capsys.readouterr().err
     assert err.startswith("are: ") and err.count("\n") == 1 and message in err
     assert not (tmp_path / "OUT").exists()
+
+
+# -- containment: names from data never lead a file out of TRAIN_DIR/trained ------------
+
+
+UP = "../"  # hostile names climb: spelt with it, so that no file here names a real path
+ESCAPE = f"{UP}{UP}x"
+
+
+def tree(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+@pytest.mark.parametrize("name", [ESCAPE, "/tmp/are-escape", f"fittest/{ESCAPE}",
+                                  f"trained/{ESCAPE}", "", "Fittest", "fittest "])
+def test_a_selection_whose_pick_names_are_paths_is_refused(tmp_path, name, capsys):
+    from are_evo.training import run_jobs
+
+    run_dir = tmp_path / "deep" / "run"
+    ids = make_run(run_dir, [0.5, 0.3, 0.8])
+    (run_dir / "selection.json").write_text(json.dumps(
+        {"method": "mefc", "picks": {"middle": ids[0], name: ids[2]}}))
+    before = tree(tmp_path)
+    with pytest.raises(ValueError) as refused:
+        run_jobs(run_dir, ["push"])
+    assert str(refused.value).startswith(f"{run_dir / 'selection.json'}: not a selection "
+                                         "document (ValueError: unknown pick name")
+    assert main(["train", str(run_dir), "--task", "push", *ARGS]) == 2  # one line, exit 2
+    err = capsys.readouterr().err
+    assert err.startswith("are: ") and err.count("\n") == 1 and "unknown pick name" in err
+    assert tree(tmp_path) == before and not Path("/tmp/are-escape.design.json").exists()
+
+
+@pytest.mark.parametrize("picks, message", [
+    ({"fittest": "3"}, "is not a whole number"),
+    ({"fittest": True}, "is not a whole number"),
+    ({"fittest": 2.5}, "is not a whole number"),
+    ({}, "picks must map"),
+    (["fittest"], "picks must map"),
+])
+def test_a_selection_with_malformed_picks_is_refused(tmp_path, picks, message):
+    from are_evo.training import run_jobs
+
+    make_run(tmp_path, [0.5, 0.3, 0.8])
+    (tmp_path / "selection.json").write_text(json.dumps({"method": "mefc", "picks": picks}))
+    with pytest.raises(ValueError, match=message):
+        run_jobs(tmp_path, ["push"])
+
+
+@pytest.mark.parametrize("robot", ["roller", "fittest", "robot-2.v1", "_x", "robôt",
+                                   "a" * 64])
+def test_robot_names_that_are_plain_file_names(robot, design_json):
+    assert TrainJob(robot, "hill", design_json).robot == robot
+
+
+@pytest.mark.parametrize("robot", [f"{UP}x", "..", ".", ".hidden", "-rf", "a/b", "a\\b",
+                                   "/abs", "a b", "a\nb", "", "a" * 65, "x\0y", 5])
+def test_robot_names_that_could_name_a_path_are_refused(robot, design_json):
+    with pytest.raises(ValueError, match=r"robot name .*\(it names files\)"):
+        TrainJob(robot, "hill", design_json)
+
+
+def _result(design_json, robot, task="hill"):
+    """A finished job result; the robot name set past TrainJob's check, as a hostile
+    caller could."""
+    from are_evo.training import JobResult
+
+    job = TrainJob("roller", task, design_json)
+    object.__setattr__(job, "robot", robot)
+    return JobResult(1, job, "done", 0.5, (0.1, 0.2), 14, 1.0)
+
+
+def test_write_trained_writes_only_into_trained(tmp_path, design_json):
+    from are_evo.training import write_trained
+
+    train_dir = tmp_path / "a" / "b"
+    train_dir.mkdir(parents=True)
+    written = write_trained(train_dir, [_result(design_json, "roller")])
+    assert [p.relative_to(train_dir) for p in written] == [
+        Path("trained/roller.design.json"), Path("trained/roller-hill.params.json")]
+    before = tree(tmp_path)
+    for robot in (ESCAPE, "/tmp/are-escape", "..", f"a/{UP}{ESCAPE}"):
+        with pytest.raises(ValueError):  # nothing written, not even the good one first
+            write_trained(train_dir, [_result(design_json, "good"),
+                                      _result(design_json, robot)])
+        assert tree(tmp_path) == before
+    assert not Path("/tmp/are-escape.design.json").exists()
+
+
+def test_write_trained_does_not_follow_a_trained_link_out(tmp_path, design_json):
+    from are_evo.training import write_trained
+
+    train_dir, elsewhere = tmp_path / "run", tmp_path / "elsewhere"
+    train_dir.mkdir()
+    elsewhere.mkdir()
+    (train_dir / "trained").symlink_to(elsewhere)  # planted in a run directory
+    with pytest.raises(ValueError, match="leads out of"):
+        write_trained(train_dir, [_result(design_json, "roller")])
+    assert not any(elsewhere.iterdir())
+
+
+def test_a_training_database_with_a_hostile_robot_name_is_refused(tmp_path, design_json):
+    path = tmp_path / FILENAME
+    TrainDatabase.create(path, {"seed": 0}, [TrainJob("roller", "hill", design_json)],
+                         [None], ["cannot train"], executor="serial", workers=1).close()
+    with sqlite3.connect(path) as conn:
+        conn.execute("UPDATE job SET robot = ?", (ESCAPE,))
+    conn.close()
+    with TrainDatabase.open(path, readonly=True) as database, \
+            pytest.raises(DatabaseError) as refused:
+        database.jobs()
+    assert str(refused.value).startswith(f"{path}: job 1 cannot be read (robot name "
+                                         f"{ESCAPE!r}: expected")

@@ -118,9 +118,9 @@ def test_process_run_and_finished_resume(tmp_path, capsys):
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["--budget", 3, "--population", 4], "budget 3 is below the population 4"),
-    (["--population", 0], "population must be at least 1"),
-    (["--duration", -1], "duration must be positive"),
-    (["--workers", 0], "--workers: must be at least 1"),
+    (["--population", 0], "--population: expected a whole number from 1"),
+    (["--duration", -1], "--duration: expected simulated seconds above 0"),
+    (["--workers", 0], "--workers: expected a whole number from 1"),
     (["--executor", "serial", "--workers", 2], "serial executor runs one"),
     (["--resume"], "no run database here"),
 ])
