@@ -18,7 +18,6 @@ by anyone while the run goes on. Tables:
 
 from __future__ import annotations
 
-import importlib.metadata
 import json
 import platform
 import sqlite3
@@ -218,16 +217,17 @@ def _row(row: sqlite3.Row) -> EvaluationRow:
 
 
 def package_versions() -> dict[str, str]:
-    """The versions that decide a run's numbers: Python, numpy, MuJoCo, the toolkit."""
+    """The versions that decide a run's numbers: Python, numpy, MuJoCo, the toolkit (and
+    its git commit, when it runs from a checkout: :mod:`are_evo.version`)."""
     import mujoco
     import numpy
 
-    try:
-        toolkit = importlib.metadata.version("are-toolkit")
-    except importlib.metadata.PackageNotFoundError:
-        toolkit = "unknown"
-    return {"python": platform.python_version(), "numpy": numpy.__version__,
-            "mujoco": mujoco.__version__, "are-toolkit": toolkit}
+    from are_evo.version import commit, version
+
+    versions = {"python": platform.python_version(), "numpy": numpy.__version__,
+                "mujoco": mujoco.__version__, "are-toolkit": version()}
+    built = commit()
+    return versions | ({"are-toolkit commit": built} if built else {})
 
 
 def driver_running(path: str | Path) -> bool:

@@ -18,6 +18,7 @@ calls in flight under keys, results taken as they finish, lost workers retried.
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import signal
@@ -28,6 +29,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import Connection
 from typing import Any
+
+_log = logging.getLogger(__name__)
 
 EXECUTORS = ("serial", "process", "ray")
 """The executors' names, for :func:`make_executor`."""
@@ -334,10 +337,13 @@ class Dispatcher:
                     result = self.executor.result(future)
                 except WorkerLost as exc:
                     if attempt < self._max_attempts:
+                        _log.info("call %s: %s; submitted again", key, exc)
                         self._start(key, start, attempt + 1)
                         continue
                     result = self._failed(f"its worker died {attempt} times ({exc})")
+                    _log.info("call %s failed: its worker died %d times", key, attempt)
                 except Exception as exc:  # a call that raised: this one failed
                     result = self._failed(f"{type(exc).__name__}: {exc}")
+                    _log.info("call %s failed: %s: %s", key, type(exc).__name__, exc)
                 done.append((key, result))
         return done

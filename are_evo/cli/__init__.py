@@ -17,6 +17,7 @@ ends with one line on stderr (``are: FILE: problem``) and exit status 2.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 from collections.abc import Sequence
@@ -35,10 +36,47 @@ COMMANDS = (evolution.add_quickstart, design.add_random, design.add_mutate, desi
             downstream.add_campaign, design.add_bom)
 
 
+class _Version(argparse.Action):
+    """``--version``: the toolkit's version (and commit), worked out only when asked."""
+
+    def __init__(self, option_strings, dest, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        from are_evo.version import version_line
+
+        print(version_line())
+        parser.exit(0)
+
+
+def configure_logging(*, verbose: int = 0, quiet: bool = False) -> None:
+    """Show the toolkit's log on stderr: warnings by default, INFO with ``-v`` (MuJoCo's
+    warnings, logger ``are_sim.mujoco``; failed evaluations, ``are_evo``), DEBUG with
+    ``-vv``, errors only with ``-q``."""
+    if quiet:
+        level = logging.ERROR
+    else:
+        level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("are: %(levelname)s: %(name)s: %(message)s"))
+    for name in ("are_design", "are_sim", "exports", "are_evo"):
+        logger = logging.getLogger(name)
+        logger.handlers = [handler]
+        logger.setLevel(level)
+        logger.propagate = False
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``are`` and its commands."""
     parser = Parser(
         prog="are", description="ARE toolkit: evolve manufacturable voxel robots.")
+    parser.add_argument("--version", action=_Version,
+                        help="print the toolkit's version (and git commit) and exit")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="say more: -v MuJoCo's warnings and each failed evaluation, "
+                             "-vv everything logged")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="say only what went wrong (errors)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in COMMANDS:
         add(sub)
@@ -50,8 +88,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     line on stderr; 0 after ``--help``)."""
     try:
         args = build_parser().parse_args(argv)
-    except SystemExit as exc:  # --help, or the parser's one-line error
+    except SystemExit as exc:  # --help, --version, or the parser's one-line error
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    configure_logging(verbose=args.verbose, quiet=args.quiet)
     try:
         return args.func(args)
     except (InputError, DatabaseError) as exc:  # a database read after the checks, too

@@ -20,6 +20,7 @@ from are_evo.cli.common import (
     check_executor_options,
     check_kept,
     check_output_dir,
+    check_output_file,
     count,
     default_of,
     format_duration,
@@ -270,6 +271,11 @@ def _stamp(unix_time: float | None) -> str:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
+    plot = check_output_file(args.plot, "--plot") if args.plot else None
+    if plot is not None and not plot.parent.is_dir():
+        raise InputError(f"--plot {plot}: no such folder {plot.parent}")
+    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
+        raise InputError(f"--plot {plot}: expected a .png or .svg file name")
     path = Path(args.run_dir) / FILENAME
     try:
         database = RunDatabase.open(path, readonly=True)
@@ -277,6 +283,26 @@ def cmd_runs(args: argparse.Namespace) -> int:
         raise InputError(str(exc)) from None
     with database:
         print(run_report(database, top=args.top, driving=driver_running(path)))
+        if plot is None:
+            return 0
+        from are_evo.report import RunData, figure_evolution, save_figure_file
+
+        try:
+            summary = database.summary()
+            info = summary.info
+            run = RunData(name=Path(args.run_dir).resolve().name, directory=Path(args.run_dir),
+                          method=str(info.config.get("method", "unknown")), config=info.config,
+                          started=info.started, status=info.status,
+                          evaluated=int(summary.evaluated), last_recorded=summary.last_recorded,
+                          evaluations=database.counted_evaluations(), genomes={},
+                          selection=None, jobs=())
+        except DatabaseError as exc:
+            raise InputError(str(exc)) from None
+    figure = figure_evolution([run])
+    if figure.figure is None:
+        raise InputError(f"--plot {plot}: nothing to draw, the run has no counted "
+                         "evaluation yet")
+    print(f"wrote {save_figure_file(figure.figure, plot)}")
     return 0
 
 
@@ -383,4 +409,8 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
     p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
+    p.add_argument("--plot", metavar="OUT.png",
+                   help="also write the run's evolution curve (best so far and population "
+                        "median fitness against counted evaluations, as in 'are report') "
+                        "to this PNG (or .svg) file")
     p.set_defaults(func=cmd_runs)

@@ -19,8 +19,10 @@ The package has one module per job, each importing only the ones before it:
   :func:`load_runs`, :func:`load_run`);
 * :mod:`are_evo.report.figures`: :class:`ReportFigure`, one function per figure, the
   gallery's robots, the colours, the statistics (:func:`brunner_munzel`,
-  :func:`method_summary`) and :func:`report_figures`;
+  :func:`method_summary`), the evolution curve of a run (:func:`evolution_curve`) and
+  :func:`report_figures`;
 * :mod:`are_evo.report.page`: the files: :func:`save_figure` (PNG and SVG),
+  :func:`save_figure_file` (one of them),
   :func:`render_index` (``index.html``) and :func:`write_report`.
 
 Import these names from ``are_evo.report`` itself, which re-exports them (its
@@ -41,14 +43,18 @@ from are_evo.report.data import (
 )
 from are_evo.report.figures import (
     CHASSIS,
+    CURVE_POINTS,
     GALLERY_DEFAULT,
     KDE_POINTS,
     ORGANS,
+    EvolutionCurve,
     GalleryEntry,
     ReportFigure,
     brunner_munzel,
+    evolution_curve,
     figure_chassis,
     figure_downstream,
+    figure_evolution,
     figure_gallery,
     figure_learning,
     figure_organs,
@@ -60,13 +66,15 @@ from are_evo.report.figures import (
     methods_of,
     report_figures,
 )
-from are_evo.report.page import render_index, save_figure, write_report
+from are_evo.report.page import render_index, save_figure, save_figure_file, write_report
 
 __all__ = [
     "CHASSIS",
+    "CURVE_POINTS",
     "GALLERY_DEFAULT",
     "KDE_POINTS",
     "ORGANS",
+    "EvolutionCurve",
     "GalleryEntry",
     "JobData",
     "ReportError",
@@ -74,8 +82,10 @@ __all__ = [
     "RunData",
     "SelectionData",
     "brunner_munzel",
+    "evolution_curve",
     "figure_chassis",
     "figure_downstream",
+    "figure_evolution",
     "figure_gallery",
     "figure_learning",
     "figure_organs",
@@ -91,5 +101,6 @@ __all__ = [
     "render_index",
     "report_figures",
     "save_figure",
+    "save_figure_file",
     "write_report",
 ]

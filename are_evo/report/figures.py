@@ -2,7 +2,9 @@
 
 Each ``figure_*`` function turns the runs (:class:`are_evo.report.data.RunData`) into a
 :class:`ReportFigure`: a matplotlib figure and a caption with the numbers behind it, or
-no figure and the reason why. :func:`report_figures` yields all seven in order;
+no figure and the reason why. :func:`report_figures` yields all eight in order (the
+paper's seven, then the evolution curve of :func:`figure_evolution`, whose curves
+:func:`evolution_curve` computes);
 :func:`method_summary` gives the numbers of the page's summary table; :func:`brunner_munzel`
 is the test the captions quote. In the SVG files, axes, lines and text are vectors;
 hexbins, large point clouds and the rendered robots are rasterized.
@@ -10,6 +12,7 @@ hexbins, large point clouds and the rendered robots are rasterized.
 
 from __future__ import annotations
 
+import bisect
 import math
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
@@ -40,6 +43,8 @@ _COLOURS = {"mehk": "#1f77b4", "mefc": "#ff7f0e"}
 _OTHER_COLOURS = ("#2ca02c", "#d62728", "#9467bd", "#8c564b")
 #: Point clouds larger than this are rasterized inside the SVG files.
 _VECTOR_POINTS = 500
+#: At most this many counted-evaluation counts on the evolution curve's common grid.
+CURVE_POINTS = 400
 #: How the report measures a run's computation time (words of a caption and of the page).
 TIME_MEASURE = ("computation time = last recorded evaluation minus the run's start "
                 "(wall clock, pauses between sessions included)")
@@ -497,6 +502,142 @@ def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
 
 
 @dataclass(frozen=True, eq=False)
+class EvolutionCurve:
+    """A run's fitness against counted evaluations (see :func:`evolution_curve`).
+
+    Attributes:
+        evaluations: counted evaluations 1..n, (n,) int64.
+        best: the best fitness of an ``ok`` episode so far, (n,) (NaN before the first).
+        median: the median fitness of the population after each result, (n,).
+    """
+
+    evaluations: np.ndarray
+    best: np.ndarray
+    median: np.ndarray
+
+
+def evolution_curve(evaluations: Evaluations, population: int) -> EvolutionCurve:
+    """Best-so-far and population-median fitness after each counted evaluation.
+
+    The steady-state population of :class:`are_evo.ame.AME` is replayed: every counted
+    result (``ok``, ``unstable`` or ``failed``, with its recorded fitness) joins, and
+    beyond ``population`` members the one with the lowest fitness leaves (the oldest,
+    lowest id, of equals). Results are replayed in id order, the order of
+    :class:`~are_evo.database.Evaluations` (the order they were told in for a serial
+    run; with parallel workers, results may have come back in another order). Best so
+    far counts only ``ok`` episodes, as :attr:`RunData.best_score` does.
+
+    Args:
+        evaluations: a run's counted evaluations with a score.
+        population: the population's size once full (``config["population"]``).
+
+    Returns:
+        the curves, one value per counted evaluation.
+
+    Raises:
+        ValueError: a population below 1.
+    """
+    if population < 1:
+        raise ValueError(f"population must be at least 1, got {population}")
+    fitness = np.asarray(evaluations.fitness, dtype=float)
+    ok = np.asarray(evaluations.ok, dtype=bool)
+    ids = np.asarray(evaluations.ids)
+    best = np.maximum.accumulate(np.where(ok, fitness, -np.inf))
+    best[np.isneginf(best)] = np.nan
+    median = np.empty(len(fitness))
+    members: list[tuple[float, int]] = []  # the population, sorted by (fitness, id)
+    for k, (f, i) in enumerate(zip(fitness.tolist(), ids.tolist(), strict=True)):
+        bisect.insort(members, (f, i))
+        if len(members) > population:
+            del members[0]  # the lowest fitness, the oldest of equals
+        m = len(members)
+        median[k] = members[m // 2][0] if m % 2 else (members[m // 2 - 1][0]
+                                                      + members[m // 2][0]) / 2
+    return EvolutionCurve(np.arange(1, len(fitness) + 1, dtype=np.int64), best, median)
+
+
+def _curve_grid(n: int) -> np.ndarray:
+    """At most :data:`CURVE_POINTS` counts from 1 to n, both ends included."""
+    return np.unique(np.linspace(1, n, min(n, CURVE_POINTS)).round().astype(np.int64))
+
+
+def _across_runs(curves: Sequence[np.ndarray], grid: np.ndarray) -> np.ndarray:
+    """(3, len(grid)) 25th, 50th and 75th percentiles across runs at each count of
+    ``grid`` (over the runs that reached it; NaN where none has a value)."""
+    table = np.full((len(curves), len(grid)), np.nan)
+    for row, curve in zip(table, curves, strict=True):
+        reached = grid <= len(curve)
+        row[reached] = curve[grid[reached] - 1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns
+        return np.nanpercentile(table, [25, 50, 75], axis=0)
+
+
+def figure_evolution(runs: Sequence[RunData]) -> ReportFigure:
+    """Figure 8: the evolution curve, best-so-far and population-median fitness against
+    counted evaluations (:func:`evolution_curve`); a method with several runs is drawn
+    as the median across its runs, with the interquartile band of best so far.
+
+    Args:
+        runs: the runs.
+
+    Returns:
+        the figure (left out without counted evaluations).
+    """
+    name, title = "evolution", "Evolution curve: best and median fitness"
+    with_data = [r for r in runs if len(r.evaluations)]
+    if not with_data:
+        return ReportFigure(name, title, "Left out: no counted evaluation in any run.", None)
+    methods = methods_of(with_data)
+    fig = Figure(figsize=(7.5, 4.5), dpi=100, layout="constrained")
+    ax = fig.subplots()
+    parts = []
+    for m in methods:
+        mine = [r for r in with_data if r.method == m]
+        curves = [evolution_curve(r.evaluations, int(r.config.get("population", 100)))
+                  for r in mine]
+        colour = method_colour(m, methods)
+        finals = [float(c.best[-1]) if math.isfinite(c.best[-1]) else None for c in curves]
+        counts = [len(c.evaluations) for c in curves]
+        if len(mine) == 1:
+            (curve,), (run,) = curves, mine
+            ax.plot(curve.evaluations, curve.best, color=colour, lw=1.6, drawstyle="steps-post",
+                    label=_plain(f"{_label(m)} best so far ({run.name})"))
+            ax.plot(curve.evaluations, curve.median, color=colour, lw=1.2, ls="--",
+                    label=_plain(f"{_label(m)} population median"))
+            parts.append(f"{_label(m)}: 1 run ({run.name}), {counts[0]} counted evaluations, "
+                         f"final best {format_number(finals[0])}, final population median "
+                         f"{format_number(float(curve.median[-1]))}")
+            continue
+        grid = _curve_grid(max(counts))
+        q_best = _across_runs([c.best for c in curves], grid)
+        q_median = _across_runs([c.median for c in curves], grid)
+        ax.fill_between(grid, q_best[0], q_best[2], color=colour, alpha=0.25, lw=0, step="post",
+                        label=_plain(f"{_label(m)} best so far, 25-75 %"))
+        ax.plot(grid, q_best[1], color=colour, lw=1.6, drawstyle="steps-post",
+                label=_plain(f"{_label(m)} best so far, median of {len(mine)} runs"))
+        ax.plot(grid, q_median[1], color=colour, lw=1.2, ls="--",
+                label=_plain(f"{_label(m)} population median, median of runs"))
+        kept = [f for f in finals if f is not None]
+        spread = (f" (IQR {format_number(float(np.percentile(kept, 25)))}-"
+                  f"{format_number(float(np.percentile(kept, 75)))})" if kept else "")
+        counted = (f"{counts[0]} counted evaluations each" if min(counts) == max(counts)
+                   else f"{min(counts)}-{max(counts)} counted evaluations")
+        parts.append(f"{_label(m)}: {len(mine)} runs, {counted}, median final best "
+                     f"{format_number(_median(finals))}{spread}")
+    ax.set_xlabel("counted evaluations")
+    ax.set_ylabel("fitness (exploration score)")
+    ax.legend(fontsize=8)
+    caption = ("Solid: the best fitness of an ok episode so far; dashed: the median fitness "
+               "of the steady-state population (replayed from the run database: each "
+               "counted result joins, beyond the population size the lowest fitness "
+               "leaves). For a method with several runs, lines are medians across its "
+               "runs at each count (over the runs that reached it) and the band is the "
+               "interquartile range of best so far. " + "; ".join(parts) + ".")
+    return ReportFigure(name, title, caption, fig)
+
+
+@dataclass(frozen=True, eq=False)
 class GalleryEntry:
     """A robot of the gallery.
 
@@ -620,7 +761,7 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
         rng: the random source of the KDE subsamples.
 
     Yields:
-        the seven figures.
+        the eight figures: the paper's seven, then the evolution curve.
     """
     yield figure_time_and_score(runs)
     yield figure_organs(runs)
@@ -629,6 +770,7 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
     yield figure_downstream(runs)
     yield figure_learning(runs)
     yield figure_gallery(runs, n=gallery)
+    yield figure_evolution(runs)
 
 
 def method_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:

@@ -1,6 +1,7 @@
 """The report's files: every figure as PNG and SVG, and ``index.html``.
 
-:func:`save_figure` writes one figure, atomically and reproducibly; :func:`render_index`
+:func:`save_figure` writes one figure as PNG and SVG, :func:`save_figure_file` as one
+file, atomically and reproducibly; :func:`render_index`
 makes the page (the summary per method and per run, then every figure with its caption);
 :func:`write_report` draws every figure of :func:`are_evo.report.figures.report_figures`
 and writes them and ``index.html`` into a directory.
@@ -116,9 +117,35 @@ def _check_svg(path: Path) -> None:
         raise ValueError(f"{path}: not an SVG")
 
 
+def save_figure_file(figure: Figure, path: str | Path) -> Path:
+    """Write a figure as one PNG or SVG file (by the suffix), atomically and reproducibly
+    (no date or software in the file, fixed SVG element ids).
+
+    Args:
+        figure: the figure.
+        path: the file, ending in ``.png`` or ``.svg`` (any case).
+
+    Returns:
+        the path written.
+
+    Raises:
+        ValueError: another suffix.
+    """
+    path = Path(path)
+    kind = path.suffix.lower().lstrip(".")
+    if kind not in ("png", "svg"):
+        raise ValueError(f"{path}: expected a .png or .svg file name, got "
+                         f"{path.suffix or 'no suffix'}")
+    with mpl.rc_context({"svg.hashsalt": "are-report"}):
+        if kind == "png":
+            return atomic_write(path, lambda t: figure.savefig(
+                t, format="png", dpi=100, metadata={"Software": None}), _check_png)
+        return atomic_write(path, lambda t: figure.savefig(
+            t, format="svg", metadata={"Date": None}), _check_svg)
+
+
 def save_figure(figure: Figure, stem: str | Path) -> list[Path]:
-    """Write a figure as ``STEM.png`` and ``STEM.svg``, each atomically and reproducibly
-    (no date in the SVG, fixed element ids).
+    """Write a figure as ``STEM.png`` and ``STEM.svg`` (see :func:`save_figure_file`).
 
     Args:
         figure: the figure.
@@ -128,13 +155,8 @@ def save_figure(figure: Figure, stem: str | Path) -> list[Path]:
         the two paths written.
     """
     stem = Path(stem)
-    png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
-    with mpl.rc_context({"svg.hashsalt": "are-report"}):
-        atomic_write(png, lambda t: figure.savefig(t, format="png", dpi=100,
-                                                   metadata={"Software": None}), _check_png)
-        atomic_write(svg, lambda t: figure.savefig(t, format="svg",
-                                                   metadata={"Date": None}), _check_svg)
-    return [png, svg]
+    return [save_figure_file(figure, stem.with_suffix(".png")),
+            save_figure_file(figure, stem.with_suffix(".svg"))]
 
 
 def write_report(runs: Sequence[RunData], out: str | Path, *, gallery: int = GALLERY_DEFAULT,

@@ -1,6 +1,7 @@
 """``are report``: figures from tiny hand-made runs, selections and training databases."""
 
 import contextlib
+import dataclasses
 import io
 import json
 import sqlite3
@@ -11,14 +12,16 @@ import numpy as np
 import pytest
 
 from are_design import decode
-from are_evo.ame import RunConfig
+from are_evo.ame import AME, RunConfig
 from are_evo.cli import main
-from are_evo.database import RunDatabase
+from are_evo.database import Evaluations, RunDatabase
 from are_evo.report import (
     ReportError,
     brunner_munzel,
+    evolution_curve,
     figure_chassis,
     figure_downstream,
+    figure_evolution,
     gallery_entries,
     load_run,
     load_runs,
@@ -27,7 +30,7 @@ from are_evo.report import (
 from are_evo.training import TrainDatabase
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
-           "gallery")
+           "gallery", "evolution")
 TRAIN_TASKS = ("locomotion", "hill")
 
 def make_run(run_dir: Path, method: str, seed: int, *, n: int = 14) -> dict[int, float]:
@@ -148,6 +151,8 @@ def test_every_figure_and_an_index_whose_links_exist(report):
     assert "MEHK: n = 1 replicates" in page and "MEFC: n = 1 replicates" in page
     assert page.count("Brunner-Munzel") >= len(TRAIN_TASKS)
     assert "median best exploration score" in page
+    assert '<section id="evolution">' in page and "counted evaluations" in page
+    assert "MEHK: 1 run (mehk-01), 10 counted evaluations, final best" in page
     assert not list(out.glob(".*"))  # no temporary file left behind
 
 
@@ -333,3 +338,63 @@ def test_a_pick_name_from_a_hand_edited_selection_is_refused(tmp_path):
     with pytest.raises(ReportError, match=r"not a selection document .*unknown pick name "
                                           r"'\.\./\.\./x'"):
         load_run(run_dir)
+
+
+# -- the evolution curve ---------------------------------------------------------------
+
+
+def _evaluations(fitness, ok, ids=None):
+    n = len(fitness)
+    nan = np.full(n, np.nan)
+    return Evaluations(ids=np.arange(1, n + 1) if ids is None else np.array(ids),
+                       fitness=np.array(fitness, dtype=float), ok=np.array(ok, dtype=bool),
+                       wall_time_s=np.ones(n), voxel_count=nan, extents=np.full((n, 3), np.nan),
+                       organs={k: nan for k in ("sensors", "wheels", "limbs", "castors")})
+
+
+def test_evolution_curve_on_a_hand_made_sequence():
+    ev = _evaluations([0.5, 0.2, 0.9, 0.2, 0.1, 0.7], [True, True, False, True, True, True])
+    curve = evolution_curve(ev, population=3)
+    assert curve.evaluations.tolist() == [1, 2, 3, 4, 5, 6]
+    # best so far: ok episodes only (the unstable 0.9 is no best), monotone
+    assert curve.best.tolist() == [0.5, 0.5, 0.5, 0.5, 0.5, 0.7]
+    assert (np.diff(curve.best) >= 0).all()
+    # the population (size 3): {.5} {.2 .5} {.2 .5 .9}; then .2 joins and the older .2
+    # leaves; .1 joins and leaves at once; .7 joins and the last .2 leaves: {.5 .7 .9}
+    assert curve.median == pytest.approx([0.5, 0.35, 0.5, 0.5, 0.5, 0.7])
+    none_ok = evolution_curve(_evaluations([0.3, 0.4], [False, False]), population=2)
+    assert np.isnan(none_ok.best).all() and none_ok.median == pytest.approx([0.3, 0.35])
+    with pytest.raises(ValueError, match="population must be at least 1"):
+        evolution_curve(ev, population=0)
+
+
+def test_evolution_curve_follows_the_loop_s_population():
+    """Replayed from the results alone, the median is that of :class:`AME`'s population
+    after each counted result (ties included)."""
+    rng = np.random.default_rng(2)
+    ame = AME(np.random.default_rng(0), population_size=5, budget=40)
+    ids, fitness, medians = [], [], []
+    while not ame.done:
+        candidate = ame.ask()
+        f = float(rng.integers(0, 6)) / 10  # many equal fitnesses
+        assert ame.tell(candidate, {"status": "ok", "fitness": f})
+        ids.append(candidate.id)
+        fitness.append(f)
+        medians.append(float(np.median(list(ame.population.values()))))
+    curve = evolution_curve(_evaluations(fitness, [True] * len(ids), ids), population=5)
+    assert curve.median == pytest.approx(medians)
+    assert curve.best == pytest.approx(np.maximum.accumulate(fitness))
+
+
+def test_evolution_figure_gives_the_median_and_band_of_several_runs(campaign):
+    runs = load_runs([campaign])
+    as_one = [dataclasses.replace(r, method="mehk") for r in runs]  # two MEHK runs
+    fig = figure_evolution(as_one)
+    assert fig.figure is not None
+    median = np.median([r.best_score for r in runs])
+    assert f"MEHK: 2 runs, 10 counted evaluations each, median final best {median:.3g}" \
+        in fig.caption
+    ax = fig.figure.axes[0]
+    assert ax.get_xlabel() == "counted evaluations"
+    assert len(ax.collections) == 1  # the interquartile band
+    assert figure_evolution([]).figure is None

@@ -276,3 +276,45 @@ def test_video_without_mujoco_gl_set(tmp_path):
                           env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert video.stat().st_size > 1000
+
+
+def test_version_names_the_distribution_and_the_checkout(capsys):
+    from are_evo.version import commit, version
+
+    assert main(["--version"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"are-toolkit {version()}")
+    assert (f"(commit {commit()})" in line) == (commit() is not None)
+
+
+def test_every_run_database_records_the_build(tmp_path):
+    from are_evo.database import package_versions
+    from are_evo.version import commit
+
+    versions = package_versions()
+    assert {"python", "numpy", "mujoco", "are-toolkit"} <= set(versions)
+    assert versions.get("are-toolkit commit") == commit()
+
+
+def test_verbosity_sets_the_toolkit_loggers(capsys):
+    import logging
+
+    from are_evo.cli import configure_logging
+    from are_evo.executors import Dispatcher, SerialExecutor
+
+    def boom():
+        raise RuntimeError("no")
+
+    try:
+        for flags, shown in (({}, False), ({"verbose": 1}, True), ({"quiet": True}, False)):
+            configure_logging(**flags)
+            dispatcher = Dispatcher(SerialExecutor(), str)
+            dispatcher.submit(1, boom)
+            assert dispatcher.finished() == [(1, "RuntimeError: no")]
+            err = capsys.readouterr().err
+            assert ("are: INFO: are_evo.executors: call 1 failed: RuntimeError: no" in err) \
+                == shown
+        configure_logging(verbose=2)
+        assert logging.getLogger("are_sim").level == logging.DEBUG
+    finally:
+        configure_logging()

@@ -99,6 +99,16 @@ def test_serial_run_report_and_reproducibility(tmp_path, capsys):
     report = capsys.readouterr().out
     assert "budget:    8/8 counted evaluations" in report and "status:    finished" in report
     assert "best 3:" in report and "wheels" in report and "numpy" in report
+    plot = tmp_path / "curve.png"
+    assert run("runs", a, "--plot", plot) == 0
+    assert capsys.readouterr().out.endswith(f"wrote {plot}\n")
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for bad, message in ((tmp_path / "missing" / "c.png", "no such folder"),
+                         (a / "run.db" / "c.png", "is a file, not a folder"),
+                         (tmp_path / "c.pdf", "expected a .png or .svg")):
+        assert run("runs", a, "--plot", bad) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1 and not bad.exists()
     assert run("evolve", b, "--budget", 8, "--executor", "serial", *SMALL) == 0
     assert rows(a) == rows(b)  # same seed, serial: the same run, timings apart
     check_complete(a, 8)
