@@ -59,6 +59,7 @@ nav:
       - Controllers: guide/controllers.md
       - Evolution: guide/evolution.md
       - Runs, selection, training: guide/runs.md
+      - Reading a run: guide/reading-runs.md
   - Method:
       - Overview: method/index.md
       - Design space: method/design-space.md

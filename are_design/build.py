@@ -55,7 +55,7 @@ def build(design: Design, *, catalogue: Catalogue | None = None, material: str |
     for k, organ in enumerate(design.organs):
         component = catalogue.components[organ.type]
         names, moving = [], []
-        parent, parent_origin = BASE, None
+        parent, parent_origin = BASE, np.zeros(3)
         for part in component.links:
             link_name = f"{organ.type}{k}_{part.name}"
             origin = np.zeros(3) if part.joint is None else np.array(part.joint.origin)
@@ -79,9 +79,9 @@ def build(design: Design, *, catalogue: Catalogue | None = None, material: str |
             parent, parent_origin = link_name, origin
         sensor = None
         if component.sensor is not None:
-            spec = component.sensor
-            sensor = SensorSite(names[0], np.array(spec.origin), np.array([0.0, 0.0, 1.0]),
-                                spec.range, spec.cone_angle, spec.ir_radius)
+            site = component.sensor
+            sensor = SensorSite(names[0], np.array(site.origin), np.array([0.0, 0.0, 1.0]),
+                                site.range, site.cone_angle, site.ir_radius)
         organs.append(OrganModel(k, organ.type, tuple(names), tuple(moving), sensor))
     model = RobotModel(name, tuple(links), tuple(joints), tuple(organs), mat.name,
                        design.voxel_size)

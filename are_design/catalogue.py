@@ -26,6 +26,7 @@ from are_design.chassis import MountHoles
 from are_design.errors import FormatError
 from are_design.grid import HEAD_HALF_WIDTH, LENGTH_ROUNDING, N
 from are_design.jsonio import load_json
+from are_design.tuples import float2, float3, int2
 
 ORGAN_TYPES = ("wheel", "limb", "sensor", "castor")
 """The organ types, in the order of the CPPN's organ outputs."""
@@ -247,7 +248,7 @@ class Catalogue:
             return cls(
                 name=str(doc.get("name", "")),
                 components=components,
-                head_size=tuple(float(v) for v in head["size"]),
+                head_size=float3(head["size"]),
                 head_mass=float(head["mass"]),
                 head_clearance=float(head.get("clearance", 0.001)),
                 floor_contact_tolerance=float(doc.get("floor_contact_tolerance", 0.001)),
@@ -328,7 +329,7 @@ class Catalogue:
 
     def placed(self, organ: str, normal: tuple[int, int]) -> PlacedShapes:
         """Shapes of ``organ`` on a face with outward ``normal``, relative to the face centre."""
-        return self._placed[organ, tuple(normal)]
+        return self._placed[organ, int2(normal)]
 
     @cached_property
     def placement_table(self) -> tuple[PlacedShapes, np.ndarray]:
@@ -375,16 +376,16 @@ def _shapes(raw: list[dict[str, Any]]) -> tuple[Shape, ...]:
             raise FormatError(f"unknown shape kind {kind!r}; use box, cylinder or sphere")
         shape = Shape(
             kind=kind,
-            centre=tuple(float(v) for v in entry["centre"]),
-            size=tuple(float(v) for v in entry.get("size", (0, 0, 0))),
+            centre=float3(entry["centre"]),
+            size=float3(entry.get("size", (0, 0, 0))),
             radius=float(entry.get("radius", 0.0)),
             length=float(entry.get("length", 0.0)),
             axis=int(entry.get("axis", 2)),
             floor_contact=bool(entry.get("floor_contact", False)),
             friction=float(entry["friction"]) if "friction" in entry else None,
         )
-        if len(shape.centre) != 3 or not np.all(shape.half_extents() > 0):
-            raise FormatError(f"{kind} shape needs a centre [x, y, z] and positive sizes")
+        if not np.all(shape.half_extents() > 0):
+            raise FormatError(f"{kind} shape needs positive sizes")
         shapes.append(shape)
     return tuple(shapes)
 
@@ -393,19 +394,22 @@ def _joint(raw: dict[str, Any], where: str) -> JointSpec:
     kind = raw["type"]
     if kind not in ("continuous", "revolute"):
         raise FormatError(f"{where}: joint type {kind!r}; use continuous or revolute")
+    lower = upper = None
+    if kind == "revolute":
+        lower, upper = float(raw["lower"]), float(raw["upper"])
+        if not lower < upper:
+            raise FormatError(f"{where}: joint limits must have lower < upper")
     joint = JointSpec(
         kind=kind,
-        origin=tuple(float(v) for v in raw["origin"]),
-        axis=tuple(float(v) for v in raw["axis"]),
+        origin=float3(raw["origin"]),
+        axis=float3(raw["axis"]),
         effort=float(raw["effort"]),
         velocity=float(raw["velocity"]),
-        lower=float(raw["lower"]) if kind == "revolute" else None,
-        upper=float(raw["upper"]) if kind == "revolute" else None,
+        lower=lower,
+        upper=upper,
         damping=float(raw.get("damping", 0.0)),
         armature=float(raw.get("armature", 0.0)),
     )
-    if kind == "revolute" and not joint.lower < joint.upper:
-        raise FormatError(f"{where}: joint limits must have lower < upper")
     if joint.effort <= 0 or joint.velocity <= 0:
         raise FormatError(f"{where}: joint effort and velocity must be positive")
     if not np.isclose(np.linalg.norm(joint.axis), 1.0):
@@ -449,8 +453,8 @@ def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> C
     sensor = entry.get("sensor")
     return Component(
         name, ORGAN_CODES[name], tuple(links),
-        tuple(float(v) for v in entry.get("footprint", connector["footprint"])),
-        SensorSpec(tuple(float(v) for v in sensor["origin"]), float(sensor["range"]),
+        float2(entry.get("footprint", connector["footprint"])),
+        SensorSpec(float3(sensor["origin"]), float(sensor["range"]),
                    float(sensor["cone_angle"]), float(sensor["ir_radius"])) if sensor else None)
 
 

@@ -65,6 +65,7 @@ from are_design.support import (
     support_cells,
     underside,
 )
+from are_design.tuples import int3
 
 VOLUME_TOLERANCE = 1e-3
 """Largest relative difference between the solid's volume and the analytic volume."""
@@ -252,8 +253,8 @@ def chassis_solid(voxels: np.ndarray, voxel_size: float = DEFAULT_VOXEL_SIZE,
     if abs(solid.volume() - analytic) > VOLUME_TOLERANCE * analytic:
         raise RuntimeError(f"chassis volume {solid.volume():.6e} m^3 differs from the "
                            f"analytic {analytic:.6e} m^3 by more than {VOLUME_TOLERANCE:.1%}")
-    collision = (*box_decomposition(voxels, voxel_size),
-                 *support_pieces(cells, ring, voxel_size))
+    collision: tuple[CollisionBox | CollisionConvex, ...] = (
+        *box_decomposition(voxels, voxel_size), *support_pieces(cells, ring, voxel_size))
     return ChassisSolid(mesh, analytic, voxel_volume, support_volume, hole_volume,
                         int(voxels.sum()), support, 2 * len(mounts), collision)
 
@@ -599,7 +600,7 @@ def _cell_regions(heights: tuple[int, ...]) -> tuple[tuple[tuple[int, int, int],
         tri = _fan_triangle(m)
         h = np.array([1, heights[m], heights[(m + 1) % 8]])
         coeff = np.linalg.solve(np.column_stack([tri, np.ones(3)]), h)
-        key = tuple(int(v) for v in np.rint(coeff))
+        key = int3(np.rint(coeff))
         planes[key] = planes.get(key, 0) | 1 << m
     regions = []
     for plane, group in planes.items():

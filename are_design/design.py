@@ -26,6 +26,7 @@ from are_design.organs import (
     viability,
 )
 from are_design.repress import chassis_violation
+from are_design.tuples import float3
 
 FORMAT = "are-design"
 VERSION = 1
@@ -71,7 +72,7 @@ class Design:
     def traits(self) -> Traits:
         """Voxel count, chassis extents in metres (x, y, z), organ counts per type."""
         idx = np.argwhere(self.voxels)
-        extents = tuple(float(v) for v in (idx.max(0) - idx.min(0) + 1) * self.voxel_size)
+        extents = float3((idx.max(0) - idx.min(0) + 1) * self.voxel_size)
         counts = {t: sum(o.type == t for o in self.organs) for t in ORGAN_TYPES}
         return Traits(int(self.voxels.sum()), extents, counts)
 

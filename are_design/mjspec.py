@@ -28,8 +28,8 @@ Conventions of the built model (units SI):
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+import logging
+from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 
@@ -63,6 +63,14 @@ VISUAL_GROUP = 1
 
 XML_PRECISION = 17
 """Significant digits of the numbers in written XML (round-trips a double)."""
+MUJOCO_XML_PRECISION = 6
+"""Significant digits of MuJoCo's own XML writer (``spec.to_xml()``): what
+:func:`spec_to_xml` falls back to where the precision hook is missing."""
+PRECISION_HOOK = ("_mjPRIVATE__get_xml_precision", "_mjPRIVATE__set_xml_precision")
+"""MuJoCo's private (get, set) functions of the XML writer's precision (a test hook of
+its C library); tests/are_design/test_mjspec.py pins that they exist and work."""
+
+_log = logging.getLogger(__name__)
 
 _E = np.eye(3)
 
@@ -160,9 +168,9 @@ def _add_collision(body: mujoco.MjsBody, name: str, collision: Collision,
     if collision.kind == "box":
         size = np.asarray(collision.size) / 2
     elif collision.kind == "cylinder":
-        size = [collision.radius, collision.length / 2, 0]
+        size = np.array([collision.radius, collision.length / 2, 0.0])
     else:
-        size = [collision.radius, 0, 0]
+        size = np.array([collision.radius, 0.0, 0.0])
     geom = body.add_geom(name=name, type=_GEOM[collision.kind], size=size, pos=centre,
                          quat=quaternion(rotation))
     if collision.friction is not None:
@@ -215,15 +223,40 @@ def _add_rangefinder(spec: mujoco.MjSpec, body: mujoco.MjsBody, sensor: SensorSi
 
 
 def spec_to_xml(spec: mujoco.MjSpec) -> str:
-    """``spec.to_xml()`` with every number at full precision.
+    """``spec.to_xml()`` with every number at full precision where MuJoCo allows it.
 
-    MuJoCo's XML writer prints 6 significant digits, which would move masses by up to
-    1e-7 kg; this raises its precision to :data:`XML_PRECISION` while saving (MuJoCo's
-    test hook ``_mjPRIVATE__set_xml_precision``, thread-local). Where the hook is missing
-    the plain writer is used, and the callers' checks on reload fail loudly.
+    MuJoCo's XML writer prints :data:`MUJOCO_XML_PRECISION` significant digits, which
+    would move masses by up to 1e-7 kg; this raises its precision to
+    :data:`XML_PRECISION` while saving (MuJoCo's private test hook
+    :data:`PRECISION_HOOK`, thread-local). Where a MuJoCo release lacks the hook, the
+    public ``spec.to_xml()`` is used as it is and a warning says the numbers are rounded
+    (:func:`full_precision` tells which).
+
+    Args:
+        spec: the model to save.
+
+    Returns:
+        the MJCF text.
     """
-    with _full_precision():
+    hook = _precision_hook()
+    if hook is None:
+        _log.warning("this MuJoCo (%s) lacks %s: the XML is written with its %d significant "
+                     "digits, so masses and inertias are rounded", mujoco.__version__,
+                     PRECISION_HOOK[1], MUJOCO_XML_PRECISION)
         return spec.to_xml()
+    get, set_ = hook
+    before = get()
+    set_(XML_PRECISION)
+    try:
+        return spec.to_xml()
+    finally:
+        set_(before)
+
+
+def full_precision() -> bool:
+    """Whether :func:`spec_to_xml` writes every number at full precision (the hook is
+    there) or falls back to MuJoCo's :data:`MUJOCO_XML_PRECISION` digits."""
+    return _precision_hook() is not None
 
 
 @cache
@@ -236,23 +269,9 @@ def _precision_hook() -> tuple | None:
         return None
     lib = ctypes.CDLL(str(library))
     try:
-        get, set_ = lib._mjPRIVATE__get_xml_precision, lib._mjPRIVATE__set_xml_precision
+        get, set_ = (getattr(lib, name) for name in PRECISION_HOOK)
     except AttributeError:
         return None
     get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
     return (get, set_) if 1 <= get() <= XML_PRECISION else None
 
-
-@contextmanager
-def _full_precision() -> Iterator[None]:
-    hook = _precision_hook()
-    if hook is None:
-        yield
-        return
-    get, set_ = hook
-    before = get()
-    set_(XML_PRECISION)
-    try:
-        yield
-    finally:
-        set_(before)

@@ -19,6 +19,7 @@ from are_design.catalogue import (
 from are_design.grid import HALF, N, voxel_centres
 from are_design.overlap import VoxelQuery, shapes_hit_box, shapes_meet_boxes, shapes_vs_shapes
 from are_design.support import support_cells
+from are_design.tuples import float3, int2, int3
 
 if TYPE_CHECKING:
     from are_design.design import Design
@@ -109,7 +110,7 @@ def find_slots(voxels: np.ndarray, strength: np.ndarray) -> list[Slot]:
         strength: float (11, 11, 11), the largest organ output at each voxel.
     """
     a = _slot_array(voxels, strength)
-    return [Slot(tuple(int(v) - HALF for v in row[:3]), NORMALS[row[3]]) for row in a]
+    return [Slot(int3(row[:3] - HALF), NORMALS[row[3]]) for row in a]
 
 
 def _slot_array(voxels: np.ndarray, strength: np.ndarray) -> np.ndarray:
@@ -151,8 +152,8 @@ def make_organ(organ: str, voxel: tuple[int, int, int], normal: tuple[int, int],
     """An :class:`Organ` with its mount pose computed from its slot."""
     face = face_centre(voxel, normal, voxel_size)
     rotation = mount_rotation(normal)
-    return Organ(organ, tuple(voxel), tuple(normal), tuple(float(v) for v in face),
-                 tuple(tuple(float(v) for v in row) for row in rotation))
+    return Organ(organ, int3(voxel), int2(normal), float3(face),
+                 tuple(float3(row) for row in rotation))
 
 
 def accept_organs(voxels: np.ndarray, organ_types: np.ndarray, strength: np.ndarray, *,

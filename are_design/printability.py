@@ -163,7 +163,7 @@ def report(model: RobotModel, *, printer: Printer | None = None,
     material = material or profiles.material(model.material)
     chassis = next(v.mesh for v in model.base.visuals if v.name == "chassis")
 
-    candidates = []
+    candidates: list[tuple[bool, float, int, str, trimesh.Trimesh, np.ndarray]] = []
     for name, rotation in ORIENTATIONS.items():
         turned = chassis.copy()
         turned.apply_transform(_homogeneous(rotation))

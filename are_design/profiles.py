@@ -8,6 +8,7 @@ from importlib import resources
 
 from are_design.errors import FormatError
 from are_design.jsonio import load_json
+from are_design.tuples import float3
 
 
 @dataclass(frozen=True)
@@ -104,7 +105,7 @@ def load_profiles() -> Profiles:
         raise FormatError("data/profiles.json is not an are-profiles version 1 document")
     materials = {k: Material(k, float(v["density"]), float(v["fill_fraction"]),
                              float(v["filament_diameter"])) for k, v in doc["materials"].items()}
-    printers = {k: Printer(k, v["name"], tuple(float(x) for x in v["build_volume"]),
+    printers = {k: Printer(k, v["name"], float3(v["build_volume"]),
                            float(v["nozzle"]), float(v["layer_height"]),
                            float(v["overhang_angle"]), float(v["speed"]),
                            float(v["max_flow"]), float(v["layer_time"]),

@@ -13,6 +13,7 @@ import numpy as np
 from scipy import ndimage
 
 from are_design.grid import BASE_RING, HALF, HEAD_COLUMN, N
+from are_design.tuples import int3
 
 FACE_STRUCTURE = ndimage.generate_binary_structure(3, 1)
 """6-connectivity: voxels that share a face."""
@@ -170,10 +171,10 @@ def _repair_cell(grid: np.ndarray, point: np.ndarray) -> tuple[int, int, int] | 
     options = options[np.argsort(cells[options, 2], kind="stable")]
     for i in options:
         if MANIFOLD_BLOCK[code | 1 << i]:
-            return tuple(int(c) for c in cells[i])
+            return int3(cells[i])
     adjacent = np.abs(_CELL_OFFSETS[:, None] - _CELL_OFFSETS[None]).sum(axis=2) == 1
     touching = [i for i in options if (adjacent[i] & filled).any()]
-    return tuple(int(c) for c in cells[(touching or list(options))[0]])
+    return int3(cells[(touching or list(options))[0]])
 
 
 def fill_cavities(grid: np.ndarray) -> tuple[np.ndarray, int]:
@@ -277,4 +278,4 @@ def _cell(mask: np.ndarray) -> tuple[int, int, int]:
     """The lowest marked cell (then least x, y), in grid coordinates."""
     cells = np.argwhere(mask)
     first = cells[np.lexsort((cells[:, 1], cells[:, 0], cells[:, 2]))[0]]
-    return tuple(int(v) - HALF for v in first)
+    return int3(first - HALF)

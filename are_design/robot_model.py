@@ -60,7 +60,7 @@ class Inertial:
     def combine(parts: list[Inertial]) -> Inertial:
         """One rigid body made of several (same frame): parallel-axis theorem."""
         mass = sum(p.mass for p in parts)
-        com = sum(p.mass * p.com for p in parts) / mass
+        com = np.sum([p.mass * p.com for p in parts], axis=0) / mass
         inertia = np.zeros((3, 3))
         for p in parts:
             d = p.com - com
@@ -115,6 +115,17 @@ class Joint:
     velocity: float = 0.0
     damping: float = 0.0
     armature: float = 0.0
+
+    @property
+    def limits(self) -> tuple[float, float]:
+        """``(lower, upper)`` of a revolute joint, rad.
+
+        Raises:
+            ModelError: the joint has no limits (a fixed or continuous joint).
+        """
+        if self.lower is None or self.upper is None:
+            raise ModelError(f"joint {self.name!r} ({self.kind}) has no limits")
+        return self.lower, self.upper
 
 
 @dataclass(frozen=True)

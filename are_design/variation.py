@@ -90,7 +90,8 @@ def random_network(rng: np.random.Generator) -> Genome:
     pairs += [(s, t) for s in hidden_ids for t in OUTPUT_IDS]
     chosen = rng.choice(len(pairs), size=min(n_links, len(pairs)), replace=False)
     weights = rng.uniform(-1.0, 1.0, len(chosen))
-    links = [Link(*pairs[i], float(w)) for i, w in zip(sorted(chosen), weights, strict=True)]
+    links = [Link(pairs[i][0], pairs[i][1], float(w))
+             for i, w in zip(sorted(chosen), weights, strict=True)]
     return _pruned(outputs, hidden, links)
 
 

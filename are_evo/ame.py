@@ -333,7 +333,7 @@ class RunConfig:
     def task_built(self) -> bool:
         """Whether the task was built (its module imported) when this configuration was
         made: always, but for a custom task read with ``from_dict(import_task=False)``."""
-        return self._task_built
+        return vars(self)["_task_built"]
 
     def to_dict(self) -> dict[str, Any]:
         """The configuration as plain JSON data."""
@@ -399,7 +399,7 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
             candidates in flight are in the saved queue.
         RuntimeError: the loop has candidates in flight that were asked elsewhere.
     """
-    dispatcher = Dispatcher(executor, failed_result, max_attempts=max_attempts)
+    dispatcher: Dispatcher[int] = Dispatcher(executor, failed_result, max_attempts=max_attempts)
     asked: dict[int, Candidate] = {}
     while not ame.done:
         while dispatcher.idle and ame.remaining > 0:

@@ -4,6 +4,10 @@ For every method and replicate: evolve a run (``DIR/<method>-<rr>/run.db``), sel
 three picks (``selection.json``), train each pick on every downstream task with NCMA-ES
 (``train.db`` beside the run). ``DIR/campaign.json`` holds the configuration; every step
 resumes where it stopped, so the same command line continues a stopped campaign.
+
+``campaign.json`` version 2 (this one) added NCMA-ES's stop rules (ARE's by default). A
+version-1 file, written before them, reads with the rules off, as its runs were
+trained: a campaign continues as it started.
 """
 
 from __future__ import annotations
@@ -14,16 +18,18 @@ from typing import Any
 
 from are_design.jsonio import load_json
 from are_evo.evaluation import METHODS
+from are_evo.ncmaes import StopRules
 from are_evo.selection import DEFAULT_THRESHOLDS
 from are_evo.training import DOWNSTREAM_TASKS
 
 #: The campaign's configuration file in its directory.
 FILENAME = "campaign.json"
 FORMAT = "are-campaign"
+VERSION = 2
 
 
 @dataclass(frozen=True)
-class CampaignConfig:
+class CampaignConfig(StopRules):
     """What decides a campaign's results.
 
     Attributes:
@@ -40,8 +46,12 @@ class CampaignConfig:
         train_population: NCMA-ES population (50).
         novelty_step: weight moved from novelty to score per NCMA-ES generation (0.05).
 
+    NCMA-ES's stop rules (``target``, ``stagnation_generations``..., ``max_population``)
+    are the fields of :class:`are_evo.ncmaes.StopRules`, ARE's values by default.
+
     Raises:
-        ValueError: a count below 1, an unknown method or task, repeated names.
+        ValueError: a count below 1, an unknown method or task, repeated names, a stop
+            rule out of range.
     """
 
     replicates: int = 30
@@ -56,6 +66,7 @@ class CampaignConfig:
     novelty_step: float = 0.05
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         for name in ("replicates", "budget", "population", "train_budget",
                      "train_population"):
             value = getattr(self, name)
@@ -94,7 +105,8 @@ class CampaignConfig:
 
     def to_json(self) -> str:
         """The configuration document of ``campaign.json``."""
-        return json.dumps({"format": FORMAT, "version": 1, **asdict(self)}, indent=1) + "\n"
+        return json.dumps({"format": FORMAT, "version": VERSION, **asdict(self)},
+                          indent=1) + "\n"
 
     @classmethod
     def from_json(cls, text: str) -> CampaignConfig:
@@ -107,6 +119,8 @@ class CampaignConfig:
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise ValueError(f"not a campaign file (format {FORMAT!r} expected)")
         fields = {k: doc[k] for k in cls.__dataclass_fields__ if k in doc}
+        if doc.get("version") == 1:  # before the stop rules: trained without them
+            fields = {**StopRules.off().stop_rules(), **fields}
         for name in ("methods", "tasks"):
             if name in fields:
                 fields[name] = tuple(fields[name])

@@ -14,10 +14,16 @@ by anyone while the run goes on. Tables:
 * ``state``: the loop's state (:meth:`are_evo.ame.AME.state`), saved in the same
   transaction as each evaluation, so that a run killed at any instant resumes from its
   last committed result.
+
+Readers go through :class:`RunDatabase`'s reading methods; :meth:`RunDatabase.evaluation_table`
+gives every evaluation as one flat table for pandas (``docs/guide/reading-runs.md`` lists
+its columns and this schema).
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import platform
 import sqlite3
@@ -25,12 +31,12 @@ import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from are_design import ORGAN_TYPES, FormatError, Genome
-from are_evo.ame import Candidate
+from are_design.errors import FormatError
+from are_design.genome import Genome
 from are_evo.sqlite_store import (
     DatabaseError,
     SQLiteStore,
@@ -40,6 +46,9 @@ from are_evo.sqlite_store import (
     lock_path,
     reading,
 )
+
+if TYPE_CHECKING:  # the loop (and the simulator it imports) stays out of a reader's process
+    from are_evo.ame import Candidate
 
 FILENAME = "run.db"
 APPLICATION_ID = 0x41524531  # "ARE1": marks the file as an ARE run database
@@ -86,9 +95,17 @@ CREATE TABLE state (
 );
 """
 
-#: The evaluation table's organ count columns, by organ type.
+#: The evaluation table's organ count columns, by organ type (one per
+#: :data:`are_design.ORGAN_TYPES`, which tests/are_evo/test_database.py checks: importing
+#: the catalogue here would load the mesh libraries into every reader of a run).
 ORGAN_COLUMNS = {"wheel": "wheels", "limb": "limbs", "sensor": "sensors", "castor": "castors"}
-assert set(ORGAN_COLUMNS) == set(ORGAN_TYPES)
+#: The evaluation table's columns that :meth:`RunDatabase.evaluation_table` copies as
+#: they are (``counted`` as a boolean), in its order.
+PLAIN_COLUMNS = ("id", "parent_id", "status", "counted", "fitness", "wall_time_s",
+                 "sim_time_s", "worker", "voxel_count", *ORGAN_COLUMNS.values(), "error",
+                 "recorded_at")
+#: The axis names of the flat table's point columns (``extents.x``...).
+AXES = ("x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -204,6 +221,62 @@ class Evaluations:
 
     def __len__(self) -> int:
         return len(self.ids)
+
+
+@dataclass(frozen=True, eq=False)
+class EvaluationTable:
+    """A run's evaluations as one flat table, for pandas and spreadsheets
+    (:meth:`RunDatabase.evaluation_table`, ``are runs RUN --csv/--json``).
+
+    Attributes:
+        columns: the column names, in order.
+        rows: one per evaluation, in id order: column -> value (None where empty; the
+            ``descriptor`` a list of [flat index, code] pairs).
+        genomes: each row's genome document (:meth:`are_design.Genome.to_json`, decoded).
+        summaries: each row's whole episode summary.
+    """
+
+    columns: tuple[str, ...]
+    rows: tuple[dict[str, Any], ...]
+    genomes: tuple[dict[str, Any], ...]
+    summaries: tuple[dict[str, Any], ...]
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def to_csv(self) -> str:
+        """The table as CSV: a header line of the column names, then one line per row;
+        an empty field for None, ``True``/``False`` for ``counted``, the descriptor as
+        JSON text; no genome, no whole summary."""
+        out = io.StringIO()
+        writer = csv.writer(out, lineterminator="\n")
+        writer.writerow(self.columns)
+        for row in self.rows:
+            writer.writerow(["" if value is None else json.dumps(value)
+                             if name == "descriptor" else value for name, value in row.items()])
+        return out.getvalue()
+
+    def to_json(self) -> str:
+        """The table as a JSON array of one object per row (one per line): the columns,
+        then ``genome`` (the genome document) and ``summary`` (the whole episode summary,
+        also the entries no column holds, such as the explored grid)."""
+        rows = (json.dumps({**row, "genome": genome, "summary": summary})
+                for row, genome, summary in zip(self.rows, self.genomes, self.summaries,
+                                                 strict=True))
+        return "[\n" + ",\n".join(rows) + "\n]\n"
+
+
+def _summary_columns(summary: dict[str, Any]) -> dict[str, Any]:
+    """The flat table's columns of one episode summary: ``summary.KEY`` for a number,
+    text or boolean, ``summary.KEY.x``, ``.y`` (, ``.z``) for a point (2 or 3 numbers)."""
+    columns: dict[str, Any] = {}
+    for key, value in summary.items():
+        if isinstance(value, str | int | float):
+            columns[f"summary.{key}"] = value
+        elif (isinstance(value, list) and len(value) in (2, 3)
+              and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
+            columns |= {f"summary.{key}.{axis}": v for axis, v in zip(AXES, value, strict=False)}
+    return columns
 
 
 _ROW_COLUMNS = ("id, parent_id, fitness, status, counted, voxel_count, wheels, limbs, "
@@ -431,6 +504,42 @@ class RunDatabase(SQLiteStore):
             ok=np.array([r["status"] == "ok" for r in rows], dtype=bool),
             wall_time_s=column("wall_time_s"), voxel_count=column("voxel_count"),
             extents=extents, organs={key: column(key) for key in organ_columns})
+
+    @reading
+    def evaluation_table(self) -> EvaluationTable:
+        """Every recorded evaluation, counted or not, as one flat table: a row each, in id
+        order (:class:`EvaluationTable`; ``are runs RUN --csv/--json`` writes it).
+
+        The columns, in order: the evaluation table's own (:data:`PLAIN_COLUMNS`, with
+        ``counted`` a boolean); ``extents.x``, ``extents.y``, ``extents.z`` (the chassis
+        extents, m); ``summary.KEY`` for each entry of the episode summaries that is a
+        number, a text or a boolean (``summary.cells_visited``, a non-viable design's
+        ``summary.reason``), ``summary.KEY.x``, ``.y`` (, ``.z``) for each that is a point of
+        2 or 3 numbers (``summary.final_position_m.x``), sorted by name and empty in a row
+        without that entry; ``descriptor`` (the sparse descriptor). The genome and the
+        other summary entries (grids, longer lists) are kept beside the rows.
+
+        Raises:
+            DatabaseError: a JSON column that does not hold what the run wrote there.
+        """
+        rows: list[dict[str, Any]] = []
+        genomes: list[dict[str, Any]] = []
+        summaries: list[dict[str, Any]] = []
+        for record in self.query("SELECT * FROM evaluation ORDER BY id"):
+            decoded: dict[str, Any] = {key: None if record[key] is None else json.loads(record[key])
+                       for key in ("genome", "extents", "summary", "descriptor")}
+            summary = dict(decoded["summary"] or {})
+            rows.append({**{name: record[name] for name in PLAIN_COLUMNS},
+                         "counted": bool(record["counted"]),
+                         **dict(zip((f"extents.{axis}" for axis in AXES),
+                                    decoded["extents"] or [None] * len(AXES), strict=True)),
+                         **_summary_columns(summary), "descriptor": decoded["descriptor"]})
+            genomes.append(decoded["genome"])
+            summaries.append(summary)
+        names = sorted({name for row in rows for name in row if name.startswith("summary.")})
+        columns = (*PLAIN_COLUMNS, *(f"extents.{axis}" for axis in AXES), *names, "descriptor")
+        return EvaluationTable(columns, tuple({name: row.get(name) for name in columns}
+                                              for row in rows), tuple(genomes), tuple(summaries))
 
     @reading
     def descriptors(self, statuses: Iterable[str]) -> list[tuple[int, float | None, str, Any]]:

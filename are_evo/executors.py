@@ -24,14 +24,18 @@ import os
 import signal
 import threading
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Hashable, Iterable
+from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
+
+if TYPE_CHECKING:
+    from _typeshed import SupportsRichComparison
 
 _log = logging.getLogger(__name__)
 
+Key = TypeVar("Key", bound="SupportsRichComparison")
 EXECUTORS = ("serial", "process", "ray")
 """The executors' names, for :func:`make_executor`."""
 
@@ -146,17 +150,21 @@ class ProcessExecutor(Executor):
 
     def _drop(self, *, wait: bool) -> None:
         """Shut the current pool down and cut its workers' lifeline."""
-        self._pool.shutdown(wait=wait, cancel_futures=True)
-        self._lifeline.close()
+        if self._pool is not None:
+            self._pool.shutdown(wait=wait, cancel_futures=True)
+        if self._lifeline is not None:
+            self._lifeline.close()
         self._pool = self._lifeline = None
 
     def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        pool = self._current()
         try:
-            future = self._current().submit(fn, *args, **kwargs)
+            future = pool.submit(fn, *args, **kwargs)
         except BrokenProcessPool:  # it broke before any of its lost results was read
             self._drop(wait=False)
-            future = self._current().submit(fn, *args, **kwargs)
-        self._owner[future] = self._pool
+            pool = self._current()
+            future = pool.submit(fn, *args, **kwargs)
+        self._owner[future] = pool
         return future
 
     def result(self, future: Future) -> Any:
@@ -280,7 +288,7 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
     raise ValueError(f"unknown executor {name!r}; expected one of {', '.join(EXECUTORS)}")
 
 
-class Dispatcher:
+class Dispatcher(Generic[Key]):
     """Calls in flight on an executor, each under a key; the shared loop of evolution
     (:func:`are_evo.ame.drive`) and training (:func:`are_evo.training.train`).
 
@@ -301,7 +309,7 @@ class Dispatcher:
             raise ValueError(f"max_attempts must be at least 1, got {max_attempts}")
         self.executor = executor
         self._failed, self._max_attempts = failed, max_attempts
-        self._running: dict[Future, tuple[Hashable, Callable[[], Future], int]] = {}
+        self._running: dict[Future, tuple[Key, Callable[[], Future], int]] = {}
 
     def __len__(self) -> int:
         return len(self._running)
@@ -311,15 +319,15 @@ class Dispatcher:
         """Workers without a call in flight."""
         return max(0, self.executor.workers - len(self._running))
 
-    def submit(self, key: Hashable, fn: Callable[..., Any], /, *args: Any,
+    def submit(self, key: Key, fn: Callable[..., Any], /, *args: Any,
                **kwargs: Any) -> None:
         """Start ``fn(*args, **kwargs)`` under ``key`` (keys must be unique and sortable)."""
         self._start(key, lambda: self.executor.submit(fn, *args, **kwargs), 1)
 
-    def _start(self, key: Hashable, start: Callable[[], Future], attempt: int) -> None:
+    def _start(self, key: Key, start: Callable[[], Future], attempt: int) -> None:
         self._running[start()] = (key, start, attempt)
 
-    def finished(self) -> list[tuple[Hashable, Any]]:
+    def finished(self) -> list[tuple[Key, Any]]:
         """Wait until at least one call has an answer; (key, result) of the calls that
         finished, in key order (a resubmitted call gives nothing until it answers).
 
@@ -328,7 +336,7 @@ class Dispatcher:
         """
         if not self._running:
             raise RuntimeError("no call in flight: submit one before waiting")
-        done: list[tuple[Hashable, Any]] = []
+        done: list[tuple[Key, Any]] = []
         while not done and self._running:
             ready = self.executor.wait_first(self._running)
             for future in sorted(ready, key=lambda f: self._running[f][0]):

@@ -18,10 +18,28 @@ enters the archive if its novelty exceeds 0.9, or else with probability 0.4.
 A candidate without a behaviour (an unstable or failed episode) has value 0, the
 lowest there is: no novelty, no neighbour of the others, never archived.
 
-Restarts: when CMA-ES stops by its own criteria (flat values, a step too small to
-matter...) before the budget is spent, it starts again from a new random mean with step
-1; the first ``restarts`` of those double the population (IPOP, off by default), later
-ones keep it. The novelty schedule counts generations over the whole search.
+Stop rules (ARE's NIPES; :class:`StopRules`, every one a keyword option with ARE's value
+as default), checked after each told generation in this order:
+
+* ``solved``: the generation's best task score reached ``target`` (0.95): the search
+  ends.
+* ``budget``: the budget is spent: the search ends.
+* ``stagnation``: over the last ``stagnation_generations`` (20) generations of the
+  current CMA-ES, the generation's best task score (``stagnation_of="best"``, or its
+  mean with ``"mean"``) has moved by at most ``stagnation_tolerance`` (0.05): its
+  largest minus its smallest value. A restarted CMA-ES starts a new window.
+* ``collapse``: every dimension of the generation's behaviours has a standard deviation
+  (over the candidates with a behaviour, at least 2 of them) of at most
+  ``collapse_std`` (0.01).
+* ``cma``: CMA-ES stops by its own criteria (flat values, a step too small to matter...).
+
+The last three restart CMA-ES from a new random mean with step 1, as ARE's NIPES does.
+With IPOP (``ipop``, on) each restart doubles the population, up to ``max_population``
+(80; a doubling past it gives it), and a restart asked at the maximum population ends
+the search instead: a search goes on until it is solved, its budget is spent or its
+population is at the maximum and stops again. Without IPOP a restart keeps the
+population and only ``solved`` or ``budget`` end the search. The novelty schedule counts
+generations over the whole search.
 
 Every random draw (the initial means, CMA-ES's samples, the archive's coin flips) comes
 from the generator passed in, in an order fixed by the values told: a search replayed
@@ -32,19 +50,23 @@ training resumes (:mod:`are_evo.training`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["NCMAES", "GenerationRecord", "novelty", "novelty_weight"]
+__all__ = ["NCMAES", "STOP_RULES", "GenerationRecord", "StopRules", "novelty",
+           "novelty_weight"]
 
 #: A behaviour with a novelty above this always enters the archive.
 ARCHIVE_NOVELTY = 0.9
 #: The probability that any other behaviour enters it.
 ARCHIVE_PROBABILITY = 0.4
+#: The rules that end or restart a search, in the order they are checked.
+STOP_RULES = ("solved", "budget", "stagnation", "collapse", "cma")
 
 
 def novelty_weight(generation: int, *, step: float = 0.05) -> float:
@@ -126,6 +148,8 @@ class GenerationRecord:
         archive_size: behaviours in the archive after it.
         population: the population it was asked with (IPOP doubles it).
         restarted: whether CMA-ES stopped after it and was started again.
+        rule: the rule of :data:`STOP_RULES` that fired after it (it restarted the search,
+            or ended it when ``restarted`` is false); None when none did.
     """
 
     generation: int
@@ -141,6 +165,83 @@ class GenerationRecord:
     archive_size: int
     population: int
     restarted: bool
+    rule: str | None = None
+
+
+def _whole(name: str, value: Any, least: int) -> None:
+    """Raise ValueError unless ``value`` is an integer (not a bool) of at least ``least``."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+        raise ValueError(f"{name} must be an integer of at least {least}, got {value!r}")
+
+
+def _at_least_zero(name: str, value: Any, *, optional: bool = False) -> None:
+    """Raise ValueError unless ``value`` is a finite number of at least 0 (or None)."""
+    if optional and value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number) or \
+            not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be a finite number of at least 0"
+                         f"{' (or None: off)' if optional else ''}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class StopRules:
+    """ARE's stop and restart rules of a search (see the module docstring), with ARE's
+    values as defaults.
+
+    Attributes:
+        target: the task score that solves the task and ends the search; None: off.
+        stagnation_generations: the window of the stagnation rule, in generations; 0: off.
+        stagnation_tolerance: how far the watched score may move in that window and still
+            stagnate.
+        stagnation_of: the score watched: ``best`` (the generation's best) or ``mean``.
+        collapse_std: the standard deviation at or below which a behaviour dimension has
+            collapsed; None: off.
+        ipop: restarts double the population (and one at the maximum ends the search);
+            False: restarts keep it.
+        max_population: the largest population IPOP gives.
+
+    Raises:
+        ValueError: a target that is not a number, a window of 1 or a negative one, a
+            negative or non-finite tolerance or deviation, an unknown ``stagnation_of``,
+            a maximum population below 2.
+    """
+
+    target: float | None = 0.95
+    stagnation_generations: int = 20
+    stagnation_tolerance: float = 0.05
+    stagnation_of: str = "best"
+    collapse_std: float | None = 0.01
+    ipop: bool = True
+    max_population: int = 80
+
+    def __post_init__(self) -> None:
+        if self.target is not None and (isinstance(self.target, bool) or not isinstance(
+                self.target, int | float | np.number) or not math.isfinite(self.target)):
+            raise ValueError(f"target must be a finite score (or None: off), got "
+                             f"{self.target!r}")
+        _whole("stagnation_generations", self.stagnation_generations, 0)
+        if self.stagnation_generations == 1:
+            raise ValueError("stagnation_generations must be 0 (off) or at least 2, got 1")
+        _at_least_zero("stagnation_tolerance", self.stagnation_tolerance)
+        if self.stagnation_of not in ("best", "mean"):
+            raise ValueError(f"stagnation_of must be 'best' or 'mean', got "
+                             f"{self.stagnation_of!r}")
+        _at_least_zero("collapse_std", self.collapse_std, optional=True)
+        if not isinstance(self.ipop, bool):
+            raise ValueError(f"ipop must be True or False, got {self.ipop!r}")
+        _whole("max_population", self.max_population, 2)
+
+    @classmethod
+    def off(cls) -> StopRules:
+        """No rule but the budget: no target, no stagnation, no collapse, restarts (by
+        CMA-ES's own criteria) that keep the population."""
+        return cls(target=None, stagnation_generations=0, collapse_std=None, ipop=False)
+
+    def stop_rules(self) -> dict[str, Any]:
+        """The rules' values by name (of this object, or of a configuration that extends
+        it), as :class:`NCMAES` and :func:`are_evo.training.train` take them."""
+        return {f.name: getattr(self, f.name) for f in fields(StopRules)}
 
 
 class NCMAES:
@@ -149,7 +250,8 @@ class NCMAES:
     ``ask()`` gives the candidates of the next generation (every one, as a matrix), and
     ``tell(scores, behaviours)`` their results, before the next ``ask()``. The last
     generation is cut to what is left of the budget, so exactly ``budget`` candidates
-    are asked in all.
+    are asked in all, unless a stop rule ends the search before (:attr:`done`,
+    :attr:`stop_rule`).
 
     Args:
         n_params: the search vector's length (``Elman.n_params(n_in, n_out, hidden=6)``).
@@ -158,26 +260,38 @@ class NCMAES:
         budget: evaluations in all, at least 1.
         novelty_step: see :func:`novelty_weight`.
         k: neighbours of the novelty, at least 1.
-        restarts: restarts that double the population (IPOP); 0 turns IPOP off.
+        target: (the stop rules, :class:`StopRules`) a task score that ends the
+            search (solved); None: off.
+        stagnation_generations: the stagnation rule's window; 0: off.
+        stagnation_tolerance: how far the watched score may move in it.
+        stagnation_of: the watched score, ``best`` or ``mean``.
+        collapse_std: the behaviours' deviation of a collapse; None: off.
+        ipop: restarts double the population (else keep it).
+        max_population: the largest population IPOP gives.
         sigma0: CMA-ES's initial step.
         bounds: (low, high) of every parameter.
 
     Raises:
-        ValueError: a size, budget, step or count out of range (the message says which),
-            bounds with low >= high.
+        ValueError: a size, budget, step, count or rule out of range (the message says
+            which), bounds with low >= high.
     """
 
     def __init__(self, n_params: int, rng: np.random.Generator, *, population: int = 50,
                  budget: int = 10000, novelty_step: float = 0.05, k: int = 15,
-                 restarts: int = 0, sigma0: float = 1.0,
-                 bounds: tuple[float, float] = (-1.0, 1.0)) -> None:
+                 target: float | None = StopRules.target,
+                 stagnation_generations: int = StopRules.stagnation_generations,
+                 stagnation_tolerance: float = StopRules.stagnation_tolerance,
+                 stagnation_of: str = StopRules.stagnation_of,
+                 collapse_std: float | None = StopRules.collapse_std,
+                 ipop: bool = StopRules.ipop, max_population: int = StopRules.max_population,
+                 sigma0: float = 1.0, bounds: tuple[float, float] = (-1.0, 1.0)) -> None:
         for name, value, least in (("n_params", n_params, 1), ("population", population, 2),
-                                   ("budget", budget, 1), ("k", k, 1),
-                                   ("restarts", restarts, 0)):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) \
-                    or value < least:
-                raise ValueError(f"{name} must be an integer of at least {least}, got "
-                                 f"{value!r}")
+                                   ("budget", budget, 1), ("k", k, 1)):
+            _whole(name, value, least)
+        self.rules = StopRules(target=target, stagnation_generations=stagnation_generations,
+                               stagnation_tolerance=stagnation_tolerance,
+                               stagnation_of=stagnation_of, collapse_std=collapse_std,
+                               ipop=ipop, max_population=max_population)
         novelty_weight(0, step=novelty_step)  # checks the step
         if not (math.isfinite(sigma0) and sigma0 > 0):
             raise ValueError(f"sigma0 must be a positive number, got {sigma0}")
@@ -188,12 +302,15 @@ class NCMAES:
             raise TypeError("rng must be a numpy.random.Generator "
                             f"(numpy.random.default_rng(seed)), got {type(rng).__name__}")
         self.n_params, self.budget, self.k = int(n_params), int(budget), int(k)
-        self.novelty_step, self.restarts, self.sigma0 = float(novelty_step), int(restarts), \
-            float(sigma0)
+        self.novelty_step, self.sigma0 = float(novelty_step), float(sigma0)
         self.bounds = (low, high)
         self._rng = rng
         self.population = int(population)
         self.restarts_done = 0
+        #: the rule that ended the search (None while it goes on)
+        self.stop_rule: str | None = None
+        # the watched score of the current CMA-ES's last generations (stagnation)
+        self._watched: deque[float] = deque(maxlen=max(1, self.rules.stagnation_generations))
         self.generation = 0
         self.evaluations = 0
         self._archive = np.zeros((0, 2))
@@ -221,8 +338,9 @@ class NCMAES:
 
     @property
     def done(self) -> bool:
-        """Whether the whole budget has been told."""
-        return self.evaluations >= self.budget
+        """Whether the search has ended: its budget is told, or a rule ended it
+        (:attr:`stop_rule` says which)."""
+        return self.stop_rule is not None
 
     @property
     def archive(self) -> NDArray[np.float64]:
@@ -237,10 +355,11 @@ class NCMAES:
             what is left of the budget when that is less.
 
         Raises:
-            RuntimeError: the budget is spent, or the last generation was not told.
+            RuntimeError: the search has ended, or the last generation was not told.
         """
         if self.done:
-            raise RuntimeError(f"the budget of {self.budget} evaluations is spent")
+            raise RuntimeError(f"the search has ended ({self.stop_rule}) after "
+                               f"{self.evaluations} of its {self.budget} evaluations")
         if self._asked is not None:
             raise RuntimeError("tell the results of the asked generation before asking again")
         asked = np.array(self._es.ask(), dtype=np.float64)
@@ -289,20 +408,55 @@ class NCMAES:
             self.best_score, self.best_params = float(score[best]), self._asked[best].copy()
         self.evaluations += n
         asked_with, restarted = self.population, False
-        if n == self.population:  # a cut last generation is not told to CMA-ES
+        rule: str | None
+        if self.rules.target is not None and score[best] >= self.rules.target:
+            rule = self.stop_rule = "solved"
+        elif self.evaluations >= self.budget:  # a cut last generation ends here too
+            rule = self.stop_rule = "budget"
+        else:
             self._es.tell(list(self._asked), list(-values))
-            if self._es.stop() and not self.done:
-                if self.restarts_done < self.restarts:
-                    self.restarts_done += 1
-                    self.population *= 2
-                self._es = self._start()
+            rule = self._restart_rule(score, where[known])
+        if rule is not None and self.stop_rule is None:
+            if not self.rules.ipop:
                 restarted = True
+            elif self.population < self.rules.max_population:
+                self.population = min(2 * self.population, self.rules.max_population)
+                restarted = True
+            else:  # IPOP at its maximum population: the search ends
+                self.stop_rule = rule
+            if restarted:
+                self.restarts_done += 1
+                self._watched.clear()
+                self._es = self._start()
         record = GenerationRecord(
             generation=self.generation, evaluations=self.evaluations, novelty_weight=weight,
             scores=score, novelty=novel, values=values, archived=archived,
             best_score=float(score[best]), mean_score=float(score.mean()),
             best_so_far=self.best_score, archive_size=len(self._archive),
-            population=asked_with, restarted=restarted)
+            population=asked_with, restarted=restarted, rule=rule)
         self._asked = None
         self.generation += 1
         return record
+
+    def _restart_rule(self, scores: NDArray[np.float64], behaviours: NDArray[np.float64]
+                      ) -> str | None:
+        """The first restart rule (stagnation, collapse, cma) that a whole generation told
+        to CMA-ES fires; None: none.
+
+        Args:
+            scores: (n,) its task scores.
+            behaviours: (m, 2) its known behaviours.
+        """
+        rules = self.rules
+        if rules.stagnation_generations:
+            self._watched.append(float(scores.max() if rules.stagnation_of == "best"
+                                       else scores.mean()))
+            if len(self._watched) == rules.stagnation_generations and \
+                    max(self._watched) - min(self._watched) <= rules.stagnation_tolerance:
+                return "stagnation"
+        if rules.collapse_std is not None and len(behaviours) >= 2 and \
+                bool(np.all(behaviours.std(axis=0) <= rules.collapse_std)):
+            return "collapse"
+        if self._es.stop():
+            return "cma"
+        return None

@@ -145,17 +145,17 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
     """
     run_dir = Path(run_dir)
     with contextlib.ExitStack() as stack:
+        database: RunDatabase | None = None
         if resume:
             database, ame, config = _resumed(run_dir, config, trust_task)
             stack.enter_context(database)
+            if ame.done:  # nothing left to evaluate: no executor to start
+                database.set_status("finished")
+                _report(on_record, config, ame, 0, resume, None)
+                return database.summary()
         else:
             config = config or RunConfig()
             check_new_run_dir(run_dir)
-            database = ame = None
-        if resume and ame.done:  # nothing left to evaluate: no executor to start
-            database.set_status("finished")
-            _report(on_record, config, ame, 0, resume, None)
-            return database.summary()
         pool = executor if isinstance(executor, Executor) else \
             stack.enter_context(make_executor(executor, workers, address))
         name = executor_name(pool)

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse
+from numpy.typing import ArrayLike
 
 from are_design.grid import N
 from are_design.jsonio import load_json
@@ -122,7 +123,7 @@ def _check_k(k: int) -> None:
         raise ValueError(f"k must be an integer of at least 1, got {k!r}")
 
 
-def _sparsity(matrix: scipy.sparse.csr_array, k: int, rows: Sequence[int] | None) -> np.ndarray:
+def _sparsity(matrix: scipy.sparse.csr_array, k: int, rows: ArrayLike | None) -> np.ndarray:
     n = matrix.shape[0]
     wanted = np.arange(n) if rows is None else np.asarray(rows, dtype=np.int64).reshape(-1)
     if wanted.size and (wanted.min() < 0 or wanted.max() >= n):

@@ -7,7 +7,10 @@ can be read where its directory cannot be written (opened ``immutable``, see
 :meth:`SQLiteStore.open`). A new database is built in a temporary file beside it (format
 marks, schema, initial rows) and moved into place, so that it exists complete or not at
 all. Its ``application_id`` marks its kind, its ``user_version`` the schema version;
-:meth:`SQLiteStore.open` checks both.
+:meth:`SQLiteStore.open` checks both. A file of an older version that the kind knows how
+to migrate (:attr:`StoreFormat.migrations`) is brought to the current version when it
+is opened: in place, in one transaction, by the driver; in a copy in memory for a
+reader, which leaves the file as it is.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import functools
 import json
 import os
 import sqlite3
+import textwrap
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +45,10 @@ class StoreFormat:
             ``'are evolve' is driving this run``.
         rows: (table, what it holds) for each table that must have exactly one row;
             opening a file without it says ``the KIND has no WHAT``.
+        migrations: the steps from older versions, oldest first: ``migrations[i]``
+            brings a file of version ``version - len(migrations) + i`` to the next (it
+            runs inside the transaction that then sets the new ``user_version``). The
+            oldest version read is ``version - len(migrations)``.
     """
 
     application_id: int
@@ -49,6 +57,12 @@ class StoreFormat:
     kind: str
     driver: str
     rows: tuple[tuple[str, str], ...]
+    migrations: tuple[Callable[[sqlite3.Connection], None], ...] = ()
+
+    @property
+    def oldest(self) -> int:
+        """The oldest schema version this toolkit reads (and migrates)."""
+        return self.version - len(self.migrations)
 
 
 def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.Connection:
@@ -160,8 +174,10 @@ def reading(method: Callable[..., Any]) -> Callable[..., Any]:
             raise
         except (sqlite3.DatabaseError, UnicodeDecodeError, ValueError, TypeError,
                 KeyError) as exc:
+            # SQLite quotes a column's text that is not UTF-8, newlines and all: one line
+            detail = textwrap.shorten(str(exc), 200, placeholder="...")
             raise DatabaseError(f"{self.path}: corrupt {self.FORMAT.kind} "
-                                f"({type(exc).__name__}: {exc})") from None
+                                f"({type(exc).__name__}: {detail})") from None
     return read
 
 
@@ -257,16 +273,17 @@ class SQLiteStore:
             if readonly and _at_rest(path):  # nothing writes it: read it as it is
                 conn = connect(path, readonly=True, immutable=True)
                 cls._check(conn, path)
-                return cls(conn, path, lock)
-            conn = connect(path, readonly=readonly)
-            try:
-                cls._check(conn, path)
-            except sqlite3.OperationalError as exc:
-                if not readonly or _writable_beside(path):
-                    raise
-                conn.close()
-                conn = None
-                conn = cls._immutable_reader(path, exc)
+            else:
+                conn = connect(path, readonly=readonly)
+                try:
+                    cls._check(conn, path)
+                except sqlite3.OperationalError as exc:
+                    if not readonly or _writable_beside(path):
+                        raise
+                    conn.close()
+                    conn = None
+                    conn = cls._immutable_reader(path, exc)
+            conn = cls._migrated(conn, in_place=not readonly)
         except BaseException as exc:
             if conn is not None:
                 conn.close()
@@ -319,16 +336,54 @@ class SQLiteStore:
         return conn
 
     @classmethod
+    def _migrated(cls, conn: sqlite3.Connection, *, in_place: bool) -> sqlite3.Connection:
+        """``conn``, on a database of the current version: an older file is migrated in
+        place (one transaction; ``in_place``, by the driver) or copied into memory and
+        migrated there (a reader's; ``conn`` is closed then).
+
+        Raises:
+            sqlite3.DatabaseError: the migration fails (nothing is changed then).
+        """
+        form = cls.FORMAT
+        (version,) = conn.execute("PRAGMA user_version").fetchone()
+        if version == form.version:
+            return conn
+        if not in_place:
+            copy = sqlite3.connect(":memory:")
+            try:
+                conn.backup(copy)
+            except BaseException:
+                copy.close()
+                raise
+            conn.close()
+            conn = copy
+        try:
+            conn.execute("BEGIN IMMEDIATE")
+            for step in form.migrations[version - form.oldest:]:
+                step(conn)
+            conn.execute(f"PRAGMA user_version = {form.version}")
+            conn.commit()
+        except BaseException:
+            conn.rollback()
+            if not in_place:
+                conn.close()
+            raise
+        return conn
+
+    @classmethod
     def _check(cls, conn: sqlite3.Connection, path: Path) -> None:
-        """Raise DatabaseError unless ``conn`` is on a database of this kind and version."""
+        """Raise DatabaseError unless ``conn`` is on a database of this kind and of a
+        version this toolkit reads (the current one, or one it migrates)."""
         form = cls.FORMAT
         (app,), (version,) = (conn.execute(f"PRAGMA {p}").fetchone()
                               for p in ("application_id", "user_version"))
         if app != form.application_id:
             raise DatabaseError(f"{path}: not an ARE {form.kind}")
-        if version != form.version:
+        if not form.oldest <= version <= form.version:
+            versions = f"version {form.version}" if not form.migrations else \
+                f"versions {form.oldest} to {form.version}"
             raise DatabaseError(f"{path}: {form.kind} version {version}; this toolkit "
-                                f"reads version {form.version}")
+                                f"reads {versions}")
         for table, what in form.rows:
             if conn.execute(f"SELECT count(*) FROM {table}").fetchone()[0] != 1:
                 raise DatabaseError(f"{path}: the {form.kind} has no {what}")

@@ -32,14 +32,28 @@ exclusive lock on ``train.db.lock``; readable while the training goes on):
   came from; NULL for a robot file), ``task``, ``design`` (design JSON), ``status``
   (``pending``, ``running``, ``done``, ``failed``), ``best_score``, ``best_params`` (JSON
   list of the Elman parameters), ``evaluations`` (done so far), ``wall_time_s`` (the sum
-  of its evaluations' wall times), ``n_params``, ``error``;
+  of its evaluations' wall times), ``n_params``, ``error``, and, once done,
+  ``stop_rule`` (the rule that ended it: ``solved``, ``budget``, ``stagnation``,
+  ``collapse`` or ``cma``; :data:`are_evo.ncmaes.STOP_RULES`) and ``stop_generation``
+  (its last generation; its evaluations then are ``evaluations``);
 * ``generation``: (``job_id``, ``generation``) -> ``evaluations`` (cumulative),
   ``novelty_weight``, ``best_score``, ``mean_score``, ``best_so_far``, ``population``,
-  ``archive_size``, ``restarted``, ``recorded_at``: the learning curve;
+  ``archive_size``, ``restarted``, ``recorded_at``: the learning curve; and ``rule``,
+  the rule that fired after the generation (it restarted the search when ``restarted``
+  is 1, else ended the job), NULL when none did;
 * ``candidate``: (``job_id``, ``generation``, ``k``) -> ``score``, ``behaviour`` (JSON
   [x, y], the final position normalised by the arena's extent; NULL when the episode
   has none), ``status`` (``ok``, ``unstable``, ``failed``), ``novelty``, ``value``,
   ``archived``, ``seed``, ``wall_time_s``, ``worker``, ``error``.
+
+Schema version 2 (this one) added the stop rules' columns. A version-1 file still opens:
+the driver migrates it in place when it resumes it, a reader in a copy in memory. Its
+jobs ran without the stop rules, so the migration records what they did: its finished
+jobs' ``stop_rule`` is ``budget``, its restarts' ``rule`` is ``cma``, and its stored
+configuration gets the rules off (:meth:`are_evo.ncmaes.StopRules.off`), so that its
+unfinished jobs resume exactly as they would have gone on. Version 1's ``restarts``
+option (a count of restarts that doubled the population) has no equivalent: a
+version-1 training that used it is read, but not resumed.
 """
 
 from __future__ import annotations
@@ -63,7 +77,7 @@ from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import RunDatabase, package_versions
 from are_evo.evaluation import worker_name
 from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
-from are_evo.ncmaes import NCMAES, GenerationRecord
+from are_evo.ncmaes import NCMAES, GenerationRecord, StopRules
 from are_evo.selection import SELECTION_FILENAME, read_picks, select_run, write_selection
 from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null, reading
 from are_sim import Scene, Task, build_scene, get_task, run_episode
@@ -72,7 +86,7 @@ from exports.files import write_text_atomic
 
 FILENAME = "train.db"
 APPLICATION_ID = 0x41525431  # "ART1": marks the file as an ARE training database
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 DOWNSTREAM_TASKS = ("locomotion", "rough", "hill", "push")
 """The downstream tasks (``--task all``), in the order the report draws them."""
 #: Hidden neurons of the trained Elman controller (the paper).
@@ -109,7 +123,9 @@ CREATE TABLE job (
     evaluations INTEGER NOT NULL,
     wall_time_s REAL NOT NULL,
     n_params INTEGER,
-    error TEXT NOT NULL
+    error TEXT NOT NULL,
+    stop_rule TEXT,
+    stop_generation INTEGER
 );
 CREATE TABLE generation (
     job_id INTEGER NOT NULL REFERENCES job (id),
@@ -123,6 +139,7 @@ CREATE TABLE generation (
     archive_size INTEGER NOT NULL,
     restarted INTEGER NOT NULL,
     recorded_at REAL NOT NULL,
+    rule TEXT,
     PRIMARY KEY (job_id, generation)
 );
 CREATE TABLE candidate (
@@ -142,6 +159,25 @@ CREATE TABLE candidate (
     PRIMARY KEY (job_id, generation, k)
 );
 """
+
+
+def _from_version_1(conn: sqlite3.Connection) -> None:
+    """Schema 1 -> 2: the stop rules' columns, filled with what version 1 did (every job
+    ran to its budget; a restart was CMA-ES's own), and the rules off in the stored
+    configuration."""
+    conn.execute("ALTER TABLE job ADD COLUMN stop_rule TEXT")
+    conn.execute("ALTER TABLE job ADD COLUMN stop_generation INTEGER")
+    conn.execute("ALTER TABLE generation ADD COLUMN rule TEXT")
+    conn.execute("UPDATE generation SET rule = 'cma' WHERE restarted = 1")
+    conn.execute("UPDATE job SET stop_rule = 'budget', stop_generation = (SELECT "
+                 "max(generation) FROM generation WHERE job_id = job.id) "
+                 "WHERE status = 'done'")
+    conn.execute("UPDATE generation SET rule = 'budget' WHERE EXISTS (SELECT 1 FROM job "
+                 "WHERE job.id = generation.job_id AND job.stop_generation = "
+                 "generation.generation)")
+    (text,) = conn.execute("SELECT config FROM train WHERE id = 1").fetchone()
+    conn.execute("UPDATE train SET config = ? WHERE id = 1",
+                 (json.dumps({**json.loads(text), **StopRules.off().stop_rules()}),))
 
 
 # -- what a worker runs ---------------------------------------------------------------
@@ -262,21 +298,23 @@ def candidate_seed(seed: int, job_id: int, generation: int, k: int) -> int:
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(StopRules):
     """Everything that decides a training's results (stored in ``train.config``).
 
     Attributes:
-        budget: evaluations per job (the paper: 10000).
+        budget: evaluations per job (the paper: 10000); a stop rule may end a job before.
         population: NCMA-ES population (the paper: 50).
         duration: simulated seconds per episode; None: each task's own (240 s, hill 120).
         seed: seeds every job's search and episodes.
         novelty_step: weight moved from novelty to score per generation (0.05).
         k: neighbours of the novelty (15).
-        restarts: IPOP restarts (population doubled each; 0: off).
+
+    The stop rules' fields (``target``, ``stagnation_generations``...) are those of
+    :class:`are_evo.ncmaes.StopRules`, ARE's values by default.
 
     Raises:
         ValueError: a budget below 1, a population below 2, a duration that is not a
-            positive number, a negative step or restart count, k below 1.
+            positive number, a negative step, k below 1, a rule out of range.
     """
 
     budget: int = 10000
@@ -285,10 +323,10 @@ class TrainConfig:
     seed: int = 0
     novelty_step: float = 0.05
     k: int = 15
-    restarts: int = 0
 
     def __post_init__(self) -> None:
-        for name, least in (("budget", 1), ("population", 2), ("k", 1), ("restarts", 0)):
+        super().__post_init__()
+        for name, least in (("budget", 1), ("population", 2), ("k", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"{name} must be an integer of at least {least}, got "
@@ -359,6 +397,9 @@ class JobResult:
         wall_time_s: the sum of their wall times.
         error: why it failed (empty otherwise).
         curve: (evaluations, best_so_far) after each generation.
+        stop_rule: the rule that ended it (:data:`are_evo.ncmaes.STOP_RULES`; None
+            until it is done).
+        stop_generation: its last generation then.
     """
 
     id: int
@@ -370,6 +411,8 @@ class JobResult:
     wall_time_s: float
     error: str = ""
     curve: tuple[tuple[int, float], ...] = field(default=(), repr=False)
+    stop_rule: str | None = None
+    stop_generation: int | None = None
 
 
 @dataclass(frozen=True)
@@ -379,8 +422,8 @@ class TrainProgress:
     Attributes:
         evaluations: evaluations done over all jobs (committed, plus this session's
             results of generations still in flight).
-        total: the evaluations of all jobs (jobs times budget; a failed job counts its
-            whole budget as done).
+        total: the evaluations of all jobs (jobs times budget; a failed job, and one a
+            stop rule ended, count their whole budget as done).
         jobs_done: jobs done or failed.
         jobs: all jobs.
         best: ``robot/task`` -> best score so far, for the jobs that have one.
@@ -405,7 +448,7 @@ class TrainDatabase(SQLiteStore):
 
     FORMAT = StoreFormat(APPLICATION_ID, SCHEMA_VERSION, _SCHEMA, kind="training database",
                          driver="'are train' is driving this training",
-                         rows=(("train", "train row"),))
+                         rows=(("train", "train row"),), migrations=(_from_version_1,))
 
     @classmethod
     def create(cls, path: str | Path, config: Mapping[str, Any], jobs: Sequence[TrainJob],
@@ -487,18 +530,20 @@ class TrainDatabase(SQLiteStore):
                                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
             self._conn.execute("INSERT INTO generation (job_id, generation, evaluations, "
                                "novelty_weight, best_score, mean_score, best_so_far, "
-                               "population, archive_size, restarted, recorded_at) "
-                               "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                               "population, archive_size, restarted, recorded_at, rule) "
+                               "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                                (job_id, g, record.evaluations, record.novelty_weight,
                                 record.best_score, record.mean_score, record.best_so_far,
                                 record.population, record.archive_size,
-                                int(record.restarted), time.time()))
+                                int(record.restarted), time.time(), record.rule))
             self._conn.execute("UPDATE job SET status = ?, best_score = ?, best_params = ?, "
-                               "evaluations = ?, wall_time_s = wall_time_s + ? WHERE id = ?",
+                               "evaluations = ?, wall_time_s = wall_time_s + ?, "
+                               "stop_rule = ?, stop_generation = ? WHERE id = ?",
                                ("done" if done else "running", record.best_so_far,
                                 json_or_null(None if best_params is None
                                              else [float(v) for v in best_params]),
-                                record.evaluations, wall, job_id))
+                                record.evaluations, wall, record.rule if done else None,
+                                g if done else None, job_id))
 
     # -- reading ------------------------------------------------------------------------
 
@@ -528,17 +573,17 @@ class TrainDatabase(SQLiteStore):
             curves.setdefault(job_id, []).append((evaluations, best))
         jobs = []
         for i, robot, evaluation_id, method, task, design, status, best, params, \
-                evaluations, wall, error in self._conn.execute(
+                evaluations, wall, error, stop_rule, stop_generation in self._conn.execute(
                     "SELECT id, robot, evaluation_id, method, task, design, status, "
-                    "best_score, best_params, evaluations, wall_time_s, error FROM job "
-                    "ORDER BY id"):
+                    "best_score, best_params, evaluations, wall_time_s, error, stop_rule, "
+                    "stop_generation FROM job ORDER BY id"):
             try:
                 job = TrainJob(robot, task, design, evaluation_id, method)
                 stored = None if params is None else tuple(json.loads(params))
             except (ValueError, TypeError, RecursionError) as exc:
                 raise DatabaseError(f"{self.path}: job {i} cannot be read ({exc})") from None
             jobs.append(JobResult(i, job, status, best, stored, evaluations, wall, error,
-                                  tuple(curves.get(i, ()))))
+                                  tuple(curves.get(i, ())), stop_rule, stop_generation))
         return jobs
 
     @reading
@@ -578,7 +623,7 @@ def job_search(config: TrainConfig, job_id: int, n_params: int) -> NCMAES:
     """
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, job_id]))
     return NCMAES(n_params, rng, population=config.population, budget=config.budget,
-                  novelty_step=config.novelty_step, k=config.k, restarts=config.restarts)
+                  novelty_step=config.novelty_step, k=config.k, **config.stop_rules())
 
 
 def _replay(database: TrainDatabase, config: TrainConfig, job: JobResult) -> NCMAES:
@@ -589,8 +634,9 @@ def _replay(database: TrainDatabase, config: TrainConfig, job: JobResult) -> NCM
         search.tell(scores, behaviours)
     stored = None if job.best_params is None else np.asarray(job.best_params)
     replayed = search.best_params
-    if search.evaluations != job.evaluations or (stored is None) != (replayed is None) or (
-            stored is not None and not np.array_equal(stored, replayed)):
+    same = (stored is None and replayed is None) or (
+        stored is not None and replayed is not None and np.array_equal(stored, replayed))
+    if search.evaluations != job.evaluations or not same:
         raise DatabaseError(f"{database.path}: job {job.id} does not replay to its recorded "
                             "state (another toolkit or numpy version?); start a new training")
     return search
@@ -599,11 +645,18 @@ def _replay(database: TrainDatabase, config: TrainConfig, job: JobResult) -> NCM
 def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
           executor: Executor | str = "process", workers: int | None = None,
           budget: int = 10000, population: int = 50, duration: float | None = None,
-          seed: int = 0, novelty_step: float = 0.05, restarts: int = 0,
+          seed: int = 0, novelty_step: float = 0.05,
+          target: float | None = StopRules.target,
+          stagnation_generations: int = StopRules.stagnation_generations,
+          stagnation_tolerance: float = StopRules.stagnation_tolerance,
+          stagnation_of: str = StopRules.stagnation_of,
+          collapse_std: float | None = StopRules.collapse_std,
+          ipop: bool = StopRules.ipop, max_population: int = StopRules.max_population,
           resume: bool = False, progress: Callable[[TrainProgress], None] | None = None,
           evaluator: Callable[..., dict] = evaluate_controller,
           max_attempts: int = 3) -> list[JobResult]:
-    """Train every job with NCMA-ES to the end of its budget, recording everything.
+    """Train every job with NCMA-ES until a stop rule or its budget ends it, recording
+    everything.
 
     Results go to ``train_dir/train.db`` (see the module docstring). Ctrl-C (or any
     exception) leaves every committed generation in the database and the training
@@ -623,7 +676,18 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
         duration: simulated seconds per episode (None: each task's).
         seed: seeds every search and episode.
         novelty_step: weight moved from novelty to score per generation.
-        restarts: IPOP restarts.
+        target: (this and the next six: the stop rules of every job, ARE's by default;
+            :class:`are_evo.ncmaes.StopRules`) a task score that solves a job and ends
+            it; None: off.
+        stagnation_generations: the window of a job's stagnation, in generations; 0: off.
+        stagnation_tolerance: how far a job's watched score may move in that window and
+            still stagnate.
+        stagnation_of: that score: each generation's ``best`` or ``mean``.
+        collapse_std: the deviation at or below which a generation's behaviours have
+            collapsed; None: off.
+        ipop: a restart doubles the job's population (False: keeps it).
+        max_population: the largest population IPOP gives; a rule that fires at it ends
+            the job.
         resume: continue the training in ``train_dir``; its stored configuration must
             equal the one given (pass the same values).
         progress: called after each evaluation result with a :class:`TrainProgress`.
@@ -636,13 +700,17 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
 
     Raises:
         ValueError: bad options, no jobs, a new training where ``train.db`` exists, a
-            resume with none, or with another configuration or other jobs.
+            resume with none, or with another configuration or other jobs, or of a
+            version-1 training that used ``restarts``.
         DatabaseError: ``train.db`` is not a training database, is driven by another
             process, or does not replay.
         KeyboardInterrupt: passed on once the training is marked ``stopped``.
     """
     config = TrainConfig(budget=budget, population=population, duration=duration, seed=seed,
-                         novelty_step=novelty_step, restarts=restarts)
+                         novelty_step=novelty_step, target=target,
+                         stagnation_generations=stagnation_generations,
+                         stagnation_tolerance=stagnation_tolerance, stagnation_of=stagnation_of,
+                         collapse_std=collapse_std, ipop=ipop, max_population=max_population)
     path = Path(train_dir) / FILENAME
     if not resume:
         if not jobs:
@@ -662,6 +730,7 @@ def _open(path: Path, config: TrainConfig, jobs: Sequence[TrainJob] | None,
           executor: Executor, resume: bool) -> TrainDatabase:
     name = executor_name(executor)
     if not resume:
+        assert jobs is not None  # train() refuses a new training without jobs
         sizes: list[int | None] = []
         errors: list[str] = []
         for job in jobs:
@@ -678,7 +747,12 @@ def _open(path: Path, config: TrainConfig, jobs: Sequence[TrainJob] | None,
                                     workers=executor.workers)
     database = TrainDatabase.open(path)
     try:
-        stored = TrainConfig.from_dict(database.config())
+        doc = database.config()
+        if doc.get("restarts") and database.status() != "done":
+            raise ValueError(f"{path}: a training of schema version 1 with restarts="
+                             f"{doc['restarts']}, which this toolkit replaces by IPOP up to "
+                             "a maximum population; it can be read, not resumed")
+        stored = TrainConfig.from_dict(doc)
         if stored != config:
             differ = [f"{k} {v!r} (stored {getattr(stored, k)!r})"
                       for k, v in config.to_dict().items() if getattr(stored, k) != v]
@@ -714,10 +788,11 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
     finished = len(stored) - len(waiting)
     best = {f"{j.job.robot}/{j.job.task}": j.best_score for j in stored
             if j.best_score is not None}
-    done_evaluations = sum(config.budget if j.status == "failed" else j.evaluations
-                           for j in stored)
+    done_evaluations = sum(config.budget if j.status in ("failed", "done")
+                           else j.evaluations for j in stored)
     total = config.budget * len(stored)
-    dispatcher = Dispatcher(executor, failed_evaluation, max_attempts=max_attempts)
+    dispatcher: Dispatcher[tuple[int, int]] = Dispatcher(executor, failed_evaluation,
+                                                         max_attempts=max_attempts)
     in_flight: dict[int, _Job] = {}
 
     def start(job: _Job) -> None:
@@ -732,15 +807,20 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
 
     def finish(job: _Job) -> bool:
         """Tell and commit a complete generation; whether the job is done."""
-        results = job.results
+        results = [r for r in job.results if r is not None]
+        if len(results) != len(job.results):
+            raise RuntimeError(f"job {job.id}: a generation was told with results missing")
         behaviours = [[math.nan, math.nan] if r["behaviour"] is None else r["behaviour"]
                       for r in results]
+        nonlocal done_evaluations
         record = job.search.tell([r["score"] for r in results], behaviours)
         done = job.search.done
         database.commit_generation(job.id, record, results, job.seeds,
                                    best_params=job.search.best_params, done=done)
         best[job.name] = record.best_so_far
         job.asked = None
+        if done:  # a job a rule ended leaves the rest of its budget: counted as done
+            done_evaluations += config.budget - record.evaluations
         return done
 
     try:

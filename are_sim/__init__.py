@@ -3,8 +3,8 @@
 The robot's MuJoCo model comes from :func:`are_design.mjspec.robot_mjspec`, the builder
 the MJCF export uses, so what is simulated is what is exported and printed. Importing
 the package registers the Gymnasium environments of :data:`GYM_ENV_IDS` where gymnasium
-is installed. ``RobotTaskEnv`` (:mod:`are_sim.gym_env`), the video recorder
-(:mod:`are_sim.render`) and the pictures (:mod:`are_sim.pictures`, matplotlib) are
+is installed. ``RobotTaskEnv`` (:mod:`are_sim.gym_env`), the video recorder and the live
+viewer (:mod:`are_sim.render`) and the pictures (:mod:`are_sim.pictures`, matplotlib) are
 imported on first use, so that evaluation workers load neither gymnasium nor matplotlib.
 """
 
@@ -26,6 +26,7 @@ __all__ = [
     "Embodiment",
     "EpisodeResult",
     "EpisodeSim",
+    "LiveViewer",
     "Profile",
     "RenderError",
     "RobotIO",
@@ -36,6 +37,7 @@ __all__ = [
     "TaskScore",
     "Trajectory",
     "VideoRecorder",
+    "ViewerClosed",
     "arena_extent",
     "build_scene",
     "draw",
@@ -80,7 +82,8 @@ def register_gym_envs() -> bool:
 
 
 _LAZY = {"RobotTaskEnv": "are_sim.gym_env", "RenderError": "are_sim.render",
-         "VideoRecorder": "are_sim.render", "draw": "are_sim.pictures",
+         "VideoRecorder": "are_sim.render", "LiveViewer": "are_sim.render",
+         "ViewerClosed": "are_sim.render", "draw": "are_sim.pictures",
          "draw_top": "are_sim.pictures", "draw_trajectory": "are_sim.pictures"}
 """Public name -> the module it is imported from on first use."""
 

@@ -52,13 +52,13 @@ I_LOGARITHMIC = 3
 I_LEARN_FIRST = 4  # 1: learn before acting, from the first call (ARE's port); 0: Sox
 N_INT = 5
 
-_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+_jit = njit(cache=True, nogil=True, error_model="numpy")
 
 
 # --------------------------------------------------------------------------- helpers
 
 
-@njit(**_OPTS)
+@_jit
 def _clip(value, limit):
     """``value`` clipped to [-limit, limit]; NaN stays NaN (as numpy's clip)."""
     if value > limit:
@@ -68,14 +68,14 @@ def _clip(value, limit):
     return value
 
 
-@njit(**_OPTS)
+@_jit
 def _copy(src, dst):
     """``dst[...] = src`` for vectors (a loop: slice assignment costs seconds to compile)."""
     for i in range(src.shape[0]):
         dst[i] = src[i]
 
 
-@njit(**_OPTS)
+@_jit
 def _copy2(src, dst):
     """``dst[...] = src`` for matrices."""
     for i in range(src.shape[0]):
@@ -83,7 +83,7 @@ def _copy2(src, dst):
             dst[i, j] = src[i, j]
 
 
-@njit(**_OPTS)
+@_jit
 def _all_finite(a):
     """Whether every element of the matrix ``a`` is finite."""
     for i in range(a.shape[0]):
@@ -93,7 +93,7 @@ def _all_finite(a):
     return True
 
 
-@njit(**_OPTS)
+@_jit
 def _lu_factor(a, piv):
     """LU factorisation with partial pivoting, in place (LAPACK's dgetf2).
 
@@ -126,7 +126,7 @@ def _lu_factor(a, piv):
     return True
 
 
-@njit(**_OPTS)
+@_jit
 def _lu_solve(a, piv, b):
     """Solve ``M x = b`` in place, ``a, piv`` the LU factors of ``M``."""
     n = a.shape[0]
@@ -148,7 +148,7 @@ def _lu_solve(a, piv, b):
         b[i] = acc / a[i, i]
 
 
-@njit(**_OPTS)
+@_jit
 def _lu_solve_transposed(a, piv, b):
     """Solve ``M^T x = b`` in place, ``a, piv`` the LU factors of ``M``."""
     n = a.shape[0]
@@ -170,7 +170,7 @@ def _lu_solve_transposed(a, piv, b):
             b[p] = tmp
 
 
-@njit(**_OPTS)
+@_jit
 def _matmul(a, b):
     """``a @ b`` for small matrices of any layout."""
     rows, inner = a.shape
@@ -184,7 +184,7 @@ def _matmul(a, b):
     return out
 
 
-@njit(**_OPTS)
+@_jit
 def _matvec(a, x, out):
     """``out = a @ x``."""
     for i in range(a.shape[0]):
@@ -194,7 +194,7 @@ def _matvec(a, x, out):
         out[i] = acc
 
 
-@njit(**_OPTS)
+@_jit
 def _lu_inverse(r, out):
     """Plain (LU) inverse of ``r`` into ``out``; False when ``r`` is singular."""
     n = r.shape[0]
@@ -213,7 +213,7 @@ def _lu_inverse(r, out):
     return True
 
 
-@njit(**_OPTS)
+@_jit
 def inverse(r):
     """The method's inverse: ``r^-1``; only if that is not finite, ``(r + 1e-8 I)^-1``.
 
@@ -234,7 +234,7 @@ def inverse(r):
     return out
 
 
-@njit(**_OPTS)
+@_jit
 def pinv(m):
     """The method's pseudo-inverse: ``(M^T M)^-1 M^T`` for tall ``M``, else ``M^T (M M^T)^-1``."""
     rows, cols = m.shape
@@ -243,7 +243,7 @@ def pinv(m):
     return _matmul(m.T, inverse(_matmul(m, m.T)))
 
 
-@njit(**_OPTS)
+@_jit
 def _householder_qr(q, hv, beta):
     """Householder QR of the tall (or square) ``q`` in place: R in its upper triangle.
 
@@ -280,7 +280,7 @@ def _householder_qr(q, hv, beta):
     return True
 
 
-@njit(**_OPTS)
+@_jit
 def _reflect(hv, beta, k, vec):
     """Apply the Householder reflection ``k`` of :func:`_householder_qr` to ``vec``."""
     s = 0.0
@@ -291,7 +291,7 @@ def _reflect(hv, beta, k, vec):
         vec[i] -= s * hv[i, k]
 
 
-@njit(**_OPTS)
+@_jit
 def _solve_eta(a, xi, eta, lu, piv, q, hv, beta, rhs):
     """``eta = pinv(A) xi`` into ``eta`` (length m), pinv as the method defines it.
 
@@ -343,7 +343,7 @@ def _solve_eta(a, xi, eta, lu, piv, q, hv, beta, rhs):
     _matvec(pinv(a), xi, eta)
 
 
-@njit(**_OPTS)
+@_jit
 def _v_chi_general(L, xi, a, c, pseudo, v, chi):
     """``v = Li xi`` and ``chi = Li^T v`` with the method's ``Li``; returns ``v^T v``.
 
@@ -369,7 +369,7 @@ def _v_chi_general(L, xi, a, c, pseudo, v, chi):
 # ------------------------------------------------------------------ the Sox step
 
 
-@njit(**_OPTS)
+@_jit
 def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv, q, hv):
     """One call of the homeokinesis controller: ``y = step(x)``.
 
@@ -420,7 +420,7 @@ def sox_step(x, y, A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv
         _learn(slot, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv)
 
 
-@njit(**_OPTS)
+@_jit
 def _learn(c, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv):
     """One learning step with the newest buffer slot ``c``.
 
@@ -569,7 +569,7 @@ def _learn(c, A, S, C, b, h, xbuf, ybuf, v_avg, L, fp, ip, wk, lu, piv, q, hv):
 _IN_SCALED, _IN_ANGLE, _IN_NEARNESS, _IN_DISTANCE, _IN_IR = 0, 1, 2, 3, 4
 
 
-@njit(**_OPTS)
+@_jit
 def sense(sensordata, kind, adr, scale, ir, noise, x):
     """The controller inputs, with their noise, into ``x``: one per channel.
 
@@ -597,7 +597,7 @@ def sense(sensordata, kind, adr, scale, ir, noise, x):
         x[c] = value + noise[c]
 
 
-@njit(**_OPTS)
+@_jit
 def sense_new(sensordata, kind, adr, scale, ir, noise):
     """:func:`sense` into a new array."""
     x = np.empty(noise.shape[0])
@@ -605,7 +605,7 @@ def sense_new(sensordata, kind, adr, scale, ir, noise):
     return x
 
 
-@njit(**_OPTS)
+@_jit
 def actuate(y, noise, scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl):
     """Write the actuator targets of the outputs ``y`` plus ``noise`` into ``ctrl``.
 
@@ -627,7 +627,7 @@ def actuate(y, noise, scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl
         ctrl[act_idx[k]] = cmd
 
 
-@njit(**_OPTS)
+@_jit
 def hk_control(step, noise, sensordata, kind, adr, in_scale, ir,
                scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl, x, y,
                A, S, C, b, h, xbuf, ybuf, v_avg, L, ist, fp, ip, wk, lu, piv, q, hv):
@@ -642,7 +642,7 @@ def hk_control(step, noise, sensordata, kind, adr, in_scale, ir,
     actuate(y, row[n:], scale, osc_index, osc_q, gain, amplitude, t, act_idx, ctrl)
 
 
-@njit(**_OPTS)
+@_jit
 def record(done, xpos, bodies, traj, warnings, unstable, start_z, fly_height):
     """Store the positions of ``bodies`` (the base first) as ``traj[:, done]``.
 

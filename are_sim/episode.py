@@ -250,7 +250,8 @@ class EpisodeSim:
     def trajectory(self) -> Trajectory:
         """The samples recorded so far (the start and one per control step done)."""
         done, traj = self.done, self.traj
-        return Trajectory(np.arange(done + 1) * CONTROL_PERIOD, traj[0, :done + 1],
+        times = np.arange(done + 1, dtype=np.float64) * CONTROL_PERIOD
+        return Trajectory(times, traj[0, :done + 1],
                           {k: traj[1 + i, :done + 1] for i, k in enumerate(self.tracked)})
 
     def score(self) -> TaskScore:

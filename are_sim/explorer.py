@@ -197,6 +197,8 @@ def straight_drive_speed(robot: RobotModel, *, timestep: float = SIM_TIMESTEP,
     result = run_episode(scene, task, HeldCommand(np.concatenate([forward, np.zeros(n_limbs)])),
                          duration, seed=0, keep_trajectory=True)
     trajectory = result.trajectory
+    if trajectory is None:
+        raise RuntimeError(f"the drive episode ended {result.status}: {result.error}")
     start = int(np.searchsorted(trajectory.times, settle))
     moved = np.linalg.norm(trajectory.base[-1, :2] - trajectory.base[start, :2])
     return float(moved / (trajectory.times[-1] - trajectory.times[start]))

@@ -137,8 +137,9 @@ class RobotTaskEnv(gymnasium.Env):
             mode or ``score_every``, or a robot without motors (nothing to control).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"],
-                                          "render_fps": round(1.0 / CONTROL_PERIOD)}
+    # gymnasium.Env annotates metadata as an instance attribute; it is one per class
+    metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
+        "render_modes": ["rgb_array"], "render_fps": round(1.0 / CONTROL_PERIOD)}
 
     def __init__(self, robot: RobotModel | Design | str | Path, task: str | Task = "locomotion",
                  *, duration: float | None = None, render_mode: str | None = None,

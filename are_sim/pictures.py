@@ -71,6 +71,8 @@ def draw_profile(ax: Axes, task: Task) -> None:
     """The height field's profile: along the corridor, or through the hill's centre."""
     arena = task.arena
     terrain = arena.terrain()
+    if terrain is None:
+        raise ValueError(f"task {task.name!r} has a flat floor: draw_profile needs a height field")
     if isinstance(arena, RoughCorridorArena):
         ax.fill_between(terrain.x, 100 * terrain.heights.min(axis=0),
                         100 * terrain.heights.max(axis=0), color="olivedrab", alpha=0.4,

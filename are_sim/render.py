@@ -1,4 +1,5 @@
-"""Offscreen rendering of episodes to MP4 (MuJoCo's renderer, ffmpeg via imageio-ffmpeg).
+"""Episodes on screen: offscreen rendering to MP4 (MuJoCo's renderer, ffmpeg via
+imageio-ffmpeg), and live in MuJoCo's passive viewer (:class:`LiveViewer`, needs a display).
 
 Offscreen OpenGL needs ``MUJOCO_GL=egl`` (Debian packages ``libegl1`` and
 ``libegl-mesa0``: Mesa's software EGL works without a GPU) or ``MUJOCO_GL=osmesa``
@@ -8,8 +9,11 @@ package imports first, sets ``egl`` when there is no display and nothing is set.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -62,3 +66,73 @@ class VideoRecorder:
                  traceback: TracebackType | None) -> None:
         self.writer.close()
         self.renderer.close()
+
+
+class ViewerClosed(Exception):
+    """The viewer's window was closed while the episode ran."""
+
+
+class LiveViewer:
+    """Shows an episode in MuJoCo's passive viewer while it runs, at the pace of real time.
+
+    Call it with (model, data) after each control step, e.g. as
+    ``run_episode(..., on_control_step=viewer)``: the first call opens the window on that
+    data, with a camera following ``body``; every call shows the new state
+    (``handle.sync()``) and then waits until as much wall time has passed as simulated
+    time. A call after the window was closed raises :class:`ViewerClosed`, which ends the
+    episode. Use as a context manager: the window is closed at its end.
+
+    Args:
+        body: the body the camera follows (the robot's base).
+        realtime: wait for the wall clock; False shows the steps as fast as they come.
+        launch: ``launch(model, data)`` opens the viewer and returns its handle (with
+            ``sync()``, ``is_running()``, ``close()``, ``lock()`` and ``cam``); default
+            ``mujoco.viewer.launch_passive``, looked up when the window opens.
+    """
+
+    def __init__(self, *, body: int, realtime: bool = True,
+                 launch: Callable[[mujoco.MjModel, mujoco.MjData], Any] | None = None) -> None:
+        self.body = body
+        self.realtime = realtime
+        self.launch = launch
+        self.handle: Any = None
+        self.frames = 0
+        self._start = (0.0, 0.0)  # wall clock and simulated time when the window opened
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if self.handle is None:
+            self._open(model, data)
+        if not self.handle.is_running():
+            raise ViewerClosed(f"the viewer was closed after {self.frames} control steps")
+        self.handle.sync()
+        self.frames += 1
+        if self.realtime:
+            wall, simulated = self._start
+            time.sleep(max(0.0, wall + (data.time - simulated) - time.perf_counter()))
+
+    def _open(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        launch = self.launch
+        if launch is None:
+            import mujoco.viewer as passive  # glfw: only once a window is asked for
+
+            launch = passive.launch_passive
+        self.handle = launch(model, data)
+        with self.handle.lock():
+            self.handle.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            self.handle.cam.trackbodyid = self.body
+        self._start = (time.perf_counter(), float(data.time))
+
+    def wait(self, poll: float = 0.05) -> None:
+        """Keep showing the last state until the window is closed (returns at once when
+        it never opened or is closed)."""
+        while self.handle is not None and self.handle.is_running():
+            self.handle.sync()
+            time.sleep(poll)
+
+    def __enter__(self) -> LiveViewer:
+        return self
+
+    def __exit__(self, kind: type | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> None:
+        if self.handle is not None:
+            self.handle.close()

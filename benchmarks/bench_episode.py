@@ -1,8 +1,9 @@
 """Episode benchmark (docs/method/simulation.md, "Timing"): exploration under homeokinesis.
 
-Run: ``python benchmarks/bench_episode.py [--designs 10] [--duration 1200] [--timestep S]``.
-For random viable designs it prints (a) the wall time of a full exploration episode,
-median and max; (b) the ratio of that wall time to bare MuJoCo replaying the same
+Run: ``python benchmarks/bench_episode.py [--designs 50] [--duration 1200] [--timestep S]``.
+For random viable designs it prints (a) the wall time of a full exploration episode:
+median, mean, 90th percentile and max (a run's throughput is set by the mean, its slow
+tail by the p90); (b) the ratio of that wall time to bare MuJoCo replaying the same
 episode (same scene, the recorded controls set before each ``mj_step(model, data,
 nstep=k)``), and the same ratio measured inside the episode itself (its wall time over
 the time spent in ``mj_step``: immune to the load of a busy machine drifting between
@@ -23,6 +24,7 @@ import time
 
 import mujoco
 import numpy as np
+from _timing import wall_line
 
 from are_design import Genome, build, decode
 from are_sim import build_scene, get_task, run_episode
@@ -65,7 +67,7 @@ def replay(scene, controls: list[np.ndarray]) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--designs", type=int, default=10)
+    parser.add_argument("--designs", type=int, default=50)
     parser.add_argument("--duration", type=float, default=1200.0)
     parser.add_argument("--timestep", type=float, default=SIM_TIMESTEP)
     parser.add_argument("--seed", type=int, default=0)
@@ -116,18 +118,19 @@ def main() -> None:
     print(f"designs: {args.designs} random viable (seed {args.seed}); exploration "
           f"{args.duration:g} s, dt {args.timestep:g} s, homeokinesis; statuses {statuses}; "
           f"best of {args.repeats}")
-    print(f"(a) episode wall time:   median {np.median(walls_a):.2f} s, max "
-          f"{walls_a.max():.2f} s (target median <= 3 s, one core)")
+    median, mean = np.median(walls_a), walls_a.mean()
+    print(f"(a) episode wall time:   {wall_line(walls)} (targets: mean <= 2.5 s, "
+          "p90 <= 2 x median, one core)")
     print(f"(b) toolkit / bare MuJoCo replay: median {np.median(ratios_a):.3f}, max "
           f"{ratios_a.max():.3f} (target <= 1.1); in-run episode / its mj_step time: median "
           f"{np.median(inside):.3f}, max {np.max(inside):.3f}")
     print(f"(c) physics steps/s:     median {np.median(rates):.0f}; real-time factor median "
-          f"{args.duration / np.median(walls_a):.0f}x")
+          f"{args.duration / median:.0f}x")
     print(f"(d) first episode of the process: {first - again:.2f} s extra (numba kernels "
           "loaded from the cache, or compiled)")
     print(f"exploration score:       median {np.median(scores):.3f}, max {max(scores):.3f}")
     print(f"paper: 64 CPUs x 40 h / 10000 evaluations = {64 * 40 * 60 / 10000:.1f} "
-          f"CPU-minutes per evaluation; here {np.median(walls_a) / 60:.3f} CPU-minutes")
+          f"CPU-minutes per evaluation; here {mean / 60:.3f} CPU-minutes (the mean episode)")
 
 
 if __name__ == "__main__":

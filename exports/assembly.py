@@ -2,7 +2,7 @@
 ``assembly.pdf`` and the picture they show, ``assembly/views.png``.
 
 The picture shows the robot from its four sides and from above (rasterised by
-:mod:`exports.raster`, shaded as :mod:`exports.preview`), every part numbered with its
+:mod:`exports.raster`, shaded as ``preview.png``), every part numbered with its
 mounting step; the table lists the parts in mounting order (:mod:`exports.mounting`) with
 each organ's face, its position in mm from the head centre, its orientation (the
 blueprint's extrinsic x-y-z angles, in degrees) and the fasteners its mount takes.
@@ -14,27 +14,28 @@ import html
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
 import numpy as np
-from matplotlib import rc_context
-from matplotlib.figure import Figure
-from matplotlib.image import imsave
-from PIL import Image, ImageDraw, ImageFont
+from fpdf import FPDF
+from fpdf.enums import XPos, YPos
+from PIL import Image, ImageDraw
 from scipy.spatial.transform import Rotation
 
 from are_design.catalogue import Catalogue
 from are_design.design import Design
 from are_design.robot_model import RobotModel
+from are_design.tuples import float3
 from exports.blueprint import EULER, head_centre
 from exports.bom import FASTENERS, BillOfMaterials
-from exports.files import atomic_write, write_text_atomic
+from exports.files import atomic_write, write_png, write_text_atomic
 from exports.mounting import HEAD, MountingPlan
-from exports.raster import render_views
+from exports.raster import font, render_views
 
 VIEWS = (("from -y", -90.0, 0.0), ("from +x", 0.0, 0.0), ("from +y", 90.0, 0.0),
          ("from -x", 180.0, 0.0), ("from above", -90.0, 89.99))
 """(title, azimuth, elevation) of each view, degrees; "above" has +x right, +y up."""
 FACES = {(1, 0): "+x", (-1, 0): "-x", (0, 1): "+y", (0, -1): "-y"}
+PAGE_MARGIN = 8.0
+"""Margin of the PDF page, mm."""
 VIEWS_PNG = "assembly/views.png"
 
 
@@ -84,8 +85,8 @@ def sheet_rows(model: RobotModel, design: Design, plan: MountingPlan, *,
         rows.append(SheetRow(
             plan.step(part), organ_model.links[0].rsplit("_", 1)[0], organ.type,
             f"voxel ({x}, {y}, {z}), {FACES[organ.normal]} face",
-            tuple(float(v) for v in (pose[:3, 3] - origin) * 1000),
-            tuple(float(v) + 0.0 for v in np.round(angles, 6)), fasteners, after))
+            float3((pose[:3, 3] - origin) * 1000),
+            float3(np.round(angles, 6) + 0.0), fasteners, after))
     return rows
 
 
@@ -110,12 +111,6 @@ def _label_points(model: RobotModel, plan: MountingPlan
         mount = poses[organ.links[0]]
         points[part] = ((box.min(axis=0) + box.max(axis=0)) / 2, mount[:3, 2])
     return points
-
-
-def _font(size: int, *, bold: bool = False) -> ImageFont.FreeTypeFont:
-    name = "DejaVuSans-Bold.ttf" if bold else "DejaVuSans.ttf"
-    return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / name),
-                              size)
 
 
 def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320) -> np.ndarray:
@@ -148,8 +143,8 @@ def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320) -> np
     heading = ("Numbers: mounting steps (see the table)" if plan.assemblable
                else plan.verdict())
     draw.text((size[0] / 2, 8), heading, fill="black" if plan.assemblable else "#b00020",
-              font=_font(14), anchor="mt")
-    title_font, number_font = _font(13), _font(12, bold=True)
+              font=font(14), anchor="mt")
+    title_font, number_font = font(13), font(12, bold=True)
     points = _label_points(model, plan)
     for (title, _, elevation), view, (x0, y0) in zip(VIEWS, views, corners, strict=True):
         w = view.image.shape[1]
@@ -191,32 +186,30 @@ HEADER = ("step", "part", "face", "position x y z (mm)", "rx ry rz (deg)", "afte
           "fasteners")
 
 
-def write_png(path: str | Path, rgba: np.ndarray) -> Path:
-    """Write RGBA pixels as a PNG, atomically (fast compression)."""
-    return atomic_write(path, lambda temp: imsave(temp, rgba, format="png",
-                                                  pil_kwargs={"compress_level": 1}),
-                        lambda temp: None)
-
-
 def sheet_page(views: np.ndarray, rows: list[SheetRow], title: str, bom: BillOfMaterials
-               ) -> Figure:
-    """The printable page (A4 portrait): title, the views picture, the assembly verdict,
-    the table of parts in mounting order, the steps and the bill of materials.
+               ) -> FPDF:
+    """The printable page (A4 portrait; a long table runs on to a second page): title,
+    the views picture, the assembly verdict, the table of parts in mounting order, the
+    steps and the bill of materials.
 
-    The table is one block of monospaced text (matplotlib's table artist costs a tenth of
-    a second per page); text weights are those of the PDF core fonts (medium, bold).
+    Written with fpdf2 in the PDF core fonts (Helvetica, Courier: nothing to embed); the
+    table is monospaced text. Text beyond what those fonts show (Latin-1) is written as
+    ``?``.
     """
-    fig = Figure(figsize=(8.27, 11.69), dpi=100)
-    fig.text(0.5, 0.975, title, ha="center", va="top", fontsize=13, weight="bold")
-    height = 0.94 * 8.27 / 11.69 * views.shape[0] / views.shape[1]
-    ax = fig.add_axes((0.03, 0.95 - height, 0.94, height))
-    ax.imshow(views[..., :3], interpolation="none")  # embedded as it is
-    ax.axis("off")
+    pdf = FPDF(orientation="portrait", unit="mm", format="A4")
+    pdf.set_margins(PAGE_MARGIN, PAGE_MARGIN)
+    pdf.set_auto_page_break(True, margin=PAGE_MARGIN)
+    pdf.add_page()
+    pdf.set_font("Helvetica", "B", 13)
+    _lines(pdf, [title], 7.0, align="C")
+    pdf.image(Image.fromarray(views[..., :3]), x=pdf.l_margin, w=pdf.epw)
+    pdf.ln(2)
     ok = bom.assemblable
-    top = 0.94 - height
-    lines = _wrap(bom.assembly, 110)
-    fig.text(0.04, top, "\n".join(lines), va="top", fontsize=9,
-             color="black" if ok else "#b00020", weight="medium" if ok else "bold")
+    pdf.set_font("Helvetica", "" if ok else "B", 9)
+    pdf.set_text_color(*((0, 0, 0) if ok else (176, 0, 32)))
+    _lines(pdf, _wrap(bom.assembly, 110), 4.0)
+    pdf.set_text_color(0, 0, 0)
+    pdf.ln(2)
     cells = [list(HEADER[:6])] + [row[:6] for row in _table_cells(rows)]
     widths = [max(len(c[i]) for c in cells) for i in range(6)]
     table = ["  ".join(c[i].ljust(widths[i]) for i in range(6)) for c in cells]
@@ -224,7 +217,7 @@ def sheet_page(views: np.ndarray, rows: list[SheetRow], title: str, bom: BillOfM
     table += ["", f"every organ mount: {rows[-1].fasteners if len(rows) > 1 else '-'}",
               "positions: face centre in mm from the head centre; angles: extrinsic x, y, z "
               "(as blueprint.csv)", "",
-              "1. print chassis.stl as it is (+z up, no support)",
+              "1. print chassis.stl (or chassis.3mf) as it is (+z up, no support)",
               "2. press two M3 heat-set inserts into the holes of every organ face",
               "3. mount the parts in the order of the table, each lowered from above,",
               "   and fix each organ's connector with two M3 screws", "",
@@ -234,24 +227,26 @@ def sheet_page(views: np.ndarray, rows: list[SheetRow], title: str, bom: BillOfM
     table += [f"  total {bom.total_mass * 1000:.1f} g; chassis {bom.chassis.time / 3600:.1f} h "
               f"of printing, {bom.chassis.filament_length:.1f} m of filament "
               f"({bom.chassis.source})"]
-    fig.text(0.04, top - 0.02 - 0.016 * len(lines), "\n".join(table), va="top",
-             family="monospace", weight="medium", fontsize=7.5)
-    return fig
+    pdf.set_font("Courier", "", 7.5)
+    _lines(pdf, table, 3.2)
+    return pdf
 
 
-def write_assembly_pdf(path: str | Path, page: Figure) -> Path:
-    """Write the page as ``assembly.pdf`` (atomically; checked to be a PDF), with the PDF
-    core fonts (Helvetica, Courier: nothing to embed, half the time of embedded fonts)."""
+def _lines(pdf: FPDF, lines: list[str], height: float, *, align: str = "L") -> None:
+    """Write lines of text one under the other (``height`` mm apart), in Latin-1."""
+    for line in lines:
+        text = line.encode("latin-1", "replace").decode("latin-1")
+        pdf.cell(0, height, text, align=align, new_x=XPos.LMARGIN, new_y=YPos.NEXT)
 
-    def write(temp: Path) -> None:
-        with rc_context({"pdf.use14corefonts": True}):
-            page.savefig(temp, format="pdf")
+
+def write_assembly_pdf(path: str | Path, page: FPDF) -> Path:
+    """Write the page as ``assembly.pdf`` (atomically; checked to be a PDF)."""
 
     def check(temp: Path) -> None:
         if temp.read_bytes()[:5] != b"%PDF-":
-            raise ValueError(f"{Path(path).name}: matplotlib wrote no PDF")
+            raise ValueError(f"{Path(path).name}: fpdf2 wrote no PDF")
 
-    return atomic_write(path, write, check)
+    return atomic_write(path, lambda temp: temp.write_bytes(page.output()), check)
 
 
 def write_assembly_html(path: str | Path, rows: list[SheetRow], bom: BillOfMaterials, *,
@@ -303,11 +298,12 @@ img {{ max-width: 100%; }}
 <p class="verdict">{esc(bom.assembly)}</p>
 <img src="{esc(views)}" alt="the robot from four sides and from above, every part numbered">
 <h2>Mounting order</h2>
-<p>Print <code>chassis.stl</code> as it is (+z up, no support); press the heat-set inserts
-into the two holes of every organ face; then mount the parts in this order, each lowered
-from above. Positions are the centre of the chassis face each organ sits on, in mm from
-the head centre (robot axes, +z up); orientations are extrinsic rotations about x, then
-y, then z (as in <code>blueprint.csv</code>, there in metres and radians).</p>
+<p>Print <code>chassis.stl</code> (or <code>chassis.3mf</code>) as it is (+z up, no support);
+press the heat-set inserts into the two holes of every organ face; then mount the parts
+in this order, each lowered from above. Positions are the centre of the chassis face each
+organ sits on, in mm from the head centre (robot axes, +z up); orientations are extrinsic
+rotations about x, then y, then z (as in <code>blueprint.csv</code>, there in metres and
+radians).</p>
 <table>
 <tr>{"".join(f"<th>{esc(h)}</th>" for h in HEADER)}</tr>
 {table}
@@ -365,4 +361,4 @@ def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
 
 
 __all__ = ["VIEWS", "VIEWS_PNG", "SheetRow", "draw_views", "sheet_page", "sheet_rows",
-           "write_assembly", "write_assembly_html", "write_assembly_pdf", "write_png"]
+           "write_assembly", "write_assembly_html", "write_assembly_pdf"]

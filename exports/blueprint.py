@@ -36,6 +36,7 @@ from are_design.design import Design
 from are_design.grid import DEFAULT_VOXEL_SIZE, GRID_X, GRID_Y, GRID_Z, HALF, N
 from are_design.organs import make_organ
 from are_design.robot_model import RobotModel
+from are_design.tuples import int2, int3
 from exports.files import write_text_atomic
 from exports.mounting import HEAD, MountingPlan
 from exports.stl import MM_PER_M
@@ -129,7 +130,7 @@ def parse_blueprint(text: str, *, source: str = "blueprint") -> list[tuple]:
         ValueError: ``"SOURCE: line N: problem"`` for a malformed row, an unknown type,
             a non-finite number, a missing head row or a second one.
     """
-    rows = []
+    rows: list[tuple] = []
     for number, fields in enumerate(csv.reader(io.StringIO(text)), 1):
         if not fields:
             continue
@@ -199,14 +200,14 @@ def read_blueprint(path: str | Path, chassis_stl: str | Path, *,
         where = f"{path}: line {number}"
         position = np.array(row[2:5]) + origin
         rotation = Rotation.from_euler(EULER, row[5:8]).as_matrix()
-        normal = tuple(int(v) for v in np.rint(rotation[:2, 2]))
+        normal = int2(np.rint(rotation[:2, 2]))
         if normal not in NORMALS or not np.allclose(rotation, mount_rotation(normal),
                                                     atol=POSE_TOLERANCE):
             raise ValueError(f"{where}: the orientation is not a mount frame of a side face "
                              "(z along +-x or +-y, y up)")
         centre = position - np.array([*normal, 0]) * voxel_size / 2
         grid = centre / voxel_size - np.array([0.0, 0.0, HALF + 0.5])
-        voxel = tuple(int(v) for v in np.rint(grid))
+        voxel = int3(np.rint(grid))
         if (np.abs(grid - voxel).max() * voxel_size > POSE_TOLERANCE
                 or max(abs(v) for v in voxel) > HALF or not voxels[tuple(np.add(voxel, HALF))]):
             raise ValueError(f"{where}: the organ is not on a voxel face of {chassis_stl.name} "

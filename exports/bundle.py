@@ -8,12 +8,15 @@ place at the end, so a failed export leaves nothing half-written.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from are_design import Catalogue, Design, Genome
 from are_design.printability import PrintabilityReport, check_design
@@ -28,7 +31,8 @@ from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
 from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
 from exports.stl import write_stl
-from exports.urdf import write_urdf
+from exports.threemf import write_3mf
+from exports.urdf import mesh_uri_prefix, write_urdf
 from exports.usd import write_usd
 
 FORMATS = ("stl", "urdf", "usd", "mjcf", "bom", "blueprint", "assembly")
@@ -36,6 +40,7 @@ FORMATS = ("stl", "urdf", "usd", "mjcf", "bom", "blueprint", "assembly")
 and its picture). report.md always carries the bill of materials."""
 LINKS = {
     "chassis.stl": "the part to print (mm, +z up, no support)",
+    "chassis.3mf": "the same part as 3MF (millimetres declared in the file)",
     "bom.csv": "the bill of materials",
     "blueprint.csv": "ARE's layout of the organs (0,type,x,y,z,rx,ry,rz; metres, radians)",
     "report.md": "printability report and bill of materials",
@@ -73,7 +78,7 @@ def mesh_files(model: RobotModel) -> dict[str, str]:
 def export_bundle(design: Design, directory: str | Path, *, genome: Genome | None = None,
                   catalogue: Catalogue | None = None, printer: Printer | None = None,
                   formats: Sequence[str] = FORMATS, overwrite: bool = False,
-                  use_slicer: bool = False) -> Bundle:
+                  use_slicer: bool = False, mesh_uri: str = "") -> Bundle:
     """Write the bundle of one robot into ``directory``.
 
     Args:
@@ -82,18 +87,22 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         genome: the genome, written as ``genome.json`` for provenance when given.
         catalogue: the component catalogue (default: shipped).
         printer: the printer profile for the report (default: the shipped default).
-        formats: any of :data:`FORMATS` (the STL parts are written whenever URDF or
-            MJCF, which reference them, is asked for).
+        formats: any of :data:`FORMATS` (``stl`` writes ``chassis.3mf`` too; the STL
+            parts are written whenever URDF or MJCF, which reference them, is asked for).
         overwrite: replace a non-empty directory.
         use_slicer: take the chassis' print time and filament in the bill of materials
             from an installed slicer (PrusaSlicer or CuraEngine) instead of the model.
+        mesh_uri: how robot.urdf names its meshes: ``""`` relative paths,
+            ``package://NAME/`` (the bundle is the ROS package NAME) or ``file://``
+            (absolute URIs of the bundle's place); :func:`exports.urdf.check_mesh_uri`.
 
     Returns:
         what was written.
 
     Raises:
-        ExportError: bad formats, a non-empty directory without ``overwrite``, or the
-            current directory (or one holding it), which would be replaced.
+        ExportError: bad formats or mesh URI, a non-empty directory without
+            ``overwrite``, or the current directory (or one holding it), which would be
+            replaced.
         SlicerError: ``use_slicer`` and no slicer is installed, or it failed.
         ModelError: a writer's validation failed (nothing is left behind).
     """
@@ -107,6 +116,10 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         raise ExportError(f"{target}: is the current directory or holds it, which the bundle "
                           "would replace; choose another directory")
     place = target.absolute()  # "dir/." or "dir/.." have no name to put a staging folder by
+    try:
+        uri_prefix = mesh_uri_prefix(mesh_uri, place)
+    except ValueError as exc:
+        raise ExportError(f"mesh URI: {exc}") from None
     if use_slicer:
         find_slicer()  # before any work
     catalogue = catalogue or Catalogue.default()
@@ -123,7 +136,7 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         sliced = _slice(model, staging, printer) if use_slicer else None
         bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
         files = _write_all(model, design, genome, verdict, plan, bom, catalogue, staging,
-                           set(formats), meshes)
+                           set(formats), meshes, uri_prefix)
         _replace_dir(staging, place)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -142,24 +155,39 @@ def _slice(model: RobotModel, staging: Path, printer: Printer) -> SlicerEstimate
 
 
 def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, str]:
-    """The STL files (when STL, URDF or MJCF is asked for): visual name -> path."""
+    """The STL files (when STL, URDF or MJCF is asked for), and with STL the chassis as
+    ``chassis.3mf`` too: visual name -> STL path.
+
+    Organs of one type have the same solids in their link frames: each distinct solid is
+    written and checked once, and its file copied for the others.
+    """
     if not formats & {"stl", "urdf", "mjcf"}:
         return {}
     meshes = mesh_files(model)
     (out / "parts").mkdir()
+    written: dict[bytes, Path] = {}
     for link in model.links:
         for visual in link.visuals:
-            write_stl(visual.mesh, out / meshes[visual.name])
+            solid = visual.mesh
+            key = hashlib.blake2b(repr(solid.faces.shape).encode()
+                                  + np.ascontiguousarray(solid.vertices).tobytes()
+                                  + np.ascontiguousarray(solid.faces).tobytes()).digest()
+            if key in written:
+                shutil.copyfile(written[key], out / meshes[visual.name])
+            else:
+                written[key] = write_stl(solid, out / meshes[visual.name])
+            if visual.name == "chassis" and "stl" in formats:
+                write_3mf(visual.mesh, out / "chassis.3mf")
     return meshes
 
 
 def _write_all(model: RobotModel, design: Design, genome: Genome | None,
                verdict: PrintabilityReport, plan: MountingPlan, bom: BillOfMaterials,
-               catalogue: Catalogue, out: Path, formats: set[str], meshes: dict[str, str]
-               ) -> list[str]:
-    files = list(meshes.values())
+               catalogue: Catalogue, out: Path, formats: set[str], meshes: dict[str, str],
+               mesh_uri: str) -> list[str]:
+    files = _written(out)  # the meshes and chassis.3mf
     if "urdf" in formats:
-        write_urdf(model, out / "robot.urdf", mesh_files=meshes)
+        write_urdf(model, out / "robot.urdf", mesh_files=meshes, mesh_uri=mesh_uri)
         files.append("robot.urdf")
     if "usd" in formats:
         write_usd(model, out / "robot.usda")
@@ -187,8 +215,12 @@ def _write_all(model: RobotModel, design: Design, genome: Genome | None,
         links = {name: what for name, what in LINKS.items() if name in files}
         files += write_assembly(model, design, plan, bom, out, links=links,
                                 catalogue=catalogue, title=f"Assembly sheet: {title}")
-    extra = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
-    return sorted(set(files) | set(extra))
+    return sorted(set(files) | set(_written(out)))
+
+
+def _written(out: Path) -> list[str]:
+    """The files under ``out`` so far, relative paths."""
+    return sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
 
 
 def _replace_dir(staging: Path, target: Path) -> None:

@@ -7,8 +7,11 @@ import secrets
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+from PIL import Image
 
-def atomic_write(path: str | Path, write: Callable[[Path], None],
+
+def atomic_write(path: str | Path, write: Callable[[Path], object],
                  check: Callable[[Path], None]) -> Path:
     """Write a file through a temporary sibling that replaces ``path`` only once checked.
 
@@ -43,3 +46,10 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write(path, lambda temp: temp.write_text(text), lambda temp: None)
+
+
+def write_png(path: str | Path, pixels: np.ndarray) -> Path:
+    """Write uint8 RGB or RGBA pixels (h, w, 3 or 4) as a PNG, atomically (fast
+    compression: the pictures are written once and size matters less)."""
+    return atomic_write(path, lambda temp: Image.fromarray(pixels).save(
+        temp, format="PNG", compress_level=1), lambda temp: None)

@@ -1,7 +1,9 @@
 """MJCF: the simulator's own model (:func:`are_design.mjspec.robot_mjspec`) saved as XML.
 
 Saved with :func:`are_design.mjspec.spec_to_xml` (full precision), so the file compiles
-to the very masses of the builder; the check on write fails loudly otherwise.
+to the very masses of the builder; the check on write fails loudly otherwise. Where a
+MuJoCo release lacks the private hook that writes full precision, the file has MuJoCo's
+own rounded numbers (a warning says so) and the check allows that rounding.
 """
 
 from __future__ import annotations
@@ -11,10 +13,13 @@ from pathlib import Path
 
 import mujoco
 
-from are_design.mjspec import robot_mjspec, spec_to_xml
+from are_design.mjspec import MUJOCO_XML_PRECISION, full_precision, robot_mjspec, spec_to_xml
 from are_design.robot_model import ModelError, RobotModel
 from exports.files import atomic_write
 from exports.urdf import check_mujoco
+
+ROUNDED_RTOL = 0.5 * 10.0 ** (1 - MUJOCO_XML_PRECISION)
+"""Relative error of a number rounded to MuJoCo's own significant digits."""
 
 
 def write_mjcf(model: RobotModel, path: str | Path, *,
@@ -42,12 +47,21 @@ def write_mjcf(model: RobotModel, path: str | Path, *,
                              "(write the STL parts first)")
     spec.modelfiledir = str(path.parent.resolve())  # to_xml compiles: find the meshes
     xml = spec_to_xml(spec)
+    rtol = 0.0 if full_precision() else ROUNDED_RTOL
     return atomic_write(path, lambda temp: temp.write_text(xml),
-                        lambda temp: check_mjcf(model, temp, name=path.name))
+                        lambda temp: check_mjcf(model, temp, name=path.name, rtol=rtol))
 
 
-def check_mjcf(model: RobotModel, path: str | Path, *, name: str | None = None) -> None:
+def check_mjcf(model: RobotModel, path: str | Path, *, name: str | None = None,
+               rtol: float = 0.0) -> None:
     """Check MuJoCo compiles an MJCF file to ``model`` (free base, joints, body masses).
+
+    Args:
+        model: the robot the file should describe.
+        path: the MJCF file.
+        name: the file's name in messages (default: its own).
+        rtol: relative tolerance of the masses beyond :data:`exports.urdf.MASS_ATOL`
+            (:data:`ROUNDED_RTOL` for a file written without full precision).
 
     Raises:
         ModelError: naming the file and the problem.
@@ -57,4 +71,4 @@ def check_mjcf(model: RobotModel, path: str | Path, *, name: str | None = None) 
         compiled = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
         raise ModelError(f"{name}: MuJoCo cannot compile it: {exc}") from None
-    check_mujoco(model, compiled, name)
+    check_mujoco(model, compiled, name, rtol=rtol)

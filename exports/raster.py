@@ -1,19 +1,26 @@
 """A z-buffered triangle rasteriser in numpy: orthographic, flat-shaded views of a robot.
 
-Faster than drawing thousands of polygons with matplotlib (the assembly sheet's five
-views take about a third of the time) and exact where triangles overlap: each pixel
-centre takes the colour of the nearest triangle that covers it. Shading is that of
-:mod:`exports.preview` (a fixed light, back faces culled). No antialiasing.
+Every picture of a robot the toolkit draws (``preview.png``, the assembly sheet's views,
+the report's gallery) comes from here. It is exact where triangles overlap: each pixel
+centre takes the colour of the nearest triangle that covers it. Triangles are filled one
+pixel row at a time (each row's span from the three edge functions), so only covered
+pixels are visited. Back faces are culled; faces are shaded by a fixed light
+(:data:`LIGHT`). No antialiasing.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+from PIL import ImageFont
 
 from are_design.robot_model import RobotModel
-from exports.preview import LIGHT, view_rotation
+
+LIGHT = np.array([0.4, -0.5, 0.77]) / np.linalg.norm([0.4, -0.5, 0.77])
+"""Direction towards the light, robot frame (unit vector)."""
 
 
 @dataclass(frozen=True)
@@ -27,20 +34,54 @@ class View:
     rotation: np.ndarray
 
 
-def view_triangles(model: RobotModel, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Front-facing triangles of every visual, in camera axes (k, 3, 3), and RGB (k, 3)."""
-    poses = model.link_poses()
-    tris, colours = [], []
-    for link in model.links:
-        pose = poses[link.name]
-        for visual in link.visuals:
-            world = visual.mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
-            normals = visual.mesh.face_normals @ pose[:3, :3].T
-            facing = normals @ rotation[2] > 1e-9
-            tris.append((world @ rotation.T)[visual.mesh.faces[facing]])
-            shade = 0.35 + 0.65 * np.clip(normals[facing] @ LIGHT, 0, 1)
-            colours.append(np.asarray(visual.rgba)[None, :3] * shade[:, None])
-    return np.concatenate(tris), np.clip(np.concatenate(colours), 0, 1)
+def view_rotation(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """Rotation (3, 3) from the robot frame to camera axes (x right, y up, z to viewer)."""
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    towards = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    right = np.cross([0.0, 0.0, 1.0], towards)
+    right /= np.linalg.norm(right)
+    up = np.cross(towards, right)
+    return np.stack([right, up, towards])
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Every visual triangle of a robot at rest, robot frame: corners (k, 3, 3), unit
+    normals (k, 3) and RGB (k, 3) shaded by :data:`LIGHT`."""
+
+    corners: np.ndarray
+    normals: np.ndarray
+    colours: np.ndarray
+
+    @classmethod
+    def of(cls, model: RobotModel) -> Scene:
+        """The triangles of every visual solid of ``model`` at rest."""
+        poses = model.link_poses()
+        corners, normals, colours = [], [], []
+        for link in model.links:
+            pose = poses[link.name]
+            for visual in link.visuals:
+                world = visual.mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
+                corners.append(world[visual.mesh.faces])
+                normals.append(visual.mesh.face_normals @ pose[:3, :3].T)
+                colours.append(np.broadcast_to(np.asarray(visual.rgba)[:3],
+                                               (len(visual.mesh.faces), 3)))
+        normals_all = np.concatenate(normals)
+        shade = 0.35 + 0.65 * np.clip(normals_all @ LIGHT, 0, 1)
+        return cls(np.concatenate(corners), normals_all,
+                   np.clip(np.concatenate(colours) * shade[:, None], 0, 1))
+
+    def facing(self, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The triangles facing the camera, in camera axes (k, 3, 3), and their RGB."""
+        front = self.normals @ rotation[2] > 1e-9
+        return self.corners[front] @ rotation.T, self.colours[front]
+
+
+def _consecutive(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Runs of ``counts[i]`` consecutive integers from ``starts[i]``, one after the other
+    (int32: less to move)."""
+    first = (starts - (np.cumsum(counts) - counts)).astype(np.int32)
+    return np.arange(counts.sum(), dtype=np.int32) + np.repeat(first, counts)
 
 
 def rasterise(tris: np.ndarray, colours: np.ndarray, top_left: tuple[float, float],
@@ -60,67 +101,101 @@ def rasterise(tris: np.ndarray, colours: np.ndarray, top_left: tuple[float, floa
     w, h = size
     u = (tris[..., 0] - top_left[0]) * scale - 0.5  # pixel-centre coordinates
     v = (top_left[1] - tris[..., 1]) * scale - 0.5
-    u0 = np.clip(np.ceil(u.min(1)), 0, w).astype(np.int64)
-    u1 = np.clip(np.floor(u.max(1)), -1, w - 1).astype(np.int64)
-    v0 = np.clip(np.ceil(v.min(1)), 0, h).astype(np.int64)
-    v1 = np.clip(np.floor(v.max(1)), -1, h - 1).astype(np.int64)
-    nu, nv = np.maximum(u1 - u0 + 1, 0), np.maximum(v1 - v0 + 1, 0)
     # edge functions e_i(p) = a_i * pu + b_i * pv + c_i, >= 0 inside (any winding)
     a = v[:, [1, 2, 0]] - v[:, [2, 0, 1]]
     b = u[:, [2, 0, 1]] - u[:, [1, 2, 0]]
     c = u[:, [1, 2, 0]] * v[:, [2, 0, 1]] - u[:, [2, 0, 1]] * v[:, [1, 2, 0]]
     area = c.sum(axis=1)
-    sign = np.sign(area)[:, None]
-    a, b, c = a * sign, b * sign, c * sign
-    count = np.where(np.abs(area) > 1e-9, nu * nv, 0)
-    tri = np.repeat(np.arange(len(tris)), count)
-    local = np.arange(tri.size) - np.repeat(np.cumsum(count) - count, count)
-    width = nu[tri]
-    pu, pv = u0[tri] + local % width, v0[tri] + local // width
-    e = a[tri] * pu[:, None] + b[tri] * pv[:, None] + c[tri]
-    inside = (e >= 0).all(axis=1)
-    tri, pu, pv, e = tri[inside], pu[inside], pv[inside], e[inside]
-    depth = (e * tris[tri, :, 2][:, [0, 1, 2]]).sum(axis=1) / e.sum(axis=1)
-    pixel = pv * w + pu
-    order = np.lexsort((depth, pixel))
-    pixel, tri = pixel[order], tri[order]
-    nearest = np.append(pixel[1:] != pixel[:-1], True)
-    image = np.full((h * w, 3), 255, dtype=np.uint8)
-    image[pixel[nearest]] = np.round(colours[tri[nearest]] * 255).astype(np.uint8)
-    return image.reshape(h, w, 3)
+    drawn = np.flatnonzero(np.abs(area) > 1e-9)
+    sign = np.sign(area[drawn])[:, None]
+    a, b, c, v = a[drawn] * sign, b[drawn] * sign, c[drawn] * sign, v[drawn]
+    # depth is affine in the pixel: (e . z) / sum(e), and sum(e) = |area|
+    z = tris[drawn, :, 2] / np.abs(area[drawn])[:, None]
+    za, zb, zc = ((k * z).sum(axis=1) for k in (a, b, c))
+    # on a row pv, edge i bounds pu from below (a_i > 0) or above (a_i < 0) at
+    # -(b_i pv + c_i) / a_i; an edge along the row (a_i = 0) bounds no pixel of the rows
+    # between the triangle's top and bottom. Edge by edge: numpy is slow across 3 columns
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope, offset = (-b / a).T, (-c / a).T
+    a = a.T
+    slope[a == 0] = 0.0
+    v0 = np.clip(np.ceil(v.min(axis=1)), 0, h).astype(np.int64)
+    v1 = np.clip(np.floor(v.max(axis=1)), -1, h - 1).astype(np.int64)
+    rows = np.maximum(v1 - v0 + 1, 0)
+    tri, pv = np.repeat(np.arange(len(rows), dtype=np.int32), rows), _consecutive(v0, rows)
+    lower, upper = np.full(tri.size, -np.inf), np.full(tri.size, np.inf)
+    for i in range(3):
+        bound = slope[i][tri] * pv + offset[i][tri]
+        side = a[i][tri]
+        np.maximum(lower, bound, out=lower, where=side > 0)
+        np.minimum(upper, bound, out=upper, where=side < 0)
+    lo = np.clip(np.ceil(lower), 0, w).astype(np.int64)
+    hi = np.clip(np.floor(upper), -1, w - 1).astype(np.int64)
+    # the pixels of each row's span: depth is affine along the row (repeating per-row
+    # values is cheaper than gathering them per pixel)
+    counts = np.maximum(hi - lo + 1, 0)
+    pu = _consecutive(lo, counts)
+    depth = np.repeat(zb[tri] * pv + zc[tri], counts) + np.repeat(za[tri], counts) * pu
+    pixel = pu + np.repeat(pv * w, counts)
+    nearest = np.full(h * w, -np.inf)
+    np.maximum.at(nearest, pixel, depth)
+    front = np.flatnonzero(depth == nearest[pixel])
+    winner = np.full(h * w, -1, dtype=np.int64)
+    owner = np.repeat(drawn[tri], counts)[front]
+    np.maximum.at(winner, pixel[front], owner)  # ties: the last triangle
+    rgb = np.vstack([np.round(colours * 255), [255.0, 255.0, 255.0]]).astype(np.uint8)
+    return rgb[winner].reshape(h, w, 3)  # -1: white
 
 
 def render_views(model: RobotModel, directions: list[tuple[float, float]], *,
-                 width: int = 360, pad: float = 0.05) -> list[View]:
+                 width: int = 360, height: int | None = None, pad: float = 0.05
+                 ) -> list[View]:
     """Views of a robot from (azimuth, elevation) directions in degrees, at one scale.
 
     Args:
         model: the robot at rest.
         directions: the view directions.
         width: pixels across the widest view (the scale of every view).
-        pad: margin around each view, as a fraction of the widest view.
+        height: at most this many pixels up the tallest view (the scale shrinks to fit).
+        pad: margin around each view, as a fraction of the widest view's robot.
 
     Returns:
         one :class:`View` per direction.
     """
+    scene = Scene.of(model)
     prepared = []
     for azimuth, elevation in directions:
         rotation = view_rotation(azimuth, elevation)
-        tris, colours = view_triangles(model, rotation)
+        tris, colours = scene.facing(rotation)
         flat = tris.reshape(-1, 3)
         prepared.append((rotation, tris, colours, flat.min(axis=0), flat.max(axis=0)))
-    widest = max(hi[0] - lo[0] for _, _, _, lo, hi in prepared) * (1 + 2 * pad)
+    margin = pad * max(hi[0] - lo[0] for _, _, _, lo, hi in prepared)
+    widest = max(hi[0] - lo[0] for _, _, _, lo, hi in prepared) + 2 * margin
     scale = width / widest
+    if height is not None:
+        tallest = max(hi[1] - lo[1] for _, _, _, lo, hi in prepared) + 2 * margin
+        scale = min(scale, height / tallest)
     views = []
     for rotation, tris, colours, lo, hi in prepared:
-        margin = pad * widest
         left, top = lo[0] - margin, hi[1] + margin
-        size = (int(np.ceil((hi[0] - lo[0] + 2 * margin) * scale)),
-                int(np.ceil((hi[1] - lo[1] + 2 * margin) * scale)))
+        width, height = (int(np.ceil((hi[k] - lo[k] + 2 * margin) * scale - 1e-9))
+                         for k in (0, 1))  # less a rounding error: width and height fit
+        size = (width, height)
         image = rasterise(tris, colours, (left, top), size, scale)
         views.append(View(image, (left, left + size[0] / scale, top - size[1] / scale, top),
                           rotation))
     return views
 
 
-__all__ = ["View", "rasterise", "render_views", "view_triangles"]
+@functools.lru_cache(maxsize=16)
+def font(size: int, *, bold: bool = False) -> ImageFont.FreeTypeFont:
+    """DejaVu Sans (matplotlib's own copy) at ``size`` pixels, for Pillow's text (loaded
+    once per size)."""
+    import matplotlib  # its data folder only (matplotlib itself is not needed here)
+
+    name = "DejaVuSans-Bold.ttf" if bold else "DejaVuSans.ttf"
+    return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / name),
+                              size)
+
+
+__all__ = ["LIGHT", "Scene", "View", "font", "rasterise", "render_views", "view_rotation"]

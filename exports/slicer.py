@@ -2,9 +2,10 @@
 
 PrusaSlicer (``prusa-slicer`` or ``PrusaSlicer`` on PATH) is preferred, CuraEngine
 (``CuraEngine``, with its ``fdmprinter.def.json`` found on ``CURA_ENGINE_SEARCH_PATH``)
-otherwise. The chassis is sliced as exported (+z up, no support) with the printer
-profile's nozzle and layer height and the material's fill fraction as infill; the
-slicer's own time and filament figures are read from the G-code it writes.
+otherwise. The chassis is sliced as exported (+z up, no support) for the printer
+profile's machine (its bed, maximum print height, nozzle and layer height) with the
+material's fill fraction as infill (:func:`slicer_command`); the slicer's own time and
+filament figures are read from the G-code it writes.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ def slice_estimate(stl: str | Path, printer: Printer, material: Material) -> Sli
 
     Args:
         stl: the part, in millimetres, in print orientation.
-        printer: nozzle and layer height to slice with.
+        printer: the machine to slice for (bed, height, nozzle, layer height).
         material: filament diameter and fill fraction (used as infill density).
 
     Returns:
@@ -66,24 +67,9 @@ def slice_estimate(stl: str | Path, printer: Printer, material: Material) -> Sli
         SlicerError: no slicer, the slicer failed, or its G-code carries no estimate.
     """
     kind, exe = find_slicer()
-    infill = f"{100 * material.fill_fraction:.0f}"
     with tempfile.TemporaryDirectory(prefix="are-slice-") as tmp:
         gcode = Path(tmp) / "part.gcode"
-        if kind == "prusa":
-            cmd = [exe, "--export-gcode", "--support-material=0",
-                   f"--nozzle-diameter={printer.nozzle * 1000:g}",
-                   f"--layer-height={printer.layer_height * 1000:g}",
-                   f"--first-layer-height={printer.layer_height * 1000:g}",
-                   f"--filament-diameter={material.filament_diameter * 1000:g}",
-                   f"--fill-density={infill}%", "--output", str(gcode), str(stl)]
-        else:
-            cmd = [exe, "slice", "-j", "fdmprinter.def.json",
-                   "-s", f"machine_nozzle_size={printer.nozzle * 1000:g}",
-                   "-s", f"layer_height={printer.layer_height * 1000:g}",
-                   "-s", f"layer_height_0={printer.layer_height * 1000:g}",
-                   "-s", f"material_diameter={material.filament_diameter * 1000:g}",
-                   "-s", f"infill_sparse_density={infill}", "-s", "support_enable=false",
-                   "-l", str(stl), "-o", str(gcode)]
+        cmd = slicer_command(kind, exe, stl, gcode, printer=printer, material=material)
         try:
             done = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S,
                                   check=False)
@@ -91,9 +77,57 @@ def slice_estimate(stl: str | Path, printer: Printer, material: Material) -> Sli
             raise SlicerError(f"{Path(exe).name} did not run: {exc}") from None
         if done.returncode != 0 or not gcode.is_file():
             last = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
-            raise SlicerError(f"{Path(exe).name} failed (exit {done.returncode}): {last[0]}")
+            raise SlicerError(f"{Path(exe).name} failed (exit {done.returncode}): "
+                              f"{last[0].strip()}")
         text = gcode.read_text(errors="replace")
     return parse_gcode_estimate(text, Path(exe).name)
+
+
+def slicer_command(kind: str, exe: str, stl: str | Path, gcode: str | Path, *,
+                   printer: Printer, material: Material) -> list[str]:
+    """The command line that slices ``stl`` into ``gcode`` for ``printer``.
+
+    The printer profile's bed (``build_volume`` x and y, a rectangle from the origin) and
+    maximum print height (its z) are passed with its nozzle and layer height (PrusaSlicer:
+    ``--bed-shape``, ``--max-print-height``; CuraEngine: ``machine_width``,
+    ``machine_depth``, ``machine_height``), so the slicer slices for that machine and
+    not its default one; the material's filament diameter and fill fraction (as infill),
+    no support.
+
+    Args:
+        kind: ``"prusa"`` or ``"cura"`` (:func:`find_slicer`).
+        exe: the slicer's executable.
+        stl: the part, in millimetres, in print orientation.
+        gcode: the G-code file to write.
+        printer: the printer profile.
+        material: the material profile.
+
+    Returns:
+        the argument list for :func:`subprocess.run`.
+
+    Raises:
+        ValueError: an unknown ``kind``.
+    """
+    width, depth, height = (f"{1000 * x:g}" for x in printer.build_volume)
+    nozzle, layer = f"{printer.nozzle * 1000:g}", f"{printer.layer_height * 1000:g}"
+    filament = f"{material.filament_diameter * 1000:g}"
+    infill = f"{100 * material.fill_fraction:.0f}"
+    if kind == "prusa":
+        return [exe, "--export-gcode", "--support-material=0",
+                f"--bed-shape=0x0,{width}x0,{width}x{depth},0x{depth}",
+                f"--max-print-height={height}", f"--nozzle-diameter={nozzle}",
+                f"--layer-height={layer}", f"--first-layer-height={layer}",
+                f"--filament-diameter={filament}", f"--fill-density={infill}%",
+                "--output", str(gcode), str(stl)]
+    if kind == "cura":
+        settings = {"machine_width": width, "machine_depth": depth, "machine_height": height,
+                    "machine_nozzle_size": nozzle, "layer_height": layer,
+                    "layer_height_0": layer, "material_diameter": filament,
+                    "infill_sparse_density": infill, "support_enable": "false"}
+        return [exe, "slice", "-j", "fdmprinter.def.json",
+                *(arg for key, value in settings.items() for arg in ("-s", f"{key}={value}")),
+                "-l", str(stl), "-o", str(gcode)]
+    raise ValueError(f"unknown slicer kind {kind!r}; use 'prusa' or 'cura'")
 
 
 def parse_gcode_estimate(text: str, slicer: str) -> SlicerEstimate:
@@ -106,7 +140,8 @@ def parse_gcode_estimate(text: str, slicer: str) -> SlicerEstimate:
     Raises:
         SlicerError: the G-code carries no time or no filament figure.
     """
-    time = length = None
+    time: float | None = None
+    length: float | None = None
     prusa = re.search(r"^; estimated printing time \(normal mode\) = (.+)$", text, re.M)
     if prusa:
         units = {"d": 86400, "h": 3600, "m": 60, "s": 1}
@@ -126,4 +161,4 @@ def parse_gcode_estimate(text: str, slicer: str) -> SlicerEstimate:
 
 
 __all__ = ["SlicerError", "SlicerEstimate", "find_slicer", "parse_gcode_estimate",
-           "slice_estimate"]
+           "slice_estimate", "slicer_command"]

@@ -34,7 +34,7 @@ def write_stl(mesh: trimesh.Trimesh, path: str | Path) -> Path:
     path = Path(path)
     expected = float(mesh.volume) * MM_PER_M**3
     scaled = trimesh.Trimesh(np.asarray(mesh.vertices) * MM_PER_M, mesh.faces, process=False)
-    return atomic_write(path, lambda temp: temp.write_bytes(scaled.export(file_type="stl")),
+    return atomic_write(path, lambda temp: scaled.export(temp, file_type="stl"),
                         lambda temp: check_stl(temp, expected, name=path.name))
 
 
@@ -42,8 +42,7 @@ def check_stl(path: str | Path, volume: float, *, name: str | None = None) -> No
     """Check a binary STL file holds one closed, consistently wound solid of a volume.
 
     The file is read independently of the writer (numpy): corners that coincide exactly
-    are one vertex; closed and consistently wound means every directed edge occurs once
-    and its reverse once.
+    are one vertex; then :func:`check_solid`.
 
     Args:
         path: the STL file.
@@ -55,6 +54,27 @@ def check_stl(path: str | Path, volume: float, *, name: str | None = None) -> No
     """
     name = name or Path(path).name
     vertices, faces = read_stl(path, name)
+    check_solid(vertices, faces, volume, name=name)
+
+
+def check_solid(vertices: np.ndarray, faces: np.ndarray, volume: float, *, name: str,
+                bounds: np.ndarray | None = None) -> None:
+    """Check a triangle mesh read from a file is one closed, consistently wound solid of a
+    volume and, when given, bounds (to the float32 rounding of its coordinates).
+
+    Closed and consistently wound means every directed edge occurs once and its reverse
+    once (vertices that coincide exactly must be one index).
+
+    Args:
+        vertices: (n, 3) coordinates, mm.
+        faces: (m, 3) vertex indices.
+        volume: the expected volume in mm^3.
+        name: the file's name for the messages.
+        bounds: the expected (2, 3) lower and upper corners, mm.
+
+    Raises:
+        ModelError: naming the file and what is wrong.
+    """
     n = len(vertices)
     tail, head = faces, np.roll(faces, -1, axis=1)
     edges = np.sort(tail.ravel() * n + head.ravel())
@@ -70,10 +90,15 @@ def check_stl(path: str | Path, volume: float, *, name: str | None = None) -> No
     found = float(np.einsum("ij,ij->", a, np.cross(b, c))) / 6
     # moving every vertex by its rounding error changes the volume by at most area * error
     area = float(np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()) / 2
-    tolerance = 2 * area * float(np.abs(vertices).max()) * FLOAT32_EPS
-    if abs(found - volume) > tolerance:
+    rounding = float(np.abs(vertices).max()) * FLOAT32_EPS
+    if abs(found - volume) > 2 * area * rounding:
         raise ModelError(f"{name}: the written volume {found:.6g} mm^3 differs from "
                          f"the solid's {volume:.6g} mm^3")
+    if bounds is not None:
+        written = np.stack([vertices.min(axis=0), vertices.max(axis=0)])
+        if np.abs(written - bounds).max() > rounding:
+            raise ModelError(f"{name}: the written bounds {np.round(written, 3).tolist()} mm "
+                             f"differ from the solid's {np.round(bounds, 3).tolist()} mm")
 
 
 _RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])

@@ -6,14 +6,23 @@ STL files of its own under ``<mesh_dir>/collision/``. A ``<mujoco>`` extension t
 MuJoCo load it as it is: file paths kept as written (``strippath`` false, ``meshdir``
 the URDF's folder), no fusing of fixed links, visuals kept, inertias as given.
 
+Mesh file names are relative to the URDF by default; ROS tools resolve them as
+``package://NAME/...`` or ``file:///...`` URIs instead, which ``mesh_uri`` writes (see
+:func:`check_mesh_uri`). The checks read such a file with its URIs turned back into the
+relative paths they stand for, so it is checked before it is installed where they point.
+
 MuJoCo welds a URDF's root link to the world; :func:`load_urdf_mujoco` adds a free joint
 to it, which is how the writer checks that the robot loads free-floating.
 """
 
 from __future__ import annotations
 
+import os
+import re
+import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 
 import mujoco
@@ -38,10 +47,56 @@ MUJOCO_COMPILER = {"meshdir": ".", "strippath": "false", "fusestatic": "false",
                    "discardvisual": "false", "balanceinertia": "false",
                    "inertiafromgeom": "false"}
 """Attributes of the ``<mujoco><compiler/></mujoco>`` extension tag."""
+ROS_PACKAGE = re.compile(r"[a-z][a-z0-9_]+")
+"""A ROS package name (REP 144): lower-case letters, digits and underscores, starting with
+a letter, at least two characters; :func:`check_mesh_uri` also refuses two underscores in a
+row."""
+
+
+def check_mesh_uri(uri: str) -> str:
+    """Check a mesh URI option: ``""`` (relative paths), ``package://NAME/`` or ``file://``.
+
+    Args:
+        uri: ``""``: mesh file names relative to the URDF; ``package://NAME/``: the URDF's
+            folder is the root of the ROS package NAME (:data:`ROS_PACKAGE`);
+            ``file://``: absolute ``file://`` URIs of where the URDF's folder is.
+
+    Returns:
+        ``uri``.
+
+    Raises:
+        ValueError: any other text, or NAME not a ROS package name.
+    """
+    name = uri.removeprefix("package://").removesuffix("/")
+    if uri in ("", "file://") or (uri == f"package://{name}/" and "__" not in name
+                                  and ROS_PACKAGE.fullmatch(name)):
+        return uri
+    raise ValueError(f"expected package://NAME/ (NAME a ROS package name: lower-case "
+                     f"letters, digits and single underscores, starting with a letter) or "
+                     f"file://, got {uri!r}")
+
+
+def mesh_uri_prefix(uri: str, directory: str | Path) -> str:
+    """What comes before the relative mesh paths in a URDF that will lie in ``directory``.
+
+    Args:
+        uri: as :func:`check_mesh_uri` takes it.
+        directory: the folder where the URDF and its meshes will be (for ``file://``).
+
+    Returns:
+        ``""``, ``package://NAME/``, or the ``file:///...`` URI of ``directory`` with a
+        slash at its end.
+
+    Raises:
+        ValueError: a bad ``uri`` (:func:`check_mesh_uri`).
+    """
+    if check_mesh_uri(uri) == "file://":
+        return Path(os.path.abspath(directory)).as_uri() + "/"
+    return uri
 
 
 def write_urdf(model: RobotModel, path: str | Path, *, mesh_dir: str = "parts",
-               mesh_files: Mapping[str, str] | None = None) -> Path:
+               mesh_files: Mapping[str, str] | None = None, mesh_uri: str = "") -> Path:
     """Write a robot as URDF and check it loads, in yourdfpy and in MuJoCo.
 
     Args:
@@ -52,6 +107,9 @@ def write_urdf(model: RobotModel, path: str | Path, *, mesh_dir: str = "parts",
             ``<mesh_dir>/collision/``.
         mesh_files: visual name -> STL path relative to ``path``, for files not named
             ``<mesh_dir>/<visual>.stl`` (the bundle keeps ``chassis.stl`` at its top).
+        mesh_uri: written before every mesh file name (:func:`mesh_uri_prefix`:
+            ``package://NAME/`` or a ``file:///.../`` folder); the files are still found
+            relative to ``path`` for the checks.
 
     Returns:
         the written path.
@@ -71,11 +129,12 @@ def write_urdf(model: RobotModel, path: str | Path, *, mesh_dir: str = "parts",
             raise ModelError(f"{path.name}: mesh file {file} of visual {name!r} is missing "
                              "(write the STL parts first)")
     collisions = _write_convex_pieces(model, path.parent, f"{mesh_dir}/collision")
-    robot = _robot_element(model, visuals, collisions)
+    robot = _robot_element(model, {k: mesh_uri + v for k, v in visuals.items()},
+                           {k: mesh_uri + v for k, v in collisions.items()})
     ET.indent(robot)
     return atomic_write(path, lambda temp: ET.ElementTree(robot).write(
         temp, encoding="utf-8", xml_declaration=True),
-        lambda temp: check_urdf(model, temp, name=path.name))
+        lambda temp: check_urdf(model, temp, name=path.name, mesh_uri=mesh_uri))
 
 
 def load_urdf_mujoco(path: str | Path) -> mujoco.MjModel:
@@ -93,7 +152,8 @@ def load_urdf_mujoco(path: str | Path) -> mujoco.MjModel:
         raise ModelError(f"{Path(path).name}: MuJoCo cannot load it: {exc}") from None
 
 
-def check_urdf(model: RobotModel, path: str | Path, *, name: str | None = None) -> None:
+def check_urdf(model: RobotModel, path: str | Path, *, name: str | None = None,
+               mesh_uri: str = "") -> None:
     """Check a URDF file describes ``model``: read back by yourdfpy and by MuJoCo.
 
     yourdfpy's own validation passes negative masses, cycles and missing files, so this
@@ -101,10 +161,21 @@ def check_urdf(model: RobotModel, path: str | Path, *, name: str | None = None) 
     (to :data:`MASS_ATOL`), and that MuJoCo compiles it free-floating with the same
     masses.
 
+    Args:
+        model: the robot the file should describe.
+        path: the URDF file.
+        name: the file's name in messages (default: its own).
+        mesh_uri: the prefix every mesh file name must start with (as
+            :func:`write_urdf` writes it); the rest is checked relative to ``path``.
+
     Raises:
         ModelError: naming the file and the first problem found.
     """
     name = name or Path(path).name
+    if mesh_uri:
+        with _relative_copy(Path(path), mesh_uri, name) as relative:
+            check_urdf(model, relative, name=name)
+        return
     try:
         urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False)
     except Exception as exc:  # yourdfpy raises whatever its XML parsing meets
@@ -127,9 +198,36 @@ def check_urdf(model: RobotModel, path: str | Path, *, name: str | None = None) 
     check_mujoco(model, compiled, name)
 
 
-def check_mujoco(model: RobotModel, compiled: mujoco.MjModel, name: str) -> None:
+@contextmanager
+def _relative_copy(path: Path, mesh_uri: str, name: str) -> Iterator[Path]:
+    """A copy of a URDF beside it, its mesh file names without ``mesh_uri`` (removed after).
+
+    Raises:
+        ModelError: the file cannot be read, or a mesh file name lacks the prefix.
+    """
+    try:
+        tree = ET.parse(path)
+    except ET.ParseError as exc:
+        raise ModelError(f"{name}: not XML: {exc}") from None
+    for mesh in tree.getroot().iter("mesh"):
+        file = mesh.get("filename", "")
+        if not file.startswith(mesh_uri):
+            raise ModelError(f"{name}: mesh file {file} does not start with {mesh_uri}")
+        mesh.set("filename", file.removeprefix(mesh_uri))
+    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".urdf")
+    os.close(handle)
+    try:
+        tree.write(temp, encoding="utf-8", xml_declaration=True)
+        yield Path(temp)
+    finally:
+        os.unlink(temp)
+
+
+def check_mujoco(model: RobotModel, compiled: mujoco.MjModel, name: str, *,
+                 rtol: float = 0.0) -> None:
     """Check a compiled MuJoCo model is ``model`` free-floating: a free joint first, 7 + one
-    coordinate per moving joint, and one body per link with the link's mass.
+    coordinate per moving joint, and one body per link with the link's mass (to
+    :data:`MASS_ATOL` plus ``rtol`` times the mass, for a file of rounded numbers).
 
     Raises:
         ModelError: naming ``name`` and the problem.
@@ -140,16 +238,18 @@ def check_mujoco(model: RobotModel, compiled: mujoco.MjModel, name: str) -> None
                          f"base (7) plus {moving} joints")
     masses = {compiled.body(b).name: float(compiled.body_mass[b])
               for b in range(1, compiled.nbody)}
-    _check_masses(f"{name} (in MuJoCo)", model, masses)
+    _check_masses(f"{name} (in MuJoCo)", model, masses, rtol=rtol)
 
 
-def _check_masses(name: str, model: RobotModel, masses: Mapping[str, float | None]) -> None:
+def _check_masses(name: str, model: RobotModel, masses: Mapping[str, float | None], *,
+                  rtol: float = 0.0) -> None:
     links = {link.name for link in model.links}
     if set(masses) != links:
         raise ModelError(f"{name}: links {sorted(set(masses) ^ links)} differ from the model")
     for link in model.links:
         mass = masses[link.name]
-        if mass is None or not abs(mass - link.inertial.mass) <= MASS_ATOL:
+        if mass is None or not (abs(mass - link.inertial.mass)
+                                <= MASS_ATOL + rtol * link.inertial.mass):
             raise ModelError(f"{name}: link {link.name!r} has mass {mass}, the model "
                              f"{link.inertial.mass} kg")
 
@@ -251,7 +351,8 @@ def _joint_element(joint: Joint) -> ET.Element:
     ET.SubElement(element, "axis", xyz=_numbers(joint.axis))
     limit = {"effort": _num(joint.effort), "velocity": _num(joint.velocity)}
     if joint.kind == "revolute":
-        limit |= {"lower": _num(joint.lower), "upper": _num(joint.upper)}
+        lower, upper = joint.limits
+        limit |= {"lower": _num(lower), "upper": _num(upper)}
     ET.SubElement(element, "limit", limit)
     ET.SubElement(element, "dynamics", damping=_num(joint.damping))
     return element

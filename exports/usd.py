@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from numpy.typing import ArrayLike
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdPhysics, UsdValidation, Vt
 
 from are_design.catalogue import Shape
@@ -135,8 +136,8 @@ def _quat(rotation: np.ndarray) -> Gf.Quatf:
     return Gf.Quatf(*map(float, quaternion(rotation)))
 
 
-def _vec(values: np.ndarray) -> Gf.Vec3f:
-    return Gf.Vec3f(*map(float, values))
+def _vec(values: ArrayLike) -> Gf.Vec3f:
+    return Gf.Vec3f(*np.asarray(values, dtype=float).tolist())
 
 
 def _place(xformable: UsdGeom.Xformable, origin: np.ndarray, rotation: np.ndarray) -> None:
@@ -261,8 +262,9 @@ def _joint_prim(stage: Usd.Stage, root: Sdf.Path, model: RobotModel, joint: Join
         return
     usd.CreateAxisAttr(UsdPhysics.Tokens.x)
     if joint.kind == "revolute":
-        usd.CreateLowerLimitAttr(float(np.degrees(joint.lower)))
-        usd.CreateUpperLimitAttr(float(np.degrees(joint.upper)))
+        lower, upper = joint.limits
+        usd.CreateLowerLimitAttr(float(np.degrees(lower)))
+        usd.CreateUpperLimitAttr(float(np.degrees(upper)))
     kp, kv = actuator_gains(model, joint)
     drive = UsdPhysics.DriveAPI.Apply(usd.GetPrim(), UsdPhysics.Tokens.angular)
     drive.CreateTypeAttr(UsdPhysics.Tokens.force)

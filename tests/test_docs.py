@@ -12,6 +12,8 @@ import argparse
 import importlib
 import importlib.util
 import re
+import shlex
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -131,3 +133,47 @@ def test_mkdocs_build_strict(tmp_path):
     for package in PACKAGES:
         missing = set(importlib.import_module(package).__all__) - documented
         assert not missing, f"{package}: not in docs/api/: {sorted(missing)}"
+
+
+def _blocks(markdown: str, language: str = "") -> list[str]:
+    """The fenced code blocks of a page in one language (``""``: those without one)."""
+    return re.findall(rf"^```{language}\n(.*?)^```$", markdown, flags=re.M | re.S)
+
+
+def test_reading_a_run_page_runs_on_a_real_run(tmp_path, monkeypatch, capsys):
+    """docs/guide/reading-runs.md on a small real run at the page's path: its ``are runs``
+    commands, then its Python blocks in order (pandas), then its SQL; what they compute
+    is what the database holds."""
+    from are_evo import RunConfig, RunDatabase, evolve
+    from are_evo.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    evolve("runs/demo", RunConfig(budget=4, population=4, duration=1.0, seed=3),
+           executor="serial")
+    page = (ROOT / "docs" / "guide" / "reading-runs.md").read_text(encoding="utf-8")
+    shell = [shlex.split(line, comments=True) for block in _blocks(page)
+             for line in block.replace("\\\n", "").splitlines()
+             if line.startswith(("are ", "sqlite3 "))]
+    commands = [argv for argv in shell if argv[0] == "are"]
+    assert len(commands) == 2
+    for argv in commands:
+        assert main(argv[1:]) == 0, argv
+    namespace: dict = {}
+    for block in _blocks(page, "python"):
+        exec(compile(block, "docs/guide/reading-runs.md", "exec"), namespace)
+    with RunDatabase.open("runs/demo/run.db", readonly=True) as database:
+        summary = database.summary()
+        (best,) = database.best(1)
+        ok = [row.id for row in database.best(summary.counted)]
+    assert len(namespace["table"]) == len(namespace["records"]) == len(namespace["frame"]) \
+        == summary.evaluated
+    assert (namespace["best"]["id"], namespace["best"]["fitness"]) == (best.id, best.fitness)
+    assert sorted(namespace["ok"]["id"]) == sorted(ok)
+    for name in ("fitness", "wheels", "summary.cells_visited", "extents.z"):  # NaN = NaN
+        assert namespace["frame"][name].equals(namespace["records"][name]), name
+        assert namespace["frame"][name].equals(namespace["table"][name]), name
+    (query,) = [argv for argv in shell if argv[0] == "sqlite3"]  # without the sqlite3 shell
+    conn = sqlite3.connect(query[1].removeprefix("file:").split("?")[0])
+    rows = conn.execute(query[2]).fetchall()
+    conn.close()
+    assert [row[0] for row in rows] == ok[:5] and rows[0][1] == best.fitness

@@ -12,28 +12,27 @@ input into :class:`~are_evo.cli.common.InputError`:
 
 Every command reads its inputs fully and checks them before it writes anything; bad input
 ends with one line on stderr (``are: FILE: problem``) and exit status 2.
+
+:func:`main` builds in full the parser of the command it runs only: the others' are
+placeholders with their one-line help (:data:`~are_evo.cli.common.COMMANDS`), so that
+``are --help`` and ``are runs`` import no module of another command (the simulator, the
+mesh libraries, matplotlib).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
-from are_evo.cli import design, downstream, evolution, simulation
-from are_evo.cli.common import EXIT_BAD_INPUT, InputError, Parser
+from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add_command
+from are_evo.cli.config_file import parse_args
 from are_evo.sqlite_store import DatabaseError
 
 __all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "main"]
-
-#: Every command's ``add_*(sub)`` function, in the order ``are --help`` lists them.
-COMMANDS = (evolution.add_quickstart, design.add_random, design.add_mutate, design.add_design,
-            design.add_check, design.add_export, simulation.add_sim, evolution.add_best,
-            simulation.add_view, evolution.add_evolve, evolution.add_runs,
-            downstream.add_report, downstream.add_select, downstream.add_train,
-            downstream.add_campaign, design.add_bom)
 
 
 class _Version(argparse.Action):
@@ -66,8 +65,15 @@ def configure_logging(*, verbose: int = 0, quiet: bool = False) -> None:
         logger.propagate = False
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``are`` and its commands."""
+def build_parser(*, full: Collection[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``are`` and its commands.
+
+    Args:
+        full: the commands whose parsers are built in full, with their options (their
+            modules imported); the others' are placeholders with only their one-line
+            help, which is all ``are --help`` and an unknown command's error show. None:
+            every command in full (the CLI reference, ``docs/cli.md``).
+    """
     parser = Parser(
         prog="are", description="ARE toolkit: evolve manufacturable voxel robots.")
     parser.add_argument("--version", action=_Version,
@@ -78,18 +84,34 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-q", "--quiet", action="store_true",
                         help="say only what went wrong (errors)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in COMMANDS:
-        add(sub)
+    for name, command in COMMANDS.items():
+        if full is None or name in full:
+            module = importlib.import_module(f"are_evo.cli.{command.module}")
+            getattr(module, f"add_{name}")(sub)
+        else:
+            add_command(sub, name)
     return parser
+
+
+def command_named(argv: Sequence[str]) -> str | None:
+    """The command a command line names: its first argument that is not an option, since
+    none of ``are``'s own options (``-v``, ``-q``, ``--version``) takes a value; None
+    where there is none."""
+    return next((arg for arg in argv if not arg.startswith("-")), None)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``are`` command line; returns the exit status (2 for bad input, with one
     line on stderr; 0 after ``--help``)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = command_named(argv)
     try:
-        args = build_parser().parse_args(argv)
+        args = parse_args(build_parser(full=() if command is None else (command,)), argv)
     except SystemExit as exc:  # --help, --version, or the parser's one-line error
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    except InputError as exc:  # a --config file refused
+        print(f"are: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     configure_logging(verbose=args.verbose, quiet=args.quiet)
     try:
         return args.func(args)

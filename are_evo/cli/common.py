@@ -4,6 +4,9 @@ the options that several commands take, and small formatting helpers.
 Bad input ends a command with one line on stderr (``are: FILE: problem``) and exit status
 :data:`EXIT_BAD_INPUT`: a command raises :class:`InputError` with that line, and
 :func:`are_evo.cli.main` prints it.
+
+The table of the commands (:data:`COMMANDS`) is here too. Importing this module loads no
+numerical library (``are --help`` imports it): each helper imports what it uses.
 """
 
 from __future__ import annotations
@@ -13,17 +16,16 @@ import math
 import os
 import signal
 from collections.abc import Callable
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+from are_design.errors import FormatError
 
-from are_design import Catalogue, Design, FormatError, Genome, robot_from_json
-from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_design.jsonio import load_json
-from are_evo.executors import EXECUTORS
-from exports.files import atomic_write
+if TYPE_CHECKING:
+    import numpy as np
+
+    from are_design import Catalogue, Design, Genome
 
 EXIT_BAD_INPUT = 2
 MAX_SEED = 2**63 - 1
@@ -36,6 +38,59 @@ MAX_COUNT = 10**9
 
 class InputError(Exception):
     """Bad user input: the message is the whole line to print."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """A command of ``are``: the module of its group and its one-line help.
+
+    Attributes:
+        module: the command group's module, ``are_evo.cli.<module>``, whose function
+            ``add_<command>(sub)`` adds the command's parser (with :func:`add_command`).
+        help: the line ``are --help`` shows for the command.
+    """
+
+    module: str
+    help: str
+
+
+#: Every command of ``are`` by name, in the order ``are --help`` lists them.
+COMMANDS = {
+    "quickstart": Command("evolution", "a small MEHK run, then export its best robot"),
+    "random": Command("design", "write a random genome"),
+    "mutate": Command("design", "write a mutated copy of a genome"),
+    "design": Command("design", "decode a genome and summarise the design"),
+    "check": Command("design", "print the printability report of a robot"),
+    "export": Command("design", "write the export bundle of a robot"),
+    "sim": Command("simulation", "simulate one episode of a robot on a task"),
+    "best": Command("evolution", "export the best designs of a run as bundles"),
+    "view": Command("simulation", "watch an episode live in MuJoCo's viewer"),
+    "evolve": Command("evolution", "run (or resume) an evolution: MEHK or MEFC"),
+    "runs": Command("evolution", "print a run's status, timings and best designs"),
+    "report": Command("downstream", "draw the figures and the HTML report of runs or "
+                                    "campaigns"),
+    "select": Command("downstream", "pick fit and diverse designs of a run (Pareto front)"),
+    "train": Command("downstream", "train Elman controllers with NCMA-ES on the downstream "
+                                   "tasks"),
+    "campaign": Command("downstream", "the paper's protocol: evolve, select and train every "
+                                      "replicate"),
+    "bom": Command("design", "print the bill of materials of a robot"),
+}
+
+
+def add_command(sub: argparse._SubParsersAction, name: str, **kwargs: Any
+                ) -> argparse.ArgumentParser:
+    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`.
+
+    Args:
+        sub: the sub-parsers of ``are``.
+        name: the command.
+        **kwargs: the parser's other arguments (``description``).
+
+    Returns:
+        the command's parser, to add its options to.
+    """
+    return sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
 
 
 class Parser(argparse.ArgumentParser):
@@ -113,6 +168,13 @@ def default_of(config: type, name: str) -> Any:
     return field.default
 
 
+def default_help(config: type, name: str) -> str:
+    """``default VALUE`` for a help text: the default of field ``name`` of a configuration
+    dataclass (:func:`default_of`), a number as ``%g``, a tuple of names comma-separated."""
+    value = default_of(config, name)
+    return "default " + (",".join(value) if isinstance(value, tuple) else format(value, "g"))
+
+
 def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], what: str, *,
                continued: str = "resumed", shown: dict[str, Any] | None = None) -> None:
     """Refuse options that differ from a stored configuration: a continued run, training
@@ -169,12 +231,16 @@ def load(path: str, parse: Callable[[str], Any]) -> Any:
 
 def load_genome(path: str) -> Genome:
     """Read a genome file, or raise InputError naming the file and the problem."""
+    from are_design.genome import Genome
+
     return load(path, Genome.from_json)
 
 
 def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | None]:
     """Read a genome (decoded with the options of :func:`add_decode_options`) or a design
     file: the design, and the genome if any (:func:`are_design.robot_from_json`)."""
+    from are_design import robot_from_json
+
     text = read_text(path)
     try:
         return robot_from_json(text, voxel_size=args.voxel_size, catalogue=catalogue(args))
@@ -196,6 +262,8 @@ def decode_genome(genome: Genome, args: argparse.Namespace) -> Design:
 
 def catalogue(args: argparse.Namespace) -> Catalogue | None:
     """The ``--catalogue`` file's catalogue (None: the shipped one)."""
+    from are_design import Catalogue
+
     return load(args.catalogue, Catalogue.from_json) if args.catalogue else None
 
 
@@ -215,6 +283,10 @@ def parameter_vector(text: str) -> np.ndarray:
     Raises:
         FormatError: anything else.
     """
+    import numpy as np
+
+    from are_design.jsonio import load_json
+
     values = load_json(text)
     if isinstance(values, dict):
         values = values.get("params")
@@ -229,6 +301,10 @@ def parameter_vector(text: str) -> np.ndarray:
 
 def save_npy(path: str, array: np.ndarray) -> None:
     """Write ``array`` as a ``.npy`` file atomically (creating the folder)."""
+    import numpy as np
+
+    from exports.files import atomic_write
+
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, lambda temp: np.save(temp, array), lambda temp: None)
 
@@ -297,6 +373,8 @@ def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
 
 def add_decode_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--voxel-size`` and ``--catalogue`` (read by :func:`load_robot`)."""
+    from are_design.grid import DEFAULT_VOXEL_SIZE
+
     parser.add_argument("--voxel-size", type=metres, default=DEFAULT_VOXEL_SIZE,
                         help="voxel edge in metres (default %(default)s)")
     parser.add_argument("--catalogue", metavar="FILE",
@@ -315,11 +393,13 @@ def add_printer_option(parser: argparse.ArgumentParser) -> None:
 
 _EXECUTOR_HELP = {"process": "a pool of worker processes", "serial": "in process",
                   "ray": "a Ray cluster (pip install 'are-toolkit[ray]')"}
-assert set(_EXECUTOR_HELP) == set(EXECUTORS)
 
 
 def add_executor_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--executor``, ``--workers`` and ``--address`` (read by :func:`open_executor`)."""
+    from are_evo.executors import EXECUTORS
+
+    assert set(_EXECUTOR_HELP) == set(EXECUTORS)
     parser.add_argument("--executor", choices=list(EXECUTORS), default="process",
                         help=", ".join(f"{name}: {text}" + " (default)" * (name == "process")
                                        for name, text in _EXECUTOR_HELP.items()))

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from are_design import Design, Genome
+from are_design.genome import Genome
 from are_evo.cli.common import (
     InputError,
+    add_command,
     add_decode_options,
     add_printer_option,
     catalogue,
@@ -23,6 +25,9 @@ from are_evo.cli.common import (
     seed,
 )
 from exports.files import write_text_atomic
+
+if TYPE_CHECKING:
+    from are_design import Design
 
 
 def design_summary(design: Design) -> str:
@@ -110,7 +115,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     try:
         bundle = export_bundle(design, args.output, genome=genome, catalogue=catalogue(args),
                                printer=printer(args), formats=formats,
-                               overwrite=args.overwrite, use_slicer=args.slice)
+                               overwrite=args.overwrite, use_slicer=args.slice,
+                               mesh_uri=args.mesh_uri)
     except ExportError as exc:
         raise InputError(str(exc)) from None
     except SlicerError as exc:
@@ -141,17 +147,27 @@ def cmd_bom(args: argparse.Namespace) -> int:
 # -- the parsers --------------------------------------------------------------------------
 
 
+def mesh_uri(text: str) -> str:
+    """The ``--mesh-uri`` option (:func:`exports.urdf.check_mesh_uri`)."""
+    from exports.urdf import check_mesh_uri
+
+    try:
+        return check_mesh_uri(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_random(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("random", help="write a random genome",
-                       description="Write a random CPPN genome (JSON).")
+    p = add_command(sub, "random",
+                    description="Write a random CPPN genome (JSON).")
     p.add_argument("--seed", type=seed, required=True, help="random seed")
     p.add_argument("-o", "--output", required=True, metavar="GENOME.json")
     p.set_defaults(func=cmd_random)
 
 
 def add_mutate(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("mutate", help="write a mutated copy of a genome",
-                       description="Mutate a genome (parameters and structure) into a child.")
+    p = add_command(sub, "mutate",
+                    description="Mutate a genome (parameters and structure) into a child.")
     p.add_argument("genome", metavar="GENOME.json")
     p.add_argument("--seed", type=seed, required=True, help="random seed")
     p.add_argument("-o", "--output", required=True, metavar="CHILD.json")
@@ -159,8 +175,8 @@ def add_mutate(sub: argparse._SubParsersAction) -> None:
 
 
 def add_design(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("design", help="decode a genome and summarise the design",
-                       description="Decode a genome through the repress rules into a design.")
+    p = add_command(sub, "design",
+                    description="Decode a genome through the repress rules into a design.")
     p.add_argument("genome", metavar="GENOME.json")
     p.add_argument("-o", "--output", metavar="DESIGN.json", help="write the design JSON")
     p.add_argument("--json", action="store_true", help="print the design JSON on stdout")
@@ -169,9 +185,9 @@ def add_design(sub: argparse._SubParsersAction) -> None:
 
 
 def add_check(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("check", help="print the printability report of a robot",
-                       description="Build the printed chassis and check it for printing. "
-                                   "Exit status 0: printable, 1: not printable, 2: bad input.")
+    p = add_command(sub, "check",
+                    description="Build the printed chassis and check it for printing. "
+                                "Exit status 0: printable, 1: not printable, 2: bad input.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     add_printer_option(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -182,12 +198,12 @@ def add_check(sub: argparse._SubParsersAction) -> None:
 def add_export(sub: argparse._SubParsersAction) -> None:
     from exports.bundle import FORMATS
 
-    p = sub.add_parser("export", help="write the export bundle of a robot",
-                       description="Write chassis.stl, parts/, robot.urdf, robot.usda, "
-                                   "robot.xml, design.json, report.json, report.md, "
-                                   "preview.png, bom.csv, blueprint.csv and the assembly "
-                                   "sheet (assembly.html, assembly.pdf, assembly/) into a "
-                                   "directory.")
+    p = add_command(sub, "export",
+                    description="Write chassis.stl, chassis.3mf, parts/, robot.urdf, "
+                                "robot.usda, robot.xml, design.json, report.json, report.md, "
+                                "preview.png, bom.csv, blueprint.csv and the assembly "
+                                "sheet (assembly.html, assembly.pdf, assembly/) into a "
+                                "directory.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     add_printer_option(p)
@@ -196,6 +212,10 @@ def add_export(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--slice", action="store_true",
                    help="the bill of materials takes print time and filament from an "
                         "installed slicer (PrusaSlicer or CuraEngine)")
+    p.add_argument("--mesh-uri", type=mesh_uri, default="", metavar="URI",
+                   help="how robot.urdf names its mesh files, for ROS: package://NAME/ (the "
+                        "bundle directory is the ROS package NAME) or file:// (absolute "
+                        "file URIs of the bundle directory); default: relative paths")
     p.add_argument("--force", action="store_true", help="export a non-viable design too")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing, non-empty output directory")
@@ -204,11 +224,11 @@ def add_export(sub: argparse._SubParsersAction) -> None:
 
 
 def add_bom(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bom", help="print the bill of materials of a robot",
-                       description="Build the robot and print every part with count and "
-                                   "mass, the chassis' volume, filament and print time on "
-                                   "the printer, the fasteners, the totals and whether it "
-                                   "can be assembled.")
+    p = add_command(sub, "bom",
+                    description="Build the robot and print every part with count and "
+                                "mass, the chassis' volume, filament and print time on "
+                                "the printer, the fasteners, the totals and whether it "
+                                "can be assembled.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     add_printer_option(p)
     p.add_argument("--csv", action="store_true", help="print bom.csv instead of a table")

@@ -5,12 +5,14 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 import shutil
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -18,6 +20,7 @@ from are_design.grid import DEFAULT_VOXEL_SIZE
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
     InputError,
+    add_command,
     add_decode_options,
     add_executor_options,
     add_printer_option,
@@ -26,16 +29,19 @@ from are_evo.cli.common import (
     check_output_dir,
     count,
     decode_genome,
+    default_help,
     default_of,
     format_duration,
     fraction,
     load_robot,
     open_executor,
     printer,
+    real,
     seconds,
     seed,
     step,
 )
+from are_evo.cli.config_file import add_config_option
 from are_evo.cli.evolution import new_config, run_evolution
 from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import DatabaseError, RunDatabase
@@ -46,20 +52,54 @@ from are_evo.selection import (
     select_run,
     write_selection,
 )
-from are_evo.training import DOWNSTREAM_TASKS, FILENAME, TrainConfig
+from are_evo.training import DOWNSTREAM_TASKS, FILENAME, TrainConfig, TrainProgress
 from exports.files import write_text_atomic
 
 # the folders ``are select -o`` writes: DIR/<pick>_id<evaluation id>
 _PICK_FOLDER = re.compile(r"(fittest|middle|sparsest)_id[0-9]+")
 TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
+#: The options of the stop rules (:class:`are_evo.ncmaes.StopRules`), ``are train``'s
+#: and ``are campaign``'s (which says ``--train-max-population``).
+RULE_FLAGS = {"target": "--target", "stagnation_generations": "--stagnation-generations",
+              "stagnation_tolerance": "--stagnation-tolerance",
+              "stagnation_of": "--stagnation-of", "collapse_std": "--collapse-std",
+              "ipop": "--ipop", "max_population": "--max-population"}
 #: The options of ``are train`` that are part of a training's configuration.
 TRAIN_FLAGS = {"budget": "--budget", "population": "--population",
-               "duration": "--duration", "seed": "--seed", "novelty_step": "--novelty-step"}
+               "duration": "--duration", "seed": "--seed", "novelty_step": "--novelty-step",
+               **RULE_FLAGS}
 #: The options of ``are campaign`` that are part of its configuration.
 CAMPAIGN_FLAGS = {"replicates": "--replicates", "methods": "--methods", "budget": "--budget",
                   "population": "--population", "duration": "--duration", "tasks": "--tasks",
                   "thresholds": "--thresholds", "train_budget": "--train-budget",
-                  "train_population": "--train-population", "novelty_step": "--novelty-step"}
+                  "train_population": "--train-population", "novelty_step": "--novelty-step",
+                  **RULE_FLAGS, "max_population": "--train-max-population"}
+#: What ``--target`` and ``--collapse-std`` take to turn their rule off (None in the
+#: configuration), and ``--ipop`` its two values.
+OFF, ON = "off", "on"
+
+
+def _or_off(parse):
+    """A number option's validator that also takes ``off``."""
+    def parse_or_off(text: str):
+        if text == OFF:
+            return OFF
+        try:
+            return parse(text)
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(str(exc).replace(", got", " or off, got", 1)) \
+                from None
+
+    parse_or_off.__name__ = parse.__name__
+    return parse_or_off
+
+
+def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:
+    """The configuration values given on the command line, by field (``off`` None,
+    ``--ipop on/off`` True/False)."""
+    given = {k: getattr(args, k) for k in flags if getattr(args, k) is not None}
+    return {k: (v == ON if k == "ipop" else None if v == OFF else v)
+            for k, v in given.items()}
 
 
 # -- select -------------------------------------------------------------------------------
@@ -169,10 +209,10 @@ class TrainProgressView:
     def __init__(self, stream=None, every_s: float = 30.0) -> None:
         self._stream = stream or sys.stdout
         self._every_s, self._last = every_s, time.monotonic()
-        self._bar = None
-        self._state = None
+        self._bar: Any = None  # a tqdm bar, made on the first update
+        self._state: TrainProgress | None = None
 
-    def update(self, state) -> None:
+    def update(self, state: TrainProgress) -> None:
         """After each evaluation result (the ``progress`` callback of ``train``)."""
         self._state = state
         if self._stream.isatty():
@@ -196,6 +236,8 @@ class TrainProgressView:
     def line(self) -> str:
         """The progress as one line."""
         state = self._state
+        if state is None:
+            return "no evaluation yet"
         return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
 
     def close(self) -> None:
@@ -232,7 +274,7 @@ def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
             results = train(train_dir, jobs, executor=executor, budget=config.budget,
                             population=config.population, duration=config.duration,
                             seed=config.seed, novelty_step=config.novelty_step,
-                            restarts=config.restarts, resume=resume,
+                            **config.stop_rules(), resume=resume,
                             progress=progress.update)
         except KeyboardInterrupt:
             executor.close(abandon=True)
@@ -248,10 +290,17 @@ def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
         score = "-" if result.best_score is None else f"{result.best_score:.4f}"
         extra = f" ({result.error})" if result.error else ""
         print(f"  {result.job.robot:<12} {result.job.task:<10} {result.status:<7} best "
-              f"{score} after {result.evaluations} evaluations, "
+              f"{score} after {result.evaluations} evaluations{_stopped(result)}, "
               f"{format_duration(result.wall_time_s)} of episodes{extra}")
     print(f"done: results in {path}, best controllers in {train_dir / 'trained'}/")
     return 0
+
+
+def _stopped(result) -> str:
+    """`` (stagnation at generation 39)``: the rule that ended a job before its budget."""
+    if result.stop_rule in (None, "budget"):
+        return ""
+    return f" ({result.stop_rule} at generation {result.stop_generation})"
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -275,7 +324,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         train_dir = check_output_dir(args.output, "-o", replaces=False)
     path = train_dir / FILENAME
     tasks = parse_tasks(args.task)
-    given = {k: getattr(args, k) for k in TRAIN_FLAGS if getattr(args, k) is not None}
+    given = _given(args, TRAIN_FLAGS)
     if args.resume:
         try:
             with TrainDatabase.open(path, readonly=True) as database:
@@ -284,7 +333,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         except (DatabaseError, ValueError, TypeError, KeyError) as exc:
             raise InputError(str(exc) if isinstance(exc, DatabaseError)
                              else f"{path}: corrupt training configuration ({exc})") from None
-        check_kept(given, config, TRAIN_FLAGS, "training")
+        check_kept(given, config, TRAIN_FLAGS, "training", shown=vars(args))
         if tasks is not None and set(tasks) != {j.job.task for j in jobs_stored}:
             raise InputError(f"--task {args.task}: the training was started for "
                              + ", ".join(sorted({j.job.task for j in jobs_stored})))
@@ -312,7 +361,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def _campaign_given(args: argparse.Namespace) -> dict:
     """The campaign's configuration values given on the command line, parsed."""
-    given = {k: getattr(args, k) for k in CAMPAIGN_FLAGS if getattr(args, k) is not None}
+    given = _given(args, CAMPAIGN_FLAGS)
     if "methods" in given:
         given["methods"] = tuple(m.strip() for m in given["methods"].split(",") if m.strip())
     if "tasks" in given:
@@ -375,7 +424,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             print(f"are campaign: {name}: picks " + json.dumps(selection.picks), flush=True)
         train_config = TrainConfig(budget=config.train_budget,
                                    population=config.train_population, seed=replicate,
-                                   novelty_step=config.novelty_step)
+                                   novelty_step=config.novelty_step, **config.stop_rules())
         resume = (run_dir / FILENAME).exists()
         jobs = None if resume else _run_jobs(run_dir, config.tasks)
         status = run_training(run_dir, jobs, train_config, args, resume=resume,
@@ -411,8 +460,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 def add_report(sub: argparse._SubParsersAction) -> None:
     from are_evo.report import GALLERY_DEFAULT
 
-    p = sub.add_parser(
-        "report", help="draw the figures and the HTML report of runs or campaigns",
+    p = add_command(
+        sub, "report",
         description="Draw the paper's figures (PNG and SVG) from run databases, with "
                     "selection.json and train.db where present, and an index.html that "
                     "shows them all. Each argument is a run directory (with run.db) or a "
@@ -431,8 +480,8 @@ def add_report(sub: argparse._SubParsersAction) -> None:
 
 def add_select(sub: argparse._SubParsersAction) -> None:
     thresholds = ", ".join(f"{t:g} for {m}" for m, t in DEFAULT_THRESHOLDS.items())
-    p = sub.add_parser(
-        "select", help="pick fit and diverse designs of a run (Pareto front)",
+    p = add_command(
+        sub, "select",
         description="Keep a run's designs whose fitness is above a threshold, score each "
                     "one's sparsity (mean distance of its morphological descriptor to its "
                     "K nearest among all evaluated designs), take the Pareto front of "
@@ -453,12 +502,46 @@ def add_select(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_select)
 
 
-def add_train(sub: argparse._SubParsersAction) -> None:
+def add_rule_options(p: argparse.ArgumentParser, config: type, *,
+                     max_flag: str = "--max-population") -> None:
+    """The options of NCMA-ES's stop rules (ARE's; :class:`are_evo.ncmaes.StopRules`),
+    with the defaults of ``config``."""
     def default(name: str) -> str:
-        return f"default {default_of(TrainConfig, name):g}"
+        value = default_of(config, name)
+        if isinstance(value, bool):
+            return f"default {ON if value else OFF}"
+        return f"default {value}" if isinstance(value, str) else default_help(config, name)
 
-    p = sub.add_parser(
-        "train", help="train Elman controllers with NCMA-ES on the downstream tasks",
+    p.add_argument("--target", type=_or_off(fraction), metavar="SCORE",
+                   help="end a job once a candidate's task score reaches SCORE (solved; "
+                        f"{default('target')}; off: never)")
+    p.add_argument("--stagnation-generations", type=count(0), metavar="N",
+                   help="restart a job's CMA-ES when its score has moved by at most "
+                        "--stagnation-tolerance over its last N generations "
+                        f"({default('stagnation_generations')}; 0: off)")
+    p.add_argument("--stagnation-tolerance", type=real(0.0, 1.0), metavar="T",
+                   help=f"see --stagnation-generations ({default('stagnation_tolerance')})")
+    p.add_argument("--stagnation-of", choices=("best", "mean"),
+                   help="the score the stagnation watches: each generation's best or mean "
+                        f"task score ({default('stagnation_of')})")
+    p.add_argument("--collapse-std", type=_or_off(real(0.0, 1.0)), metavar="S",
+                   help="restart a job's CMA-ES when every dimension of its generation's "
+                        "behaviours (final positions, normalised by the arena) has a "
+                        f"standard deviation of at most S ({default('collapse_std')}; "
+                        "off: never)")
+    p.add_argument("--ipop", choices=(ON, OFF),
+                   help="on: each restart doubles the population up to "
+                        f"{max_flag}, and one asked at that maximum ends the job; off: "
+                        "restarts keep the population, and only --target or the budget "
+                        f"end a job ({default('ipop')})")
+    p.add_argument(max_flag, dest="max_population", type=count(2), metavar="N",
+                   help=f"the largest NCMA-ES population IPOP gives ({default('max_population')})")
+
+
+def add_train(sub: argparse._SubParsersAction) -> None:
+    default = functools.partial(default_help, TrainConfig)
+    p = add_command(
+        sub, "train",
         description="NCMA-ES (CMA-ES with a fading novelty bonus) of an Elman controller "
                     "per robot and task. ROBOT: a genome or design file, results in -o "
                     "DIR/train.db; RUN_DIR: the run's three picks (fittest, middle, "
@@ -477,21 +560,20 @@ def add_train(sub: argparse._SubParsersAction) -> None:
                    help="weight moved from novelty to the task score per generation "
                         f"({default('novelty_step')}: pure score from generation "
                         f"{round(1 / default_of(TrainConfig, 'novelty_step'))})")
+    add_rule_options(p, TrainConfig)
     add_executor_options(p)
     p.add_argument("--resume", action="store_true", help="continue the training where it "
                                                          "stopped")
     p.add_argument("-o", "--output", metavar="DIR",
                    help="the training directory for a robot file (required then)")
+    add_config_option(p)
     p.set_defaults(func=cmd_train)
 
 
 def add_campaign(sub: argparse._SubParsersAction) -> None:
-    def default(name: str) -> str:
-        value = default_of(CampaignConfig, name)
-        return f"default {','.join(value) if isinstance(value, tuple) else format(value, 'g')}"
-
-    p = sub.add_parser(
-        "campaign", help="the paper's protocol: evolve, select and train every replicate",
+    default = functools.partial(default_help, CampaignConfig)
+    p = add_command(
+        sub, "campaign",
         description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
                     "select its three picks, train them on every downstream task with "
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
@@ -517,5 +599,7 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--novelty-step", type=step,
                    help="novelty weight moved to the score per generation "
                         f"({default('novelty_step')})")
+    add_rule_options(p, CampaignConfig, max_flag="--train-max-population")
     add_executor_options(p)
+    add_config_option(p)
     p.set_defaults(func=cmd_campaign)

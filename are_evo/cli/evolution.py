@@ -1,18 +1,23 @@
 """Evolution commands: ``are quickstart``, ``evolve``, ``runs`` and ``best``, each a shell
-around :mod:`are_evo.run` and :class:`are_evo.database.RunDatabase`."""
+around :mod:`are_evo.run` and :class:`are_evo.database.RunDatabase`.
+
+The loop and the simulator (:mod:`are_evo.ame`, :mod:`are_evo.run`) are imported where a
+command or its options need them: ``are runs`` reads a run without them."""
 
 from __future__ import annotations
 
 import argparse
 import datetime
+import functools
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_evo.ame import RunConfig
 from are_evo.cli.common import (
     InputError,
+    add_command,
     add_decode_options,
     add_executor_options,
     add_printer_option,
@@ -22,19 +27,31 @@ from are_evo.cli.common import (
     check_output_dir,
     check_output_file,
     count,
+    default_help,
     default_of,
     format_duration,
     printer,
     seconds,
     seed,
 )
-from are_evo.database import FILENAME, DatabaseError, RunDatabase, driver_running
-from are_evo.evaluation import METHODS
+from are_evo.cli.config_file import add_config_option, config_toml
+from are_evo.database import (
+    FILENAME,
+    DatabaseError,
+    EvaluationTable,
+    RunDatabase,
+    driver_running,
+)
 
-#: The options of ``are evolve`` that are part of a run's configuration, and their flags.
+if TYPE_CHECKING:
+    from are_evo.ame import RunConfig
+    from are_evo.run import RunProgress
+
+#: The options of ``are evolve`` that are part of a run's configuration, and their flags
+#: (``tournament`` has none: ``--config`` files give it).
 CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--population",
-                "duration": "--duration", "seed": "--seed", "task": "--task",
-                "profile": "--profile"}
+                "tournament": "--config tournament", "duration": "--duration",
+                "seed": "--seed", "task": "--task", "profile": "--profile"}
 
 
 def fitness_line(best: float | None, median: float | None) -> str:
@@ -60,7 +77,7 @@ class Progress:
         self._start = self._last_line = self._clock()
         self._start_counted = 0
         self._bar = None
-        self.state = None
+        self.state: RunProgress | None = None
         """The latest progress given (None before any)."""
 
     def __call__(self, state) -> None:
@@ -94,6 +111,8 @@ class Progress:
     def line(self) -> str:
         """The progress as one line: counts, rate, fitness, ETA."""
         state, rate = self.state, self.rate_per_minute()
+        if state is None:
+            raise RuntimeError("no progress given yet")
         left = state.budget - state.counted
         eta = f"{format_duration(60.0 * left / rate)}" if rate > 0 else "unknown"
         return (f"{state.counted}/{state.budget} counted ({state.evaluated} evaluated, "
@@ -153,6 +172,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
         return 0
     progress.close()
     state = progress.state
+    assert state is not None  # evolve reports when the session starts
     print(f"finished: {summary.counted} counted evaluations ({summary.evaluated} evaluated), "
           f"{fitness_line(state.best, state.median)}; see 'are runs {run_dir}'")
     return 0
@@ -187,6 +207,8 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
         check_new_run_dir(run_dir)
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    from are_evo.ame import RunConfig
+
     try:
         return RunConfig(**given)
     except ValueError as exc:
@@ -270,40 +292,118 @@ def _stamp(unix_time: float | None) -> str:
     return datetime.datetime.fromtimestamp(unix_time).strftime("%Y-%m-%d %H:%M:%S")
 
 
+def run_config_toml(run_dir: Path) -> str:
+    """A run's configuration (:func:`are_evo.run.run_config`: as stored, all of it) as a
+    TOML file for ``are evolve NEW_DIR --config FILE``, which repeats the run.
+
+    Raises:
+        DatabaseError: no run database in ``run_dir``, or one that cannot be read.
+    """
+    from are_evo.run import run_config
+
+    return config_toml(run_config(run_dir).to_dict(),
+                       comment="a run's configuration (are runs RUN --config): "
+                               "are evolve NEW_DIR --config FILE repeats the run")
+
+
 def cmd_runs(args: argparse.Namespace) -> int:
+    if args.config:
+        if args.plot or args.csv or args.json:
+            raise InputError("--config: prints the run's configuration alone; leave out "
+                             "--plot, --csv and --json")
+        print(run_config_toml(Path(args.run_dir)), end="")
+        return 0
     plot = check_output_file(args.plot, "--plot") if args.plot else None
     if plot is not None and not plot.parent.is_dir():
         raise InputError(f"--plot {plot}: no such folder {plot.parent}")
     if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
         raise InputError(f"--plot {plot}: expected a .png or .svg file name")
     path = Path(args.run_dir) / FILENAME
+    tables = check_tables(args, path)
+    piped = None in tables.values()  # standard output carries a table, and only that
+    say = functools.partial(print, file=sys.stderr) if piped else print
     try:
         database = RunDatabase.open(path, readonly=True)
     except DatabaseError as exc:
         raise InputError(str(exc)) from None
     with database:
-        print(run_report(database, top=args.top, driving=driver_running(path)))
+        if not piped:
+            print(run_report(database, top=args.top, driving=driver_running(path)))
+        write_tables(database, tables, say=say)
         if plot is None:
             return 0
         from are_evo.report import RunData, figure_evolution, save_figure_file
 
         try:
-            summary = database.summary()
-            info = summary.info
-            run = RunData(name=Path(args.run_dir).resolve().name, directory=Path(args.run_dir),
-                          method=str(info.config.get("method", "unknown")), config=info.config,
-                          started=info.started, status=info.status,
-                          evaluated=int(summary.evaluated), last_recorded=summary.last_recorded,
-                          evaluations=database.counted_evaluations(), genomes={},
-                          selection=None, jobs=())
+            run = RunData.from_database(database, args.run_dir)
         except DatabaseError as exc:
             raise InputError(str(exc)) from None
     figure = figure_evolution([run])
     if figure.figure is None:
         raise InputError(f"--plot {plot}: nothing to draw, the run has no counted "
                          "evaluation yet")
-    print(f"wrote {save_figure_file(figure.figure, plot)}")
+    say(f"wrote {save_figure_file(figure.figure, plot)}")
     return 0
+
+
+#: The table formats of ``are runs``: option -> the text of a table in that format.
+TABLE_FORMATS = {"--csv": EvaluationTable.to_csv, "--json": EvaluationTable.to_json}
+
+
+def check_tables(args: argparse.Namespace, database: Path) -> dict[str, Path | None]:
+    """The ``--csv`` and ``--json`` files of ``are runs``, checked before any work.
+
+    Args:
+        args: the command's options.
+        database: the run's database, which no table may replace.
+
+    Returns:
+        option -> the file to write (None: standard output, ``-``), for each option given.
+
+    Raises:
+        InputError: two tables to standard output, or a file that cannot be written.
+    """
+    given = {flag: getattr(args, flag[2:]) for flag in TABLE_FORMATS if getattr(args, flag[2:])}
+    if list(given.values()).count("-") > 1:
+        raise InputError(f"{', '.join(f'{flag} -' for flag in given)}: only one table can go "
+                         "to standard output")
+    outputs = {flag: None if out == "-" else check_output_file(out, flag)
+               for flag, out in given.items()}
+    for flag, out in outputs.items():
+        if out is not None and out.resolve().parent == database.resolve().parent \
+                and out.name.startswith(database.name):
+            raise InputError(f"{flag} {out}: is one of the run database's files; choose "
+                             "another name")
+    return outputs
+
+
+def write_tables(database: RunDatabase, outputs: dict[str, Path | None], *,
+                 say: Callable[[str], None] = print) -> None:
+    """Write a run's evaluation table (:meth:`RunDatabase.evaluation_table`) in each format
+    asked, atomically (or to standard output).
+
+    Args:
+        database: the run's database.
+        outputs: option (``--csv``, ``--json``) -> file (None: standard output).
+        say: prints what was written.
+
+    Raises:
+        InputError: a database that cannot be read.
+    """
+    if not outputs:
+        return
+    from exports.files import write_text_atomic
+
+    try:
+        table = database.evaluation_table()
+    except DatabaseError as exc:
+        raise InputError(str(exc)) from None
+    for flag, out in outputs.items():
+        text = TABLE_FORMATS[flag](table)
+        if out is None:
+            sys.stdout.write(text)
+        else:
+            say(f"wrote {write_text_atomic(out, text)} ({len(table)} evaluations)")
 
 
 def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
@@ -334,11 +434,14 @@ def cmd_best(args: argparse.Namespace) -> int:
 
 
 def add_quickstart(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("quickstart", help="a small MEHK run, then export its best robot",
-                       description="Evolve robots with MEHK on the embedded defaults (a "
-                                   "small budget, a local process pool, DIR/run/run.db), then "
-                                   "export the best one as a bundle in DIR/best/. Run it "
-                                   "again to continue a stopped run.")
+    from are_design.grid import DEFAULT_VOXEL_SIZE
+    from are_evo.ame import RunConfig
+
+    p = add_command(sub, "quickstart",
+                    description="Evolve robots with MEHK on the embedded defaults (a "
+                                "small budget, a local process pool, DIR/run/run.db), then "
+                                "export the best one as a bundle in DIR/best/. Run it "
+                                "again to continue a stopped run.")
     p.add_argument("-o", "--output", default="are-quickstart", metavar="DIR",
                    help="where the run and the exported robot go (default %(default)s)")
     p.add_argument("--budget", type=count(), default=200,
@@ -355,9 +458,9 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
 
 
 def add_best(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("best", help="export the best designs of a run as bundles",
-                       description="Export the K fittest evaluated designs of a run, each "
-                                   "as an export bundle in DIR/<rank>_id<id>/.")
+    p = add_command(sub, "best",
+                    description="Export the K fittest evaluated designs of a run, each "
+                                "as an export bundle in DIR/<rank>_id<id>/.")
     p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", type=count(), default=3, help="how many designs (default 3)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
@@ -368,16 +471,16 @@ def add_best(sub: argparse._SubParsersAction) -> None:
 
 
 def add_evolve(sub: argparse._SubParsersAction) -> None:
+    from are_evo.ame import RunConfig
+    from are_evo.evaluation import METHODS
     from are_sim.profiles import DEFAULT_PROFILE, PROFILES
 
-    def default(name: str) -> str:
-        return f"default {default_of(RunConfig, name):g}"
-
+    default = functools.partial(default_help, RunConfig)
     methods = list(METHODS)
-    p = sub.add_parser("evolve", help="run (or resume) an evolution: MEHK or MEFC",
-                       description="Asynchronous morpho-evolution on the exploration task; "
-                                   "every result goes to RUN_DIR/run.db (SQLite). A run "
-                                   "stopped in any way continues with --resume.")
+    p = add_command(sub, "evolve",
+                    description="Asynchronous morpho-evolution on the exploration task; "
+                                "every result goes to RUN_DIR/run.db (SQLite). A run "
+                                "stopped in any way continues with --resume.")
     p.add_argument("run_dir", metavar="RUN_DIR", help="a new (or empty) run directory")
     p.add_argument("--method", choices=methods,
                    help="mehk: homeokinetic controller (default), mefc: fixed random one")
@@ -399,13 +502,15 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
                    help="on --resume, import the run's own task (package.module:factory) "
                         "without naming it again: it is code, run it only if you trust "
                         "whoever made the run")
+    add_config_option(p, extra={"tournament": (count(), "members drawn per tournament "
+                                                        f"({default('tournament')})")})
     p.set_defaults(func=cmd_evolve)
 
 
 def add_runs(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("runs", help="print a run's status, timings and best designs",
-                       description="Print a run's configuration, budget used, timings and "
-                                   "best designs (also while it runs).")
+    p = add_command(sub, "runs",
+                    description="Print a run's configuration, budget used, timings and "
+                                "best designs (also while it runs).")
     p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
@@ -413,4 +518,15 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                    help="also write the run's evolution curve (best so far and population "
                         "median fitness against counted evaluations, as in 'are report') "
                         "to this PNG (or .svg) file")
+    p.add_argument("--csv", metavar="OUT.csv",
+                   help="also write every evaluation, counted or not, as a CSV row (the "
+                        "columns of docs/guide/reading-runs.md); - for standard output, which "
+                        "then carries only the table")
+    p.add_argument("--json", metavar="OUT.json",
+                   help="also write every evaluation as an object of a JSON array (the CSV's "
+                        "columns, the genome and the whole episode summary); - for standard "
+                        "output")
+    p.add_argument("--config", action="store_true",
+                   help="print only the run's configuration, as a TOML file with which "
+                        "'are evolve NEW_DIR --config FILE' repeats the run")
     p.set_defaults(func=cmd_runs)

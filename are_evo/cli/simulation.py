@@ -1,4 +1,5 @@
-"""Simulation commands: ``are sim`` (one episode) and ``are view`` (MuJoCo's viewer)."""
+"""Simulation commands: ``are sim`` (one episode) and ``are view`` (the episode live in
+MuJoCo's viewer)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 
 from are_evo.cli.common import (
     InputError,
+    add_command,
     add_decode_options,
     catalogue,
     check_output_file,
@@ -44,11 +46,33 @@ def _scene(design, task, args: argparse.Namespace):
     return build_scene(build(design, catalogue=catalogue(args)), task)
 
 
-def cmd_sim(args: argparse.Namespace) -> int:
+def _params(args: argparse.Namespace) -> np.ndarray | None:
+    """The ``--params`` file's Elman parameters (None without it)."""
+    return load(args.params, parameter_vector) if args.params else None
+
+
+def _run(scene, task, args: argparse.Namespace, params: np.ndarray | None, **options):
+    """The episode of ``--controller``, ``--duration`` and ``--seed``
+    (:func:`are_sim.episode.run_episode` with ``options``)."""
     from are_sim.episode import run_episode
 
+    try:
+        return run_episode(scene, task, args.controller, args.duration, args.seed,
+                           params=params, **options)
+    except ValueError as exc:  # e.g. an Elman vector of the wrong length
+        raise InputError(f"{args.params or '--controller'}: {exc}") from None
+
+
+def _result_line(result) -> str:
+    return (f"{result.task} with {result.controller}: score {result.score:.3f} "
+            f"({result.status}), {result.sim_time_s:.0f} s simulated in "
+            f"{result.wall_time_s:.2f} s, {result.physics_steps} physics steps, "
+            f"{result.control_steps} control steps")
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
     design, task = _robot_and_task(args)
-    params = load(args.params, parameter_vector) if args.params else None
+    params = _params(args)
     for option in ("scene_out", "controls_out", "video", "trajectory_out"):
         if getattr(args, option):
             check_output_file(getattr(args, option), "--" + option.replace("_", "-"))
@@ -66,39 +90,41 @@ def cmd_sim(args: argparse.Namespace) -> int:
                                                          body=scene.base_body))
             except RenderError as exc:
                 raise InputError(f"--video: {exc}") from None
-        try:
-            result = run_episode(scene, task, args.controller, args.duration, args.seed,
-                                 params=params, controls_out=controls, on_control_step=film,
-                                 keep_trajectory=bool(args.trajectory_out))
-        except ValueError as exc:  # e.g. an Elman vector of the wrong length
-            raise InputError(f"{args.params or '--controller'}: {exc}") from None
+        result = _run(scene, task, args, params, controls_out=controls, on_control_step=film,
+                      keep_trajectory=bool(args.trajectory_out))
     if args.trajectory_out and result.trajectory is not None:
         from are_sim.pictures import draw_trajectory
 
         Path(args.trajectory_out).parent.mkdir(parents=True, exist_ok=True)
         draw_trajectory(task, result.trajectory, title=f"{task.name}, {result.controller}: "
                         f"score {result.score:.3f}").savefig(args.trajectory_out, dpi=110)
-    if args.controls_out:
+    if controls is not None:
         save_npy(args.controls_out, np.array(controls).reshape(len(controls), -1))
     if args.json:
         sys.stdout.write(result.to_json())
     else:
-        print(f"{result.task} with {result.controller}: score {result.score:.3f} "
-              f"({result.status}), {result.sim_time_s:.0f} s simulated in "
-              f"{result.wall_time_s:.2f} s, {result.physics_steps} physics steps, "
-              f"{result.control_steps} control steps")
+        print(_result_line(result))
     return 0
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        print("are view: no display here (DISPLAY is not set); use 'are sim ... --video "
-              "OUT.mp4' to film an episode instead", file=sys.stderr)
-        return 1
-    import mujoco.viewer
+    from are_sim.render import LiveViewer, ViewerClosed
 
-    scene = _scene(*_robot_and_task(args), args)
-    mujoco.viewer.launch(scene.model)
+    design, task = _robot_and_task(args)
+    params = _params(args)
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise InputError("no display here (neither DISPLAY nor WAYLAND_DISPLAY is set); use "
+                         "'are sim ROBOT --video OUT.mp4' to film the episode instead")
+    scene = _scene(design, task, args)
+    with LiveViewer(body=scene.base_body) as viewer:
+        try:
+            result = _run(scene, task, args, params, on_control_step=viewer)
+        except ViewerClosed as closed:
+            print(f"are view: {closed}")
+            return 0
+        print(_result_line(result))
+        print("close the viewer window to quit")
+        viewer.wait()
     return 0
 
 
@@ -112,11 +138,10 @@ def _task_help() -> str:
     return f"{names[0]} (default), {', '.join(names[1:-1])} or {names[-1]}"
 
 
-def add_sim(sub: argparse._SubParsersAction) -> None:
+def _add_episode_options(p: argparse.ArgumentParser) -> None:
+    """The robot and the options of the episode, shared by ``are sim`` and ``are view``."""
     from are_sim.episode import CONTROLLERS
 
-    p = sub.add_parser("sim", help="simulate one episode of a robot on a task",
-                       description="Run one episode in MuJoCo and print the result.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     p.add_argument("--task", default="explore", help=_task_help())
     p.add_argument("--controller", default="hk", choices=list(CONTROLLERS),
@@ -124,6 +149,12 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--params", metavar="P.json", help="Elman parameters (a JSON list)")
     p.add_argument("--duration", type=seconds, help="simulated seconds (default: the task's)")
     p.add_argument("--seed", type=seed, default=0, help="seed of controller and noise")
+
+
+def add_sim(sub: argparse._SubParsersAction) -> None:
+    p = add_command(sub, "sim",
+                    description="Run one episode in MuJoCo and print the result.")
+    _add_episode_options(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--scene-out", metavar="SCENE.xml", help="write the simulated scene MJCF")
     p.add_argument("--controls-out", metavar="CONTROLS.npy",
@@ -136,10 +167,12 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
 
 
 def add_view(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("view", help="open the interactive MuJoCo viewer on a robot",
-                       description="Open MuJoCo's viewer on a robot in a task's arena "
-                                   "(needs a display).")
-    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
-    p.add_argument("--task", default="explore", help="the arena (default explore)")
+    p = add_command(sub, "view",
+                    description="Run one episode as 'are sim' does and show it in "
+                                "MuJoCo's interactive (passive) viewer in real time, the "
+                                "camera following the robot; the window stays open on "
+                                "the last state until closed, and closing it earlier "
+                                "ends the episode. Needs a display.")
+    _add_episode_options(p)
     add_decode_options(p)
     p.set_defaults(func=cmd_view)

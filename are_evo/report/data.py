@@ -14,7 +14,7 @@ import json
 import math
 import sqlite3
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -119,6 +119,37 @@ class RunData:
     selection: SelectionData | None
     jobs: tuple[JobData, ...]
 
+    @classmethod
+    def from_database(cls, database: RunDatabase, directory: str | Path, *,
+                      name: str | None = None, selection: SelectionData | None = None
+                      ) -> RunData:
+        """A run's data read from its open database, without training jobs (:func:`load_run`
+        reads the whole run directory: the selection, ``train.db``).
+
+        Args:
+            database: the run's database (read-only is enough).
+            directory: the run directory.
+            name: the run's label (default: the directory's name).
+            selection: the run's selection, if any: its picks' genomes are read too.
+
+        Returns:
+            the run's data, with the genomes of its best design and of the picks.
+
+        Raises:
+            DatabaseError: a database that cannot be read (or a stored genome of another
+                version).
+        """
+        summary = database.summary()
+        info, evaluations = summary.info, database.counted_evaluations()
+        wanted = [i for i in (_best(evaluations),) if i is not None]
+        wanted += list(selection.picks.values()) if selection else []
+        directory = Path(directory)
+        return cls(name=name or directory.resolve().name, directory=directory,
+                   method=str(info.config.get("method", "unknown")), config=info.config,
+                   started=info.started, status=info.status, evaluated=summary.evaluated,
+                   last_recorded=summary.last_recorded, evaluations=evaluations,
+                   genomes=database.genomes(wanted), selection=selection, jobs=())
+
     @property
     def best_id(self) -> int | None:
         """The id of the fittest design whose episode was ``ok`` (None if none)."""
@@ -216,29 +247,19 @@ def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
         raise ReportError(str(exc)) from None
     with database:
         try:
-            info = database.run_info()
-            evaluations = database.counted_evaluations()
-            summary = database.summary()
-            evaluated, last = summary.evaluated, summary.last_recorded
-            selection = _read_selection(directory)
-            wanted = [i for i in (_best(evaluations),) if i is not None]
-            wanted += list(selection.picks.values()) if selection else []
-            genomes = database.genomes(wanted)
+            run = RunData.from_database(database, directory, name=name or directory.name,
+                                        selection=_read_selection(directory))
         except DatabaseError as exc:  # a stored genome of another version, a computed
             raise ReportError(str(exc)) from None  # selection's malformed descriptor
         except (sqlite3.DatabaseError, ValueError, TypeError, KeyError) as exc:
             raise ReportError(f"{path}: corrupt run database ({exc})") from None
-    for pick, i in (selection.picks.items() if selection else ()):
-        if i not in genomes or i not in selection.ids:
+    selection = run.selection
+    for pick, i in (selection.picks.items() if selection is not None else ()):
+        if i not in run.genomes or (selection is not None and i not in selection.ids):
             raise ReportError(f"{directory / SELECTION_FILENAME}: pick {pick} is evaluation {i}, "
-                              f"which is not " + ("among its designs" if i in genomes
+                              f"which is not " + ("among its designs" if i in run.genomes
                                                   else f"an evaluation of {path}"))
-    method = str(info.config.get("method", "unknown"))
-    jobs = _read_train(directory / TRAIN_FILENAME, method)
-    return RunData(name=name or directory.name, directory=directory, method=method,
-                   config=info.config, started=info.started, status=info.status,
-                   evaluated=int(evaluated), last_recorded=last, evaluations=evaluations,
-                   genomes=genomes, selection=selection, jobs=jobs)
+    return replace(run, jobs=_read_train(directory / TRAIN_FILENAME, run.method))
 
 
 def _best(ev: Evaluations) -> int | None:

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 from scipy import stats
 
 from are_design import Genome, build, decode
@@ -67,7 +68,7 @@ def method_colour(method: str, methods: Sequence[str]) -> str:
     return _OTHER_COLOURS[others.index(method) % len(_OTHER_COLOURS)]
 
 
-def brunner_munzel(a: Sequence[float], b: Sequence[float]) -> tuple[float | None, str]:
+def brunner_munzel(a: ArrayLike, b: ArrayLike) -> tuple[float | None, str]:
     """The two-sided Brunner-Munzel test of two samples, for a caption.
 
     Args:
@@ -727,9 +728,7 @@ def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> Repo
     fig = Figure(figsize=(3.2 * cols, 3.4 * rows), dpi=100, layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     for ax, entry in zip(axes, entries, strict=False):
-        draw_model(ax, build(decode(entry.genome)))
-        for shaded in ax.collections:  # thousands of triangles: a picture inside the SVG
-            shaded.set_rasterized(True)
+        draw_model(ax, build(decode(entry.genome)), width=320)  # a picture, in the SVG too
         scores = f"explore {entry.fitness:.3f}"
         if entry.downstream:
             scores += "\n" + ", ".join(f"{t} {s:.2f}" for t, s in entry.downstream.items())

@@ -232,13 +232,13 @@ class JointOscillator:
             or (n_joints < 0)
         ):
             raise ValueError(f"n_joints must be an integer >= 0, got {n_joints!r}")
-        self.n_joints = int(n_joints)
-        self.dt = _positive("dt", dt)
-        self.amplitude = _positive("amplitude", amplitude)
-        self._gain = self.amplitude * self.dt
-        self._q = np.zeros(self.n_joints)
-        self._f = np.empty(self.n_joints)
-        self._c = np.empty(self.n_joints)
+        self.n_joints: int = int(n_joints)
+        self.dt: float = _positive("dt", dt)
+        self.amplitude: float = _positive("amplitude", amplitude)
+        self._gain: float = self.amplitude * self.dt
+        self._q: FloatArray = np.zeros(self.n_joints)
+        self._f: FloatArray = np.empty(self.n_joints)
+        self._c: FloatArray = np.empty(self.n_joints)
 
     @property
     def targets(self) -> FloatArray:

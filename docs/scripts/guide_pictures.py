@@ -5,8 +5,9 @@ Run once from the repository root, after a change that alters what they show:
     .venv/bin/python docs/scripts/guide_pictures.py
 
 It takes about two minutes on two cores: besides the pictures of one random robot
-(seed 3, the one of the README), it runs a tiny evolution, selection, training and
-report in a temporary directory and keeps three of the report's figures.
+(seed 3, the one of the README, whose bundle's preview.png is docs/exported-robot.png),
+it runs a tiny evolution, selection, training and report in a temporary directory and
+keeps three of the report's figures.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from are_design import Genome, build, decode, query_cppn  # noqa: E402
 from are_design.catalogue import ORGAN_TYPES  # noqa: E402
 from are_evo.cli import main as are  # noqa: E402
 from are_sim import get_task, run_episode  # noqa: E402
+from exports.bundle import export_bundle  # noqa: E402
 from exports.preview import draw_model  # noqa: E402
 
 OUT = ROOT / "docs" / "guide"
@@ -122,6 +124,14 @@ def design_picture(genome: Genome) -> None:
     save(fig, "design.png")
 
 
+def exported_robot_picture(genome: Genome) -> None:
+    """The README's picture: preview.png of the robot's export bundle, as it is."""
+    with tempfile.TemporaryDirectory() as temp:
+        export_bundle(decode(genome), Path(temp) / "robot", genome=genome)
+        shutil.copyfile(Path(temp) / "robot" / "preview.png", ROOT / "docs" / "exported-robot.png")
+    print("wrote docs/exported-robot.png")
+
+
 def robot_model_picture(genome: Genome) -> None:
     """The RobotModel: every link's solid, numbered."""
     model = build(decode(genome))
@@ -179,6 +189,7 @@ def main() -> None:
     genome_picture(genome)
     repress_picture(REPRESS_SEED)
     design_picture(genome)
+    exported_robot_picture(genome)
     robot_model_picture(genome)
     controllers_picture(genome)
     run_pictures()

@@ -7,6 +7,7 @@ import pytest
 
 from are_evo.campaign import CampaignConfig
 from are_evo.cli import main
+from are_evo.ncmaes import StopRules
 
 TINY = ("--replicates", "1", "--methods", "mehk,mefc", "--budget", "4", "--population", "2",
         "--duration", "2", "--thresholds", "mehk=0,mefc=0", "--tasks", "locomotion",
@@ -58,6 +59,32 @@ def test_tiny_campaign_runs_every_step_then_continues_as_a_no_op(tmp_path, capsy
     with sqlite3.connect(directory / "mehk-01" / "run.db") as db:
         assert db.execute("SELECT count(*) FROM evaluation WHERE counted = 1").fetchone() == (4,)
     assert set(stamp) == set(directory.rglob("*.db"))
+
+
+def test_the_stop_rules_are_are_s_and_a_version_1_file_reads_without_them():
+    config = CampaignConfig(replicates=2, target=None, max_population=40)
+    assert CampaignConfig.from_json(config.to_json()) == config
+    assert CampaignConfig().stop_rules() == StopRules().stop_rules()
+    doc = {k: v for k, v in json.loads(CampaignConfig(budget=7).to_json()).items()
+           if k not in StopRules().stop_rules()}
+    assert doc["version"] == 2
+    old = CampaignConfig.from_json(json.dumps({**doc, "version": 1}))
+    assert old == CampaignConfig(budget=7, **StopRules.off().stop_rules())
+    # a version-2 file without them: ARE's rules
+    assert CampaignConfig.from_json(json.dumps(doc)) == CampaignConfig(budget=7)
+
+
+def test_continued_campaign_keeps_its_stop_rules(tmp_path, capsys):
+    directory = tmp_path / "c"
+    directory.mkdir()
+    (directory / "campaign.json").write_text(CampaignConfig(replicates=1).to_json())
+    for argv, message in ((["--target", "off"], "--target off: the campaign was started "
+                                                "with 0.95"),
+                          (["--train-max-population", "40"], "--train-max-population 40: "
+                                                             "the campaign was started with 80")):
+        assert main(["campaign", str(directory), *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err
 
 
 def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):

@@ -173,6 +173,89 @@ def test_an_empty_run_summarises(run):
     assert summary.wall_time_median_s is None and summary.first_recorded is None
 
 
+def test_the_evaluation_table_flattens_every_evaluation(run):
+    """Plain columns as stored, extents and summary points as axis columns, the summary's
+    scalars as columns, grids only beside; CSV and JSON say the same as the rows."""
+    import csv
+    import io
+
+    database, _, ame = run
+    explored = {**RESULT, "summary": {"cells_visited": 7, "final_position": [0.25, 0.75],
+                                      "final_position_m": [0.1, -0.2, 0.05], "left": True,
+                                      "visited_grid": [[True, False], [False, False]],
+                                      "nothing": None}}
+    dead = {**RESULT, "fitness": None, "status": "non-viable", "voxel_count": None,
+            "extents": None, "organ_counts": None, "descriptor": None,
+            "summary": {"reason": "no wheel, limb or castor"}, "error": "x,\"y\"\nz"}
+    told = []
+    for result in (RESULT, explored, dead):
+        candidate = ame.ask()
+        database.record(candidate, result, ame.tell(candidate, result), ame.state())
+        told.append(candidate)
+    table = database.evaluation_table()
+    summaries = ["summary.cells_visited", "summary.final_position.x", "summary.final_position.y",
+                 "summary.final_position_m.x", "summary.final_position_m.y",
+                 "summary.final_position_m.z", "summary.left", "summary.reason"]
+    assert table.columns == ("id", "parent_id", "status", "counted", "fitness", "wall_time_s",
+                             "sim_time_s", "worker", "voxel_count", "wheels", "limbs",
+                             "sensors", "castors", "error", "recorded_at", "extents.x",
+                             "extents.y", "extents.z", *summaries, "descriptor")
+    assert len(table) == 3 and all(tuple(row) == table.columns for row in table.rows)
+    stored = database.query("SELECT * FROM evaluation ORDER BY id")
+    for row, record in zip(table.rows, stored, strict=True):
+        for name in ("id", "parent_id", "status", "fitness", "wall_time_s", "sim_time_s",
+                     "worker", "voxel_count", "wheels", "limbs", "sensors", "castors",
+                     "error", "recorded_at"):
+            assert row[name] == record[name], name
+        assert row["counted"] is bool(record["counted"])
+    first, second, third = table.rows
+    assert [first[f"extents.{a}"] for a in "xyz"] == RESULT["extents"]
+    assert first["summary.cells_visited"] == 16 and first["summary.reason"] is None
+    assert first["summary.final_position.x"] is None
+    assert (second["summary.cells_visited"], second["summary.left"]) == (7, True)
+    assert [second[f"summary.final_position.{a}"] for a in "xy"] == [0.25, 0.75]
+    assert [second[f"summary.final_position_m.{a}"] for a in "xyz"] == [0.1, -0.2, 0.05]
+    assert (third["counted"], third["fitness"], third["extents.x"], third["wheels"],
+            third["descriptor"]) == (False, None, None, None, None)
+    assert third["summary.reason"] == "no wheel, limb or castor"
+    assert first["descriptor"] == RESULT["descriptor"]
+    assert table.summaries[1] == explored["summary"]  # the grid, the None: beside the rows
+    assert table.genomes == tuple(json.loads(c.genome.to_json()) for c in told)
+
+    lines = list(csv.reader(io.StringIO(table.to_csv())))
+    assert tuple(lines[0]) == table.columns and len(lines) == 4
+    for line, row in zip(lines[1:], table.rows, strict=True):
+        expected = {name: "" if value is None else json.dumps(value) if name == "descriptor"
+                    else repr(value) if isinstance(value, float) else str(value)
+                    for name, value in row.items()}
+        assert dict(zip(table.columns, line, strict=True)) == expected
+    assert lines[3][table.columns.index("error")] == "x,\"y\"\nz"  # quoted, one row
+    objects = json.loads(table.to_json())
+    assert [o.pop("genome") for o in objects] == list(table.genomes)
+    assert [o.pop("summary") for o in objects] == list(table.summaries)
+    assert objects == list(table.rows)
+    lines = table.to_json().splitlines()  # one evaluation per line, in brackets
+    assert len(lines) == 5 and (lines[0], lines[-1]) == ("[", "]")
+
+
+def test_an_empty_table_and_a_corrupt_one(run):
+    database, _, ame = run
+    empty = database.evaluation_table()
+    assert len(empty) == 0 and empty.to_csv().startswith("id,parent_id,status,counted,")
+    assert json.loads(empty.to_json()) == []
+    _record(database, ame, 0.5)
+    for column, text in (("extents", "[1, 2]"), ("summary", "[1, 2]"), ("descriptor", "[1,"),
+                         ("genome", "{")):
+        with database._conn:
+            saved = database._conn.execute(f"SELECT {column} FROM evaluation").fetchone()[0]
+            database._conn.execute(f"UPDATE evaluation SET {column} = ?", (text,))
+        with pytest.raises(DatabaseError, match="corrupt run database"):
+            database.evaluation_table()
+        with database._conn:
+            database._conn.execute(f"UPDATE evaluation SET {column} = ?", (saved,))
+    assert len(database.evaluation_table()) == 1
+
+
 # -- a run the reader cannot write (an archive, a shared folder) -------------------------
 #
 # The test runs each reader in a child process that the permission bits bind. Run as a
@@ -422,3 +505,13 @@ def test_a_genome_of_a_future_version_is_a_database_error(run):
 
     with pytest.raises(ReportError, match=f"the genome of evaluation {second} cannot"):
         load_run(run_dir)
+
+
+def test_one_organ_count_column_per_organ_type():
+    """The module's own list, kept apart so that a reader of a run does not import the
+    catalogue (and its mesh libraries)."""
+    from are_design import ORGAN_TYPES
+    from are_evo.database import ORGAN_COLUMNS
+
+    assert set(ORGAN_COLUMNS) == set(ORGAN_TYPES)
+    assert len(set(ORGAN_COLUMNS.values())) == len(ORGAN_TYPES)

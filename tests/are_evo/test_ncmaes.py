@@ -1,9 +1,10 @@
-"""NCMA-ES: the novelty, its schedule, the archive rule, bounds, budget, restarts, replay."""
+"""NCMA-ES: the novelty, its schedule, the archive rule, bounds, budget, the stop rules
+and IPOP, replay."""
 
 import numpy as np
 import pytest
 
-from are_evo.ncmaes import NCMAES, novelty, novelty_weight
+from are_evo.ncmaes import NCMAES, StopRules, novelty, novelty_weight
 
 
 def brute_novelty(behaviours, archive, k):
@@ -52,7 +53,9 @@ def test_the_schedule_moves_from_novelty_to_score():
 
 
 def _search(**options):
-    return NCMAES(20, np.random.default_rng(options.pop("seed", 0)), **options)
+    """A search of 20 parameters; the stop rules off unless given."""
+    rng = np.random.default_rng(options.pop("seed", 0))
+    return NCMAES(20, rng, **{**StopRules.off().stop_rules(), **options})
 
 
 def test_every_candidate_is_in_bounds_and_the_budget_is_exact():
@@ -125,9 +128,16 @@ def test_the_coins_come_from_the_generator():
     assert archive(3).tolist() != archive(4).tolist()
 
 
-def test_replaying_the_told_values_asks_the_same_candidates():
+# ARE's rules, with a stagnation that fires every 3 generations: 5, 10 and 20 candidates
+# (IPOP), then the search ends at its maximum population
+RESTARTING = {**StopRules().stop_rules(), "stagnation_generations": 3,
+              "stagnation_tolerance": 1.0, "max_population": 20}
+
+
+@pytest.mark.parametrize("rules", [{}, RESTARTING])
+def test_replaying_the_told_values_asks_the_same_candidates(rules):
     def run(told=None):
-        search = _search(population=5, budget=35, seed=11)
+        search = _search(population=5, budget=200 if rules else 35, seed=11, **rules)
         asked_all, results = [], []
         rng = np.random.default_rng(2)
         g = 0
@@ -135,7 +145,7 @@ def test_replaying_the_told_values_asks_the_same_candidates():
             asked = search.ask()
             asked_all.append(asked)
             if told is None:
-                result = (rng.random(len(asked)), rng.random((len(asked), 2)))
+                result = (0.9 * rng.random(len(asked)), rng.random((len(asked), 2)))
             else:
                 result = told[g]
             results.append(result)
@@ -149,6 +159,8 @@ def test_replaying_the_told_values_asks_the_same_candidates():
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(first.best_params, second.best_params)
     assert first.best_score == second.best_score
+    assert first.stop_rule == second.stop_rule == ("stagnation" if rules else "budget")
+    assert first.evaluations == (5 * 3 + 10 * 3 + 20 * 3 if rules else 35)
 
 
 def test_best_is_the_highest_score_and_its_parameters():
@@ -162,17 +174,145 @@ def test_best_is_the_highest_score_and_its_parameters():
     assert not np.array_equal(search.best_params, later[0])
 
 
-def test_ipop_doubles_the_population_at_each_restart_then_keeps_it():
-    """Flat values stop CMA-ES at once (its tolflatfitness), so each generation restarts."""
-    search = _search(population=4, budget=4 + 8 + 16 + 16 + 16, restarts=2)
-    sizes = []
+def test_cma_own_stop_restarts_and_without_ipop_keeps_the_population():
+    """Flat values stop CMA-ES at once (its tolflatfitness): rule ``cma`` after every
+    generation; without IPOP each restart keeps the population, and only the budget ends
+    the search."""
+    search = _search(population=4, budget=18)
+    records = []
     while not search.done:
         asked = search.ask()
-        sizes.append(len(asked))
-        record = search.tell(np.zeros(len(asked)), np.full((len(asked), 2), 0.5))
-        assert record.population == len(asked)
-        assert record.restarted == (not search.done)
-    assert sizes == [4, 8, 16, 16, 16] and search.restarts_done == 2
+        records.append(search.tell(np.zeros(len(asked)), np.full((len(asked), 2), 0.5)))
+    assert [len(r.scores) for r in records] == [4, 4, 4, 4, 2]
+    assert [r.rule for r in records] == ["cma"] * 4 + ["budget"]
+    assert [r.restarted for r in records] == [True] * 4 + [False]
+    assert search.restarts_done == 4 and search.stop_rule == "budget"
+
+
+def _run(search, scores, behaviours, generations=200):
+    """Tell ``scores(g, n)`` and ``behaviours(g, n)`` until the search ends (or for
+    ``generations``): the records."""
+    records = []
+    for g in range(generations):
+        if search.done:
+            break
+        n = len(search.ask())
+        records.append(search.tell(scores(g, n), behaviours(g, n)))
+    return records
+
+
+SPREAD = np.random.default_rng(5)
+
+
+def spread(g, n):
+    """Behaviours far from collapsing (each dimension's deviation near 0.29)."""
+    return SPREAD.random((n, 2))
+
+
+def test_solved_ends_the_search_when_the_target_is_reached():
+    search = _search(population=4, budget=400, target=0.95)
+    records = _run(search, lambda g, n: np.full(n, 0.95 if g == 3 else 0.5), spread)
+    assert [r.rule for r in records] == [None, None, None, "solved"]
+    assert search.done and search.stop_rule == "solved" and search.evaluations == 16
+    assert not records[-1].restarted
+    with pytest.raises(RuntimeError, match="solved"):
+        search.ask()
+    # just below the target: it never fires, the budget ends the search
+    search = _search(population=4, budget=400, target=0.95)
+    records = _run(search, lambda g, n: np.linspace(0.9, 0.9499, n), spread)
+    assert [r.rule for r in records] == [None] * 99 + ["budget"]
+    assert search.evaluations == 400
+
+
+def _rising(per_generation):
+    """Scores that spread over [0, 0.01) in each generation (at random: CMA-ES's own
+    criteria see values that move) and rise by ``per_generation``."""
+    noise = np.random.default_rng(9)
+    return lambda g, n: 0.3 + per_generation * g + 0.01 * noise.random(n)
+
+
+def test_stagnation_fires_after_its_window_of_still_generations():
+    rules = {"stagnation_generations": 20, "stagnation_tolerance": 0.05, "ipop": True,
+             "max_population": 80}
+    search = _search(population=4, budget=10**6, **rules)
+    records = _run(search, _rising(0.0), spread, generations=45)
+    # the window fills at generation 19; a restart starts a new one (19 + 20)
+    fired = [(r.generation, r.evaluations) for r in records if r.rule]
+    assert fired == [(19, 80), (39, 80 + 20 * 8)]
+    assert all(r.rule == "stagnation" and r.restarted for r in records if r.rule)
+    assert [r.population for r in records][18:22] == [4, 4, 8, 8]
+    # a rise of 0.076 over the window (19 x 0.004, less the noise: above 0.066) is not
+    records = _run(_search(population=4, budget=10**6, **rules), _rising(0.004), spread,
+                   generations=60)
+    assert not any(r.rule for r in records)
+
+
+def test_stagnation_of_the_mean_or_of_the_best():
+    rising = _rising(0.01)
+
+    def scores(g, n):  # the best stays near 0.9, the mean rises by 0.01 per generation
+        s = rising(g, n) - 0.2
+        s[0] = 0.9 + s[1] / 1000
+        return s
+
+    for of, fired in (("best", [19]), ("mean", [])):
+        search = _search(population=4, budget=10**6, stagnation_generations=20,
+                         stagnation_of=of, ipop=True)
+        records = _run(search, scores, spread, generations=30)
+        assert [r.generation for r in records if r.rule] == fired, of
+        assert all(r.rule == "stagnation" for r in records if r.rule)
+
+
+def test_collapse_fires_only_when_every_dimension_has_collapsed():
+    def collapsed(g, n):  # deviation 0.005 in x and y
+        return 0.5 + 0.005 * np.tile([[1.0, 1.0], [-1.0, -1.0]], (n // 2, 1))
+
+    def half(g, n):  # x collapsed, y spread
+        b = spread(g, n)
+        b[:, 0] = 0.5
+        return b
+
+    def lone(g, n):  # one behaviour only: no spread to measure
+        b = np.full((n, 2), np.nan)
+        b[0] = 0.5
+        return b
+
+    search = _search(population=4, budget=400, collapse_std=0.01, ipop=True,
+                     max_population=80)
+    [first, *_] = _run(search, _rising(0.0), collapsed, generations=1)
+    assert first.rule == "collapse" and first.restarted and search.population == 8
+    for behaviours in (half, lone, spread):
+        records = _run(_search(population=4, budget=400, collapse_std=0.01),
+                       _rising(0.0), behaviours, generations=30)
+        assert "collapse" not in [r.rule for r in records], behaviours.__name__
+    # a deviation just above the threshold is not a collapse
+    records = _run(_search(population=4, budget=400, collapse_std=0.0049), _rising(0.0),
+                   collapsed, generations=30)
+    assert "collapse" not in [r.rule for r in records]
+
+
+@pytest.mark.parametrize(("population", "most", "sizes"), [
+    (4, 16, [4, 8, 16]), (4, 12, [4, 8, 12]), (50, 80, [50, 80]), (100, 80, [100])])
+def test_ipop_doubles_the_population_up_to_its_maximum_then_ends(population, most, sizes):
+    """A collapse after every generation: each restart doubles the population (a doubling
+    past the maximum gives it), and a collapse at the maximum ends the search."""
+    search = _search(population=population, budget=10**6, collapse_std=0.01, ipop=True,
+                     max_population=most)
+    records = _run(search, _rising(0.0), lambda g, n: np.full((n, 2), 0.5))
+    assert [r.population for r in records] == sizes
+    assert [r.restarted for r in records] == [True] * (len(sizes) - 1) + [False]
+    assert all(r.rule == "collapse" for r in records)
+    assert search.stop_rule == "collapse" and search.evaluations == sum(sizes)
+    assert search.restarts_done == len(sizes) - 1
+
+
+def test_are_rules_are_the_defaults():
+    search = NCMAES(20, np.random.default_rng(0))
+    assert search.rules == StopRules() == StopRules(
+        target=0.95, stagnation_generations=20, stagnation_tolerance=0.05,
+        stagnation_of="best", collapse_std=0.01, ipop=True, max_population=80)
+    assert StopRules.off() == StopRules(target=None, stagnation_generations=0,
+                                        collapse_std=None, ipop=False)
 
 
 def test_ask_and_tell_must_alternate_and_match():
@@ -190,9 +330,12 @@ def test_ask_and_tell_must_alternate_and_match():
         search.tell(np.zeros(4), [[0, 0], [0, np.nan], [0, 0], [0, 0]])
 
 
-@pytest.mark.parametrize("options", [{"population": 1}, {"budget": 0}, {"k": 0},
-                                     {"restarts": -1}, {"novelty_step": -1.0},
-                                     {"sigma0": 0.0}, {"bounds": (1.0, -1.0)}])
+@pytest.mark.parametrize("options", [
+    {"population": 1}, {"budget": 0}, {"k": 0}, {"novelty_step": -1.0}, {"sigma0": 0.0},
+    {"bounds": (1.0, -1.0)}, {"target": float("nan")}, {"target": "high"},
+    {"stagnation_generations": 1}, {"stagnation_generations": -1},
+    {"stagnation_tolerance": -0.1}, {"stagnation_of": "worst"}, {"collapse_std": -0.01},
+    {"collapse_std": float("inf")}, {"ipop": 1}, {"max_population": 1}])
 def test_bad_options_are_refused(options):
     with pytest.raises(ValueError):
         _search(**options)

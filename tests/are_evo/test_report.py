@@ -17,6 +17,7 @@ from are_evo.cli import main
 from are_evo.database import Evaluations, RunDatabase
 from are_evo.report import (
     ReportError,
+    RunData,
     brunner_munzel,
     evolution_curve,
     figure_chassis,
@@ -91,12 +92,12 @@ def write_train(run_dir: Path, method: str, picks: dict[str, int], seed: int) ->
                 job += 1
                 curve = np.maximum.accumulate(rng.uniform(0, 0.6, 4))
                 conn.execute("INSERT INTO job VALUES (?, ?, ?, ?, ?, '{}', 'done', ?, '[]', "
-                             "200, 9.5, 10, '')", (job, robot, evaluation_id, method, task,
-                                                   float(curve[-1])))
+                             "200, 9.5, 10, '', 'budget', 3)",
+                             (job, robot, evaluation_id, method, task, float(curve[-1])))
                 for g, best in enumerate(curve):
                     conn.execute("INSERT INTO generation VALUES (?, ?, ?, 1.0, ?, ?, ?, 50, "
-                                 "0, 0, 0)", (job, g, 50 * (g + 1), float(best),
-                                              float(best) / 2, float(best)))
+                                 "0, 0, 0, NULL)", (job, g, 50 * (g + 1), float(best),
+                                                    float(best) / 2, float(best)))
     conn.close()
 
 
@@ -173,6 +174,23 @@ def test_campaign_expands_to_its_runs(campaign):
     assert all(len(j.curve) == 4 for r in runs for j in r.jobs)
     # a run named twice, directly and through its campaign, is read once
     assert len(load_runs([campaign / "mehk-01", campaign])) == 2
+
+
+def test_run_data_from_a_database_is_what_load_run_reads_of_it(campaign):
+    """One constructor for ``are report`` (load_run) and ``are runs --plot``: the same
+    run, without the training jobs; the picks' genomes only with the selection."""
+    run_dir = campaign / "mehk-01"
+    loaded = load_run(run_dir)
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        bare = RunData.from_database(database, run_dir)
+        picked = RunData.from_database(database, run_dir, selection=loaded.selection)
+    assert (bare.name, bare.selection, bare.jobs) == ("mehk-01", None, ())
+    assert list(bare.genomes) == [loaded.best_id] and loaded.jobs
+    assert picked.genomes.keys() == loaded.genomes.keys() > {loaded.best_id}
+    for name in ("directory", "method", "config", "started", "status", "evaluated",
+                 "last_recorded", "best_id", "best_score"):
+        assert getattr(bare, name) == getattr(loaded, name), name
+    assert np.array_equal(bare.evaluations.fitness, loaded.evaluations.fitness)
 
 
 def test_without_training_the_figures_are_left_out_with_a_reason(tmp_path, capsys):

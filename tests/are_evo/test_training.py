@@ -14,6 +14,7 @@ from are_design.organs import make_organ
 from are_evo.ame import RunConfig
 from are_evo.cli import main
 from are_evo.database import DatabaseError, RunDatabase
+from are_evo.ncmaes import StopRules
 from are_evo.training import (
     FILENAME,
     TrainConfig,
@@ -28,7 +29,13 @@ from are_evo.training import (
 S = 0.0198
 # columns that depend on timing or the machine, not on the training's decisions
 TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
-TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5}
+# the stop rules off: every job spends its budget (1 s episodes collapse at once)
+TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5,
+        **StopRules.off().stop_rules()}
+# ARE's rules with a stagnation that fires every 2 generations: 4, 4, then 8, 8 (IPOP up
+# to 8), and the job ends after 24 of its 40 evaluations
+RESTARTING = {**TINY, **StopRules().stop_rules(), "budget": 40, "collapse_std": None,
+              "stagnation_generations": 2, "stagnation_tolerance": 1.0, "max_population": 8}
 
 
 def roller() -> Design:
@@ -142,8 +149,11 @@ def test_the_database_follows_the_contract(tmp_path, design_json):
         assert job["status"] == "done" and job["evaluations"] == 14
         assert len(json.loads(job["best_params"])) == 94
         assert job["best_score"] == result.best_score
+        assert job["stop_rule"] == result.stop_rule == "budget"
+        assert job["stop_generation"] == result.stop_generation == 3
     curve = [g for g in found["generation"] if g["job_id"] == 1]
     assert [g["evaluations"] for g in curve] == [4, 8, 12, 14]
+    assert [g["rule"] for g in curve] == [None, None, None, "budget"]
     assert [g["novelty_weight"] for g in curve] == pytest.approx([1.0, 0.95, 0.9, 0.85])
     assert all(a["best_so_far"] <= b["best_so_far"] for a, b in itertools.pairwise(curve))
     candidates = [c for c in found["candidate"] if c["job_id"] == 1]
@@ -191,25 +201,129 @@ class Interrupt:
         return evaluate_controller(*args, **options)
 
 
-def test_a_stopped_training_resumes_to_exactly_the_same_rows(tmp_path, design_json):
-    jobs = [TrainJob("roller", "locomotion", design_json),
-            TrainJob("roller", "rough", design_json)]
-    train(tmp_path / "whole", jobs, executor="serial", **TINY)
-    stopped = tmp_path / "stopped"
+@pytest.mark.parametrize(("options", "sessions", "evaluations"), [
     # n-th call of each session: in job 1's second generation (4 done); at job 2's first
     # candidate (job 1's last 10 done first); right after job 2's first generation
-    for n, committed in ((7, [4, 0]), (11, [14, 0]), (5, [14, 4])):
+    (TINY, ((7, [4, 0]), (11, [14, 0]), (5, [14, 4])), 14),
+    # with restarts: in job 1's second generation; in its third, the first after its
+    # restart (8 done, the population doubled); at job 2's first candidate; in job 2's
+    # second generation
+    (RESTARTING, ((7, [4, 0]), (6, [8, 0]), (17, [24, 0]), (5, [24, 4])), 24)])
+def test_a_stopped_training_resumes_to_exactly_the_same_rows(tmp_path, design_json, options,
+                                                             sessions, evaluations):
+    jobs = [TrainJob("roller", "locomotion", design_json),
+            TrainJob("roller", "rough", design_json)]
+    train(tmp_path / "whole", jobs, executor="serial", **options)
+    stopped = tmp_path / "stopped"
+    for n, committed in sessions:
         with pytest.raises(KeyboardInterrupt):
             train(stopped, jobs, executor="serial", resume=(stopped / FILENAME).exists(),
-                  evaluator=Interrupt(n), **TINY)
+                  evaluator=Interrupt(n), **options)
         found = rows(stopped)
         assert found["train"][0]["status"] == "stopped"
         assert [j["evaluations"] for j in found["job"]] == committed
-    results = train(stopped, None, executor="serial", resume=True, **TINY)
-    assert [r.evaluations for r in results] == [14, 14]
+    results = train(stopped, None, executor="serial", resume=True, **options)
+    assert [r.evaluations for r in results] == [evaluations, evaluations]
     assert rows(stopped) == rows(tmp_path / "whole")
     # a finished training resumes to itself
-    assert train(stopped, jobs, executor="serial", resume=True, **TINY) == results
+    assert train(stopped, jobs, executor="serial", resume=True, **options) == results
+    if options is RESTARTING:
+        curve = [g for g in rows(stopped)["generation"] if g["job_id"] == 1]
+        assert [(g["population"], g["restarted"], g["rule"]) for g in curve] == [
+            (4, 0, None), (4, 1, "stagnation"), (8, 0, None), (8, 0, "stagnation")]
+        assert {(r.stop_rule, r.stop_generation) for r in results} == {("stagnation", 3)}
+
+
+def test_a_rule_ends_a_real_training_and_train_db_records_it(tmp_path, design_json):
+    """ARE's rules (IPOP up to 8 here): 1 s episodes leave every behaviour where it
+    started, so the behaviours collapse; a restart doubles the population, and the
+    collapse at the maximum population ends the job, well before its budget."""
+    seen = []
+    [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
+                  executor="serial", budget=100, population=4, duration=1.0, seed=5,
+                  max_population=8, progress=seen.append)
+    assert (job.status, job.stop_rule, job.stop_generation, job.evaluations) == \
+        ("done", "collapse", 1, 12)
+    found = rows(tmp_path)
+    assert [(g["generation"], g["evaluations"], g["population"], g["restarted"], g["rule"])
+            for g in found["generation"]] == [(0, 4, 4, 1, "collapse"),
+                                              (1, 12, 8, 0, "collapse")]
+    assert (found["job"][0]["stop_rule"], found["job"][0]["stop_generation"]) == \
+        ("collapse", 1)
+    stored = json.loads(found["train"][0]["config"])
+    assert {k: stored[k] for k in StopRules().stop_rules()} == \
+        {**StopRules().stop_rules(), "max_population": 8}
+    # the progress counts the budget the rule left as done
+    assert (seen[-1].evaluations, seen[-1].total, seen[-1].jobs_done) == (100, 100, 1)
+    assert [p.evaluations for p in seen[:-1]] == list(range(1, 12))
+
+
+def version_1(path: Path) -> None:
+    """Turn a finished or stopped training database back into schema version 1 as
+    version 1 of the toolkit wrote it: no stop rules' columns, ``restarts`` in its
+    configuration and none of the rules."""
+    conn = sqlite3.connect(path)
+    (text,) = conn.execute("SELECT config FROM train").fetchone()
+    config = {k: v for k, v in json.loads(text).items() if k not in StopRules().stop_rules()}
+    with conn:
+        conn.execute("UPDATE train SET config = ?", (json.dumps({**config, "restarts": 0}),))
+        for table, column in (("job", "stop_rule"), ("job", "stop_generation"),
+                              ("generation", "rule")):
+            conn.execute(f"ALTER TABLE {table} DROP COLUMN {column}")
+    conn.execute("PRAGMA user_version = 1")
+    conn.close()
+
+
+def test_a_version_1_database_opens_and_resumes_as_it_would_have(tmp_path, design_json):
+    """A training of toolkit version 1 (no stop rules): a reader opens it without
+    changing it; a resume migrates it in place and ends it exactly as version 1 would
+    have (the rules off), recording the budget as what stopped each job."""
+    jobs = [TrainJob("roller", "locomotion", design_json),
+            TrainJob("roller", "rough", design_json)]
+    train(tmp_path / "whole", jobs, executor="serial", **TINY)
+    old = tmp_path / "old"
+    with pytest.raises(KeyboardInterrupt):
+        train(old, jobs, executor="serial", evaluator=Interrupt(19), **TINY)
+    version_1(old / FILENAME)
+    before = (old / FILENAME).read_bytes()
+    with TrainDatabase.open(old / FILENAME, readonly=True) as database:
+        assert [(j.status, j.evaluations, j.stop_rule) for j in database.jobs()] == \
+            [("done", 14, "budget"), ("running", 4, None)]
+        assert TrainConfig.from_dict(database.config()) == TrainConfig(**TINY)
+    assert (old / FILENAME).read_bytes() == before  # the reader changed nothing
+    # the CLI resumes it with its stored configuration, the rules off
+    assert main(["train", str(design_json_file(tmp_path, design_json)), "-o", str(old),
+                 "--resume", "--executor", "serial"]) == 0
+    conn = sqlite3.connect(old / FILENAME)
+    assert conn.execute("PRAGMA user_version").fetchone() == (2,)
+    conn.close()
+    found, whole = rows(old), rows(tmp_path / "whole")
+    config = json.loads(found["train"][0]["config"])
+    assert config.pop("restarts") == 0
+    assert {**found, "train": []} == {**whole, "train": []}
+    assert config == json.loads(whole["train"][0]["config"])
+
+
+def design_json_file(directory: Path, design_json: str) -> Path:
+    """The design as a robot file ``roller.json`` (the jobs' robot name)."""
+    path = directory / "roller.json"
+    path.write_text(design_json)
+    return path
+
+
+def test_a_version_1_training_with_restarts_is_read_but_not_resumed(tmp_path, design_json):
+    jobs = [TrainJob("roller", "hill", design_json)]
+    with pytest.raises(KeyboardInterrupt):
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), **TINY)
+    version_1(tmp_path / FILENAME)
+    conn = sqlite3.connect(tmp_path / FILENAME)
+    with conn:
+        conn.execute("UPDATE train SET config = json_set(config, '$.restarts', 2)")
+    conn.close()
+    with TrainDatabase.open(tmp_path / FILENAME, readonly=True) as database:
+        assert [j.evaluations for j in database.jobs()] == [4]
+    with pytest.raises(ValueError, match=r"restarts=2.*it can be read, not resumed"):
+        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
 
 
 def test_resume_and_start_refusals(tmp_path, design_json):
@@ -342,7 +456,39 @@ def test_are_train_ctrl_c_then_resume(tmp_path, design_json, capsys, monkeypatch
     assert [j["evaluations"] for j in rows(out)["job"]] == [6]
 
 
+def test_are_train_stop_rule_options(tmp_path, design_json, capsys):
+    robot = design_json_file(tmp_path, design_json)
+    out, off = tmp_path / "out", tmp_path / "off"
+    # ARE's rules with IPOP's maximum at the population: the 1 s episodes collapse at once
+    assert main(["train", str(robot), "--task", "locomotion", "-o", str(out), *ARGS,
+                 "--max-population", "3"]) == 0
+    assert "best" in (printed := capsys.readouterr().out)
+    assert "after 3 evaluations (collapse at generation 0)" in printed
+    assert [(j["stop_rule"], j["evaluations"]) for j in rows(out)["job"]] == [("collapse", 3)]
+    # every rule off: the budget is spent
+    rules_off = ["--target", "off", "--stagnation-generations", "0", "--collapse-std", "off",
+                 "--ipop", "off"]
+    assert main(["train", str(robot), "--task", "locomotion", "-o", str(off), *ARGS,
+                 *rules_off]) == 0
+    stored = json.loads(rows(off)["train"][0]["config"])
+    assert {k: stored[k] for k in StopRules().stop_rules()} == StopRules.off().stop_rules()
+    assert [(j["stop_rule"], j["evaluations"]) for j in rows(off)["job"]] == [("budget", 6)]
+    capsys.readouterr()
+    assert main(["train", str(robot), "-o", str(off), "--resume", "--ipop", "on"]) == 2
+    assert "--ipop on: the training was started with False" in capsys.readouterr().err
+    assert main(["train", str(robot), "-o", str(off), "--resume", *rules_off]) == 0
+
+
 @pytest.mark.parametrize(("argv", "message"), [
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--target", "2"],
+     "--target: expected a number from 0 to 1 or off, got '2'"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--collapse-std", "-1"],
+     "--collapse-std: expected a number from 0 to 1 or off, got '-1'"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--stagnation-generations", "1"],
+     "stagnation_generations must be 0 (off) or at least 2"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--stagnation-of", "worst"], "--stagnation-of"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--ipop", "yes"], "--ipop"),
+    (["ROBOT", "--task", "hill", "-o", "OUT", "--max-population", "1"], "--max-population"),
     (["MISSING"], "no such file or directory"),
     (["ROBOT", "--task", "hill"], "needs -o DIR"),
     (["ROBOT", "--task", "walk", "-o", "OUT"], "--task walk"),

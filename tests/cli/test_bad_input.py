@@ -70,6 +70,8 @@ def world(tmp_path_factory):
             {"type": "wheel", "voxel": [5, 5, 5], "normal": [1, 0, 0]}]}),
         "huge-size.json": json.dumps({**json.loads(design.to_json()), "voxel_size": 1e308}),
         "params.json": json.dumps(["a", "b"]),
+        "deep.toml": "a = " + "[" * 100_000 + "]" * 100_000,
+        "typo.toml": "budget = 4\npopulaton = 2\n",
     }
     for name, text in hostile.items():
         (root / name).write_bytes(text.encode("utf-8", "surrogateescape"))
@@ -108,6 +110,7 @@ CASES = [
     *[("export", f, "-o", "bundle") for f in BAD_ROBOTS],
     *[("sim", f, "--duration", 1) for f in BAD_ROBOTS],
     *[("runs", r) for r in BAD_RUNS],
+    *[("runs", r, "--csv", "table.csv") for r in BAD_RUNS],
     *[("best", r, "-o", "best") for r in BAD_RUNS],
     *[("select", r) for r in BAD_RUNS],
     *[("report", r, "-o", "report") for r in BAD_RUNS],
@@ -127,6 +130,11 @@ CASES = [
     ("check", "genome.json", "--catalogue", "garbage.json"),
     ("check", "genome.json", "--catalogue", "deep.json"),
     ("export", "genome.json", "-o", "bundle", "--formats", "stl,nosuchformat"),
+    ("export", "genome.json", "-o", "bundle", "--mesh-uri", "package://Not_ROS/"),
+    ("export", "genome.json", "-o", "bundle", "--mesh-uri", "file:///elsewhere/"),
+    ("view", "missing.json"),
+    ("view", "genome.json", "--task", "nosuchtask"),
+    ("view", "genome.json", "--duration", "nan"),
     ("sim", "genome.json", "--duration", "inf"),
     ("sim", "genome.json", "--duration", "0"),
     ("sim", "genome.json", "--duration", "nan"),
@@ -149,6 +157,13 @@ CASES = [
     ("campaign", "camp", "--replicates", 0),
     ("campaign", "camp", "--methods", "mehk,nosuch"),
     ("campaign", "camp", "--thresholds", "mehk"),
+    # --config files: not TOML, too deep, an unknown key, unreadable
+    *[(*argv, "--config", f) for argv in (("evolve", "new-run"), ("campaign", "camp"),
+                                          ("train", "genome.json", "--task", "hill", "-o",
+                                           "train"))
+      for f in ("garbage.json", "array.json", "deep.toml", "typo.toml", "missing.toml",
+                "a_dir")],
+    ("runs", "run", "--config", "--plot", "c.png"),
     # output paths: a directory for a file, a path under a file, non-empty, the cwd
     ("random", "--seed", 1, "-o", "a_dir"),
     ("random", "--seed", 1, "-o", "a_file/g.json"),
@@ -159,6 +174,11 @@ CASES = [
     ("export", "genome.json", "-o", "a_file/bundle"),
     ("sim", "genome.json", "--duration", 1, "--trajectory-out", "a_dir"),
     ("sim", "genome.json", "--duration", 1, "--scene-out", "a_file/scene.xml"),
+    ("runs", "run", "--csv", "a_dir"),
+    ("runs", "run", "--json", "a_file/table.json"),
+    ("runs", "run", "--csv", "-", "--json", "-"),
+    ("runs", "run", "--csv", "run/run.db"),
+    ("runs", "run", "--json", "run/run.db-wal"),
     ("best", "run", "-o", "full"),
     ("best", "run", "-o", ".", "--overwrite"),
     ("report", "run", "-o", "a_file"),
@@ -189,7 +209,8 @@ def test_a_folder_that_cannot_be_written(world, capsys, monkeypatch):
     before = snapshot(world)
     for argv in (("random", "--seed", 1, "-o", "g.json"),
                  ("export", "genome.json", "-o", "bundle"),
-                 ("sim", "genome.json", "--duration", 1, "--video", "film.mp4")):
+                 ("sim", "genome.json", "--duration", 1, "--video", "film.mp4"),
+                 ("runs", "run", "--csv", "table.csv")):
         status, err = call(argv, capsys)
         assert_refused(status, err)
         assert "permission denied" in err
@@ -266,5 +287,6 @@ def test_mutated_run_databases(world, tmp_path, capsys, offset, junk):
     (run_dir / "run.db").write_bytes(original[:at] + junk + original[at + len(junk):])
     for wal in run_dir.glob("run.db-*"):
         wal.unlink()
-    for argv in (["runs", run_dir], ["select", run_dir, "--threshold", 0]):
+    for argv in (["runs", run_dir], ["runs", run_dir, "--json", "-"],
+                 ["select", run_dir, "--threshold", 0]):
         _assert_handled(*call(argv, capsys))

@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
@@ -178,6 +179,23 @@ def test_export_and_check(tmp_path, capsys):
     assert "unknown printer" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(("uri", "prefix"), [("package://are_robot/", "package://are_robot/"),
+                                             ("file://", "file:///")])
+def test_export_mesh_uri_for_ros(tmp_path, capsys, monkeypatch, uri, prefix):
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    monkeypatch.chdir(tmp_path)  # a relative -o: file:// still gives absolute URIs
+    assert run("export", g, "-o", "are_robot", "--formats", "urdf", "--mesh-uri", uri) == 0
+    meshes = [m.get("filename") for m in
+              ET.parse(tmp_path / "are_robot" / "robot.urdf").getroot().iter("mesh")]
+    where = {"file://": (tmp_path / "are_robot").resolve().as_uri() + "/"}.get(uri, uri)
+    assert meshes and all(m.startswith(prefix) and m.startswith(where) for m in meshes)
+    assert run("export", g, "-o", "other", "--mesh-uri", "package://are-robot/") == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("are: --mesh-uri: expected package://NAME/") and "are-robot" in line
+    assert not (tmp_path / "other").exists()
+
+
 def test_non_viable_designs_need_force(tmp_path, capsys):
     _, nonviable = _viable_and_not(tmp_path)
     assert run("export", nonviable, "-o", tmp_path / "nv") == 2
@@ -252,8 +270,62 @@ def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     g = tmp_path / "g.json"
     run("random", "--seed", 3, "-o", g)
-    assert run("view", g) == 1
-    assert "no display" in capsys.readouterr().err
+    capsys.readouterr()
+    assert run("view", g, "--controller", "fixed") == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("are: no display here") and "are sim ROBOT --video" in line
+    # the options are checked before the display
+    assert run("view", g, "--task", "nowhere") == 2
+    assert "--task" in capsys.readouterr().err
+    assert run("view", g, "--params", tmp_path / "none.json") == 2
+    assert "none.json: no such file" in capsys.readouterr().err
+    for bad in (("--controller", "pid"), ("--duration", "0"), ("--seed", "-1")):
+        assert run("view", g, *bad) == 2
+        assert bad[0] in capsys.readouterr().err
+
+
+def test_view_runs_the_episode_live_in_the_viewer(tmp_path, capsys, monkeypatch):
+    """With a display, `are view` shows each control step (a fake viewer window here)."""
+    import mujoco.viewer
+
+    opened = []
+
+    class Window:  # MuJoCo's passive viewer handle, closed by the user after 4 syncs
+        cam = type("Camera", (), {})()
+        synced = 0
+
+        def __init__(self, model, data):
+            opened.append(self)
+
+        def lock(self):
+            import contextlib
+
+            return contextlib.nullcontext()
+
+        def is_running(self):
+            return self.synced < 4
+
+        def sync(self):
+            self.synced += 1
+
+        def close(self):
+            pass
+
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", Window)
+    g = tmp_path / "g.json"
+    run("random", "--seed", 3, "-o", g)
+    capsys.readouterr()
+    assert run("view", g, "--duration", "0.2", "--controller", "fixed") == 0
+    out = capsys.readouterr().out
+    assert "explore with fixed: score" in out and "2 control steps" in out
+    assert opened[0].synced == 4  # two steps, then the window kept on until closed
+    assert run("view", g, "--duration", "1") == 0
+    assert "the viewer was closed after 4 control steps" in capsys.readouterr().out
+    elman = tmp_path / "p.json"
+    elman.write_text("[1, 2, 3]")
+    assert run("view", g, "--controller", "elman", "--params", elman) == 2
+    assert "p.json" in capsys.readouterr().err and len(opened) == 2  # refused before a window
 
 
 def test_sim_films_an_episode(tmp_path, capsys):

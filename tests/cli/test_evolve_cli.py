@@ -116,6 +116,66 @@ def test_serial_run_report_and_reproducibility(tmp_path, capsys):
     assert rows(c) != rows(a)
 
 
+def test_runs_writes_every_evaluation_as_csv_and_json(tmp_path, capsys):
+    """``are runs --csv/--json``: the database's evaluations, each value as it holds it;
+    ``-`` puts one table, and nothing else, on standard output."""
+    import csv
+    import json
+
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--budget", 4, "--executor", "serial", *SMALL) == 0
+    capsys.readouterr()
+    out_csv, out_json = tmp_path / "new" / "evaluations.csv", tmp_path / "evaluations.json"
+    assert run("runs", run_dir, "--csv", out_csv, "--json", out_json) == 0
+    printed = capsys.readouterr().out
+    assert "budget:    4/4 counted" in printed  # the report too
+    conn = sqlite3.connect(run_dir / "run.db")
+    conn.row_factory = sqlite3.Row
+    stored = conn.execute("SELECT * FROM evaluation ORDER BY id").fetchall()
+    conn.close()
+    assert f"wrote {out_csv} ({len(stored)} evaluations)" in printed
+    assert f"wrote {out_json} ({len(stored)} evaluations)" in printed
+    with open(out_csv, newline="") as file:
+        lines = list(csv.DictReader(file))
+    objects = json.loads(out_json.read_text())
+    assert len(lines) == len(objects) == len(stored) >= 4
+    assert {"ok", "non-viable"} <= {r["status"] for r in stored}  # both kinds of summary
+    plain = ("id", "parent_id", "status", "fitness", "wall_time_s", "sim_time_s", "worker",
+             "voxel_count", "wheels", "limbs", "sensors", "castors", "error", "recorded_at")
+    for line, obj, record in zip(lines, objects, stored, strict=True):
+        for name in plain:
+            value = record[name]
+            assert obj[name] == value, name
+            assert line[name] == ("" if value is None else repr(value)
+                                  if isinstance(value, float) else str(value)), name
+        assert obj["counted"] is bool(record["counted"])
+        assert line["counted"] == str(bool(record["counted"]))
+        extents = json.loads(record["extents"])
+        assert [obj[f"extents.{a}"] for a in "xyz"] == extents
+        assert [float(line[f"extents.{a}"]) for a in "xyz"] == extents
+        summary = json.loads(record["summary"])
+        assert obj["summary"] == summary
+        if record["status"] == "non-viable":
+            assert obj["summary.reason"] == line["summary.reason"] == summary["reason"]
+            assert obj["summary.cells_visited"] is None and line["summary.cells_visited"] == ""
+        elif record["status"] == "ok":
+            assert "visited_grid" in summary and line["summary.reason"] == ""
+            assert obj["summary.cells_visited"] == summary["cells_visited"]
+            assert int(line["summary.cells_visited"]) == summary["cells_visited"]
+            assert [obj[f"summary.final_position_m.{a}"] for a in "xyz"] == \
+                [float(line[f"summary.final_position_m.{a}"]) for a in "xyz"] == \
+                summary["final_position_m"]
+        assert obj["descriptor"] == json.loads(line["descriptor"]) == \
+            json.loads(record["descriptor"])
+        assert obj["genome"] == json.loads(record["genome"]) and "genome" not in line
+    assert run("runs", run_dir, "--csv", "-") == 0
+    assert capsys.readouterr().out == out_csv.read_text()  # the table only
+    plot = tmp_path / "curve.svg"
+    assert run("runs", run_dir, "--json", "-", "--plot", plot) == 0
+    piped = capsys.readouterr()
+    assert piped.out == out_json.read_text() and piped.err == f"wrote {plot}\n"
+
+
 def test_process_run_and_finished_resume(tmp_path, capsys):
     run_dir = tmp_path / "run"
     assert run("evolve", run_dir, "--budget", 10, "--method", "mefc", "--workers", 2,

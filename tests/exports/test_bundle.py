@@ -13,7 +13,8 @@ from pxr import Usd, UsdPhysics
 
 import exports.bundle as bundle_module
 from are_design import Genome, decode
-from exports.bundle import ExportError, export_bundle
+from exports.bundle import ExportError, export_bundle, mesh_files
+from exports.stl import check_stl
 from exports.urdf import load_urdf_mujoco
 
 SEEDS = [3, 7, 11]
@@ -29,8 +30,8 @@ def bundle(request, tmp_path_factory):
 
 def test_bundle_holds_every_file(bundle):
     d = bundle.directory
-    for name in ("chassis.stl", "robot.urdf", "robot.usda", "robot.xml", "design.json",
-                 "genome.json", "report.json", "report.md", "preview.png", "bom.csv",
+    for name in ("chassis.stl", "chassis.3mf", "robot.urdf", "robot.usda", "robot.xml",
+                 "design.json", "genome.json", "report.json", "report.md", "preview.png", "bom.csv",
                  "blueprint.csv", "assembly.html", "assembly.pdf", "assembly/views.png"):
         assert (d / name).is_file(), name
     assert sorted(p.name for p in (d / "parts").glob("*.stl"))
@@ -42,6 +43,30 @@ def test_stl_reads_back_as_the_chassis(bundle):
     printed = trimesh.load(bundle.directory / "chassis.stl")
     assert printed.is_watertight and printed.body_count == 1
     assert printed.volume == pytest.approx(chassis.volume * 1e9, rel=1e-6)  # millimetres
+
+
+def test_each_part_file_holds_its_own_solid(bundle):
+    """Parts of one organ type are written once and copied: every file still checks out
+    against its own link's solid."""
+    for link in bundle.model.links:
+        for visual in link.visuals:
+            check_stl(bundle.directory / mesh_files(bundle.model)[visual.name],
+                      visual.mesh.volume * 1e9)
+            printed = trimesh.load(bundle.directory / mesh_files(bundle.model)[visual.name])
+            assert np.allclose(printed.bounds, visual.mesh.bounds * 1000, atol=1e-3)
+
+
+def test_3mf_is_the_stl_solid_in_millimetres(bundle):
+    stl = trimesh.load(bundle.directory / "chassis.stl")
+    scene = trimesh.load(bundle.directory / "chassis.3mf")  # read back by trimesh's reader
+    assert scene.units == "millimeter"
+    printed = scene.to_geometry()
+    assert printed.is_watertight and printed.body_count == 1
+    assert printed.volume == pytest.approx(stl.volume, rel=1e-6)  # STL: float32 corners
+    assert np.allclose(printed.bounds, stl.bounds, atol=1e-4)
+    assert len(printed.faces) == len(stl.faces)
+    size = (bundle.directory / "chassis.3mf").stat().st_size
+    assert size < (bundle.directory / "chassis.stl").stat().st_size / 3
 
 
 def test_urdf_usd_mjcf_describe_the_same_robot(bundle):

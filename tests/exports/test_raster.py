@@ -1,9 +1,14 @@
-"""The numpy rasteriser: coverage and the z-buffer, against shapes drawn by hand."""
+"""The numpy rasteriser: coverage and the z-buffer, against shapes drawn by hand; the
+pictures drawn with it (preview.png, the axes of the report and the guide)."""
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
+from PIL import Image
 
-from exports.raster import rasterise
+from are_design import Genome, build, decode
+from exports.preview import AZIMUTH, ELEVATION, SIZE, TITLE_BAND, draw_model, write_preview
+from exports.raster import rasterise, render_views
 
 
 def square(x0, y0, side, z):
@@ -15,6 +20,7 @@ def square(x0, y0, side, z):
 
 def test_a_square_covers_its_pixels_exactly():
     image = rasterise(square(0.0, 0.0, 0.5, 0.0), np.zeros((2, 3)), (0.0, 1.0), (10, 10), 10.0)
+    assert image.dtype == np.uint8 and image.shape == (10, 10, 3)
     covered = (image == 0).all(axis=2)
     assert covered.sum() == 25  # 5 x 5 pixel centres inside, none twice, no seam
     assert covered[5:, :5].all() and not covered[:5].any()  # y up: the square is at the bottom
@@ -30,3 +36,30 @@ def test_the_nearest_triangle_wins_whatever_the_order(near_first):
     assert tuple(image[5, 5]) == (255, 0, 0)  # (0.55, 0.45): in both, the near one shows
     assert tuple(image[8, 1]) == (0, 0, 255)  # only in the far one
     assert tuple(image[0, 9]) == (255, 255, 255)  # in neither
+
+
+def test_preview_is_the_rasterised_view_under_its_title(tmp_path):
+    model = build(decode(Genome.random(np.random.default_rng(3))))
+    path = write_preview(model, tmp_path / "preview.png", title="seed 3")
+    picture = np.asarray(Image.open(path).convert("RGB"))
+    width, height = SIZE
+    assert picture.shape == (height, width, 3)
+    view = render_views(model, [(AZIMUTH, ELEVATION)], width=width,
+                        height=height - TITLE_BAND)[0]
+    h, w = view.image.shape[:2]
+    assert w <= width and h <= height - TITLE_BAND  # fitted: one side fills the space
+    assert w == width or h == height - TITLE_BAND
+    left, top = (width - w) // 2, TITLE_BAND + (height - TITLE_BAND - h) // 2
+    assert np.array_equal(picture[top:top + h, left:left + w], view.image)  # pixel for pixel
+    assert (picture[:TITLE_BAND] < 128).any()  # the title is drawn above it
+
+
+def test_draw_model_shows_the_same_picture_in_an_axes():
+    model = build(decode(Genome.random(np.random.default_rng(3))))
+    ax = Figure().add_subplot()
+    draw_model(ax, model, width=200, labels={model.base.name: "0"})
+    [image] = ax.get_images()
+    view = render_views(model, [(AZIMUTH, ELEVATION)], width=200)[0]
+    assert np.array_equal(image.get_array(), view.image)
+    assert tuple(image.get_extent()) == pytest.approx(view.extent)
+    assert [t.get_text() for t in ax.texts] == ["0"]

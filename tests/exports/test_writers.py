@@ -240,6 +240,19 @@ def test_urdf_carries_the_mujoco_tag_and_mesh_references(bundle: Path) -> None:
     assert kinds["wheel0_axle"] == "continuous" and kinds["limb1_hip"] == "revolute"
 
 
+def test_urdf_mesh_uri_prefixes_visuals_and_collisions(robot: RobotModel, bundle: Path,
+                                                       tmp_path: Path) -> None:
+    shutil.copytree(bundle / "parts", tmp_path / "parts")
+    path = write_urdf(robot, tmp_path / "robot.urdf", mesh_uri="package://kit/")
+    meshes = {m.get("filename") for m in ET.parse(path).getroot().iter("mesh")}
+    plain = {m.get("filename") for m in ET.parse(bundle / "robot.urdf").getroot().iter("mesh")}
+    assert meshes == {"package://kit/" + name for name in plain}
+    assert "package://kit/parts/collision/base_convex_3.stl" in meshes
+    check_urdf(robot, path, mesh_uri="package://kit/")
+    with pytest.raises(ModelError, match="does not start with file:///"):
+        check_urdf(robot, path, mesh_uri="file:///")
+
+
 # ---------------------------------------------------------------- one robot, three files
 
 def test_the_three_files_describe_the_same_bodies(robot: RobotModel, bundle: Path) -> None:

@@ -1,0 +1,57 @@
+"""Names re-exported by are_design, for type checkers; ``__init__.py`` loads them lazily."""
+
+from .build import build
+from .catalogue import ORGAN_CODES, ORGAN_TYPES, Catalogue, Component, Shape
+from .decode import compose_design, decode, query_cppn
+from .design import Design, Traits
+from .errors import FormatError
+from .genome import Genome, Neuron
+from .organs import MAX_LIMBS, MAX_ORGANS, RULES, Organ, Rejection, Slot, find_slots
+from .printability import PrintabilityReport, check_design, report
+from .profiles import Material, Printer, load_profiles
+from .reference import REFERENCE_ROBOTS, reference_design
+from .repress import RepressReport, repress
+from .robot_file import load_robot, robot_from_json
+from .robot_model import Inertial, Joint, Link, ModelError, RobotModel, Visual
+
+__all__ = [
+    "MAX_LIMBS",
+    "MAX_ORGANS",
+    "ORGAN_CODES",
+    "ORGAN_TYPES",
+    "REFERENCE_ROBOTS",
+    "RULES",
+    "Catalogue",
+    "Component",
+    "Design",
+    "FormatError",
+    "Genome",
+    "Inertial",
+    "Joint",
+    "Link",
+    "Material",
+    "ModelError",
+    "Neuron",
+    "Organ",
+    "PrintabilityReport",
+    "Printer",
+    "Rejection",
+    "RepressReport",
+    "RobotModel",
+    "Shape",
+    "Slot",
+    "Traits",
+    "Visual",
+    "build",
+    "check_design",
+    "compose_design",
+    "decode",
+    "find_slots",
+    "load_profiles",
+    "load_robot",
+    "query_cppn",
+    "reference_design",
+    "report",
+    "repress",
+    "robot_from_json",
+]

@@ -1,0 +1,98 @@
+"""The live viewer (:class:`are_sim.render.LiveViewer`) driven headless, with a fake handle
+in place of MuJoCo's passive viewer window."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from types import SimpleNamespace
+
+import mujoco
+import numpy as np
+import pytest
+
+from are_design import Genome, build, decode
+from are_sim.episode import run_episode
+from are_sim.render import LiveViewer, ViewerClosed
+from are_sim.scene import build_scene
+from are_sim.tasks import get_task
+
+
+class FakeHandle:
+    """What ``mujoco.viewer.launch_passive`` returns, without a window: records each sync
+    (the simulated time it showed) and reports the window open for ``open_for`` syncs."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData,
+                 open_for: int | None = None) -> None:
+        self.model, self.data, self.open_for = model, data, open_for
+        self.shown: list[float] = []
+        self.closed = False
+        self.cam = SimpleNamespace(type=mujoco.mjtCamera.mjCAMERA_FREE, trackbodyid=-1)
+
+    def lock(self):
+        return contextlib.nullcontext()
+
+    def is_running(self) -> bool:
+        return not self.closed and (self.open_for is None or len(self.shown) < self.open_for)
+
+    def sync(self) -> None:
+        self.shown.append(float(self.data.time))
+
+    def close(self) -> None:
+        self.closed = True
+
+
+class Launcher:
+    def __init__(self, open_for: int | None = None) -> None:
+        self.open_for = open_for
+        self.handles: list[FakeHandle] = []
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> FakeHandle:
+        self.handles.append(FakeHandle(model, data, self.open_for))
+        return self.handles[-1]
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene(build(decode(Genome.random(np.random.default_rng(3)))),
+                       get_task("explore"))
+
+
+def test_each_control_step_is_shown_on_the_episode_data(scene) -> None:
+    task, launch = get_task("explore"), Launcher()
+    with LiveViewer(body=scene.base_body, realtime=False, launch=launch) as viewer:
+        shown = run_episode(scene, task, "hk", 0.5, seed=4, on_control_step=viewer)
+        (handle,) = launch.handles  # one window, opened at the first step
+        assert handle.model is scene.model and not handle.closed
+    assert handle.closed  # the context closes the window
+    assert handle.shown == pytest.approx([0.1, 0.2, 0.3, 0.4, 0.5])
+    assert viewer.frames == shown.control_steps == 5
+    assert (handle.cam.type, handle.cam.trackbodyid) == (mujoco.mjtCamera.mjCAMERA_TRACKING,
+                                                         scene.base_body)
+    plain = run_episode(scene, task, "hk", 0.5, seed=4)
+    assert (shown.score, shown.summary) == (plain.score, plain.summary)  # watching changes nothing
+
+
+@pytest.mark.parametrize("controller", ["fixed", "elman"])
+def test_closing_the_window_ends_the_episode(scene, controller: str) -> None:
+    launch = Launcher(open_for=2)
+    with (LiveViewer(body=scene.base_body, realtime=False, launch=launch) as viewer,
+          pytest.raises(ViewerClosed, match="closed after 2 control steps")):
+        run_episode(scene, get_task("explore"), controller, 1.0, on_control_step=viewer)
+    assert len(launch.handles[0].shown) == viewer.frames == 2
+
+
+def test_real_time_pace_and_waiting_for_the_window(scene) -> None:
+    launch = Launcher(open_for=5)
+    with LiveViewer(body=scene.base_body, launch=launch) as viewer:
+        started = time.perf_counter()
+        run_episode(scene, get_task("explore"), "hk", 0.3, on_control_step=viewer)
+        elapsed = time.perf_counter() - started
+        viewer.wait(poll=0.0)  # the window stays on the last state until it is closed
+    # the window opens at 0.1 s simulated: the two steps after it take 0.1 s of wall each
+    assert elapsed >= 0.19
+    assert launch.handles[0].shown == pytest.approx([0.1, 0.2, 0.3, 0.3, 0.3])
+
+
+def test_waiting_without_a_window_returns() -> None:
+    LiveViewer(body=1, launch=Launcher()).wait()

@@ -1,0 +1,94 @@
+"""The slicer call: the printer profile's bed and height on each slicer's command line,
+and (where PrusaSlicer is installed, as in CI) one bundle sliced for real."""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from are_design import Genome, decode
+from are_design.profiles import load_profiles
+from are_evo.cli import main
+from exports.bom import design_bill_of_materials
+from exports.slicer import slicer_command
+
+PROFILES = load_profiles()
+PRINTERS = ["taz6", "mk4", "x1c"]
+TIME_FACTOR = 1.5
+"""PrusaSlicer's print time over the model's, for the default printer (TAZ 6), lies within
+[1 / TIME_FACTOR, TIME_FACTOR]: measured with Debian's prusa-slicer 2.5.0 at 0.73, 1.12
+and 1.12 for seeds 3, 7 and 11 (docs/fabrication.md)."""
+
+
+def _mm(printer_key: str) -> np.ndarray:
+    return np.array(PROFILES.printer(printer_key).build_volume) * 1000
+
+
+def _command(kind: str, key: str) -> list[str]:
+    return slicer_command(kind, "slicer", "part.stl", "part.gcode",
+                          printer=PROFILES.printer(key), material=PROFILES.material())
+
+
+@pytest.mark.parametrize("key", PRINTERS)
+def test_prusaslicer_is_told_the_printers_bed_and_height(key: str) -> None:
+    cmd = _command("prusa", key)
+    options = dict(arg[2:].split("=", 1) for arg in cmd if arg.startswith("--") and "=" in arg)
+    corners = np.array([p.split("x") for p in options["bed-shape"].split(",")], dtype=float)
+    width, depth, height = _mm(key)
+    assert corners == pytest.approx(np.array([[0, 0], [width, 0], [width, depth], [0, depth]]))
+    assert float(options["max-print-height"]) == pytest.approx(height)
+    printer = PROFILES.printer(key)
+    assert float(options["nozzle-diameter"]) == pytest.approx(printer.nozzle * 1000)
+    assert float(options["layer-height"]) == pytest.approx(printer.layer_height * 1000)
+    assert cmd[0] == "slicer" and cmd[-3:] == ["--output", "part.gcode", "part.stl"]
+
+
+@pytest.mark.parametrize("key", PRINTERS)
+def test_curaengine_is_told_the_printers_machine_size(key: str) -> None:
+    cmd = _command("cura", key)
+    settings = dict(cmd[i + 1].split("=", 1) for i, arg in enumerate(cmd) if arg == "-s")
+    width, depth, height = _mm(key)
+    assert float(settings["machine_width"]) == pytest.approx(width)
+    assert float(settings["machine_depth"]) == pytest.approx(depth)
+    assert float(settings["machine_height"]) == pytest.approx(height)
+    assert settings["support_enable"] == "false"
+    assert cmd[cmd.index("-l") + 1] == "part.stl" and cmd[cmd.index("-o") + 1] == "part.gcode"
+
+
+def test_an_unknown_slicer_kind_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown slicer kind 'slic3r'"):
+        _command("slic3r", "taz6")
+
+
+@pytest.mark.skipif(shutil.which("prusa-slicer") is None and not os.environ.get("CI"),
+                    reason="no prusa-slicer on PATH (.ci/run installs Debian's prusa-slicer; "
+                    "under CI this test runs, and fails without it)")
+def test_prusaslicer_slices_a_bundle_near_the_print_time_model(tmp_path: Path, capsys) -> None:
+    genome = Genome.random(np.random.default_rng(11))
+    (tmp_path / "genome.json").write_text(genome.to_json())
+    out = tmp_path / "robot"
+    assert main(["export", str(tmp_path / "genome.json"), "-o", str(out), "--slice"]) == 0
+    capsys.readouterr()
+    assert "prusa-slicer's estimate" in (out / "report.md").read_text()
+    with (out / "bom.csv").open() as f:
+        chassis = next(row for row in csv.DictReader(f) if row["part"] == "chassis")
+    sliced_h = float(chassis["print_time_h"])
+    model_h = design_bill_of_materials(decode(genome)).chassis.time / 3600
+    assert 1 / TIME_FACTOR <= sliced_h / model_h <= TIME_FACTOR, (sliced_h, model_h)
+    # PrusaSlicer reads chassis.3mf as the same solid as chassis.stl, in millimetres
+    info = {}
+    for name in ("chassis.stl", "chassis.3mf"):
+        text = subprocess.run(["prusa-slicer", "--info", str(out / name)], capture_output=True,
+                              text=True, check=True, timeout=120).stdout
+        info[name] = {k: float(v) for k, v in re.findall(r"^(size_[xyz]|volume) = ([\d.]+)",
+                                                         text, re.M)}
+    assert info["chassis.3mf"].keys() == {"size_x", "size_y", "size_z", "volume"}
+    for key, value in info["chassis.stl"].items():
+        assert info["chassis.3mf"][key] == pytest.approx(value, rel=1e-5), key
