@@ -229,7 +229,7 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
         return status
     export_best(run_dir, best_dir, 1, args, overwrite=True)
     print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
-          f"(chassis.stl, robot.urdf, robot.usda, robot.xml, report.md, "
+          f"(chassis.stl, chassis.3mf, robot.urdf, robot.usda, robot.xml, report.md, "
           "bom.csv, assembly.html)")
     return 0
 
