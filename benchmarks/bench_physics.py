@@ -22,8 +22,9 @@ from collections import Counter
 
 import mujoco
 import numpy as np
+from bench_exploration import random_designs
 
-from are_design import Genome, build, decode
+from are_design import build
 from are_sim import build_scene, get_task, run_episode
 
 TASKS = ("explore", "locomotion", "rough", "hill", "push")
@@ -33,20 +34,11 @@ TIMERS = {"collision": mujoco.mjtTimer.mjTIMER_POS_COLLISION,
           "solver": mujoco.mjtTimer.mjTIMER_CONSTRAINT}
 
 
-def viable_designs(count: int, seed: int) -> list:
-    rng, designs = np.random.default_rng(seed), []
-    while len(designs) < count:
-        design = decode(Genome.random(rng))
-        if design.viable:
-            designs.append(design)
-    return designs
-
-
 class ContactSampler:
     """The ``on_control_step`` hook: contacts by kind, constraint rows, solver iterations."""
 
-    def __init__(self, model: mujoco.MjModel, robot_bodies: set[int]) -> None:
-        self.robot = np.array([b in robot_bodies for b in model.geom_bodyid])
+    def __init__(self, model: mujoco.MjModel, base: int) -> None:
+        self.robot = model.body_rootid[model.geom_bodyid] == base  # the base and below it
         kind = np.full(model.ngeom, "object", dtype=object)
         world = model.geom_bodyid == 0
         kind[world & (model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)] = "floor"
@@ -67,24 +59,10 @@ class ContactSampler:
         self.samples += 1
 
 
-def robot_bodies(model: mujoco.MjModel, base: int) -> set[int]:
-    """The base body and every body below it."""
-    return {b for b in range(model.nbody)
-            if b == base or _ancestor(model, b, base)}
-
-
-def _ancestor(model: mujoco.MjModel, body: int, base: int) -> bool:
-    while body > 0:
-        body = model.body_parentid[body]
-        if body == base:
-            return True
-    return False
-
-
 def measure(design, task_name: str, duration: float | None, timer_duration: float) -> dict:
     task = get_task(task_name)
     scene = build_scene(build(design), task)
-    sampler = ContactSampler(scene.model, robot_bodies(scene.model, scene.base_body))
+    sampler = ContactSampler(scene.model, scene.base_body)
     result = run_episode(scene, task, "fixed", duration or task.duration, seed=0,
                          on_control_step=sampler)
     row = {"us_per_step": 1e6 * result.wall_time_s / max(result.physics_steps, 1),
@@ -116,7 +94,7 @@ def main() -> None:
     parser.add_argument("--explore-duration", type=float, default=300.0)
     parser.add_argument("--timer-duration", type=float, default=20.0)
     args = parser.parse_args()
-    designs = viable_designs(args.designs, args.seed)
+    designs = random_designs(args.designs, args.seed)
     print(f"{args.designs} random viable designs (seed {args.seed}), fixed controller, one "
           f"episode per task (explore {args.explore_duration:g} s); medians over the designs")
     print(f"{'task':<10} {'us/step':>7} {'geoms':>5} "
