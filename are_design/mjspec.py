@@ -175,6 +175,7 @@ def _add_collision(body: mujoco.MjsBody, name: str, collision: Collision,
                          quat=quaternion(rotation))
     if collision.friction is not None:
         geom.friction = [collision.friction, *geom.friction[1:]]
+        geom.priority = 1  # else MuJoCo takes the larger of the two geoms' friction
 
 
 def _add_hinge(spec: mujoco.MjSpec, body: mujoco.MjsBody, joint: Joint) -> None:

@@ -40,3 +40,19 @@ def test_the_robot_starts_resting_on_the_floor(robot):
     robot_geoms = scene.model.body_rootid[scene.model.geom_bodyid] == base
     lowest = lowest_point(scene.model, geoms=robot_geoms)
     assert 0 < lowest - task.floor_height(*task.start) <= 0.0025
+
+
+def test_the_castor_ball_slides_with_its_own_friction():
+    """MuJoCo gives a contact the larger friction of its two geoms unless one has the
+    higher priority: the castor ball (catalogue friction 0.02) must not take the floor's 1."""
+    from are_design import reference_design
+
+    scene = build_scene(build(reference_design("car")), get_task("locomotion"))
+    model, data = scene.model, mujoco.MjData(scene.model)
+    mujoco.mj_step(model, data, nstep=400)  # settle onto the floor
+    names = [(model.geom(g1).name, model.geom(g2).name)
+             for g1, g2 in zip(data.contact.geom1[:data.ncon], data.contact.geom2[:data.ncon],
+                               strict=True)]
+    castor = [k for k, pair in enumerate(names) if any("castor" in n for n in pair)]
+    assert castor, names
+    assert np.allclose(data.contact.friction[castor, 0], 0.02)
