@@ -30,9 +30,11 @@ from .report import (
     RunData,
     brunner_munzel,
     load_run,
+    load_run_record,
     load_runs,
     report_figures,
     write_report,
+    write_run_record,
 )
 from .run import RunProgress, check_new_run_dir, evolve, export_best, run_config
 from .selection import Selection, pareto_front, picks, select_run, sparsity, write_selection
@@ -93,6 +95,7 @@ __all__ = [
     "executor_name",
     "export_best",
     "load_run",
+    "load_run_record",
     "load_runs",
     "make_executor",
     "novelty",
@@ -106,6 +109,7 @@ __all__ = [
     "sparsity",
     "train",
     "write_report",
+    "write_run_record",
     "write_selection",
     "write_trained",
 ]

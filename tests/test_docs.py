@@ -141,10 +141,10 @@ def _blocks(markdown: str, language: str = "") -> list[str]:
 
 
 def test_reading_a_run_page_runs_on_a_real_run(tmp_path, monkeypatch, capsys):
-    """docs/guide/reading-runs.md on a small real run at the page's path: its ``are runs``
-    commands, then its Python blocks in order (pandas), then its SQL; what they compute
-    is what the database holds."""
-    from are_evo import RunConfig, RunDatabase, evolve
+    """docs/guide/reading-runs.md on a small real run at the page's path: its ``are``
+    commands (the tables, the run record and the report drawn from it), then its Python
+    blocks in order (pandas), then its SQL; what they compute is what the database holds."""
+    from are_evo import RunConfig, RunDatabase, evolve, load_run_record
     from are_evo.cli import main
 
     monkeypatch.chdir(tmp_path)
@@ -155,9 +155,12 @@ def test_reading_a_run_page_runs_on_a_real_run(tmp_path, monkeypatch, capsys):
              for line in block.replace("\\\n", "").splitlines()
              if line.startswith(("are ", "sqlite3 "))]
     commands = [argv for argv in shell if argv[0] == "are"]
-    assert len(commands) == 2
+    assert [argv[1] for argv in commands] == ["runs", "runs", "runs", "report"]
     for argv in commands:
         assert main(argv[1:]) == 0, argv
+    (record,) = [argv[argv.index("--record") + 1] for argv in commands if "--record" in argv]
+    (report,) = [Path(argv[argv.index("-o") + 1]) for argv in commands if argv[1] == "report"]
+    assert (report / "index.html").is_file() and (report / "evolution.png").is_file()
     namespace: dict = {}
     for block in _blocks(page, "python"):
         exec(compile(block, "docs/guide/reading-runs.md", "exec"), namespace)
@@ -166,7 +169,7 @@ def test_reading_a_run_page_runs_on_a_real_run(tmp_path, monkeypatch, capsys):
         (best,) = database.best(1)
         ok = [row.id for row in database.best(summary.counted)]
     assert len(namespace["table"]) == len(namespace["records"]) == len(namespace["frame"]) \
-        == summary.evaluated
+        == summary.evaluated == load_run_record(record).evaluated
     assert (namespace["best"]["id"], namespace["best"]["fitness"]) == (best.id, best.fitness)
     assert sorted(namespace["ok"]["id"]) == sorted(ok)
     for name in ("fitness", "wheels", "summary.cells_visited", "extents.z"):  # NaN = NaN

@@ -463,11 +463,14 @@ def add_report(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub, "report",
         description="Draw the paper's figures (PNG and SVG) from run databases, with "
-                    "selection.json and train.db where present, and an index.html that "
-                    "shows them all. Each argument is a run directory (with run.db) or a "
-                    "campaign directory (its subdirectories with run.db are its runs).")
+                    "selection.json and train.db where present, or from run records, and "
+                    "an index.html that shows them all. Each argument is a run directory "
+                    "(with run.db), a run record (a .json file of 'are runs RUN --record') "
+                    "or a campaign directory (its subdirectories with run.db and its "
+                    "*.run.json records are its runs); a record of a run also read from "
+                    "its directory is left out.")
     p.add_argument("dirs", nargs="+", metavar="DIR_OR_RUNS",
-                   help="run or campaign directories")
+                   help="run or campaign directories, run records")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="the output directory (created; files of the same name replaced)")
     p.add_argument("--gallery", type=count(0), default=GALLERY_DEFAULT, metavar="N",

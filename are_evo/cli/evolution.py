@@ -308,9 +308,9 @@ def run_config_toml(run_dir: Path) -> str:
 
 def cmd_runs(args: argparse.Namespace) -> int:
     if args.config:
-        if args.plot or args.csv or args.json:
+        if args.plot or args.csv or args.json or args.record:
             raise InputError("--config: prints the run's configuration alone; leave out "
-                             "--plot, --csv and --json")
+                             "--plot, --csv, --json and --record")
         print(run_config_toml(Path(args.run_dir)), end="")
         return 0
     plot = check_output_file(args.plot, "--plot") if args.plot else None
@@ -319,8 +319,8 @@ def cmd_runs(args: argparse.Namespace) -> int:
     if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
         raise InputError(f"--plot {plot}: expected a .png or .svg file name")
     path = Path(args.run_dir) / FILENAME
-    tables = check_tables(args, path)
-    piped = None in tables.values()  # standard output carries a table, and only that
+    outputs = check_tables(args, path)
+    piped = None in outputs.values()  # standard output carries a table or the record only
     say = functools.partial(print, file=sys.stderr) if piped else print
     try:
         database = RunDatabase.open(path, readonly=True)
@@ -329,7 +329,10 @@ def cmd_runs(args: argparse.Namespace) -> int:
     with database:
         if not piped:
             print(run_report(database, top=args.top, driving=driver_running(path)))
-        write_tables(database, tables, say=say)
+        write_tables(database, {flag: out for flag, out in outputs.items()
+                                if flag in TABLE_FORMATS}, say=say)
+        if "--record" in outputs:
+            write_record(Path(args.run_dir), outputs["--record"], say=say)
         if plot is None:
             return 0
         from are_evo.report import RunData, figure_evolution, save_figure_file
@@ -348,25 +351,32 @@ def cmd_runs(args: argparse.Namespace) -> int:
 
 #: The table formats of ``are runs``: option -> the text of a table in that format.
 TABLE_FORMATS = {"--csv": EvaluationTable.to_csv, "--json": EvaluationTable.to_json}
+#: The file options of ``are runs`` that take ``-`` for standard output: the tables and
+#: ``--record`` (the run record, :func:`write_record`).
+OUTPUT_OPTIONS = (*TABLE_FORMATS, "--record")
 
 
 def check_tables(args: argparse.Namespace, database: Path) -> dict[str, Path | None]:
-    """The ``--csv`` and ``--json`` files of ``are runs``, checked before any work.
+    """The ``--csv``, ``--json`` and ``--record`` files of ``are runs``, checked before any
+    work.
 
     Args:
         args: the command's options.
-        database: the run's database, which no table may replace.
+        database: the run's database, which no output may replace.
 
     Returns:
         option -> the file to write (None: standard output, ``-``), for each option given.
 
     Raises:
-        InputError: two tables to standard output, or a file that cannot be written.
+        InputError: two outputs to standard output, a record not named ``.json``, or a
+            file that cannot be written.
     """
-    given = {flag: getattr(args, flag[2:]) for flag in TABLE_FORMATS if getattr(args, flag[2:])}
-    if list(given.values()).count("-") > 1:
-        raise InputError(f"{', '.join(f'{flag} -' for flag in given)}: only one table can go "
-                         "to standard output")
+    given = {flag: getattr(args, flag[2:]) for flag in OUTPUT_OPTIONS
+             if getattr(args, flag[2:])}
+    piped = [flag for flag, out in given.items() if out == "-"]
+    if len(piped) > 1:
+        raise InputError(f"{', '.join(f'{flag} -' for flag in piped)}: only one table or "
+                         "record can go to standard output")
     outputs = {flag: None if out == "-" else check_output_file(out, flag)
                for flag, out in given.items()}
     for flag, out in outputs.items():
@@ -374,6 +384,10 @@ def check_tables(args: argparse.Namespace, database: Path) -> dict[str, Path | N
                 and out.name.startswith(database.name):
             raise InputError(f"{flag} {out}: is one of the run database's files; choose "
                              "another name")
+    record = outputs.get("--record")
+    if record is not None and record.suffix.lower() != ".json":
+        raise InputError(f"--record {record}: expected a .json file name (*.run.json for "
+                         "'are report CAMPAIGN_DIR' to find it)")
     return outputs
 
 
@@ -404,6 +418,33 @@ def write_tables(database: RunDatabase, outputs: dict[str, Path | None], *,
             sys.stdout.write(text)
         else:
             say(f"wrote {write_text_atomic(out, text)} ({len(table)} evaluations)")
+
+
+def write_record(run_dir: Path, out: Path | None, *,
+                 say: Callable[[str], None] = print) -> None:
+    """Write a run's record (:func:`are_evo.report.write_run_record`: what the report
+    needs of it, to keep instead of its run.db), atomically (or to standard output).
+
+    Args:
+        run_dir: the run directory (its selection is read or computed, as ``are report``
+            does; its ``train.db`` is left out).
+        out: the file (None: standard output).
+        say: prints what was written.
+
+    Raises:
+        InputError: a run directory that cannot be read.
+    """
+    from are_evo.report import ReportError, load_run, record_text, run_record, write_run_record
+
+    try:
+        run = load_run(run_dir, training=False)
+    except ReportError as exc:
+        raise InputError(str(exc)) from None
+    if out is None:
+        sys.stdout.write(record_text(run_record(run)))
+    else:
+        say(f"wrote {write_run_record(run, out)} (run record: {len(run.evaluations)} "
+            "counted evaluations)")
 
 
 def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
@@ -526,6 +567,12 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                    help="also write every evaluation as an object of a JSON array (the CSV's "
                         "columns, the genome and the whole episode summary); - for standard "
                         "output")
+    p.add_argument("--record", metavar="OUT.json",
+                   help="also write the run's record: what 'are report' draws of it (its "
+                        "configuration, versions, counted evaluations, the genomes of its "
+                        "best design and picks, its selection) in a small JSON file to keep "
+                        "instead of run.db; name it NAME.run.json for 'are report DIR' to "
+                        "find it in DIR; - for standard output")
     p.add_argument("--config", action="store_true",
                    help="print only the run's configuration, as a TOML file with which "
                         "'are evolve NEW_DIR --config FILE' repeats the run")

@@ -1,10 +1,12 @@
-"""The paper's figures and one HTML page, drawn from run databases only.
+"""The paper's figures and one HTML page, drawn from run databases or run records only.
 
 :func:`load_runs` reads run directories (``run.db``, and beside it ``selection.json`` and
-``train.db`` when they exist) or campaign directories (their run subdirectories) into
-:class:`RunData`; one function per figure turns the runs into a :class:`ReportFigure`
-(a matplotlib figure and a caption with the numbers behind it, or no figure and the reason
-why); :func:`write_report` writes every figure as PNG and SVG and ``index.html``.
+``train.db`` when they exist), run records (``*.run.json``: what to keep of a run in git
+instead of its database, see :mod:`are_evo.report.record`) or campaign directories (their
+run subdirectories and records) into :class:`RunData`; one function per figure turns the
+runs into a :class:`ReportFigure` (a matplotlib figure and a caption with the numbers
+behind it, or no figure and the reason why); :func:`write_report` writes every figure as
+PNG and SVG and ``index.html``.
 
 Computation time is the wall clock of a run as its database saw it: the last recorded
 evaluation's time minus the run's start (so a pause between sessions counts); the summed
@@ -14,9 +16,12 @@ rendered robots are embedded pictures (the files stay small for 10000-evaluation
 
 The package has one module per job, each importing only the ones before it:
 
-* :mod:`are_evo.report.data`: reading runs and campaigns (:class:`RunData`,
-  :class:`SelectionData`, :class:`JobData`, :class:`ReportError`, :func:`find_runs`,
-  :func:`load_runs`, :func:`load_run`);
+* :mod:`are_evo.report.data`: reading a run directory (:class:`RunData`,
+  :class:`SelectionData`, :class:`JobData`, :class:`ReportError`, :func:`load_run`);
+* :mod:`are_evo.report.record`: run records (:func:`run_record`, :func:`record_text`,
+  :func:`write_run_record`, :func:`load_run_record`, :func:`run_from_record`,
+  :data:`RECORD_FORMAT`, :data:`RECORD_VERSION`, :data:`RECORD_SUFFIX`) and reading runs
+  and campaigns from directories and records alike (:func:`find_runs`, :func:`load_runs`);
 * :mod:`are_evo.report.figures`: :class:`ReportFigure`, one function per figure, the
   gallery's robots, the colours, the statistics (:func:`brunner_munzel`,
   :func:`method_summary`), the evolution curve of a run (:func:`evolution_curve`) and
@@ -27,7 +32,8 @@ The package has one module per job, each importing only the ones before it:
 
 Import these names from ``are_evo.report`` itself, which re-exports them (its
 ``__all__``). ``format_number`` and ``TIME_MEASURE`` of :mod:`are_evo.report.figures`
-serve only the figures and the page, and are not re-exported.
+serve only the figures and the page, and ``run_method``, ``selection_from_document`` and
+``missing_pick`` of :mod:`are_evo.report.data` only the readers; they are not re-exported.
 """
 
 from __future__ import annotations
@@ -37,9 +43,7 @@ from are_evo.report.data import (
     ReportError,
     RunData,
     SelectionData,
-    find_runs,
     load_run,
-    load_runs,
 )
 from are_evo.report.figures import (
     CHASSIS,
@@ -67,6 +71,18 @@ from are_evo.report.figures import (
     report_figures,
 )
 from are_evo.report.page import render_index, save_figure, save_figure_file, write_report
+from are_evo.report.record import (
+    RECORD_FORMAT,
+    RECORD_SUFFIX,
+    RECORD_VERSION,
+    find_runs,
+    load_run_record,
+    load_runs,
+    record_text,
+    run_from_record,
+    run_record,
+    write_run_record,
+)
 
 __all__ = [
     "CHASSIS",
@@ -74,6 +90,9 @@ __all__ = [
     "GALLERY_DEFAULT",
     "KDE_POINTS",
     "ORGANS",
+    "RECORD_FORMAT",
+    "RECORD_SUFFIX",
+    "RECORD_VERSION",
     "EvolutionCurve",
     "GalleryEntry",
     "JobData",
@@ -94,13 +113,18 @@ __all__ = [
     "find_runs",
     "gallery_entries",
     "load_run",
+    "load_run_record",
     "load_runs",
     "method_colour",
     "method_summary",
     "methods_of",
+    "record_text",
     "render_index",
     "report_figures",
+    "run_from_record",
+    "run_record",
     "save_figure",
     "save_figure_file",
     "write_report",
+    "write_run_record",
 ]

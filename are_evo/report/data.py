@@ -1,11 +1,15 @@
-"""The data of the report: run directories and campaigns read into :class:`RunData`.
+"""The data of the report: a run directory read into :class:`RunData`.
 
-:func:`find_runs` names the run directories of run or campaign directories;
-:func:`load_runs` and :func:`load_run` read each one's ``run.db`` (through
+:func:`load_run` reads a run directory's ``run.db`` (through
 :class:`are_evo.database.RunDatabase`), and beside it ``selection.json`` (or the selection
 :func:`are_evo.selection.select_run` computes) and ``train.db`` (through
 :class:`are_evo.training.TrainDatabase`) when they exist. A directory that holds no run,
-or a file that cannot be read, raises :class:`ReportError`.
+or a file that cannot be read, raises :class:`ReportError`. Run records and campaigns
+(:func:`are_evo.report.record.load_runs`) build on this module.
+
+:func:`run_method`, :func:`selection_from_document` and :func:`missing_pick` serve the
+records too (they read and check the same things); :mod:`are_evo.report` does not
+re-export them.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
-from collections.abc import Iterable
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -93,9 +97,11 @@ class RunData:
 
     Attributes:
         name: the run's label (its directory name, with its parent's when two clash).
-        directory: the run directory.
+        directory: the run directory (for a run read from a run record, the record file).
         method: the run's method (from its configuration).
         config: the stored configuration.
+        versions: package -> version, as the run's database stores them (those of the
+            session that created it; ``are-toolkit commit`` among them in a checkout).
         started: the run's start (Unix time).
         status: ``running``, ``interrupted`` or ``finished``.
         evaluated: evaluations recorded (counted or not).
@@ -110,6 +116,7 @@ class RunData:
     directory: Path
     method: str
     config: dict[str, Any]
+    versions: dict[str, str]
     started: float
     status: str
     evaluated: int
@@ -145,10 +152,11 @@ class RunData:
         wanted += list(selection.picks.values()) if selection else []
         directory = Path(directory)
         return cls(name=name or directory.resolve().name, directory=directory,
-                   method=str(info.config.get("method", "unknown")), config=info.config,
-                   started=info.started, status=info.status, evaluated=summary.evaluated,
-                   last_recorded=summary.last_recorded, evaluations=evaluations,
-                   genomes=database.genomes(wanted), selection=selection, jobs=())
+                   method=run_method(info.config), config=info.config,
+                   versions=info.versions, started=info.started, status=info.status,
+                   evaluated=summary.evaluated, last_recorded=summary.last_recorded,
+                   evaluations=evaluations, genomes=database.genomes(wanted),
+                   selection=selection, jobs=())
 
     @property
     def best_id(self) -> int | None:
@@ -172,66 +180,14 @@ class RunData:
         return float(self.evaluations.wall_time_s.sum()) / 3600
 
 
-def find_runs(paths: Iterable[str | Path]) -> list[Path]:
-    """The run directories named by run or campaign directories.
-
-    Args:
-        paths: run directories (holding ``run.db``) or campaign directories (whose
-            subdirectories holding ``run.db`` are the runs).
-
-    Returns:
-        the run directories, in argument order (a campaign's sorted by name), each once.
-
-    Raises:
-        ReportError: a path that is not a directory, or one with no run.db in it or in
-            its subdirectories.
-    """
-    found: list[Path] = []
-    for given in paths:
-        path = Path(given)
-        if not path.is_dir():
-            problem = "is a file, expected a run or campaign directory" if path.exists() \
-                else "no such directory"
-            raise ReportError(f"{path}: {problem}")
-        if (path / FILENAME).is_file():
-            runs = [path]
-        else:
-            runs = sorted(p for p in path.iterdir() if (p / FILENAME).is_file())
-        if not runs:
-            raise ReportError(f"{path}: no {FILENAME} here or in its subdirectories")
-        found += [r for r in runs if r.resolve() not in {f.resolve() for f in found}]
-    return found
-
-
-def load_runs(paths: Iterable[str | Path]) -> list[RunData]:
-    """Read every run named by ``paths`` (see :func:`find_runs`).
-
-    Args:
-        paths: run or campaign directories.
-
-    Returns:
-        the runs, named by their directory (with the parent's name where two clash).
-
-    Raises:
-        ReportError: no run under a path, or a database or file that cannot be read.
-    """
-    directories = find_runs(paths)
-    names = [d.name for d in directories]
-    runs = []
-    for directory in directories:
-        name = directory.name
-        if names.count(name) > 1:
-            name = f"{directory.resolve().parent.name}/{name}"
-        runs.append(load_run(directory, name=name))
-    return runs
-
-
-def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
+def load_run(directory: str | Path, *, name: str | None = None,
+             training: bool = True) -> RunData:
     """Read one run directory: ``run.db``, and ``selection.json``/``train.db`` if there.
 
     Args:
         directory: the run directory.
         name: its label (default: the directory's name).
+        training: read ``train.db`` too (False: no training jobs, as in a run record).
 
     Returns:
         the run's data.
@@ -253,13 +209,63 @@ def load_run(directory: str | Path, *, name: str | None = None) -> RunData:
             raise ReportError(str(exc)) from None  # selection's malformed descriptor
         except (sqlite3.DatabaseError, ValueError, TypeError, KeyError) as exc:
             raise ReportError(f"{path}: corrupt run database ({exc})") from None
+    missing = missing_pick(run)
+    if missing is not None:
+        pick, i, has_genome = missing
+        raise ReportError(f"{directory / SELECTION_FILENAME}: pick {pick} is evaluation {i}, "
+                          f"which is not " + ("among its designs" if has_genome
+                                              else f"an evaluation of {path}"))
+    return replace(run, jobs=_read_train(directory / TRAIN_FILENAME, run.method)) \
+        if training else run
+
+
+def run_method(config: Mapping[str, Any]) -> str:
+    """A run's method as its stored configuration names it (``unknown`` if it does not)."""
+    return str(config.get("method", "unknown"))
+
+
+def missing_pick(run: RunData) -> tuple[str, int, bool] | None:
+    """The first pick of a run's selection that the run cannot show: one whose genome it
+    lacks or that is not among the selection's designs.
+
+    Args:
+        run: the run.
+
+    Returns:
+        (pick name, evaluation id, whether the run has its genome), or None when every
+        pick (or the run has no selection) is fine.
+    """
     selection = run.selection
     for pick, i in (selection.picks.items() if selection is not None else ()):
         if i not in run.genomes or (selection is not None and i not in selection.ids):
-            raise ReportError(f"{directory / SELECTION_FILENAME}: pick {pick} is evaluation {i}, "
-                              f"which is not " + ("among its designs" if i in run.genomes
-                                                  else f"an evaluation of {path}"))
-    return replace(run, jobs=_read_train(directory / TRAIN_FILENAME, run.method))
+            return pick, i, i in run.genomes
+    return None
+
+
+def selection_from_document(doc: Any, *, source: str) -> SelectionData:
+    """A selection read from its document: ``selection.json``'s (see
+    :meth:`are_evo.selection.Selection.to_dict`; ``method`` and ``k`` are not needed).
+
+    Args:
+        doc: the parsed document: ``threshold``, ``front``, ``picks`` and ``designs``
+            (``[{"id", "fitness", "sparsity"}, ...]``).
+        source: where it comes from (:attr:`SelectionData.source`).
+
+    Returns:
+        the selection.
+
+    Raises:
+        KeyError, TypeError, ValueError, AttributeError: not such a document (a missing
+            key, a value of another type, an unknown pick name).
+    """
+    designs = doc["designs"]
+    return SelectionData(
+        threshold=float(doc["threshold"]), front=tuple(int(i) for i in doc["front"]),
+        picks=check_picks(doc["picks"]),  # fittest, middle, sparsest only
+        ids=np.array([int(d["id"]) for d in designs], dtype=np.int64),
+        fitness=np.array([float(d["fitness"]) for d in designs]),
+        sparsity=np.array([float(d["sparsity"]) for d in designs]),
+        source=source)
 
 
 def _best(ev: Evaluations) -> int | None:
@@ -273,41 +279,27 @@ def _read_selection(directory: Path) -> SelectionData | None:
     if not path.is_file():
         return _computed_selection(directory)
     try:
-        doc = load_json(path.read_text())
-        designs = doc["designs"]
-        selection = SelectionData(
-            threshold=float(doc["threshold"]), front=tuple(int(i) for i in doc["front"]),
-            picks=check_picks(doc["picks"]),  # fittest, middle, sparsest only
-            ids=np.array([int(d["id"]) for d in designs], dtype=np.int64),
-            fitness=np.array([float(d["fitness"]) for d in designs]),
-            sparsity=np.array([float(d["sparsity"]) for d in designs]),
-            source=SELECTION_FILENAME)
+        return selection_from_document(load_json(path.read_text()), source=SELECTION_FILENAME)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ReportError(f"{path}: cannot read ({exc})") from None
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ReportError(f"{path}: not a selection document (expected threshold, front, "
                           f"picks, designs; {type(exc).__name__}: {exc})") from None
-    return selection
 
 
 def _computed_selection(directory: Path) -> SelectionData | None:
     """The selection :func:`are_evo.selection.select_run` makes (None: no design is above
     the method's threshold)."""
     try:
-        doc = select_run(directory).to_dict()
+        selection = select_run(directory)
     except DatabaseError as exc:
         raise ReportError(str(exc)) from None
     except ValueError:
         return None
-    return SelectionData(threshold=float(doc["threshold"]), front=tuple(doc["front"]),
-                     picks=dict(doc["picks"]),
-                     ids=np.array([d["id"] for d in doc["designs"]], dtype=np.int64),
-                     fitness=np.array([d["fitness"] for d in doc["designs"]], dtype=float),
-                     sparsity=np.array([d["sparsity"] for d in doc["designs"]], dtype=float),
-                     source="computed")
+    return selection_from_document(selection.to_dict(), source="computed")
 
 
-def _read_train(path: Path, run_method: str) -> tuple[JobData, ...]:
+def _read_train(path: Path, method: str) -> tuple[JobData, ...]:
     if not path.is_file():
         return ()
     try:
@@ -319,7 +311,7 @@ def _read_train(path: Path, run_method: str) -> tuple[JobData, ...]:
         raise ReportError(f"{path}: corrupt or not a training database ({exc})") from None
     return tuple(
         JobData(id=j.id, robot=j.job.robot, evaluation_id=j.job.evaluation_id,
-                method=str(j.job.method or run_method), task=j.job.task, status=j.status,
+                method=str(j.job.method or method), task=j.job.task, status=j.status,
                 best_score=j.best_score, evaluations=int(j.evaluations or 0),
                 wall_time_s=float(j.wall_time_s or 0.0),
                 curve=np.array([(float(n), math.nan if b is None else float(b))

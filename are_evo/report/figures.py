@@ -737,10 +737,10 @@ def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> Repo
     for ax in axes[len(entries):]:
         ax.set_visible(False)
     total = sum(r.best_id is not None for r in runs)
-    caption = (f"{len(entries)} robots, decoded from their genomes in run.db and drawn by the "
-               f"toolkit's preview renderer: the best design of each run ({total} runs have "
-               f"one), then the selection's picks; titles give the exploration score and, for "
-               f"trained robots, the best downstream score per task. "
+    caption = (f"{len(entries)} robots, decoded from their genomes (in run.db or the run "
+               f"record) and drawn by the toolkit's preview renderer: the best design of each "
+               f"run ({total} runs have one), then the selection's picks; titles give the "
+               f"exploration score and, for trained robots, the best downstream score per task. "
                + "; ".join(f"{e.run} #{e.evaluation_id} {'/'.join(e.labels)} "
                            f"{e.fitness:.3f}" for e in entries) + ".")
     return ReportFigure(name, title, caption, fig)

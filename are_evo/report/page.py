@@ -68,8 +68,9 @@ def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> st
     out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
            "<title>ARE report</title>", f"<style>{_CSS}</style>", "</head>", "<body>",
            "<h1>ARE report: morpho-evolution and downstream training</h1>",
-           f"<p>{len(runs)} run(s), drawn from their databases only (run.db, and "
-           f"{SELECTION_FILENAME} and {TRAIN_FILENAME} where present). {e(TIME_MEASURE)}; "
+           f"<p>{len(runs)} run(s), drawn from their databases only (run.db, or its run "
+           f"record, and {SELECTION_FILENAME} and {TRAIN_FILENAME} where present). "
+           f"{e(TIME_MEASURE)}; "
            "CPU hours = the summed wall time of the counted evaluations.</p>",
            "<h2>Summary per method</h2>", "<table>",
            "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"

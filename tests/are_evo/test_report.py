@@ -16,6 +16,7 @@ from are_evo.ame import AME, RunConfig
 from are_evo.cli import main
 from are_evo.database import Evaluations, RunDatabase
 from are_evo.report import (
+    RECORD_FORMAT,
     ReportError,
     RunData,
     brunner_munzel,
@@ -25,8 +26,13 @@ from are_evo.report import (
     figure_evolution,
     gallery_entries,
     load_run,
+    load_run_record,
     load_runs,
+    method_summary,
+    record_text,
+    run_record,
     save_figure,
+    write_run_record,
 )
 from are_evo.training import TrainDatabase
 
@@ -230,7 +236,8 @@ def test_no_run_db_is_one_line_and_exit_2(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["report", str(tmp_path / "empty"), "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err == f"are: {tmp_path / 'empty'}: no run.db here or in its subdirectories\n"
+    assert err == (f"are: {tmp_path / 'empty'}: no run.db here or in its subdirectories, "
+                   "and no run record (*.run.json)\n")
     assert not out.exists()
     assert main(["report", str(tmp_path / "missing"), "-o", str(out)]) == 2
     assert "no such directory" in capsys.readouterr().err
@@ -416,3 +423,202 @@ def test_evolution_figure_gives_the_median_and_band_of_several_runs(campaign):
     assert ax.get_xlabel() == "counted evaluations"
     assert len(ax.collections) == 1  # the interquartile band
     assert figure_evolution([]).figure is None
+
+
+# -- run records -----------------------------------------------------------------------
+
+
+def assert_same_run(record: RunData, run: RunData) -> None:
+    """A run read back from its record is the run as load_run read it, without its
+    training jobs: every array equal (NaN equal to NaN, the same dtypes), the genomes'
+    documents, the selection, the report's summary."""
+    for name in ("name", "method", "config", "versions", "started", "status", "evaluated",
+                 "last_recorded", "best_id", "best_score", "hours", "cpu_hours"):
+        assert getattr(record, name) == getattr(run, name), name
+    assert record.jobs == ()
+    ours, theirs = record.evaluations, run.evaluations
+    for field in dataclasses.fields(Evaluations):
+        a, b = getattr(ours, field.name), getattr(theirs, field.name)
+        for key in (a if isinstance(a, dict) else {None: a}):
+            x, y = (a[key], b[key]) if key else (a, b)
+            assert x.dtype == y.dtype and x.shape == y.shape, (field.name, key)
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (field.name, key)
+        if isinstance(a, dict):
+            assert list(a) == list(b)
+    assert {i: g.to_dict() for i, g in record.genomes.items()} == \
+        {i: g.to_dict() for i, g in run.genomes.items()}
+    if run.selection is None:
+        assert record.selection is None
+    else:
+        for name in ("threshold", "front", "picks", "source"):
+            assert getattr(record.selection, name) == getattr(run.selection, name), name
+        for name in ("ids", "fitness", "sparsity"):
+            assert np.array_equal(getattr(record.selection, name),
+                                  getattr(run.selection, name)), name
+    assert method_summary([record]) == method_summary([run])
+
+
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory):
+    """A small real run (4 counted evaluations of 1 s episodes): its run directory."""
+    from are_evo.run import evolve
+
+    run_dir = tmp_path_factory.mktemp("real") / "mehk-real"
+    evolve(run_dir, RunConfig(budget=4, population=4, duration=1.0, seed=3),
+           executor="serial")
+    return run_dir
+
+
+def test_a_real_run_s_record_reads_back_what_its_database_holds(real_run, tmp_path):
+    run = load_run(real_run)
+    path = write_run_record(run, tmp_path / "records" / "mehk-real.run.json")
+    assert path == tmp_path / "records" / "mehk-real.run.json"
+    assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temporary file left
+    record = load_run_record(path)
+    assert record.directory == path
+    assert_same_run(record, run)
+    with RunDatabase.open(real_run / "run.db", readonly=True) as database:
+        stored = database.counted_evaluations()
+        info = database.run_info()
+    assert len(record.evaluations) == len(stored) > 0
+    assert np.array_equal(record.evaluations.voxel_count, stored.voxel_count, equal_nan=True)
+    assert record.versions == info.versions and "are-toolkit" in record.versions
+    doc = json.loads(path.read_text())
+    assert (doc["format"], doc["version"]) == (RECORD_FORMAT, 1)
+    assert path.read_text() == record_text(run_record(run))  # the same text again
+
+
+def test_a_record_keeps_the_selection_and_the_picks_genomes(campaign, tmp_path):
+    run = load_run(campaign / "mehk-01")
+    assert run.selection is not None and run.jobs  # a train.db, which the record leaves out
+    record = load_run_record(write_run_record(run, tmp_path / "mehk-01.run.json"))
+    assert set(record.genomes) == set(run.selection.picks.values()) | {run.best_id}
+    assert_same_run(record, run)
+    assert load_run_record(tmp_path / "mehk-01.run.json", name="other").name == "other"
+
+
+def test_nan_is_written_as_null_and_read_back_as_nan(campaign, tmp_path):
+    run = load_run(campaign / "mefc-01", training=False)
+    ev = run.evaluations
+    holes = dataclasses.replace(ev, voxel_count=np.where(ev.ids % 2 == 0, np.nan, ev.voxel_count),
+                                extents=np.where((ev.ids % 3 == 0)[:, None], np.nan, ev.extents),
+                                organs={**ev.organs, "wheels": np.full(len(ev), np.nan)})
+    run = dataclasses.replace(run, evaluations=holes)
+    path = write_run_record(run, tmp_path / "holes.run.json")
+    doc = json.loads(path.read_text())
+    assert doc["evaluations"]["organs"]["wheels"] == [None] * len(ev)
+    assert None in doc["evaluations"]["voxel_count"] and "NaN" not in path.read_text()
+    assert_same_run(load_run_record(path), run)
+
+
+@pytest.fixture(scope="module")
+def records(campaign, tmp_path_factory):
+    """A directory holding the records of the campaign's two runs (and nothing else)."""
+    root = tmp_path_factory.mktemp("records")
+    for run_dir in sorted(campaign.iterdir()):
+        if run_dir.is_dir():
+            write_run_record(load_run(run_dir), root / f"{run_dir.name}.run.json")
+    return root
+
+
+def test_report_from_a_directory_of_records(records, tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["report", str(records), "-o", str(out), "--gallery", "2"]) == 0
+    printed = capsys.readouterr().out
+    assert printed.splitlines()[0] == "read 2 run(s): 1 mehk, 1 mefc"
+    drawn = [name for name in FIGURES if name not in ("downstream", "learning")]
+    for name in drawn:
+        assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG", name
+        assert b"<svg" in (out / f"{name}.svg").read_bytes()[:4096], name
+    assert not (out / "downstream.png").exists() and not (out / "learning.png").exists()
+    page = (out / "index.html").read_text()
+    assert page.count("Left out: no run has a train.db.") == 2  # a record holds no training
+    assert "<td>mehk-01</td>" in page and "<td>selection.json</td>" in page
+    assert "MEHK: 1 run (mehk-01), 10 counted evaluations, final best" in page
+
+
+def test_records_and_run_directories_mix_and_a_run_counts_once(campaign, records, tmp_path):
+    from_dirs = {r.name: r for r in load_runs([campaign])}
+    mixed = load_runs([records, campaign / "mehk-01"])  # mehk-01: its record and its run
+    assert sorted(r.name for r in mixed) == ["mefc-01", "mehk-01"]
+    assert {r.name: r.directory.is_dir() for r in mixed} == {"mefc-01": False, "mehk-01": True}
+    assert [r.name for r in load_runs([records / "mefc-01.run.json"])] == ["mefc-01"]
+    for run in load_runs([records]):
+        assert_same_run(run, dataclasses.replace(from_dirs[run.name], jobs=()))
+    # another run of the same name, in another folder: told apart by that folder
+    doc = run_record(load_run_record(records / "mehk-01.run.json"))
+    doc["started"] += 1.0
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "mehk-01.run.json").write_text(record_text(doc))
+    names = [r.name for r in load_runs([records, tmp_path / "elsewhere"])]
+    assert names == ["mefc-01", f"{records.name}/mehk-01", "elsewhere/mehk-01"]
+    # the same record twice, under two names: one run
+    (tmp_path / "copy.json").write_bytes((records / "mehk-01.run.json").read_bytes())
+    assert len(load_runs([records, tmp_path / "copy.json"])) == 2
+
+
+def _broken(doc: dict, change) -> str:
+    doc = json.loads(json.dumps(doc))
+    change(doc)
+    return json.dumps(doc)
+
+
+def test_broken_records_are_one_line_errors(records, tmp_path, capsys):
+    good = json.loads((records / "mehk-01.run.json").read_text())
+    best = load_run_record(records / "mehk-01.run.json").best_id
+    cases = {
+        "not JSON {": "not a run record (not JSON",
+        "[1, 2]": "not a run record (a JSON list, expected an object)",
+        _broken(good, lambda d: d.update(format="are-genome")):
+            "format is 'are-genome', expected 'are-run-record'",
+        _broken(good, lambda d: d.update(version=2)): "unsupported run record version 2",
+        _broken(good, lambda d: [d.pop(key) for key in ("evaluations", "config")]):
+            "not a complete run record: missing config, evaluations",
+        _broken(good, lambda d: d["evaluations"].pop("ok")): "evaluations: missing ok",
+        _broken(good, lambda d: d["evaluations"]["fitness"].pop()):
+            "evaluations: arrays of unequal lengths (ids 10, fitness 9, ok 10",
+        _broken(good, lambda d: d["evaluations"]["extents"].append([1, 2, 3])):
+            "arrays of unequal lengths (ids 10, fitness 10, ok 10, wall_time_s 10, "
+            "voxel_count 10, extents 11",
+        _broken(good, lambda d: d["evaluations"]["extents"][0].pop()):
+            "evaluations.extents: expected an array of [x, y, z]",
+        _broken(good, lambda d: d["evaluations"]["ids"].__setitem__(3, "4")):
+            "evaluations.ids[3]: expected a whole number, got '4'",
+        _broken(good, lambda d: d["evaluations"]["ids"].reverse()):
+            "evaluations.ids: not in increasing order",
+        _broken(good, lambda d: d["evaluations"]["ok"].__setitem__(0, 1)):
+            "evaluations.ok[0]: expected true or false, got 1",
+        _broken(good, lambda d: d["evaluations"]["organs"].pop("limbs")):
+            "evaluations.organs: expected an object of wheels, limbs, sensors, castors",
+        _broken(good, lambda d: d["config"].update(population="4")):
+            "config.population: expected a whole number of at least 1, got '4'",
+        _broken(good, lambda d: d.update(started="yesterday")):
+            "started: expected a number (Unix time), got 'yesterday'",
+        _broken(good, lambda d: d.update(genomes=[g for g in d["genomes"]
+                                                  if g["id"] != best])):
+            f"genomes: no genome of evaluation {best}, the best design",
+        _broken(good, lambda d: d["genomes"][0]["genome"].update(version=99)):
+            "genomes: the genome of evaluation",
+        _broken(good, lambda d: d["selection"]["picks"].update(middle=9999)):
+            "selection: pick middle is evaluation 9999, which is not among the record's "
+            "genomes",
+        _broken(good, lambda d: d["selection"].pop("designs")):
+            "selection: not a selection document",
+    }
+    for k, (text, message) in enumerate(cases.items()):
+        path = tmp_path / f"bad-{k}.json"
+        path.write_text(text)
+        with pytest.raises(ReportError) as caught:
+            load_run_record(path)
+        assert str(caught.value).startswith(f"{path}: "), caught.value
+        assert message in str(caught.value) and "\n" not in str(caught.value), caught.value
+    out = tmp_path / "out"
+    for k in (0, 2, 6):
+        assert main(["report", str(tmp_path / f"bad-{k}.json"), "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"are: {tmp_path / f'bad-{k}.json'}: ") and err.count("\n") == 1
+    (tmp_path / "notes.txt").write_text("x")
+    assert main(["report", str(tmp_path / "notes.txt"), "-o", str(out)]) == 2
+    assert "expected a run or campaign directory or a run record (.json)" in \
+        capsys.readouterr().err
+    assert not out.exists()

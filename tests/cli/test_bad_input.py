@@ -114,6 +114,8 @@ CASES = [
     *[("best", r, "-o", "best") for r in BAD_RUNS],
     *[("select", r) for r in BAD_RUNS],
     *[("report", r, "-o", "report") for r in BAD_RUNS],
+    *[("report", f, "-o", "report") for f in BAD_FILES],  # not run records
+    ("report", "a_file", "-o", "report"),
     *[("evolve", r, "--resume") for r in BAD_RUNS],
     *[("train", r, "--task", "hill") for r in BAD_RUNS if r != "missing-dir"],
     # options: numbers, names, choices
@@ -179,6 +181,12 @@ CASES = [
     ("runs", "run", "--csv", "-", "--json", "-"),
     ("runs", "run", "--csv", "run/run.db"),
     ("runs", "run", "--json", "run/run.db-wal"),
+    ("runs", "run", "--record", "a_dir"),
+    ("runs", "run", "--record", "a_file/record.json"),
+    ("runs", "run", "--record", "record.txt"),
+    ("runs", "run", "--record", "-", "--csv", "-"),
+    ("runs", "run", "--record", "run/run.db.json"),
+    *[("runs", r, "--record", "record.json") for r in BAD_RUNS],
     ("best", "run", "-o", "full"),
     ("best", "run", "-o", ".", "--overwrite"),
     ("report", "run", "-o", "a_file"),
@@ -290,3 +298,20 @@ def test_mutated_run_databases(world, tmp_path, capsys, offset, junk):
     for argv in (["runs", run_dir], ["runs", run_dir, "--json", "-"],
                  ["select", run_dir, "--threshold", 0]):
         _assert_handled(*call(argv, capsys))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_mutated_run_records(world, tmp_path, data):
+    """A run record a little off the one of a real run reads or is refused in one line
+    (``are report`` reads it so; the figures are not drawn here)."""
+    from are_evo.report import ReportError, load_run, load_run_record, record_text, run_record
+
+    path = tmp_path / "run.run.json"
+    text = record_text(run_record(load_run(world / "run")))
+    path.write_text(data.draw(_mutations(text)), errors="surrogateescape")
+    try:
+        load_run_record(path)
+    except ReportError as exc:
+        assert str(exc).startswith(f"{path}: ") and "\n" not in str(exc), exc

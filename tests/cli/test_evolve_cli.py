@@ -176,6 +176,44 @@ def test_runs_writes_every_evaluation_as_csv_and_json(tmp_path, capsys):
     assert piped.out == out_json.read_text() and piped.err == f"wrote {plot}\n"
 
 
+def test_runs_writes_the_run_s_record(tmp_path, capsys):
+    """``are runs --record``: to a file (atomically, with the status report) or, with
+    ``-``, alone on standard output; the record reads back as the run's report data."""
+    import json
+
+    from are_evo.report import load_run, load_run_record, method_summary
+
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--budget", 4, "--executor", "serial", *SMALL) == 0
+    capsys.readouterr()
+    out = tmp_path / "records" / "run.run.json"
+    assert run("runs", run_dir, "--record", out) == 0
+    printed = capsys.readouterr().out
+    assert "budget:    4/4 counted" in printed
+    assert printed.endswith(f"wrote {out} (run record: 4 counted evaluations)\n")
+    record, loaded = load_run_record(out), load_run(run_dir)
+    assert (record.name, record.evaluated, record.config) == \
+        ("run", loaded.evaluated, loaded.config)
+    assert method_summary([record]) == method_summary([loaded])
+    assert run("runs", run_dir, "--record", "-") == 0
+    piped = capsys.readouterr()
+    assert piped.out == out.read_text() and piped.err == ""  # the record only
+    assert json.loads(piped.out)["format"] == "are-run-record"
+    assert run("runs", run_dir, "--record", "-", "--csv", tmp_path / "e.csv") == 0
+    piped = capsys.readouterr()
+    assert piped.out == out.read_text() and piped.err.startswith(f"wrote {tmp_path / 'e.csv'}")
+    for argv, message in (((out.with_suffix(".txt"),), "expected a .json file name"),
+                          (("-", "--json", "-"), "--json -, --record -: only one table or "
+                                                 "record can go to standard output"),
+                          ((run_dir / "run.db.json",), "is one of the run database's files"),
+                          ((tmp_path,), "is a directory, expected a file"),
+                          ((out, "--config"), "leave out --plot, --csv, --json and --record")):
+        assert run("runs", run_dir, "--record", *argv) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+    assert sorted(p.name for p in out.parent.iterdir()) == [out.name]
+
+
 def test_process_run_and_finished_resume(tmp_path, capsys):
     run_dir = tmp_path / "run"
     assert run("evolve", run_dir, "--budget", 10, "--method", "mefc", "--workers", 2,
