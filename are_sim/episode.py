@@ -234,8 +234,21 @@ class EpisodeSim:
                          self.data.ctrl)
 
     def physics(self) -> None:
-        """Run the physics of one control period: one ``mj_step`` call of ``substeps``."""
-        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        """Run the physics of one control period, ``substeps`` physics steps.
+
+        The sensors are read once per control step, so only the last step computes them
+        (MuJoCo's sensors never act on the physics): the state and ``sensordata`` are
+        bit for bit those of one ``mj_step(model, data, nstep=substeps)``.
+        """
+        model, data, opt = self.model, self.data, self.model.opt
+        if self.substeps > 1:
+            flags = opt.disableflags
+            opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR
+            try:
+                mujoco.mj_step(model, data, nstep=self.substeps - 1)
+            finally:
+                opt.disableflags = flags
+        mujoco.mj_step(model, data)
 
     def record(self) -> bool:
         """Count the control step and record its sample; True when it went unstable."""

@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from are_design.geometry import shape_frame
 from are_design.mjspec import robot_mjspec, spec_to_xml
-from are_design.robot_model import RobotModel
+from are_design.robot_model import ConvexPiece, Link, RobotModel
 
 SIM_TIMESTEP = 0.005
 """Physics time step of the simulator, s: ARE's own (its Bullet engine took 0.005 s steps
@@ -26,6 +27,11 @@ against 0.109 m/s here, and covered far less of the exploration arena
 (``docs/homeokinesis.md``)."""
 START_CLEARANCE = 0.002
 """Gap (m) left under the robot's lowest collision point at the start; it settles at once."""
+FLOOR_HULL = "base_floor_hull"
+"""Name of the geom (and mesh) through which the robot's base meets the floor plane."""
+FLOOR_CONTACT = 4
+"""The ``contype`` bit that the floor plane's ``conaffinity`` asks for: set on the base's
+floor hull and on every other geom that may touch the floor, not on the base's own pieces."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,7 @@ def build_scene(robot: RobotModel, task, *, timestep: float = SIM_TIMESTEP) -> S
     spec.option.timestep = timestep
     lift = START_CLEARANCE - lowest_point(spec.compile())  # the robot alone, at the origin
     task.build(spec)
+    _floor_through_hull(spec, robot.base)
     x, y = task.start
     yaw = float(task.yaw)
     start = np.array([x, y, task.floor_height(x, y) + lift])
@@ -121,6 +128,45 @@ def build_scene(robot: RobotModel, task, *, timestep: float = SIM_TIMESTEP) -> S
     model = spec.compile()
     return Scene(spec, model, robot, robot_io(robot, model), model.body(robot.base.name).id,
                  start)
+
+
+def _floor_through_hull(spec: mujoco.MjSpec, base: Link) -> None:
+    """Let the base meet the floor plane through the convex hull of its collision pieces.
+
+    A plane touches a rigid body only at points of the body's convex hull, so the hull
+    gives the floor the same contact geometry as the base's pieces (some 30 boxes of the
+    chassis, its convex support pieces and the head), in about 5 contacts where the
+    pieces made 10 to 15 (the boxes meet the plane at their corners), and one collision
+    test instead of 30. The pieces keep every other contact (walls, height fields, the
+    push task's box, the robot's other parts), which a non-convex chassis may meet inside
+    its hull. The hull is invisible (alpha 0: rangefinders and the IR rays pass it) and
+    weightless (the base's inertia is explicit). A base with a piece other than a box
+    or a convex piece keeps its pieces on the floor.
+
+    Args:
+        spec: the scene's spec, arena and robot (the floor plane named ``arena_floor``).
+        base: the robot's base link.
+    """
+    points = []
+    for piece in base.collisions:
+        if isinstance(piece, ConvexPiece):
+            points.append(np.asarray(piece.vertices, dtype=float))
+        elif piece.kind == "box":
+            centre, rotation = shape_frame(piece)
+            corners = np.array(np.meshgrid(*[[-0.5, 0.5]] * 3)).reshape(3, -1).T * piece.size
+            points.append(centre + corners @ rotation.T)
+        else:
+            return
+    floor = spec.geom("arena_floor")
+    pieces = {geom.name for geom in spec.body(base.name).geoms}
+    for geom in spec.geoms:
+        if (geom.contype or geom.conaffinity) and geom.name not in pieces:
+            geom.contype |= FLOOR_CONTACT
+    floor.contype, floor.conaffinity = 0, FLOOR_CONTACT
+    spec.add_mesh(name=FLOOR_HULL, uservert=np.unique(np.concatenate(points), axis=0).ravel())
+    spec.body(base.name).add_geom(name=FLOOR_HULL, type=mujoco.mjtGeom.mjGEOM_MESH,
+                                  meshname=FLOOR_HULL, contype=FLOOR_CONTACT, conaffinity=0,
+                                  group=3, rgba=[0.0, 0.0, 0.0, 0.0])
 
 
 def robot_io(robot: RobotModel, model: mujoco.MjModel) -> RobotIO:

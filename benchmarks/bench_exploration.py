@@ -16,7 +16,12 @@ Experiments: ``--profile are`` runs ARE's own embodiment and controller
 parameters,
 ``--arena '{"layout": "pinwheel"}'`` the exploration arena's options, ``--timestep``
 the physics step; ``--json FILE`` writes every episode's numbers and ``--from-json FILE``
-prints the summary of such a file again.
+prints the summary of such a file again. ``--from-json AFTER --compare BEFORE`` sets two
+such files (the same episodes, before and after a change of the simulation) side by side:
+for each controller, the coverage medians of the reference robots' and of the random
+designs' episodes before and after, with the Brunner-Munzel p of the difference (the
+episodes are chaotic, so they are compared as samples, not pairs), and the median ratio
+of each episode's wall time after to before.
 """
 
 from __future__ import annotations
@@ -147,6 +152,31 @@ def summary(rows: list[dict], robots: list[str], controllers: list[str]) -> list
     return lines
 
 
+def comparison(before: list[dict], after: list[dict], controllers: list[str]) -> list[str]:
+    """Lines setting the episodes ``after`` a change beside the same episodes ``before``."""
+    key = [(r["robot"], r["controller"], r["seed"]) for r in before]
+    if key != [(r["robot"], r["controller"], r["seed"]) for r in after]:
+        raise SystemExit("bench_exploration: --compare needs the same episodes in both files")
+    lines = ["coverage before -> after, medians (Brunner-Munzel p of the difference)"]
+    for c in controllers:
+        cells = []
+        for label, random in (("reference robots", False), ("random designs", True)):
+            chosen = [k for k, r in enumerate(before) if r["controller"] == c
+                      and r["robot"].startswith("random") == random]
+            if not chosen:
+                continue
+            a = [before[k]["score"] for k in chosen]
+            b = [after[k]["score"] for k in chosen]
+            p = brunnermunzel(a, b).pvalue if a != b else 1.0
+            cells.append(f"{label} ({len(chosen)}) {np.median(a):.3f} -> {np.median(b):.3f} "
+                         f"(p = {p:.2f})")
+        lines.append(f"  {c:<9} " + " | ".join(cells))
+    ratio = [b["wall_s"] / a["wall_s"] for a, b in zip(before, after, strict=True)]
+    lines.append(f"episode wall time after / before: median {np.median(ratio):.3f}, "
+                 f"quartiles {np.percentile(ratio, 25):.3f} / {np.percentile(ratio, 75):.3f}")
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
@@ -164,12 +194,18 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", help="write every episode's numbers to this file")
     parser.add_argument("--from-json", help="print the summary of a --json file and exit")
+    parser.add_argument("--compare", help="with --from-json: a --json file of the same "
+                        "episodes before a change, to set beside it")
     args = parser.parse_args()
     if args.from_json:
         with open(args.from_json) as saved:
             doc = json.load(saved)
         print("\n".join(summary(doc["episodes"], doc["args"]["robots"],
                                 doc["args"]["controllers"])))
+        if args.compare:
+            with open(args.compare) as saved:
+                before = json.load(saved)["episodes"]
+            print("\n".join(comparison(before, doc["episodes"], doc["args"]["controllers"])))
         return
     setting = {"duration": args.duration, "timestep": args.timestep, "profile": args.profile,
                "arena": json.dumps(json.loads(args.arena), sort_keys=True),

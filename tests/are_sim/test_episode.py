@@ -188,3 +188,29 @@ def test_wheels_drive_a_robot_near_their_rim_speed(name: str, share: float) -> N
 
     speed = straight_drive_speed(build(reference_design(name)))
     assert speed >= share * 6.0 * 0.03
+
+
+def test_one_control_period_is_bit_for_bit_one_mj_step_call():
+    """The substeps skip the sensors but the last: the state and the sensor readings are
+    exactly those of ``mj_step(model, data, nstep=substeps)`` (rangefinders included)."""
+    import mujoco
+
+    from are_design import reference_design
+    from are_sim.episode import EpisodeSim
+    from are_sim.scene import build_scene
+
+    task = get_task("explore")
+    scene = build_scene(build(reference_design("car_sensors")), task)
+    sim = EpisodeSim(scene, task, 2.0, "position")
+    plain = mujoco.MjData(scene.model)
+    mujoco.mj_forward(scene.model, plain)
+    ranges = [i for i in range(scene.model.nsensor)
+              if scene.model.sensor_type[i] == mujoco.mjtSensor.mjSENS_RANGEFINDER]
+    assert ranges and sim.substeps > 1
+    for k in range(8):
+        sim.data.ctrl[:] = plain.ctrl[:] = np.sin(k + np.arange(scene.model.nu))
+        sim.physics()
+        mujoco.mj_step(scene.model, plain, nstep=sim.substeps)
+        for field in ("qpos", "qvel", "act", "sensordata"):
+            assert np.array_equal(getattr(sim.data, field), getattr(plain, field)), (k, field)
+    assert scene.model.opt.disableflags == 0

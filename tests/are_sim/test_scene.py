@@ -6,7 +6,7 @@ import pytest
 
 from are_design import Genome, build, decode
 from are_sim import build_scene, get_task
-from are_sim.scene import lowest_point
+from are_sim.scene import FLOOR_CONTACT, FLOOR_HULL, lowest_point
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +38,7 @@ def test_the_robot_starts_resting_on_the_floor(robot):
     assert np.allclose(data.xpos[scene.base_body][:2], task.start)
     base = scene.model.body("base").id
     robot_geoms = scene.model.body_rootid[scene.model.geom_bodyid] == base
+    robot_geoms[scene.model.geom(FLOOR_HULL).id] = False  # its bounding box is looser
     lowest = lowest_point(scene.model, geoms=robot_geoms)
     assert 0 < lowest - task.floor_height(*task.start) <= 0.0025
 
@@ -56,3 +57,53 @@ def test_the_castor_ball_slides_with_its_own_friction():
     castor = [k for k, pair in enumerate(names) if any("castor" in n for n in pair)]
     assert castor, names
     assert np.allclose(data.contact.friction[castor, 0], 0.02)
+
+
+def _lowest_vertex(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) -> float:
+    """The lowest z of the box corners and mesh vertices of ``geoms`` (ids), m."""
+    lows = []
+    for g in geoms:
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            mesh = model.geom_dataid[g]
+            start = model.mesh_vertadr[mesh]
+            local = model.mesh_vert[start:start + model.mesh_vertnum[mesh]]
+        else:
+            assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
+            local = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * model.geom_size[g]
+        lows.append((data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T)[:, 2].min())
+    return float(min(lows))
+
+
+@pytest.mark.parametrize("seed", [1, 4, 9])
+def test_the_base_meets_the_floor_through_its_hull(seed):
+    """The floor plane touches the base only through the hull of its pieces, which has the
+    pieces' lowest point; every other part still reaches the floor, and the robot comes to
+    rest where it did when the pieces met the floor (within 0.25 mm and 0.1 degree)."""
+    scene = build_scene(build(decode(Genome.random(np.random.default_rng(seed)))),
+                        get_task("explore"))
+    model = scene.model
+    hull, floor = model.geom(FLOOR_HULL), model.geom("arena_floor")
+    base_pieces = (model.geom_bodyid == scene.base_body) & (model.geom_contype > 0)
+    base_pieces[hull.id] = False
+    assert hull.rgba[3] == 0 and (floor.contype[0], floor.conaffinity[0]) == (0, FLOOR_CONTACT)
+    assert not (model.geom_contype[base_pieces] & FLOOR_CONTACT).any()
+    others = (model.geom_contype > 0) & ~base_pieces
+    assert (model.geom_contype[others] & FLOOR_CONTACT).all()
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    assert _lowest_vertex(model, data, [hull.id]) == pytest.approx(
+        _lowest_vertex(model, data, np.flatnonzero(base_pieces)), abs=1e-6)  # float32 meshes
+
+    pieces_on_floor = mujoco.MjModel.from_xml_string(scene.to_xml())
+    pieces_on_floor.geom_contype[hull.id] = 0
+    pieces_on_floor.geom_contype[floor.id] = pieces_on_floor.geom_conaffinity[floor.id] = 1
+    rest = []
+    for m in (model, pieces_on_floor):
+        settled = mujoco.MjData(m)
+        mujoco.mj_step(m, settled, nstep=600)
+        rest.append(settled.qpos[:7].copy())
+        touching = set(settled.contact.geom[:settled.ncon].ravel().tolist())
+        assert not touching & set(np.flatnonzero(base_pieces) if m is model else [hull.id])
+    assert np.abs(rest[0][:3] - rest[1][:3]).max() < 0.25e-3
+    angle = 2 * np.degrees(np.arccos(min(1.0, abs(float(rest[0][3:] @ rest[1][3:])))))
+    assert angle < 0.1
