@@ -72,7 +72,7 @@ nav:
   - How-to (examples): guide/howto.md
   - Command line: cli.md
   - Trust and safety: trust.md
-  - A reduced campaign: campaign.md
+  - MEHK against MEFC: campaign.md
   - Homeokinesis experiments: homeokinesis.md
   - Performance: performance.md
   - Architecture: architecture.md

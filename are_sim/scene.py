@@ -22,9 +22,9 @@ SIM_TIMESTEP = 0.005
 """Physics time step of the simulator, s: ARE's own (its Bullet engine took 0.005 s steps
 inside each 0.02 s simulator step) and the largest at which wheels keep their grip. At
 0.01 s and 0.02 s the contacts of a chassis resting on the floor chatter and the wheels
-slip: the reference car made 0.046 and 0.022 m/s on a full "drive straight" command
-against 0.109 m/s here, and covered far less of the exploration arena
-(``docs/homeokinesis.md``)."""
+slip: the reference car makes 0.064 and 0.032 m/s on a full "drive straight" command
+against 0.154 m/s here (0.167 m/s at 0.0025 s), and covered far less of the exploration
+arena (``docs/homeokinesis.md``; ``benchmarks/results/bench_drive.txt``)."""
 START_CLEARANCE = 0.002
 """Gap (m) left under the robot's lowest collision point at the start; it settles at once."""
 FLOOR_HULL = "base_floor_hull"

@@ -8,7 +8,13 @@ exists is continued with ``--resume``. When a run is finished its run record
 (``are runs RUN --record``) is written to ``--records`` (default
 ``docs/campaign-1200/runs``), the part to commit: the databases stay where they ran.
 Progress goes to each run's ``RUNS/<method>-<rr>.log``. Once every replicate is in,
-``are report docs/campaign-1200/runs -o docs/campaign-1200`` draws the campaign.
+``are report docs/campaign-1200/runs -o docs/campaign-1200`` draws the campaign, and
+``python benchmarks/campaign_1200.py --reading`` prints the reading of the records so far:
+each run's best exploration score, the median per method with the two-sided
+Brunner-Munzel p (the report's test), and the organ counts and voxel counts of the
+designs that evolution produced, the best tenth of each run's children (its counted
+evaluations after the random initial population), against the paper's (MEHK mostly 4 to
+5 wheels, MEFC mostly limbs).
 
 The whole experiment does not fit one working session on a 2-core machine (10 runs of 500
 episodes of 1200 s, at ``bench_episode.py``'s mean of about 6 s an episode 8.6 CPU hours),
@@ -20,7 +26,10 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
+
+import numpy as np
 
 METHODS = ("mehk", "mefc")
 RECORDS = Path(__file__).resolve().parent.parent / "docs" / "campaign-1200" / "runs"
@@ -35,13 +44,74 @@ def evolve_command(run: Path, method: str, replicate: int, budget: int) -> list[
             "--population", "100", "--duration", "1200", "--workers", "1"]
 
 
+def reading(records: Path) -> list[str]:
+    """The reading lines of the run records in ``records`` (see the module's description)."""
+    from are_evo.report import brunner_munzel, load_runs
+
+    runs = load_runs([records])
+    lines = []
+    best = {}
+    for method in METHODS:
+        mine = sorted((r for r in runs if r.method == method), key=lambda r: r.name)
+        best[method] = [r.best_score for r in mine]
+        cells = ", ".join(f"{r.name} {r.best_score:.3f} ({_curve_text(r)})" for r in mine)
+        median = f"{np.median(best[method]):.3f}" if mine else "-"
+        lines.append(f"{method}: {len(mine)} runs, best exploration {cells or '-'}; "
+                     f"median {median}")
+        children = [_best_children(r) for r in mine]
+        for organ in ("wheels", "limbs", "sensors", "castors"):
+            counts = Counter(int(v) for ev in children for v in ev.organs[organ])
+            total = sum(counts.values())
+            shares = " ".join(f"{k}: {counts[k] / total:.0%}" for k in sorted(counts))
+            lines.append(f"  best tenth of the children, {organ:<7} {shares}")
+        voxels = np.concatenate([ev.voxel_count for ev in children]) if children else []
+        if len(voxels):
+            lines.append(f"  best tenth of the children, voxels median {np.median(voxels):.0f} "
+                         f"[{np.min(voxels):.0f}, {np.max(voxels):.0f}]")
+    _, test = brunner_munzel(best["mehk"], best["mefc"])
+    lines.append(f"median best exploration, mehk against mefc: Brunner-Munzel {test}")
+    return lines
+
+
+def _curve_text(run) -> str:
+    """When a run's best first reached 0.5, and its population median at the end."""
+    from are_evo.report.figures import evolution_curve
+
+    curve = evolution_curve(run.evaluations, int(run.config["population"]))
+    reached = np.flatnonzero(curve.best >= 0.5)
+    when = f"0.5 at evaluation {curve.evaluations[reached[0]]}" if len(reached) else \
+        "never 0.5"
+    return f"{when}, final population median {curve.median[-1]:.3f}"
+
+
+def _best_children(run):
+    """The best tenth (by exploration score) of a run's counted, ``ok`` evaluations after
+    its random initial population, as :class:`are_evo.database.Evaluations` arrays."""
+    from dataclasses import replace
+
+    ev = run.evaluations
+    children = np.arange(len(ev))[int(run.config["population"]):]
+    children = children[ev.ok[children]]
+    keep = children[np.argsort(-ev.fitness[children], kind="stable")][:max(1, len(children) // 10)]
+    return replace(ev, ids=ev.ids[keep], fitness=ev.fitness[keep], ok=ev.ok[keep],
+                   wall_time_s=ev.wall_time_s[keep], voxel_count=ev.voxel_count[keep],
+                   extents=ev.extents[keep], organs={k: v[keep] for k, v in ev.organs.items()})
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--replicates", type=int, nargs="+", required=True)
-    parser.add_argument("--runs", type=Path, required=True, help="where the run directories go")
+    parser.add_argument("--replicates", type=int, nargs="+")
+    parser.add_argument("--runs", type=Path, help="where the run directories go")
     parser.add_argument("--records", type=Path, default=RECORDS)
     parser.add_argument("--budget", type=int, default=500)
+    parser.add_argument("--reading", action="store_true",
+                        help="print the reading of the records and exit")
     args = parser.parse_args()
+    if args.reading:
+        print("\n".join(reading(args.records)))
+        return
+    if not args.replicates or args.runs is None:
+        parser.error("--replicates and --runs are needed to run replicates")
     args.runs.mkdir(parents=True, exist_ok=True)
     args.records.mkdir(parents=True, exist_ok=True)
     for replicate in args.replicates:
