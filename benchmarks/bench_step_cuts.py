@@ -28,16 +28,15 @@ from bench_exploration import random_designs
 
 from are_design import build
 from are_sim import build_scene, get_task
-from are_sim.episode import EpisodeSim
+from are_sim.episode import CONTROL_PERIOD, EpisodeSim
 
 VARIANTS = ("plain", "sensors last", "+ no islands")
 
 
-def run(scene, controls: np.ndarray, variant: str) -> tuple[float, np.ndarray]:
+def run(scene, task, controls: np.ndarray, variant: str) -> tuple[float, np.ndarray]:
     """Wall time of the control periods, and the final qpos, qvel and sensordata."""
-    task = get_task("explore")
     model = scene.model
-    sim = EpisodeSim(scene, task, len(controls) * 0.1, "position")
+    sim = EpisodeSim(scene, task, len(controls) * CONTROL_PERIOD, "position")
     data, substeps = sim.data, sim.substeps
     model.opt.disableflags = mujoco.mjtDisableBit.mjDSBL_ISLAND if variant == "+ no islands" \
         else 0
@@ -75,9 +74,9 @@ def main() -> None:
         final = {}
         for _ in range(args.repeats):
             for variant in VARIANTS:
-                wall, final[variant] = run(scene, controls, variant)
+                wall, final[variant] = run(scene, task, controls, variant)
                 best[variant] = min(best[variant], wall)
-        steps = args.periods * round(0.1 / model.opt.timestep)
+        steps = args.periods * round(CONTROL_PERIOD / model.opt.timestep)
         for variant in VARIANTS:
             per_step[variant].append(1e6 * best[variant] / steps)
             ratio[variant].append(best[variant] / best["plain"])

@@ -58,13 +58,14 @@ def reading(records: Path) -> list[str]:
         median = f"{np.median(best[method]):.3f}" if mine else "-"
         lines.append(f"{method}: {len(mine)} runs, best exploration {cells or '-'}; "
                      f"median {median}")
-        children = [_best_children(r) for r in mine]
+        children = [(r.evaluations, _best_children(r)) for r in mine]
         for organ in ("wheels", "limbs", "sensors", "castors"):
-            counts = Counter(int(v) for ev in children for v in ev.organs[organ])
+            counts = Counter(int(v) for ev, best in children for v in ev.organs[organ][best])
             total = sum(counts.values())
             shares = " ".join(f"{k}: {counts[k] / total:.0%}" for k in sorted(counts))
             lines.append(f"  best tenth of the children, {organ:<7} {shares}")
-        voxels = np.concatenate([ev.voxel_count for ev in children]) if children else []
+        voxels = np.concatenate([ev.voxel_count[best] for ev, best in children]) \
+            if children else []
         if len(voxels):
             lines.append(f"  best tenth of the children, voxels median {np.median(voxels):.0f} "
                          f"[{np.min(voxels):.0f}, {np.max(voxels):.0f}]")
@@ -84,18 +85,13 @@ def _curve_text(run) -> str:
     return f"{when}, final population median {curve.median[-1]:.3f}"
 
 
-def _best_children(run):
-    """The best tenth (by exploration score) of a run's counted, ``ok`` evaluations after
-    its random initial population, as :class:`are_evo.database.Evaluations` arrays."""
-    from dataclasses import replace
-
+def _best_children(run) -> np.ndarray:
+    """Where, in a run's counted evaluations, the best tenth (by exploration score) of its
+    ``ok`` children lie: those after its random initial population."""
     ev = run.evaluations
     children = np.arange(len(ev))[int(run.config["population"]):]
     children = children[ev.ok[children]]
-    keep = children[np.argsort(-ev.fitness[children], kind="stable")][:max(1, len(children) // 10)]
-    return replace(ev, ids=ev.ids[keep], fitness=ev.fitness[keep], ok=ev.ok[keep],
-                   wall_time_s=ev.wall_time_s[keep], voxel_count=ev.voxel_count[keep],
-                   extents=ev.extents[keep], organs={k: v[keep] for k, v in ev.organs.items()})
+    return children[np.argsort(-ev.fitness[children], kind="stable")][:max(1, len(children) // 10)]
 
 
 def main() -> None:
