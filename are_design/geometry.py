@@ -18,6 +18,7 @@ The servo gains the formats share are in :mod:`are_design.servos`. Units SI.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -107,22 +108,39 @@ def quaternion(rotation: np.ndarray) -> np.ndarray:
 def convex_hull(piece: ConvexPiece, where: str) -> trimesh.Trimesh:
     """The closed hull mesh of a convex collision piece (link frame, metres), outward wound.
 
+    Every file of a robot (MJCF, URDF, USD) asks for the same pieces' hulls: they are
+    computed once per set of vertices and a new mesh is made of them on each call.
+
     Raises:
         ModelError: the piece has no volume (fewer than 4 points, or flat).
     """
     points = np.asarray(piece.vertices, float)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 4:
         raise ModelError(f"{where}: a convex piece needs at least 4 points (k, 3)")
+    hull = _outward_hull(np.ascontiguousarray(points).tobytes())
+    if hull is None:
+        raise ModelError(f"{where}: convex piece is flat (no volume)")
+    used, faces = hull
+    return trimesh.Trimesh(points[used], faces, process=False)
+
+
+@functools.lru_cache(maxsize=4096)
+def _outward_hull(points_data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
+    """Which of the points (float64 (k, 3), as bytes) the hull uses (u,) and its outward
+    faces (f, 3) indexing those; None when the points are flat. Read-only arrays."""
+    points = np.frombuffer(points_data).reshape(-1, 3)
     try:
         hull = ConvexHull(points)
     except QhullError:
-        raise ModelError(f"{where}: convex piece is flat (no volume)") from None
+        return None
     faces = hull.simplices.copy()
     a, b, c = (points[faces[:, k]] for k in range(3))
     inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
     faces[inward] = faces[inward, ::-1]
     used, faces = np.unique(faces, return_inverse=True)
-    return trimesh.Trimesh(points[used], faces.reshape(-1, 3), process=False)
+    faces = faces.reshape(-1, 3)
+    used.flags.writeable = faces.flags.writeable = False
+    return used, faces
 
 
 def convex_mesh_name(link: str, k: int) -> str:

@@ -115,5 +115,20 @@ def read_stl(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
     if len(data) != 84 + _RECORD.itemsize * count:
         raise ModelError(f"{name}: not a binary STL file")
     corners = np.frombuffer(data, _RECORD, count, 84)["corners"].reshape(-1, 3)
-    vertices, faces = np.unique(corners, axis=0, return_inverse=True)
+    vertices, faces = unique_rows(corners)
     return vertices.astype(float), faces.reshape(-1, 3)
+
+
+def unique_rows(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of ``points`` (n, d), sorted, and each row's index among them (n,).
+
+    What ``np.unique(points, axis=0, return_inverse=True)`` gives, a few times faster: a
+    lexicographic sort of the columns instead of a sort of the rows as records.
+    """
+    order = np.lexsort(points.T[::-1])
+    ordered = points[order]
+    first = np.ones(len(ordered), dtype=bool)
+    np.any(ordered[1:] != ordered[:-1], axis=1, out=first[1:])
+    inverse = np.empty(len(ordered), dtype=np.intp)
+    inverse[order] = np.cumsum(first) - 1
+    return ordered[first], inverse

@@ -21,13 +21,14 @@ from lxml import etree
 
 from are_design.robot_model import ModelError
 from exports.files import atomic_write
-from exports.stl import MM_PER_M, check_solid
+from exports.stl import MM_PER_M, check_solid, unique_rows
 
 CORE = "{http://schemas.microsoft.com/3dmanufacturing/core/2015/02}"
 RELS = "{http://schemas.openxmlformats.org/package/2006/relationships}"
 MODEL_TYPE = "http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"
 
 
+_NAMESPACES = {"m": CORE[1:-1]}
 _PARSER = etree.XMLParser(resolve_entities=False, no_network=True)
 """lxml (faster than ElementTree on a large model part), reading no entity and no network."""
 
@@ -105,22 +106,42 @@ def read_3mf(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
         raise ModelError(f"{name}: holds {len(meshes)} meshes built {len(items)} times; "
                          "one mesh built once was written")
     mesh = meshes[items[0].get("objectid")]
-    try:
-        corners = np.array([[float(v.attrib[k]) for k in "xyz"]
-                            for v in mesh.iter(f"{CORE}vertex")]).reshape(-1, 3)
-        triangles = np.array([[int(t.attrib[k]) for k in ("v1", "v2", "v3")]
-                              for t in mesh.iter(f"{CORE}triangle")],
-                             dtype=np.int64).reshape(-1, 3)
-    except (KeyError, ValueError) as exc:
-        raise ModelError(f"{name}: a vertex or triangle lacks a number ({exc})") from None
+    corners = _attributes(mesh, "vertex", ("x", "y", "z"), float, name)
+    triangles = _attributes(mesh, "triangle", ("v1", "v2", "v3"), int, name)
     if triangles.size and not (0 <= triangles.min() and triangles.max() < len(corners)):
         raise ModelError(f"{name}: a triangle names a vertex the mesh does not have")
     transform = items[0].get("transform")
     if transform:  # 3MF's 4 x 3 row-vector matrix, m00 m01 m02 m10 ... m32
         matrix = np.array(transform.split(), dtype=float).reshape(4, 3)
         corners = corners @ matrix[:3] + matrix[3]
-    vertices, index = np.unique(corners, axis=0, return_inverse=True)
-    return vertices, index.reshape(-1)[triangles]
+    vertices, index = unique_rows(corners)
+    return vertices, index[triangles]
+
+
+def _attributes(mesh: etree._Element, tag: str, keys: tuple[str, ...],
+                number: type[float] | type[int], name: str) -> np.ndarray:
+    """The numbers ``keys`` of every ``tag`` element under ``mesh``, (count, len(keys)).
+
+    One XPath query per attribute, each value read by ``number`` (``float`` or ``int``): a
+    loop over the elements costs more than the rest of the check on a chassis' few
+    thousand triangles.
+
+    Raises:
+        ModelError: an element lacks one of the attributes or holds other than a number.
+    """
+    path = f".//m:{tag}"
+    count = int(mesh.xpath(f"count({path})", namespaces=_NAMESPACES))
+    columns = [mesh.xpath(f"{path}/@{key}", namespaces=_NAMESPACES, smart_strings=False)
+               for key in keys]  # plain str, not lxml strings that keep their element
+    missing = next((key for key, column in zip(keys, columns, strict=True)
+                    if len(column) != count), None)
+    if missing is not None:
+        raise ModelError(f"{name}: a {tag} lacks its number {missing!r}")
+    try:
+        return np.array([list(map(number, column)) for column in columns]).T.reshape(
+            count, len(keys))
+    except ValueError as exc:
+        raise ModelError(f"{name}: a {tag} holds other than a number ({exc})") from None
 
 
 __all__ = ["check_3mf", "read_3mf", "write_3mf"]

@@ -12,10 +12,12 @@ import numpy as np
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from are_design.geometry import quaternion, rotation_between
+from are_design.geometry import convex_hull, quaternion, rotation_between
 from are_design.offscreen import DEFAULT_BACKEND, choose_backend
+from are_design.robot_model import ConvexPiece, ModelError
 
 unit_vectors = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).filter(
     lambda v: np.linalg.norm(v) > 0.1).map(lambda v: v / np.linalg.norm(v))
@@ -54,6 +56,26 @@ def test_quaternion_is_mujocos() -> None:
     for rotation in _rotations():
         np.testing.assert_allclose(quaternion(rotation), _mujoco_quaternion(rotation),
                                    rtol=0, atol=1e-15, err_msg=str(rotation))
+
+
+@given(st.lists(st.tuples(*[st.integers(-3, 3)] * 3), min_size=4, max_size=20, unique=True))
+def test_convex_hull_is_a_closed_outward_solid_each_call_its_own(corners: list) -> None:
+    points = np.array(corners, float) * 0.01
+    piece = ConvexPiece(points)
+    if np.linalg.matrix_rank(points[1:] - points[0]) < 3:
+        with pytest.raises(ModelError, match=r"^piece 1: convex piece is flat"):
+            convex_hull(piece, "piece 1")
+        return
+    first, again = convex_hull(piece, "piece 1"), convex_hull(ConvexPiece(points.copy()), "x")
+    assert first.is_watertight and first.is_winding_consistent
+    assert first.volume == pytest.approx(ConvexHull(points).volume, rel=1e-9)  # outward: > 0
+    assert first is not again and np.array_equal(first.faces, again.faces)
+    assert np.array_equal(first.vertices, again.vertices)
+
+
+def test_convex_hull_refuses_too_few_points() -> None:
+    with pytest.raises(ModelError, match=r"^base collision 2: .*at least 4 points"):
+        convex_hull(ConvexPiece(np.zeros((3, 3))), "base collision 2")
 
 
 def _run(code: str, **env: str | None) -> str:

@@ -33,6 +33,7 @@ from are_design.robot_model import (
 )
 from exports import load_urdf_mujoco, write_mjcf, write_stl, write_urdf, write_usd
 from exports.mjcf import check_mjcf
+from exports.stl import unique_rows
 from exports.urdf import check_urdf, rpy
 from exports.usd import check_usd
 
@@ -211,6 +212,15 @@ def test_stl_refuses_a_bad_solid(tmp_path: Path, solid, message: str) -> None:
     with pytest.raises(ModelError, match=rf"part\.stl: .*{message}"):
         write_stl(solid(), tmp_path / "part.stl")
     assert list(tmp_path.iterdir()) == []  # neither the file nor its temporary is left
+
+
+@given(st.lists(st.tuples(*[st.sampled_from([-1.5, -0.0, 0.0, 0.25, 2.0])] * 3), min_size=0,
+                max_size=40))
+def test_unique_rows_is_numpys_unique_along_rows(rows: list) -> None:
+    points = np.array(rows, dtype=np.float32).reshape(-1, 3)
+    unique, inverse = unique_rows(points)
+    want, want_inverse = np.unique(points, axis=0, return_inverse=True)
+    assert np.array_equal(unique, want) and np.array_equal(inverse, want_inverse.ravel())
 
 
 def test_every_file_is_written_and_rechecks(robot: RobotModel, bundle: Path) -> None:
