@@ -63,8 +63,8 @@ WALL_HEIGHT = 0.15
 WALL_THICKNESS = 0.02
 """Thickness of every wall and obstacle, m."""
 TERRAIN_BASE = 0.05
-"""Depth of a height field's solid base below z = 0, m; the floor plane of an arena with
-terrain lies at its bottom, out of the robot's reach."""
+"""Depth of a height field's solid base below z = 0, m; the floor plane of an arena whose
+height field covers the whole floor lies at its bottom, out of the robot's reach."""
 EMITTER = "ir_emitter"
 """Name of the pushing task's cube body and of the site at its centre (the IR emitter)."""
 
@@ -159,7 +159,8 @@ class Wall:
 class Terrain:
     """A height field on a regular grid, m: ``heights[j, i]`` is the floor height at
     ``(x[i], y[j])``, with ``heights.min() == 0``. Between grid points MuJoCo's surface is
-    piecewise linear; :meth:`at` interpolates bilinearly (the same at grid points)."""
+    piecewise linear; :meth:`at` interpolates bilinearly (the same at grid points). Where
+    the grid's rectangle leaves the arena's floor, the floor is the plane z = 0."""
 
     x: NDArray[np.float64]
     y: NDArray[np.float64]
@@ -170,6 +171,11 @@ class Terrain:
         points = np.stack(np.broadcast_arrays(np.asarray(y, float), np.asarray(x, float)), -1)
         interpolate = RegularGridInterpolator((self.y, self.x), self.heights)
         return interpolate(points.reshape(-1, 2)).reshape(points.shape[:-1])
+
+    @property
+    def extent(self) -> Extent:
+        """The rectangle the grid covers."""
+        return Extent(float(self.x[0]), float(self.x[-1]), float(self.y[0]), float(self.y[-1]))
 
     def add_to(self, spec: mujoco.MjSpec, name: str) -> None:
         """Add the height field asset and its geom (named ``name``) to ``spec``.
@@ -211,17 +217,25 @@ class Arena(ABC):
         return None
 
     def floor_height(self, x: float, y: float) -> float:
-        """Height of the floor at (x, y) inside the extent, m."""
+        """Height of the floor at (x, y) inside the extent, m (0 off the height field)."""
         terrain = self.terrain()
-        return 0.0 if terrain is None else float(terrain.at(x, y))
+        if terrain is None or not terrain.extent.contains([x, y]):
+            return 0.0
+        return float(terrain.at(x, y))
 
     def build(self, spec: mujoco.MjSpec) -> None:
         """Add the arena to ``spec``: floor plane, height field (if any), walls, a light.
+
+        The floor plane is at z = 0 unless a height field covers the whole floor; then it
+        lies at the field's base, out of the robot's reach. A plane is far cheaper to
+        collide with than a height field, whose every cell under a resting geom is a
+        convex collision test and a contact, so flat floor is left to the plane.
 
         Args:
             spec: the model to add to (normally the robot's, from ``robot_mjspec``).
         """
         extent, terrain = self.extent, self.terrain()
+        covered = terrain is not None and _covers(terrain.extent, extent)
         spec.add_texture(name="arena_floor", type=mujoco.mjtTexture.mjTEXTURE_2D,
                          builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=64, height=64,
                          rgb1=[0.88, 0.88, 0.85], rgb2=[0.78, 0.78, 0.75])
@@ -230,7 +244,7 @@ class Arena(ABC):
         material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "arena_floor"
         (cx, cy), (sx, sy) = extent.centre, extent.size
         spec.worldbody.add_geom(name="arena_floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
-                                pos=[cx, cy, 0.0 if terrain is None else -TERRAIN_BASE],
+                                pos=[cx, cy, -TERRAIN_BASE if covered else 0.0],
                                 size=[sx / 2 + 0.5, sy / 2 + 0.5, _CHECKER],
                                 material="arena_floor",
                                 friction=[self.floor_friction, 0.005, 0.0001])
@@ -391,7 +405,9 @@ class RoughCorridorArena(CorridorArena):
     1 % of the points) and mapped linearly onto [0, 1]; ``envelope`` is 0 for
     ``x <= flat_length`` and rises linearly to ``max_bump`` at ``x = length``. The floor is
     therefore flat (z = 0) around the start, and the bumps' peak-to-valley height grows
-    along the corridor to ``max_bump`` at the far end.
+    along the corridor to ``max_bump`` at the far end. The noise is drawn on the grid of
+    the whole corridor; the height field keeps its columns from the last one at or before
+    ``flat_length`` on, and the flat start is the floor plane.
 
     Args:
         max_bump: the envelope at the far end, m (> 0).
@@ -420,7 +436,8 @@ class RoughCorridorArena(CorridorArena):
         unit = (np.clip(deviation, -_BUMP_CLIP, _BUMP_CLIP) + _BUMP_CLIP) / (2 * _BUMP_CLIP)
         envelope = self.max_bump * np.clip((x - self.flat_length)
                                            / (self.length - self.flat_length), 0.0, 1.0)
-        return Terrain(x, y, unit * envelope)
+        first = max(int(np.searchsorted(x, self.flat_length, side="right")) - 1, 0)
+        return Terrain(x[first:], y, (unit * envelope)[:, first:])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -512,6 +529,12 @@ def _outer_walls(extent: Extent) -> tuple[Wall, ...]:
             Wall("arena_wall_north", (cx, extent.ymax + t / 2), sx + 2 * t, 0.0),
             Wall("arena_wall_west", (extent.xmin - t / 2, cy), sy + 2 * t, math.pi / 2),
             Wall("arena_wall_south", (cx, extent.ymin - t / 2), sx + 2 * t, 0.0))
+
+
+def _covers(outer: Extent, inner: Extent) -> bool:
+    """Whether rectangle ``outer`` holds rectangle ``inner``."""
+    return (outer.xmin <= inner.xmin and outer.xmax >= inner.xmax
+            and outer.ymin <= inner.ymin and outer.ymax >= inner.ymax)
 
 
 def _grid(extent: Extent, resolution: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

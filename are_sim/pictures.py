@@ -30,14 +30,13 @@ def draw_top(ax: Axes, task: Task) -> None:
     """The arena from above: terrain colours, walls, cells, cube and start."""
     arena, extent = task.arena, task.arena.extent
     terrain = arena.terrain()
-    if terrain is not None:
+    (sx, sy) = extent.size
+    ax.add_patch(Rectangle((extent.xmin, extent.ymin), sx, sy, color="0.93", zorder=0))
+    if terrain is not None:  # the plane z = 0 where the height field leaves the floor
         image = ax.imshow(terrain.heights * 100, origin="lower", cmap="viridis",
                           extent=(terrain.x[0], terrain.x[-1], terrain.y[0], terrain.y[-1]),
                           interpolation="bilinear")
         ax.figure.colorbar(image, ax=ax, label="floor height (cm)", shrink=0.8, pad=0.01)
-    else:
-        (sx, sy) = extent.size
-        ax.add_patch(Rectangle((extent.xmin, extent.ymin), sx, sy, color="0.93", zorder=0))
     if isinstance(task.scorer, VisitedCells):
         cells = task.scorer.cells
         for k in range(1, cells):
@@ -74,14 +73,16 @@ def draw_profile(ax: Axes, task: Task) -> None:
     if terrain is None:
         raise ValueError(f"task {task.name!r} has a flat floor: draw_profile needs a height field")
     if isinstance(arena, RoughCorridorArena):
-        ax.fill_between(terrain.x, 100 * terrain.heights.min(axis=0),
-                        100 * terrain.heights.max(axis=0), color="olivedrab", alpha=0.4,
+        x = np.concatenate([[arena.extent.xmin], terrain.x])  # the plane before the field
+        low, high = (np.concatenate([[0.0], h]) for h in (terrain.heights.min(axis=0),
+                                                           terrain.heights.max(axis=0)))
+        ax.fill_between(x, 100 * low, 100 * high, color="olivedrab", alpha=0.4,
                         label="min to max across the corridor")
-        envelope = np.clip((terrain.x - arena.flat_length)
+        envelope = np.clip((x - arena.flat_length)
                            / (arena.length - arena.flat_length), 0, 1) * arena.max_bump
-        ax.plot(terrain.x, 100 * envelope, "k--", lw=1, label="envelope")
+        ax.plot(x, 100 * envelope, "k--", lw=1, label="envelope")
         ax.set_xlabel("x along the corridor (m)")
-        ax.set_xlim(terrain.x[0], terrain.x[-1])
+        ax.set_xlim(x[0], x[-1])
     elif isinstance(arena, HillArena):
         r = np.linspace(0, math.hypot(*arena.extent.size) / 2, 400)
         ax.plot(r, 100 * arena.hill_height(r), color="olivedrab", label="hill profile")

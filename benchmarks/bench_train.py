@@ -3,7 +3,8 @@ durations, serial, one core), evaluations per second of a training on N workers,
 the projected cost of the paper's whole protocol (``are campaign`` at full size).
 
     python benchmarks/bench_train.py [--designs 50] [--evaluations 1] [--workers 2]
-        [--spent-share S]
+        [--spent-share S] [--tasks T ...] [--json FILE]
+    python benchmarks/bench_train.py --from-json AFTER --compare BEFORE
 
 Each wall time is printed as its median, mean, 90th percentile and max. The projection
 multiplies the mean wall time of one evaluation (one core: a run's throughput is set by
@@ -15,16 +16,24 @@ spend, which ``bench_stop_rules.py`` measures) scales the training's evaluations
 default 1 projects every job to its whole budget. It prints CPU hours and the wall time
 on C cores assuming perfect scaling (``bench_evolve.py`` measures the real scaling:
 about 2.2x on 2 workers, so this is close).
+
+``--tasks`` times only (a), on those tasks; ``--json FILE`` writes (a)'s evaluations (task,
+design, seed, score, wall time). ``--from-json AFTER --compare BEFORE`` sets two such
+files (the same evaluations, before and after a change of the simulation) side by side:
+per task the score medians with the Brunner-Munzel p of the difference (the episodes are
+chaotic, so they are compared as samples), and the ratio of the mean wall times.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import tempfile
 import time
 
 import numpy as np
 from _timing import wall_line
+from scipy.stats import brunnermunzel
 
 from are_design import Genome, decode
 from are_evo.evaluation import evaluate
@@ -49,15 +58,16 @@ def viable_genomes(count: int, seed: int) -> list[Genome]:
     return found
 
 
-def per_task(designs: list[str], evaluations: int) -> dict[str, float]:
-    """Print the wall times of one evaluation per downstream task; return their means (s)."""
-    means = {}
+def per_task(designs: list[str], evaluations: int,
+             tasks: tuple[str, ...] = DOWNSTREAM_TASKS) -> list[dict]:
+    """Print the wall times of one evaluation per task; return every evaluation's record."""
+    records = []
     rng = np.random.default_rng(1)
     print(f"(a) one evaluation (random Elman controller, the task's duration), serial; "
           f"{len(designs)} designs x {evaluations} evaluations each, after one warm-up")
-    for task in DOWNSTREAM_TASKS:
+    for task in tasks:
         walls, statuses = [], {}
-        for design in designs:
+        for index, design in enumerate(designs):
             n_params = controller_size(design, task)[2]
             evaluate_controller(design, rng.uniform(-1, 1, n_params).tolist(), task=task,
                                 duration=None, seed=0)  # builds and caches the scene
@@ -66,9 +76,34 @@ def per_task(designs: list[str], evaluations: int) -> dict[str, float]:
                                              task=task, duration=None, seed=seed)
                 walls.append(result["wall_time_s"])
                 statuses[result["status"]] = statuses.get(result["status"], 0) + 1
-        means[task] = float(np.mean(walls))
+                records.append({"task": task, "design": index, "seed": seed,
+                                "score": result["score"], "wall_s": result["wall_time_s"]})
         print(f"  {task:<10} {wall_line(walls)} per evaluation; statuses {statuses}")
-    return means
+    return records
+
+
+def mean_walls(records: list[dict]) -> dict[str, float]:
+    """Each task's mean wall time of one evaluation (s)."""
+    tasks = dict.fromkeys(r["task"] for r in records)
+    return {t: float(np.mean([r["wall_s"] for r in records if r["task"] == t])) for t in tasks}
+
+
+def comparison(before: list[dict], after: list[dict]) -> list[str]:
+    """Lines setting the evaluations ``after`` a change beside the same ones ``before``."""
+    key = [(r["task"], r["design"], r["seed"]) for r in before]
+    if key != [(r["task"], r["design"], r["seed"]) for r in after]:
+        raise SystemExit("bench_train: --compare needs the same evaluations in both files")
+    lines = ["task score before -> after, medians (Brunner-Munzel p of the difference); mean "
+             "wall time per evaluation before -> after"]
+    walls_before, walls_after = mean_walls(before), mean_walls(after)
+    for task in walls_before:
+        a = [r["score"] for r in before if r["task"] == task]
+        b = [r["score"] for r in after if r["task"] == task]
+        p = brunnermunzel(a, b).pvalue if a != b else 1.0
+        lines.append(f"  {task:<10} ({len(a)}) {np.median(a):.4f} -> {np.median(b):.4f} "
+                     f"(p = {p:.2f}); {walls_before[task]:.3f} s -> {walls_after[task]:.3f} s "
+                     f"({walls_after[task] / walls_before[task]:.3f})")
+    return lines
 
 
 def evolution_evaluation(genomes: list[str]) -> float:
@@ -119,11 +154,34 @@ def main() -> None:
     parser.add_argument("--spent-share", type=float, default=1.0,
                         help="share of each NCMA-ES job's budget spent (bench_stop_rules.py; "
                              "default 1: all of it)")
+    parser.add_argument("--tasks", nargs="+", choices=DOWNSTREAM_TASKS,
+                        help="time only (a), on these tasks")
+    parser.add_argument("--json", help="write (a)'s evaluations to this file")
+    parser.add_argument("--from-json", help="with --compare: (a)'s evaluations after a change")
+    parser.add_argument("--compare", help="with --from-json: the same evaluations before it")
     args = parser.parse_args()
     if not 0 < args.spent_share <= 1:
         parser.error(f"--spent-share {args.spent_share}: expected a share in (0, 1]")
+    if bool(args.from_json) != bool(args.compare):
+        parser.error("--from-json and --compare go together")
+    if args.compare:
+        files = {}
+        for name in (args.from_json, args.compare):
+            try:
+                with open(name) as saved:
+                    files[name] = json.load(saved)
+            except (OSError, ValueError) as exc:
+                parser.error(f"{name}: {exc}")
+        print("\n".join(comparison(files[args.compare], files[args.from_json])))
+        return
     designs = [decode(g).to_json() for g in viable_genomes(args.designs, seed=0)]
-    train_s = per_task(designs, args.evaluations)
+    records = per_task(designs, args.evaluations, tuple(args.tasks or DOWNSTREAM_TASKS))
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump(records, out)
+    if args.tasks:
+        return
+    train_s = mean_walls(records)
     throughput(designs[0], args.workers, args.budget)
     genomes = [g.to_json() for g in viable_genomes(args.designs, seed=2)]
     projection(evolution_evaluation(genomes), train_s, args.spent_share)

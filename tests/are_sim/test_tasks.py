@@ -14,6 +14,7 @@ from are_sim.arenas import (
     ARE_INNER_WALLS,
     ARE_OBSTACLE_THICKNESS,
     EMITTER,
+    TERRAIN_BASE,
     WALL_THICKNESS,
     ExplorationArena,
     Extent,
@@ -113,7 +114,10 @@ def test_height_field_surface_is_the_terrain(name: str) -> None:
         x, y = terrain.x[i], terrain.y[j]
         depth = mujoco.mj_ray(model, data, np.array([x, y, 2.0]), np.array([0.0, 0.0, -1.0]),
                               None, 1, model.body("probe").id, geomid)
-        assert geomid[0] == model.geom("arena_terrain").id
+        floor = {model.geom("arena_terrain").id}
+        if terrain.heights[j, i] == 0.0:  # level with the plane, when that is at z = 0
+            floor.add(model.geom("arena_floor").id)
+        assert geomid[0] in floor
         assert 2.0 - depth == pytest.approx(terrain.heights[j, i], abs=1e-7)  # float32
         assert task.arena.floor_height(x, y) == pytest.approx(terrain.heights[j, i])
 
@@ -124,11 +128,34 @@ def test_terrain_shapes() -> None:
     assert hill.floor_height(0.6, 0.0) == pytest.approx(0.5)
     assert hill.floor_height(1.3, 0.0) == pytest.approx(0.25)
     assert hill.floor_height(2.0, 0.0) == pytest.approx(0.0)
-    rough = get_task("rough").arena.terrain()
+    arena = get_task("rough").arena
+    rough = arena.terrain()
     assert rough.heights.min() == 0.0
-    assert np.all(rough.heights[:, rough.x <= 1.0] == 0.0)  # flat around the start
+    # the flat start is the floor plane; the height field begins where the bumps do
+    assert rough.x[0] <= arena.flat_length < rough.x[1] and np.all(rough.heights[:, 0] == 0.0)
+    assert (rough.y[0], rough.y[-1], rough.x[-1]) == (-1.0, 1.0, arena.length)
+    assert arena.floor_height(0.5, 0.3) == 0.0
     band_max = [rough.heights[:, (rough.x > a) & (rough.x <= a + 2)].max() for a in (2, 6, 10)]
     assert band_max == sorted(band_max) and band_max[-1] <= 0.04
+
+
+@pytest.mark.parametrize(("name", "plane_z"), [("rough", 0.0), ("hill", -TERRAIN_BASE),
+                                               ("locomotion", 0.0)])
+def test_the_floor_plane_is_the_flat_floor(name: str, plane_z: float) -> None:
+    """The plane is the floor wherever the height field leaves it (the rough corridor's
+    flat start), and lies out of reach under a height field that covers the whole floor."""
+    model = build(get_task(name)).compile()
+    assert model.geom("arena_floor").pos[2] == plane_z
+
+
+def test_the_rough_start_rests_on_the_plane() -> None:
+    task = get_task("rough")
+    model = build(task).compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, nstep=400)  # 2 s: fallen and at rest
+    touching = {model.geom(int(g)).name for g in data.contact.geom[:data.ncon].ravel()}
+    assert touching == {"arena_floor", ""}  # the probe's geom has no name
+    assert data.body("probe").xpos[2] == pytest.approx(PROBE_HALF, abs=1e-3)
 
 
 def test_are_exploration_layout() -> None:
