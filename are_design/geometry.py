@@ -109,7 +109,7 @@ def convex_hull(piece: ConvexPiece, where: str) -> trimesh.Trimesh:
     """The closed hull mesh of a convex collision piece (link frame, metres), outward wound.
 
     Every file of a robot (MJCF, URDF, USD) asks for the same pieces' hulls: they are
-    computed once per set of vertices and a new mesh is made of them on each call.
+    computed once per set of vertices, and each call gets a mesh of its own arrays.
 
     Raises:
         ModelError: the piece has no volume (fewer than 4 points, or flat).
@@ -117,17 +117,24 @@ def convex_hull(piece: ConvexPiece, where: str) -> trimesh.Trimesh:
     points = np.asarray(piece.vertices, float)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 4:
         raise ModelError(f"{where}: a convex piece needs at least 4 points (k, 3)")
-    hull = _outward_hull(np.ascontiguousarray(points).tobytes())
+    hull = _outward_hull(points.tobytes())
     if hull is None:
         raise ModelError(f"{where}: convex piece is flat (no volume)")
     used, faces = hull
-    return trimesh.Trimesh(points[used], faces, process=False)
+    return trimesh.Trimesh(points[used], faces.copy(), process=False)
 
 
 @functools.lru_cache(maxsize=4096)
 def _outward_hull(points_data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
-    """Which of the points (float64 (k, 3), as bytes) the hull uses (u,) and its outward
-    faces (f, 3) indexing those; None when the points are flat. Read-only arrays."""
+    """The hull of points, cached by their bytes.
+
+    Args:
+        points_data: float64 (k, 3) points, as ``tobytes()`` gives them.
+
+    Returns:
+        which points the hull uses (u,) and its outward faces (f, 3) indexing those, both
+        read-only (shared by every caller); None when the points are flat.
+    """
     points = np.frombuffer(points_data).reshape(-1, 3)
     try:
         hull = ConvexHull(points)

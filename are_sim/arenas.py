@@ -97,6 +97,10 @@ class Extent:
         """Centre (x, y), m."""
         return (self.xmin + self.xmax) / 2, (self.ymin + self.ymax) / 2
 
+    def covers(self, other: Extent) -> bool:
+        """Whether this rectangle holds all of ``other``."""
+        return bool(self.contains([[other.xmin, other.ymin], [other.xmax, other.ymax]]).all())
+
     def contains(self, points: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
         """Which points lie inside the rectangle grown by ``margin`` on every side.
 
@@ -235,7 +239,7 @@ class Arena(ABC):
             spec: the model to add to (normally the robot's, from ``robot_mjspec``).
         """
         extent, terrain = self.extent, self.terrain()
-        covered = terrain is not None and _covers(terrain.extent, extent)
+        covered = terrain is not None and terrain.extent.covers(extent)
         spec.add_texture(name="arena_floor", type=mujoco.mjtTexture.mjTEXTURE_2D,
                          builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=64, height=64,
                          rgb1=[0.88, 0.88, 0.85], rgb2=[0.78, 0.78, 0.75])
@@ -413,7 +417,8 @@ class RoughCorridorArena(CorridorArena):
         max_bump: the envelope at the far end, m (> 0).
         bump_scale: Gaussian smoothing of the noise, m (bumps are ~4 x this across).
         flat_length: the flat part at the start, m.
-        resolution: grid spacing of the height field, m (at most; the grid spans the floor).
+        resolution: grid spacing of the height field, m (at most; the noise's grid spans
+            the floor, the height field starts at ``flat_length``).
         seed: seed of the noise.
     """
 
@@ -529,12 +534,6 @@ def _outer_walls(extent: Extent) -> tuple[Wall, ...]:
             Wall("arena_wall_north", (cx, extent.ymax + t / 2), sx + 2 * t, 0.0),
             Wall("arena_wall_west", (extent.xmin - t / 2, cy), sy + 2 * t, math.pi / 2),
             Wall("arena_wall_south", (cx, extent.ymin - t / 2), sx + 2 * t, 0.0))
-
-
-def _covers(outer: Extent, inner: Extent) -> bool:
-    """Whether rectangle ``outer`` holds rectangle ``inner``."""
-    return (outer.xmin <= inner.xmin and outer.xmax >= inner.xmax
-            and outer.ymin <= inner.ymin and outer.ymax >= inner.ymax)
 
 
 def _grid(extent: Extent, resolution: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -31,12 +31,13 @@ def draw_top(ax: Axes, task: Task) -> None:
     arena, extent = task.arena, task.arena.extent
     terrain = arena.terrain()
     (sx, sy) = extent.size
-    ax.add_patch(Rectangle((extent.xmin, extent.ymin), sx, sy, color="0.93", zorder=0))
-    if terrain is not None:  # the plane z = 0 where the height field leaves the floor
+    floor = ax.add_patch(Rectangle((extent.xmin, extent.ymin), sx, sy, color="0.93", zorder=0))
+    if terrain is not None:
         image = ax.imshow(terrain.heights * 100, origin="lower", cmap="viridis",
                           extent=(terrain.x[0], terrain.x[-1], terrain.y[0], terrain.y[-1]),
                           interpolation="bilinear")
         ax.figure.colorbar(image, ax=ax, label="floor height (cm)", shrink=0.8, pad=0.01)
+        floor.set_color(image.cmap(image.norm(0.0)))  # the plane z = 0 beside the field
     if isinstance(task.scorer, VisitedCells):
         cells = task.scorer.cells
         for k in range(1, cells):

@@ -34,6 +34,7 @@ from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
+from _compare import check_same, shift
 from scipy.stats import brunnermunzel
 
 from are_design import REFERENCE_ROBOTS, Design, Genome, build, decode, reference_design
@@ -154,9 +155,7 @@ def summary(rows: list[dict], robots: list[str], controllers: list[str]) -> list
 
 def comparison(before: list[dict], after: list[dict], controllers: list[str]) -> list[str]:
     """Lines setting the episodes ``after`` a change beside the same episodes ``before``."""
-    key = [(r["robot"], r["controller"], r["seed"]) for r in before]
-    if key != [(r["robot"], r["controller"], r["seed"]) for r in after]:
-        raise SystemExit("bench_exploration: --compare needs the same episodes in both files")
+    check_same(before, after, ("robot", "controller", "seed"), "bench_exploration")
     lines = ["coverage before -> after, medians (Brunner-Munzel p of the difference)"]
     for c in controllers:
         cells = []
@@ -167,9 +166,7 @@ def comparison(before: list[dict], after: list[dict], controllers: list[str]) ->
                 continue
             a = [before[k]["score"] for k in chosen]
             b = [after[k]["score"] for k in chosen]
-            p = brunnermunzel(a, b).pvalue if a != b else 1.0
-            cells.append(f"{label} ({len(chosen)}) {np.median(a):.3f} -> {np.median(b):.3f} "
-                         f"(p = {p:.2f})")
+            cells.append(f"{label} ({len(chosen)}) {shift(a, b)}")
         lines.append(f"  {c:<9} " + " | ".join(cells))
     ratio = [b["wall_s"] / a["wall_s"] for a, b in zip(before, after, strict=True)]
     lines.append(f"episode wall time after / before: median {np.median(ratio):.3f}, "

@@ -32,8 +32,8 @@ import tempfile
 import time
 
 import numpy as np
+from _compare import check_same, shift
 from _timing import wall_line
-from scipy.stats import brunnermunzel
 
 from are_design import Genome, decode
 from are_evo.evaluation import evaluate
@@ -60,7 +60,16 @@ def viable_genomes(count: int, seed: int) -> list[Genome]:
 
 def per_task(designs: list[str], evaluations: int,
              tasks: tuple[str, ...] = DOWNSTREAM_TASKS) -> list[dict]:
-    """Print the wall times of one evaluation per task; return every evaluation's record."""
+    """Print the wall times of one evaluation per task.
+
+    Args:
+        designs: the designs' JSON.
+        evaluations: random controllers per design and task.
+        tasks: the tasks.
+
+    Returns:
+        every evaluation's record: task, design (its index), seed, status, score, wall_s.
+    """
     records = []
     rng = np.random.default_rng(1)
     print(f"(a) one evaluation (random Elman controller, the task's duration), serial; "
@@ -77,32 +86,44 @@ def per_task(designs: list[str], evaluations: int,
                 walls.append(result["wall_time_s"])
                 statuses[result["status"]] = statuses.get(result["status"], 0) + 1
                 records.append({"task": task, "design": index, "seed": seed,
-                                "score": result["score"], "wall_s": result["wall_time_s"]})
+                                "status": result["status"], "score": result["score"],
+                                "wall_s": result["wall_time_s"]})
         print(f"  {task:<10} {wall_line(walls)} per evaluation; statuses {statuses}")
     return records
 
 
 def mean_walls(records: list[dict]) -> dict[str, float]:
-    """Each task's mean wall time of one evaluation (s)."""
+    """Each task's mean wall time of one evaluation (s), from :func:`per_task`'s records."""
     tasks = dict.fromkeys(r["task"] for r in records)
     return {t: float(np.mean([r["wall_s"] for r in records if r["task"] == t])) for t in tasks}
 
 
 def comparison(before: list[dict], after: list[dict]) -> list[str]:
-    """Lines setting the evaluations ``after`` a change beside the same ones ``before``."""
-    key = [(r["task"], r["design"], r["seed"]) for r in before]
-    if key != [(r["task"], r["design"], r["seed"]) for r in after]:
-        raise SystemExit("bench_train: --compare needs the same evaluations in both files")
+    """Lines setting the evaluations ``after`` a change beside the same ones ``before``.
+
+    Args:
+        before, after: :func:`per_task`'s records of the same evaluations.
+
+    Returns:
+        a heading, then per task the score medians with the Brunner-Munzel p of the
+        difference, and the mean wall times with their ratio.
+
+    Raises:
+        SystemExit: the files hold other evaluations.
+    """
+    check_same(before, after, ("task", "design", "seed"), "bench_train")
     lines = ["task score before -> after, medians (Brunner-Munzel p of the difference); mean "
              "wall time per evaluation before -> after"]
     walls_before, walls_after = mean_walls(before), mean_walls(after)
     for task in walls_before:
         a = [r["score"] for r in before if r["task"] == task]
         b = [r["score"] for r in after if r["task"] == task]
-        p = brunnermunzel(a, b).pvalue if a != b else 1.0
-        lines.append(f"  {task:<10} ({len(a)}) {np.median(a):.4f} -> {np.median(b):.4f} "
-                     f"(p = {p:.2f}); {walls_before[task]:.3f} s -> {walls_after[task]:.3f} s "
-                     f"({walls_after[task] / walls_before[task]:.3f})")
+        failed = sum(r.get("status", "ok") != "ok" for r in [*before, *after]
+                     if r["task"] == task)
+        lines.append(f"  {task:<10} ({len(a)}) {shift(a, b, digits=4)}; "
+                     f"{walls_before[task]:.3f} s -> {walls_after[task]:.3f} s "
+                     f"({walls_after[task] / walls_before[task]:.3f})"
+                     + (f"; {failed} evaluations not ok (scored 0)" if failed else ""))
     return lines
 
 

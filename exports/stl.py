@@ -120,10 +120,17 @@ def read_stl(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def unique_rows(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct rows of ``points`` (n, d), sorted, and each row's index among them (n,).
+    """The distinct rows of a point array and where each row went.
 
     What ``np.unique(points, axis=0, return_inverse=True)`` gives, a few times faster: a
     lexicographic sort of the columns instead of a sort of the rows as records.
+
+    Args:
+        points: (n, d) array.
+
+    Returns:
+        the distinct rows (u, d), sorted lexicographically, and each row's index among
+        them (n,).
     """
     order = np.lexsort(points.T[::-1])
     ordered = points[order]

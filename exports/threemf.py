@@ -29,6 +29,7 @@ MODEL_TYPE = "http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"
 
 
 _NAMESPACES = {"m": CORE[1:-1]}
+"""The 3MF core namespace under the prefix the XPath queries use."""
 _PARSER = etree.XMLParser(resolve_entities=False, no_network=True)
 """lxml (faster than ElementTree on a large model part), reading no entity and no network."""
 
@@ -80,8 +81,9 @@ def read_3mf(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
     Vertices that coincide exactly are made one; the build item's transform is applied.
 
     Raises:
-        ModelError: not a 3MF package, no millimetres declared, or other than one mesh
-            object built once.
+        ModelError: not a 3MF package, no millimetres declared, other than one mesh
+            object built once, a vertex or triangle without its numbers, or a triangle
+            naming a vertex the mesh lacks.
     """
     try:
         with zipfile.ZipFile(path) as package:
@@ -106,8 +108,8 @@ def read_3mf(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
         raise ModelError(f"{name}: holds {len(meshes)} meshes built {len(items)} times; "
                          "one mesh built once was written")
     mesh = meshes[items[0].get("objectid")]
-    corners = _attributes(mesh, "vertex", ("x", "y", "z"), float, name)
-    triangles = _attributes(mesh, "triangle", ("v1", "v2", "v3"), int, name)
+    corners = _attributes(mesh, "vertex", ("x", "y", "z"), np.float64, name)
+    triangles = _attributes(mesh, "triangle", ("v1", "v2", "v3"), np.int64, name)
     if triangles.size and not (0 <= triangles.min() and triangles.max() < len(corners)):
         raise ModelError(f"{name}: a triangle names a vertex the mesh does not have")
     transform = items[0].get("transform")
@@ -119,15 +121,25 @@ def read_3mf(path: str | Path, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _attributes(mesh: etree._Element, tag: str, keys: tuple[str, ...],
-                number: type[float] | type[int], name: str) -> np.ndarray:
-    """The numbers ``keys`` of every ``tag`` element under ``mesh``, (count, len(keys)).
+                dtype: type[np.float64] | type[np.int64], name: str) -> np.ndarray:
+    """The numbers ``keys`` of every ``tag`` element under ``mesh``.
 
-    One XPath query per attribute, each value read by ``number`` (``float`` or ``int``): a
-    loop over the elements costs more than the rest of the check on a chassis' few
-    thousand triangles.
+    One XPath query per attribute, read by numpy: a loop over the elements costs more than
+    the rest of the check on a chassis' few thousand triangles.
+
+    Args:
+        mesh: the ``<mesh>`` element.
+        tag: the elements' local name (``vertex``, ``triangle``).
+        keys: their attributes, in the order of the columns.
+        dtype: ``np.float64`` for coordinates, ``np.int64`` for vertex indices.
+        name: the file's name for the messages.
+
+    Returns:
+        (count, len(keys)) array of ``dtype``.
 
     Raises:
-        ModelError: an element lacks one of the attributes or holds other than a number.
+        ModelError: an element lacks one of the attributes, or holds other than a number
+            (or, for indices, other than a whole number).
     """
     path = f".//m:{tag}"
     count = int(mesh.xpath(f"count({path})", namespaces=_NAMESPACES))
@@ -138,10 +150,10 @@ def _attributes(mesh: etree._Element, tag: str, keys: tuple[str, ...],
     if missing is not None:
         raise ModelError(f"{name}: a {tag} lacks its number {missing!r}")
     try:
-        return np.array([list(map(number, column)) for column in columns]).T.reshape(
-            count, len(keys))
+        return np.array(columns, dtype=dtype).T.reshape(count, len(keys))
     except ValueError as exc:
-        raise ModelError(f"{name}: a {tag} holds other than a number ({exc})") from None
+        what = "a vertex index" if dtype is np.int64 else "a number"
+        raise ModelError(f"{name}: a {tag} holds other than {what} ({exc})") from None
 
 
 __all__ = ["check_3mf", "read_3mf", "write_3mf"]

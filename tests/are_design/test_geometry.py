@@ -69,7 +69,8 @@ def test_convex_hull_is_a_closed_outward_solid_each_call_its_own(corners: list) 
     first, again = convex_hull(piece, "piece 1"), convex_hull(ConvexPiece(points.copy()), "x")
     assert first.is_watertight and first.is_winding_consistent
     assert first.volume == pytest.approx(ConvexHull(points).volume, rel=1e-9)  # outward: > 0
-    assert first is not again and np.array_equal(first.faces, again.faces)
+    assert np.array_equal(first.faces, again.faces) and first.faces.flags.writeable
+    assert not np.shares_memory(first.faces, again.faces)  # the cache is not handed out
     assert np.array_equal(first.vertices, again.vertices)
 
 

@@ -64,7 +64,9 @@ def test_3mf_declares_millimetres_and_holds_the_solid(tmp_path: Path) -> None:
     (lambda t: t[:40], "not a 3MF package"),
     (lambda t: t.replace(' y="', ' w="', 1), "a vertex lacks its number 'y'"),
     (lambda t: t.replace('<vertex x="', '<vertex x="mm', 1), "a vertex holds other than a number"),
-    (lambda t: re.sub(r'v2="\d+"', 'v2="1.5"', t, count=1), "a triangle holds other than a"),
+    (lambda t: re.sub(r'v2="\d+"', 'v2="1.5"', t, count=1), "a triangle holds other than a "
+     "vertex index"),
+    (lambda t: re.sub(r"<triangle [^>]*/>", "", t), "8 bodies, not 1"),  # no triangle at all
     (lambda t: re.sub(r'v3="\d+"', 'v3="99"', t, count=1), "names a vertex the mesh does not"),
 ])
 def test_the_check_refuses_a_wrong_file(tmp_path: Path, edit, message: str) -> None:
