@@ -37,7 +37,8 @@ def draw_top(ax: Axes, task: Task) -> None:
                           extent=(terrain.x[0], terrain.x[-1], terrain.y[0], terrain.y[-1]),
                           interpolation="bilinear")
         ax.figure.colorbar(image, ax=ax, label="floor height (cm)", shrink=0.8, pad=0.01)
-        floor.set_color(image.cmap(image.norm(0.0)))  # the plane z = 0 beside the field
+        r, g, b, a = image.to_rgba(np.zeros((1, 1)))[0, 0]  # the plane z = 0 beside it
+        floor.set_color((float(r), float(g), float(b), float(a)))
     if isinstance(task.scorer, VisitedCells):
         cells = task.scorer.cells
         for k in range(1, cells):
