@@ -18,8 +18,8 @@ enters the archive if its novelty exceeds 0.9, or else with probability 0.4.
 A candidate without a behaviour (an unstable or failed episode) has value 0, the
 lowest there is: no novelty, no neighbour of the others, never archived.
 
-Stop rules (ARE's NIPES; :class:`StopRules`, every one a keyword option with ARE's value
-as default), checked after each told generation in this order:
+Stop rules (ARE's NIPES; the fields of a :class:`StopRules`, the option ``rules``, with
+ARE's values by default), checked after each told generation in this order:
 
 * ``solved``: the generation's best task score reached ``target`` (0.95): the search
   ends.
@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -58,7 +59,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["NCMAES", "STOP_RULES", "GenerationRecord", "StopRules", "novelty",
+__all__ = ["NCMAES", "STOP_RULES", "GenerationRecord", "StopRules", "check_rules", "novelty",
            "novelty_weight"]
 
 #: A behaviour with a novelty above this always enters the archive.
@@ -238,10 +239,54 @@ class StopRules:
         CMA-ES's own criteria) that keep the population."""
         return cls(target=None, stagnation_generations=0, collapse_std=None, ipop=False)
 
+    @classmethod
+    def of(cls, config: Any) -> StopRules:
+        """The rules of a configuration that extends them (such as
+        :class:`are_evo.training.TrainConfig`), as a plain :class:`StopRules`.
+
+        Args:
+            config: any object with the rules' fields as attributes.
+
+        Returns:
+            a :class:`StopRules` (never a subclass) with those values.
+
+        Raises:
+            ValueError: a value out of range, as by the constructor.
+        """
+        return StopRules(**{f.name: getattr(config, f.name) for f in fields(StopRules)})
+
     def stop_rules(self) -> dict[str, Any]:
         """The rules' values by name (of this object, or of a configuration that extends
-        it), as :class:`NCMAES` and :func:`are_evo.training.train` take them."""
+        it), as a stored configuration holds them."""
         return {f.name: getattr(self, f.name) for f in fields(StopRules)}
+
+
+def check_rules(rules: Any) -> StopRules:
+    """The ``rules`` option of :class:`NCMAES` and :func:`are_evo.training.train`,
+    checked.
+
+    Args:
+        rules: a :class:`StopRules` (or a configuration that extends it: its rules are
+            taken, nothing else).
+
+    Returns:
+        its rules as a plain :class:`StopRules`.
+
+    Raises:
+        ValueError: ``rules`` is not a :class:`StopRules` (the message says what to pass).
+    """
+    if isinstance(rules, StopRules):
+        return StopRules.of(rules)
+    if isinstance(rules, Mapping):
+        hint = "StopRules(**rules)"
+    elif rules is None:
+        hint = "StopRules.off() for no rule but the budget"
+    elif isinstance(rules, type) and issubclass(rules, StopRules):
+        hint = f"{rules.__name__}() (an instance, not the class)"
+    else:
+        hint = "StopRules() (ARE's), StopRules.off() or StopRules(target=..., ...)"
+    raise ValueError(f"rules must be a StopRules (from are_evo.ncmaes); pass {hint}, not "
+                     f"a {type(rules).__name__}")
 
 
 class NCMAES:
@@ -260,38 +305,26 @@ class NCMAES:
         budget: evaluations in all, at least 1.
         novelty_step: see :func:`novelty_weight`.
         k: neighbours of the novelty, at least 1.
-        target: (the stop rules, :class:`StopRules`) a task score that ends the
-            search (solved); None: off.
-        stagnation_generations: the stagnation rule's window; 0: off.
-        stagnation_tolerance: how far the watched score may move in it.
-        stagnation_of: the watched score, ``best`` or ``mean``.
-        collapse_std: the behaviours' deviation of a collapse; None: off.
-        ipop: restarts double the population (else keep it).
-        max_population: the largest population IPOP gives.
+        rules: the stop rules (ARE's by default; :meth:`StopRules.off`: only the budget
+            ends the search); kept as :attr:`rules`.
         sigma0: CMA-ES's initial step.
         bounds: (low, high) of every parameter.
 
     Raises:
-        ValueError: a size, budget, step, count or rule out of range (the message says
-            which), bounds with low >= high.
+        ValueError: a size, budget, step or count out of range (the message says which),
+            ``rules`` that is not a :class:`StopRules`, bounds with low >= high.
+        TypeError: ``rng`` is not a :class:`numpy.random.Generator`.
     """
 
     def __init__(self, n_params: int, rng: np.random.Generator, *, population: int = 50,
                  budget: int = 10000, novelty_step: float = 0.05, k: int = 15,
-                 target: float | None = StopRules.target,
-                 stagnation_generations: int = StopRules.stagnation_generations,
-                 stagnation_tolerance: float = StopRules.stagnation_tolerance,
-                 stagnation_of: str = StopRules.stagnation_of,
-                 collapse_std: float | None = StopRules.collapse_std,
-                 ipop: bool = StopRules.ipop, max_population: int = StopRules.max_population,
-                 sigma0: float = 1.0, bounds: tuple[float, float] = (-1.0, 1.0)) -> None:
+                 rules: StopRules = StopRules(), sigma0: float = 1.0,
+                 bounds: tuple[float, float] = (-1.0, 1.0)) -> None:
         for name, value, least in (("n_params", n_params, 1), ("population", population, 2),
                                    ("budget", budget, 1), ("k", k, 1)):
             _whole(name, value, least)
-        self.rules = StopRules(target=target, stagnation_generations=stagnation_generations,
-                               stagnation_tolerance=stagnation_tolerance,
-                               stagnation_of=stagnation_of, collapse_std=collapse_std,
-                               ipop=ipop, max_population=max_population)
+        #: the stop rules
+        self.rules = check_rules(rules)
         novelty_weight(0, step=novelty_step)  # checks the step
         if not (math.isfinite(sigma0) and sigma0 > 0):
             raise ValueError(f"sigma0 must be a positive number, got {sigma0}")

@@ -77,7 +77,7 @@ from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import RunDatabase, package_versions
 from are_evo.evaluation import worker_name
 from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
-from are_evo.ncmaes import NCMAES, GenerationRecord, StopRules
+from are_evo.ncmaes import NCMAES, GenerationRecord, StopRules, check_rules
 from are_evo.selection import SELECTION_FILENAME, read_picks, select_run, write_selection
 from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null, reading
 from are_sim import Scene, Task, build_scene, get_task, run_episode
@@ -310,7 +310,8 @@ class TrainConfig(StopRules):
         k: neighbours of the novelty (15).
 
     The stop rules' fields (``target``, ``stagnation_generations``...) are those of
-    :class:`are_evo.ncmaes.StopRules`, ARE's values by default.
+    :class:`are_evo.ncmaes.StopRules`, ARE's values by default;
+    ``StopRules.of(config)`` gives them as a plain :class:`~are_evo.ncmaes.StopRules`.
 
     Raises:
         ValueError: a budget below 1, a population below 2, a duration that is not a
@@ -623,7 +624,7 @@ def job_search(config: TrainConfig, job_id: int, n_params: int) -> NCMAES:
     """
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, job_id]))
     return NCMAES(n_params, rng, population=config.population, budget=config.budget,
-                  novelty_step=config.novelty_step, k=config.k, **config.stop_rules())
+                  novelty_step=config.novelty_step, k=config.k, rules=StopRules.of(config))
 
 
 def _replay(database: TrainDatabase, config: TrainConfig, job: JobResult) -> NCMAES:
@@ -645,13 +646,7 @@ def _replay(database: TrainDatabase, config: TrainConfig, job: JobResult) -> NCM
 def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
           executor: Executor | str = "process", workers: int | None = None,
           budget: int = 10000, population: int = 50, duration: float | None = None,
-          seed: int = 0, novelty_step: float = 0.05,
-          target: float | None = StopRules.target,
-          stagnation_generations: int = StopRules.stagnation_generations,
-          stagnation_tolerance: float = StopRules.stagnation_tolerance,
-          stagnation_of: str = StopRules.stagnation_of,
-          collapse_std: float | None = StopRules.collapse_std,
-          ipop: bool = StopRules.ipop, max_population: int = StopRules.max_population,
+          seed: int = 0, novelty_step: float = 0.05, rules: StopRules = StopRules(),
           resume: bool = False, progress: Callable[[TrainProgress], None] | None = None,
           evaluator: Callable[..., dict] = evaluate_controller,
           max_attempts: int = 3) -> list[JobResult]:
@@ -676,20 +671,11 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
         duration: simulated seconds per episode (None: each task's).
         seed: seeds every search and episode.
         novelty_step: weight moved from novelty to score per generation.
-        target: (this and the next six: the stop rules of every job, ARE's by default;
-            :class:`are_evo.ncmaes.StopRules`) a task score that solves a job and ends
-            it; None: off.
-        stagnation_generations: the window of a job's stagnation, in generations; 0: off.
-        stagnation_tolerance: how far a job's watched score may move in that window and
-            still stagnate.
-        stagnation_of: that score: each generation's ``best`` or ``mean``.
-        collapse_std: the deviation at or below which a generation's behaviours have
-            collapsed; None: off.
-        ipop: a restart doubles the job's population (False: keeps it).
-        max_population: the largest population IPOP gives; a rule that fires at it ends
-            the job.
+        rules: the stop rules of every job (:class:`are_evo.ncmaes.StopRules`; ARE's by
+            default, :meth:`~are_evo.ncmaes.StopRules.off` for none but the budget);
+            stored in the configuration as its fields.
         resume: continue the training in ``train_dir``; its stored configuration must
-            equal the one given (pass the same values).
+            equal the one given (pass the same values and rules).
         progress: called after each evaluation result with a :class:`TrainProgress`.
         evaluator: the evaluation function, called as :func:`evaluate_controller`.
         max_attempts: evaluations of one candidate lost to dead workers before it is
@@ -699,18 +685,16 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None, *,
         every job as finally recorded, in id order.
 
     Raises:
-        ValueError: bad options, no jobs, a new training where ``train.db`` exists, a
-            resume with none, or with another configuration or other jobs, or of a
-            version-1 training that used ``restarts``.
+        ValueError: bad options (``rules`` that is not a
+            :class:`~are_evo.ncmaes.StopRules` among them), no jobs, a new training
+            where ``train.db`` exists, a resume with none, or with another configuration
+            or other jobs, or of a version-1 training that used ``restarts``.
         DatabaseError: ``train.db`` is not a training database, is driven by another
             process, or does not replay.
         KeyboardInterrupt: passed on once the training is marked ``stopped``.
     """
     config = TrainConfig(budget=budget, population=population, duration=duration, seed=seed,
-                         novelty_step=novelty_step, target=target,
-                         stagnation_generations=stagnation_generations,
-                         stagnation_tolerance=stagnation_tolerance, stagnation_of=stagnation_of,
-                         collapse_std=collapse_std, ipop=ipop, max_population=max_population)
+                         novelty_step=novelty_step, **check_rules(rules).stop_rules())
     path = Path(train_dir) / FILENAME
     if not resume:
         if not jobs:

@@ -32,7 +32,7 @@ from are_evo.ncmaes import StopRules
 from are_evo.training import DOWNSTREAM_TASKS, FILENAME, TrainDatabase, TrainJob, train
 
 
-def trained(jobs: list[TrainJob], rules: dict, args: argparse.Namespace
+def trained(jobs: list[TrainJob], rules: StopRules, args: argparse.Namespace
             ) -> tuple[list, dict[int, str], float]:
     """Train the jobs in a temporary directory: the results, each job's restarts (as
     ``GENERATION RULE`` words) and the wall time."""
@@ -40,7 +40,7 @@ def trained(jobs: list[TrainJob], rules: dict, args: argparse.Namespace
         started = time.perf_counter()
         results = train(tmp, jobs, executor="process", workers=args.workers,
                         budget=args.budget, population=args.population,
-                        duration=args.duration, seed=0, **rules)
+                        duration=args.duration, seed=0, rules=rules)
         elapsed = time.perf_counter() - started
         restarts: dict[int, list[str]] = {}
         with TrainDatabase.open(Path(tmp) / FILENAME, readonly=True) as database:
@@ -66,13 +66,13 @@ def main() -> None:
     designs = [decode(g).to_json() for g in viable_genomes(args.designs, seed=0)]
     jobs = [TrainJob(f"design{d}", task, design) for d, design in enumerate(designs)
             for task in tasks]
-    on = {**StopRules().stop_rules(), "max_population": args.max_population}
+    on = StopRules(max_population=args.max_population)
     print(f"{len(jobs)} jobs ({args.designs} designs x {', '.join(tasks)}): budget "
           f"{args.budget}, population {args.population}, {args.duration:g} s episodes, "
           f"{args.workers} workers")
-    print("rules on:  " + ", ".join(f"{k} {v}" for k, v in on.items()))
+    print("rules on:  " + ", ".join(f"{k} {v}" for k, v in on.stop_rules().items()))
     with_rules, restarts, on_s = trained(jobs, on, args)
-    without, _, off_s = trained(jobs, StopRules.off().stop_rules(), args)
+    without, _, off_s = trained(jobs, StopRules.off(), args)
     print(f"  {'job':<18} {'restarts (generation, rule)':<28} {'stop rule':<10} "
           f"{'generation':>10} {'evaluations':>11} {'best on':>8} {'best off':>8}")
     for a, b in zip(with_rules, without, strict=True):

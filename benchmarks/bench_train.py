@@ -159,7 +159,7 @@ def throughput(design: str, workers: int, budget: int) -> None:
         with tempfile.TemporaryDirectory() as tmp:
             started = time.perf_counter()
             results = train(tmp, jobs, executor=executor, workers=count, budget=budget,
-                            population=10, seed=0, **StopRules.off().stop_rules())
+                            population=10, seed=0, rules=StopRules.off())
             elapsed = time.perf_counter() - started
         done = sum(r.evaluations for r in results)
         print(f"  {executor:<8} {count} worker(s): {done} evaluations in {elapsed:6.1f} s = "

@@ -45,6 +45,7 @@ from are_evo.cli.config_file import add_config_option
 from are_evo.cli.evolution import new_config, run_evolution
 from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import DatabaseError, RunDatabase
+from are_evo.ncmaes import StopRules
 from are_evo.selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
@@ -274,7 +275,7 @@ def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
             results = train(train_dir, jobs, executor=executor, budget=config.budget,
                             population=config.population, duration=config.duration,
                             seed=config.seed, novelty_step=config.novelty_step,
-                            **config.stop_rules(), resume=resume,
+                            rules=StopRules.of(config), resume=resume,
                             progress=progress.update)
         except KeyboardInterrupt:
             executor.close(abandon=True)

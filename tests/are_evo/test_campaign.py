@@ -64,6 +64,7 @@ def test_tiny_campaign_runs_every_step_then_continues_as_a_no_op(tmp_path, capsy
 def test_the_stop_rules_are_are_s_and_a_version_1_file_reads_without_them():
     config = CampaignConfig(replicates=2, target=None, max_population=40)
     assert CampaignConfig.from_json(config.to_json()) == config
+    assert StopRules.of(config) == StopRules(target=None, max_population=40)
     assert CampaignConfig().stop_rules() == StopRules().stop_rules()
     doc = {k: v for k, v in json.loads(CampaignConfig(budget=7).to_json()).items()
            if k not in StopRules().stop_rules()}

@@ -1,6 +1,8 @@
 """NCMA-ES: the novelty, its schedule, the archive rule, bounds, budget, the stop rules
 and IPOP, replay."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -52,10 +54,12 @@ def test_the_schedule_moves_from_novelty_to_score():
         novelty_weight(1, step=-0.1)
 
 
-def _search(**options):
+OFF = StopRules.off()
+
+
+def _search(seed=0, rules=OFF, **options):
     """A search of 20 parameters; the stop rules off unless given."""
-    rng = np.random.default_rng(options.pop("seed", 0))
-    return NCMAES(20, rng, **{**StopRules.off().stop_rules(), **options})
+    return NCMAES(20, np.random.default_rng(seed), rules=rules, **options)
 
 
 def test_every_candidate_is_in_bounds_and_the_budget_is_exact():
@@ -130,14 +134,16 @@ def test_the_coins_come_from_the_generator():
 
 # ARE's rules, with a stagnation that fires every 3 generations: 5, 10 and 20 candidates
 # (IPOP), then the search ends at its maximum population
-RESTARTING = {**StopRules().stop_rules(), "stagnation_generations": 3,
-              "stagnation_tolerance": 1.0, "max_population": 20}
+RESTARTING = StopRules(stagnation_generations=3, stagnation_tolerance=1.0, max_population=20)
 
 
-@pytest.mark.parametrize("rules", [{}, RESTARTING])
+@pytest.mark.parametrize("rules", [OFF, RESTARTING])
 def test_replaying_the_told_values_asks_the_same_candidates(rules):
+    restarting = rules is RESTARTING
+
     def run(told=None):
-        search = _search(population=5, budget=200 if rules else 35, seed=11, **rules)
+        search = _search(population=5, budget=200 if restarting else 35, seed=11,
+                         rules=rules)
         asked_all, results = [], []
         rng = np.random.default_rng(2)
         g = 0
@@ -159,8 +165,8 @@ def test_replaying_the_told_values_asks_the_same_candidates(rules):
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(first.best_params, second.best_params)
     assert first.best_score == second.best_score
-    assert first.stop_rule == second.stop_rule == ("stagnation" if rules else "budget")
-    assert first.evaluations == (5 * 3 + 10 * 3 + 20 * 3 if rules else 35)
+    assert first.stop_rule == second.stop_rule == ("stagnation" if restarting else "budget")
+    assert first.evaluations == (5 * 3 + 10 * 3 + 20 * 3 if restarting else 35)
 
 
 def test_best_is_the_highest_score_and_its_parameters():
@@ -210,7 +216,7 @@ def spread(g, n):
 
 
 def test_solved_ends_the_search_when_the_target_is_reached():
-    search = _search(population=4, budget=400, target=0.95)
+    search = _search(population=4, budget=400, rules=replace(OFF, target=0.95))
     records = _run(search, lambda g, n: np.full(n, 0.95 if g == 3 else 0.5), spread)
     assert [r.rule for r in records] == [None, None, None, "solved"]
     assert search.done and search.stop_rule == "solved" and search.evaluations == 16
@@ -218,7 +224,7 @@ def test_solved_ends_the_search_when_the_target_is_reached():
     with pytest.raises(RuntimeError, match="solved"):
         search.ask()
     # just below the target: it never fires, the budget ends the search
-    search = _search(population=4, budget=400, target=0.95)
+    search = _search(population=4, budget=400, rules=replace(OFF, target=0.95))
     records = _run(search, lambda g, n: np.linspace(0.9, 0.9499, n), spread)
     assert [r.rule for r in records] == [None] * 99 + ["budget"]
     assert search.evaluations == 400
@@ -232,9 +238,9 @@ def _rising(per_generation):
 
 
 def test_stagnation_fires_after_its_window_of_still_generations():
-    rules = {"stagnation_generations": 20, "stagnation_tolerance": 0.05, "ipop": True,
-             "max_population": 80}
-    search = _search(population=4, budget=10**6, **rules)
+    rules = replace(OFF, stagnation_generations=20, stagnation_tolerance=0.05, ipop=True,
+                    max_population=80)
+    search = _search(population=4, budget=10**6, rules=rules)
     records = _run(search, _rising(0.0), spread, generations=45)
     # the window fills at generation 19; a restart starts a new one (19 + 20)
     fired = [(r.generation, r.evaluations) for r in records if r.rule]
@@ -242,7 +248,7 @@ def test_stagnation_fires_after_its_window_of_still_generations():
     assert all(r.rule == "stagnation" and r.restarted for r in records if r.rule)
     assert [r.population for r in records][18:22] == [4, 4, 8, 8]
     # a rise of 0.076 over the window (19 x 0.004, less the noise: above 0.066) is not
-    records = _run(_search(population=4, budget=10**6, **rules), _rising(0.004), spread,
+    records = _run(_search(population=4, budget=10**6, rules=rules), _rising(0.004), spread,
                    generations=60)
     assert not any(r.rule for r in records)
 
@@ -256,8 +262,8 @@ def test_stagnation_of_the_mean_or_of_the_best():
         return s
 
     for of, fired in (("best", [19]), ("mean", [])):
-        search = _search(population=4, budget=10**6, stagnation_generations=20,
-                         stagnation_of=of, ipop=True)
+        search = _search(population=4, budget=10**6, rules=replace(
+            OFF, stagnation_generations=20, stagnation_of=of, ipop=True))
         records = _run(search, scores, spread, generations=30)
         assert [r.generation for r in records if r.rule] == fired, of
         assert all(r.rule == "stagnation" for r in records if r.rule)
@@ -277,17 +283,18 @@ def test_collapse_fires_only_when_every_dimension_has_collapsed():
         b[0] = 0.5
         return b
 
-    search = _search(population=4, budget=400, collapse_std=0.01, ipop=True,
-                     max_population=80)
+    search = _search(population=4, budget=400, rules=replace(OFF, collapse_std=0.01,
+                                                             ipop=True, max_population=80))
     [first, *_] = _run(search, _rising(0.0), collapsed, generations=1)
     assert first.rule == "collapse" and first.restarted and search.population == 8
     for behaviours in (half, lone, spread):
-        records = _run(_search(population=4, budget=400, collapse_std=0.01),
+        records = _run(_search(population=4, budget=400,
+                               rules=replace(OFF, collapse_std=0.01)),
                        _rising(0.0), behaviours, generations=30)
         assert "collapse" not in [r.rule for r in records], behaviours.__name__
     # a deviation just above the threshold is not a collapse
-    records = _run(_search(population=4, budget=400, collapse_std=0.0049), _rising(0.0),
-                   collapsed, generations=30)
+    records = _run(_search(population=4, budget=400, rules=replace(OFF, collapse_std=0.0049)),
+                   _rising(0.0), collapsed, generations=30)
     assert "collapse" not in [r.rule for r in records]
 
 
@@ -296,8 +303,8 @@ def test_collapse_fires_only_when_every_dimension_has_collapsed():
 def test_ipop_doubles_the_population_up_to_its_maximum_then_ends(population, most, sizes):
     """A collapse after every generation: each restart doubles the population (a doubling
     past the maximum gives it), and a collapse at the maximum ends the search."""
-    search = _search(population=population, budget=10**6, collapse_std=0.01, ipop=True,
-                     max_population=most)
+    search = _search(population=population, budget=10**6, rules=replace(
+        OFF, collapse_std=0.01, ipop=True, max_population=most))
     records = _run(search, _rising(0.0), lambda g, n: np.full((n, 2), 0.5))
     assert [r.population for r in records] == sizes
     assert [r.restarted for r in records] == [True] * (len(sizes) - 1) + [False]
@@ -332,13 +339,44 @@ def test_ask_and_tell_must_alternate_and_match():
 
 @pytest.mark.parametrize("options", [
     {"population": 1}, {"budget": 0}, {"k": 0}, {"novelty_step": -1.0}, {"sigma0": 0.0},
-    {"bounds": (1.0, -1.0)}, {"target": float("nan")}, {"target": "high"},
-    {"stagnation_generations": 1}, {"stagnation_generations": -1},
-    {"stagnation_tolerance": -0.1}, {"stagnation_of": "worst"}, {"collapse_std": -0.01},
-    {"collapse_std": float("inf")}, {"ipop": 1}, {"max_population": 1}])
+    {"bounds": (1.0, -1.0)}])
 def test_bad_options_are_refused(options):
     with pytest.raises(ValueError):
         _search(**options)
+
+
+@pytest.mark.parametrize("rules", [
+    {"target": float("nan")}, {"target": "high"}, {"stagnation_generations": 1},
+    {"stagnation_generations": -1}, {"stagnation_tolerance": -0.1},
+    {"stagnation_of": "worst"}, {"collapse_std": -0.01}, {"collapse_std": float("inf")},
+    {"ipop": 1}, {"max_population": 1}])
+def test_bad_rules_are_refused(rules):
+    with pytest.raises(ValueError):
+        replace(OFF, **rules)
+
+
+@pytest.mark.parametrize(("rules", "hint"), [
+    ({"target": 0.9}, r"StopRules\(\*\*rules\)"), (None, r"StopRules\.off\(\)"),
+    ("off", r"StopRules\(\) \(ARE's\), StopRules\.off\(\)"),
+    (StopRules, r"StopRules\(\) \(an instance")])
+def test_rules_must_be_stop_rules(rules, hint):
+    with pytest.raises(ValueError, match=f"rules must be a StopRules .*; pass {hint}"):
+        _search(rules=rules)
+
+
+def test_the_rules_are_no_keyword_options_of_their_own():
+    with pytest.raises(TypeError, match="target"):
+        NCMAES(20, np.random.default_rng(0), target=0.9)
+
+
+def test_a_configuration_that_extends_the_rules_gives_them_alone():
+    from are_evo.training import TrainConfig
+
+    config = TrainConfig(budget=7, target=None, max_population=40)
+    assert type(StopRules.of(config)) is StopRules
+    assert StopRules.of(config) == StopRules(target=None, max_population=40)
+    assert StopRules.of(config).stop_rules() == config.stop_rules()
+    assert _search(rules=config).rules == StopRules(target=None, max_population=40)
 
 
 def test_rng_must_be_a_generator():

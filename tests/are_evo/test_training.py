@@ -30,12 +30,17 @@ S = 0.0198
 # columns that depend on timing or the machine, not on the training's decisions
 TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
 # the stop rules off: every job spends its budget (1 s episodes collapse at once)
-TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5,
-        **StopRules.off().stop_rules()}
+TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5, "rules": StopRules.off()}
 # ARE's rules with a stagnation that fires every 2 generations: 4, 4, then 8, 8 (IPOP up
 # to 8), and the job ends after 24 of its 40 evaluations
-RESTARTING = {**TINY, **StopRules().stop_rules(), "budget": 40, "collapse_std": None,
-              "stagnation_generations": 2, "stagnation_tolerance": 1.0, "max_population": 8}
+RESTARTING = {**TINY, "budget": 40, "rules": StopRules(
+    collapse_std=None, stagnation_generations=2, stagnation_tolerance=1.0, max_population=8)}
+
+
+def config_fields(options):
+    """The configuration fields that ``train``'s options give: its rules as theirs."""
+    return {**{k: v for k, v in options.items() if k != "rules"},
+            **options["rules"].stop_rules()}
 
 
 def roller() -> Design:
@@ -141,7 +146,9 @@ def test_the_database_follows_the_contract(tmp_path, design_json):
     [run] = found["train"]
     assert run["status"] == "done" and run["seed"] == 5
     config = json.loads(run["config"])
-    assert {k: config[k] for k in TINY} == TINY and config["tasks"] == ["locomotion", "push"]
+    expected = config_fields(TINY)
+    assert {k: config[k] for k in expected} == expected
+    assert config["tasks"] == ["locomotion", "push"]
     assert config["executor"] == "serial" and "numpy" in json.loads(run["versions"])
     for job, result in zip(found["job"], results, strict=True):
         assert job["robot"] == "roller" and job["evaluation_id"] == 17
@@ -241,7 +248,7 @@ def test_a_rule_ends_a_real_training_and_train_db_records_it(tmp_path, design_js
     seen = []
     [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
                   executor="serial", budget=100, population=4, duration=1.0, seed=5,
-                  max_population=8, progress=seen.append)
+                  rules=StopRules(max_population=8), progress=seen.append)
     assert (job.status, job.stop_rule, job.stop_generation, job.evaluations) == \
         ("done", "collapse", 1, 12)
     found = rows(tmp_path)
@@ -252,7 +259,7 @@ def test_a_rule_ends_a_real_training_and_train_db_records_it(tmp_path, design_js
         ("collapse", 1)
     stored = json.loads(found["train"][0]["config"])
     assert {k: stored[k] for k in StopRules().stop_rules()} == \
-        {**StopRules().stop_rules(), "max_population": 8}
+        StopRules(max_population=8).stop_rules()
     # the progress counts the budget the rule left as done
     assert (seen[-1].evaluations, seen[-1].total, seen[-1].jobs_done) == (100, 100, 1)
     assert [p.evaluations for p in seen[:-1]] == list(range(1, 12))
@@ -289,7 +296,7 @@ def test_a_version_1_database_opens_and_resumes_as_it_would_have(tmp_path, desig
     with TrainDatabase.open(old / FILENAME, readonly=True) as database:
         assert [(j.status, j.evaluations, j.stop_rule) for j in database.jobs()] == \
             [("done", 14, "budget"), ("running", 4, None)]
-        assert TrainConfig.from_dict(database.config()) == TrainConfig(**TINY)
+        assert TrainConfig.from_dict(database.config()) == TrainConfig(**config_fields(TINY))
     assert (old / FILENAME).read_bytes() == before  # the reader changed nothing
     # the CLI resumes it with its stored configuration, the rules off
     assert main(["train", str(design_json_file(tmp_path, design_json)), "-o", str(old),
@@ -328,6 +335,11 @@ def test_a_version_1_training_with_restarts_is_read_but_not_resumed(tmp_path, de
 
 def test_resume_and_start_refusals(tmp_path, design_json):
     jobs = [TrainJob("roller", "hill", design_json)]
+    for rules, hint in ((StopRules.off().stop_rules(), r"StopRules\(\*\*rules\)"),
+                        (None, r"StopRules\.off\(\)")):
+        with pytest.raises(ValueError, match=f"rules must be a StopRules .*; pass {hint}"):
+            train(tmp_path, jobs, executor="serial", **{**TINY, "rules": rules})
+    assert not (tmp_path / FILENAME).exists()
     with pytest.raises(ValueError, match="no training to resume"):
         train(tmp_path, jobs, executor="serial", resume=True, **TINY)
     with pytest.raises(ValueError, match="no jobs"):
