@@ -28,8 +28,8 @@ import json
 import platform
 import sqlite3
 import time
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -221,6 +221,23 @@ class Evaluations:
 
     def __len__(self) -> int:
         return len(self.ids)
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[Evaluations]) -> Evaluations:
+        """The evaluations of several runs, one after the other (ids repeat across runs).
+
+        Raises:
+            ValueError: no parts, or parts with other organ columns.
+        """
+        if not parts:
+            raise ValueError("pass at least one Evaluations to concatenate")
+        if any(p.organs.keys() != parts[0].organs.keys() for p in parts):
+            raise ValueError("the parts have other organ columns; concatenate runs of one "
+                             "kind of record")
+        arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
+                  for f in fields(cls) if f.name != "organs"}
+        return cls(**arrays, organs={k: np.concatenate([p.organs[k] for p in parts])
+                                     for k in parts[0].organs})
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,7 +11,10 @@ Progress goes to each run's ``RUNS/<method>-<rr>.log``. Once every replicate is 
 ``are report docs/campaign-1200/runs -o docs/campaign-1200`` draws the campaign, and
 ``python benchmarks/campaign_1200.py --reading`` prints the reading of the records so far:
 each run's best exploration score, the median per method with the two-sided
-Brunner-Munzel p (the report's test), and the organ counts and voxel counts of the
+Brunner-Munzel p (the report's test), the exact two-sided Mann-Whitney p of the runs'
+final population medians (a second test, chosen after replicates 1 to 3 showed MEHK's
+population ahead in every run; Brunner-Munzel is undefined when the samples do not
+overlap), and the organ counts and voxel counts of the
 designs that evolution produced, the best tenth of each run's children (its counted
 evaluations after the random initial population), against the paper's (MEHK mostly 4 to
 5 wheels, MEFC mostly limbs).
@@ -30,6 +33,7 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 METHODS = ("mehk", "mefc")
 RECORDS = Path(__file__).resolve().parent.parent / "docs" / "campaign-1200" / "runs"
@@ -50,11 +54,14 @@ def reading(records: Path) -> list[str]:
 
     runs = load_runs([records])
     lines = []
-    best = {}
+    best, population = {}, {}
     for method in METHODS:
         mine = sorted((r for r in runs if r.method == method), key=lambda r: r.name)
         best[method] = [r.best_score for r in mine]
-        cells = ", ".join(f"{r.name} {r.best_score:.3f} ({_curve_text(r)})" for r in mine)
+        curves = [_curve(r) for r in mine]
+        population[method] = [final for _, final in curves]
+        cells = ", ".join(f"{r.name} {r.best_score:.3f} ({_curve_text(*curve)})"
+                          for r, curve in zip(mine, curves, strict=True))
         median = f"{np.median(best[method]):.3f}" if mine else "-"
         lines.append(f"{method}: {len(mine)} runs, best exploration {cells or '-'}; "
                      f"median {median}")
@@ -71,18 +78,28 @@ def reading(records: Path) -> list[str]:
                          f"[{np.min(voxels):.0f}, {np.max(voxels):.0f}]")
     _, test = brunner_munzel(best["mehk"], best["mefc"])
     lines.append(f"median best exploration, mehk against mefc: Brunner-Munzel {test}")
+    if min(len(population["mehk"]), len(population["mefc"])) >= 2:
+        exact = stats.mannwhitneyu(population["mehk"], population["mefc"],
+                                   alternative="two-sided", method="exact")
+        lines.append("final population median, mehk against mefc (second test): exact "
+                     f"Mann-Whitney p = {exact.pvalue:.3g}")
     return lines
 
 
-def _curve_text(run) -> str:
-    """When a run's best first reached 0.5, and its population median at the end."""
+def _curve(run) -> tuple[int | None, float]:
+    """The counted evaluation at which a run's best first reached 0.5 (None: never), and
+    its population median at the end."""
     from are_evo.report.figures import evolution_curve
 
     curve = evolution_curve(run.evaluations, int(run.config["population"]))
     reached = np.flatnonzero(curve.best >= 0.5)
-    when = f"0.5 at evaluation {curve.evaluations[reached[0]]}" if len(reached) else \
-        "never 0.5"
-    return f"{when}, final population median {curve.median[-1]:.3f}"
+    return (int(curve.evaluations[reached[0]]) if len(reached) else None,
+            float(curve.median[-1]))
+
+
+def _curve_text(reached: int | None, final: float) -> str:
+    when = "never 0.5" if reached is None else f"0.5 at evaluation {reached}"
+    return f"{when}, final population median {final:.3f}"
 
 
 def _best_children(run) -> np.ndarray:

@@ -121,15 +121,7 @@ def _spread(n: int, width: float = 0.24) -> np.ndarray:
 
 
 def _pooled(runs: Sequence[RunData], method: str) -> Evaluations:
-    chosen = [r.evaluations for r in runs if r.method == method]
-    return Evaluations(
-        ids=np.concatenate([e.ids for e in chosen]),
-        fitness=np.concatenate([e.fitness for e in chosen]),
-        ok=np.concatenate([e.ok for e in chosen]),
-        wall_time_s=np.concatenate([e.wall_time_s for e in chosen]),
-        voxel_count=np.concatenate([e.voxel_count for e in chosen]),
-        extents=np.concatenate([e.extents for e in chosen]),
-        organs={k: np.concatenate([e.organs[k] for e in chosen]) for k, _ in ORGANS})
+    return Evaluations.concatenate([r.evaluations for r in runs if r.method == method])
 
 
 def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],

@@ -377,6 +377,20 @@ def _evaluations(fitness, ok, ids=None):
                        organs={k: nan for k in ("sensors", "wheels", "limbs", "castors")})
 
 
+def test_evaluations_of_several_runs_concatenate_field_by_field():
+    first, second = _evaluations([0.5, 0.2], [True, False]), _evaluations([0.9], [True], ids=[7])
+    both = Evaluations.concatenate([first, second])
+    assert both.ids.tolist() == [1, 2, 7] and both.fitness.tolist() == [0.5, 0.2, 0.9]
+    assert both.ok.tolist() == [True, False, True] and both.extents.shape == (3, 3)
+    assert set(both.organs) == set(first.organs) and len(both.organs["castors"]) == 3
+    with pytest.raises(ValueError, match="at least one"):
+        Evaluations.concatenate([])
+    fewer = _evaluations([0.1], [True])
+    fewer.organs.pop("castors")
+    with pytest.raises(ValueError, match="other organ columns"):
+        Evaluations.concatenate([first, fewer])
+
+
 def test_evolution_curve_on_a_hand_made_sequence():
     ev = _evaluations([0.5, 0.2, 0.9, 0.2, 0.1, 0.7], [True, True, False, True, True, True])
     curve = evolution_curve(ev, population=3)
