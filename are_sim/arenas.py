@@ -288,8 +288,8 @@ class ExplorationArena(Arena):
     experiments (``exp_side_obstacles_hard``), all ``WALL_HEIGHT`` high and 3 mm thick:
 
     * 8 walls of ``inner_length`` (0.35 m) at 45 degrees, in pairs across each axis about
-      0.6 m out (:data:`ARE_INNER_WALLS`); between each pair a gap of about 0.13 m lets
-      little through, while the diagonals are open;
+      0.6 m out (:data:`ARE_INNER_WALLS`); the two walls of a pair meet towards the
+      centre, like a roof, while the diagonals are open;
     * 8 walls of ``edge_length`` (0.25 m) standing out of the outer walls at right angles
       to them, two on each side (:data:`ARE_EDGE_WALLS`).
 
