@@ -20,7 +20,7 @@ evaluations after the random initial population), against the paper's (MEHK most
 5 wheels, MEFC mostly limbs).
 
 The whole experiment does not fit one working session on a 2-core machine (10 runs of 500
-episodes of 1200 s, at ``bench_episode.py``'s mean of about 6 s an episode 8.6 CPU hours),
+episodes of 1200 s: about 10 CPU hours, 0.8 to 1.1 hours of episodes per run),
 so it runs in parts of a few replicates, and the records of the parts make the campaign.
 """
 
