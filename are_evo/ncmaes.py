@@ -253,7 +253,7 @@ class StopRules:
         Raises:
             ValueError: a value out of range, as by the constructor.
         """
-        return StopRules(**{f.name: getattr(config, f.name) for f in fields(StopRules)})
+        return StopRules(**StopRules.stop_rules(config))
 
     def stop_rules(self) -> dict[str, Any]:
         """The rules' values by name (of this object, or of a configuration that extends
