@@ -28,7 +28,7 @@ from exports.blueprint import EULER, head_centre
 from exports.bom import FASTENERS, BillOfMaterials
 from exports.files import atomic_write, write_png, write_text_atomic
 from exports.mounting import HEAD, MountingPlan
-from exports.raster import font, render_views
+from exports.raster import Scene, font, render_views
 
 VIEWS = (("from -y", -90.0, 0.0), ("from +x", 0.0, 0.0), ("from +y", 90.0, 0.0),
          ("from -x", 180.0, 0.0), ("from above", -90.0, 89.99))
@@ -113,7 +113,8 @@ def _label_points(model: RobotModel, plan: MountingPlan
     return points
 
 
-def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320) -> np.ndarray:
+def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320,
+               scene: Scene | None = None) -> np.ndarray:
     """The five views at one scale, each part labelled with its mounting step: RGB pixels.
 
     The four side views are on the left (two rows), the view from above on the right; the
@@ -124,12 +125,13 @@ def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320) -> np
         model: the robot.
         plan: its mounting plan (the numbers).
         width: pixels across the widest view.
+        scene: ``Scene.of(model)`` when the caller has it already; default: computed here.
 
     Returns:
         uint8 (h, w, 3).
     """
     views = render_views(model, [(azimuth, elevation) for _, azimuth, elevation in VIEWS],
-                         width=width)
+                         width=width, scene=scene)
     head, gap, caption = 34, 12, 22
     cell_w = max(v.image.shape[1] for v in views[:4])
     cell_h = max(v.image.shape[0] for v in views[:4]) + caption
@@ -331,7 +333,7 @@ radians).</p>
 def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
                    bom: BillOfMaterials, directory: str | Path, *,
                    links: dict[str, str], catalogue: Catalogue | None = None,
-                   title: str = "Assembly sheet") -> list[str]:
+                   title: str = "Assembly sheet", scene: Scene | None = None) -> list[str]:
     """Write the sheet into a bundle directory: views picture, PDF, HTML.
 
     Args:
@@ -344,13 +346,15 @@ def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
             sheet adds its PDF.
         catalogue: the catalogue of the design (default: shipped).
         title: the page title.
+        scene: ``Scene.of(model)`` when the caller has it already (the bundle shares it
+            with ``preview.png``); default: computed here.
 
     Returns:
         the relative paths written.
     """
     out = Path(directory)
     (out / VIEWS_PNG).parent.mkdir(parents=True, exist_ok=True)
-    views = draw_views(model, plan)
+    views = draw_views(model, plan, scene=scene)
     write_png(out / VIEWS_PNG, views)
     rows = sheet_rows(model, design, plan, catalogue=catalogue)
     write_assembly_pdf(out / "assembly.pdf", sheet_page(views, rows, title, bom))

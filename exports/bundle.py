@@ -29,6 +29,7 @@ from exports.files import write_text_atomic
 from exports.mjcf import write_mjcf
 from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
+from exports.raster import Scene
 from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
 from exports.stl import write_stl
 from exports.threemf import write_3mf
@@ -203,7 +204,8 @@ def _write_all(model: RobotModel, design: Design, genome: Genome | None,
     (out / "report.json").write_text(verdict.to_json())
     (out / "report.md").write_text(verdict.to_markdown() + "\n" + bom.to_markdown())
     title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
-    write_preview(model, out / "preview.png", title=title)
+    scene = Scene.of(model)  # the triangles of preview.png and of the assembly views
+    write_preview(model, out / "preview.png", title=title, scene=scene)
     files += ["report.json", "report.md", "preview.png"]
     if "bom" in formats:
         write_text_atomic(out / "bom.csv", bom.to_csv())
@@ -214,7 +216,8 @@ def _write_all(model: RobotModel, design: Design, genome: Genome | None,
     if "assembly" in formats:
         links = {name: what for name, what in LINKS.items() if name in files}
         files += write_assembly(model, design, plan, bom, out, links=links,
-                                catalogue=catalogue, title=f"Assembly sheet: {title}")
+                                catalogue=catalogue, title=f"Assembly sheet: {title}",
+                                scene=scene)
     return sorted(set(files) | set(_written(out)))
 
 

@@ -16,7 +16,7 @@ from PIL import Image, ImageDraw
 
 from are_design.robot_model import RobotModel
 from exports.files import write_png
-from exports.raster import font, render_views
+from exports.raster import Scene, font, render_views
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -53,20 +53,24 @@ def draw_model(ax: Axes, model: RobotModel, *, azimuth: float = AZIMUTH,
                     color="white", bbox={"boxstyle": "circle", "fc": "black", "alpha": 0.7})
 
 
-def write_preview(model: RobotModel, path: str | Path, *, title: str = "") -> Path:
+def write_preview(model: RobotModel, path: str | Path, *, title: str = "",
+                  scene: Scene | None = None) -> Path:
     """Write a PNG picture of the robot (:data:`SIZE`, the title above it), atomically.
 
     Args:
         model: the robot.
         path: the ``.png`` file.
         title: a line of text above the picture (none when empty).
+        scene: ``Scene.of(model)`` when the caller has it already (the bundle shares it
+            with the assembly sheet's views); default: computed here.
 
     Returns:
         the written path.
     """
     width, height = SIZE
     top = TITLE_BAND if title else 0
-    view = render_views(model, [(AZIMUTH, ELEVATION)], width=width, height=height - top)[0]
+    view = render_views(model, [(AZIMUTH, ELEVATION)], width=width, height=height - top,
+                        scene=scene)[0]
     canvas = Image.new("RGB", SIZE, "white")
     h, w = view.image.shape[:2]
     canvas.paste(Image.fromarray(view.image), ((width - w) // 2, top + (height - top - h) // 2))

@@ -84,9 +84,19 @@ def _consecutive(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.arange(counts.sum(), dtype=np.int32) + np.repeat(first, counts)
 
 
+def _run_sums(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Sums of consecutive runs of ``values``, ``lengths[i]`` long (0 for an empty run)."""
+    total = np.concatenate([[0], np.cumsum(values)])
+    return np.diff(total[np.cumsum(lengths)], prepend=0)
+
+
 def rasterise(tris: np.ndarray, colours: np.ndarray, top_left: tuple[float, float],
               size: tuple[int, int], scale: float) -> np.ndarray:
     """Draw triangles with a z-buffer.
+
+    Per-row and per-pixel values are gathered with ``take`` (about twice as fast as
+    indexing with an index array, the same values); values of a whole triangle (its depth
+    slope along rows, its index) are repeated once per triangle, not once per row.
 
     Args:
         tris: (k, 3, 3) vertices in camera axes (x right, y up, z towards the viewer).
@@ -125,31 +135,33 @@ def rasterise(tris: np.ndarray, colours: np.ndarray, top_left: tuple[float, floa
     tri, pv = np.repeat(np.arange(len(rows), dtype=np.int32), rows), _consecutive(v0, rows)
     lower, upper = np.full(tri.size, -np.inf), np.full(tri.size, np.inf)
     for i in range(3):
-        bound = slope[i][tri] * pv + offset[i][tri]
-        side = a[i][tri]
+        bound = slope[i].take(tri) * pv + offset[i].take(tri)
+        side = a[i].take(tri)
         np.maximum(lower, bound, out=lower, where=side > 0)
         np.minimum(upper, bound, out=upper, where=side < 0)
     lo = np.clip(np.ceil(lower), 0, w).astype(np.int64)
     hi = np.clip(np.floor(upper), -1, w - 1).astype(np.int64)
-    # the pixels of each row's span: depth is affine along the row (repeating per-row
-    # values is cheaper than gathering them per pixel)
+    # the pixels of each row's span: depth is affine along the row (repeating per-row and
+    # per-triangle values is cheaper than gathering them per pixel)
     counts = np.maximum(hi - lo + 1, 0)
+    pixels_per_tri = _run_sums(counts, rows)
     pu = _consecutive(lo, counts)
-    depth = np.repeat(zb[tri] * pv + zc[tri], counts) + np.repeat(za[tri], counts) * pu
+    depth = (np.repeat(zb.take(tri) * pv + zc.take(tri), counts)
+             + np.repeat(za, pixels_per_tri) * pu)
     pixel = pu + np.repeat(pv * w, counts)
     nearest = np.full(h * w, -np.inf)
     np.maximum.at(nearest, pixel, depth)
-    front = np.flatnonzero(depth == nearest[pixel])
-    winner = np.full(h * w, -1, dtype=np.int64)
-    owner = np.repeat(drawn[tri], counts)[front]
-    np.maximum.at(winner, pixel[front], owner)  # ties: the last triangle
+    front = np.flatnonzero(depth == nearest.take(pixel))
+    winner = np.full(h * w, -1, dtype=np.int32)
+    owner = np.repeat(drawn.astype(np.int32), pixels_per_tri).take(front)
+    np.maximum.at(winner, pixel.take(front), owner)  # ties: the last triangle
     rgb = np.vstack([np.round(colours * 255), [255.0, 255.0, 255.0]]).astype(np.uint8)
-    return rgb[winner].reshape(h, w, 3)  # -1: white
+    return rgb.take(winner, axis=0).reshape(h, w, 3)  # -1: the last row, white
 
 
 def render_views(model: RobotModel, directions: list[tuple[float, float]], *,
-                 width: int = 360, height: int | None = None, pad: float = 0.05
-                 ) -> list[View]:
+                 width: int = 360, height: int | None = None, pad: float = 0.05,
+                 scene: Scene | None = None) -> list[View]:
     """Views of a robot from (azimuth, elevation) directions in degrees, at one scale.
 
     Args:
@@ -158,11 +170,14 @@ def render_views(model: RobotModel, directions: list[tuple[float, float]], *,
         width: pixels across the widest view (the scale of every view).
         height: at most this many pixels up the tallest view (the scale shrinks to fit).
         pad: margin around each view, as a fraction of the widest view's robot.
+        scene: ``Scene.of(model)`` when the caller has it already (several pictures of
+            one robot share it); default: computed here.
 
     Returns:
         one :class:`View` per direction.
     """
-    scene = Scene.of(model)
+    if scene is None:
+        scene = Scene.of(model)
     prepared = []
     for azimuth, elevation in directions:
         rotation = view_rotation(azimuth, elevation)

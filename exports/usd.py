@@ -16,10 +16,14 @@ drive gains per degree). Rigid bodies are siblings (not nested), each placed in 
 frame, as articulation importers expect. A revolute joint's frame has its X axis along
 the joint axis. Drive gains are :func:`are_design.servos.actuator_gains` converted to
 degrees: wheels a velocity drive (stiffness 0), limbs a position drive.
+
+The layer is authored with Sdf directly, each attribute with the value type and
+variability its schema defines (:func:`_prim`); the stage API is used to read it back.
 """
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -65,9 +69,10 @@ def write_usd(model: RobotModel, path: str | Path) -> Path:
     path = Path(path)
 
     def write(temp: Path) -> None:
-        stage = Usd.Stage.CreateInMemory()
-        _build(stage, model)
-        stage.GetRootLayer().Export(str(temp))
+        layer = Sdf.Layer.CreateAnonymous(".usda")
+        with Sdf.ChangeBlock():  # one change notice for the whole robot
+            _build(layer, model)
+        layer.Export(str(temp))
 
     return atomic_write(path, write, lambda temp: check_usd(model, temp, name=path.name))
 
@@ -132,6 +137,12 @@ def _validation_context() -> UsdValidation.ValidationContext:
     return UsdValidation.ValidationContext(registry.GetOrLoadValidatorsByName(sorted(names)))
 
 
+_SCHEMAS = Usd.SchemaRegistry()
+_XFORM_OPS = {"translate": Sdf.ValueTypeNames.Double3, "orient": Sdf.ValueTypeNames.Quatd,
+              "scale": Sdf.ValueTypeNames.Float3}
+"""The value type of each transform op written (what ``UsdGeom.Xformable`` would add)."""
+
+
 def _quat(rotation: np.ndarray) -> Gf.Quatf:
     return Gf.Quatf(*map(float, quaternion(rotation)))
 
@@ -140,138 +151,158 @@ def _vec(values: ArrayLike) -> Gf.Vec3f:
     return Gf.Vec3f(*np.asarray(values, dtype=float).tolist())
 
 
-def _place(xformable: UsdGeom.Xformable, origin: np.ndarray, rotation: np.ndarray) -> None:
-    xformable.AddTranslateOp(UsdGeom.XformOp.PrecisionDouble).Set(Gf.Vec3d(*map(float, origin)))
-    xformable.AddOrientOp(UsdGeom.XformOp.PrecisionDouble).Set(
-        Gf.Quatd(*map(float, quaternion(rotation))))
+@functools.cache
+def _definition(type_name: str, api_schemas: tuple[str, ...]) -> Usd.PrimDefinition:
+    """The schema definition of a prim type with API schemas applied: its attributes'
+    value types and variability."""
+    if not api_schemas:
+        return _SCHEMAS.FindConcretePrimDefinition(type_name)
+    return _SCHEMAS.BuildComposedPrimDefinition(type_name, list(api_schemas))
 
 
-def _build(stage: Usd.Stage, model: RobotModel) -> None:
-    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
-    UsdPhysics.SetStageKilogramsPerUnit(stage, 1.0)
-    root = UsdGeom.Xform.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(
-        prim_name(model.name)))
-    stage.SetDefaultPrim(root.GetPrim())
+def _prim(parent: Sdf.PrimSpec, name: str, type_name: str, attributes: dict[str, object],
+          *, api_schemas: tuple[str, ...] = ()) -> Sdf.PrimSpec:
+    """Define a prim in the layer with schema attributes (their value types and
+    variability from the schema, as ``UsdGeom`` / ``UsdPhysics`` would author them).
+
+    Authoring the layer directly costs less than half of what the stage API does (which
+    recomposes after every call), and writes the same text.
+
+    Raises:
+        ModelError: an attribute that the prim's schemas do not define.
+    """
+    spec = Sdf.PrimSpec(parent, name, Sdf.SpecifierDef, type_name)
+    if api_schemas:
+        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=list(api_schemas)))
+    definition = _definition(type_name, api_schemas)
+    for key, value in attributes.items():
+        schema = definition.GetAttributeDefinition(key)
+        if not schema:
+            raise ModelError(f"USD: {type_name} {list(api_schemas)} has no attribute {key!r}")
+        Sdf.AttributeSpec(spec, key, schema.GetTypeName(), schema.GetVariability()).default = value
+    return spec
+
+
+def _place(spec: Sdf.PrimSpec, origin: np.ndarray, rotation: np.ndarray,
+           scale: ArrayLike | None = None) -> None:
+    """Translate, orient (and scale) transform ops, in that order."""
+    values = {"translate": Gf.Vec3d(*map(float, origin)),
+              "orient": Gf.Quatd(*map(float, quaternion(rotation)))}
+    if scale is not None:
+        values["scale"] = _vec(scale)
+    for op, value in values.items():
+        Sdf.AttributeSpec(spec, f"xformOp:{op}", _XFORM_OPS[op]).default = value
+    Sdf.AttributeSpec(spec, "xformOpOrder", Sdf.ValueTypeNames.TokenArray,
+                      Sdf.VariabilityUniform).default = [f"xformOp:{op}" for op in values]
+
+
+def _build(layer: Sdf.Layer, model: RobotModel) -> None:
     check_visual_names(model)
     names = [prim_name(link.name) for link in model.links] + ["joints"]
     if len(set(names)) != len(names):
         raise ModelError(f"link names {names[:-1]} are not distinct USD prim names (nor "
                          "'joints')")
+    for key, value in (("metersPerUnit", 1.0), ("upAxis", UsdGeom.Tokens.z),
+                       ("kilogramsPerUnit", 1.0)):
+        layer.pseudoRoot.SetInfo(key, value)
+    root = _prim(layer.pseudoRoot, prim_name(model.name), "Xform", {})
+    layer.defaultPrim = root.name
     poses = model.link_poses()
     for link in model.links:
-        prim = _link_prim(stage, root.GetPath(), link, poses[link.name])
-        if link is model.base:
-            UsdPhysics.ArticulationRootAPI.Apply(prim)
-    UsdGeom.Scope.Define(stage, root.GetPath().AppendChild("joints"))
+        _link_prim(root, link, poses[link.name], articulation_root=link is model.base)
+    joints = _prim(root, "joints", "Scope", {})
     for joint in model.joints:
-        _joint_prim(stage, root.GetPath(), model, joint)
+        _joint_prim(joints, model, joint)
 
 
-def _link_prim(stage: Usd.Stage, root: Sdf.Path, link: Link, pose: np.ndarray) -> Usd.Prim:
-    path = root.AppendChild(prim_name(link.name))
-    xform = UsdGeom.Xform.Define(stage, path)
-    _place(xform, pose[:3, 3], pose[:3, :3])
-    prim = xform.GetPrim()
-    UsdPhysics.RigidBodyAPI.Apply(prim)
-    _mass(UsdPhysics.MassAPI.Apply(prim), link)
-    UsdGeom.Scope.Define(stage, path.AppendChild("visuals"))
+def _link_prim(root: Sdf.PrimSpec, link: Link, pose: np.ndarray, *,
+               articulation_root: bool) -> None:
+    apis = ("PhysicsRigidBodyAPI", "PhysicsMassAPI") + (
+        ("PhysicsArticulationRootAPI",) if articulation_root else ())
+    prim = _prim(root, prim_name(link.name), "Xform", _mass(link), api_schemas=apis)
+    _place(prim, pose[:3, 3], pose[:3, :3])
+    visuals = _prim(prim, "visuals", "Scope", {})
     for visual in link.visuals:
-        mesh = _mesh(stage, path.AppendChild("visuals").AppendChild(prim_name(visual.name)),
-                     visual.mesh)
-        mesh.CreateDisplayColorAttr([Gf.Vec3f(*visual.rgba[:3])])
-        mesh.CreateDisplayOpacityAttr([float(visual.rgba[3])])
-    UsdGeom.Scope.Define(stage, path.AppendChild("collisions"))
+        _prim(visuals, prim_name(visual.name), "Mesh", {
+            **_mesh(visual.mesh), "primvars:displayColor": [Gf.Vec3f(*visual.rgba[:3])],
+            "primvars:displayOpacity": [float(visual.rgba[3])]})
+    collisions = _prim(prim, "collisions", "Scope", {})
     for k, collision in enumerate(link.collisions):
-        where = f"link {link.name!r} collision {k}"
-        geom = _collider(stage, path.AppendChild("collisions").AppendChild(f"c{k}"),
-                         collision, where)
-        geom.CreatePurposeAttr(UsdGeom.Tokens.guide)
-        UsdPhysics.CollisionAPI.Apply(geom.GetPrim())
-    return prim
+        _collider(collisions, f"c{k}", collision, f"link {link.name!r} collision {k}")
 
 
-def _mass(mass: UsdPhysics.MassAPI, link: Link) -> None:
+def _mass(link: Link) -> dict[str, object]:
     """Mass, centre of mass and the principal inertia (eigen-decomposition) of a link."""
     moments, axes = np.linalg.eigh(link.inertial.inertia)
     if np.linalg.det(axes) < 0:
         axes[:, 2] *= -1
-    mass.CreateMassAttr(float(link.inertial.mass))
-    mass.CreateCenterOfMassAttr(_vec(link.inertial.com))
-    mass.CreateDiagonalInertiaAttr(_vec(moments))
-    mass.CreatePrincipalAxesAttr(_quat(axes))
+    return {"physics:mass": float(link.inertial.mass),
+            "physics:centerOfMass": _vec(link.inertial.com),
+            "physics:diagonalInertia": _vec(moments), "physics:principalAxes": _quat(axes)}
 
 
-def _mesh(stage: Usd.Stage, path: Sdf.Path, solid: trimesh.Trimesh) -> UsdGeom.Mesh:
-    mesh = UsdGeom.Mesh.Define(stage, path)
-    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.asarray(solid.vertices, np.float32)))
-    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(solid.faces), 3,
-                                                                  np.int32)))
-    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(
-        np.asarray(solid.faces, np.int32).ravel()))
-    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
-    mesh.CreateExtentAttr([_vec(solid.bounds[0]), _vec(solid.bounds[1])])
-    return mesh
+def _mesh(solid: trimesh.Trimesh) -> dict[str, object]:
+    """A triangle mesh's attributes, in its units."""
+    return {"points": Vt.Vec3fArray.FromNumpy(np.asarray(solid.vertices, np.float32)),
+            "faceVertexCounts": Vt.IntArray.FromNumpy(np.full(len(solid.faces), 3, np.int32)),
+            "faceVertexIndices": Vt.IntArray.FromNumpy(np.asarray(solid.faces,
+                                                                  np.int32).ravel()),
+            "subdivisionScheme": UsdGeom.Tokens.none,
+            "extent": [_vec(solid.bounds[0]), _vec(solid.bounds[1])]}
 
 
-def _collider(stage: Usd.Stage, path: Sdf.Path, collision: Collision,
-              where: str) -> UsdGeom.Gprim:
+def _collider(parent: Sdf.PrimSpec, name: str, collision: Collision, where: str) -> None:
+    """A collision shape, hidden from renderers (purpose "guide")."""
+    guide = {"purpose": UsdGeom.Tokens.guide}
     if isinstance(collision, ConvexPiece):
-        mesh = _mesh(stage, path, convex_hull(collision, where))
-        UsdPhysics.MeshCollisionAPI.Apply(mesh.GetPrim()).CreateApproximationAttr(
-            UsdPhysics.Tokens.convexHull)
-        return mesh
-    geom = _primitive(stage, path, collision)
-    _place(geom, *shape_frame(collision))
-    if collision.kind == "box":
-        geom.AddScaleOp().Set(_vec(collision.size))
-    geom.CreateExtentAttr(UsdGeom.Boundable.ComputeExtentFromPlugins(geom,
-                                                                    Usd.TimeCode.Default()))
-    return geom
+        _prim(parent, name, "Mesh", {**_mesh(convex_hull(collision, where)), **guide,
+                                     "physics:approximation": UsdPhysics.Tokens.convexHull},
+              api_schemas=("PhysicsMeshCollisionAPI", "PhysicsCollisionAPI"))
+        return
+    type_name, attributes, half = _primitive(collision)
+    geom = _prim(parent, name, type_name, {**attributes, **guide,
+                                           "extent": [_vec(-half), _vec(half)]},
+                 api_schemas=("PhysicsCollisionAPI",))
+    _place(geom, *shape_frame(collision), collision.size if collision.kind == "box" else None)
 
 
-def _primitive(stage: Usd.Stage, path: Sdf.Path, shape: Shape) -> UsdGeom.Gprim:
+def _primitive(shape: Shape) -> tuple[str, dict[str, object], np.ndarray]:
+    """A shape's USD prim type, attributes and half extent (3,) before scaling: a box is a
+    unit cube scaled to its size, a cylinder's axis is Z."""
     if shape.kind == "box":
-        cube = UsdGeom.Cube.Define(stage, path)
-        cube.CreateSizeAttr(1.0)
-        return cube
+        return "Cube", {"size": 1.0}, np.full(3, 0.5)
+    radius = float(shape.radius)
     if shape.kind == "cylinder":
-        cylinder = UsdGeom.Cylinder.Define(stage, path)
-        cylinder.CreateRadiusAttr(float(shape.radius))
-        cylinder.CreateHeightAttr(float(shape.length))
-        cylinder.CreateAxisAttr(UsdGeom.Tokens.z)
-        return cylinder
-    sphere = UsdGeom.Sphere.Define(stage, path)
-    sphere.CreateRadiusAttr(float(shape.radius))
-    return sphere
+        return ("Cylinder", {"radius": radius, "height": float(shape.length),
+                             "axis": UsdGeom.Tokens.z},
+                np.array([radius, radius, shape.length / 2]))
+    return "Sphere", {"radius": radius}, np.full(3, radius)
 
 
-def _joint_prim(stage: Usd.Stage, root: Sdf.Path, model: RobotModel, joint: Joint) -> None:
-    path = root.AppendChild("joints").AppendChild(prim_name(joint.name))
+def _joint_prim(parent: Sdf.PrimSpec, model: RobotModel, joint: Joint) -> None:
+    root = parent.nameParent.path
     # the joint frame's X axis is the joint axis (child frame); fixed joints keep the child's
     frame = np.eye(3) if joint.kind == "fixed" else rotation_between(np.eye(3)[0], joint.axis)
-    usd = (UsdPhysics.FixedJoint if joint.kind == "fixed" else UsdPhysics.RevoluteJoint).Define(
-        stage, path)
-    usd.CreateBody0Rel().SetTargets([root.AppendChild(prim_name(joint.parent))])
-    usd.CreateBody1Rel().SetTargets([root.AppendChild(prim_name(joint.child))])
-    usd.CreateLocalPos0Attr(_vec(joint.origin))
-    usd.CreateLocalRot0Attr(_quat(joint.rotation @ frame))
-    usd.CreateLocalPos1Attr(Gf.Vec3f(0.0))
-    usd.CreateLocalRot1Attr(_quat(frame))
+    attributes: dict[str, object] = {
+        "physics:localPos0": _vec(joint.origin), "physics:localRot0": _quat(joint.rotation @ frame),
+        "physics:localPos1": Gf.Vec3f(0.0), "physics:localRot1": _quat(frame)}
     if joint.kind == "fixed":
-        return
-    usd.CreateAxisAttr(UsdPhysics.Tokens.x)
-    if joint.kind == "revolute":
-        lower, upper = joint.limits
-        usd.CreateLowerLimitAttr(float(np.degrees(lower)))
-        usd.CreateUpperLimitAttr(float(np.degrees(upper)))
-    kp, kv = actuator_gains(model, joint)
-    drive = UsdPhysics.DriveAPI.Apply(usd.GetPrim(), UsdPhysics.Tokens.angular)
-    drive.CreateTypeAttr(UsdPhysics.Tokens.force)
-    drive.CreateMaxForceAttr(float(joint.effort))
-    drive.CreateStiffnessAttr(float(kp * _RAD))
-    drive.CreateDampingAttr(float(kv * _RAD))
-    if joint.kind == "continuous":
-        drive.CreateTargetVelocityAttr(0.0)
+        usd = _prim(parent, prim_name(joint.name), "PhysicsFixedJoint", attributes)
     else:
-        drive.CreateTargetPositionAttr(0.0)
+        attributes["physics:axis"] = UsdPhysics.Tokens.x
+        if joint.kind == "revolute":
+            lower, upper = joint.limits
+            attributes["physics:lowerLimit"] = float(np.degrees(lower))
+            attributes["physics:upperLimit"] = float(np.degrees(upper))
+        kp, kv = actuator_gains(model, joint)
+        drive = "drive:angular:physics:"
+        attributes |= {f"{drive}type": UsdPhysics.Tokens.force,
+                       f"{drive}maxForce": float(joint.effort),
+                       f"{drive}stiffness": float(kp * _RAD), f"{drive}damping": float(kv * _RAD),
+                       f"{drive}targetVelocity" if joint.kind == "continuous"
+                       else f"{drive}targetPosition": 0.0}
+        usd = _prim(parent, prim_name(joint.name), "PhysicsRevoluteJoint", attributes,
+                    api_schemas=("PhysicsDriveAPI:angular",))
+    for rel, link in (("physics:body0", joint.parent), ("physics:body1", joint.child)):
+        Sdf.RelationshipSpec(usd, rel, custom=False).targetPathList.explicitItems = [
+            root.AppendChild(prim_name(link))]

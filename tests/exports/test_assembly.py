@@ -10,9 +10,11 @@ from mounting_cases import hook_catalogue, hook_design
 from PIL import Image
 
 from are_design import Genome, decode
+from exports.assembly import draw_views
 from exports.blueprint import parse_blueprint
 from exports.bundle import export_bundle
 from exports.mounting import HEAD
+from exports.raster import Scene
 
 
 class References(HTMLParser):
@@ -67,6 +69,14 @@ def test_the_sheet_files(bundle):
     for name in ("assembly.html", "assembly.pdf", "assembly/views.png", "bom.csv",
                  "blueprint.csv"):
         assert name in bundle.files
+
+
+def test_the_views_are_the_same_with_a_shared_scene(bundle):
+    views = draw_views(bundle.model, bundle.plan)
+    assert np.array_equal(views, draw_views(bundle.model, bundle.plan,
+                                            scene=Scene.of(bundle.model)))
+    with Image.open(bundle.directory / "assembly" / "views.png") as image:
+        assert np.array_equal(np.asarray(image.convert("RGB")), views)  # as the bundle drew it
 
 
 def test_the_table_lists_the_parts_in_mounting_order(bundle):

@@ -8,7 +8,7 @@ from PIL import Image
 
 from are_design import Genome, build, decode
 from exports.preview import AZIMUTH, ELEVATION, SIZE, TITLE_BAND, draw_model, write_preview
-from exports.raster import rasterise, render_views
+from exports.raster import Scene, rasterise, render_views
 
 
 def square(x0, y0, side, z):
@@ -36,6 +36,29 @@ def test_the_nearest_triangle_wins_whatever_the_order(near_first):
     assert tuple(image[5, 5]) == (255, 0, 0)  # (0.55, 0.45): in both, the near one shows
     assert tuple(image[8, 1]) == (0, 0, 255)  # only in the far one
     assert tuple(image[0, 9]) == (255, 255, 255)  # in neither
+
+
+def test_coincident_triangles_show_the_last_one():
+    tris = np.concatenate([square(0.0, 0.0, 0.6, 0.0), square(0.0, 0.0, 0.6, 0.0)])
+    colours = np.array([[1.0, 0, 0], [1.0, 0, 0], [0, 0, 1.0], [0, 0, 1.0]])
+    image = rasterise(tris, colours, (0.0, 1.0), (10, 10), 10.0)
+    covered = (image != 255).any(axis=2)
+    assert covered.sum() == 36  # 6 x 6 pixel centres
+    assert (image[covered] == (0, 0, 255)).all()  # equal depths: the last triangle shows
+
+
+def test_a_shared_scene_draws_the_same_pictures(tmp_path):
+    model = build(decode(Genome.random(np.random.default_rng(3))))
+    scene = Scene.of(model)
+    directions = [(AZIMUTH, ELEVATION), (0.0, 0.0)]
+    own = render_views(model, directions, width=200)
+    shared = render_views(model, directions, width=200, scene=scene)
+    for a, b in zip(own, shared, strict=True):
+        assert np.array_equal(a.image, b.image) and a.extent == b.extent
+    paths = [write_preview(model, tmp_path / "own.png", title="seed 3"),
+             write_preview(model, tmp_path / "shared.png", title="seed 3", scene=scene)]
+    own_png, shared_png = (np.asarray(Image.open(p).convert("RGB")) for p in paths)
+    assert np.array_equal(own_png, shared_png)
 
 
 def test_preview_is_the_rasterised_view_under_its_title(tmp_path):

@@ -293,6 +293,30 @@ def test_the_three_files_describe_the_same_bodies(robot: RobotModel, bundle: Pat
     assert sorted(usd_bodies) == sorted(masses)
     assert _usd_prim(stage, "base").HasAPI(UsdPhysics.ArticulationRootAPI)
 
+def test_usd_attributes_have_their_schema_types(bundle: Path) -> None:
+    """The layer is authored with Sdf directly: every attribute must carry the value type
+    and variability its schema defines, and the transform ops must read back in order."""
+    stage = _usd_stage(bundle)
+    checked = 0
+    for prim in stage.Traverse():
+        definition = prim.GetPrimDefinition()
+        for attr in prim.GetAuthoredAttributes():
+            if attr.GetName().startswith("xformOp"):
+                continue
+            schema = definition.GetAttributeDefinition(attr.GetName())
+            assert schema, f"{prim.GetPath()}.{attr.GetName()} is not a schema attribute"
+            assert (attr.GetTypeName(), attr.GetVariability()) == (
+                schema.GetTypeName(), schema.GetVariability()), attr.GetPath()
+            checked += 1
+        for rel in prim.GetAuthoredRelationships():
+            assert definition.GetRelationshipDefinition(rel.GetName()), rel.GetPath()
+        if prim.IsA(UsdGeom.Xformable) and prim.GetPath() != stage.GetDefaultPrim().GetPath():
+            ops = [op.GetOpName() for op in UsdGeom.Xformable(prim).GetOrderedXformOps()]
+            assert ops[:2] in ([], ["xformOp:translate", "xformOp:orient"]), prim.GetPath()
+    assert checked > 100
+    assert "custom " not in (bundle / "robot.usda").read_text()  # nothing beyond the schemas
+
+
 
 def test_the_three_files_have_the_same_joints(robot: RobotModel, bundle: Path) -> None:
     want = _rest_axes(robot)
