@@ -5,7 +5,7 @@ from .bom import BillOfMaterials, bill_of_materials, design_bill_of_materials
 from .bundle import FORMATS, Bundle, ExportError, export_bundle
 from .mjcf import write_mjcf
 from .mounting import MountingPlan, mounting_plan
-from .stl import write_stl
+from .stl import write_stl, write_stls
 from .urdf import load_urdf_mujoco, write_urdf
 from .usd import write_usd
 
@@ -24,6 +24,7 @@ __all__ = [
     "write_blueprint",
     "write_mjcf",
     "write_stl",
+    "write_stls",
     "write_urdf",
     "write_usd",
 ]

@@ -21,7 +21,7 @@ import numpy as np
 from are_design import Catalogue, Design, Genome
 from are_design.printability import PrintabilityReport, check_design
 from are_design.profiles import Printer, load_profiles
-from are_design.robot_model import ModelError, RobotModel
+from are_design.robot_model import ModelError, RobotModel, Visual
 from exports.assembly import write_assembly
 from exports.blueprint import write_blueprint
 from exports.bom import BillOfMaterials, bill_of_materials
@@ -31,7 +31,7 @@ from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
 from exports.raster import Scene
 from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
-from exports.stl import write_stl
+from exports.stl import write_stl, write_stls
 from exports.threemf import write_3mf
 from exports.urdf import mesh_uri_prefix, write_urdf
 from exports.usd import write_usd
@@ -166,19 +166,22 @@ def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, 
         return {}
     meshes = mesh_files(model)
     (out / "parts").mkdir()
-    written: dict[bytes, Path] = {}
+    first: dict[bytes, Visual] = {}  # each distinct solid -> the first visual that has it
+    copies: list[tuple[Visual, Visual]] = []
     for link in model.links:
         for visual in link.visuals:
             solid = visual.mesh
             key = hashlib.blake2b(repr(solid.faces.shape).encode()
                                   + np.ascontiguousarray(solid.vertices).tobytes()
                                   + np.ascontiguousarray(solid.faces).tobytes()).digest()
-            if key in written:
-                shutil.copyfile(written[key], out / meshes[visual.name])
-            else:
-                written[key] = write_stl(solid, out / meshes[visual.name])
-            if visual.name == "chassis" and "stl" in formats:
-                write_3mf(visual.mesh, out / "chassis.3mf")
+            copies.append((first.setdefault(key, visual), visual))
+    write_stls([v.mesh for v in first.values()], [out / meshes[v.name] for v in first.values()])
+    for source, visual in copies:
+        if source is not visual:
+            shutil.copyfile(out / meshes[source.name], out / meshes[visual.name])
+    if "stl" in formats:
+        write_3mf(next(v.mesh for v in model.base.visuals if v.name == "chassis"),
+                  out / "chassis.3mf")
     return meshes
 
 

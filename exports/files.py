@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import secrets
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -29,16 +29,41 @@ def atomic_write(path: str | Path, write: Callable[[Path], object],
     Raises:
         Exception: whatever ``write`` or ``check`` raise; ``path`` is then left untouched.
     """
-    path = Path(path)
-    # a fresh name the writer creates itself, so the file gets the usual permissions
-    temp = path.with_name(f".{path.stem}.{secrets.token_hex(6)}{path.suffix}")
+    return atomic_write_all([path], lambda _, temp: write(temp),
+                            lambda temps: check(temps[0]))[0]
+
+
+def atomic_write_all(paths: Sequence[str | Path], write: Callable[[int, Path], object],
+                     check: Callable[[list[Path]], None]) -> list[Path]:
+    """Write several files through temporary siblings, checked together; each replaces
+    its path only once all of them pass (a batch of small files is checked at once).
+
+    Args:
+        paths: the files to write.
+        write: writes the content of ``paths[i]`` to the temporary path it is given, as
+            ``write(i, temp)``.
+        check: validates the temporary files (in the order of ``paths``); raises to refuse
+            them.
+
+    Returns:
+        ``paths`` as Paths.
+
+    Raises:
+        Exception: whatever ``write`` or ``check`` raise; every path is then left untouched.
+    """
+    targets = [Path(path) for path in paths]
+    # fresh names the writer creates itself, so the files get the usual permissions
+    temps = [t.with_name(f".{t.stem}.{secrets.token_hex(6)}{t.suffix}") for t in targets]
     try:
-        write(temp)
-        check(temp)
-        os.replace(temp, path)
+        for i, temp in enumerate(temps):
+            write(i, temp)
+        check(temps)
+        for temp, target in zip(temps, targets, strict=True):
+            os.replace(temp, target)
     finally:
-        temp.unlink(missing_ok=True)
-    return path
+        for temp in temps:
+            temp.unlink(missing_ok=True)
+    return targets
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from are_design.robot_model import ModelError
-from exports.files import atomic_write
+from exports.files import atomic_write_all
 
 MM_PER_M = 1000.0
 FLOAT32_EPS = 2.0**-23
@@ -31,11 +32,41 @@ def write_stl(mesh: trimesh.Trimesh, path: str | Path) -> Path:
         ModelError: the file read back is not watertight, not one body, or its volume
             differs from the solid's (x 1e9 mm^3/m^3) by more than float32 rounding allows.
     """
-    path = Path(path)
-    expected = float(mesh.volume) * MM_PER_M**3
-    scaled = trimesh.Trimesh(np.asarray(mesh.vertices) * MM_PER_M, mesh.faces, process=False)
-    return atomic_write(path, lambda temp: scaled.export(temp, file_type="stl"),
-                        lambda temp: check_stl(temp, expected, name=path.name))
+    return write_stls([mesh], [path])[0]
+
+
+def write_stls(meshes: Sequence[trimesh.Trimesh], paths: Sequence[str | Path]) -> list[Path]:
+    """Write solids as binary STLs in millimetres and check the files together.
+
+    One check of many files read back (:func:`check_solids`) costs little more than the
+    check of one: a robot's small convex collision pieces and parts are written this way.
+
+    Args:
+        meshes: closed solids in metres.
+        paths: the ``.stl`` file of each.
+
+    Returns:
+        the written paths.
+
+    Raises:
+        ValueError: not one path per mesh.
+        ModelError: as :func:`write_stl`, naming the first file that fails; no file is
+            written then.
+    """
+    if len(meshes) != len(paths):
+        raise ValueError(f"{len(meshes)} meshes and {len(paths)} paths: pass one path per mesh")
+    names = [Path(path).name for path in paths]
+    volumes = [float(mesh.volume) * MM_PER_M**3 for mesh in meshes]
+
+    def write(i: int, temp: Path) -> None:
+        trimesh.Trimesh(np.asarray(meshes[i].vertices) * MM_PER_M, meshes[i].faces,
+                        process=False).export(temp, file_type="stl")
+
+    def check(temps: list[Path]) -> None:
+        check_solids([read_stl(temp, name) for temp, name in zip(temps, names, strict=True)],
+                     volumes, names=names)
+
+    return atomic_write_all(paths, write, check)
 
 
 def check_stl(path: str | Path, volume: float, *, name: str | None = None) -> None:
@@ -75,30 +106,69 @@ def check_solid(vertices: np.ndarray, faces: np.ndarray, volume: float, *, name:
     Raises:
         ModelError: naming the file and what is wrong.
     """
+    check_solids([(vertices, faces)], [volume], names=[name], bounds=[bounds])
+
+
+def check_solids(meshes: Sequence[tuple[np.ndarray, np.ndarray]], volumes: Sequence[float],
+                 *, names: Sequence[str],
+                 bounds: Sequence[np.ndarray | None] | None = None) -> None:
+    """:func:`check_solid` for several meshes at once: one graph and one pass over all
+    their triangles instead of one per mesh.
+
+    Args:
+        meshes: (vertices (n, 3) mm, faces (m, 3)) of each mesh.
+        volumes: the expected volume of each, mm^3.
+        names: each file's name for the messages.
+        bounds: the expected (2, 3) corners of each (None: not checked), mm.
+
+    Raises:
+        ModelError: naming the first mesh (in order) that fails and what is wrong.
+    """
+    k = len(meshes)
+    if k == 0:
+        return
+    vertex_counts = np.array([len(v) for v, _ in meshes])
+    face_counts = np.array([len(f) for _, f in meshes])
+    starts = np.cumsum(vertex_counts) - vertex_counts
+    vertices = np.concatenate([np.asarray(v, float).reshape(-1, 3) for v, _ in meshes])
+    faces = np.concatenate([np.asarray(f).reshape(-1, 3) + start
+                            for (_, f), start in zip(meshes, starts, strict=True)])
+    face_mesh = np.repeat(np.arange(k), face_counts)
+    # every directed edge once and its reverse once. A mesh's edges sort into one block,
+    # the same place in both orders (its vertex indices are a block of their own)
     n = len(vertices)
-    tail, head = faces, np.roll(faces, -1, axis=1)
-    edges = np.sort(tail.ravel() * n + head.ravel())
-    if len(np.unique(edges)) != len(edges) or not np.array_equal(
-            edges, np.sort(head.ravel() * n + tail.ravel())):
-        raise ModelError(f"{name}: the written solid is not watertight (or not consistently "
-                         "wound)")
-    graph = coo_matrix((np.ones(edges.size), (tail.ravel(), head.ravel())), shape=(n, n))
-    bodies = connected_components(graph, directed=False)[0]
-    if bodies != 1:
-        raise ModelError(f"{name}: the written solid has {bodies} bodies, not 1")
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    found = float(np.einsum("ij,ij->", a, np.cross(b, c))) / 6
+    tail, head = faces.ravel(), np.roll(faces, -1, axis=1).ravel()
+    edges = np.sort(tail * n + head)
+    wrong = np.zeros(len(edges), dtype=bool)
+    wrong[1:] = edges[1:] == edges[:-1]
+    wrong |= edges != np.sort(head * n + tail)
+    leaky = np.bincount(np.repeat(np.arange(k), 3 * face_counts)[wrong], minlength=k) > 0
+    graph = coo_matrix((np.ones(edges.size), (tail, head)), shape=(n, n))
+    labels = connected_components(graph, directed=False)[1]
+    vertex_mesh = np.repeat(np.arange(k), vertex_counts)
+    bodies = np.bincount(vertex_mesh[np.unique(labels, return_index=True)[1]], minlength=k)
+    a, b, c = (vertices[faces[:, j]] for j in range(3))
+    found = np.bincount(face_mesh, np.einsum("ij,ij->i", a, np.cross(b, c)) / 6, minlength=k)
     # moving every vertex by its rounding error changes the volume by at most area * error
-    area = float(np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()) / 2
-    rounding = float(np.abs(vertices).max()) * FLOAT32_EPS
-    if abs(found - volume) > 2 * area * rounding:
-        raise ModelError(f"{name}: the written volume {found:.6g} mm^3 differs from "
-                         f"the solid's {volume:.6g} mm^3")
-    if bounds is not None:
-        written = np.stack([vertices.min(axis=0), vertices.max(axis=0)])
-        if np.abs(written - bounds).max() > rounding:
-            raise ModelError(f"{name}: the written bounds {np.round(written, 3).tolist()} mm "
-                             f"differ from the solid's {np.round(bounds, 3).tolist()} mm")
+    area = np.bincount(face_mesh, np.linalg.norm(np.cross(b - a, c - a), axis=1) / 2,
+                       minlength=k)
+    for i, (start, count) in enumerate(zip(starts, vertex_counts, strict=True)):
+        name, mine = names[i], vertices[start:start + count]
+        if leaky[i]:
+            raise ModelError(f"{name}: the written solid is not watertight (or not "
+                             "consistently wound)")
+        if bodies[i] != 1:
+            raise ModelError(f"{name}: the written solid has {bodies[i]} bodies, not 1")
+        rounding = float(np.abs(mine).max()) * FLOAT32_EPS
+        if abs(found[i] - volumes[i]) > 2 * area[i] * rounding:
+            raise ModelError(f"{name}: the written volume {found[i]:.6g} mm^3 differs from "
+                             f"the solid's {volumes[i]:.6g} mm^3")
+        expected = None if bounds is None else bounds[i]
+        if expected is not None:
+            written = np.stack([mine.min(axis=0), mine.max(axis=0)])
+            if np.abs(written - expected).max() > rounding:
+                raise ModelError(f"{name}: the written bounds {np.round(written, 3).tolist()} "
+                                 f"mm differ from the solid's {np.round(expected, 3).tolist()} mm")
 
 
 _RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])

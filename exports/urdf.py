@@ -39,7 +39,7 @@ from are_design.geometry import (
 )
 from are_design.robot_model import ConvexPiece, Joint, Link, ModelError, RobotModel
 from exports.files import atomic_write
-from exports.stl import write_stl
+from exports.stl import write_stls
 
 MASS_ATOL = 1e-9
 """kg: how closely a loaded file's masses must equal the model's."""
@@ -256,15 +256,15 @@ def _check_masses(name: str, model: RobotModel, masses: Mapping[str, float | Non
 
 def _write_convex_pieces(model: RobotModel, folder: Path, subdir: str) -> dict[tuple, str]:
     """Write each convex collision piece as an STL; (link, k) -> path relative to folder."""
-    files = {}
+    files, hulls = {}, []
     for link in model.links:
         for k, piece in enumerate(link.collisions):
             if isinstance(piece, ConvexPiece):
-                file = f"{subdir}/{convex_mesh_name(link.name, k)}.stl"
-                (folder / subdir).mkdir(parents=True, exist_ok=True)
-                write_stl(convex_hull(piece, f"link {link.name!r} collision {k}"),
-                          folder / file)
-                files[link.name, k] = file
+                files[link.name, k] = f"{subdir}/{convex_mesh_name(link.name, k)}.stl"
+                hulls.append(convex_hull(piece, f"link {link.name!r} collision {k}"))
+    if files:
+        (folder / subdir).mkdir(parents=True, exist_ok=True)
+    write_stls(hulls, [folder / file for file in files.values()])
     return files
 
 

@@ -31,9 +31,9 @@ from are_design.robot_model import (
     SensorSite,
     Visual,
 )
-from exports import load_urdf_mujoco, write_mjcf, write_stl, write_urdf, write_usd
+from exports import load_urdf_mujoco, write_mjcf, write_stl, write_stls, write_urdf, write_usd
 from exports.mjcf import check_mjcf
-from exports.stl import unique_rows
+from exports.stl import check_solids, check_stl, unique_rows
 from exports.urdf import check_urdf, rpy
 from exports.usd import check_usd
 
@@ -212,6 +212,31 @@ def test_stl_refuses_a_bad_solid(tmp_path: Path, solid, message: str) -> None:
     with pytest.raises(ModelError, match=rf"part\.stl: .*{message}"):
         write_stl(solid(), tmp_path / "part.stl")
     assert list(tmp_path.iterdir()) == []  # neither the file nor its temporary is left
+
+
+@pytest.mark.parametrize(("solid", "message"), [(_holed_box, "not watertight"),
+                                                (_two_boxes, "has 2 bodies, not 1")])
+def test_stls_written_together_name_the_bad_one(tmp_path: Path, solid, message: str) -> None:
+    good = trimesh.creation.box(extents=(0.01, 0.02, 0.03))
+    meshes = [good, solid(), trimesh.creation.icosphere(radius=0.01)]
+    with pytest.raises(ModelError, match=rf"^b\.stl: .*{message}"):
+        write_stls(meshes, [tmp_path / f"{name}.stl" for name in "abc"])
+    assert list(tmp_path.iterdir()) == []  # none of the files, no temporary
+    paths = write_stls([good, meshes[2]], [tmp_path / "a.stl", tmp_path / "c.stl"])
+    for path, mesh in zip(paths, [good, meshes[2]], strict=True):
+        check_stl(path, mesh.volume * 1e9)  # each file on its own passes too
+
+
+def test_solids_checked_together_find_a_wrong_volume_in_any() -> None:
+    box = trimesh.creation.box(extents=(10.0, 20.0, 30.0))
+    sphere = trimesh.creation.icosphere(radius=5.0)
+    meshes = [(box.vertices, box.faces), (sphere.vertices, sphere.faces)]
+    check_solids(meshes, [box.volume, sphere.volume], names=["box", "sphere"])
+    with pytest.raises(ModelError, match=r"^sphere: the written volume"):
+        check_solids(meshes, [box.volume, sphere.volume * 1.01], names=["box", "sphere"])
+    with pytest.raises(ModelError, match=r"^box: the written bounds"):
+        check_solids(meshes, [box.volume, sphere.volume], names=["box", "sphere"],
+                     bounds=[box.bounds + 1.0, None])
 
 
 @given(st.lists(st.tuples(*[st.sampled_from([-1.5, -0.0, 0.0, 0.25, 2.0])] * 3), min_size=0,
