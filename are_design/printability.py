@@ -161,7 +161,7 @@ def report(model: RobotModel, *, printer: Printer | None = None,
     profiles = load_profiles()
     printer = printer or profiles.printer()
     material = material or profiles.material(model.material)
-    chassis = next(v.mesh for v in model.base.visuals if v.name == "chassis")
+    chassis = model.chassis
 
     candidates: list[tuple[bool, float, int, str, trimesh.Trimesh, np.ndarray]] = []
     for name, rotation in ORIENTATIONS.items():

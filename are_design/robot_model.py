@@ -169,6 +169,15 @@ class RobotModel:
     def base(self) -> Link:
         return self.links[0]
 
+    @property
+    def chassis(self) -> trimesh.Trimesh:
+        """The printed chassis: the base's solid named ``chassis`` (link frame, metres).
+
+        Raises:
+            StopIteration: the base has no such solid (a hand-made model).
+        """
+        return next(v.mesh for v in self.base.visuals if v.name == "chassis")
+
     def link(self, name: str) -> Link:
         """The link called ``name``."""
         for link in self.links:

@@ -217,7 +217,7 @@ def read_blueprint(path: str | Path, chassis_stl: str | Path, *,
     design = Design(voxels, tuple(organs), (), voxel_size, moves,
                     "" if moves else "no wheel and no limb", {})
     model = build(design, catalogue=catalogue)
-    rebuilt = next(v.mesh for v in model.base.visuals if v.name == "chassis").volume
+    rebuilt = model.chassis.volume
     if not math.isclose(mesh.volume, rebuilt, rel_tol=VOLUME_TOLERANCE):
         raise ValueError(f"{chassis_stl}: not the chassis of these organs at "
                          f"{voxel_size * 1000:g} mm voxels (volume {mesh.volume * 1e6:.3f} cm3, "

@@ -157,7 +157,7 @@ def print_estimate(model: RobotModel, *, printer: Printer, material: Material,
     Returns:
         the estimate, saying where the time comes from.
     """
-    mesh = next(v.mesh for v in model.base.visuals if v.name == "chassis")
+    mesh = model.chassis
     volume = float(mesh.volume)
     extruded = volume * material.fill_fraction
     height = float(mesh.extents[2])
@@ -238,8 +238,7 @@ def design_bill_of_materials(design: Design, *, catalogue: Catalogue | None = No
     sliced = None
     if use_slicer:
         with tempfile.TemporaryDirectory(prefix="are-bom-") as tmp:
-            stl = write_stl(next(v.mesh for v in model.base.visuals if v.name == "chassis"),
-                            Path(tmp) / "chassis.stl")
+            stl = write_stl(model.chassis, Path(tmp) / "chassis.stl")
             sliced = slice_estimate(stl, printer, load_profiles().material(model.material))
     return bill_of_materials(model, plan=mounting_plan(design, catalogue=catalogue),
                              printer=printer, sliced=sliced)

@@ -151,8 +151,8 @@ def _slice(model: RobotModel, staging: Path, printer: Printer) -> SlicerEstimate
     if (staging / "chassis.stl").is_file():
         return slice_estimate(staging / "chassis.stl", printer, material)
     with tempfile.TemporaryDirectory(prefix="are-slice-") as tmp:
-        chassis = next(v.mesh for v in model.base.visuals if v.name == "chassis")
-        return slice_estimate(write_stl(chassis, Path(tmp) / "chassis.stl"), printer, material)
+        stl = write_stl(model.chassis, Path(tmp) / "chassis.stl")
+        return slice_estimate(stl, printer, material)
 
 
 def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, str]:
@@ -180,8 +180,7 @@ def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, 
         if source is not visual:
             shutil.copyfile(out / meshes[source.name], out / meshes[visual.name])
     if "stl" in formats:
-        write_3mf(next(v.mesh for v in model.base.visuals if v.name == "chassis"),
-                  out / "chassis.3mf")
+        write_3mf(model.chassis, out / "chassis.3mf")
     return meshes
 
 
