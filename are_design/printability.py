@@ -101,13 +101,25 @@ class PrintabilityReport:
         return "\n".join([head, *rows])
 
 
-def _overhang(mesh: trimesh.Trimesh, angle_deg: float) -> tuple[float, np.ndarray]:
+def _overhang(mesh: trimesh.Trimesh, angle_deg: float, rotation: np.ndarray | None = None
+              ) -> tuple[float, np.ndarray]:
     """Area (m^2) of faces facing down steeper than ``angle_deg`` from vertical, off the bed,
-    and the mask of those faces."""
-    normals = mesh.face_normals
-    down = -normals[:, 2]
+    and the mask of those faces.
+
+    Args:
+        mesh: the solid.
+        angle_deg: the printer's overhang angle.
+        rotation: one of :data:`ORIENTATIONS`, to judge the solid turned by it without
+            turning a copy (its up axis is a signed coordinate axis, so the heights and
+            normals are the mesh's own numbers, negated or not); default: as it stands.
+    """
+    up = np.eye(3)[2] if rotation is None else rotation[2]
+    axis = int(np.argmax(np.abs(up)))
+    sign = up[axis]
+    down = -sign * mesh.face_normals[:, axis]
     steep = down > np.cos(np.radians(angle_deg)) + 1e-9
-    on_bed = np.all(np.abs(mesh.vertices[mesh.faces][:, :, 2] - mesh.bounds[0, 2]) < 1e-7, axis=1)
+    heights = sign * mesh.vertices[:, axis]
+    on_bed = np.all(np.abs(heights[mesh.faces] - heights.min()) < 1e-7, axis=1)
     mask = steep & ~on_bed
     return float(mesh.area_faces[mask].sum()), mask
 
@@ -163,15 +175,16 @@ def report(model: RobotModel, *, printer: Printer | None = None,
     material = material or profiles.material(model.material)
     chassis = model.chassis
 
-    candidates: list[tuple[bool, float, int, str, trimesh.Trimesh, np.ndarray]] = []
-    for name, rotation in ORIENTATIONS.items():
-        turned = chassis.copy()
-        turned.apply_transform(_homogeneous(rotation))
-        fits = _fits(turned.extents, printer.build_volume)
-        area, mask = _overhang(turned, printer.overhang_angle)
-        candidates.append((not fits, area, len(candidates), name, turned, mask))
-    _, area, _, orientation, turned, mask = min(candidates, key=lambda c: c[:3])
+    candidates: list[tuple[bool, float, int, str]] = []
+    for name, rotation in ORIENTATIONS.items():  # judged on the chassis, turned once chosen
+        fits = _fits(np.abs(rotation) @ chassis.extents, printer.build_volume)
+        area, _ = _overhang(chassis, printer.overhang_angle, rotation)
+        candidates.append((not fits, area, len(candidates), name))
+    orientation = min(candidates)[3]
+    turned = chassis.copy()
+    turned.apply_transform(_homogeneous(ORIENTATIONS[orientation]))
     fits = _fits(turned.extents, printer.build_volume)
+    area, mask = _overhang(turned, printer.overhang_angle)
 
     volume = chassis.volume
     mass = volume * material.effective_density

@@ -50,11 +50,14 @@ class Inertial:
 
     @staticmethod
     def of_solid(mesh: trimesh.Trimesh, mass: float) -> Inertial:
-        """The inertial of a uniform solid of the given mass."""
-        density = mass / mesh.volume
-        props = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
-        props.density = density
-        return Inertial(float(mass), np.array(props.center_mass), np.array(props.moment_inertia))
+        """The inertial of a uniform solid of the given mass.
+
+        The mesh's own mass properties are used (computed once and cached on it, so its
+        volume costs nothing after), scaled from the mesh's density to this mass.
+        """
+        props = mesh.mass_properties
+        return Inertial(float(mass), np.array(props.center_mass),
+                        props.inertia * (mass / props.mass))
 
     @staticmethod
     def combine(parts: list[Inertial]) -> Inertial:
@@ -211,9 +214,16 @@ class RobotModel:
         names = [link.name for link in self.links]
         if len(set(names)) != len(names):
             raise ModelError("link names are not unique")
+        # the numeric checks of all joints and links at once; the loops report the first
+        axes = np.array([j.axis for j in self.joints], dtype=float).reshape(-1, 3)
+        unit_axis = np.isclose(np.linalg.norm(axes, axis=1), 1.0)
+        rotations = np.array([j.rotation for j in self.joints], dtype=float).reshape(-1, 3, 3)
+        orthonormal = np.isclose(rotations @ rotations.transpose(0, 2, 1), np.eye(3),
+                                 atol=1e-9).all(axis=(1, 2))
+        inertia_faults = _inertia_faults(self.links)
         children = {}
         known = {self.base.name}
-        for j in self.joints:
+        for k, j in enumerate(self.joints):
             where = f"joint {j.name!r}"
             if j.parent not in known:
                 raise ModelError(f"{where}: parent link {j.parent!r} is unknown or comes later")
@@ -224,38 +234,46 @@ class RobotModel:
             if j.kind not in ("fixed", "continuous", "revolute"):
                 raise ModelError(f"{where}: unknown kind {j.kind!r}")
             if j.kind != "fixed":
-                if not np.isclose(np.linalg.norm(j.axis), 1.0):
+                if not unit_axis[k]:
                     raise ModelError(f"{where}: axis {list(j.axis)} is not a unit vector")
                 if j.effort <= 0 or j.velocity <= 0:
                     raise ModelError(f"{where}: effort and velocity must be positive")
             if j.kind == "revolute" and (j.lower is None or j.upper is None
                                          or not j.lower < j.upper):
                 raise ModelError(f"{where}: a revolute joint needs limits lower < upper")
-            if not np.allclose(j.rotation @ j.rotation.T, np.eye(3), atol=1e-9):
+            if not orthonormal[k]:
                 raise ModelError(f"{where}: rotation is not orthonormal")
         missing = set(names) - known
         if missing:
             raise ModelError(f"links {sorted(missing)} are not connected to the base")
-        for link in self.links:
-            _check_inertial(link)
+        for link, fault in zip(self.links, inertia_faults, strict=True):
+            if fault:
+                raise ModelError(f"link {link.name!r}: {fault}")
             for visual in link.visuals:
                 if not visual.mesh.is_watertight or not visual.mesh.volume > 0:
                     raise ModelError(f"link {link.name!r}: solid {visual.name!r} is not a "
                                      "closed solid of positive volume")
 
 
-def _check_inertial(link: Link) -> None:
-    inertial = link.inertial
-    where = f"link {link.name!r}"
-    if not (np.isfinite(inertial.mass) and inertial.mass > 0):
-        raise ModelError(f"{where}: mass must be positive and finite, got {inertial.mass}")
-    inertia = np.asarray(inertial.inertia)
-    if not np.all(np.isfinite(inertia)) or not np.allclose(inertia, inertia.T, atol=1e-12):
-        raise ModelError(f"{where}: inertia must be a finite symmetric 3 x 3 matrix")
-    principal = np.linalg.eigvalsh(inertia)
-    if principal.min() <= 0:
-        raise ModelError(f"{where}: inertia is not positive definite")
-    a, b, c = principal
-    if a + b < c * (1 - 1e-9):
-        raise ModelError(f"{where}: principal inertias {principal} break the triangle "
-                         "inequality")
+def _inertia_faults(links: tuple[Link, ...]) -> list[str]:
+    """What is wrong with each link's mass and inertia ("" where nothing): positive finite
+    mass, finite symmetric positive definite inertia, the triangle inequality."""
+    masses = np.array([link.inertial.mass for link in links], dtype=float)
+    inertias = np.array([link.inertial.inertia for link in links], dtype=float)
+    well_formed = np.isfinite(inertias).all(axis=(1, 2)) & np.isclose(
+        inertias, inertias.transpose(0, 2, 1), rtol=1e-5, atol=1e-12).all(axis=(1, 2))
+    principal = np.linalg.eigvalsh(np.where(well_formed[:, None, None], inertias, np.eye(3)))
+    faults = []
+    for mass, formed, (a, b, c) in zip(masses, well_formed, principal, strict=True):
+        if not (np.isfinite(mass) and mass > 0):
+            faults.append(f"mass must be positive and finite, got {mass}")
+        elif not formed:
+            faults.append("inertia must be a finite symmetric 3 x 3 matrix")
+        elif a <= 0:
+            faults.append("inertia is not positive definite")
+        elif a + b < c * (1 - 1e-9):
+            faults.append(f"principal inertias {np.array([a, b, c])} break the triangle "
+                          "inequality")
+        else:
+            faults.append("")
+    return faults

@@ -91,3 +91,35 @@ def test_validate_refuses_broken_models(robots):
                                            if j is moving else j for j in model.joints))
     with pytest.raises(ModelError, match="needs limits"):
         limbless.validate()
+
+
+@pytest.mark.parametrize("inertia, message", [
+    (np.diag([1e-6, 1e-6, np.inf]), "finite symmetric"),
+    (np.array([[1e-6, 1e-7, 0], [0, 1e-6, 0], [0, 0, 1e-6]]), "finite symmetric"),
+    (np.diag([1e-6, -1e-6, 1e-6]), "not positive definite"),
+    (np.diag([1e-6, 1e-6, 3e-6]), "triangle inequality"),
+])
+def test_validate_names_the_link_whose_inertia_is_wrong(robots, inertia, message):
+    from dataclasses import replace
+    _, model = robots[1]
+    k = len(model.links) - 1  # the last link: every link is checked, not the first only
+    link = model.links[k]
+    bad = replace(model, links=(*model.links[:k], replace(link, inertial=replace(
+        link.inertial, inertia=inertia))))
+    with pytest.raises(ModelError, match=rf"link '{link.name}': .*{message}"):
+        bad.validate()
+
+
+def test_validate_refuses_a_bent_axis_and_a_skewed_rotation(robots):
+    from dataclasses import replace
+    _, model = robots[1]
+    moving = [j for j in model.joints if j.kind != "fixed"][-1]
+    bent = replace(model, joints=tuple(replace(j, axis=np.array([0.0, 0.0, 1.1]))
+                                       if j is moving else j for j in model.joints))
+    with pytest.raises(ModelError, match=rf"joint '{moving.name}': axis .* not a unit"):
+        bent.validate()
+    last = model.joints[-1]
+    skewed = replace(model, joints=(*model.joints[:-1], replace(
+        last, rotation=np.array([[1.0, 0.1, 0], [0, 1, 0], [0, 0, 1]]))))
+    with pytest.raises(ModelError, match=rf"joint '{last.name}': rotation is not orthonormal"):
+        skewed.validate()
