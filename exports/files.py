@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import os
 import secrets
+import struct
+import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], object],
@@ -74,7 +75,42 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
 
 
 def write_png(path: str | Path, pixels: np.ndarray) -> Path:
-    """Write uint8 RGB or RGBA pixels (h, w, 3 or 4) as a PNG, atomically (fast
-    compression: the pictures are written once and size matters less)."""
-    return atomic_write(path, lambda temp: Image.fromarray(pixels).save(
-        temp, format="PNG", compress_level=1), lambda temp: None)
+    """Write uint8 RGB or RGBA pixels (h, w, 3 or 4) as a PNG, atomically (:func:`png_bytes`).
+
+    Raises:
+        ValueError: pixels of another type or shape.
+    """
+    data = png_bytes(pixels)
+    return atomic_write(path, lambda temp: temp.write_bytes(data), lambda temp: None)
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_bytes(pixels: np.ndarray, *, level: int = 3) -> bytes:
+    """uint8 RGB or RGBA pixels (h, w, 3 or 4) as the bytes of a PNG file.
+
+    Every row is left unfiltered (PNG filter type 0) and the rows deflated at ``level``.
+    The pictures written here, flat-shaded solids on white, come out as small as Pillow
+    makes them at its fastest level, in a third of the time: Pillow tries every filter on
+    every row, which costs more than the compression on such pictures.
+
+    Raises:
+        ValueError: pixels of another type or shape.
+    """
+    pixels = np.asarray(pixels)
+    if pixels.dtype != np.uint8 or pixels.ndim != 3 or pixels.shape[2] not in (3, 4) \
+            or not pixels.size:
+        raise ValueError(f"pixels of {pixels.dtype} {pixels.shape}: pass uint8 (h, w, 3) "
+                         "RGB or (h, w, 4) RGBA, h and w at least 1")
+    height, width, channels = pixels.shape
+    rows = np.zeros((height, 1 + width * channels), dtype=np.uint8)  # column 0: filter type
+    rows[:, 1:] = pixels.reshape(height, -1)
+    header = struct.pack(">IIBBBBB", width, height, 8, 2 if channels == 3 else 6, 0, 0, 0)
+    return PNG_SIGNATURE + b"".join(_png_chunk(kind, data) for kind, data in (
+        (b"IHDR", header), (b"IDAT", zlib.compress(rows.tobytes(), level)), (b"IEND", b"")))
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    """A PNG chunk: length, type, data and the CRC-32 of type and data."""
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
