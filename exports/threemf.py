@@ -2,15 +2,17 @@
 
 3MF is what slicers prefer: the unit is inside the file, the mesh is indexed (each
 vertex once) and the package is zip-compressed, a fifth or so of the binary STL's size.
-trimesh writes it (:func:`trimesh.exchange.threemf.export_3MF`: full-precision
-coordinates, ``unit="millimeter"``); the check reads it back independently (zipfile and
-lxml, following the package's relationship to its model part) and requires the
-unit, one mesh object built once, and the solid of :func:`exports.stl.check_solid` with
-the solid's volume and bounds.
+The package is written here (:func:`threemf_bytes`: the 3MF core specification's three
+parts, full-precision coordinates, no production-extension UUIDs and fixed zip times, so
+the same solid always gives the same bytes); the check reads it back independently
+(zipfile and lxml, following the package's relationship to its model part) and requires
+the unit, one mesh object built once, and the solid of :func:`exports.stl.check_solid`
+with the solid's volume and bounds.
 """
 
 from __future__ import annotations
 
+import io
 import posixpath
 import zipfile
 from pathlib import Path
@@ -26,6 +28,22 @@ from exports.stl import MM_PER_M, check_solid, unique_rows
 CORE = "{http://schemas.microsoft.com/3dmanufacturing/core/2015/02}"
 RELS = "{http://schemas.openxmlformats.org/package/2006/relationships}"
 MODEL_TYPE = "http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"
+MODEL_PART = "3D/3dmodel.model"
+
+_CONTENT_TYPES = (
+    '<?xml version="1.0" encoding="UTF-8"?>\n'
+    '<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
+    '<Default Extension="rels" '
+    'ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
+    '<Default Extension="model" '
+    'ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/></Types>')
+_RELATIONSHIPS = (
+    '<?xml version="1.0" encoding="UTF-8"?>\n'
+    f'<Relationships xmlns="{RELS[1:-1]}"><Relationship Id="rel0" '
+    f'Target="/{MODEL_PART}" Type="{MODEL_TYPE}"/></Relationships>')
+_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+"""Every part's time in the zip: the earliest a zip can hold, so the bytes do not depend
+on when the file was written."""
 
 
 _NAMESPACES = {"m": CORE[1:-1]}
@@ -52,9 +70,43 @@ def write_3mf(mesh: trimesh.Trimesh, path: str | Path) -> Path:
     path = Path(path)
     volume = float(mesh.volume) * MM_PER_M**3
     bounds = np.asarray(mesh.bounds) * MM_PER_M
-    scaled = trimesh.Trimesh(np.asarray(mesh.vertices) * MM_PER_M, mesh.faces, process=False)
-    return atomic_write(path, lambda temp: scaled.export(temp, file_type="3mf"),
+    data = threemf_bytes(np.asarray(mesh.vertices) * MM_PER_M, np.asarray(mesh.faces))
+    return atomic_write(path, lambda temp: temp.write_bytes(data),
                         lambda temp: check_3mf(temp, volume, bounds, name=path.name))
+
+
+def threemf_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
+    """A 3MF package of one mesh object built once, in millimetres.
+
+    Args:
+        vertices: (n, 3) float coordinates, mm (written as Python writes a float: the
+            shortest text that reads back as the same number).
+        faces: (m, 3) vertex indices, counter-clockwise seen from outside.
+
+    Returns:
+        the bytes of the ``.3mf`` file: ``[Content_Types].xml``, ``_rels/.rels`` and the
+        model part, deflated.
+    """
+    vertex = '<vertex x="{!r}" y="{!r}" z="{!r}"/>'
+    triangle = '<triangle v1="{}" v2="{}" v3="{}"/>'
+    model = "".join((
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<model unit="millimeter" xml:lang="en-US" xmlns="{CORE[1:-1]}">'
+        '<resources><object id="1" type="model"><mesh><vertices>',
+        (vertex * len(vertices)).format(*np.asarray(vertices, dtype=float).ravel().tolist()),
+        "</vertices><triangles>",
+        (triangle * len(faces)).format(*np.asarray(faces, dtype=np.int64).ravel().tolist()),
+        '</triangles></mesh></object></resources><build>'
+        '<item objectid="1" transform="1 0 0 0 1 0 0 0 1 0 0 0"/></build></model>'))
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as package:
+        for name, text in (("[Content_Types].xml", _CONTENT_TYPES),
+                           ("_rels/.rels", _RELATIONSHIPS), (MODEL_PART, model)):
+            info = zipfile.ZipInfo(name, _ZIP_TIME)
+            info.external_attr = 0o644 << 16  # rw-r--r-- when unzipped
+            package.writestr(info, text.encode(), compress_type=zipfile.ZIP_DEFLATED,
+                             compresslevel=5)  # level 6: 1.7 x the time, 2 % smaller
+    return buffer.getvalue()
 
 
 def check_3mf(path: str | Path, volume: float, bounds: np.ndarray, *,
@@ -156,4 +208,4 @@ def _attributes(mesh: etree._Element, tag: str, keys: tuple[str, ...],
         raise ModelError(f"{name}: a {tag} holds other than {what} ({exc})") from None
 
 
-__all__ = ["check_3mf", "read_3mf", "write_3mf"]
+__all__ = ["check_3mf", "read_3mf", "threemf_bytes", "write_3mf"]
