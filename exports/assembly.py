@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import html
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,10 @@ VIEWS = (("from -y", -90.0, 0.0), ("from +x", 0.0, 0.0), ("from +y", 90.0, 0.0),
 """(title, azimuth, elevation) of each view, degrees; "above" has +x right, +y up."""
 FACES = {(1, 0): "+x", (-1, 0): "-x", (0, 1): "+y", (0, -1): "-y"}
 PAGE_MARGIN = 8.0
+PDF_DATE = datetime(1980, 1, 1, tzinfo=UTC)
+"""The creation date the PDF carries (fpdf2 would write the time of writing, and derive
+the file's ID from it): a fixed one, so that an export is the same bytes every time, as
+the 3MF's zip times are."""
 """Margin of the PDF page, mm."""
 VIEWS_PNG = "assembly/views.png"
 
@@ -199,6 +204,7 @@ def sheet_page(views: np.ndarray, rows: list[SheetRow], title: str, bom: BillOfM
     ``?``.
     """
     pdf = FPDF(orientation="portrait", unit="mm", format="A4")
+    pdf.set_creation_date(PDF_DATE)
     pdf.set_margins(PAGE_MARGIN, PAGE_MARGIN)
     pdf.set_auto_page_break(True, margin=PAGE_MARGIN)
     pdf.add_page()

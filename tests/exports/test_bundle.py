@@ -155,3 +155,14 @@ def test_overwrite_replaces(tmp_path):
     export_bundle(design, target, overwrite=True)
     assert (target / "robot.urdf").exists()
     assert [p.name for p in tmp_path.iterdir()] == ["robot"]
+
+
+def test_an_export_is_the_same_bytes_every_time(tmp_path):
+    genome = Genome.random(np.random.default_rng(7))
+    design = decode(genome)
+    first = export_bundle(design, tmp_path / "first", genome=genome)
+    second = export_bundle(design, tmp_path / "second", genome=genome)
+    assert first.files == second.files
+    differ = [name for name in first.files if (first.directory / name).read_bytes()
+              != (second.directory / name).read_bytes()]
+    assert differ == []
