@@ -11,12 +11,14 @@ blueprint's extrinsic x-y-z angles, in degrees) and the fasteners its mount take
 from __future__ import annotations
 
 import html
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
-from fpdf import FPDF
+from fpdf import FPDF, image_parsing
 from fpdf.enums import XPos, YPos
 from PIL import Image, ImageDraw
 from scipy.spatial.transform import Rotation
@@ -210,7 +212,8 @@ def sheet_page(views: np.ndarray, rows: list[SheetRow], title: str, bom: BillOfM
     pdf.add_page()
     pdf.set_font("Helvetica", "B", 13)
     _lines(pdf, [title], 7.0, align="C")
-    pdf.image(Image.fromarray(views[..., :3]), x=pdf.l_margin, w=pdf.epw)
+    with _image_deflate_level(3):  # 0.6 of the default level's time, a third larger
+        pdf.image(Image.fromarray(views[..., :3]), x=pdf.l_margin, w=pdf.epw)
     pdf.ln(2)
     ok = bom.assemblable
     pdf.set_font("Helvetica", "" if ok else "B", 9)
@@ -238,6 +241,22 @@ def sheet_page(views: np.ndarray, rows: list[SheetRow], title: str, bom: BillOfM
     pdf.set_font("Courier", "", 7.5)
     _lines(pdf, table, 3.2)
     return pdf
+
+
+@contextmanager
+def _image_deflate_level(level: int) -> Iterator[None]:
+    """fpdf2's deflate level for the images inserted meanwhile, then the one before.
+
+    fpdf2 has this one setting for every document of the process
+    (``fpdf.image_parsing.SETTINGS``); a document written meanwhile in another thread
+    would get its images deflated at ``level`` too, the same pixels in other bytes.
+    """
+    before = image_parsing.SETTINGS.compression_level
+    image_parsing.SETTINGS.compression_level = level
+    try:
+        yield
+    finally:
+        image_parsing.SETTINGS.compression_level = before
 
 
 def _lines(pdf: FPDF, lines: list[str], height: float, *, align: str = "L") -> None:

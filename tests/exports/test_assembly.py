@@ -2,10 +2,13 @@
 
 import csv
 import io
+import re
+import zlib
 from html.parser import HTMLParser
 
 import numpy as np
 import pytest
+from fpdf import image_parsing
 from mounting_cases import hook_catalogue, hook_design
 from PIL import Image
 
@@ -118,3 +121,20 @@ def test_formats_can_leave_the_sheet_out(tmp_path):
     bundle = export_bundle(design, tmp_path / "robot", formats=["stl", "bom"])
     assert "bom.csv" in bundle.files and "assembly.html" not in bundle.files
     assert not (tmp_path / "robot" / "blueprint.csv").exists()
+
+
+def test_the_pdf_shows_the_views_pixels(bundle):
+    """The page's image is views.png, pixel for pixel (deflated at the sheet's own level,
+    which leaves fpdf2's process-wide setting as it was)."""
+    pdf = (bundle.directory / "assembly.pdf").read_bytes()
+    found = re.search(rb"<<([^<>]*<<[^<>]*>>[^<>]*/Subtype /Image[^<>]*)>>\nstream\n", pdf)
+    head = found.group(1)
+    length, width, height = (int(re.search(rb"/%s (\d+)" % key, head).group(1))
+                             for key in (b"Length", b"Width", b"Height"))
+    data = zlib.decompress(pdf[found.end():found.end() + length])
+    rows = np.frombuffer(data, np.uint8).reshape(height, 1 + 3 * width)
+    assert not rows[:, 0].any()  # every row unfiltered (PNG predictor type 0)
+    with Image.open(bundle.directory / "assembly" / "views.png") as image:
+        views = np.asarray(image.convert("RGB"))
+    assert np.array_equal(rows[:, 1:].reshape(height, width, 3), views)
+    assert image_parsing.SETTINGS.compression_level == -1  # fpdf2's default, untouched
