@@ -59,14 +59,33 @@ def write_stls(meshes: Sequence[trimesh.Trimesh], paths: Sequence[str | Path]) -
     volumes = [float(mesh.volume) * MM_PER_M**3 for mesh in meshes]
 
     def write(i: int, temp: Path) -> None:
-        trimesh.Trimesh(np.asarray(meshes[i].vertices) * MM_PER_M, meshes[i].faces,
-                        process=False).export(temp, file_type="stl")
+        temp.write_bytes(stl_bytes(np.asarray(meshes[i].vertices) * MM_PER_M, meshes[i].faces))
 
     def check(temps: list[Path]) -> None:
         check_solids([read_stl(temp, name) for temp, name in zip(temps, names, strict=True)],
                      volumes, names=names)
 
     return atomic_write_all(paths, write, check)
+
+
+def stl_bytes(vertices: np.ndarray, faces: np.ndarray) -> bytes:
+    """A binary STL of a mesh: the 80-byte header (zeros), the triangle count, then each
+    triangle's unit normal and corners as float32, in the units of ``vertices``.
+
+    The bytes trimesh's STL export writes for the mesh (its normals, zero for a degenerate
+    triangle), without building a ``Trimesh`` and its caches, which cost more than the
+    file for the dozens of small collision pieces and parts of a robot.
+
+    Args:
+        vertices: (n, 3) float coordinates.
+        faces: (m, 3) vertex indices, counter-clockwise seen from outside.
+    """
+    corners = np.asarray(vertices, dtype=float)[np.asarray(faces)]
+    normals, valid = trimesh.triangles.normals(corners, crosses=trimesh.triangles.cross(corners))
+    records = np.zeros(len(corners), dtype=_RECORD)
+    records["normal"][valid] = normals
+    records["corners"] = corners
+    return bytes(80) + np.uint32(len(corners)).astype("<u4").tobytes() + records.tobytes()
 
 
 def check_stl(path: str | Path, volume: float, *, name: str | None = None) -> None:

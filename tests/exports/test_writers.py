@@ -33,7 +33,7 @@ from are_design.robot_model import (
 )
 from exports import load_urdf_mujoco, write_mjcf, write_stl, write_stls, write_urdf, write_usd
 from exports.mjcf import check_mjcf
-from exports.stl import check_solids, check_stl, unique_rows
+from exports.stl import check_solids, check_stl, stl_bytes, unique_rows
 from exports.urdf import check_urdf, rpy
 from exports.usd import check_usd
 
@@ -537,3 +537,14 @@ def test_usd_check_runs_the_physics_validators(robot: RobotModel, bundle: Path,
                                 "rel physics:body1 = </testbot/nothing>"))
     with pytest.raises(ModelError, match=r"UsdValidation: .*non existent prim"):
         check_usd(robot, usd)
+
+
+def test_stl_bytes_are_trimeshs_binary_stl():
+    """The writer's bytes are trimesh's export of the same mesh, a degenerate triangle's
+    normal zero as there."""
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=12.5)
+    faces = np.vstack([sphere.faces, [[0, 0, 1]]])  # one degenerate triangle
+    mesh = trimesh.Trimesh(sphere.vertices, faces, process=False)
+    data = stl_bytes(mesh.vertices, mesh.faces)
+    assert data == mesh.export(file_type="stl")
+    assert len(data) == 84 + 50 * len(faces)
