@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from itertools import chain
 from typing import Any
@@ -12,7 +11,7 @@ import numpy as np
 from are_design.catalogue import ORGAN_CODES, ORGAN_TYPES, Catalogue, default_catalogue
 from are_design.errors import FormatError
 from are_design.grid import HALF, N, voxel_centres
-from are_design.jsonio import load_json
+from are_design.jsonio import document_json, load_json
 from are_design.organs import (
     MAX_ORGANS,
     MOTION_TYPES,
@@ -131,7 +130,7 @@ class Design:
 
     def to_json(self) -> str:
         """The design as JSON: voxels as [x, y, z] grid coordinates, organs, viability."""
-        return json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
+        return document_json(self.to_dict())
 
     @classmethod
     def from_json(cls, text: str, *, catalogue: Catalogue | None = None) -> Design:

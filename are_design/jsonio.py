@@ -1,4 +1,5 @@
-"""Reading JSON a user gave: one parser with a size and a nesting limit.
+"""Reading JSON a user gave: one parser with a size and a nesting limit (and the layout
+of the largest document the toolkit writes, :func:`document_json`).
 
 Every JSON document the toolkit reads from a user (a genome, a design, a catalogue, the
 printer profiles) goes through :func:`load_json`, so that hostile or broken text gives one
@@ -27,7 +28,7 @@ import numpy as np
 
 from are_design.errors import FormatError
 
-__all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "json_depth", "load_json"]
+__all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "document_json", "json_depth", "load_json"]
 
 MAX_JSON_CHARS = 16 * 1024 * 1024
 """The longest JSON text read, in characters (16 Mi). The largest document the toolkit
@@ -119,3 +120,27 @@ def _finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise FormatError(f"number {text[:40]} is too large for a float")
     return value
+
+
+_COMPACT = json.JSONEncoder(allow_nan=False, separators=(", ", ": "))
+"""One line per value, by the C encoder (``json.dumps`` with an indent takes the pure
+Python one)."""
+
+
+def document_json(doc: dict[str, Any]) -> str:
+    """A document as JSON text: one line per key, and a list's items one per line.
+
+    A design's voxels come out one ``[x, y, z]`` per line, where an indented dump would
+    spend five lines on each, at twice the cost.
+
+    Raises:
+        ValueError: a NaN or infinite number (the toolkit writes none).
+    """
+    lines = []
+    for key, value in doc.items():
+        if isinstance(value, list) and value:
+            items = ",\n".join(["  " + _COMPACT.encode(item) for item in value])
+            lines.append(f" {_COMPACT.encode(key)}: [\n{items}\n ]")
+        else:
+            lines.append(f" {_COMPACT.encode(key)}: {_COMPACT.encode(value)}")
+    return "{\n" + ",\n".join(lines) + "\n}\n"

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from are_design import Catalogue, Design, FormatError, Genome, robot_from_json
-from are_design.jsonio import MAX_JSON_CHARS, MAX_JSON_DEPTH, json_depth, load_json
+from are_design.jsonio import MAX_JSON_CHARS, MAX_JSON_DEPTH, document_json, json_depth, load_json
 from are_design.profiles import load_profiles
 from are_design.robot_file import is_design_document
 
@@ -106,3 +106,26 @@ def test_text_only():
 def test_shipped_documents_read_as_before():
     assert load_profiles().printer().key
     assert Catalogue.default().components["wheel"].links[1].name == "wheel"
+
+
+_VALUES = st.recursive(st.none() | st.booleans() | st.integers(-2**53, 2**53) | st.text(max_size=5)
+                       | st.floats(allow_nan=False, allow_infinity=False),
+                       lambda inner: st.lists(inner, max_size=3)
+                       | st.dictionaries(st.text(max_size=3), inner, max_size=3), max_leaves=8)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.dictionaries(st.text(max_size=4), _VALUES, max_size=4))
+def test_document_json_reads_back_as_the_document(doc):
+    text = document_json(doc)
+    assert json.loads(text) == doc and load_json(text) == doc
+    assert text.endswith("}\n")
+
+
+def test_document_json_puts_each_voxel_on_its_line():
+    doc = {"format": "are-design", "voxels": [[0, 0, 0], [1, 0, 0]], "organs": []}
+    assert document_json(doc).splitlines() == [
+        "{", ' "format": "are-design",', ' "voxels": [', "  [0, 0, 0],", "  [1, 0, 0]", " ],",
+        ' "organs": []', "}"]
+    with pytest.raises(ValueError):
+        document_json({"x": float("nan")})
