@@ -188,7 +188,7 @@ def _write_all(model: RobotModel, design: Design, genome: Genome | None,
                verdict: PrintabilityReport, plan: MountingPlan, bom: BillOfMaterials,
                catalogue: Catalogue, out: Path, formats: set[str], meshes: dict[str, str],
                mesh_uri: str) -> list[str]:
-    files = _written(out)  # the meshes and chassis.3mf
+    files = sorted(set(meshes.values())) + (["chassis.3mf"] if "stl" in formats else [])
     if "urdf" in formats:
         write_urdf(model, out / "robot.urdf", mesh_files=meshes, mesh_uri=mesh_uri)
         files.append("robot.urdf")
