@@ -38,11 +38,11 @@ VIEWS = (("from -y", -90.0, 0.0), ("from +x", 0.0, 0.0), ("from +y", 90.0, 0.0),
 """(title, azimuth, elevation) of each view, degrees; "above" has +x right, +y up."""
 FACES = {(1, 0): "+x", (-1, 0): "-x", (0, 1): "+y", (0, -1): "-y"}
 PAGE_MARGIN = 8.0
+"""Margin of the PDF page, mm."""
 PDF_DATE = datetime(1980, 1, 1, tzinfo=UTC)
 """The creation date the PDF carries (fpdf2 would write the time of writing, and derive
 the file's ID from it): a fixed one, so that an export is the same bytes every time, as
 the 3MF's zip times are."""
-"""Margin of the PDF page, mm."""
 VIEWS_PNG = "assembly/views.png"
 
 
