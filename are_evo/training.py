@@ -742,7 +742,8 @@ def _open(path: Path, config: TrainConfig, jobs: Sequence[TrainJob] | None,
                       for k, v in config.to_dict().items() if getattr(stored, k) != v]
             raise ValueError(f"{path}: a resumed training keeps its configuration; "
                              f"given {', '.join(differ)}")
-        if jobs is not None and [j.job for j in database.jobs()] != list(jobs):
+        if jobs is not None and ([_job_key(j.job) for j in database.jobs()]
+                                 != [_job_key(j) for j in jobs]):
             raise ValueError(f"{path}: the training was started for other robots or tasks")
         if database.status() != "done":
             database.set_status("running", executor=name, workers=executor.workers)
@@ -750,6 +751,12 @@ def _open(path: Path, config: TrainConfig, jobs: Sequence[TrainJob] | None,
         database.close()
         raise
     return database
+
+
+def _job_key(job: TrainJob) -> tuple:
+    """What makes two jobs the same: their fields, the design read as JSON (a training
+    started before design.json's layout changed resumes with the same designs)."""
+    return (job.robot, job.task, json.loads(job.design), job.evaluation_id, job.method)
 
 
 class _Job:

@@ -362,6 +362,18 @@ def test_resume_and_start_refusals(tmp_path, design_json):
         TrainConfig(population=1)
 
 
+def test_a_training_started_with_the_indented_design_layout_resumes(tmp_path, design_json):
+    """design.json had one number per line before; the same design resumes its training."""
+    indented = json.dumps(json.loads(design_json), indent=1, allow_nan=False) + "\n"
+    assert indented != design_json
+    with pytest.raises(KeyboardInterrupt):
+        train(tmp_path, [TrainJob("roller", "hill", indented)], executor="serial",
+              evaluator=Interrupt(2), **TINY)
+    results = train(tmp_path, [TrainJob("roller", "hill", design_json)], executor="serial",
+                    resume=True, **TINY)
+    assert [r.evaluations for r in results] == [TINY["budget"]]
+
+
 def test_open_refuses_what_is_not_a_training_database(tmp_path):
     with pytest.raises(DatabaseError, match="no training database"):
         TrainDatabase.open(tmp_path / FILENAME)
