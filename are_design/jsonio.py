@@ -31,9 +31,10 @@ from are_design.errors import FormatError
 __all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "document_json", "json_depth", "load_json"]
 
 MAX_JSON_CHARS = 16 * 1024 * 1024
-"""The longest JSON text read, in characters (16 Mi). The largest document the toolkit
-writes, a design with every one of the 1331 voxels filled, is about 40 k characters; a
-genome of a long run a few hundred k. The limit leaves room for any real document and
+"""The longest JSON text read, in characters (16 Mi). A design the toolkit writes is well
+under 100 k characters (86 k the largest of 300 random ones, with its rejected organ
+candidates; 35 k with all 1331 voxels filled); a genome of a long run a few
+hundred k. The limit leaves room for any real document and
 keeps the parsed objects to a few hundred MB at worst."""
 
 MAX_JSON_DEPTH = 64
