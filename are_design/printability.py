@@ -101,19 +101,19 @@ class PrintabilityReport:
         return "\n".join([head, *rows])
 
 
-def _overhang(mesh: trimesh.Trimesh, angle_deg: float, rotation: np.ndarray | None = None
+def _overhang(mesh: trimesh.Trimesh, angle_deg: float, rotation: np.ndarray
               ) -> tuple[float, np.ndarray]:
     """Area (m^2) of faces facing down steeper than ``angle_deg`` from vertical, off the bed,
-    and the mask of those faces.
+    and the mask of those faces, with the solid turned by ``rotation``.
 
     Args:
         mesh: the solid.
         angle_deg: the printer's overhang angle.
-        rotation: one of :data:`ORIENTATIONS`, to judge the solid turned by it without
-            turning a copy (its up axis is a signed coordinate axis, so the heights and
-            normals are the mesh's own numbers, negated or not); default: as it stands.
+        rotation: one of :data:`ORIENTATIONS`. Its up axis is a signed coordinate axis, so
+            the turned solid's heights and normals are the mesh's own numbers, negated or
+            not: no turned copy is needed.
     """
-    up = np.eye(3)[2] if rotation is None else rotation[2]
+    up = rotation[2]
     axis = int(np.argmax(np.abs(up)))
     sign = up[axis]
     down = -sign * mesh.face_normals[:, axis]
@@ -175,16 +175,15 @@ def report(model: RobotModel, *, printer: Printer | None = None,
     material = material or profiles.material(model.material)
     chassis = model.chassis
 
-    candidates: list[tuple[bool, float, int, str]] = []
+    candidates: list[tuple[bool, float, int, str, np.ndarray]] = []
     for name, rotation in ORIENTATIONS.items():  # judged on the chassis, turned once chosen
         fits = _fits(np.abs(rotation) @ chassis.extents, printer.build_volume)
-        area, _ = _overhang(chassis, printer.overhang_angle, rotation)
-        candidates.append((not fits, area, len(candidates), name))
-    orientation = min(candidates)[3]
+        area, mask = _overhang(chassis, printer.overhang_angle, rotation)
+        candidates.append((not fits, area, len(candidates), name, mask))
+    unfit, area, _, orientation, mask = min(candidates, key=lambda c: c[:3])
+    fits = not unfit
     turned = chassis.copy()
     turned.apply_transform(_homogeneous(ORIENTATIONS[orientation]))
-    fits = _fits(turned.extents, printer.build_volume)
-    area, mask = _overhang(turned, printer.overhang_angle)
 
     volume = chassis.volume
     mass = volume * material.effective_density
