@@ -1,5 +1,5 @@
 """Reading JSON a user gave: one parser with a size and a nesting limit (and the layout
-of the largest document the toolkit writes, :func:`document_json`).
+the toolkit writes its design documents in, :func:`document_json`).
 
 Every JSON document the toolkit reads from a user (a genome, a design, a catalogue, the
 printer profiles) goes through :func:`load_json`, so that hostile or broken text gives one
