@@ -106,9 +106,12 @@ class ScriptedExplorer:
     def observe(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Watch the simulation after a control step (``on_control_step``)."""
         velocity = np.empty(6)
+        # World orientation, then the base's frame: "local" would be the inertial frame,
+        # whose principal axes need not be the base's.
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, self.base, velocity,
-                                 1)
-        speed = float(velocity[3:5] @ self.direction)  # base frame: linear part
+                                 0)
+        linear = velocity[3:] @ data.xmat[self.base].reshape(3, 3)
+        speed = float(linear[:2] @ self.direction)
         if self.mode == "drive":
             self.stuck = self.stuck + 1 if speed < STUCK_SPEED else 0
             if self.stuck >= STUCK_STEPS:

@@ -29,6 +29,22 @@ def test_a_differential_car_drives_along_its_wheels_and_turns_in_place() -> None
     assert result.status == "ok" and path > 3.0  # of at most 0.18 m/s x 60 s, with turns
 
 
+def test_a_car_in_the_open_keeps_driving() -> None:
+    # its speed is read in the base's frame: the car's principal axes of inertia are not
+    # the base's axes, and read in them its forward speed was 0 and it "reversed" at 1 s
+    task = get_task("explore")
+    scene = build_scene(build(reference_design("car")), task)
+    explorer = ScriptedExplorer(scene, rng=np.random.default_rng(0))
+    modes: list[str] = []
+
+    def observe(model, data) -> None:
+        explorer.observe(model, data)
+        modes.append(explorer.mode)
+
+    run_episode(scene, task, explorer, 4.0, seed=0, on_control_step=observe)
+    assert modes == ["drive"] * len(modes) and len(modes) == 40
+
+
 def test_the_same_seed_gives_the_same_exploration() -> None:
     assert scripted("four_wheeler", 4, 30.0)[1].summary == \
         scripted("four_wheeler", 4, 30.0)[1].summary
