@@ -38,18 +38,16 @@ from .report import (
 )
 from .run import RunProgress, check_new_run_dir, evolve, export_best, run_config
 from .selection import Selection, pareto_front, picks, select_run, sparsity, write_selection
-from .training import (
+from .train_database import (
     DOWNSTREAM_TASKS,
     JobResult,
     TrainConfig,
     TrainDatabase,
     TrainJob,
-    TrainProgress,
-    evaluate_controller,
-    run_jobs,
-    train,
     write_trained,
 )
+from .train_evaluation import evaluate_controller
+from .training import TrainProgress, run_jobs, train
 
 __all__ = [
     "AME",

@@ -23,7 +23,7 @@ from are_design.physics import TIMESTEP, control_substeps
 from are_evo.evaluation import METHODS
 from are_evo.ncmaes import StopRules
 from are_evo.selection import DEFAULT_THRESHOLDS
-from are_evo.training import DOWNSTREAM_TASKS
+from are_evo.train_database import DOWNSTREAM_TASKS
 
 #: The campaign's configuration file in its directory.
 FILENAME = "campaign.json"

@@ -242,7 +242,7 @@ class StopRules:
     @classmethod
     def of(cls, config: Any) -> StopRules:
         """The rules of a configuration that extends them (such as
-        :class:`are_evo.training.TrainConfig`), as a plain :class:`StopRules`.
+        :class:`are_evo.train_database.TrainConfig`), as a plain :class:`StopRules`.
 
         Args:
             config: any object with the rules' fields as attributes.
@@ -262,8 +262,7 @@ class StopRules:
 
 
 def check_rules(rules: Any) -> StopRules:
-    """The ``rules`` option of :class:`NCMAES` and :func:`are_evo.training.train`,
-    checked.
+    """The ``rules`` option of :class:`NCMAES`, checked.
 
     Args:
         rules: a :class:`StopRules` (or a configuration that extends it: its rules are

@@ -29,7 +29,14 @@ from bench_train import viable_genomes
 
 from are_design import decode
 from are_evo.ncmaes import StopRules
-from are_evo.training import DOWNSTREAM_TASKS, FILENAME, TrainDatabase, TrainJob, train
+from are_evo.train_database import (
+    DOWNSTREAM_TASKS,
+    FILENAME,
+    TrainConfig,
+    TrainDatabase,
+    TrainJob,
+)
+from are_evo.training import train
 
 
 def trained(jobs: list[TrainJob], rules: StopRules, args: argparse.Namespace
@@ -38,9 +45,9 @@ def trained(jobs: list[TrainJob], rules: StopRules, args: argparse.Namespace
     ``GENERATION RULE`` words) and the wall time."""
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
-        results = train(tmp, jobs, executor="process", workers=args.workers,
-                        budget=args.budget, population=args.population,
-                        duration=args.duration, seed=0, rules=rules)
+        config = TrainConfig(budget=args.budget, population=args.population,
+                             duration=args.duration, seed=0, **rules.stop_rules())
+        results = train(tmp, jobs, config, executor="process", workers=args.workers)
         elapsed = time.perf_counter() - started
         restarts: dict[int, list[str]] = {}
         with TrainDatabase.open(Path(tmp) / FILENAME, readonly=True) as database:

@@ -38,13 +38,9 @@ from _timing import wall_line
 from are_design import Genome, decode
 from are_evo.evaluation import evaluate
 from are_evo.ncmaes import StopRules
-from are_evo.training import (
-    DOWNSTREAM_TASKS,
-    TrainJob,
-    controller_size,
-    evaluate_controller,
-    train,
-)
+from are_evo.train_database import DOWNSTREAM_TASKS, TrainConfig, TrainJob
+from are_evo.train_evaluation import controller_size, evaluate_controller
+from are_evo.training import train
 
 
 def viable_genomes(count: int, seed: int) -> list[Genome]:
@@ -158,8 +154,9 @@ def throughput(design: str, workers: int, budget: int) -> None:
     for executor, count in (("serial", 1), ("process", workers)):
         with tempfile.TemporaryDirectory() as tmp:
             started = time.perf_counter()
-            results = train(tmp, jobs, executor=executor, workers=count, budget=budget,
-                            population=10, seed=0, rules=StopRules.off())
+            config = TrainConfig(budget=budget, population=10, seed=0,
+                                 **StopRules.off().stop_rules())
+            results = train(tmp, jobs, config, executor=executor, workers=count)
             elapsed = time.perf_counter() - started
         done = sum(r.evaluations for r in results)
         print(f"  {executor:<8} {count} worker(s): {done} evaluations in {elapsed:6.1f} s = "

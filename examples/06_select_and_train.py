@@ -10,7 +10,7 @@ on the Pareto front of fitness and sparsity (how unlike the other designs a body
 the fittest, the sparsest and the one in the middle; it is written to
 RUN_DIR/selection.json. One pick is then trained with NCMA-ES (CMA-ES over an Elman
 controller's weights, with a novelty bonus that fades out) into DIR/train/train.db; the
-best controller goes to DIR/trained/ and is replayed once, drawn in DIR/replay.png.
+best controller goes to DIR/train/trained/ and is replayed once, drawn in DIR/replay.png.
 The defaults (200 episodes of 240 s, population 20: 10 generations) take 2 to 4 minutes
 on 2 cores; the paper trains 10000 episodes with a population of 50.
 """
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import sys
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from are_design import Genome, build, decode
 from are_evo import (
     DOWNSTREAM_TASKS,
     RunDatabase,
+    TrainConfig,
     TrainJob,
     make_executor,
     select_run,
@@ -35,7 +35,6 @@ from are_evo import (
 )
 from are_evo.selection import DEFAULT_THRESHOLDS  # the paper's thresholds, for 1200 s runs
 from are_sim import draw_trajectory, get_task, run_episode
-from exports.files import write_text_atomic
 
 local = importlib.import_module("04_local_experiment")  # examples/ is on the import path
 
@@ -110,19 +109,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"training {args.pick} (evaluation {chosen}) on {args.task}: {budget} episodes, "
           f"population {population}")
     try:
-        (result,) = train(train_dir, [job], executor="process", workers=args.workers,
-                          budget=budget, population=population, duration=duration,
-                          resume=(train_dir / "train.db").exists(), progress=progress)
+        config = TrainConfig(budget=budget, population=population, duration=duration)
+        (result,) = train(train_dir, [job], config, executor="process", workers=args.workers,
+                          resume=(train_dir / "train.db").exists(), on_record=progress)
     except ValueError as exc:  # e.g. a stored training with other settings
         print(f"{exc}; choose another -o", file=sys.stderr)
         return 2
     if result.best_params is None:
         print(f"the training failed: {result.error}", file=sys.stderr)
         return 1
-    trained = args.output / "trained"
-    design_file = write_text_atomic(trained / f"{args.pick}.design.json", design.to_json())
-    params_file = write_text_atomic(trained / f"{args.pick}-{args.task}.params.json",
-                                    json.dumps(list(result.best_params)) + "\n")
+    trained = train_dir / "trained"  # train() wrote the best controller and the design there
+    design_file = trained / f"{args.pick}.design.json"
+    params_file = trained / f"{args.pick}-{args.task}.params.json"
     print(f"best score {result.best_score:.4f} after {result.evaluations} episodes; "
           f"wrote {design_file} and {params_file}")
 

@@ -121,9 +121,10 @@ def check_06_select_and_train(tmp_path: Path) -> None:
     with TrainDatabase.open(out / "train" / "train.db", readonly=True) as database:
         (job,) = database.jobs()
     assert (job.status, job.evaluations, job.job.task) == ("done", 4, "locomotion")
-    params = json.loads((out / "trained" / "fittest-locomotion.params.json").read_text())
+    trained = out / "train" / "trained"
+    params = json.loads((trained / "fittest-locomotion.params.json").read_text())
     assert params == list(job.best_params)
-    Design.from_json((out / "trained" / "fittest.design.json").read_text())
+    Design.from_json((trained / "fittest.design.json").read_text())
     assert_png(out / "replay.png")
     assert "are sim" in stdout
 

@@ -12,12 +12,11 @@ import shutil
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_design.physics import TIMESTEP
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
     InputError,
@@ -48,7 +47,6 @@ from are_evo.cli.evolution import new_config, run_evolution
 from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import DatabaseError, RunDatabase
 from are_evo.evaluation import unrecorded_physics
-from are_evo.ncmaes import StopRules
 from are_evo.selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
@@ -56,8 +54,11 @@ from are_evo.selection import (
     select_run,
     write_selection,
 )
-from are_evo.training import DOWNSTREAM_TASKS, FILENAME, TrainConfig, TrainProgress
+from are_evo.train_database import DOWNSTREAM_TASKS, FILENAME, TrainConfig
 from exports.files import write_text_atomic
+
+if TYPE_CHECKING:  # the driver imports the simulator
+    from are_evo.training import TrainProgress
 
 # the folders ``are select -o`` writes: DIR/<pick>_id<evaluation id>
 _PICK_FOLDER = re.compile(r"(fittest|middle|sparsest)_id[0-9]+")
@@ -195,7 +196,7 @@ def _run_jobs(run_dir: Path, tasks: tuple[str, ...]) -> list:
 
 def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
     """The jobs of one robot file on ``tasks``."""
-    from are_evo.training import TrainJob
+    from are_evo.train_database import TrainJob
 
     design, _ = load_robot(path, argparse.Namespace(voxel_size=DEFAULT_VOXEL_SIZE,
                                                     catalogue=None))
@@ -256,9 +257,10 @@ class TrainProgressView:
 def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
                  args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
     """Train with :func:`are_evo.training.train` on the executor ``args`` names
-    (``jobs`` None: the stored ones, on resume), print each job's result and write the
-    best controllers; the exit status (130 on Ctrl-C)."""
-    from are_evo.training import TrainDatabase, train, write_trained
+    (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
+    status (130 on Ctrl-C)."""
+    from are_evo.train_database import TrainDatabase
+    from are_evo.training import train
 
     path = train_dir / FILENAME
     if jobs is None:
@@ -276,14 +278,8 @@ def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
               f"population {config.population}, seed {config.seed}, on {executor.workers} "
               f"{args.executor} worker(s)", flush=True)
         try:
-            results = train(train_dir, jobs, executor=executor, budget=config.budget,
-                            population=config.population, duration=config.duration,
-                            seed=config.seed, novelty_step=config.novelty_step,
-                            rules=StopRules.of(config),
-                            # a training stored without its step: train() refuses to resume it
-                            timestep=TIMESTEP if config.timestep is None else config.timestep,
-                            resume=resume,
-                            progress=progress.update)
+            results = train(train_dir, jobs, config, executor=executor, resume=resume,
+                            on_record=progress.update)
         except KeyboardInterrupt:
             executor.close(abandon=True)
             progress.close()
@@ -293,7 +289,6 @@ def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
         except (ValueError, DatabaseError) as exc:
             raise InputError(str(exc)) from None
         progress.close()
-    write_trained(train_dir, results)
     for result in results:
         score = "-" if result.best_score is None else f"{result.best_score:.4f}"
         extra = f" ({result.error})" if result.error else ""
@@ -312,7 +307,7 @@ def _stopped(result) -> str:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from are_evo.training import TrainDatabase
+    from are_evo.train_database import TrainDatabase
 
     check_executor_options(args)
     source = Path(args.source)

@@ -3,7 +3,7 @@
 :func:`load_run` reads a run directory's ``run.db`` (through
 :class:`are_evo.database.RunDatabase`), and beside it ``selection.json`` (or the selection
 :func:`are_evo.selection.select_run` computes) and ``train.db`` (through
-:class:`are_evo.training.TrainDatabase`) when they exist. A directory that holds no run,
+:class:`are_evo.train_database.TrainDatabase`) when they exist. A directory that holds no run,
 or a file that cannot be read, raises :class:`ReportError`. Run records and campaigns
 (:func:`are_evo.report.record.load_runs`) build on this module.
 
@@ -28,8 +28,8 @@ from are_design import Genome
 from are_design.jsonio import load_json
 from are_evo.database import FILENAME, DatabaseError, Evaluations, RunDatabase
 from are_evo.selection import SELECTION_FILENAME, check_picks, select_run
-from are_evo.training import FILENAME as TRAIN_FILENAME
-from are_evo.training import TrainDatabase
+from are_evo.train_database import FILENAME as TRAIN_FILENAME
+from are_evo.train_database import TrainDatabase
 
 
 class ReportError(Exception):

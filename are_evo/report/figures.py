@@ -28,7 +28,7 @@ from are_design import Genome, build, decode
 from are_evo.database import Evaluations
 from are_evo.report.data import JobData, RunData
 from are_evo.selection import SELECTION_FILENAME
-from are_evo.training import DOWNSTREAM_TASKS
+from are_evo.train_database import DOWNSTREAM_TASKS
 from exports.preview import draw_model
 
 #: The organ counts of figure 2, with their ``evaluation`` columns.

@@ -28,7 +28,7 @@ from are_evo.report.figures import (
     report_figures,
 )
 from are_evo.selection import SELECTION_FILENAME
-from are_evo.training import FILENAME as TRAIN_FILENAME
+from are_evo.train_database import FILENAME as TRAIN_FILENAME
 from exports.files import atomic_write, write_text_atomic
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

@@ -311,7 +311,7 @@ def unprivileged(code: str, *args: Path) -> dict:
 def make_run(run_dir: Path, n: int = 12) -> None:
     """A finished run of real random genomes with synthetic scores, and beside it a
     training database of one job (failed: nothing to evaluate)."""
-    from are_evo.training import TrainDatabase, TrainJob
+    from are_evo.train_database import TrainDatabase, TrainJob
 
     config = RunConfig(budget=10, population=3, duration=5.0, seed=5)
     ame = config.new_loop()
@@ -385,7 +385,7 @@ def test_an_archived_run_is_read_by_every_reader(archived, tmp_path, read_before
     driver's last close removed them, and this toolkit's readers make none)."""
     from are_evo.run import run_config
     from are_evo.selection import select_run
-    from are_evo.training import TrainDatabase
+    from are_evo.train_database import TrainDatabase
 
     with RunDatabase.open(archived / "run.db", readonly=True) as database:
         counted, best = database.counted(), [row.id for row in database.best(3)]

@@ -4,6 +4,7 @@ import itertools
 import json
 import re
 import sqlite3
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -17,32 +18,20 @@ from are_evo.ame import RunConfig
 from are_evo.cli import main
 from are_evo.database import DatabaseError, RunDatabase
 from are_evo.ncmaes import StopRules
-from are_evo.training import (
-    FILENAME,
-    TrainConfig,
-    TrainDatabase,
-    TrainJob,
-    _scene,
-    controller_size,
-    evaluate_controller,
-    train,
-)
+from are_evo.train_database import FILENAME, TrainConfig, TrainDatabase, TrainJob
+from are_evo.train_evaluation import _scene, controller_size, evaluate_controller
+from are_evo.training import train
 
 S = 0.0198
 # columns that depend on timing or the machine, not on the training's decisions
 TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
 # the stop rules off: every job spends its budget (1 s episodes collapse at once)
-TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5, "rules": StopRules.off()}
+TINY = TrainConfig(budget=14, population=4, duration=1.0, seed=5, **StopRules.off().stop_rules())
 # ARE's rules with a stagnation that fires every 2 generations: 4, 4, then 8, 8 (IPOP up
 # to 8), and the job ends after 24 of its 40 evaluations
-RESTARTING = {**TINY, "budget": 40, "rules": StopRules(
-    collapse_std=None, stagnation_generations=2, stagnation_tolerance=1.0, max_population=8)}
-
-
-def config_fields(options):
-    """The configuration fields that ``train``'s options give: its rules as theirs."""
-    return {**{k: v for k, v in options.items() if k != "rules"},
-            **options["rules"].stop_rules()}
+RESTARTING = replace(TINY, budget=40, **StopRules(
+    collapse_std=None, stagnation_generations=2, stagnation_tolerance=1.0,
+    max_population=8).stop_rules())
 
 
 def roller() -> Design:
@@ -121,8 +110,8 @@ def test_ncmaes_improves_the_locomotion_score(tmp_path, design_json):
     """Pure score from generation 1 on (novelty_step 1): the best of the last
     generations beats the best of generation 0, random controllers, by far."""
     [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
-                  executor="serial", budget=48, population=8, duration=10.0, seed=0,
-                  novelty_step=1.0)
+                  TrainConfig(budget=48, population=8, duration=10.0, seed=0,
+                              novelty_step=1.0), executor="serial")
     assert job.status == "done" and job.evaluations == 48 and len(job.curve) == 6
     generations = table(tmp_path / FILENAME, "generation", "generation")
     first = generations[0]["best_score"]
@@ -141,14 +130,14 @@ def test_ncmaes_improves_the_locomotion_score(tmp_path, design_json):
 def test_the_database_follows_the_contract(tmp_path, design_json):
     jobs = [TrainJob("roller", "locomotion", design_json, 17, "mehk"),
             TrainJob("roller", "push", design_json, 17, "mehk")]
-    results = train(tmp_path, jobs, executor="serial", **TINY)
+    results = train(tmp_path, jobs, executor="serial", config=TINY)
     with TrainDatabase.open(tmp_path / FILENAME, readonly=True) as database:
         assert database.journal_mode() == "wal"
     found = rows(tmp_path)
     [run] = found["train"]
     assert run["status"] == "done" and run["seed"] == 5
     config = json.loads(run["config"])
-    expected = config_fields(TINY)
+    expected = TINY.to_dict()
     assert {k: config[k] for k in expected} == expected
     assert config["tasks"] == ["locomotion", "push"]
     assert config["executor"] == "serial" and "numpy" in json.loads(run["versions"])
@@ -160,6 +149,12 @@ def test_the_database_follows_the_contract(tmp_path, design_json):
         assert job["best_score"] == result.best_score
         assert job["stop_rule"] == result.stop_rule == "budget"
         assert job["stop_generation"] == result.stop_generation == 3
+    # train() leaves each job's best controller and the robot's design in trained/
+    trained = tmp_path / "trained"
+    assert sorted(p.name for p in trained.iterdir()) == [
+        "roller-locomotion.params.json", "roller-push.params.json", "roller.design.json"]
+    assert json.loads((trained / "roller-push.params.json").read_text()) == \
+        list(results[1].best_params)
     curve = [g for g in found["generation"] if g["job_id"] == 1]
     assert [g["evaluations"] for g in curve] == [4, 8, 12, 14]
     assert [g["rule"] for g in curve] == [None, None, None, "budget"]
@@ -187,7 +182,7 @@ def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json
 
     results = train(tmp_path, [TrainJob("bare", "hill", bare),
                                TrainJob("roller", "hill", design_json)],
-                    executor="serial", evaluator=flaky, **TINY)
+                    executor="serial", evaluator=flaky, config=TINY)
     assert [r.status for r in results] == ["failed", "done"]
     assert "outputs" in results[0].error and results[0].evaluations == 0
     assert results[1].evaluations == 14
@@ -222,20 +217,20 @@ def test_a_stopped_training_resumes_to_exactly_the_same_rows(tmp_path, design_js
                                                              sessions, evaluations):
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "rough", design_json)]
-    train(tmp_path / "whole", jobs, executor="serial", **options)
+    train(tmp_path / "whole", jobs, executor="serial", config=options)
     stopped = tmp_path / "stopped"
     for n, committed in sessions:
         with pytest.raises(KeyboardInterrupt):
             train(stopped, jobs, executor="serial", resume=(stopped / FILENAME).exists(),
-                  evaluator=Interrupt(n), **options)
+                  evaluator=Interrupt(n), config=options)
         found = rows(stopped)
         assert found["train"][0]["status"] == "stopped"
         assert [j["evaluations"] for j in found["job"]] == committed
-    results = train(stopped, None, executor="serial", resume=True, **options)
+    results = train(stopped, None, executor="serial", resume=True, config=options)
     assert [r.evaluations for r in results] == [evaluations, evaluations]
     assert rows(stopped) == rows(tmp_path / "whole")
     # a finished training resumes to itself
-    assert train(stopped, jobs, executor="serial", resume=True, **options) == results
+    assert train(stopped, jobs, executor="serial", resume=True, config=options) == results
     if options is RESTARTING:
         curve = [g for g in rows(stopped)["generation"] if g["job_id"] == 1]
         assert [(g["population"], g["restarted"], g["rule"]) for g in curve] == [
@@ -249,8 +244,8 @@ def test_a_rule_ends_a_real_training_and_train_db_records_it(tmp_path, design_js
     collapse at the maximum population ends the job, well before its budget."""
     seen = []
     [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
-                  executor="serial", budget=100, population=4, duration=1.0, seed=5,
-                  rules=StopRules(max_population=8), progress=seen.append)
+                  TrainConfig(budget=100, population=4, duration=1.0, seed=5,
+                              max_population=8), executor="serial", on_record=seen.append)
     assert (job.status, job.stop_rule, job.stop_generation, job.evaluations) == \
         ("done", "collapse", 1, 12)
     found = rows(tmp_path)
@@ -289,16 +284,16 @@ def test_a_version_1_database_opens_and_resumes_as_it_would_have(tmp_path, desig
     have (the rules off), recording the budget as what stopped each job."""
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "rough", design_json)]
-    train(tmp_path / "whole", jobs, executor="serial", **TINY)
+    train(tmp_path / "whole", jobs, executor="serial", config=TINY)
     old = tmp_path / "old"
     with pytest.raises(KeyboardInterrupt):
-        train(old, jobs, executor="serial", evaluator=Interrupt(19), **TINY)
+        train(old, jobs, executor="serial", evaluator=Interrupt(19), config=TINY)
     version_1(old / FILENAME)
     before = (old / FILENAME).read_bytes()
     with TrainDatabase.open(old / FILENAME, readonly=True) as database:
         assert [(j.status, j.evaluations, j.stop_rule) for j in database.jobs()] == \
             [("done", 14, "budget"), ("running", 4, None)]
-        assert TrainConfig.from_dict(database.config()) == TrainConfig(**config_fields(TINY))
+        assert TrainConfig.from_dict(database.config()) == TINY
     assert (old / FILENAME).read_bytes() == before  # the reader changed nothing
     # the CLI resumes it with its stored configuration, the rules off
     assert main(["train", str(design_json_file(tmp_path, design_json)), "-o", str(old),
@@ -323,7 +318,7 @@ def design_json_file(directory: Path, design_json: str) -> Path:
 def test_a_version_1_training_with_restarts_is_read_but_not_resumed(tmp_path, design_json):
     jobs = [TrainJob("roller", "hill", design_json)]
     with pytest.raises(KeyboardInterrupt):
-        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), **TINY)
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), config=TINY)
     version_1(tmp_path / FILENAME)
     conn = sqlite3.connect(tmp_path / FILENAME)
     with conn:
@@ -332,7 +327,7 @@ def test_a_version_1_training_with_restarts_is_read_but_not_resumed(tmp_path, de
     with TrainDatabase.open(tmp_path / FILENAME, readonly=True) as database:
         assert [j.evaluations for j in database.jobs()] == [4]
     with pytest.raises(ValueError, match=r"restarts=2.*it can be read, not resumed"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
 
 
 def test_a_training_without_a_recorded_step_is_read_but_not_resumed(tmp_path, design_json):
@@ -340,7 +335,7 @@ def test_a_training_without_a_recorded_step_is_read_but_not_resumed(tmp_path, de
     reads with ``timestep`` None, and it is not continued on today's physics."""
     jobs = [TrainJob("roller", "hill", design_json)]
     with pytest.raises(KeyboardInterrupt):
-        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), **TINY)
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), config=TINY)
     conn = sqlite3.connect(tmp_path / FILENAME)
     with conn:
         conn.execute("UPDATE train SET config = json_remove(config, '$.timestep')")
@@ -349,36 +344,34 @@ def test_a_training_without_a_recorded_step_is_read_but_not_resumed(tmp_path, de
         assert TrainConfig.from_dict(database.config()).timestep is None
         assert [j.evaluations for j in database.jobs()] == [4]
     with pytest.raises(ValueError, match="before the toolkit recorded its physics step"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
-    train(tmp_path / "other", jobs, executor="serial", **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
+    train(tmp_path / "other", jobs, executor="serial", config=TINY)
     with pytest.raises(ValueError, match=re.escape(f"timestep 0.01 (stored {TIMESTEP})")):
         train(tmp_path / "other", jobs, executor="serial", resume=True,
-              **{**TINY, "timestep": 0.01})
+              config=replace(TINY, timestep=0.01))
 
 
 def test_resume_and_start_refusals(tmp_path, design_json):
     jobs = [TrainJob("roller", "hill", design_json)]
-    for rules, hint in ((StopRules.off().stop_rules(), r"StopRules\(\*\*rules\)"),
-                        (None, r"StopRules\.off\(\)")):
-        with pytest.raises(ValueError, match=f"rules must be a StopRules .*; pass {hint}"):
-            train(tmp_path, jobs, executor="serial", **{**TINY, "rules": rules})
+    with pytest.raises(ValueError, match="config must be a TrainConfig"):
+        train(tmp_path, jobs, TINY.to_dict(), executor="serial")
     assert not (tmp_path / FILENAME).exists()
     with pytest.raises(ValueError, match="no training to resume"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
     with pytest.raises(ValueError, match="no jobs"):
-        train(tmp_path, [], executor="serial", **TINY)
+        train(tmp_path, [], executor="serial", config=TINY)
     with pytest.raises(KeyboardInterrupt):
-        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(2), **TINY)
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(2), config=TINY)
     with pytest.raises(ValueError, match="exists"):
-        train(tmp_path, jobs, executor="serial", **TINY)
+        train(tmp_path, jobs, executor="serial", config=TINY)
     with pytest.raises(ValueError, match="budget 20"):
-        train(tmp_path, jobs, executor="serial", resume=True, **{**TINY, "budget": 20})
+        train(tmp_path, jobs, executor="serial", resume=True, config=replace(TINY, budget=20))
     with pytest.raises(ValueError, match="other robots"):
         train(tmp_path, [TrainJob("roller", "push", design_json)], executor="serial",
-              resume=True, **TINY)
+              resume=True, config=TINY)
     with TrainDatabase.open(tmp_path / FILENAME), pytest.raises(DatabaseError,
                                                                 match="another"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
     with pytest.raises(ValueError, match="downstream task"):
         TrainJob("roller", "explore", design_json)
     with pytest.raises(ValueError, match="population"):
@@ -391,10 +384,10 @@ def test_a_training_started_with_the_indented_design_layout_resumes(tmp_path, de
     assert indented != design_json
     with pytest.raises(KeyboardInterrupt):
         train(tmp_path, [TrainJob("roller", "hill", indented)], executor="serial",
-              evaluator=Interrupt(2), **TINY)
+              evaluator=Interrupt(2), config=TINY)
     results = train(tmp_path, [TrainJob("roller", "hill", design_json)], executor="serial",
-                    resume=True, **TINY)
-    assert [r.evaluations for r in results] == [TINY["budget"]]
+                    resume=True, config=TINY)
+    assert [r.evaluations for r in results] == [TINY.budget]
 
 
 def test_open_refuses_what_is_not_a_training_database(tmp_path):
@@ -409,9 +402,9 @@ def test_two_processes_give_the_rows_of_the_serial_executor(tmp_path, design_jso
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "push", design_json)]
     seen = []
-    train(tmp_path / "serial", jobs, executor="serial", **TINY)
-    train(tmp_path / "process", jobs, executor="process", workers=2, progress=seen.append,
-          **TINY)
+    train(tmp_path / "serial", jobs, executor="serial", config=TINY)
+    train(tmp_path / "process", jobs, executor="process", workers=2, on_record=seen.append,
+          config=TINY)
     assert rows(tmp_path / "process")["candidate"] == rows(tmp_path / "serial")["candidate"]
     assert rows(tmp_path / "process")["job"] == rows(tmp_path / "serial")["job"]
     assert [p.evaluations for p in seen] == list(range(1, 29))
@@ -478,7 +471,7 @@ def test_are_train_a_run_trains_its_three_picks(tmp_path, capsys):
 
 
 def test_are_train_ctrl_c_then_resume(tmp_path, design_json, capsys, monkeypatch):
-    import are_evo.training as training
+    import are_evo.train_evaluation as training
 
     robot = tmp_path / "roller.json"
     robot.write_text(design_json)
@@ -628,7 +621,7 @@ def test_robot_names_that_could_name_a_path_are_refused(robot, design_json):
 def _result(design_json, robot, task="hill"):
     """A finished job result; the robot name set past TrainJob's check, as a hostile
     caller could."""
-    from are_evo.training import JobResult
+    from are_evo.train_database import JobResult
 
     job = TrainJob("roller", task, design_json)
     object.__setattr__(job, "robot", robot)
@@ -636,7 +629,7 @@ def _result(design_json, robot, task="hill"):
 
 
 def test_write_trained_writes_only_into_trained(tmp_path, design_json):
-    from are_evo.training import write_trained
+    from are_evo.train_database import write_trained
 
     train_dir = tmp_path / "a" / "b"
     train_dir.mkdir(parents=True)
@@ -653,7 +646,7 @@ def test_write_trained_writes_only_into_trained(tmp_path, design_json):
 
 
 def test_write_trained_does_not_follow_a_trained_link_out(tmp_path, design_json):
-    from are_evo.training import write_trained
+    from are_evo.train_database import write_trained
 
     train_dir, elsewhere = tmp_path / "run", tmp_path / "elsewhere"
     train_dir.mkdir()

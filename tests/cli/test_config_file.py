@@ -16,7 +16,7 @@ from are_evo.cli.config_file import parse_args
 from are_evo.cli.downstream import _campaign_given
 from are_evo.cli.evolution import CONFIG_FLAGS
 from are_evo.database import RunDatabase
-from are_evo.training import TrainDatabase
+from are_evo.train_database import TrainDatabase
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "experiment.toml"
