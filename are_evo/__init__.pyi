@@ -1,6 +1,6 @@
 """Names re-exported by are_evo, for type checkers; ``__init__.py`` loads them lazily."""
 
-from .ame import AME, Candidate, RunConfig, drive
+from .ame import AME, Candidate, RunConfig
 from .campaign import CampaignConfig
 from .database import (
     DatabaseError,
@@ -36,7 +36,7 @@ from .report import (
     write_report,
     write_run_record,
 )
-from .run import RunProgress, check_new_run_dir, evolve, export_best, run_config
+from .run import RunProgress, check_new_run_dir, drive, evolve, export_best, run_config
 from .selection import Selection, pareto_front, picks, select_run, sparsity, write_selection
 from .train_database import (
     DOWNSTREAM_TASKS,

@@ -1,11 +1,11 @@
-"""Asynchronous morpho-evolution (AME): the steady-state loop as ask/tell, and its driver.
+"""Asynchronous morpho-evolution (AME): the steady-state loop as ask/tell.
 
 :class:`AME` holds the population and the FIFO evaluation queue and decides everything
 (the convention of pycma and pyribs): ``ask()`` gives a candidate to evaluate,
-``tell(candidate, result)`` takes its result. Any scheduler can drive it; :func:`drive`
-does it with an executor of :mod:`are_evo.executors` and records every result in a
-:class:`~are_evo.database.RunDatabase` together with the loop's state, so that a run
-killed at any instant resumes (:meth:`AME.from_state`).
+``tell(candidate, result)`` takes its result. Any scheduler can drive it;
+:func:`are_evo.run.drive` does it with an executor of :mod:`are_evo.executors` and
+records every result in a :class:`~are_evo.database.RunDatabase` together with the
+loop's state, so that a run killed at any instant resumes (:meth:`AME.from_state`).
 
 The rules (``docs/method/evolution.md``):
 
@@ -26,22 +26,18 @@ from __future__ import annotations
 import math
 import re
 from collections import deque
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from contextvars import ContextVar
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from are_design import Genome
 from are_design.physics import TIMESTEP, control_substeps
-from are_evo.evaluation import METHODS, TASK, episode_seed, evaluate, failed_result
-from are_evo.executors import Dispatcher, Executor
+from are_evo.evaluation import METHODS, TASK
 from are_sim import TASKS, get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
-
-if TYPE_CHECKING:  # the database module imports this one
-    from are_evo.database import RunDatabase
 
 STATE_FORMAT = "are-ame-state"
 STATE_VERSION = 1
@@ -383,54 +379,3 @@ class RunConfig:
         """A fresh loop for this configuration, seeded with :attr:`seed`."""
         return AME(np.random.default_rng(self.seed), population_size=self.population,
                    budget=self.budget, tournament_size=self.tournament)
-
-
-#: Called after each recorded result: (candidate, result, counted).
-OnRecord = Callable[[Candidate, dict, bool], None]
-
-
-def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig, *,
-          evaluator: Callable[..., dict] = evaluate, on_record: OnRecord | None = None,
-          max_attempts: int = 3) -> None:
-    """Run the loop to the end of its budget on an executor, recording every result.
-
-    Keeps every worker busy while more results may still count; takes each result as
-    soon as it is finished, tells the loop and commits the result with the loop's state
-    (one transaction) before it decides anything else. A candidate whose worker died
-    is evaluated again; after ``max_attempts`` deaths it is recorded as failed, as is
-    one whose evaluator raised.
-
-    Args:
-        ame: the loop (fresh, or restored from the database's state).
-        executor: where evaluations run.
-        database: the run's database.
-        config: the run's configuration (method, duration, seed of the episodes).
-        evaluator: the evaluation function, called as :func:`~are_evo.evaluation.evaluate`.
-        on_record: called after each committed result.
-        max_attempts: evaluations of one candidate lost to dead workers before it fails.
-
-    Raises:
-        KeyboardInterrupt: passed on as it comes; everything told is committed, and the
-            candidates in flight are in the saved queue.
-        RuntimeError: the loop has candidates in flight that were asked elsewhere.
-    """
-    dispatcher: Dispatcher[int] = Dispatcher(executor, failed_result, max_attempts=max_attempts)
-    asked: dict[int, Candidate] = {}
-    while not ame.done:
-        while dispatcher.idle and ame.remaining > 0:
-            candidate = ame.ask()
-            asked[candidate.id] = candidate
-            dispatcher.submit(candidate.id, evaluator, candidate.genome.to_json(),
-                              method=config.method, duration=config.duration,
-                              task=config.task, profile=config.profile,
-                              timestep=config.timestep,
-                              seed=episode_seed(config.seed, candidate.id))
-        if not len(dispatcher):
-            raise RuntimeError("the loop has candidates in flight that this driver did not "
-                               "ask: drive a fresh or restored loop")
-        for candidate_id, result in dispatcher.finished():
-            candidate = asked.pop(candidate_id)
-            counted = ame.tell(candidate, result)
-            database.record(candidate, result, counted, ame.state())
-            if on_record is not None:
-                on_record(candidate, result, counted)

@@ -290,7 +290,7 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
 
 class Dispatcher(Generic[Key]):
     """Calls in flight on an executor, each under a key; the shared loop of evolution
-    (:func:`are_evo.ame.drive`) and training (:func:`are_evo.training.train`).
+    (:func:`are_evo.run.drive`) and training (:func:`are_evo.training.train`).
 
     :meth:`finished` waits for the first calls to finish and gives their results. A call
     whose worker died is submitted again, up to ``max_attempts`` times in all; after

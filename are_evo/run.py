@@ -2,7 +2,7 @@
 
 :func:`evolve` is to evolution what :func:`are_evo.training.train` is to training: it
 checks the run directory, opens (or creates) ``RUN_DIR/run.db``, drives the loop to the
-end of its budget on an executor (:func:`are_evo.ame.drive`) and returns the run's
+end of its budget on an executor (:func:`drive`) and returns the run's
 :class:`~are_evo.database.RunSummary`. ``are evolve``, ``are quickstart``,
 ``are campaign`` and the examples all go through it.
 
@@ -26,7 +26,7 @@ import numpy as np
 
 from are_design import Catalogue, Printer, decode
 from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_evo.ame import AME, Candidate, RunConfig, drive, is_custom_task
+from are_evo.ame import AME, Candidate, RunConfig, is_custom_task
 from are_evo.database import (
     FILENAME,
     DatabaseError,
@@ -35,8 +35,8 @@ from are_evo.database import (
     RunSummary,
     only_leftovers,
 )
-from are_evo.evaluation import unrecorded_physics
-from are_evo.executors import Executor, executor_name, make_executor
+from are_evo.evaluation import episode_seed, evaluate, failed_result, unrecorded_physics
+from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
 from exports.bundle import Bundle, export_bundle
 
 
@@ -180,6 +180,57 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
             raise
         database.set_status("finished")
         return database.summary()
+
+
+#: Called after each recorded result: (candidate, result, counted).
+OnRecord = Callable[[Candidate, dict, bool], None]
+
+
+def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig, *,
+          evaluator: Callable[..., dict] = evaluate, on_record: OnRecord | None = None,
+          max_attempts: int = 3) -> None:
+    """Run the loop to the end of its budget on an executor, recording every result.
+
+    Keeps every worker busy while more results may still count; takes each result as
+    soon as it is finished, tells the loop and commits the result with the loop's state
+    (one transaction) before it decides anything else. A candidate whose worker died
+    is evaluated again; after ``max_attempts`` deaths it is recorded as failed, as is
+    one whose evaluator raised.
+
+    Args:
+        ame: the loop (fresh, or restored from the database's state).
+        executor: where evaluations run.
+        database: the run's database.
+        config: the run's configuration (method, duration, seed of the episodes).
+        evaluator: the evaluation function, called as :func:`~are_evo.evaluation.evaluate`.
+        on_record: called after each committed result.
+        max_attempts: evaluations of one candidate lost to dead workers before it fails.
+
+    Raises:
+        KeyboardInterrupt: passed on as it comes; everything told is committed, and the
+            candidates in flight are in the saved queue.
+        RuntimeError: the loop has candidates in flight that were asked elsewhere.
+    """
+    dispatcher: Dispatcher[int] = Dispatcher(executor, failed_result, max_attempts=max_attempts)
+    asked: dict[int, Candidate] = {}
+    while not ame.done:
+        while dispatcher.idle and ame.remaining > 0:
+            candidate = ame.ask()
+            asked[candidate.id] = candidate
+            dispatcher.submit(candidate.id, evaluator, candidate.genome.to_json(),
+                              method=config.method, duration=config.duration,
+                              task=config.task, profile=config.profile,
+                              timestep=config.timestep,
+                              seed=episode_seed(config.seed, candidate.id))
+        if not len(dispatcher):
+            raise RuntimeError("the loop has candidates in flight that this driver did not "
+                               "ask: drive a fresh or restored loop")
+        for candidate_id, result in dispatcher.finished():
+            candidate = asked.pop(candidate_id)
+            counted = ame.tell(candidate, result)
+            database.record(candidate, result, counted, ame.state())
+            if on_record is not None:
+                on_record(candidate, result, counted)
 
 
 BEST_FOLDER = re.compile(r"[0-9]{2,}_id[0-9]+")

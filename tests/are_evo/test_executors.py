@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from are_evo.ame import RunConfig, drive
+from are_evo.ame import RunConfig
 from are_evo.database import RunDatabase
 from are_evo.evaluation import episode_seed, evaluate
 from are_evo.executors import (
@@ -18,6 +18,7 @@ from are_evo.executors import (
     WorkerLost,
     make_executor,
 )
+from are_evo.run import drive
 
 
 def square(x):

@@ -244,8 +244,8 @@ def test_a_run_resumes_at_its_own_step_and_one_without_a_recorded_step_is_refuse
 
 def test_the_step_reaches_every_episode(tmp_path):
     """The driver hands the run's step to every evaluation."""
-    from are_evo.ame import drive
     from are_evo.evaluation import evaluate
+    from are_evo.run import drive
 
     seen = []
 

@@ -351,9 +351,10 @@ def test_progress_on_a_terminal_and_elsewhere(stream, expected):
 
 
 def test_report_of_a_run_of_failed_evaluations(tmp_path, capsys):
-    from are_evo.ame import RunConfig, drive
+    from are_evo.ame import RunConfig
     from are_evo.database import RunDatabase
     from are_evo.executors import SerialExecutor
+    from are_evo.run import drive
 
     config = RunConfig(budget=3, population=2, duration=2.0)
     ame = config.new_loop()
