@@ -1,7 +1,7 @@
 """Names re-exported by are_evo, for type checkers; ``__init__.py`` loads them lazily."""
 
 from .ame import AME, Candidate, RunConfig
-from .campaign import CampaignConfig
+from .campaign import CampaignConfig, CampaignStep, run_campaign
 from .database import (
     DatabaseError,
     EvaluationRow,
@@ -36,7 +36,16 @@ from .report import (
     write_report,
     write_run_record,
 )
-from .run import RunProgress, check_new_run_dir, drive, evolve, export_best, run_config
+from .run import (
+    RunProgress,
+    SelectionExport,
+    check_new_run_dir,
+    drive,
+    evolve,
+    export_best,
+    run_config,
+    select_and_export,
+)
 from .selection import Selection, pareto_front, picks, select_run, sparsity, write_selection
 from .train_database import (
     DOWNSTREAM_TASKS,
@@ -56,6 +65,7 @@ __all__ = [
     "METHODS",
     "NCMAES",
     "CampaignConfig",
+    "CampaignStep",
     "Candidate",
     "DatabaseError",
     "Dispatcher",
@@ -76,6 +86,7 @@ __all__ = [
     "RunProgress",
     "RunSummary",
     "Selection",
+    "SelectionExport",
     "SerialExecutor",
     "StopRules",
     "TrainConfig",
@@ -101,8 +112,10 @@ __all__ = [
     "pareto_front",
     "picks",
     "report_figures",
+    "run_campaign",
     "run_config",
     "run_jobs",
+    "select_and_export",
     "select_run",
     "sparsity",
     "train",

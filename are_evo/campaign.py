@@ -1,106 +1,129 @@
-"""A campaign: the paper's whole protocol over replicates of MEHK and MEFC.
+"""A campaign: the paper's whole protocol over replicates of MEHK and MEFC, as one call.
 
-For every method and replicate: evolve a run (``DIR/<method>-<rr>/run.db``), select its
-three picks (``selection.json``), train each pick on every downstream task with NCMA-ES
-(``train.db`` beside the run). ``DIR/campaign.json`` holds the configuration; every step
-resumes where it stopped, so the same command line continues a stopped campaign.
+For every method and replicate, :func:`run_campaign` evolves a run
+(``DIR/<method>-<rr>/run.db``, :func:`are_evo.run.evolve`), selects its three picks
+(``selection.json``, :func:`are_evo.run.select_and_export`) and trains each pick on every
+downstream task with NCMA-ES (``train.db`` beside the run, :func:`are_evo.training.train`).
+``DIR/campaign.json`` holds the configuration; every step resumes where it stopped, so the
+same call (or ``are campaign DIR``) continues a stopped campaign.
 
-``campaign.json`` version 2 added NCMA-ES's stop rules (ARE's by default). A version-1
-file, written before them, reads with the rules off, as its runs were trained: a
-campaign continues as it started. Version 3 (this one) added the physics step; a file
-written before it reads with ``timestep`` None, and such a campaign can be read, not
+A :class:`CampaignConfig` holds the configuration of its runs (a
+:class:`~are_evo.ame.RunConfig`) and of their trainings (a
+:class:`~are_evo.train_database.TrainConfig`); each run takes its method and its
+replicate as seed from the campaign. ``campaign.json`` version 4 (this one) stores them
+as two objects, ``run`` and ``train``. The versions before it stored their fields flat
+(:data:`FLAT_FIELDS`) and still read: version 1, written before NCMA-ES's stop rules,
+reads with the rules off, as its runs were trained; version 3 added the physics step, and
+a file written before it reads with ``timestep`` None: such a campaign can be read, not
 continued (its runs ran on the former physics).
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import json
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
 from typing import Any
 
 from are_design.jsonio import load_json
-from are_design.physics import TIMESTEP, control_substeps
-from are_evo.evaluation import METHODS
+from are_evo.ame import RunConfig
+from are_evo.database import FILENAME as RUN_FILENAME
+from are_evo.database import RunSummary
+from are_evo.evaluation import METHODS, unrecorded_physics
+from are_evo.executors import Executor, make_executor
 from are_evo.ncmaes import StopRules
-from are_evo.selection import DEFAULT_THRESHOLDS
-from are_evo.train_database import DOWNSTREAM_TASKS
+from are_evo.run import RunProgress, evolve, select_and_export
+from are_evo.selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
+from are_evo.train_database import DOWNSTREAM_TASKS, JobResult, TrainConfig, TrainDatabase
+from are_evo.train_database import FILENAME as TRAIN_FILENAME
+from are_evo.training import TrainProgress, run_jobs, train
+from exports.files import write_text_atomic
 
 #: The campaign's configuration file in its directory.
 FILENAME = "campaign.json"
 FORMAT = "are-campaign"
-VERSION = 3
+VERSION = 4
+#: The fields of the flat layout (``campaign.json`` versions 1 to 3, and the options of
+#: ``are campaign``) that belong to the runs' or the trainings' configuration:
+#: flat name -> (``run`` or ``train``, the field there). ``timestep`` is both's.
+FLAT_FIELDS: dict[str, tuple[str, str]] = {
+    "budget": ("run", "budget"), "population": ("run", "population"),
+    "duration": ("run", "duration"), "train_budget": ("train", "budget"),
+    "train_population": ("train", "population"), "novelty_step": ("train", "novelty_step"),
+    **{name: ("train", name) for name in StopRules().stop_rules()}}
+#: What each run takes from the campaign rather than from the configuration it holds.
+_PER_RUN = {"run": ("method", "seed"), "train": ("seed",)}
 
 
 @dataclass(frozen=True)
-class CampaignConfig(StopRules):
+class CampaignConfig:
     """What decides a campaign's results.
 
     Attributes:
         replicates: runs per method (the paper: 30); replicate r is seeded with r.
         methods: the evolution methods, in order (``mehk``, ``mefc``).
-        budget: counted evaluations per run (the paper: 10000).
-        population: evolution population (100).
-        duration: simulated seconds per evolution episode (1200).
         thresholds: the selection's fitness threshold per method; None: the paper's (0.4
-            MEHK, 0.2 MEFC), scaled by ``duration / 1200`` when episodes are shorter,
+            MEHK, 0.2 MEFC), scaled by ``run.duration / 1200`` when episodes are shorter,
             since a shorter episode explores less of the arena (see :meth:`threshold`).
         tasks: the downstream tasks every pick is trained on.
-        train_budget: NCMA-ES evaluations per pick and task (the paper: 10000).
-        train_population: NCMA-ES population (50).
-        novelty_step: weight moved from novelty to score per NCMA-ES generation (0.05).
-        timestep: the physics step of every episode, evolution's and training's, s (None
-            for a campaign written before campaigns recorded it).
-
-    NCMA-ES's stop rules (``target``, ``stagnation_generations``..., ``max_population``)
-    are the fields of :class:`are_evo.ncmaes.StopRules`, ARE's values by default.
+        run: the configuration of every run (the paper's: 10000 counted evaluations, a
+            population of 100, 1200 s episodes); its ``method`` and ``seed`` are not
+            used: each run takes its method and its replicate (:meth:`run_config`).
+        train: the configuration of every training (the paper's budget and population,
+            ARE's stop rules); its ``seed`` is not used: each training takes its
+            replicate (:meth:`train_config`).
 
     Raises:
-        ValueError: a count below 1, an unknown method or task, repeated names, a stop
-            rule out of range, a physics step that does not divide the control period.
+        ValueError: a replicate count below 1, an unknown method or task, repeated names,
+            thresholds that are not one value in [0, 1] per method, ``run`` or ``train``
+            of another type, or a physics step that differs between them.
     """
 
     replicates: int = 30
     methods: tuple[str, ...] = ("mehk", "mefc")
-    budget: int = 10000
-    population: int = 100
-    duration: float = 1200.0
     thresholds: dict[str, float] | None = None
     tasks: tuple[str, ...] = DOWNSTREAM_TASKS
-    train_budget: int = 10000
-    train_population: int = 50
-    novelty_step: float = 0.05
-    timestep: float | None = TIMESTEP
+    run: RunConfig = field(default_factory=RunConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.timestep is not None:
-            control_substeps(self.timestep)
-        for name in ("replicates", "budget", "population", "train_budget",
-                     "train_population"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a whole number of at least 1, got {value!r}")
+        value = self.replicates
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"replicates must be a whole number of at least 1, got {value!r}")
         for name, known in (("methods", tuple(METHODS)), ("tasks", DOWNSTREAM_TASKS)):
             values = getattr(self, name)
             unknown = [v for v in values if v not in known]
             if unknown or not values or len(set(values)) != len(values):
                 raise ValueError(f"{name} {','.join(values)}: expected distinct names among "
                                  f"{', '.join(known)}")
-        if not self.duration > 0:
-            raise ValueError(f"duration must be positive seconds, got {self.duration}")
-        if not self.novelty_step >= 0:
-            raise ValueError(f"novelty_step must be at least 0, got {self.novelty_step}")
         if self.thresholds is not None and (
                 set(self.thresholds) != set(self.methods)
                 or not all(0 <= t <= 1 for t in self.thresholds.values())):
             raise ValueError(f"thresholds {self.thresholds}: give one value in [0, 1] for "
                              f"each method ({', '.join(self.methods)})")
+        for name, kind in (("run", RunConfig), ("train", TrainConfig)):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{name} must be a {kind.__name__}, got "
+                                 f"{type(getattr(self, name)).__name__}")
+        if self.run.timestep != self.train.timestep:
+            raise ValueError(f"run.timestep {self.run.timestep} and train.timestep "
+                             f"{self.train.timestep} differ: a campaign runs one physics; "
+                             "give both the same step")
+
+    @property
+    def timestep(self) -> float | None:
+        """The physics step of every episode, s (None for a campaign written before
+        campaigns recorded it)."""
+        return self.run.timestep
 
     def threshold(self, method: str) -> float:
         """The selection's fitness threshold for a method's runs."""
         if self.thresholds is not None:
             return self.thresholds[method]
-        return DEFAULT_THRESHOLDS[method] * min(1.0, self.duration / 1200.0)
+        return DEFAULT_THRESHOLDS[method] * min(1.0, self.run.duration / 1200.0)
 
     def runs(self) -> list[tuple[str, int, str]]:
         """Every run of the campaign as (method, replicate, folder name), replicate-major.
@@ -111,29 +134,238 @@ class CampaignConfig(StopRules):
         return [(method, r, f"{method}-{r:02d}")
                 for r in range(1, self.replicates + 1) for method in self.methods]
 
+    def run_config(self, method: str, replicate: int) -> RunConfig:
+        """The configuration of the run of a method and replicate: :attr:`run` with that
+        method, seeded with the replicate."""
+        return replace(self.run, method=method, seed=replicate)
+
+    def train_config(self, replicate: int) -> TrainConfig:
+        """The configuration of a replicate's training: :attr:`train` seeded with the
+        replicate."""
+        return replace(self.train, seed=replicate)
+
+    def flat(self) -> dict[str, Any]:
+        """The configuration in the flat layout (the options of ``are campaign``): the
+        campaign's own fields, :data:`FLAT_FIELDS` and ``timestep``."""
+        own = {f.name: getattr(self, f.name) for f in fields(self)
+               if f.name not in _PER_RUN}
+        return {**own, "timestep": self.timestep,
+                **{k: getattr(getattr(self, part), name)
+                   for k, (part, name) in FLAT_FIELDS.items()}}
+
+    @classmethod
+    def from_flat(cls, values: Mapping[str, Any]) -> CampaignConfig:
+        """A configuration from values in the flat layout (:meth:`flat`'s names; those
+        left out keep their defaults).
+
+        Raises:
+            ValueError: unknown names, or values the configurations refuse.
+        """
+        own = {f.name for f in fields(cls) if f.name not in _PER_RUN}
+        unknown = set(values) - own - set(FLAT_FIELDS) - {"timestep"}
+        if unknown:
+            raise ValueError(f"unknown campaign fields {sorted(unknown)}")
+        parts: dict[str, dict[str, Any]] = {"run": {}, "train": {}}
+        for k, (part, name) in FLAT_FIELDS.items():
+            if k in values:
+                parts[part][name] = values[k]
+        if "timestep" in values:
+            parts["run"]["timestep"] = parts["train"]["timestep"] = values["timestep"]
+        return cls(**{k: v for k, v in values.items() if k in own},
+                   run=RunConfig(**parts["run"]), train=TrainConfig(**parts["train"]))
+
     def to_json(self) -> str:
-        """The configuration document of ``campaign.json``."""
-        return json.dumps({"format": FORMAT, "version": VERSION, **asdict(self)},
-                          indent=1) + "\n"
+        """The configuration document of ``campaign.json`` (version 4)."""
+        parts = {name: {k: v for k, v in asdict(getattr(self, name)).items()
+                        if k not in skip} for name, skip in _PER_RUN.items()}
+        return json.dumps({"format": FORMAT, "version": VERSION, "replicates": self.replicates,
+                           "methods": self.methods, "thresholds": self.thresholds,
+                           "tasks": self.tasks, **parts}, indent=1) + "\n"
 
     @classmethod
     def from_json(cls, text: str) -> CampaignConfig:
-        """The configuration of a ``campaign.json`` document.
+        """The configuration of a ``campaign.json`` document, of any version.
 
         Raises:
-            ValueError: not a campaign document, or values the constructor refuses.
+            ValueError: not a campaign document, or values the configurations refuse.
         """
         doc: dict[str, Any] = load_json(text)  # its FormatError is a ValueError
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise ValueError(f"not a campaign file (format {FORMAT!r} expected)")
-        fields = {"timestep": None, **{k: doc[k] for k in cls.__dataclass_fields__ if k in doc}}
-        if doc.get("version") == 1:  # before the stop rules: trained without them
-            fields = {**StopRules.off().stop_rules(), **fields}
+        values = {k: v for k, v in doc.items() if k not in ("format", "version")}
         for name in ("methods", "tasks"):
-            if name in fields:
-                fields[name] = tuple(fields[name])
+            if name in values:
+                values[name] = tuple(values[name])
         try:
-            return cls(**fields)
-        except TypeError as exc:
-            raise ValueError(str(exc)) from None
+            if doc.get("version") == VERSION:
+                run, train = values.pop("run"), values.pop("train")
+                return cls(**values, run=RunConfig.from_dict(run),
+                           train=TrainConfig(**train))
+            values = {"timestep": None, **values}  # before version 3: the former physics
+            if doc.get("version") == 1:  # before the stop rules: trained without them
+                values = {**StopRules.off().stop_rules(), **values}
+            return cls.from_flat(values)
+        except (TypeError, KeyError) as exc:
+            raise ValueError(f"malformed campaign file ({exc})") from None
 
+
+@dataclass(frozen=True)
+class CampaignStep:
+    """Where a campaign stands, given to :func:`run_campaign`'s ``on_step``.
+
+    Attributes:
+        phase: ``evolve`` (a run starts, or resumes), ``evolved`` (its budget is
+            counted), ``selected`` (its picks were just made; a run whose
+            ``selection.json`` exists skips it), ``train`` (its training starts, or
+            resumes) or ``trained`` (its training is done).
+        number: the run's place in :meth:`CampaignConfig.runs` (1, 2, ...).
+        total: the campaign's runs.
+        method: the run's method.
+        replicate: its replicate (its seed).
+        run_dir: its directory.
+        summary: the run's summary (from ``evolved`` on).
+        selection: the picks made (``selected``).
+        jobs: the training's jobs (from ``train`` on).
+        train_config: the training's configuration (from ``train`` on).
+        workers: evaluations at once (from ``train`` on).
+        results: each job as finally recorded (``trained``).
+    """
+
+    phase: str
+    number: int
+    total: int
+    method: str
+    replicate: int
+    run_dir: Path
+    summary: RunSummary | None = None
+    selection: Selection | None = None
+    jobs: int = 0
+    train_config: TrainConfig | None = None
+    workers: int = 0
+    results: tuple[JobResult, ...] = ()
+
+
+def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
+                 executor: Executor | str = "process", workers: int | None = None,
+                 address: str | None = None,
+                 on_step: Callable[[CampaignStep], None] | None = None,
+                 on_record: Callable[[RunProgress | TrainProgress], None] | None = None
+                 ) -> list[CampaignStep]:
+    """Evolve, select and train every run of a campaign, or continue a stopped one.
+
+    Every step resumes what it finds: a run whose ``run.db`` exists is resumed, one with
+    a ``selection.json`` keeps its picks, a training whose ``train.db`` exists is
+    resumed. Ctrl-C (KeyboardInterrupt) is passed on as :func:`~are_evo.run.evolve` and
+    :func:`~are_evo.training.train` pass it, everything finished being saved.
+
+    Args:
+        directory: the campaign directory (created if needed).
+        config: the configuration of a new campaign (default :class:`CampaignConfig`'s:
+            the paper's); for a campaign whose ``campaign.json`` exists, None keeps the
+            stored one, and one given must equal it.
+        executor: where evaluations run: an :class:`~are_evo.executors.Executor` (left
+            open), or a name for :func:`~are_evo.executors.make_executor` (started with
+            ``workers`` and ``address`` once for the whole campaign, closed here).
+        workers: the worker count, with an executor name.
+        address: the Ray cluster to join, with ``executor="ray"``.
+        on_step: called at each step of each run with a :class:`CampaignStep`.
+        on_record: the runs' and trainings' progress (:func:`~are_evo.run.evolve`'s and
+            :func:`~are_evo.training.train`'s ``on_record``).
+
+    Returns:
+        the ``trained`` step of every run, in :meth:`CampaignConfig.runs` order.
+
+    Raises:
+        ValueError: ``directory`` is a file, a ``campaign.json`` that cannot be read or
+            holds another configuration, a campaign written before campaigns recorded
+            their physics step, a run whose selection finds no design above its
+            threshold (lower the campaign's ``thresholds``), or what
+            :func:`~are_evo.run.evolve` and :func:`~are_evo.training.train` refuse.
+        DatabaseError: a run or training database that cannot be read.
+        KeyboardInterrupt: passed on once the run or training is marked stopped.
+    """
+    directory = Path(directory)
+    config = _open_campaign(directory, config)
+    runs = config.runs()
+    done = []
+    # an executor made here is closed here, abandoning its calls on an exception
+    with make_executor(executor, workers, address) if isinstance(executor, str) \
+            else contextlib.nullcontext(executor) as pool:
+        for number, (method, replicate, name) in enumerate(runs, 1):
+            step = functools.partial(_step, on_step, number=number, total=len(runs),
+                                     method=method, replicate=replicate,
+                                     run_dir=directory / name)
+            done.append(_run(directory / name, method, replicate, config, pool, step,
+                             on_record))
+    return done
+
+
+def _open_campaign(directory: str | Path, config: CampaignConfig | None = None
+                  ) -> CampaignConfig:
+    """A campaign's configuration: the one its ``campaign.json`` holds (checked against
+    ``config``), or ``config`` written there as a new campaign's; refused as
+    :func:`run_campaign` says of ``directory``, ``campaign.json`` and the physics step."""
+    directory = Path(directory)
+    path = directory / FILENAME
+    if directory.exists() and not directory.is_dir():
+        raise ValueError(f"{directory}: is a file, expected a campaign directory")
+    if path.exists():
+        try:
+            stored = CampaignConfig.from_json(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{path}: {exc}") from None
+        if config is not None and config != stored:
+            given, kept = config.flat(), stored.flat()
+            differ = [f"{k} {v!r} (stored {kept[k]!r})" for k, v in given.items()
+                      if kept[k] != v]
+            raise ValueError(f"{path}: a continued campaign keeps its configuration; given "
+                             + ", ".join(differ or ["another run or train configuration"]))
+        config = stored
+    else:
+        config = config or CampaignConfig()
+        directory.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(path, config.to_json())
+    if config.timestep is None:
+        raise ValueError(unrecorded_physics(path, "campaign"))
+    return config
+
+
+def _run(run_dir: Path, method: str, replicate: int, config: CampaignConfig,
+         pool: Executor, step: Callable[..., CampaignStep],
+         on_record: Callable[[Any], None] | None) -> CampaignStep:
+    """One run of the campaign: evolve, select, train, each step given to ``step``; its
+    ``trained`` step."""
+    step("evolve")
+    summary = evolve(run_dir, config.run_config(method, replicate), executor=pool,
+                     resume=(run_dir / RUN_FILENAME).exists(), on_record=on_record)
+    step("evolved", summary=summary)
+    if not (run_dir / SELECTION_FILENAME).exists():
+        try:
+            selection = select_and_export(run_dir, threshold=config.threshold(method)).selection
+        except ValueError as exc:
+            raise ValueError(f"{run_dir}: {exc}; lower the campaign's thresholds") from None
+        step("selected", summary=summary, selection=selection)
+    resume = (run_dir / TRAIN_FILENAME).exists()
+    if resume:
+        with TrainDatabase.open(run_dir / TRAIN_FILENAME, readonly=True) as database:
+            count = len(database.jobs())
+        jobs = None
+    else:
+        jobs = run_jobs(run_dir, config.tasks)
+        count = len(jobs)
+    train_config = config.train_config(replicate)
+    training = {"summary": summary, "jobs": count, "workers": pool.workers,
+                "train_config": train_config}
+    step("train", **training)
+    results = train(run_dir, jobs, train_config, executor=pool, resume=resume,
+                    on_record=on_record)
+    return step("trained", **training, results=tuple(results))
+
+
+def _step(on_step: Callable[[CampaignStep], None] | None, phase: str,
+          **details: Any) -> CampaignStep:
+    """A step made and given to ``on_step``."""
+    made = CampaignStep(phase, **details)
+    if on_step is not None:
+        on_step(made)
+    return made

@@ -15,7 +15,7 @@ import argparse
 import math
 import os
 import signal
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -193,13 +193,16 @@ def name(text: str) -> str:
     return text
 
 
-def default_of(config: type, name: str) -> Any:
-    """The default of field ``name`` of a configuration dataclass, for a help text."""
+def default_of(config: type | Mapping[str, Any], name: str) -> Any:
+    """The default of field ``name`` of a configuration dataclass, for a help text; or
+    its value in a mapping of defaults (``CampaignConfig().flat()``)."""
+    if isinstance(config, Mapping):
+        return config[name]
     (field,) = (f for f in fields(config) if f.name == name)
     return field.default
 
 
-def default_help(config: type, name: str) -> str:
+def default_help(config: type | Mapping[str, Any], name: str) -> str:
     """``default VALUE`` for a help text: the default of field ``name`` of a configuration
     dataclass (:func:`default_of`), a number as ``%g``, a tuple of names comma-separated."""
     value = default_of(config, name)

@@ -6,17 +6,14 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
-import re
-import shutil
-import sys
-import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
 from are_design.grid import DEFAULT_VOXEL_SIZE
+from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
     InputError,
@@ -25,14 +22,13 @@ from are_evo.cli.common import (
     add_executor_options,
     add_printer_option,
     add_timestep_option,
+    catalogue,
     check_executor_options,
     check_kept,
     check_output_dir,
     count,
-    decode_genome,
     default_help,
     default_of,
-    format_duration,
     fraction,
     load_robot,
     open_executor,
@@ -43,25 +39,15 @@ from are_evo.cli.common import (
     step,
 )
 from are_evo.cli.config_file import add_config_option
-from are_evo.cli.evolution import new_config, run_evolution
+from are_evo.cli.views import CampaignView, TrainingView
 from are_evo.database import FILENAME as RUN_FILENAME
-from are_evo.database import DatabaseError, RunDatabase
-from are_evo.evaluation import unrecorded_physics
+from are_evo.database import DatabaseError
 from are_evo.selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
-    SELECTION_FILENAME,
-    select_run,
-    write_selection,
 )
 from are_evo.train_database import DOWNSTREAM_TASKS, FILENAME, TrainConfig
-from exports.files import write_text_atomic
 
-if TYPE_CHECKING:  # the driver imports the simulator
-    from are_evo.training import TrainProgress
-
-# the folders ``are select -o`` writes: DIR/<pick>_id<evaluation id>
-_PICK_FOLDER = re.compile(r"(fittest|middle|sparsest)_id[0-9]+")
 TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
 #: The options of the stop rules (:class:`are_evo.ncmaes.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
@@ -112,24 +98,31 @@ def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:
 
 
 def cmd_select(args: argparse.Namespace) -> int:
-    """Select a run's designs (print, write ``selection.json``, export the picks)."""
-    from exports.bundle import ExportError, export_bundle
+    """Select a run's designs (print, write ``selection.json``, export the picks) with
+    :func:`are_evo.run.select_and_export`."""
+    from are_evo.run import select_and_export
 
     target = check_output_dir(args.output, "-o", overwrite=args.overwrite) \
         if args.output else None
-    profile = printer(args)
+
+    def exported(name: str, i: int, bundle) -> None:
+        verdict = "printable" if bundle.report.printable else "NOT printable"
+        print(f"{name}: evaluation {i} -> {bundle.directory}/ ({verdict})")
+
     try:
-        selection = select_run(args.run_dir, threshold=args.threshold, k=args.k)
-    except (DatabaseError, ValueError) as exc:
+        done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
+                                 printer=printer(args), catalogue=catalogue(args),
+                                 voxel_size=args.voxel_size, overwrite=args.overwrite,
+                                 on_select=_print_selection, on_export=exported)
+    except (DatabaseError, ValueError, OSError) as exc:  # ExportError is a ValueError
         raise InputError(str(exc)) from None
-    designs = {}
-    if target is not None:  # decoded before anything is written: bad options stop here
-        try:
-            with RunDatabase.open(Path(args.run_dir) / RUN_FILENAME, readonly=True) as database:
-                genomes = database.genomes(set(selection.picks.values()))
-        except DatabaseError as exc:
-            raise InputError(str(exc)) from None
-        designs = {i: (decode_genome(genome, args), genome) for i, genome in genomes.items()}
+    for stale in done.removed:
+        print(f"removed {stale}/ (a pick of an earlier selection)")
+    return 0
+
+
+def _print_selection(selection, path: Path) -> None:
+    """The selection as ``are select`` prints it: the threshold, the front, the picks."""
     by_id = dict(zip(selection.ids, zip(selection.fitness, selection.sparsity, strict=True),
                      strict=True))
     print(f"threshold: fitness above {selection.threshold:g} ({selection.method}); "
@@ -143,30 +136,7 @@ def cmd_select(args: argparse.Namespace) -> int:
     for name, i in selection.picks.items():
         print(f"  {name:<8} evaluation {i}: fitness {by_id[i][0]:.4f}, "
               f"sparsity {by_id[i][1]:.4f}")
-    try:
-        path = write_selection(args.run_dir, selection)
-    except OSError as exc:
-        raise InputError(f"{Path(args.run_dir) / SELECTION_FILENAME}: cannot write ({exc})") \
-            from None
     print(f"wrote {path}")
-    if target is None:
-        return 0
-    for name, i in selection.picks.items():
-        design, genome = designs[i]
-        folder = target / f"{name}_id{i}"
-        try:
-            bundle = export_bundle(design, folder, genome=genome,
-                                   printer=profile, overwrite=args.overwrite)
-        except ExportError as exc:
-            raise InputError(str(exc)) from None
-        verdict = "printable" if bundle.report.printable else "NOT printable"
-        print(f"{name}: evaluation {i} -> {folder}/ ({verdict})")
-    current = {f"{name}_id{i}" for name, i in selection.picks.items()}
-    for stale in sorted(target.iterdir()):  # picks of an earlier selection (--overwrite)
-        if stale.is_dir() and _PICK_FOLDER.fullmatch(stale.name) and stale.name not in current:
-            shutil.rmtree(stale)
-            print(f"removed {stale}/ (a pick of an earlier selection)")
-    return 0
 
 
 # -- train --------------------------------------------------------------------------------
@@ -209,101 +179,28 @@ def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
         raise InputError(f"{path}: {exc}; rename the file") from None
 
 
-class TrainProgressView:
-    """A bar over all jobs' evaluations on a terminal, else a log line every ``every_s``."""
-
-    def __init__(self, stream=None, every_s: float = 30.0) -> None:
-        self._stream = stream or sys.stdout
-        self._every_s, self._last = every_s, time.monotonic()
-        self._bar: Any = None  # a tqdm bar, made on the first update
-        self._state: TrainProgress | None = None
-
-    def update(self, state: TrainProgress) -> None:
-        """After each evaluation result (the ``progress`` callback of ``train``)."""
-        self._state = state
-        if self._stream.isatty():
-            if self._bar is None:
-                from tqdm import tqdm
-
-                self._bar = tqdm(total=state.total, initial=state.evaluations - 1,
-                                 file=self._stream, unit="eval", dynamic_ncols=True)
-            self._bar.update(state.evaluations - self._bar.n)
-            self._bar.set_postfix_str(self._best(state))
-        elif time.monotonic() - self._last >= self._every_s:
-            self._last = time.monotonic()
-            print(f"are train: {self.line()}", file=self._stream, flush=True)
-
-    @staticmethod
-    def _best(state) -> str:
-        top = max(state.best.values(), default=None)
-        return f"jobs {state.jobs_done}/{state.jobs}" + (
-            "" if top is None else f", best score {top:.4f}")
-
-    def line(self) -> str:
-        """The progress as one line."""
-        state = self._state
-        if state is None:
-            return "no evaluation yet"
-        return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
-
-    def close(self) -> None:
-        """End the bar (or write the last log line)."""
-        if self._bar is not None:
-            self._bar.close()
-        elif self._state is not None:
-            print(f"are train: {self.line()}", file=self._stream, flush=True)
-
-
-def run_training(train_dir: Path, jobs: list | None, config: TrainConfig,
+def run_training(train_dir: Path, jobs: list | None, job_count: int, config: TrainConfig,
                  args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
     """Train with :func:`are_evo.training.train` on the executor ``args`` names
     (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
     status (130 on Ctrl-C)."""
-    from are_evo.train_database import TrainDatabase
     from are_evo.training import train
 
-    path = train_dir / FILENAME
-    if jobs is None:
-        try:
-            with TrainDatabase.open(path, readonly=True) as database:
-                job_count = len(database.jobs())
-        except DatabaseError as exc:
-            raise InputError(str(exc)) from None
-    else:
-        job_count = len(jobs)
     executor = open_executor(args)
-    progress = TrainProgressView()
+    view = TrainingView(train_dir, args.executor)
     with executor:
-        print(f"are train: {train_dir}: {job_count} job(s), budget {config.budget} each, "
-              f"population {config.population}, seed {config.seed}, on {executor.workers} "
-              f"{args.executor} worker(s)", flush=True)
+        view.started(job_count, config, executor.workers)
         try:
             results = train(train_dir, jobs, config, executor=executor, resume=resume,
-                            on_record=progress.update)
+                            on_record=view.update)
         except KeyboardInterrupt:
             executor.close(abandon=True)
-            progress.close()
-            print(f"are train: interrupted; every finished generation is saved in {path}. "
-                  f"Resume with: {resume_hint}", file=sys.stderr)
+            view.interrupted(resume_hint)
             return 130
         except (ValueError, DatabaseError) as exc:
             raise InputError(str(exc)) from None
-        progress.close()
-    for result in results:
-        score = "-" if result.best_score is None else f"{result.best_score:.4f}"
-        extra = f" ({result.error})" if result.error else ""
-        print(f"  {result.job.robot:<12} {result.job.task:<10} {result.status:<7} best "
-              f"{score} after {result.evaluations} evaluations{_stopped(result)}, "
-              f"{format_duration(result.wall_time_s)} of episodes{extra}")
-    print(f"done: results in {path}, best controllers in {train_dir / 'trained'}/")
+    view.finished(results)
     return 0
-
-
-def _stopped(result) -> str:
-    """`` (stagnation at generation 39)``: the rule that ended a job before its budget."""
-    if result.stop_rule in (None, "budget"):
-        return ""
-    return f" ({result.stop_rule} at generation {result.stop_generation})"
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -342,6 +239,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                              + ", ".join(sorted({j.job.task for j in jobs_stored})))
         jobs = None if is_run else _file_jobs(args.source, tuple(dict.fromkeys(
             j.job.task for j in jobs_stored)))
+        job_count = len(jobs_stored)
     else:
         if path.exists():
             raise InputError(f"{path}: a training is there; pass --resume to continue it, "
@@ -353,9 +251,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         except ValueError as exc:
             raise InputError(f"train: {exc}") from None
         jobs = _run_jobs(source, tasks) if is_run else _file_jobs(args.source, tasks)
+        job_count = len(jobs)
     resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
         + " --resume"
-    return run_training(train_dir, jobs, config, args, resume=args.resume,
+    return run_training(train_dir, jobs, job_count, config, args, resume=args.resume,
                         resume_hint=resume_hint)
 
 
@@ -379,67 +278,43 @@ def _campaign_given(args: argparse.Namespace) -> dict:
     return given
 
 
-def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig:
-    """The campaign's configuration: the stored one (checked against the flags) or new."""
-    from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
-
+def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig | None:
+    """The configuration of a new campaign from the options given; for a campaign whose
+    ``campaign.json`` exists, None once the options given are checked against it."""
     path = directory / CAMPAIGN_FILENAME
     given = _campaign_given(args)
     if path.exists():
         try:
-            config = CampaignConfig.from_json(path.read_text())
+            stored = CampaignConfig.from_json(path.read_text())
         except (OSError, ValueError) as exc:
             raise InputError(f"{path}: {exc}") from None
-        check_kept(given, config, CAMPAIGN_FLAGS, "campaign", continued="continued",
-                   shown=vars(args))
-        return config
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"{directory}: is a file, expected a campaign directory")
+        check_kept(given, SimpleNamespace(**stored.flat()), CAMPAIGN_FLAGS, "campaign",
+                   continued="continued", shown=vars(args))
+        return None
     try:
-        config = CampaignConfig(**given)
+        return CampaignConfig.from_flat(given)
     except ValueError as exc:
         raise InputError(f"campaign: {exc}") from None
-    write_text_atomic(path, config.to_json())
-    return config
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
+    """Evolve, select and train every run of a campaign with
+    :func:`are_evo.campaign.run_campaign`, printing each step."""
+    from are_evo.campaign import run_campaign
+
     check_executor_options(args)
     directory = check_output_dir(args.directory, "DIR", replaces=False)
-    config = _campaign_config(directory, args)
-    if config.timestep is None:
-        from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
-
-        raise InputError(unrecorded_physics(directory / CAMPAIGN_FILENAME, "campaign"))
-    runs = config.runs()
-    for number, (method, replicate, name) in enumerate(runs, 1):
-        run_dir = directory / name
-        print(f"are campaign: run {number}/{len(runs)}: {name}", flush=True)
-        resume = (run_dir / RUN_FILENAME).exists()
-        given = {"method": method, "budget": config.budget, "population": config.population,
-                 "duration": config.duration, "seed": replicate, "timestep": config.timestep}
-        status = run_evolution(run_dir, new_config(run_dir, given, resume=resume), args,
-                               resume=resume)
-        if status != 0:
-            return status
-        if not (run_dir / SELECTION_FILENAME).exists():
-            try:
-                selection = select_run(run_dir, threshold=config.threshold(method))
-            except ValueError as exc:
-                raise InputError(f"{run_dir}: {exc}; lower it with --thresholds") from None
-            write_selection(run_dir, selection)
-            print(f"are campaign: {name}: picks " + json.dumps(selection.picks), flush=True)
-        train_config = TrainConfig(budget=config.train_budget,
-                                   population=config.train_population, seed=replicate,
-                                   novelty_step=config.novelty_step, timestep=config.timestep,
-                                   **config.stop_rules())
-        resume = (run_dir / FILENAME).exists()
-        jobs = None if resume else _run_jobs(run_dir, config.tasks)
-        status = run_training(run_dir, jobs, train_config, args, resume=resume,
-                              resume_hint=f"are campaign {directory}")
-        if status != 0:
-            return status
-    print(f"are campaign: {directory}: all {len(runs)} runs evolved, selected and trained; "
+    view = CampaignView(directory, args.executor)
+    try:
+        done = run_campaign(directory, _campaign_config(directory, args),
+                            executor=args.executor, workers=args.workers,
+                            address=args.address, on_step=view.step, on_record=view.update)
+    except KeyboardInterrupt:
+        view.interrupted()
+        return 130
+    except (ValueError, DatabaseError) as exc:
+        raise InputError(str(exc)) from None
+    print(f"are campaign: {directory}: all {len(done)} runs evolved, selected and trained; "
           f"draw the figures with: are report {directory} -o {directory}/report")
     return 0
 
@@ -513,10 +388,10 @@ def add_select(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_select)
 
 
-def add_rule_options(p: argparse.ArgumentParser, config: type, *,
+def add_rule_options(p: argparse.ArgumentParser, config: type | dict[str, Any], *,
                      max_flag: str = "--max-population") -> None:
     """The options of NCMA-ES's stop rules (ARE's; :class:`are_evo.ncmaes.StopRules`),
-    with the defaults of ``config``."""
+    with the defaults of ``config`` (a configuration class, or a mapping of defaults)."""
     def default(name: str) -> str:
         value = default_of(config, name)
         if isinstance(value, bool):
@@ -583,7 +458,8 @@ def add_train(sub: argparse._SubParsersAction) -> None:
 
 
 def add_campaign(sub: argparse._SubParsersAction) -> None:
-    default = functools.partial(default_help, CampaignConfig)
+    defaults = CampaignConfig().flat()  # the options name the flat layout's fields
+    default = functools.partial(default_help, defaults)
     p = add_command(
         sub, "campaign",
         description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
@@ -611,7 +487,7 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--novelty-step", type=step,
                    help="novelty weight moved to the score per generation "
                         f"({default('novelty_step')})")
-    add_rule_options(p, CampaignConfig, max_flag="--train-max-population")
+    add_rule_options(p, defaults, max_flag="--train-max-population")
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
     add_config_option(p)

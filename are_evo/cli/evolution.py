@@ -10,7 +10,6 @@ import argparse
 import datetime
 import functools
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -46,7 +45,6 @@ from are_evo.database import (
 
 if TYPE_CHECKING:
     from are_evo.ame import RunConfig
-    from are_evo.run import RunProgress
 
 #: The options of ``are evolve`` that are part of a run's configuration, and their flags
 #: (``tournament`` has none: ``--config`` files give it).
@@ -54,79 +52,6 @@ CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--pop
                 "tournament": "--config tournament", "duration": "--duration",
                 "seed": "--seed", "task": "--task", "profile": "--profile",
                 "timestep": "--timestep"}
-
-
-def fitness_line(best: float | None, median: float | None) -> str:
-    """``best B, median M`` of a population (or that it is empty)."""
-    if best is None:
-        return "no population yet"
-    return f"best {best:.4f}, median {median:.4f}"
-
-
-class Progress:
-    """The live progress of ``are evolve``: a bar on a terminal, else a log line every
-    ``every_s`` seconds (and at the end). Call it with each
-    :class:`~are_evo.run.RunProgress` (it is :func:`are_evo.run.evolve`'s ``on_record``).
-
-    Args:
-        stream: where to write (default: standard output).
-        every_s: seconds between log lines off a terminal.
-    """
-
-    def __init__(self, stream=None, every_s: float = 30.0) -> None:
-        self._clock = time.monotonic
-        self._stream, self._every_s = stream or sys.stdout, every_s
-        self._start = self._last_line = self._clock()
-        self._start_counted = 0
-        self._bar = None
-        self.state: RunProgress | None = None
-        """The latest progress given (None before any)."""
-
-    def __call__(self, state) -> None:
-        if self.state is None:
-            self._start, self._start_counted = self._clock(), state.counted
-            self._last_line = self._start
-            if self._stream.isatty():
-                from tqdm import tqdm
-
-                self._bar = tqdm(total=state.budget, initial=state.counted, file=self._stream,
-                                 unit="eval", dynamic_ncols=True,
-                                 bar_format="{n_fmt}/{total_fmt} |{bar}| {percentage:3.0f}% "
-                                            "[{elapsed}<{remaining}{postfix}]")
-        self.state = state
-        if state.last is None:
-            return
-        if self._bar is not None:
-            self._bar.update(int(state.last[2]))
-            self._bar.set_postfix_str(f"{self.rate_per_minute():.1f} eval/min, "
-                                      f"{fitness_line(state.best, state.median)}")
-        elif self._clock() - self._last_line >= self._every_s:
-            self._last_line = self._clock()
-            print(f"are evolve: {self.line()}", file=self._stream, flush=True)
-
-    def rate_per_minute(self) -> float:
-        """Counted evaluations per minute in this session."""
-        elapsed = self._clock() - self._start
-        counted = self.state.counted - self._start_counted if self.state else 0
-        return 60.0 * counted / elapsed if elapsed else 0.0
-
-    def line(self) -> str:
-        """The progress as one line: counts, rate, fitness, ETA."""
-        state, rate = self.state, self.rate_per_minute()
-        if state is None:
-            raise RuntimeError("no progress given yet")
-        left = state.budget - state.counted
-        eta = f"{format_duration(60.0 * left / rate)}" if rate > 0 else "unknown"
-        return (f"{state.counted}/{state.budget} counted ({state.evaluated} evaluated, "
-                f"{state.evaluated - state.counted} not counted), {rate:.1f} evaluations/min, "
-                f"{fitness_line(state.best, state.median)}, ETA {eta}")
-
-    def close(self) -> None:
-        """End the bar (or write the last log line)."""
-        if self._bar is not None:
-            self._bar.close()
-        elif self.state is not None:
-            print(f"are evolve: {self.line()}", file=self._stream, flush=True)
 
 
 def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namespace, *,
@@ -138,45 +63,20 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     Returns:
         the exit status: 0, or 130 after Ctrl-C.
     """
+    from are_evo.cli.views import EvolutionView
     from are_evo.run import evolve
 
-    progress = Progress()
-    first: list = []
-
-    def on_record(state) -> None:
-        if not first:
-            first.append(state)
-            if state.done:  # a finished run: nothing to drive
-                return
-            print(f"are evolve: {run_dir}: {state.config.method}, population "
-                  f"{state.config.population}, {state.config.duration:g} s episodes, seed "
-                  f"{state.config.seed}; {'resumed at' if resume else 'starting'} "
-                  f"{state.counted}/{state.budget} counted evaluations on {state.workers} "
-                  f"{args.executor} worker(s)", flush=True)
-        progress(state)
-
+    view = EvolutionView(run_dir, args.executor)
     try:
         summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
-                         address=args.address, resume=resume, on_record=on_record,
+                         address=args.address, resume=resume, on_record=view.update,
                          trust_task=trust_task)
     except KeyboardInterrupt:
-        progress.close()
-        where = f"{progress.state.counted}/{progress.state.budget}" if progress.state else "0"
-        print(f"are evolve: interrupted at {where} counted evaluations; every finished "
-              f"evaluation is saved. Resume with: are evolve {run_dir} --resume",
-              file=sys.stderr)
+        view.interrupted()
         return 130
     except (ValueError, DatabaseError) as exc:
         raise InputError(str(exc)) from None
-    if first and first[0].done:
-        print(f"{run_dir}: the run is finished ({summary.counted}/{summary.budget} counted "
-              f"evaluations); see 'are runs {run_dir}'")
-        return 0
-    progress.close()
-    state = progress.state
-    assert state is not None  # evolve reports when the session starts
-    print(f"finished: {summary.counted} counted evaluations ({summary.evaluated} evaluated), "
-          f"{fitness_line(state.best, state.median)}; see 'are runs {run_dir}'")
+    view.finished(summary)
     return 0
 
 

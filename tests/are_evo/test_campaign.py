@@ -1,13 +1,16 @@
 """``are campaign``: the whole protocol on tiny settings, continued and refused."""
 
+import dataclasses
 import json
 import sqlite3
 
 import pytest
 
+from are_evo.ame import RunConfig
 from are_evo.campaign import CampaignConfig
 from are_evo.cli import main
 from are_evo.ncmaes import StopRules
+from are_evo.train_database import TrainConfig
 
 TINY = ("--replicates", "1", "--methods", "mehk,mefc", "--budget", "4", "--population", "2",
         "--duration", "2", "--thresholds", "mehk=0,mefc=0", "--tasks", "locomotion",
@@ -15,9 +18,24 @@ TINY = ("--replicates", "1", "--methods", "mehk,mefc", "--budget", "4", "--popul
         "--executor", "serial")
 
 
+# campaign.json version 3 as the toolkit wrote it before the campaign held a RunConfig
+# and a TrainConfig: its fields flat
+VERSION_3 = {"format": "are-campaign", "version": 3, "target": 0.95,
+             "stagnation_generations": 20, "stagnation_tolerance": 0.05,
+             "stagnation_of": "best", "collapse_std": 0.01, "ipop": True,
+             "max_population": 40, "replicates": 2, "methods": ["mehk", "mefc"], "budget": 7,
+             "population": 2, "duration": 300.0, "thresholds": None, "tasks": ["hill"],
+             "train_budget": 10000, "train_population": 50, "novelty_step": 0.05,
+             "timestep": 0.0025}
+SAME_AS_VERSION_3 = CampaignConfig(
+    replicates=2, tasks=("hill",), run=RunConfig(budget=7, population=2, duration=300.0),
+    train=TrainConfig(max_population=40))
+
+
 def test_config_round_trip_and_default_thresholds():
-    config = CampaignConfig(replicates=2, duration=300.0, tasks=("hill",))
+    config = CampaignConfig(replicates=2, run=RunConfig(duration=300.0), tasks=("hill",))
     assert CampaignConfig.from_json(config.to_json()) == config
+    assert json.loads(config.to_json())["version"] == 4
     assert config.threshold("mehk") == pytest.approx(0.1)
     assert config.threshold("mefc") == pytest.approx(0.05)
     assert CampaignConfig().threshold("mehk") == 0.4
@@ -25,12 +43,42 @@ def test_config_round_trip_and_default_thresholds():
                                                       "mefc-02"]
 
 
+def test_a_campaign_holds_the_run_and_train_configurations_each_run_takes():
+    config = CampaignConfig(run=RunConfig(budget=8, population=4, tournament=2),
+                            train=TrainConfig(budget=6, k=5, duration=3.0))
+    assert config.run_config("mefc", 3) == RunConfig(method="mefc", seed=3, budget=8,
+                                                      population=4, tournament=2)
+    assert config.train_config(3) == TrainConfig(budget=6, k=5, duration=3.0, seed=3)
+    doc = json.loads(config.to_json())
+    assert "method" not in doc["run"] and "seed" not in doc["run"] and "seed" not in doc["train"]
+    assert CampaignConfig.from_json(config.to_json()) == config
+    flat = config.flat()
+    assert (flat["budget"], flat["train_budget"], flat["timestep"]) == (8, 6, config.timestep)
+    assert CampaignConfig.from_flat({"budget": 8, "population": 4, "train_budget": 6}) == \
+        CampaignConfig(run=RunConfig(budget=8, population=4), train=TrainConfig(budget=6))
+
+
+def test_a_version_3_file_reads_as_the_configuration_it_held():
+    assert CampaignConfig.from_json(json.dumps(VERSION_3)) == SAME_AS_VERSION_3
+    assert SAME_AS_VERSION_3.flat() == {k: tuple(v) if isinstance(v, list) else v
+                                        for k, v in VERSION_3.items()
+                                        if k not in ("format", "version")}
+
+
 @pytest.mark.parametrize("bad", [{"replicates": 0}, {"methods": ("mehk", "mehk")},
                                  {"methods": ("ppo",)}, {"tasks": ("explore",)},
-                                 {"thresholds": {"mehk": 0.4}}, {"duration": -1.0}])
+                                 {"thresholds": {"mehk": 0.4}}, {"duration": -1.0},
+                                 {"budget": 4}, {"nonsense": 1}])
 def test_config_refuses(bad):
     with pytest.raises(ValueError):
-        CampaignConfig(**bad)
+        CampaignConfig.from_flat(bad)
+
+
+def test_config_refuses_two_physics_and_other_types():
+    with pytest.raises(ValueError, match="a campaign runs one physics"):
+        CampaignConfig(train=TrainConfig(timestep=0.005))
+    with pytest.raises(ValueError, match="run must be a RunConfig"):
+        CampaignConfig(run=TrainConfig())
 
 
 @pytest.mark.slow
@@ -62,27 +110,30 @@ def test_tiny_campaign_runs_every_step_then_continues_as_a_no_op(tmp_path, capsy
 
 
 def test_the_stop_rules_are_are_s_and_a_version_1_file_reads_without_them():
-    config = CampaignConfig(replicates=2, target=None, max_population=40)
+    config = CampaignConfig(replicates=2, train=TrainConfig(target=None, max_population=40))
     assert CampaignConfig.from_json(config.to_json()) == config
-    assert StopRules.of(config) == StopRules(target=None, max_population=40)
-    assert CampaignConfig().stop_rules() == StopRules().stop_rules()
-    doc = {k: v for k, v in json.loads(CampaignConfig(budget=7).to_json()).items()
-           if k not in StopRules().stop_rules()}
-    assert doc["version"] == 3
+    assert StopRules.of(config.train) == StopRules(target=None, max_population=40)
+    assert CampaignConfig().train.stop_rules() == StopRules().stop_rules()
+    doc = {k: v for k, v in VERSION_3.items() if k not in StopRules().stop_rules()}
     old = CampaignConfig.from_json(json.dumps({**doc, "version": 1}))
-    assert old == CampaignConfig(budget=7, **StopRules.off().stop_rules())
+    assert old == dataclasses.replace(SAME_AS_VERSION_3, train=TrainConfig(
+        **StopRules.off().stop_rules()))
     # a version-2 file without them: ARE's rules
-    assert CampaignConfig.from_json(json.dumps(doc)) == CampaignConfig(budget=7)
+    assert CampaignConfig.from_json(json.dumps({**doc, "version": 2})) == \
+        dataclasses.replace(SAME_AS_VERSION_3, train=TrainConfig())
 
 
 def test_a_campaign_written_before_the_physics_step_was_recorded_is_not_continued(
         tmp_path, capsys):
     """A campaign.json without ``timestep`` (version 2) reads with None; ``are campaign``
     refuses to add runs on today's physics to it, in one line, and writes nothing."""
-    doc = json.loads(CampaignConfig(replicates=1).to_json())
+    doc = {**VERSION_3, "replicates": 1}
     del doc["timestep"]
     old = CampaignConfig.from_json(json.dumps({**doc, "version": 2}))
-    assert old.timestep is None and old == CampaignConfig(replicates=1, timestep=None)
+    assert old.timestep is None and old == dataclasses.replace(
+        SAME_AS_VERSION_3, replicates=1, run=dataclasses.replace(SAME_AS_VERSION_3.run,
+                                                                 timestep=None),
+        train=dataclasses.replace(SAME_AS_VERSION_3.train, timestep=None))
     directory = tmp_path / "c"
     directory.mkdir()
     (directory / "campaign.json").write_text(json.dumps({**doc, "version": 2}))
@@ -108,7 +159,8 @@ def test_continued_campaign_keeps_its_stop_rules(tmp_path, capsys):
 def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):
     directory = tmp_path / "c"
     directory.mkdir()
-    (directory / "campaign.json").write_text(CampaignConfig(replicates=1, budget=4).to_json())
+    (directory / "campaign.json").write_text(CampaignConfig.from_flat(
+        {"replicates": 1, "budget": 4, "population": 2}).to_json())
     assert main(["campaign", str(directory), "--budget", "5"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--budget 5: the campaign was started with 4" in err
@@ -125,3 +177,32 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
     assert not (tmp_path / "c").exists()
+
+
+def test_run_campaign_from_python_reports_each_step_and_continues(tmp_path):
+    from are_evo.campaign import run_campaign
+    from are_evo.run import RunProgress
+    from are_evo.training import TrainProgress
+
+    config = CampaignConfig(replicates=1, methods=("mefc",), thresholds={"mefc": 0.0},
+                            tasks=("locomotion",),
+                            run=RunConfig(budget=2, population=2, duration=1.0),
+                            train=TrainConfig(budget=2, population=2, duration=1.0))
+    steps, records = [], []
+    done = run_campaign(tmp_path / "c", config, executor="serial", on_step=steps.append,
+                        on_record=records.append)
+    assert [s.phase for s in steps] == ["evolve", "evolved", "selected", "train", "trained"]
+    assert {type(r) for r in records} == {RunProgress, TrainProgress}
+    [trained] = done
+    assert trained.run_dir == tmp_path / "c" / "mefc-01" and trained.replicate == 1
+    assert trained.summary.counted == 2 and trained.jobs == 3 and len(trained.results) == 3
+    assert trained.train_config == config.train_config(1)
+    assert CampaignConfig.from_json((tmp_path / "c" / "campaign.json").read_text()) == config
+    steps.clear()
+    again = run_campaign(tmp_path / "c", executor="serial", on_step=steps.append)
+    assert [s.phase for s in steps] == ["evolve", "evolved", "train", "trained"]  # kept picks
+    assert again[0].results == trained.results
+    with pytest.raises(ValueError, match="a continued campaign keeps its configuration; "
+                                         "given replicates 2"):
+        run_campaign(tmp_path / "c", dataclasses.replace(config, replicates=2),
+                     executor="serial")

@@ -262,6 +262,31 @@ def test_select_reads_a_running_run(tmp_path):
     assert chosen.sparsity == (0.0,)
 
 
+def test_select_and_export_selects_writes_exports_and_prunes(tmp_path):
+    """The library call behind ``are select``: the selection, its file, the picks'
+    bundles; an earlier selection's pick folders go, other folders stay."""
+    from are_evo.run import BEST_FOLDER, PICK_FOLDER, prune_stale, select_and_export
+
+    run_dir, out = tmp_path / "run", tmp_path / "picks"
+    make_run(run_dir, [0.5, 0.3, 0.9, 0.45, 0.7, 0.6])
+    seen, exported = [], []
+    done = select_and_export(run_dir, on_select=lambda s, p: seen.append((s, p)))
+    assert done.bundles == {} and not out.exists()
+    assert seen == [(done.selection, run_dir / "selection.json")] and done.path.exists()
+    done = select_and_export(run_dir, out, on_export=lambda *a: exported.append(a[:2]))
+    assert exported == list(done.selection.picks.items()) and done.removed == ()
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        f"{name}_id{i}" for name, i in done.selection.picks.items())
+    with pytest.raises(ValueError, match="pass overwrite=True"):
+        select_and_export(run_dir, out)
+    (out / "fittest_id999").mkdir()
+    (out / "01_id5").mkdir()  # export_best's: another export's folder, kept
+    again = select_and_export(run_dir, out, overwrite=True)
+    assert again.removed == (out / "fittest_id999",) and (out / "01_id5").is_dir()
+    assert prune_stale(out, BEST_FOLDER, set()) == [out / "01_id5"]
+    assert PICK_FOLDER.fullmatch("middle_id3") and not PICK_FOLDER.fullmatch("01_id3")
+
+
 # -- the command line -------------------------------------------------------------------
 
 

@@ -14,7 +14,7 @@ import pytest
 
 from are_evo.ame import AME, RunConfig
 from are_evo.cli import main
-from are_evo.cli.evolution import Progress
+from are_evo.cli.views import Progress
 from are_evo.run import RunProgress
 
 ARE = str(Path(sys.executable).with_name("are"))  # the installed console script
