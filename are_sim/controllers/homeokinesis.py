@@ -48,7 +48,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import lapack
 
 from are_sim import _kernels as _k
 
@@ -60,7 +59,6 @@ __all__ = [
     "SOX_DEFAULTS",
     "UPDATES",
     "Homeokinesis",
-    "pinv",
 ]
 
 #: Number of entries in the sensor and motor ring buffers.
@@ -243,54 +241,6 @@ def _as_generator(rng: object) -> np.random.Generator:
     raise ValueError(
         f"rng must be a numpy.random.Generator or an integer seed, got {type(rng).__name__}"
     )
-
-
-_GETRF, _GETRI = lapack.dgetrf, lapack.dgetri
-
-
-def _lu_inverse(r: FloatArray) -> FloatArray | None:
-    """Plain (LU) inverse of a square matrix, or None when LAPACK finds it singular."""
-    lu, piv, info = _GETRF(r)
-    if info != 0:
-        return None
-    inv, info = _GETRI(lu, piv, overwrite_lu=1)
-    return None if info != 0 else inv
-
-
-def _inverse(r: FloatArray) -> FloatArray:
-    """Invert ``r`` plainly; only if that is not finite, invert ``r + 1e-8 I`` instead.
-
-    Args:
-        r: A square matrix.
-
-    Returns:
-        The inverse. If even the regularised matrix cannot be inverted (a state that
-        is already not finite) the result is all NaN, so that the failure shows.
-    """
-    inv = _lu_inverse(r)
-    if inv is None or not np.isfinite(inv).all():
-        inv = _lu_inverse(r + 1e-8 * np.eye(r.shape[0]))
-        if inv is None:
-            inv = np.full_like(r, np.nan)
-    return inv
-
-
-def pinv(m: FloatArray) -> FloatArray:
-    """The method's pseudo-inverse: ``(M^T M)^-1 M^T`` for tall ``M``, else ``M^T (M M^T)^-1``.
-
-    The Gram matrix is inverted plainly and regularised with ``1e-8 I`` only if that
-    inverse is not finite (a nearly singular but finite one is kept).
-
-    Args:
-        m: A two-dimensional float matrix.
-
-    Returns:
-        The pseudo-inverse, of shape ``m.shape[::-1]``.
-    """
-    rows, cols = m.shape
-    if rows > cols:
-        return _inverse(m.T @ m) @ m.T
-    return m.T @ _inverse(m @ m.T)
 
 
 class Homeokinesis:

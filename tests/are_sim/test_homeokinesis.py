@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 
 from are_sim.controllers import Homeokinesis as ExportedHomeokinesis
-from are_sim.controllers.homeokinesis import ARE_PROFILE, MEHK_PROFILE, Homeokinesis, pinv
-from are_sim.controllers.reference import Sox
+from are_sim.controllers.homeokinesis import ARE_PROFILE, MEHK_PROFILE, Homeokinesis
+from are_sim.controllers.reference import Sox, pinv
 
 # --------------------------------------------------------------------------- traces
 
