@@ -106,7 +106,8 @@ def _stored_config(database: RunDatabase) -> RunConfig:
 def _untrusted_task(path: str | Path, task: str) -> str:
     """The refusal to resume a run whose task is code nobody vouched for (one line)."""
     return (f"{path}: the run's task {task!r} is code (a Python module); resuming imports "
-            f"it: pass --task {task} again, or --trust-task, if you trust it")
+            f"it: pass task={task!r} again in the configuration, or trust_task=True, if you "
+            "trust it")
 
 
 def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
@@ -437,7 +438,7 @@ def check_new_run_dir(run_dir: str | Path) -> None:
     if run_dir.exists() and not run_dir.is_dir():
         raise ValueError(f"{run_dir}: is a file, expected a run directory")
     if run_dir.exists() and not only_leftovers(run_dir):
-        hint = " (it holds a run: pass --resume to continue it)" if (
+        hint = " (it holds a run: pass resume=True to continue it)" if (
             run_dir / FILENAME).exists() else ""
         raise ValueError(f"{run_dir}: exists and is not empty{hint}; choose a new RUN_DIR")
 

@@ -112,7 +112,7 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         raise ExportError(f"unknown formats {sorted(unknown)}; use some of {', '.join(FORMATS)}")
     target = Path(directory)
     if target.exists() and (not target.is_dir() or any(target.iterdir())) and not overwrite:
-        raise ExportError(f"{target}: exists and is not empty; pass --overwrite to replace it")
+        raise ExportError(f"{target}: exists and is not empty; pass overwrite=True to replace it")
     if target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
         raise ExportError(f"{target}: is the current directory or holds it, which the bundle "
                           "would replace; choose another directory")

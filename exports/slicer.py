@@ -53,7 +53,7 @@ def find_slicer() -> tuple[str, str]:
             if found:
                 return kind, found
     raise SlicerError("no slicer found on PATH (install PrusaSlicer as prusa-slicer, or "
-                      "CuraEngine); leave out --slice for the built-in estimate")
+                      "CuraEngine); pass use_slicer=False for the built-in estimate")
 
 
 def slice_estimate(stl: str | Path, printer: Printer, material: Material) -> SlicerEstimate:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import signal
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
@@ -38,6 +39,27 @@ MAX_COUNT = 10**9
 
 class InputError(Exception):
     """Bad user input: the message is the whole line to print."""
+
+
+#: The arguments the library's refusals tell you to pass, and the options of ``are``
+#: that pass them: (pattern of the library's words, the command line's).
+ARGUMENT_OPTIONS = (
+    (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
+    (re.compile(r"\bpass resume=True\b"), "pass --resume"),
+    (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
+    (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
+    (re.compile(r"\btrust_task=True\b"), "--trust-task"),
+)
+
+
+def library_error(error: BaseException | str) -> InputError:
+    """A refusal of the library (or a line that quotes one) as the command line's
+    one-line error: the arguments it names (``pass overwrite=True``) become the options
+    that pass them (:data:`ARGUMENT_OPTIONS`)."""
+    text = str(error)
+    for pattern, option in ARGUMENT_OPTIONS:
+        text = pattern.sub(option, text)
+    return InputError(text)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from are_evo.cli.common import (
     check_output_dir,
     check_output_file,
     decode_genome,
+    library_error,
     load_genome,
     load_robot,
     printer,
@@ -118,9 +119,9 @@ def cmd_export(args: argparse.Namespace) -> int:
                                overwrite=args.overwrite, use_slicer=args.slice,
                                mesh_uri=args.mesh_uri)
     except ExportError as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     except SlicerError as exc:
-        raise InputError(f"--slice: {exc}") from None
+        raise library_error(f"--slice: {exc}") from None
     print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
     for name in bundle.files:
         print(f"  {name}")
@@ -139,7 +140,7 @@ def cmd_bom(args: argparse.Namespace) -> int:
         bom = design_bill_of_materials(design, catalogue=catalogue(args),
                                        printer=printer(args), use_slicer=args.slice)
     except SlicerError as exc:
-        raise InputError(f"--slice: {exc}") from None
+        raise library_error(f"--slice: {exc}") from None
     print(bom.to_csv() if args.csv else bom.to_text(), end="" if args.csv else "\n")
     return 0
 

@@ -30,6 +30,7 @@ from are_evo.cli.common import (
     default_help,
     default_of,
     fraction,
+    library_error,
     load_robot,
     open_executor,
     printer,
@@ -115,7 +116,7 @@ def cmd_select(args: argparse.Namespace) -> int:
                                  voxel_size=args.voxel_size, overwrite=args.overwrite,
                                  on_select=_print_selection, on_export=exported)
     except (DatabaseError, ValueError, OSError) as exc:  # ExportError is a ValueError
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     for stale in done.removed:
         print(f"removed {stale}/ (a pick of an earlier selection)")
     return 0
@@ -161,7 +162,7 @@ def _run_jobs(run_dir: Path, tasks: tuple[str, ...]) -> list:
     try:
         return run_jobs(run_dir, tasks)
     except (ValueError, DatabaseError) as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
 
 
 def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
@@ -198,7 +199,7 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
             view.interrupted(resume_hint)
             return 130
         except (ValueError, DatabaseError) as exc:
-            raise InputError(str(exc)) from None
+            raise library_error(exc) from None
     view.finished(results)
     return 0
 
@@ -313,7 +314,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         view.interrupted()
         return 130
     except (ValueError, DatabaseError) as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     print(f"are campaign: {directory}: all {len(done)} runs evolved, selected and trained; "
           f"draw the figures with: are report {directory} -o {directory}/report")
     return 0
@@ -329,7 +330,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     try:
         runs = load_runs(args.dirs)
     except ReportError as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     methods = ", ".join(f"{row['replicates']} {row['method']}" for row in method_summary(runs))
     print(f"read {len(runs)} run(s): {methods}", flush=True)
     write_report(runs, out, gallery=args.gallery, rng=np.random.default_rng(args.seed),

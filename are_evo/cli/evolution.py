@@ -30,6 +30,7 @@ from are_evo.cli.common import (
     default_help,
     default_of,
     format_duration,
+    library_error,
     printer,
     seconds,
     seed,
@@ -75,7 +76,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
         view.interrupted()
         return 130
     except (ValueError, DatabaseError) as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     view.finished(summary)
     return 0
 
@@ -100,7 +101,7 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
         try:
             stored = run_config(run_dir)
         except DatabaseError as exc:
-            raise InputError(str(exc)) from None
+            raise library_error(exc) from None
         check_kept(given, stored, CONFIG_FLAGS, "run")
         return None
     from are_evo.run import check_new_run_dir
@@ -108,7 +109,7 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
     try:
         check_new_run_dir(run_dir)
     except ValueError as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     from are_evo.ame import RunConfig
 
     try:
@@ -234,7 +235,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
     try:
         database = RunDatabase.open(path, readonly=True)
     except DatabaseError as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     with database:
         if not piped:
             print(run_report(database, top=args.top, driving=driver_running(path)))
@@ -249,7 +250,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
         try:
             run = RunData.from_database(database, args.run_dir)
         except DatabaseError as exc:
-            raise InputError(str(exc)) from None
+            raise library_error(exc) from None
     figure = figure_evolution([run])
     if figure.figure is None:
         raise InputError(f"--plot {plot}: nothing to draw, the run has no counted "
@@ -320,7 +321,7 @@ def write_tables(database: RunDatabase, outputs: dict[str, Path | None], *,
     try:
         table = database.evaluation_table()
     except DatabaseError as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     for flag, out in outputs.items():
         text = TABLE_FORMATS[flag](table)
         if out is None:
@@ -348,7 +349,7 @@ def write_record(run_dir: Path, out: Path | None, *,
     try:
         run = load_run(run_dir, training=False)
     except ReportError as exc:
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
     if out is None:
         sys.stdout.write(record_text(run_record(run)))
     else:
@@ -371,7 +372,7 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
         export(run_dir, out, n, printer=printer(args), catalogue=catalogue(args),
                voxel_size=args.voxel_size, overwrite=overwrite, on_export=say)
     except (ValueError, DatabaseError) as exc:  # exports' ExportError is a ValueError
-        raise InputError(str(exc)) from None
+        raise library_error(exc) from None
 
 
 def cmd_best(args: argparse.Namespace) -> int:

@@ -58,7 +58,7 @@ def test_a_finished_run_resumes_without_evaluating(tmp_path):
 
 def test_refused_directories_and_configurations(tmp_path):
     evolve(tmp_path / "run", CONFIG, executor=SerialExecutor())
-    with pytest.raises(ValueError, match="holds a run: pass --resume"):
+    with pytest.raises(ValueError, match="holds a run: pass resume=True"):
         evolve(tmp_path / "run", CONFIG, executor=Refusing())
     (tmp_path / "file").write_text("x")
     with pytest.raises(ValueError, match="is a file"):
@@ -117,8 +117,8 @@ def test_resuming_a_custom_task_needs_trust(custom_run):
     assert stored == config and not stored.task_built
     assert not proof.exists() and "trust_me" not in sys.modules
     message = (f"{run_dir / 'run.db'}: the run's task 'trust_me:small' is code (a Python "
-               "module); resuming imports it: pass --task trust_me:small again, or "
-               "--trust-task, if you trust it")
+               "module); resuming imports it: pass task='trust_me:small' again in the "
+               "configuration, or trust_task=True, if you trust it")
     with pytest.raises(ValueError) as refused:
         evolve(run_dir, executor=Refusing(), resume=True)
     assert str(refused.value) == message

@@ -390,3 +390,20 @@ def test_verbosity_sets_the_toolkit_loggers(capsys):
         assert logging.getLogger("are_sim").level == logging.DEBUG
     finally:
         configure_logging()
+
+
+def test_library_refusals_name_arguments_and_the_cli_says_its_options():
+    """The library says which argument to pass; the command line maps it to its option."""
+    from are_evo.cli.common import library_error
+
+    run_untrusted = ("run.db: the run's task 'pkg.mod:make' is code (a Python module); "
+                     "resuming imports it: pass task='pkg.mod:make' again in the "
+                     "configuration, or trust_task=True, if you trust it")
+    assert str(library_error(ValueError(run_untrusted))).endswith(
+        "resuming imports it: pass --task pkg.mod:make again, or --trust-task, if you "
+        "trust it")
+    assert str(library_error(ValueError("out: exists and is not empty; pass overwrite=True "
+                                        "to replace it"))).endswith("pass --overwrite to "
+                                                                    "replace it")
+    assert "pass --resume" in str(library_error("r: holds a run: pass resume=True to go on"))
+    assert "leave out --slice for" in str(library_error("pass use_slicer=False for the"))
