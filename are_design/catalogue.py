@@ -18,14 +18,15 @@ from dataclasses import dataclass, field
 from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
-from are_design.chassis import MountHoles
 from are_design.errors import FormatError
 from are_design.grid import HEAD_HALF_WIDTH, LENGTH_ROUNDING, N
 from are_design.jsonio import load_json
+from are_design.mount_holes import MountHoles
+from are_design.placed_shapes import CORRIDOR_TOP, PlacedShapes
 from are_design.tuples import float2, float3, int2
 
 ORGAN_TYPES = ("wheel", "limb", "sensor", "castor")
@@ -35,7 +36,6 @@ ORGAN_CODES = {"wheel": 1, "sensor": 2, "limb": 3, "castor": 4}
 NORMALS = ((1, 0), (-1, 0), (0, 1), (0, -1))
 """Outward face normals that may carry an organ, as (nx, ny)."""
 
-CORRIDOR_TOP = 10.0  # metres: "up to the top of the build volume", far above any robot
 _HEAD_COLUMN_VOXELS = 2 * HEAD_HALF_WIDTH + 1  # the head column's width in voxels
 LINK_NAME = re.compile(r"[A-Za-z0-9_]{1,64}")
 """What a component link's ``name`` may be: 1 to 64 ASCII letters, digits or ``_``. A
@@ -151,51 +151,6 @@ class Component:
         return sum(link.mass for link in self.links)
 
 
-@dataclass(frozen=True)
-class PlacedShapes:
-    """Shapes of one component placed on a face with one normal, relative to the face centre.
-
-    Arrays have one row per shape: ``kind`` (0 box, 1 cylinder, 2 sphere), ``centre``
-    (k, 3), ``half`` (k, 3) the axis-aligned half extents, ``radius`` (k,), ``axis`` (k,)
-    the robot-frame axis of a cylinder, ``floor_contact`` (k,).
-    """
-
-    kind: np.ndarray
-    centre: np.ndarray
-    half: np.ndarray
-    radius: np.ndarray
-    axis: np.ndarray
-    floor_contact: np.ndarray
-
-    FIELDS: ClassVar[tuple[str, ...]] = ("kind", "centre", "half", "radius", "axis",
-                                         "floor_contact")
-
-    def corridor(self) -> tuple[np.ndarray, np.ndarray]:
-        """Assembly corridor boxes (lo, hi), each (k, 3), relative to the face centre.
-
-        One box per shape: its footprint, from its top up to :data:`CORRIDOR_TOP`.
-        """
-        lo = self.centre - self.half
-        hi = self.centre + self.half
-        lo[:, 2] = hi[:, 2]
-        hi[:, 2] = CORRIDOR_TOP
-        return lo, hi
-
-    def shifted(self, offset: np.ndarray) -> PlacedShapes:
-        """The same shapes moved by ``offset`` (3,)."""
-        return PlacedShapes(self.kind, self.centre + offset, self.half, self.radius, self.axis,
-                            self.floor_contact)
-
-    @staticmethod
-    def stack(parts: list[PlacedShapes]) -> PlacedShapes:
-        """All shapes of ``parts`` as one set."""
-        return PlacedShapes(*(np.concatenate([getattr(p, f) for p in parts])
-                              for f in PlacedShapes.FIELDS))
-
-    def __len__(self) -> int:
-        return len(self.kind)
-
-
 _KIND = {"box": 0, "cylinder": 1, "sphere": 2}
 
 
@@ -275,7 +230,7 @@ class Catalogue:
 
         The smallest is the larger of what the head needs (its width plus
         ``head_clearance`` each side within the 5-voxel head column) and what the mount
-        holes need (:attr:`are_design.chassis.MountHoles.smallest_voxel`: 18.4 mm for the
+        holes need (:attr:`are_design.mount_holes.MountHoles.smallest_voxel`: 18.4 mm for the
         M3 pattern). The largest keeps the whole robot, the 11-voxel chassis and the
         organs on its top layer, below :data:`CORRIDOR_TOP`, the height up to which the
         organ rules test the assembly corridors.

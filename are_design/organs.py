@@ -8,16 +8,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from are_design.catalogue import (
-    CORRIDOR_TOP,
-    NORMALS,
-    ORGAN_TYPES,
-    Catalogue,
-    PlacedShapes,
-    mount_rotation,
-)
+from are_design.catalogue import NORMALS, ORGAN_TYPES, Catalogue, mount_rotation
 from are_design.grid import HALF, N, voxel_centres
 from are_design.overlap import VoxelQuery, shapes_hit_box, shapes_meet_boxes, shapes_vs_shapes
+from are_design.placed_shapes import CORRIDOR_TOP, PlacedShapes
 from are_design.support import support_cells
 from are_design.tuples import float3, int2, int3
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from are_design.catalogue import PlacedShapes
 from are_design.grid import N, grid_origin
+from are_design.placed_shapes import PlacedShapes
 
 BOX, CYLINDER, SPHERE = 0, 1, 2
 

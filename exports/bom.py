@@ -19,8 +19,8 @@ from pathlib import Path
 
 from are_design.build import build
 from are_design.catalogue import Catalogue
-from are_design.chassis import MountHoles
 from are_design.design import Design
+from are_design.mount_holes import MountHoles
 from are_design.profiles import Material, Printer, load_profiles
 from are_design.robot_model import RobotModel
 from exports.mounting import MountingPlan, mounting_plan

@@ -19,10 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from are_design.catalogue import Catalogue, PlacedShapes
+from are_design.catalogue import Catalogue
 from are_design.design import Design
 from are_design.organs import printed_cells
 from are_design.overlap import VoxelQuery, shapes_meet_boxes
+from are_design.placed_shapes import PlacedShapes
 
 HEAD = -1
 """The head's index in a mounting order (organs are 0, 1, ...)."""

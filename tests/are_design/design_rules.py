@@ -13,7 +13,7 @@ from itertools import product
 import numpy as np
 
 from are_design import Catalogue, Design
-from are_design.catalogue import CORRIDOR_TOP
+from are_design.placed_shapes import CORRIDOR_TOP
 
 N, H = 11, 5
 

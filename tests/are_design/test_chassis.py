@@ -20,12 +20,12 @@ from are_design.chassis import (
     ChassisSolid,
     CollisionBox,
     CollisionConvex,
-    MountHoles,
     chassis_solid,
     collision_volume,
     expected_euler_number,
 )
 from are_design.grid import BASE_RING, DEFAULT_VOXEL_SIZE, HEAD_COLUMN, N, grid_origin
+from are_design.mount_holes import MountHoles
 from are_design.repress import repress
 from are_design.support import support_cells
 

@@ -5,8 +5,6 @@ import dataclasses
 import io
 import json
 import sqlite3
-import subprocess
-import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -184,21 +182,16 @@ def test_campaign_expands_to_its_runs(campaign):
     assert len(load_runs([campaign / "mehk-01", campaign])) == 2
 
 
-def test_reading_a_train_db_imports_no_simulator(campaign):
+def test_reading_a_train_db_imports_no_simulator(campaign, loaded_after):
     """The report reads train.db through the training database module, which imports
     neither the simulator nor MuJoCo (as run.db's readers do not)."""
-    code = ("import json, sys\n"
-            "from are_evo.report.data import load_run\n"
+    code = ("from are_evo.report.data import load_run\n"
             "from are_evo.train_database import TrainDatabase\n"
-            f"run = load_run({str(campaign / 'mehk-01')!r})\n"
+            f"assert len(load_run({str(campaign / 'mehk-01')!r}).jobs) == 6\n"
             f"with TrainDatabase.open({str(campaign / 'mehk-01' / 'train.db')!r}, "
             "readonly=True) as database:\n"
-            "    jobs = database.jobs()\n"
-            "loaded = [m for m in ('mujoco', 'are_sim', 'numba') if m in sys.modules]\n"
-            "print(json.dumps([len(run.jobs), len(jobs), loaded]))\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=True)
-    assert json.loads(done.stdout) == [6, 6, []]
+            "    assert len(database.jobs()) == 6")
+    assert loaded_after(code, ("mujoco", "are_sim", "numba")) == []
 
 
 def test_run_data_from_a_database_is_what_load_run_reads_of_it(campaign):
