@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,9 +13,6 @@ from are_design.overlap import VoxelQuery, shapes_hit_box, shapes_meet_boxes, sh
 from are_design.placed_shapes import CORRIDOR_TOP, PlacedShapes
 from are_design.support import support_cells
 from are_design.tuples import float3, int2, int3
-
-if TYPE_CHECKING:
-    from are_design.design import Design
 
 MAX_ORGANS = 8
 """The most organs a design carries (the head not counted)."""
@@ -323,19 +319,3 @@ class _FixedTests:
             self.rule[row] = ("below_floor" if lo else "intersects_chassis" if c else
                               "intersects_head" if h else "")
             self.corridor_blocked[row] = b
-
-
-def blocked_corridors(design: Design, *, catalogue: Catalogue) -> list[int]:
-    """Organs (indices) whose assembly corridor crosses the printed chassis (support
-    material included) or an organ mounted before them, in the design's order."""
-    eps = catalogue.intersection_tolerance
-    query = VoxelQuery(printed_cells(design.voxels), design.voxel_size, eps)
-    placed = [catalogue.placed(o.type, o.normal).shifted(np.array(o.position))
-              for o in design.organs]
-    blocked = []
-    for i, shapes in enumerate(placed):
-        lo, hi = shapes.corridor()
-        if query.count(lo, hi).any() or any(shapes_meet_boxes(p, lo, hi, eps)
-                                            for p in placed[:i]):
-            blocked.append(i)
-    return blocked

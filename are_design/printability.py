@@ -22,7 +22,8 @@ from are_design.build import build
 from are_design.catalogue import Catalogue, default_catalogue
 from are_design.design import Design
 from are_design.ground import GroundContact, ground_contact
-from are_design.organs import blocked_corridors
+from are_design.organs import printed_cells
+from are_design.overlap import VoxelQuery, shapes_meet_boxes
 from are_design.profiles import Material, Printer, load_profiles
 from are_design.robot_model import RobotModel
 
@@ -36,6 +37,22 @@ ORIENTATIONS = {
     "-y up": np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
 }
 """Rotations that bring the named robot axis to +z (the printer's up)."""
+
+
+def blocked_corridors(design: Design, *, catalogue: Catalogue) -> list[int]:
+    """Organs (indices) whose assembly corridor crosses the printed chassis (support
+    material included) or an organ mounted before them, in the design's order."""
+    eps = catalogue.intersection_tolerance
+    query = VoxelQuery(printed_cells(design.voxels), design.voxel_size, eps)
+    placed = [catalogue.placed(o.type, o.normal).shifted(np.array(o.position))
+              for o in design.organs]
+    blocked = []
+    for i, shapes in enumerate(placed):
+        lo, hi = shapes.corridor()
+        if query.count(lo, hi).any() or any(shapes_meet_boxes(p, lo, hi, eps)
+                                            for p in placed[:i]):
+            blocked.append(i)
+    return blocked
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from are_design import Catalogue, Genome, build, decode
-from are_design.organs import blocked_corridors
-from are_design.printability import report
+from are_design.printability import blocked_corridors, report
 from exports.bundle import export_bundle
 
 

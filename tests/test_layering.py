@@ -15,9 +15,13 @@ The test fails, naming ``file:line`` and the import, when
 * ``are_design`` imports ``are_sim``, ``exports`` or ``are_evo``;
 * ``exports`` imports ``are_sim`` or ``are_evo``;
 * ``are_sim`` imports ``exports`` or ``are_evo``;
-* a module outside the command line imports the command line. The command line is the
-  module or package ``are_evo.cli`` and everything in it, and, while the commands still
-  live beside it, every ``are_evo`` module whose file name ends in ``_cli.py``.
+* a module outside the command line imports the command line (the module or package
+  ``are_evo.cli`` and everything in it);
+* the modules of a package import each other in a circle (``a`` imports ``b``, which
+  imports ``a``, perhaps through others), counting every import: at module level, in a
+  ``TYPE_CHECKING`` block or inside a function. An import names the deepest module it
+  loads: ``from pkg import sub`` the module ``pkg.sub``, ``from pkg import Name`` the
+  package ``pkg``. :data:`KNOWN_CIRCLES` lists the circles not broken yet.
 
 Imports through strings (``importlib.import_module``, entry points) are not seen.
 """
@@ -39,6 +43,14 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
 }
 """package -> the packages it must not import (are_evo may import the other three)."""
 CLI = "are_evo.cli"
+KNOWN_CIRCLES: frozenset[frozenset[str]] = frozenset({
+    # Genome.random and Genome.mutate import are_design.variation inside the methods, and
+    # a random genome is drawn again until are_design.decode finds a shape in it; breaking
+    # it means moving those two public methods off Genome (issue 28, item 7)
+    frozenset({"are_design.genome", "are_design.variation", "are_design.decode"}),
+})
+"""The import circles inside a package that are known and not broken yet, each as the
+set of its modules."""
 
 
 @dataclass(frozen=True)
@@ -98,9 +110,8 @@ def _within(module: str, package: str) -> bool:
 
 def is_cli(module: str) -> bool:
     """Whether a module belongs to the command line (``are_evo.cli`` as a module or a
-    package, or an ``are_evo`` module named ``*_cli``)."""
-    return _within(module, CLI) or (_within(module, "are_evo")
-                                    and module.rsplit(".", 1)[-1].endswith("_cli"))
+    package)."""
+    return _within(module, CLI)
 
 
 def violations(source: str, module: str, is_package: bool = False) -> list[str]:
@@ -117,6 +128,73 @@ def violations(source: str, module: str, is_package: bool = False) -> list[str]:
             continue
         bad.setdefault((item.line, item.statement), f"{item.line}: {item.statement} ({rule})")
     return list(bad.values())
+
+
+def imported_modules(source: str, module: str, is_package: bool,
+                     modules: set[str]) -> set[str]:
+    """The modules of ``modules`` that ``module`` imports: for each import the deepest
+    module it names (``from pkg import sub``: ``pkg.sub``; ``from pkg import Name``:
+    ``pkg``; ``import a.b``: ``a.b``), the module itself left out."""
+    by_statement: dict[tuple[int, str], list[str]] = {}
+    for item in imports_of(source, module, is_package):
+        by_statement.setdefault((item.line, item.statement), []).append(item.module)
+    found = set()
+    for (_, statement), targets in by_statement.items():
+        base = min(targets, key=len)
+        if statement.startswith("from ") and len(targets) > 1 and all(
+                t.startswith(base + ".") for t in targets if t != base):
+            targets = [t for t in targets if t != base]  # the names say which module
+        for target in targets:
+            while target and target not in modules:
+                target = target.rpartition(".")[0]
+            if target and target != module:
+                found.add(target)
+    return found
+
+
+def import_circles(graph: dict[str, set[str]]) -> list[frozenset[str]]:
+    """The circles of an import graph (module -> the modules it imports): its strongly
+    connected components of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    circles = []
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for other in sorted(graph.get(node, ())):
+            if other not in index:
+                visit(other)
+                low[node] = min(low[node], low[other])
+            elif other in on_stack:
+                low[node] = min(low[node], index[other])
+        if low[node] == index[node]:
+            component = set()
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.add(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                circles.append(frozenset(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return circles
+
+
+def package_graph(sources: dict[str, tuple[str, bool]]) -> dict[str, set[str]]:
+    """The import graph of modules (name -> (source, is_package)), each module's edges
+    kept inside its own top-level package."""
+    modules = set(sources)
+    return {name: {t for t in imported_modules(source, name, is_package, modules)
+                   if t.split(".")[0] == name.split(".")[0]}
+            for name, (source, is_package) in sources.items()}
 
 
 def _sources() -> list[Path]:
@@ -138,6 +216,40 @@ def test_no_module_imports_upward() -> None:
         source = path.read_text(encoding="utf-8")
         found += [f"{path.relative_to(ROOT)}:{v}" for v in violations(source, module, is_package)]
     assert not found, "upward imports:\n" + "\n".join(found)
+
+
+def test_no_import_circle_inside_a_package() -> None:
+    sources = {}
+    for path in _sources():
+        module, is_package = module_name(path)
+        sources[module] = (path.read_text(encoding="utf-8"), is_package)
+    circles = set(import_circles(package_graph(sources)))
+    assert circles - KNOWN_CIRCLES == set(), "import circles:\n" + "\n".join(
+        " <-> ".join(sorted(c)) for c in circles - KNOWN_CIRCLES)
+    assert KNOWN_CIRCLES <= circles, "a known circle is broken: take it off KNOWN_CIRCLES"
+
+
+@pytest.mark.parametrize(("sources", "circles"), [
+    ({"p": ("", True), "p.a": ("from p.b import f", False), "p.b": ("import p.a", False)},
+     [{"p.a", "p.b"}]),
+    ({"p": ("", True), "p.a": ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                               "    from p.b import B", False),
+      "p.b": ("def f():\n    from p.c import g\n", False),
+      "p.c": ("from . import a", False)}, [{"p.a", "p.b", "p.c"}]),  # through a function
+    ({"p": ("from p.a import A\nfrom p.b import B", True),
+      "p.a": ("from p import b", False), "p.b": ("import numpy", False)},
+     []),  # a package's __init__ re-exports; its modules import siblings, not it
+    ({"p": ("from p.a import A", True), "p.a": ("from p import Name", False)},
+     [{"p", "p.a"}]),  # a name from the package's __init__, which imports the module
+    ({"p": ("", True), "p.a": ("from . import b, c", False), "p.b": ("", False),
+      "p.c": ("from .a import f", False)}, [{"p.a", "p.c"}]),  # relative, several names
+    ({"p": ("", True), "p.a": ("import q.b", False), "q": ("", True),
+      "q.b": ("import p.a", False)}, []),  # across packages: the layering rules' business
+])
+def test_circles_on_synthetic_sources(sources: dict[str, tuple[str, bool]],
+                                      circles: list[set[str]]) -> None:
+    assert sorted(map(sorted, import_circles(package_graph(sources)))) == \
+        sorted(map(sorted, circles))
 
 
 # ------------------------------------------------------ each rule can fail, and allows
@@ -174,13 +286,10 @@ def test_no_module_imports_upward() -> None:
     ("are_evo.campaign", False, "from . import cli", ["1: from . import cli"]),
     ("are_evo.campaign", False, "import are_evo.cli.evolution",
      ["1: import are_evo.cli.evolution"]),
-    ("are_evo.campaign", False, "from .select_cli import add_commands",
-     ["1: from .select_cli import add_commands"]),
     ("are_evo.run", False, "def f():\n    from are_evo.cli.common import load\n",
      ["2: from are_evo.cli.common import load"]),
     ("are_sim.episode", False, "from are_evo.cli import main",
      ["1: from are_evo.cli import main (are_sim must not import are_evo)"]),
-    ("are_evo.select_cli", False, "from are_evo.cli import ExitCode", []),  # today's layout
     ("are_evo.cli.evolution", False, "from .common import load\nfrom are_evo.cli import x",
      []),  # the package layout
     ("are_evo.cli", True, "from . import evolution, design\nfrom .common import load", []),
@@ -220,5 +329,5 @@ def test_module_names() -> None:
     assert module_name(ROOT / "are_evo" / "cli.py") == ("are_evo.cli", False)
     assert module_name(ROOT / "are_sim" / "controllers" / "reference.py") == (
         "are_sim.controllers.reference", False)
-    assert is_cli("are_evo.cli") and is_cli("are_evo.cli.common") and is_cli("are_evo.bom_cli")
-    assert not is_cli("are_evo.client") and not is_cli("exports.bom_cli")
+    assert is_cli("are_evo.cli") and is_cli("are_evo.cli.common")
+    assert not is_cli("are_evo.client") and not is_cli("are_evo.bom_cli")
