@@ -89,7 +89,7 @@ def reading(records: Path) -> list[str]:
 def _curve(run) -> tuple[int | None, float]:
     """The counted evaluation at which a run's best first reached 0.5 (None: never), and
     its population median at the end."""
-    from are_evo.report.figures import evolution_curve
+    from are_evo.report.evolution import evolution_curve
 
     curve = evolution_curve(run.evaluations, int(run.config["population"]))
     reached = np.flatnonzero(curve.best >= 0.5)

@@ -22,18 +22,23 @@ The package has one module per job, each importing only the ones before it:
   :func:`write_run_record`, :func:`load_run_record`, :func:`run_from_record`,
   :data:`RECORD_FORMAT`, :data:`RECORD_VERSION`, :data:`RECORD_SUFFIX`) and reading runs
   and campaigns from directories and records alike (:func:`find_runs`, :func:`load_runs`);
-* :mod:`are_evo.report.figures`: :class:`ReportFigure`, one function per figure, the
-  gallery's robots, the colours, the statistics (:func:`brunner_munzel`,
-  :func:`method_summary`), the evolution curve of a run (:func:`evolution_curve`) and
-  :func:`report_figures`;
+* :mod:`are_evo.report.style`: what every figure shares: :class:`ReportFigure`, the
+  methods' order and colours (:func:`methods_of`, :func:`method_colour`);
+* :mod:`are_evo.report.evolution`: the evolution curve of a run
+  (:func:`evolution_curve`) and its figure; :mod:`are_evo.report.gallery`: the
+  gallery's robots (:func:`gallery_entries`) and its figure;
+* :mod:`are_evo.report.figures`: the paper's other figures, the statistics
+  (:func:`brunner_munzel`, :func:`method_summary`) and :func:`report_figures`, every
+  figure in order;
 * :mod:`are_evo.report.page`: the files: :func:`save_figure` (PNG and SVG),
   :func:`save_figure_file` (one of them),
   :func:`render_index` (``index.html``) and :func:`write_report`.
 
 Import these names from ``are_evo.report`` itself, which re-exports them (its
-``__all__``). ``format_number`` and ``TIME_MEASURE`` of :mod:`are_evo.report.figures`
-serve only the figures and the page, and ``run_method``, ``selection_from_document`` and
-``missing_pick`` of :mod:`are_evo.report.data` only the readers; they are not re-exported.
+``__all__``). ``format_number`` of :mod:`are_evo.report.style` and ``TIME_MEASURE`` of
+:mod:`are_evo.report.figures` serve only the figures and the page, and ``run_method``,
+``selection_from_document`` and ``missing_pick`` of :mod:`are_evo.report.data` only the
+readers; they are not re-exported.
 """
 
 from __future__ import annotations
@@ -45,31 +50,22 @@ from are_evo.report.data import (
     SelectionData,
     load_run,
 )
+from are_evo.report.evolution import CURVE_POINTS, EvolutionCurve, evolution_curve, figure_evolution
 from are_evo.report.figures import (
     CHASSIS,
-    CURVE_POINTS,
-    GALLERY_DEFAULT,
     KDE_POINTS,
     ORGANS,
-    EvolutionCurve,
-    GalleryEntry,
-    ReportFigure,
     brunner_munzel,
-    evolution_curve,
     figure_chassis,
     figure_downstream,
-    figure_evolution,
-    figure_gallery,
     figure_learning,
     figure_organs,
     figure_pareto,
     figure_time_and_score,
-    gallery_entries,
-    method_colour,
     method_summary,
-    methods_of,
     report_figures,
 )
+from are_evo.report.gallery import GALLERY_DEFAULT, GalleryEntry, figure_gallery, gallery_entries
 from are_evo.report.page import render_index, save_figure, save_figure_file, write_report
 from are_evo.report.record import (
     RECORD_FORMAT,
@@ -83,6 +79,7 @@ from are_evo.report.record import (
     run_record,
     write_run_record,
 )
+from are_evo.report.style import ReportFigure, method_colour, methods_of
 
 __all__ = [
     "CHASSIS",

@@ -12,11 +12,9 @@ hexbins, large point clouds and the rendered robots are rasterized.
 
 from __future__ import annotations
 
-import bisect
 import math
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -24,12 +22,21 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 from scipy import stats
 
-from are_design import Genome, build, decode
 from are_evo.database import Evaluations
 from are_evo.report.data import JobData, RunData
+from are_evo.report.evolution import figure_evolution
+from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
+from are_evo.report.style import (
+    ReportFigure,
+    finite_median,
+    format_number,
+    method_colour,
+    method_label,
+    methods_of,
+    plain_text,
+)
 from are_evo.selection import SELECTION_FILENAME
 from are_evo.train_database import DOWNSTREAM_TASKS
-from exports.preview import draw_model
 
 #: The organ counts of figure 2, with their ``evaluation`` columns.
 ORGANS = (("sensors", "sensors"), ("wheels", "wheels"), ("limbs", "limbs"))
@@ -38,34 +45,14 @@ CHASSIS = (("width x (cm)", 100.0), ("depth y (cm)", 100.0), ("height z (cm)", 1
            ("voxel count", 1.0))
 #: At most this many points enter a kernel density estimate (a random subsample).
 KDE_POINTS = 2000
-#: Gallery robots drawn by default.
-GALLERY_DEFAULT = 12
-_COLOURS = {"mehk": "#1f77b4", "mefc": "#ff7f0e"}
-_OTHER_COLOURS = ("#2ca02c", "#d62728", "#9467bd", "#8c564b")
 #: Point clouds larger than this are rasterized inside the SVG files.
 _VECTOR_POINTS = 500
-#: At most this many counted-evaluation counts on the evolution curve's common grid.
-CURVE_POINTS = 400
 #: How the report measures a run's computation time (words of a caption and of the page).
 TIME_MEASURE = ("computation time = last recorded evaluation minus the run's start "
                 "(wall clock, pauses between sessions included)")
 
 
 # -- helpers of the figures -----------------------------------------------------------
-
-
-def methods_of(runs: Sequence[RunData]) -> list[str]:
-    """The methods of ``runs``: ``mehk``, ``mefc`` first, then any other, sorted."""
-    present = {r.method for r in runs}
-    return [m for m in ("mehk", "mefc") if m in present] + sorted(present - {"mehk", "mefc"})
-
-
-def method_colour(method: str, methods: Sequence[str]) -> str:
-    """The colour of a method in every figure."""
-    if method in _COLOURS:
-        return _COLOURS[method]
-    others = [m for m in methods if m not in _COLOURS]
-    return _OTHER_COLOURS[others.index(method) % len(_OTHER_COLOURS)]
 
 
 def brunner_munzel(a: ArrayLike, b: ArrayLike) -> tuple[float | None, str]:
@@ -92,29 +79,6 @@ def brunner_munzel(a: ArrayLike, b: ArrayLike) -> tuple[float | None, str]:
     return p, f"p = {p:.3g}"
 
 
-def _label(method: str) -> str:
-    return method.upper()
-
-
-def _plain(text: object) -> str:
-    """Text that matplotlib draws as it is: every ``$`` escaped, so that a name from the
-    data (a run directory such as ``run$1$``, a method, a pick) never starts mathtext,
-    which would misdraw it or fail on its syntax. For the figures' texts only (captions
-    are HTML)."""
-    return str(text).replace("$", r"\$")
-
-
-def _median(values: Iterable[float | None]) -> float | None:
-    kept = [v for v in values if v is not None and math.isfinite(v)]
-    return float(np.median(kept)) if kept else None
-
-
-def format_number(value: float | None, digits: int = 3) -> str:
-    """A number for a caption or a table cell: ``digits`` significant digits, ``-`` for
-    None."""
-    return "-" if value is None else f"{value:.{digits}g}"
-
-
 def _spread(n: int, width: float = 0.24) -> np.ndarray:
     """Horizontal offsets of a strip of ``n`` points (deterministic, no jitter)."""
     return np.linspace(-width / 2, width / 2, n) if n > 1 else np.zeros(n)
@@ -136,26 +100,8 @@ def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
     for p, g, m in zip(positions, groups, methods, strict=True):
         ax.scatter(p + _spread(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
                    color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
-    ax.set_xticks(positions, [_plain(_label(m)) for m in methods])
+    ax.set_xticks(positions, [plain_text(method_label(m)) for m in methods])
     ax.set_xlim(-0.6, len(groups) - 0.4)
-
-
-@dataclass(frozen=True, eq=False)
-class ReportFigure:
-    """One figure of the report.
-
-    Attributes:
-        name: the file stem (``NAME.png``, ``NAME.svg``).
-        title: the heading.
-        caption: what it shows and the numbers behind it; when ``figure`` is None, why it
-            was left out.
-        figure: the matplotlib figure, or None when there is no data for it.
-    """
-
-    name: str
-    title: str
-    caption: str
-    figure: Figure | None
 
 
 # -- the figures ----------------------------------------------------------------------
@@ -185,14 +131,14 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
     _strip_box(ax_best, best, methods, methods)
     ax_best.set_ylabel("best exploration score")
     ax_best.set_title("best exploration score per replicate")
-    parts = [f"{_label(m)}: n = {len(b)} replicates, median best score "
-             f"{format_number(_median(b))}, median time {format_number(_median(h))} h"
+    parts = [f"{method_label(m)}: n = {len(b)} replicates, median best score "
+             f"{format_number(finite_median(b))}, median time {format_number(finite_median(h))} h"
              for m, h, b in zip(methods, hours, best, strict=True)]
     test = ""
     if {"mehk", "mefc"} <= set(methods):
         _, text = brunner_munzel(best[methods.index("mehk")], best[methods.index("mefc")])
         test = f" Best score, MEHK vs MEFC, Brunner-Munzel: {text}."
-        ax_best.set_title(_plain(f"best exploration score per replicate\nMEHK vs MEFC, "
+        ax_best.set_title(plain_text(f"best exploration score per replicate\nMEHK vs MEFC, "
                                 f"Brunner-Munzel {text}"), fontsize=9)
     caption = (f"Each point is one replicate; boxes show quartiles. Left: {TIME_MEASURE}. "
                f"Right: the best exploration score of the run. " + "; ".join(parts) + "."
@@ -232,7 +178,8 @@ def figure_organs(runs: Sequence[RunData]) -> ReportFigure:
             offset = (k - (len(methods) - 1) / 2) * width
             colour = method_colour(m, methods)
             share = np.bincount(c, minlength=len(values))[:len(values)] / max(len(c), 1)
-            top.bar(values + offset, share, width=width, color=colour, label=_plain(_label(m)))
+            top.bar(values + offset, share, width=width, color=colour,
+                    label=plain_text(method_label(m)))
             groups = [(v + offset, fit[c == v]) for v in values if (c == v).any()]
             if groups:
                 box = bottom.boxplot([g for _, g in groups], positions=[p for p, _ in groups],
@@ -242,14 +189,14 @@ def figure_organs(runs: Sequence[RunData]) -> ReportFigure:
                     patch.set_facecolor(colour)
                     patch.set_alpha(0.7)
             if len(c):
-                modes.append(f"{_label(m)} most often {int(np.bincount(c).argmax())} {label}")
+                modes.append(f"{method_label(m)} most often {int(np.bincount(c).argmax())} {label}")
         for ax in (top, bottom):
             ax.set_xticks(values)
             ax.set_xlabel(f"number of {label}")
         top.set_ylabel("share of robots")
         bottom.set_ylabel("exploration score")
     axes[0, 0].legend()
-    sizes = ", ".join(f"{_label(m)} {len(pooled[m])} robots from "
+    sizes = ", ".join(f"{method_label(m)} {len(pooled[m])} robots from "
                       f"{sum(r.method == m for r in with_data)} runs" for m in methods)
     caption = (f"Top: the share of evaluated robots (counted evaluations, replicates pooled) "
                f"with each number of organs; bottom: their exploration scores (boxes: "
@@ -320,16 +267,16 @@ def figure_chassis(runs: Sequence[RunData], *, rng: np.random.Generator) -> Repo
                 ax.hexbin(x, y, gridsize=18, extent=extent, mincnt=1, vmin=0, cmap=cmap,
                           rasterized=True)
             if not _kde_contours(ax, x, y, extent, rng):
-                degenerate.append(f"{_label(m)} {label}")
+                degenerate.append(f"{method_label(m)} {label}")
             ax.set_xlim(extent[0], extent[1])
             ax.set_ylim(extent[2], extent[3])
             ax.set_xlabel(label)
-            ax.set_ylabel(_plain(f"{_label(m)}: exploration score"))
+            ax.set_ylabel(plain_text(f"{method_label(m)}: exploration score"))
             if len(x) > 2 and np.ptp(x) > 0 and np.ptp(y) > 0:
                 rho = float(stats.spearmanr(x, y).statistic)
                 ax.set_title(f"Spearman rho {rho:+.2f} (n = {len(x)})", fontsize=9)
-                notes.append(f"{_label(m)} {label} rho {rho:+.2f}")
-    sizes = ", ".join(f"{_label(m)} n = {len(pooled[m])}" for m in methods)
+                notes.append(f"{method_label(m)} {label} rho {rho:+.2f}")
+    sizes = ", ".join(f"{method_label(m)} n = {len(pooled[m])}" for m in methods)
     caption = (f"Hexagons count the counted evaluations (replicates pooled; {sizes}); black "
                f"lines are contours of a Gaussian kernel density estimate (scipy "
                f"gaussian_kde on at most {KDE_POINTS} points drawn at random). Spearman rank "
@@ -375,9 +322,9 @@ def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
                 k = where[i]
                 ax.scatter(sel.fitness[k], sel.sparsity[k], s=90, marker="*", color="black",
                            zorder=4)
-                ax.annotate(_plain(pick), (sel.fitness[k], sel.sparsity[k]), fontsize=8,
+                ax.annotate(plain_text(pick), (sel.fitness[k], sel.sparsity[k]), fontsize=8,
                             xytext=(4, 4), textcoords="offset points")
-        ax.set_title(_plain(f"{run.name} ({_label(run.method)})"), fontsize=9)
+        ax.set_title(plain_text(f"{run.name} ({method_label(run.method)})"), fontsize=9)
         ax.set_xlabel("fitness (exploration score)")
         ax.set_ylabel("sparsity")
         picks = ", ".join(f"{p} #{i}" for p, i in sel.picks.items())
@@ -435,16 +382,17 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
                     patch.set_facecolor(colour)
                     patch.set_alpha(0.5)
             ax.scatter(k + _spread(len(g), 0.16), np.sort(g), s=14, color=colour, zorder=3)
-        ax.set_xticks(range(len(methods)), [_plain(_label(m)) for m in methods])
+        ax.set_xticks(range(len(methods)), [plain_text(method_label(m)) for m in methods])
         ax.set_xlim(-0.6, len(methods) - 0.4)
         ax.set_ylabel("best score")
         if {"mehk", "mefc"} <= set(methods):
             _, text = brunner_munzel(groups[methods.index("mehk")],
                                      groups[methods.index("mefc")])
         else:
-            text = f"n/a (only {', '.join(_label(m) for m in methods)})"
-        ax.set_title(_plain(f"{task}\nBrunner-Munzel {text}"), fontsize=8)
-        counts = ", ".join(f"{_label(m)} n = {len(g)} median {format_number(_median(g.tolist()))}"
+            text = f"n/a (only {', '.join(method_label(m) for m in methods)})"
+        ax.set_title(plain_text(f"{task}\nBrunner-Munzel {text}"), fontsize=8)
+        counts = ", ".join(f"{method_label(m)} n = {len(g)} median "
+                           f"{format_number(finite_median(g.tolist()))}"
                            for m, g in zip(methods, groups, strict=True))
         parts.append(f"{task}: {counts}; {text}")
     unfinished = sum(1 for r in runs for j in r.jobs) - len(jobs)
@@ -479,262 +427,18 @@ def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
             mine = [j for j in jobs if j.task == task and j.method == m]
             for k, job in enumerate(mine):
                 ax.plot(job.curve[:, 0], job.curve[:, 1], color=method_colour(m, methods),
-                        lw=1.2, alpha=0.8, label=_plain(_label(m)) if k == 0 else None)
+                        lw=1.2, alpha=0.8, label=plain_text(method_label(m)) if k == 0 else None)
             if mine:
-                final = _median(float(j.curve[-1, 1]) for j in mine)
-                parts.append(f"{task} {_label(m)}: {len(mine)} jobs, median final best "
+                final = finite_median(float(j.curve[-1, 1]) for j in mine)
+                parts.append(f"{task} {method_label(m)}: {len(mine)} jobs, median final best "
                              f"{format_number(final)}")
-        ax.set_title(_plain(task))
+        ax.set_title(plain_text(task))
         ax.set_xlabel("evaluations")
         ax.set_ylabel("best score so far")
         ax.legend(fontsize=8)
     caption = ("Best task score so far against the cumulative number of evaluations, one "
                "line per (robot, task) job, coloured by the method that evolved the robot. "
                + "; ".join(parts) + ".")
-    return ReportFigure(name, title, caption, fig)
-
-
-@dataclass(frozen=True, eq=False)
-class EvolutionCurve:
-    """A run's fitness against counted evaluations (see :func:`evolution_curve`).
-
-    Attributes:
-        evaluations: counted evaluations 1..n, (n,) int64.
-        best: the best fitness of an ``ok`` episode so far, (n,) (NaN before the first).
-        median: the median fitness of the population after each result, (n,).
-    """
-
-    evaluations: np.ndarray
-    best: np.ndarray
-    median: np.ndarray
-
-
-def evolution_curve(evaluations: Evaluations, population: int) -> EvolutionCurve:
-    """Best-so-far and population-median fitness after each counted evaluation.
-
-    The steady-state population of :class:`are_evo.ame.AME` is replayed: every counted
-    result (``ok``, ``unstable`` or ``failed``, with its recorded fitness) joins, and
-    beyond ``population`` members the one with the lowest fitness leaves (the oldest,
-    lowest id, of equals). Results are replayed in id order, the order of
-    :class:`~are_evo.database.Evaluations` (the order they were told in for a serial
-    run; with parallel workers, results may have come back in another order). Best so
-    far counts only ``ok`` episodes, as :attr:`RunData.best_score` does.
-
-    Args:
-        evaluations: a run's counted evaluations with a score.
-        population: the population's size once full (``config["population"]``).
-
-    Returns:
-        the curves, one value per counted evaluation.
-
-    Raises:
-        ValueError: a population below 1.
-    """
-    if population < 1:
-        raise ValueError(f"population must be at least 1, got {population}")
-    fitness = np.asarray(evaluations.fitness, dtype=float)
-    ok = np.asarray(evaluations.ok, dtype=bool)
-    ids = np.asarray(evaluations.ids)
-    best = np.maximum.accumulate(np.where(ok, fitness, -np.inf))
-    best[np.isneginf(best)] = np.nan
-    median = np.empty(len(fitness))
-    members: list[tuple[float, int]] = []  # the population, sorted by (fitness, id)
-    for k, (f, i) in enumerate(zip(fitness.tolist(), ids.tolist(), strict=True)):
-        bisect.insort(members, (f, i))
-        if len(members) > population:
-            del members[0]  # the lowest fitness, the oldest of equals
-        m = len(members)
-        median[k] = members[m // 2][0] if m % 2 else (members[m // 2 - 1][0]
-                                                      + members[m // 2][0]) / 2
-    return EvolutionCurve(np.arange(1, len(fitness) + 1, dtype=np.int64), best, median)
-
-
-def _curve_grid(n: int) -> np.ndarray:
-    """At most :data:`CURVE_POINTS` counts from 1 to n, both ends included."""
-    return np.unique(np.linspace(1, n, min(n, CURVE_POINTS)).round().astype(np.int64))
-
-
-def _across_runs(curves: Sequence[np.ndarray], grid: np.ndarray) -> np.ndarray:
-    """(3, len(grid)) 25th, 50th and 75th percentiles across runs at each count of
-    ``grid`` (over the runs that reached it; NaN where none has a value)."""
-    table = np.full((len(curves), len(grid)), np.nan)
-    for row, curve in zip(table, curves, strict=True):
-        reached = grid <= len(curve)
-        row[reached] = curve[grid[reached] - 1]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns
-        return np.nanpercentile(table, [25, 50, 75], axis=0)
-
-
-def figure_evolution(runs: Sequence[RunData]) -> ReportFigure:
-    """Figure 8: the evolution curve, best-so-far and population-median fitness against
-    counted evaluations (:func:`evolution_curve`); a method with several runs is drawn
-    as the median across its runs, with the interquartile band of best so far.
-
-    Args:
-        runs: the runs.
-
-    Returns:
-        the figure (left out without counted evaluations).
-    """
-    name, title = "evolution", "Evolution curve: best and median fitness"
-    with_data = [r for r in runs if len(r.evaluations)]
-    if not with_data:
-        return ReportFigure(name, title, "Left out: no counted evaluation in any run.", None)
-    methods = methods_of(with_data)
-    fig = Figure(figsize=(7.5, 4.5), dpi=100, layout="constrained")
-    ax = fig.subplots()
-    parts = []
-    for m in methods:
-        mine = [r for r in with_data if r.method == m]
-        curves = [evolution_curve(r.evaluations, int(r.config.get("population", 100)))
-                  for r in mine]
-        colour = method_colour(m, methods)
-        finals = [float(c.best[-1]) if math.isfinite(c.best[-1]) else None for c in curves]
-        counts = [len(c.evaluations) for c in curves]
-        if len(mine) == 1:
-            (curve,), (run,) = curves, mine
-            ax.plot(curve.evaluations, curve.best, color=colour, lw=1.6, drawstyle="steps-post",
-                    label=_plain(f"{_label(m)} best so far ({run.name})"))
-            ax.plot(curve.evaluations, curve.median, color=colour, lw=1.2, ls="--",
-                    label=_plain(f"{_label(m)} population median"))
-            parts.append(f"{_label(m)}: 1 run ({run.name}), {counts[0]} counted evaluations, "
-                         f"final best {format_number(finals[0])}, final population median "
-                         f"{format_number(float(curve.median[-1]))}")
-            continue
-        grid = _curve_grid(max(counts))
-        q_best = _across_runs([c.best for c in curves], grid)
-        q_median = _across_runs([c.median for c in curves], grid)
-        ax.fill_between(grid, q_best[0], q_best[2], color=colour, alpha=0.25, lw=0, step="post",
-                        label=_plain(f"{_label(m)} best so far, 25-75 %"))
-        ax.plot(grid, q_best[1], color=colour, lw=1.6, drawstyle="steps-post",
-                label=_plain(f"{_label(m)} best so far, median of {len(mine)} runs"))
-        ax.plot(grid, q_median[1], color=colour, lw=1.2, ls="--",
-                label=_plain(f"{_label(m)} population median, median of runs"))
-        kept = [f for f in finals if f is not None]
-        spread = (f" (IQR {format_number(float(np.percentile(kept, 25)))}-"
-                  f"{format_number(float(np.percentile(kept, 75)))})" if kept else "")
-        counted = (f"{counts[0]} counted evaluations each" if min(counts) == max(counts)
-                   else f"{min(counts)}-{max(counts)} counted evaluations")
-        parts.append(f"{_label(m)}: {len(mine)} runs, {counted}, median final best "
-                     f"{format_number(_median(finals))}{spread}")
-    ax.set_xlabel("counted evaluations")
-    ax.set_ylabel("fitness (exploration score)")
-    ax.legend(fontsize=8)
-    caption = ("Solid: the best fitness of an ok episode so far; dashed: the median fitness "
-               "of the steady-state population (replayed from the run database: each "
-               "counted result joins, beyond the population size the lowest fitness "
-               "leaves). For a method with several runs, lines are medians across its "
-               "runs at each count (over the runs that reached it) and the band is the "
-               "interquartile range of best so far. " + "; ".join(parts) + ".")
-    return ReportFigure(name, title, caption, fig)
-
-
-@dataclass(frozen=True, eq=False)
-class GalleryEntry:
-    """A robot of the gallery.
-
-    Attributes:
-        run: the run's name.
-        method: its method.
-        evaluation_id: its evaluation in the run.
-        labels: why it is shown (``best``, pick names).
-        fitness: its exploration score.
-        genome: its genome.
-        downstream: task -> best downstream score, from the run's finished jobs.
-    """
-
-    run: str
-    method: str
-    evaluation_id: int
-    labels: tuple[str, ...]
-    fitness: float
-    genome: Genome
-    downstream: dict[str, float]
-
-
-def gallery_entries(runs: Sequence[RunData], n: int) -> list[GalleryEntry]:
-    """The robots of the gallery: the best design of every run, then the picks, at most n.
-
-    Args:
-        runs: the runs.
-        n: the most robots to show.
-
-    Returns:
-        the entries (a design that is both best and a pick is shown once, with both names).
-    """
-    chosen: dict[tuple[int, int], list[str]] = {}
-    for k, run in enumerate(runs):
-        if run.best_id is not None:
-            chosen[(k, run.best_id)] = ["best"]
-    for k, run in enumerate(runs):
-        for pick, i in (run.selection.picks.items() if run.selection else ()):
-            chosen.setdefault((k, i), []).append(pick)
-    entries = []
-    for (k, i), labels in list(chosen.items())[:n]:
-        run = runs[k]
-        downstream: dict[str, float] = {}
-        for job in run.jobs:
-            if job.evaluation_id == i and job.best_score is not None and job.status == "done":
-                downstream[job.task] = max(job.best_score, downstream.get(job.task, -math.inf))
-        entries.append(GalleryEntry(run.name, run.method, i, tuple(labels),
-                                    _fitness_of(run, i), run.genomes[i], downstream))
-    return entries
-
-
-def _fitness_of(run: RunData, evaluation_id: int) -> float:
-    """The exploration score of a run's best design or of one of its picks."""
-    where = np.flatnonzero(run.evaluations.ids == evaluation_id)
-    if len(where):
-        return float(run.evaluations.fitness[where[0]])
-    selection = run.selection  # a pick: load_run checked it is among the selection's designs
-    assert selection is not None
-    return float(selection.fitness[np.flatnonzero(selection.ids == evaluation_id)[0]])
-
-
-def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> ReportFigure:
-    """Figure 7: rendered robots with their scores (see :func:`gallery_entries`).
-
-    Args:
-        runs: the runs.
-        n: the most robots to draw.
-
-    Returns:
-        the figure (left out when n is 0 or no run has a scored design).
-
-    Raises:
-        ValueError: n below 0 (pass 0 to leave the gallery out).
-    """
-    name, title = "gallery", "Gallery of robots"
-    if n < 0:
-        raise ValueError(f"n must be at least 0 (0 leaves the gallery out), got {n}")
-    if n == 0:
-        return ReportFigure(name, title, "Left out: a gallery of 0 robots was asked for.",
-                            None)
-    entries = gallery_entries(runs, n)
-    if not entries:
-        return ReportFigure(name, title, "Left out: no run has a scored design yet.", None)
-    methods = methods_of(runs)
-    cols = min(4, len(entries))
-    rows = math.ceil(len(entries) / cols)
-    fig = Figure(figsize=(3.2 * cols, 3.4 * rows), dpi=100, layout="constrained")
-    axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    for ax, entry in zip(axes, entries, strict=False):
-        draw_model(ax, build(decode(entry.genome)), width=320)  # a picture, in the SVG too
-        scores = f"explore {entry.fitness:.3f}"
-        if entry.downstream:
-            scores += "\n" + ", ".join(f"{t} {s:.2f}" for t, s in entry.downstream.items())
-        ax.set_title(_plain(f"{entry.run} #{entry.evaluation_id} ({', '.join(entry.labels)})"
-                           f"\n{scores}"), fontsize=8, color=method_colour(entry.method, methods))
-    for ax in axes[len(entries):]:
-        ax.set_visible(False)
-    total = sum(r.best_id is not None for r in runs)
-    caption = (f"{len(entries)} robots, decoded from their genomes (in run.db or the run "
-               f"record) and drawn by the toolkit's preview renderer: the best design of each "
-               f"run ({total} runs have one), then the selection's picks; titles give the "
-               f"exploration score and, for trained robots, the best downstream score per task. "
-               + "; ".join(f"{e.run} #{e.evaluation_id} {'/'.join(e.labels)} "
-                           f"{e.fitness:.3f}" for e in entries) + ".")
     return ReportFigure(name, title, caption, fig)
 
 
@@ -780,7 +484,7 @@ def method_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:
         rows.append({"method": m, "replicates": len(mine),
                      "evaluated": sum(r.evaluated for r in mine),
                      "counted": sum(len(r.evaluations) for r in mine),
-                     "median_best": _median(r.best_score for r in mine),
-                     "median_hours": _median(r.hours for r in mine),
-                     "median_cpu_hours": _median(r.cpu_hours for r in mine)})
+                     "median_best": finite_median(r.best_score for r in mine),
+                     "median_hours": finite_median(r.hours for r in mine),
+                     "median_cpu_hours": finite_median(r.cpu_hours for r in mine)})
     return rows
