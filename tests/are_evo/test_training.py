@@ -1,4 +1,5 @@
-"""Downstream training: the worker, the driver and its database, resume, ``are train``."""
+"""Downstream training: the driver (what it records, resume, stop rules), the jobs of a
+run, ``are train``. The worker and the database have their own test files."""
 
 import itertools
 import json
@@ -10,19 +11,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from are_design import Design, decode
-from are_design.grid import BASE_RING, HEAD_COLUMN, N
-from are_design.organs import make_organ
+from are_design import decode
 from are_design.physics import TIMESTEP
 from are_evo.ame import RunConfig
 from are_evo.cli import main
 from are_evo.database import DatabaseError, RunDatabase
 from are_evo.ncmaes import StopRules
 from are_evo.train_database import FILENAME, TrainConfig, TrainDatabase, TrainJob
-from are_evo.train_evaluation import _scene, controller_size, evaluate_controller
+from are_evo.train_evaluation import evaluate_controller
 from are_evo.training import train
 
-S = 0.0198
 # columns that depend on timing or the machine, not on the training's decisions
 TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
 # the stop rules off: every job spends its budget (1 s episodes collapse at once)
@@ -32,23 +30,6 @@ TINY = TrainConfig(budget=14, population=4, duration=1.0, seed=5, **StopRules.of
 RESTARTING = replace(TINY, budget=40, **StopRules(
     collapse_std=None, stagnation_generations=2, stagnation_tolerance=1.0,
     max_population=8).stop_rules())
-
-
-def roller() -> Design:
-    """A two-layer slab around the head with a wheel at each corner of the +-y faces:
-    it rolls along x, the corridor's axis."""
-    voxels = np.zeros((N, N, N), dtype=bool)
-    voxels[2:9, 2:9, 0:2] = True
-    voxels &= ~HEAD_COLUMN
-    voxels |= BASE_RING
-    organs = tuple(make_organ("wheel", (sx * 3, sy * 3, -4), (0, sy), S)
-                   for sx in (1, -1) for sy in (1, -1))
-    return Design(voxels, organs, (), S, True, "", {})
-
-
-@pytest.fixture(scope="module")
-def design_json():
-    return roller().to_json()
 
 
 def table(path, name, order):
@@ -66,41 +47,6 @@ def rows(train_dir):
     return {name: table(path, name, order) for name, order in
             (("train", "id"), ("job", "id"), ("generation", "job_id, generation"),
              ("candidate", "job_id, generation, k"))}
-
-
-# -- the worker -----------------------------------------------------------------------
-
-
-def test_the_worker_runs_one_episode_and_caches_the_scene(design_json):
-    n_in, n_out, n_params = controller_size(design_json, "locomotion")
-    assert (n_in, n_out, n_params) == (4, 4, 6 * (4 + 6 + 1) + 4 * 7)
-    params = np.random.default_rng(0).uniform(-1, 1, n_params).tolist()
-    hits = _scene.cache_info().hits
-    a = evaluate_controller(design_json, params, task="locomotion", duration=2.0, seed=3)
-    b = evaluate_controller(design_json, params, task="locomotion", duration=2.0, seed=3)
-    assert _scene.cache_info().hits >= hits + 2  # built by controller_size, reused since
-    assert a["status"] == "ok" and a["error"] == "" and 0.0 <= a["score"] <= 1.0
-    assert {k: v for k, v in a.items() if k not in TIMED} == \
-        {k: v for k, v in b.items() if k not in TIMED}
-    assert len(a["behaviour"]) == 2 and all(0.0 <= v <= 1.0 for v in a["behaviour"])
-    assert a["sim_time_s"] == pytest.approx(2.0) and a["wall_time_s"] > 0
-    json.dumps(a)  # plain data
-
-
-@pytest.mark.parametrize(("design", "params", "task"), [
-    ("not json", [0.0] * 94, "locomotion"), (None, [0.0] * 3, "locomotion"),
-    (None, [0.0] * 94, "nowhere")])
-def test_the_worker_never_raises(design_json, design, params, task):
-    result = evaluate_controller(design or design_json, params, task=task, duration=1.0,
-                                 seed=0)
-    assert result["status"] == "failed" and result["score"] == 0.0
-    assert result["behaviour"] is None and result["error"]
-
-
-def test_a_robot_without_motors_cannot_train():
-    bare = Design(roller().voxels, (), (), S, False, "no wheel and no limb", {})
-    with pytest.raises(ValueError, match="outputs"):
-        controller_size(bare.to_json(), "locomotion")
 
 
 # -- the driver -----------------------------------------------------------------------
@@ -170,8 +116,9 @@ def test_the_database_follows_the_contract(tmp_path, design_json):
         assert g["mean_score"] == pytest.approx(np.mean(scores))
 
 
-def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json):
-    bare = Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json()
+def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json,
+                                                           bare_design_json):
+    bare = bare_design_json
     calls = []
 
     def flaky(design, params, **options):
@@ -390,14 +337,6 @@ def test_a_training_started_with_the_indented_design_layout_resumes(tmp_path, de
     assert [r.evaluations for r in results] == [TINY.budget]
 
 
-def test_open_refuses_what_is_not_a_training_database(tmp_path):
-    with pytest.raises(DatabaseError, match="no training database"):
-        TrainDatabase.open(tmp_path / FILENAME)
-    (tmp_path / FILENAME).write_text("hello")
-    with pytest.raises(DatabaseError, match="corrupt"):
-        TrainDatabase.open(tmp_path / FILENAME, readonly=True)
-
-
 def test_two_processes_give_the_rows_of_the_serial_executor(tmp_path, design_json):
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "push", design_json)]
@@ -544,10 +483,10 @@ def test_are_train_stop_rule_options(tmp_path, design_json, capsys):
     (["DIR", "--task", "hill"], "not a run directory"),
     (["DIR", "--task", "hill", "-o", "OUT"], "trains in place"),
 ])
-def test_are_train_refuses_bad_input(tmp_path, design_json, capsys, argv, message):
+def test_are_train_refuses_bad_input(tmp_path, design_json, bare_design_json, capsys, argv,
+                                     message):
     (tmp_path / "ROBOT").write_text(design_json)
-    (tmp_path / "BARE").write_text(
-        Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json())
+    (tmp_path / "BARE").write_text(bare_design_json)
     (tmp_path / "NOTJSON").write_text("{")
     (tmp_path / "DIR").mkdir()
     argv = [str(tmp_path / a) if a in ("MISSING", "ROBOT", "BARE", "NOTJSON", "DIR", "OUT")
@@ -605,67 +544,3 @@ def test_a_selection_with_malformed_picks_is_refused(tmp_path, picks, message):
         run_jobs(tmp_path, ["push"])
 
 
-@pytest.mark.parametrize("robot", ["roller", "fittest", "robot-2.v1", "_x", "robôt",
-                                   "a" * 64])
-def test_robot_names_that_are_plain_file_names(robot, design_json):
-    assert TrainJob(robot, "hill", design_json).robot == robot
-
-
-@pytest.mark.parametrize("robot", [f"{UP}x", "..", ".", ".hidden", "-rf", "a/b", "a\\b",
-                                   "/abs", "a b", "a\nb", "", "a" * 65, "x\0y", 5])
-def test_robot_names_that_could_name_a_path_are_refused(robot, design_json):
-    with pytest.raises(ValueError, match=r"robot name .*\(it names files\)"):
-        TrainJob(robot, "hill", design_json)
-
-
-def _result(design_json, robot, task="hill"):
-    """A finished job result; the robot name set past TrainJob's check, as a hostile
-    caller could."""
-    from are_evo.train_database import JobResult
-
-    job = TrainJob("roller", task, design_json)
-    object.__setattr__(job, "robot", robot)
-    return JobResult(1, job, "done", 0.5, (0.1, 0.2), 14, 1.0)
-
-
-def test_write_trained_writes_only_into_trained(tmp_path, design_json):
-    from are_evo.train_database import write_trained
-
-    train_dir = tmp_path / "a" / "b"
-    train_dir.mkdir(parents=True)
-    written = write_trained(train_dir, [_result(design_json, "roller")])
-    assert [p.relative_to(train_dir) for p in written] == [
-        Path("trained/roller.design.json"), Path("trained/roller-hill.params.json")]
-    before = tree(tmp_path)
-    for robot in (ESCAPE, "/tmp/are-escape", "..", f"a/{UP}{ESCAPE}"):
-        with pytest.raises(ValueError):  # nothing written, not even the good one first
-            write_trained(train_dir, [_result(design_json, "good"),
-                                      _result(design_json, robot)])
-        assert tree(tmp_path) == before
-    assert not Path("/tmp/are-escape.design.json").exists()
-
-
-def test_write_trained_does_not_follow_a_trained_link_out(tmp_path, design_json):
-    from are_evo.train_database import write_trained
-
-    train_dir, elsewhere = tmp_path / "run", tmp_path / "elsewhere"
-    train_dir.mkdir()
-    elsewhere.mkdir()
-    (train_dir / "trained").symlink_to(elsewhere)  # planted in a run directory
-    with pytest.raises(ValueError, match="leads out of"):
-        write_trained(train_dir, [_result(design_json, "roller")])
-    assert not any(elsewhere.iterdir())
-
-
-def test_a_training_database_with_a_hostile_robot_name_is_refused(tmp_path, design_json):
-    path = tmp_path / FILENAME
-    TrainDatabase.create(path, {"seed": 0}, [TrainJob("roller", "hill", design_json)],
-                         [None], ["cannot train"], executor="serial", workers=1).close()
-    with sqlite3.connect(path) as conn:
-        conn.execute("UPDATE job SET robot = ?", (ESCAPE,))
-    conn.close()
-    with TrainDatabase.open(path, readonly=True) as database, \
-            pytest.raises(DatabaseError) as refused:
-        database.jobs()
-    assert str(refused.value).startswith(f"{path}: job 1 cannot be read (robot name "
-                                         f"{ESCAPE!r}: expected")
