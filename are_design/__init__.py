@@ -3,7 +3,7 @@
 Pure functions and frozen data; imports nothing from the other packages.
 
 The public names, listed in ``__init__.pyi``, are imported on first use (``lazy_loader``),
-so that importing one light module (``are_design.profiles``) does not load the mesh
+so that importing one light module (``are_design.print_profiles``) does not load the mesh
 libraries.
 """
 

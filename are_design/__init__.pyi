@@ -7,9 +7,9 @@ from .design import Design, Traits
 from .errors import FormatError
 from .genome import Genome, Neuron
 from .organs import MAX_LIMBS, MAX_ORGANS, RULES, Organ, Rejection, Slot, find_slots
+from .print_profiles import Material, Printer, load_profiles
 from .printability import PrintabilityReport, check_design, report
-from .profiles import Material, Printer, load_profiles
-from .reference import REFERENCE_ROBOTS, reference_design
+from .reference_robots import REFERENCE_ROBOTS, reference_design
 from .repress import RepressReport, repress
 from .robot_file import load_robot, robot_from_json
 from .robot_model import Inertial, Joint, Link, ModelError, RobotModel, Visual

@@ -11,7 +11,7 @@ from are_design.catalogue import Catalogue, Shape
 from are_design.chassis import CollisionBox, chassis_solid
 from are_design.design import Design
 from are_design.parts import link_solid
-from are_design.profiles import Material, PrintSettings, load_profiles
+from are_design.print_profiles import Material, PrintSettings, load_profiles
 from are_design.robot_model import (
     ConvexPiece,
     Inertial,

@@ -24,7 +24,7 @@ from are_design.design import Design
 from are_design.ground import GroundContact, ground_contact
 from are_design.organs import printed_cells
 from are_design.overlap import VoxelQuery, shapes_meet_boxes
-from are_design.profiles import Material, Printer, load_profiles
+from are_design.print_profiles import Material, Printer, load_profiles
 from are_design.robot_model import RobotModel
 
 MIN_WALL = 0.0012  # metres

@@ -9,7 +9,7 @@ the toolkit's print settings in that printer's lines and layers
 (:func:`exports.slicer.slice_estimate`),
 and the plastic it lays (its filament length times the filament's section and the
 material's density) is set beside the robot model's chassis mass
-(:meth:`are_design.profiles.PrintSettings.mass`). It prints each design's two masses and
+(:meth:`are_design.print_profiles.PrintSettings.mass`). It prints each design's two masses and
 their ratio, then per printer the median and the extreme ratios and how many designs
 agree within 10 %.
 """

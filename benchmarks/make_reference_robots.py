@@ -13,7 +13,7 @@ import numpy as np
 
 from are_design import compose_design
 from are_design.grid import HALF, N
-from are_design.reference import REFERENCE_ROBOTS
+from are_design.reference_robots import REFERENCE_ROBOTS
 
 OUT = Path(__file__).resolve().parents[1] / "are_design" / "data" / "robots"
 RING = [(x, y) for x in range(-3, 4) for y in range(-3, 4) if max(abs(x), abs(y)) == 3]

@@ -31,7 +31,7 @@ from exports.blueprint import EULER, head_centre
 from exports.bom import FASTENERS, BillOfMaterials
 from exports.files import atomic_write, write_png, write_text_atomic
 from exports.mounting import HEAD, MountingPlan
-from exports.raster import Scene, font, render_views
+from exports.raster import Triangles, font, render_views
 
 VIEWS = (("from -y", -90.0, 0.0), ("from +x", 0.0, 0.0), ("from +y", 90.0, 0.0),
          ("from -x", 180.0, 0.0), ("from above", -90.0, 89.99))
@@ -121,7 +121,7 @@ def _label_points(model: RobotModel, plan: MountingPlan
 
 
 def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320,
-               scene: Scene | None = None) -> np.ndarray:
+               scene: Triangles | None = None) -> np.ndarray:
     """The five views at one scale, each part labelled with its mounting step: RGB pixels.
 
     The four side views are on the left (two rows), the view from above on the right; the
@@ -132,7 +132,7 @@ def draw_views(model: RobotModel, plan: MountingPlan, *, width: int = 320,
         model: the robot.
         plan: its mounting plan (the numbers).
         width: pixels across the widest view.
-        scene: ``Scene.of(model)`` when the caller has it already; default: computed here.
+        scene: ``Triangles.of(model)`` when the caller has it already; default: computed here.
 
     Returns:
         uint8 (h, w, 3).
@@ -358,7 +358,7 @@ radians).</p>
 def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
                    bom: BillOfMaterials, directory: str | Path, *,
                    links: dict[str, str], catalogue: Catalogue | None = None,
-                   title: str = "Assembly sheet", scene: Scene | None = None) -> list[str]:
+                   title: str = "Assembly sheet", scene: Triangles | None = None) -> list[str]:
     """Write the sheet into a bundle directory: views picture, PDF, HTML.
 
     Args:
@@ -371,7 +371,7 @@ def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
             sheet adds its PDF.
         catalogue: the catalogue of the design (default: shipped).
         title: the page title.
-        scene: ``Scene.of(model)`` when the caller has it already (the bundle shares it
+        scene: ``Triangles.of(model)`` when the caller has it already (the bundle shares it
             with ``preview.png``); default: computed here.
 
     Returns:

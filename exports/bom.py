@@ -3,7 +3,7 @@
 Masses come from the ``RobotModel`` (the chassis from its solid's volume and the material
 profile, every bought part from its links), so the total is the model's mass. The chassis
 line also gives its volume, filament and print time: the printer profile's model
-(:meth:`are_design.profiles.Printer.print_time`) or, with ``slice=True``, an installed
+(:meth:`are_design.print_profiles.Printer.print_time`) or, with ``slice=True``, an installed
 slicer's own estimate (:mod:`exports.slicer`). Fasteners are listed per organ mount; they
 are not in the model, and carry no mass here.
 """
@@ -21,7 +21,7 @@ from are_design.build import build
 from are_design.catalogue import Catalogue
 from are_design.design import Design
 from are_design.mount_holes import MountHoles
-from are_design.profiles import Material, Printer, load_profiles
+from are_design.print_profiles import Material, Printer, load_profiles
 from are_design.robot_model import RobotModel
 from exports.mounting import MountingPlan, mounting_plan
 from exports.slicer import SlicerEstimate, find_slicer, slice_estimate

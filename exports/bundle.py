@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from are_design import Catalogue, Design, Genome
+from are_design.print_profiles import Printer, load_profiles
 from are_design.printability import PrintabilityReport, check_design
-from are_design.profiles import Printer, load_profiles
 from are_design.robot_model import ModelError, RobotModel, Visual
 from exports.assembly import write_assembly
 from exports.blueprint import write_blueprint
@@ -29,7 +29,7 @@ from exports.files import write_text_atomic
 from exports.mjcf import write_mjcf
 from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
-from exports.raster import Scene
+from exports.raster import Triangles
 from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
 from exports.stl import write_stl, write_stls
 from exports.threemf import write_3mf
@@ -206,7 +206,7 @@ def _write_all(model: RobotModel, design: Design, genome: Genome | None,
     (out / "report.json").write_text(verdict.to_json())
     (out / "report.md").write_text(verdict.to_markdown() + "\n" + bom.to_markdown())
     title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
-    scene = Scene.of(model)  # the triangles of preview.png and of the assembly views
+    scene = Triangles.of(model)  # the triangles of preview.png and of the assembly views
     write_preview(model, out / "preview.png", title=title, scene=scene)
     files += ["report.json", "report.md", "preview.png"]
     if "bom" in formats:

@@ -16,7 +16,7 @@ from PIL import Image, ImageDraw
 
 from are_design.robot_model import RobotModel
 from exports.files import write_png
-from exports.raster import Scene, font, render_views
+from exports.raster import Triangles, font, render_views
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -54,14 +54,14 @@ def draw_model(ax: Axes, model: RobotModel, *, azimuth: float = AZIMUTH,
 
 
 def write_preview(model: RobotModel, path: str | Path, *, title: str = "",
-                  scene: Scene | None = None) -> Path:
+                  scene: Triangles | None = None) -> Path:
     """Write a PNG picture of the robot (:data:`SIZE`, the title above it), atomically.
 
     Args:
         model: the robot.
         path: the ``.png`` file.
         title: a line of text above the picture (none when empty).
-        scene: ``Scene.of(model)`` when the caller has it already (the bundle shares it
+        scene: ``Triangles.of(model)`` when the caller has it already (the bundle shares it
             with the assembly sheet's views); default: computed here.
 
     Returns:

@@ -45,7 +45,7 @@ def view_rotation(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Scene:
+class Triangles:
     """Every visual triangle of a robot at rest, robot frame: corners (k, 3, 3), unit
     normals (k, 3) and RGB (k, 3) shaded by :data:`LIGHT`."""
 
@@ -54,7 +54,7 @@ class Scene:
     colours: np.ndarray
 
     @classmethod
-    def of(cls, model: RobotModel) -> Scene:
+    def of(cls, model: RobotModel) -> Triangles:
         """The triangles of every visual solid of ``model`` at rest."""
         poses = model.link_poses()
         corners, normals, colours = [], [], []
@@ -161,7 +161,7 @@ def rasterise(tris: np.ndarray, colours: np.ndarray, top_left: tuple[float, floa
 
 def render_views(model: RobotModel, directions: list[tuple[float, float]], *,
                  width: int = 360, height: int | None = None, pad: float = 0.05,
-                 scene: Scene | None = None) -> list[View]:
+                 scene: Triangles | None = None) -> list[View]:
     """Views of a robot from (azimuth, elevation) directions in degrees, at one scale.
 
     Args:
@@ -170,14 +170,14 @@ def render_views(model: RobotModel, directions: list[tuple[float, float]], *,
         width: pixels across the widest view (the scale of every view).
         height: at most this many pixels up the tallest view (the scale shrinks to fit).
         pad: margin around each view, as a fraction of the widest view's robot.
-        scene: ``Scene.of(model)`` when the caller has it already (several pictures of
+        scene: ``Triangles.of(model)`` when the caller has it already (several pictures of
             one robot share it); default: computed here.
 
     Returns:
         one :class:`View` per direction.
     """
     if scene is None:
-        scene = Scene.of(model)
+        scene = Triangles.of(model)
     prepared = []
     for azimuth, elevation in directions:
         rotation = view_rotation(azimuth, elevation)
@@ -213,4 +213,4 @@ def font(size: int, *, bold: bool = False) -> ImageFont.FreeTypeFont:
                               size)
 
 
-__all__ = ["LIGHT", "Scene", "View", "font", "rasterise", "render_views", "view_rotation"]
+__all__ = ["LIGHT", "Triangles", "View", "font", "rasterise", "render_views", "view_rotation"]

@@ -5,7 +5,7 @@ PrusaSlicer (``prusa-slicer`` or ``PrusaSlicer`` on PATH) is preferred, CuraEngi
 otherwise. The chassis is sliced as exported (+z up, no support) for the printer
 profile's machine (its bed, maximum print height, nozzle, layer height and line width)
 with the toolkit's print settings in that printer's lines and layers (walls, top and
-bottom skins, infill: :class:`are_design.profiles.PrintSettings`, whose plastic is what
+bottom skins, infill: :class:`are_design.print_profiles.PrintSettings`, whose plastic is what
 the robot model's chassis weighs; :func:`slicer_command`); the slicer's own time and
 filament figures are read from the G-code it writes.
 """
@@ -19,7 +19,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from are_design.profiles import Material, Printer, PrintSettings, load_profiles
+from are_design.print_profiles import Material, Printer, PrintSettings, load_profiles
 
 PRUSA = ("prusa-slicer", "PrusaSlicer")
 CURA = ("CuraEngine",)

@@ -325,7 +325,7 @@ def catalogue(args: argparse.Namespace) -> Catalogue | None:
 
 def printer(args: argparse.Namespace):
     """The ``--printer`` profile (:class:`are_design.Printer`)."""
-    from are_design.profiles import load_profiles
+    from are_design.print_profiles import load_profiles
 
     try:
         return load_profiles().printer(args.printer)
@@ -439,7 +439,7 @@ def add_decode_options(parser: argparse.ArgumentParser) -> None:
 
 def add_printer_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--printer`` (read by :func:`printer`)."""
-    from are_design.profiles import load_profiles
+    from are_design.print_profiles import load_profiles
 
     profiles = load_profiles()
     names = ", ".join(k + " (default)" * (k == profiles.default_printer)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from are_design import Catalogue, Genome, build, decode
-from are_design.profiles import load_profiles
+from are_design.print_profiles import load_profiles
 from are_design.robot_model import ModelError
 
 SEEDS = [0, 1, 2, 3, 5, 8, 13, 21]

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from are_design import Catalogue, Design, FormatError, Genome, robot_from_json
 from are_design.jsonio import MAX_JSON_CHARS, MAX_JSON_DEPTH, document_json, json_depth, load_json
-from are_design.profiles import load_profiles
+from are_design.print_profiles import load_profiles
 from are_design.robot_file import is_design_document
 
 DEEP = ["[" * 100_000, "{\"a\": " * 100_000, "[{\"a\": " * 50_000,

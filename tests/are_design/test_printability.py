@@ -6,8 +6,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from are_design import Genome, build, decode
+from are_design.print_profiles import load_profiles
 from are_design.printability import MIN_WALL, report
-from are_design.profiles import load_profiles
 
 
 def _report(seed, printer=None):

@@ -17,7 +17,7 @@ from exports.assembly import draw_views
 from exports.blueprint import parse_blueprint
 from exports.bundle import export_bundle
 from exports.mounting import HEAD
-from exports.raster import Scene
+from exports.raster import Triangles
 
 
 class References(HTMLParser):
@@ -77,7 +77,7 @@ def test_the_sheet_files(bundle):
 def test_the_views_are_the_same_with_a_shared_scene(bundle):
     views = draw_views(bundle.model, bundle.plan)
     assert np.array_equal(views, draw_views(bundle.model, bundle.plan,
-                                            scene=Scene.of(bundle.model)))
+                                            scene=Triangles.of(bundle.model)))
     with Image.open(bundle.directory / "assembly" / "views.png") as image:
         assert np.array_equal(np.asarray(image.convert("RGB")), views)  # as the bundle drew it
 

@@ -8,7 +8,7 @@ from PIL import Image
 
 from are_design import Genome, build, decode
 from exports.preview import AZIMUTH, ELEVATION, SIZE, TITLE_BAND, draw_model, write_preview
-from exports.raster import Scene, rasterise, render_views
+from exports.raster import Triangles, rasterise, render_views
 
 
 def square(x0, y0, side, z):
@@ -49,7 +49,7 @@ def test_coincident_triangles_show_the_last_one():
 
 def test_a_shared_scene_draws_the_same_pictures(tmp_path):
     model = build(decode(Genome.random(np.random.default_rng(3))))
-    scene = Scene.of(model)
+    scene = Triangles.of(model)
     directions = [(AZIMUTH, ELEVATION), (0.0, 0.0)]
     own = render_views(model, directions, width=200)
     shared = render_views(model, directions, width=200, scene=scene)

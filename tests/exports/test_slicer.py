@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from are_design import Genome, decode
-from are_design.profiles import load_profiles
+from are_design.print_profiles import load_profiles
 from are_evo.cli import main
 from exports.bom import design_bill_of_materials
 from exports.slicer import slicer_command
