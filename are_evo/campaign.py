@@ -54,8 +54,9 @@ FLAT_FIELDS: dict[str, tuple[str, str]] = {
     "duration": ("run", "duration"), "train_budget": ("train", "budget"),
     "train_population": ("train", "population"), "novelty_step": ("train", "novelty_step"),
     **{name: ("train", name) for name in StopRules().stop_rules()}}
-#: What each run takes from the campaign rather than from the configuration it holds.
-_PER_RUN = {"run": ("method", "seed"), "train": ("seed",)}
+#: The configurations a campaign holds (its fields ``run`` and ``train``), and the fields
+#: of each that every run sets itself (its method, its replicate as seed).
+_PARTS = {"run": ("method", "seed"), "train": ("seed",)}
 
 
 @dataclass(frozen=True)
@@ -148,7 +149,7 @@ class CampaignConfig:
         """The configuration in the flat layout (the options of ``are campaign``): the
         campaign's own fields, :data:`FLAT_FIELDS` and ``timestep``."""
         own = {f.name: getattr(self, f.name) for f in fields(self)
-               if f.name not in _PER_RUN}
+               if f.name not in _PARTS}
         return {**own, "timestep": self.timestep,
                 **{k: getattr(getattr(self, part), name)
                    for k, (part, name) in FLAT_FIELDS.items()}}
@@ -161,7 +162,7 @@ class CampaignConfig:
         Raises:
             ValueError: unknown names, or values the configurations refuse.
         """
-        own = {f.name for f in fields(cls) if f.name not in _PER_RUN}
+        own = {f.name for f in fields(cls) if f.name not in _PARTS}
         unknown = set(values) - own - set(FLAT_FIELDS) - {"timestep"}
         if unknown:
             raise ValueError(f"unknown campaign fields {sorted(unknown)}")
@@ -177,7 +178,7 @@ class CampaignConfig:
     def to_json(self) -> str:
         """The configuration document of ``campaign.json`` (version 4)."""
         parts = {name: {k: v for k, v in asdict(getattr(self, name)).items()
-                        if k not in skip} for name, skip in _PER_RUN.items()}
+                        if k not in skip} for name, skip in _PARTS.items()}
         return json.dumps({"format": FORMAT, "version": VERSION, "replicates": self.replicates,
                            "methods": self.methods, "thresholds": self.thresholds,
                            "tasks": self.tasks, **parts}, indent=1) + "\n"
@@ -192,17 +193,21 @@ class CampaignConfig:
         doc: dict[str, Any] = load_json(text)  # its FormatError is a ValueError
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise ValueError(f"not a campaign file (format {FORMAT!r} expected)")
+        version = doc.get("version")
+        if version not in range(1, VERSION + 1):
+            raise ValueError(f"campaign file version {version!r}: this toolkit reads "
+                             f"versions 1 to {VERSION}")
         values = {k: v for k, v in doc.items() if k not in ("format", "version")}
         for name in ("methods", "tasks"):
             if name in values:
                 values[name] = tuple(values[name])
         try:
-            if doc.get("version") == VERSION:
+            if version == VERSION:
                 run, train = values.pop("run"), values.pop("train")
                 return cls(**values, run=RunConfig.from_dict(run),
                            train=TrainConfig(**train))
             values = {"timestep": None, **values}  # before version 3: the former physics
-            if doc.get("version") == 1:  # before the stop rules: trained without them
+            if version == 1:  # before the stop rules: trained without them
                 values = {**StopRules.off().stop_rules(), **values}
             return cls.from_flat(values)
         except (TypeError, KeyError) as exc:

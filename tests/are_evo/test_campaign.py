@@ -60,6 +60,8 @@ def test_a_campaign_holds_the_run_and_train_configurations_each_run_takes():
 
 def test_a_version_3_file_reads_as_the_configuration_it_held():
     assert CampaignConfig.from_json(json.dumps(VERSION_3)) == SAME_AS_VERSION_3
+    with pytest.raises(ValueError, match="version 5: this toolkit reads versions 1 to 4"):
+        CampaignConfig.from_json(json.dumps({**VERSION_3, "version": 5}))
     assert SAME_AS_VERSION_3.flat() == {k: tuple(v) if isinstance(v, list) else v
                                         for k, v in VERSION_3.items()
                                         if k not in ("format", "version")}
