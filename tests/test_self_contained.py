@@ -31,7 +31,9 @@ def project_files() -> list[Path]:
     files = []
     for path in ROOT.rglob("*"):
         rel = path.relative_to(ROOT)
+        # rel == .git: a linked worktree's .git is a file, git's pointer to the checkout
         if path.is_file() and not SKIPPED_DIRS.intersection(rel.parts[:-1]) \
+                and rel != Path(".git") \
                 and not any(p.endswith(".egg-info") for p in rel.parts):
             files.append(rel)
     return sorted(files)
