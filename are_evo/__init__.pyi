@@ -1,7 +1,7 @@
 """Names re-exported by are_evo, for type checkers; ``__init__.py`` loads them lazily."""
 
-from .ame import AME, Candidate, RunConfig, drive
-from .campaign import CampaignConfig
+from .ame import AME, Candidate, RunConfig
+from .campaign import CampaignConfig, CampaignStep, run_campaign
 from .database import (
     DatabaseError,
     EvaluationRow,
@@ -36,20 +36,27 @@ from .report import (
     write_report,
     write_run_record,
 )
-from .run import RunProgress, check_new_run_dir, evolve, export_best, run_config
+from .run import (
+    RunProgress,
+    SelectionExport,
+    check_new_run_dir,
+    drive,
+    evolve,
+    export_best,
+    run_config,
+    select_and_export,
+)
 from .selection import Selection, pareto_front, picks, select_run, sparsity, write_selection
-from .training import (
+from .train_database import (
     DOWNSTREAM_TASKS,
     JobResult,
     TrainConfig,
     TrainDatabase,
     TrainJob,
-    TrainProgress,
-    evaluate_controller,
-    run_jobs,
-    train,
     write_trained,
 )
+from .train_evaluation import evaluate_controller
+from .training import TrainProgress, run_jobs, train
 
 __all__ = [
     "AME",
@@ -58,6 +65,7 @@ __all__ = [
     "METHODS",
     "NCMAES",
     "CampaignConfig",
+    "CampaignStep",
     "Candidate",
     "DatabaseError",
     "Dispatcher",
@@ -78,6 +86,7 @@ __all__ = [
     "RunProgress",
     "RunSummary",
     "Selection",
+    "SelectionExport",
     "SerialExecutor",
     "StopRules",
     "TrainConfig",
@@ -103,8 +112,10 @@ __all__ = [
     "pareto_front",
     "picks",
     "report_figures",
+    "run_campaign",
     "run_config",
     "run_jobs",
+    "select_and_export",
     "select_run",
     "sparsity",
     "train",

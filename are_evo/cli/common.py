@@ -14,8 +14,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import signal
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -38,6 +39,27 @@ MAX_COUNT = 10**9
 
 class InputError(Exception):
     """Bad user input: the message is the whole line to print."""
+
+
+#: The arguments the library's refusals tell you to pass, and the options of ``are``
+#: that pass them: (pattern of the library's words, the command line's).
+ARGUMENT_OPTIONS = (
+    (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
+    (re.compile(r"\bpass resume=True\b"), "pass --resume"),
+    (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
+    (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
+    (re.compile(r"\btrust_task=True\b"), "--trust-task"),
+)
+
+
+def library_error(error: BaseException | str) -> InputError:
+    """A refusal of the library (or a line that quotes one) as the command line's
+    one-line error: the arguments it names (``pass overwrite=True``) become the options
+    that pass them (:data:`ARGUMENT_OPTIONS`)."""
+    text = str(error)
+    for pattern, option in ARGUMENT_OPTIONS:
+        text = pattern.sub(option, text)
+    return InputError(text)
 
 
 @dataclass(frozen=True)
@@ -193,13 +215,16 @@ def name(text: str) -> str:
     return text
 
 
-def default_of(config: type, name: str) -> Any:
-    """The default of field ``name`` of a configuration dataclass, for a help text."""
+def default_of(config: type | Mapping[str, Any], name: str) -> Any:
+    """The default of field ``name`` of a configuration dataclass, for a help text; or
+    its value in a mapping of defaults (``CampaignConfig().flat()``)."""
+    if isinstance(config, Mapping):
+        return config[name]
     (field,) = (f for f in fields(config) if f.name == name)
     return field.default
 
 
-def default_help(config: type, name: str) -> str:
+def default_help(config: type | Mapping[str, Any], name: str) -> str:
     """``default VALUE`` for a help text: the default of field ``name`` of a configuration
     dataclass (:func:`default_of`), a number as ``%g``, a tuple of names comma-separated."""
     value = default_of(config, name)
@@ -300,7 +325,7 @@ def catalogue(args: argparse.Namespace) -> Catalogue | None:
 
 def printer(args: argparse.Namespace):
     """The ``--printer`` profile (:class:`are_design.Printer`)."""
-    from are_design.profiles import load_profiles
+    from are_design.print_profiles import load_profiles
 
     try:
         return load_profiles().printer(args.printer)
@@ -414,7 +439,7 @@ def add_decode_options(parser: argparse.ArgumentParser) -> None:
 
 def add_printer_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--printer`` (read by :func:`printer`)."""
-    from are_design.profiles import load_profiles
+    from are_design.print_profiles import load_profiles
 
     profiles = load_profiles()
     names = ", ".join(k + " (default)" * (k == profiles.default_printer)

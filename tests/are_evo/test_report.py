@@ -34,7 +34,7 @@ from are_evo.report import (
     save_figure,
     write_run_record,
 )
-from are_evo.training import TrainDatabase
+from are_evo.train_database import TrainDatabase
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
            "gallery", "evolution")
@@ -180,6 +180,18 @@ def test_campaign_expands_to_its_runs(campaign):
     assert all(len(j.curve) == 4 for r in runs for j in r.jobs)
     # a run named twice, directly and through its campaign, is read once
     assert len(load_runs([campaign / "mehk-01", campaign])) == 2
+
+
+def test_reading_a_train_db_imports_no_simulator(campaign, loaded_after):
+    """The report reads train.db through the training database module, which imports
+    neither the simulator nor MuJoCo (as run.db's readers do not)."""
+    code = ("from are_evo.report.data import load_run\n"
+            "from are_evo.train_database import TrainDatabase\n"
+            f"assert len(load_run({str(campaign / 'mehk-01')!r}).jobs) == 6\n"
+            f"with TrainDatabase.open({str(campaign / 'mehk-01' / 'train.db')!r}, "
+            "readonly=True) as database:\n"
+            "    assert len(database.jobs()) == 6")
+    assert loaded_after(code, ("mujoco", "are_sim", "numba")) == []
 
 
 def test_run_data_from_a_database_is_what_load_run_reads_of_it(campaign):

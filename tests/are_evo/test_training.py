@@ -1,65 +1,35 @@
-"""Downstream training: the worker, the driver and its database, resume, ``are train``."""
+"""Downstream training: the driver (what it records, resume, stop rules), the jobs of a
+run, ``are train``. The worker and the database have their own test files."""
 
 import itertools
 import json
 import re
 import sqlite3
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from are_design import Design, decode
-from are_design.grid import BASE_RING, HEAD_COLUMN, N
-from are_design.organs import make_organ
+from are_design import decode
 from are_design.physics import TIMESTEP
 from are_evo.ame import RunConfig
 from are_evo.cli import main
 from are_evo.database import DatabaseError, RunDatabase
 from are_evo.ncmaes import StopRules
-from are_evo.training import (
-    FILENAME,
-    TrainConfig,
-    TrainDatabase,
-    TrainJob,
-    _scene,
-    controller_size,
-    evaluate_controller,
-    train,
-)
+from are_evo.train_database import FILENAME, TrainConfig, TrainDatabase, TrainJob
+from are_evo.train_evaluation import evaluate_controller
+from are_evo.training import train
 
-S = 0.0198
 # columns that depend on timing or the machine, not on the training's decisions
 TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
 # the stop rules off: every job spends its budget (1 s episodes collapse at once)
-TINY = {"budget": 14, "population": 4, "duration": 1.0, "seed": 5, "rules": StopRules.off()}
+TINY = TrainConfig(budget=14, population=4, duration=1.0, seed=5, **StopRules.off().stop_rules())
 # ARE's rules with a stagnation that fires every 2 generations: 4, 4, then 8, 8 (IPOP up
 # to 8), and the job ends after 24 of its 40 evaluations
-RESTARTING = {**TINY, "budget": 40, "rules": StopRules(
-    collapse_std=None, stagnation_generations=2, stagnation_tolerance=1.0, max_population=8)}
-
-
-def config_fields(options):
-    """The configuration fields that ``train``'s options give: its rules as theirs."""
-    return {**{k: v for k, v in options.items() if k != "rules"},
-            **options["rules"].stop_rules()}
-
-
-def roller() -> Design:
-    """A two-layer slab around the head with a wheel at each corner of the +-y faces:
-    it rolls along x, the corridor's axis."""
-    voxels = np.zeros((N, N, N), dtype=bool)
-    voxels[2:9, 2:9, 0:2] = True
-    voxels &= ~HEAD_COLUMN
-    voxels |= BASE_RING
-    organs = tuple(make_organ("wheel", (sx * 3, sy * 3, -4), (0, sy), S)
-                   for sx in (1, -1) for sy in (1, -1))
-    return Design(voxels, organs, (), S, True, "", {})
-
-
-@pytest.fixture(scope="module")
-def design_json():
-    return roller().to_json()
+RESTARTING = replace(TINY, budget=40, **StopRules(
+    collapse_std=None, stagnation_generations=2, stagnation_tolerance=1.0,
+    max_population=8).stop_rules())
 
 
 def table(path, name, order):
@@ -79,41 +49,6 @@ def rows(train_dir):
              ("candidate", "job_id, generation, k"))}
 
 
-# -- the worker -----------------------------------------------------------------------
-
-
-def test_the_worker_runs_one_episode_and_caches_the_scene(design_json):
-    n_in, n_out, n_params = controller_size(design_json, "locomotion")
-    assert (n_in, n_out, n_params) == (4, 4, 6 * (4 + 6 + 1) + 4 * 7)
-    params = np.random.default_rng(0).uniform(-1, 1, n_params).tolist()
-    hits = _scene.cache_info().hits
-    a = evaluate_controller(design_json, params, task="locomotion", duration=2.0, seed=3)
-    b = evaluate_controller(design_json, params, task="locomotion", duration=2.0, seed=3)
-    assert _scene.cache_info().hits >= hits + 2  # built by controller_size, reused since
-    assert a["status"] == "ok" and a["error"] == "" and 0.0 <= a["score"] <= 1.0
-    assert {k: v for k, v in a.items() if k not in TIMED} == \
-        {k: v for k, v in b.items() if k not in TIMED}
-    assert len(a["behaviour"]) == 2 and all(0.0 <= v <= 1.0 for v in a["behaviour"])
-    assert a["sim_time_s"] == pytest.approx(2.0) and a["wall_time_s"] > 0
-    json.dumps(a)  # plain data
-
-
-@pytest.mark.parametrize(("design", "params", "task"), [
-    ("not json", [0.0] * 94, "locomotion"), (None, [0.0] * 3, "locomotion"),
-    (None, [0.0] * 94, "nowhere")])
-def test_the_worker_never_raises(design_json, design, params, task):
-    result = evaluate_controller(design or design_json, params, task=task, duration=1.0,
-                                 seed=0)
-    assert result["status"] == "failed" and result["score"] == 0.0
-    assert result["behaviour"] is None and result["error"]
-
-
-def test_a_robot_without_motors_cannot_train():
-    bare = Design(roller().voxels, (), (), S, False, "no wheel and no limb", {})
-    with pytest.raises(ValueError, match="outputs"):
-        controller_size(bare.to_json(), "locomotion")
-
-
 # -- the driver -----------------------------------------------------------------------
 
 
@@ -121,8 +56,8 @@ def test_ncmaes_improves_the_locomotion_score(tmp_path, design_json):
     """Pure score from generation 1 on (novelty_step 1): the best of the last
     generations beats the best of generation 0, random controllers, by far."""
     [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
-                  executor="serial", budget=48, population=8, duration=10.0, seed=0,
-                  novelty_step=1.0)
+                  TrainConfig(budget=48, population=8, duration=10.0, seed=0,
+                              novelty_step=1.0), executor="serial")
     assert job.status == "done" and job.evaluations == 48 and len(job.curve) == 6
     generations = table(tmp_path / FILENAME, "generation", "generation")
     first = generations[0]["best_score"]
@@ -141,14 +76,14 @@ def test_ncmaes_improves_the_locomotion_score(tmp_path, design_json):
 def test_the_database_follows_the_contract(tmp_path, design_json):
     jobs = [TrainJob("roller", "locomotion", design_json, 17, "mehk"),
             TrainJob("roller", "push", design_json, 17, "mehk")]
-    results = train(tmp_path, jobs, executor="serial", **TINY)
+    results = train(tmp_path, jobs, executor="serial", config=TINY)
     with TrainDatabase.open(tmp_path / FILENAME, readonly=True) as database:
         assert database.journal_mode() == "wal"
     found = rows(tmp_path)
     [run] = found["train"]
     assert run["status"] == "done" and run["seed"] == 5
     config = json.loads(run["config"])
-    expected = config_fields(TINY)
+    expected = TINY.to_dict()
     assert {k: config[k] for k in expected} == expected
     assert config["tasks"] == ["locomotion", "push"]
     assert config["executor"] == "serial" and "numpy" in json.loads(run["versions"])
@@ -160,6 +95,12 @@ def test_the_database_follows_the_contract(tmp_path, design_json):
         assert job["best_score"] == result.best_score
         assert job["stop_rule"] == result.stop_rule == "budget"
         assert job["stop_generation"] == result.stop_generation == 3
+    # train() leaves each job's best controller and the robot's design in trained/
+    trained = tmp_path / "trained"
+    assert sorted(p.name for p in trained.iterdir()) == [
+        "roller-locomotion.params.json", "roller-push.params.json", "roller.design.json"]
+    assert json.loads((trained / "roller-push.params.json").read_text()) == \
+        list(results[1].best_params)
     curve = [g for g in found["generation"] if g["job_id"] == 1]
     assert [g["evaluations"] for g in curve] == [4, 8, 12, 14]
     assert [g["rule"] for g in curve] == [None, None, None, "budget"]
@@ -175,8 +116,9 @@ def test_the_database_follows_the_contract(tmp_path, design_json):
         assert g["mean_score"] == pytest.approx(np.mean(scores))
 
 
-def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json):
-    bare = Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json()
+def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json,
+                                                           bare_design_json):
+    bare = bare_design_json
     calls = []
 
     def flaky(design, params, **options):
@@ -187,7 +129,7 @@ def test_failures_are_recorded_and_never_stop_the_training(tmp_path, design_json
 
     results = train(tmp_path, [TrainJob("bare", "hill", bare),
                                TrainJob("roller", "hill", design_json)],
-                    executor="serial", evaluator=flaky, **TINY)
+                    executor="serial", evaluator=flaky, config=TINY)
     assert [r.status for r in results] == ["failed", "done"]
     assert "outputs" in results[0].error and results[0].evaluations == 0
     assert results[1].evaluations == 14
@@ -222,20 +164,20 @@ def test_a_stopped_training_resumes_to_exactly_the_same_rows(tmp_path, design_js
                                                              sessions, evaluations):
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "rough", design_json)]
-    train(tmp_path / "whole", jobs, executor="serial", **options)
+    train(tmp_path / "whole", jobs, executor="serial", config=options)
     stopped = tmp_path / "stopped"
     for n, committed in sessions:
         with pytest.raises(KeyboardInterrupt):
             train(stopped, jobs, executor="serial", resume=(stopped / FILENAME).exists(),
-                  evaluator=Interrupt(n), **options)
+                  evaluator=Interrupt(n), config=options)
         found = rows(stopped)
         assert found["train"][0]["status"] == "stopped"
         assert [j["evaluations"] for j in found["job"]] == committed
-    results = train(stopped, None, executor="serial", resume=True, **options)
+    results = train(stopped, None, executor="serial", resume=True, config=options)
     assert [r.evaluations for r in results] == [evaluations, evaluations]
     assert rows(stopped) == rows(tmp_path / "whole")
     # a finished training resumes to itself
-    assert train(stopped, jobs, executor="serial", resume=True, **options) == results
+    assert train(stopped, jobs, executor="serial", resume=True, config=options) == results
     if options is RESTARTING:
         curve = [g for g in rows(stopped)["generation"] if g["job_id"] == 1]
         assert [(g["population"], g["restarted"], g["rule"]) for g in curve] == [
@@ -249,8 +191,8 @@ def test_a_rule_ends_a_real_training_and_train_db_records_it(tmp_path, design_js
     collapse at the maximum population ends the job, well before its budget."""
     seen = []
     [job] = train(tmp_path, [TrainJob("roller", "locomotion", design_json)],
-                  executor="serial", budget=100, population=4, duration=1.0, seed=5,
-                  rules=StopRules(max_population=8), progress=seen.append)
+                  TrainConfig(budget=100, population=4, duration=1.0, seed=5,
+                              max_population=8), executor="serial", on_record=seen.append)
     assert (job.status, job.stop_rule, job.stop_generation, job.evaluations) == \
         ("done", "collapse", 1, 12)
     found = rows(tmp_path)
@@ -289,16 +231,16 @@ def test_a_version_1_database_opens_and_resumes_as_it_would_have(tmp_path, desig
     have (the rules off), recording the budget as what stopped each job."""
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "rough", design_json)]
-    train(tmp_path / "whole", jobs, executor="serial", **TINY)
+    train(tmp_path / "whole", jobs, executor="serial", config=TINY)
     old = tmp_path / "old"
     with pytest.raises(KeyboardInterrupt):
-        train(old, jobs, executor="serial", evaluator=Interrupt(19), **TINY)
+        train(old, jobs, executor="serial", evaluator=Interrupt(19), config=TINY)
     version_1(old / FILENAME)
     before = (old / FILENAME).read_bytes()
     with TrainDatabase.open(old / FILENAME, readonly=True) as database:
         assert [(j.status, j.evaluations, j.stop_rule) for j in database.jobs()] == \
             [("done", 14, "budget"), ("running", 4, None)]
-        assert TrainConfig.from_dict(database.config()) == TrainConfig(**config_fields(TINY))
+        assert TrainConfig.from_dict(database.config()) == TINY
     assert (old / FILENAME).read_bytes() == before  # the reader changed nothing
     # the CLI resumes it with its stored configuration, the rules off
     assert main(["train", str(design_json_file(tmp_path, design_json)), "-o", str(old),
@@ -323,7 +265,7 @@ def design_json_file(directory: Path, design_json: str) -> Path:
 def test_a_version_1_training_with_restarts_is_read_but_not_resumed(tmp_path, design_json):
     jobs = [TrainJob("roller", "hill", design_json)]
     with pytest.raises(KeyboardInterrupt):
-        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), **TINY)
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), config=TINY)
     version_1(tmp_path / FILENAME)
     conn = sqlite3.connect(tmp_path / FILENAME)
     with conn:
@@ -332,7 +274,7 @@ def test_a_version_1_training_with_restarts_is_read_but_not_resumed(tmp_path, de
     with TrainDatabase.open(tmp_path / FILENAME, readonly=True) as database:
         assert [j.evaluations for j in database.jobs()] == [4]
     with pytest.raises(ValueError, match=r"restarts=2.*it can be read, not resumed"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
 
 
 def test_a_training_without_a_recorded_step_is_read_but_not_resumed(tmp_path, design_json):
@@ -340,7 +282,7 @@ def test_a_training_without_a_recorded_step_is_read_but_not_resumed(tmp_path, de
     reads with ``timestep`` None, and it is not continued on today's physics."""
     jobs = [TrainJob("roller", "hill", design_json)]
     with pytest.raises(KeyboardInterrupt):
-        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), **TINY)
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(6), config=TINY)
     conn = sqlite3.connect(tmp_path / FILENAME)
     with conn:
         conn.execute("UPDATE train SET config = json_remove(config, '$.timestep')")
@@ -349,36 +291,34 @@ def test_a_training_without_a_recorded_step_is_read_but_not_resumed(tmp_path, de
         assert TrainConfig.from_dict(database.config()).timestep is None
         assert [j.evaluations for j in database.jobs()] == [4]
     with pytest.raises(ValueError, match="before the toolkit recorded its physics step"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
-    train(tmp_path / "other", jobs, executor="serial", **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
+    train(tmp_path / "other", jobs, executor="serial", config=TINY)
     with pytest.raises(ValueError, match=re.escape(f"timestep 0.01 (stored {TIMESTEP})")):
         train(tmp_path / "other", jobs, executor="serial", resume=True,
-              **{**TINY, "timestep": 0.01})
+              config=replace(TINY, timestep=0.01))
 
 
 def test_resume_and_start_refusals(tmp_path, design_json):
     jobs = [TrainJob("roller", "hill", design_json)]
-    for rules, hint in ((StopRules.off().stop_rules(), r"StopRules\(\*\*rules\)"),
-                        (None, r"StopRules\.off\(\)")):
-        with pytest.raises(ValueError, match=f"rules must be a StopRules .*; pass {hint}"):
-            train(tmp_path, jobs, executor="serial", **{**TINY, "rules": rules})
+    with pytest.raises(ValueError, match="config must be a TrainConfig"):
+        train(tmp_path, jobs, TINY.to_dict(), executor="serial")
     assert not (tmp_path / FILENAME).exists()
     with pytest.raises(ValueError, match="no training to resume"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
     with pytest.raises(ValueError, match="no jobs"):
-        train(tmp_path, [], executor="serial", **TINY)
+        train(tmp_path, [], executor="serial", config=TINY)
     with pytest.raises(KeyboardInterrupt):
-        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(2), **TINY)
+        train(tmp_path, jobs, executor="serial", evaluator=Interrupt(2), config=TINY)
     with pytest.raises(ValueError, match="exists"):
-        train(tmp_path, jobs, executor="serial", **TINY)
+        train(tmp_path, jobs, executor="serial", config=TINY)
     with pytest.raises(ValueError, match="budget 20"):
-        train(tmp_path, jobs, executor="serial", resume=True, **{**TINY, "budget": 20})
+        train(tmp_path, jobs, executor="serial", resume=True, config=replace(TINY, budget=20))
     with pytest.raises(ValueError, match="other robots"):
         train(tmp_path, [TrainJob("roller", "push", design_json)], executor="serial",
-              resume=True, **TINY)
+              resume=True, config=TINY)
     with TrainDatabase.open(tmp_path / FILENAME), pytest.raises(DatabaseError,
                                                                 match="another"):
-        train(tmp_path, jobs, executor="serial", resume=True, **TINY)
+        train(tmp_path, jobs, executor="serial", resume=True, config=TINY)
     with pytest.raises(ValueError, match="downstream task"):
         TrainJob("roller", "explore", design_json)
     with pytest.raises(ValueError, match="population"):
@@ -391,27 +331,19 @@ def test_a_training_started_with_the_indented_design_layout_resumes(tmp_path, de
     assert indented != design_json
     with pytest.raises(KeyboardInterrupt):
         train(tmp_path, [TrainJob("roller", "hill", indented)], executor="serial",
-              evaluator=Interrupt(2), **TINY)
+              evaluator=Interrupt(2), config=TINY)
     results = train(tmp_path, [TrainJob("roller", "hill", design_json)], executor="serial",
-                    resume=True, **TINY)
-    assert [r.evaluations for r in results] == [TINY["budget"]]
-
-
-def test_open_refuses_what_is_not_a_training_database(tmp_path):
-    with pytest.raises(DatabaseError, match="no training database"):
-        TrainDatabase.open(tmp_path / FILENAME)
-    (tmp_path / FILENAME).write_text("hello")
-    with pytest.raises(DatabaseError, match="corrupt"):
-        TrainDatabase.open(tmp_path / FILENAME, readonly=True)
+                    resume=True, config=TINY)
+    assert [r.evaluations for r in results] == [TINY.budget]
 
 
 def test_two_processes_give_the_rows_of_the_serial_executor(tmp_path, design_json):
     jobs = [TrainJob("roller", "locomotion", design_json),
             TrainJob("roller", "push", design_json)]
     seen = []
-    train(tmp_path / "serial", jobs, executor="serial", **TINY)
-    train(tmp_path / "process", jobs, executor="process", workers=2, progress=seen.append,
-          **TINY)
+    train(tmp_path / "serial", jobs, executor="serial", config=TINY)
+    train(tmp_path / "process", jobs, executor="process", workers=2, on_record=seen.append,
+          config=TINY)
     assert rows(tmp_path / "process")["candidate"] == rows(tmp_path / "serial")["candidate"]
     assert rows(tmp_path / "process")["job"] == rows(tmp_path / "serial")["job"]
     assert [p.evaluations for p in seen] == list(range(1, 29))
@@ -478,7 +410,7 @@ def test_are_train_a_run_trains_its_three_picks(tmp_path, capsys):
 
 
 def test_are_train_ctrl_c_then_resume(tmp_path, design_json, capsys, monkeypatch):
-    import are_evo.training as training
+    import are_evo.train_evaluation as training
 
     robot = tmp_path / "roller.json"
     robot.write_text(design_json)
@@ -551,10 +483,10 @@ def test_are_train_stop_rule_options(tmp_path, design_json, capsys):
     (["DIR", "--task", "hill"], "not a run directory"),
     (["DIR", "--task", "hill", "-o", "OUT"], "trains in place"),
 ])
-def test_are_train_refuses_bad_input(tmp_path, design_json, capsys, argv, message):
+def test_are_train_refuses_bad_input(tmp_path, design_json, bare_design_json, capsys, argv,
+                                     message):
     (tmp_path / "ROBOT").write_text(design_json)
-    (tmp_path / "BARE").write_text(
-        Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json())
+    (tmp_path / "BARE").write_text(bare_design_json)
     (tmp_path / "NOTJSON").write_text("{")
     (tmp_path / "DIR").mkdir()
     argv = [str(tmp_path / a) if a in ("MISSING", "ROBOT", "BARE", "NOTJSON", "DIR", "OUT")
@@ -612,67 +544,3 @@ def test_a_selection_with_malformed_picks_is_refused(tmp_path, picks, message):
         run_jobs(tmp_path, ["push"])
 
 
-@pytest.mark.parametrize("robot", ["roller", "fittest", "robot-2.v1", "_x", "robôt",
-                                   "a" * 64])
-def test_robot_names_that_are_plain_file_names(robot, design_json):
-    assert TrainJob(robot, "hill", design_json).robot == robot
-
-
-@pytest.mark.parametrize("robot", [f"{UP}x", "..", ".", ".hidden", "-rf", "a/b", "a\\b",
-                                   "/abs", "a b", "a\nb", "", "a" * 65, "x\0y", 5])
-def test_robot_names_that_could_name_a_path_are_refused(robot, design_json):
-    with pytest.raises(ValueError, match=r"robot name .*\(it names files\)"):
-        TrainJob(robot, "hill", design_json)
-
-
-def _result(design_json, robot, task="hill"):
-    """A finished job result; the robot name set past TrainJob's check, as a hostile
-    caller could."""
-    from are_evo.training import JobResult
-
-    job = TrainJob("roller", task, design_json)
-    object.__setattr__(job, "robot", robot)
-    return JobResult(1, job, "done", 0.5, (0.1, 0.2), 14, 1.0)
-
-
-def test_write_trained_writes_only_into_trained(tmp_path, design_json):
-    from are_evo.training import write_trained
-
-    train_dir = tmp_path / "a" / "b"
-    train_dir.mkdir(parents=True)
-    written = write_trained(train_dir, [_result(design_json, "roller")])
-    assert [p.relative_to(train_dir) for p in written] == [
-        Path("trained/roller.design.json"), Path("trained/roller-hill.params.json")]
-    before = tree(tmp_path)
-    for robot in (ESCAPE, "/tmp/are-escape", "..", f"a/{UP}{ESCAPE}"):
-        with pytest.raises(ValueError):  # nothing written, not even the good one first
-            write_trained(train_dir, [_result(design_json, "good"),
-                                      _result(design_json, robot)])
-        assert tree(tmp_path) == before
-    assert not Path("/tmp/are-escape.design.json").exists()
-
-
-def test_write_trained_does_not_follow_a_trained_link_out(tmp_path, design_json):
-    from are_evo.training import write_trained
-
-    train_dir, elsewhere = tmp_path / "run", tmp_path / "elsewhere"
-    train_dir.mkdir()
-    elsewhere.mkdir()
-    (train_dir / "trained").symlink_to(elsewhere)  # planted in a run directory
-    with pytest.raises(ValueError, match="leads out of"):
-        write_trained(train_dir, [_result(design_json, "roller")])
-    assert not any(elsewhere.iterdir())
-
-
-def test_a_training_database_with_a_hostile_robot_name_is_refused(tmp_path, design_json):
-    path = tmp_path / FILENAME
-    TrainDatabase.create(path, {"seed": 0}, [TrainJob("roller", "hill", design_json)],
-                         [None], ["cannot train"], executor="serial", workers=1).close()
-    with sqlite3.connect(path) as conn:
-        conn.execute("UPDATE job SET robot = ?", (ESCAPE,))
-    conn.close()
-    with TrainDatabase.open(path, readonly=True) as database, \
-            pytest.raises(DatabaseError) as refused:
-        database.jobs()
-    assert str(refused.value).startswith(f"{path}: job 1 cannot be read (robot name "
-                                         f"{ESCAPE!r}: expected")
