@@ -12,7 +12,7 @@ import hashlib
 import os
 import shutil
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,9 +36,6 @@ from exports.threemf import write_3mf
 from exports.urdf import mesh_uri_prefix, write_urdf
 from exports.usd import write_usd
 
-FORMATS = ("stl", "urdf", "usd", "mjcf", "bom", "blueprint", "assembly")
-"""What a bundle can hold; ``bom`` is bom.csv, ``assembly`` the assembly sheet (HTML, PDF
-and its picture). report.md always carries the bill of materials."""
 LINKS = {
     "chassis.stl": "the part to print (mm, +z up, no support)",
     "chassis.3mf": "the same part as 3MF (millimetres declared in the file)",
@@ -55,6 +52,102 @@ LINKS = {
 
 class ExportError(ValueError):
     """The bundle cannot be written where or how it was asked (the message says why)."""
+
+
+@dataclass(frozen=True)
+class _Job:
+    """What the format writers of one bundle share: the robot, its plan and bill of
+    materials, the staging directory ``out``, the STL path of each visual (``meshes``),
+    robot.urdf's mesh URI prefix, the preview's triangles and title, and the names
+    written so far (``files``, which grows as each format is written; the assembly sheet
+    lists them)."""
+
+    model: RobotModel
+    design: Design
+    plan: MountingPlan
+    bom: BillOfMaterials
+    catalogue: Catalogue
+    out: Path
+    meshes: dict[str, str]
+    mesh_uri: str
+    scene: Triangles
+    title: str
+    files: list[str]
+
+
+@dataclass(frozen=True)
+class Format:
+    """One format a bundle can hold.
+
+    Attributes:
+        write: writes the format's files into the job's directory and returns their names
+            (relative paths); each file is validated as it is written (read back by its
+            writer, which raises ModelError and leaves nothing when the check fails).
+        meshes: the format needs the STL parts (robot descriptions reference them).
+    """
+
+    write: Callable[[_Job], list[str]]
+    meshes: bool = False
+
+
+def _stl(job: _Job) -> list[str]:
+    """chassis.3mf (the STL parts are written before, for every format that needs them)."""
+    write_3mf(job.model.chassis, job.out / "chassis.3mf")
+    return ["chassis.3mf"]
+
+
+def _urdf(job: _Job) -> list[str]:
+    """robot.urdf, its meshes named as the job's mesh URI says."""
+    write_urdf(job.model, job.out / "robot.urdf", mesh_files=job.meshes, mesh_uri=job.mesh_uri)
+    return ["robot.urdf"]
+
+
+def _usd(job: _Job) -> list[str]:
+    """robot.usda."""
+    write_usd(job.model, job.out / "robot.usda")
+    return ["robot.usda"]
+
+
+def _mjcf(job: _Job) -> list[str]:
+    """robot.xml, the MJCF the simulator runs."""
+    write_mjcf(job.model, job.out / "robot.xml", mesh_files=job.meshes)
+    return ["robot.xml"]
+
+
+def _bom(job: _Job) -> list[str]:
+    """bom.csv, the bill of materials."""
+    write_text_atomic(job.out / "bom.csv", job.bom.to_csv())
+    return ["bom.csv"]
+
+
+def _blueprint(job: _Job) -> list[str]:
+    """blueprint.csv, ARE's layout of the organs."""
+    write_blueprint(job.model, job.out / "blueprint.csv", plan=job.plan, catalogue=job.catalogue)
+    return ["blueprint.csv"]
+
+
+def _assembly(job: _Job) -> list[str]:
+    """The sheet lists the bundle's files written before it (:data:`LINKS`)."""
+    links = {name: what for name, what in LINKS.items() if name in job.files}
+    return write_assembly(job.model, job.design, job.plan, job.bom, job.out, links=links,
+                          catalogue=job.catalogue, title=f"Assembly sheet: {job.title}",
+                          scene=job.scene)
+
+
+REGISTRY: dict[str, Format] = {
+    "stl": Format(_stl, meshes=True),
+    "urdf": Format(_urdf, meshes=True),
+    "usd": Format(_usd),
+    "mjcf": Format(_mjcf, meshes=True),
+    "bom": Format(_bom),
+    "blueprint": Format(_blueprint),
+    "assembly": Format(_assembly),
+}
+"""Each format of a bundle by name, in the order they are written (the assembly sheet
+last: it lists the others); adding a format is one entry."""
+FORMATS = tuple(REGISTRY)
+"""What a bundle can hold; ``bom`` is bom.csv, ``assembly`` the assembly sheet (HTML, PDF
+and its picture). report.md always carries the bill of materials."""
 
 
 @dataclass(frozen=True)
@@ -136,8 +229,10 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         meshes = _write_meshes(model, staging, set(formats))
         sliced = _slice(model, staging, printer) if use_slicer else None
         bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
-        files = _write_all(model, design, genome, verdict, plan, bom, catalogue, staging,
-                           set(formats), meshes, uri_prefix)
+        title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
+        job = _Job(model, design, plan, bom, catalogue, staging, meshes, uri_prefix,
+                   Triangles.of(model), title, files=sorted(set(meshes.values())))
+        files = _write_all(job, genome, verdict, set(formats))
         _replace_dir(staging, place)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -156,13 +251,12 @@ def _slice(model: RobotModel, staging: Path, printer: Printer) -> SlicerEstimate
 
 
 def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, str]:
-    """The STL files (when STL, URDF or MJCF is asked for), and with STL the chassis as
-    ``chassis.3mf`` too: visual name -> STL path.
+    """The STL files, when a format that needs them is asked for: visual name -> STL path.
 
     Organs of one type have the same solids in their link frames: each distinct solid is
     written and checked once, and its file copied for the others.
     """
-    if not formats & {"stl", "urdf", "mjcf"}:
+    if not any(REGISTRY[name].meshes for name in formats):
         return {}
     meshes = mesh_files(model)
     (out / "parts").mkdir()
@@ -179,48 +273,37 @@ def _write_meshes(model: RobotModel, out: Path, formats: set[str]) -> dict[str, 
     for source, visual in copies:
         if source is not visual:
             shutil.copyfile(out / meshes[source.name], out / meshes[visual.name])
-    if "stl" in formats:
-        write_3mf(model.chassis, out / "chassis.3mf")
     return meshes
 
 
-def _write_all(model: RobotModel, design: Design, genome: Genome | None,
-               verdict: PrintabilityReport, plan: MountingPlan, bom: BillOfMaterials,
-               catalogue: Catalogue, out: Path, formats: set[str], meshes: dict[str, str],
-               mesh_uri: str) -> list[str]:
-    files = sorted(set(meshes.values())) + (["chassis.3mf"] if "stl" in formats else [])
-    if "urdf" in formats:
-        write_urdf(model, out / "robot.urdf", mesh_files=meshes, mesh_uri=mesh_uri)
-        files.append("robot.urdf")
-    if "usd" in formats:
-        write_usd(model, out / "robot.usda")
-        files.append("robot.usda")
-    if "mjcf" in formats:
-        write_mjcf(model, out / "robot.xml", mesh_files=meshes)
-        files.append("robot.xml")
-    (out / "design.json").write_text(design.to_json())
-    files.append("design.json")
+def _write_all(job: _Job, genome: Genome | None, verdict: PrintabilityReport,
+               formats: set[str]) -> list[str]:
+    """Write the files every bundle has, then each asked-for format in :data:`REGISTRY`'s
+    order.
+
+    Args:
+        job: the bundle being written (its ``files`` grow as formats are written).
+        genome: written as genome.json when given.
+        verdict: the printability report (report.json, report.md).
+        formats: the names of the formats to write.
+
+    Returns:
+        the bundle's files, relative paths, sorted.
+    """
+    out = job.out
+    (out / "design.json").write_text(job.design.to_json())
+    job.files.append("design.json")
     if genome is not None:
         (out / "genome.json").write_text(genome.to_json())
-        files.append("genome.json")
+        job.files.append("genome.json")
     (out / "report.json").write_text(verdict.to_json())
-    (out / "report.md").write_text(verdict.to_markdown() + "\n" + bom.to_markdown())
-    title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
-    scene = Triangles.of(model)  # the triangles of preview.png and of the assembly views
-    write_preview(model, out / "preview.png", title=title, scene=scene)
-    files += ["report.json", "report.md", "preview.png"]
-    if "bom" in formats:
-        write_text_atomic(out / "bom.csv", bom.to_csv())
-        files.append("bom.csv")
-    if "blueprint" in formats:
-        write_blueprint(model, out / "blueprint.csv", plan=plan, catalogue=catalogue)
-        files.append("blueprint.csv")
-    if "assembly" in formats:
-        links = {name: what for name, what in LINKS.items() if name in files}
-        files += write_assembly(model, design, plan, bom, out, links=links,
-                                catalogue=catalogue, title=f"Assembly sheet: {title}",
-                                scene=scene)
-    return sorted(set(files) | set(_written(out)))
+    (out / "report.md").write_text(verdict.to_markdown() + "\n" + job.bom.to_markdown())
+    write_preview(job.model, out / "preview.png", title=job.title, scene=job.scene)
+    job.files.extend(["report.json", "report.md", "preview.png"])
+    for name, kind in REGISTRY.items():
+        if name in formats:
+            job.files.extend(kind.write(job))
+    return sorted(set(job.files) | set(_written(out)))
 
 
 def _written(out: Path) -> list[str]:
@@ -239,5 +322,5 @@ def _replace_dir(staging: Path, target: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
-__all__ = ["FORMATS", "LINKS", "Bundle", "ExportError", "ModelError", "export_bundle",
-           "mesh_files"]
+__all__ = ["FORMATS", "LINKS", "REGISTRY", "Bundle", "ExportError", "Format", "ModelError",
+           "export_bundle", "mesh_files"]

@@ -166,3 +166,19 @@ def test_an_export_is_the_same_bytes_every_time(tmp_path):
     differ = [name for name in first.files if (first.directory / name).read_bytes()
               != (second.directory / name).read_bytes()]
     assert differ == []
+
+
+def test_the_registry_is_what_formats_offers():
+    from are_evo.cli import build_parser
+
+    assert bundle_module.FORMATS == tuple(bundle_module.REGISTRY)
+    args = build_parser(full=["export"]).parse_args(["export", "robot.json", "-o", "out"])
+    assert args.formats == ",".join(bundle_module.REGISTRY)
+
+
+def test_an_unknown_format_is_refused_naming_the_known_ones(tmp_path):
+    design = decode(Genome.random(np.random.default_rng(3)))
+    with pytest.raises(ValueError, match="unknown formats \\['gltf'\\]") as refused:
+        export_bundle(design, tmp_path / "robot", formats=["stl", "gltf"])
+    assert all(name in str(refused.value) for name in bundle_module.REGISTRY)
+    assert not (tmp_path / "robot").exists()
