@@ -21,6 +21,8 @@ converged (``benchmarks/bench_convergence.py``, docs/simulation.md, "The physics
 at 0.005 s the wheeled reference robots drive as at 0.00125 s, but random designs'
 paths under homeokinesis come out 7 to 10 % short; at 0.0025 s every figure is within
 5 % of the finest step's."""
+TIMESTEP_HELP = "the physics step, s, a divisor of the 0.1 s control period ({default})"
+"""What the physics step option of a run or a training is (its help sentence)."""
 CONTROL_PERIOD = 0.1
 """Seconds between two controller steps (ARE's)."""
 MIN_TIMESTEP = 1e-5

@@ -28,13 +28,13 @@ import re
 from collections import deque
 from collections.abc import Mapping
 from contextvars import ContextVar
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from are_design import Genome
-from are_design.physics import TIMESTEP, control_substeps
+from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
 from are_evo.evaluation import METHODS, TASK
 from are_sim import TASKS, get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
@@ -300,15 +300,25 @@ class RunConfig:
             does not divide the control period.
     """
 
-    method: str = "mehk"
-    budget: int = 10000
-    population: int = 100
-    tournament: int = 4
-    duration: float = 1200.0
-    seed: int = 0
-    task: str = TASK
-    profile: str = DEFAULT_PROFILE
-    timestep: float | None = TIMESTEP
+    # each field's help sentence (its metadata) is the one ``are`` shows for its option:
+    # ``{default}`` stands for ``default VALUE``, ``{value}`` for the value alone,
+    # ``{choices}`` for the option's choices (are_evo.cli.common.add_field_option)
+    method: str = field(default="mehk", metadata={
+        "help": "mehk: homeokinetic controller (default), mefc: fixed random one"})
+    budget: int = field(default=10000, metadata={"help": "counted evaluations ({default})"})
+    population: int = field(default=100, metadata={"help": "population size ({default})"})
+    tournament: int = field(default=4, metadata={
+        "help": "members drawn per tournament ({default})"})
+    duration: float = field(default=1200.0, metadata={
+        "help": "simulated seconds per evaluation ({default})"})
+    seed: int = field(default=0, metadata={"help": "the run's seed ({default})"})
+    task: str = field(default=TASK, metadata={
+        "help": "the task scored: {value} (default: the paper's), another shipped task, or "
+                "your own as package.module:factory"})
+    profile: str = field(default=DEFAULT_PROFILE, metadata={
+        "help": "how the controllers see and drive the body: {choices} (default {value}; "
+                "docs/homeokinesis.md)"})
+    timestep: float | None = field(default=TIMESTEP, metadata={"help": TIMESTEP_HELP})
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:

@@ -83,10 +83,16 @@ class CampaignConfig:
             of another type, or a physics step that differs between them.
     """
 
-    replicates: int = 30
-    methods: tuple[str, ...] = ("mehk", "mefc")
-    thresholds: dict[str, float] | None = None
-    tasks: tuple[str, ...] = DOWNSTREAM_TASKS
+    # the help sentences of the fields' options (``{default}``: ``default VALUE``;
+    # are_evo.cli.common.field_help); ``run`` and ``train`` hold their fields' own
+    replicates: int = field(default=30, metadata={"help": "runs per method ({default})"})
+    methods: tuple[str, ...] = field(default=("mehk", "mefc"), metadata={
+        "help": "comma-separated methods ({default})"})
+    thresholds: dict[str, float] | None = field(default=None, metadata={
+        "help": "selection fitness thresholds, e.g. {thresholds} (default: those, scaled by "
+                "duration/1200 for episodes shorter than 1200 s)"})
+    tasks: tuple[str, ...] = field(default=DOWNSTREAM_TASKS, metadata={
+        "help": "downstream tasks, comma-separated or all (default all)"})
     run: RunConfig = field(default_factory=RunConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
 

@@ -52,7 +52,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -208,13 +208,29 @@ class StopRules:
             a maximum population below 2.
     """
 
-    target: float | None = 0.95
-    stagnation_generations: int = 20
-    stagnation_tolerance: float = 0.05
-    stagnation_of: str = "best"
-    collapse_std: float | None = 0.01
-    ipop: bool = True
-    max_population: int = 80
+    # each field's help sentence (its metadata) is the one ``are`` shows for its option
+    # (``{default}``: ``default VALUE``; are_evo.cli.common.field_help)
+    target: float | None = field(default=0.95, metadata={
+        "help": "end a job once a candidate's task score reaches SCORE (solved; {default}; "
+                "off: never)"})
+    stagnation_generations: int = field(default=20, metadata={
+        "help": "restart a job's CMA-ES when its score has moved by at most "
+                "--stagnation-tolerance over its last N generations ({default}; 0: off)"})
+    stagnation_tolerance: float = field(default=0.05, metadata={
+        "help": "see --stagnation-generations ({default})"})
+    stagnation_of: str = field(default="best", metadata={
+        "help": "the score the stagnation watches: each generation's best or mean task "
+                "score ({default})"})
+    collapse_std: float | None = field(default=0.01, metadata={
+        "help": "restart a job's CMA-ES when every dimension of its generation's behaviours "
+                "(final positions, normalised by the arena) has a standard deviation of at "
+                "most S ({default}; off: never)"})
+    ipop: bool = field(default=True, metadata={
+        "help": "on: each restart doubles the population up to {max_flag}, and one asked at "
+                "that maximum ends the job; off: restarts keep the population, and only "
+                "--target or the budget end a job ({default})"})
+    max_population: int = field(default=80, metadata={
+        "help": "the largest NCMA-ES population IPOP gives ({default})"})
 
     def __post_init__(self) -> None:
         if self.target is not None and (isinstance(self.target, bool) or not isinstance(

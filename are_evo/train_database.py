@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from are_design.physics import TIMESTEP, control_substeps
+from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
 from are_evo.database import package_versions
 from are_evo.ncmaes import GenerationRecord, StopRules
 from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null, reading
@@ -195,13 +195,19 @@ class TrainConfig(StopRules):
             positive number, a negative step, k below 1, a rule out of range.
     """
 
-    budget: int = 10000
-    population: int = 50
-    duration: float | None = None
-    seed: int = 0
-    novelty_step: float = 0.05
+    # the help sentences of the fields' options (``{default}``: ``default VALUE``;
+    # are_evo.cli.common.field_help); k has no option
+    budget: int = field(default=10000, metadata={
+        "help": "evaluations per robot and task ({default})"})
+    population: int = field(default=50, metadata={"help": "NCMA-ES population ({default})"})
+    duration: float | None = field(default=None, metadata={
+        "help": "simulated seconds per episode (default: the task's, 240 s; hill 120 s)"})
+    seed: int = field(default=0, metadata={"help": "the training's seed ({default})"})
+    novelty_step: float = field(default=0.05, metadata={
+        "help": "weight moved from novelty to the task score per generation ({default}: pure "
+                "score from generation {generations})"})
     k: int = 15
-    timestep: float | None = TIMESTEP
+    timestep: float | None = field(default=TIMESTEP, metadata={"help": TIMESTEP_HELP})
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -16,7 +16,7 @@ import math
 import os
 import re
 import signal
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -197,15 +197,16 @@ timestep.__name__ = "number"  # a TOML number in --config files (config_file._NU
 
 
 def add_timestep_option(parser: argparse.ArgumentParser, *, kept: str = "") -> None:
-    """``--timestep S``: the physics step. Without ``kept`` its default is the toolkit's
-    (:data:`are_design.physics.TIMESTEP`); with it (the configuration a resumed run or
-    training keeps, named by ``kept``) the default is None: the configuration's own."""
-    from are_design.physics import TIMESTEP
+    """``--timestep S``: the physics step (:data:`are_design.physics.TIMESTEP_HELP`).
+    Without ``kept`` its default is the toolkit's (:data:`are_design.physics.TIMESTEP`);
+    with it (the configuration a resumed run or training keeps, named by ``kept``) the
+    default is None: the configuration's own."""
+    from are_design.physics import TIMESTEP, TIMESTEP_HELP
 
     parser.add_argument("--timestep", type=timestep, metavar="S",
                         default=None if kept else TIMESTEP,
-                        help=f"the physics step, s, a divisor of the 0.1 s control period "
-                             f"(default {TIMESTEP:g}{'; ' + kept if kept else ''})")
+                        help=TIMESTEP_HELP.format(
+                            default=f"default {TIMESTEP:g}" + (f"; {kept}" if kept else "")))
 
 
 def name(text: str) -> str:
@@ -215,20 +216,87 @@ def name(text: str) -> str:
     return text
 
 
-def default_of(config: type | Mapping[str, Any], name: str) -> Any:
-    """The default of field ``name`` of a configuration dataclass, for a help text; or
-    its value in a mapping of defaults (``CampaignConfig().flat()``)."""
-    if isinstance(config, Mapping):
-        return config[name]
-    (field,) = (f for f in fields(config) if f.name == name)
-    return field.default
+#: What ``--target`` and ``--collapse-std`` take to turn their rule off (None in the
+#: configuration), and ``--ipop`` its two values.
+OFF, ON = "off", "on"
 
 
-def default_help(config: type | Mapping[str, Any], name: str) -> str:
-    """``default VALUE`` for a help text: the default of field ``name`` of a configuration
-    dataclass (:func:`default_of`), a number as ``%g``, a tuple of names comma-separated."""
-    value = default_of(config, name)
-    return "default " + (",".join(value) if isinstance(value, tuple) else format(value, "g"))
+def or_off(parse: Callable[[str], Any]) -> Callable[[str], Any]:
+    """A number option's validator that also takes ``off``."""
+    def parse_or_off(text: str):
+        if text == OFF:
+            return OFF
+        try:
+            return parse(text)
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(str(exc).replace(", got", " or off, got", 1)) \
+                from None
+
+    parse_or_off.__name__ = parse.__name__
+    return parse_or_off
+
+
+#: The validator (and metavar, or choices) of the option of each field of the
+#: configurations (:class:`~are_evo.ame.RunConfig`, :class:`~are_evo.train_database.\
+#: TrainConfig`, :class:`~are_evo.campaign.CampaignConfig`), whichever command takes it;
+#: a field not here takes text. The help sentences are the fields' own (:func:`field_help`).
+FIELD_OPTIONS: dict[str, dict[str, Any]] = {
+    "budget": {"type": count()}, "population": {"type": count()},
+    "tournament": {"type": count()}, "replicates": {"type": count()},
+    "duration": {"type": seconds}, "seed": {"type": seed}, "novelty_step": {"type": step},
+    "target": {"type": or_off(fraction), "metavar": "SCORE"},
+    "stagnation_generations": {"type": count(0), "metavar": "N"},
+    "stagnation_tolerance": {"type": real(0.0, 1.0), "metavar": "T"},
+    "stagnation_of": {"choices": ("best", "mean")},
+    "collapse_std": {"type": or_off(real(0.0, 1.0)), "metavar": "S"},
+    "ipop": {"choices": (ON, OFF)},
+    "max_population": {"type": count(2), "metavar": "N"},
+}
+
+
+def _shown(value: Any) -> str:
+    """A default as a help text shows it: on/off (None: off), names comma-separated, a
+    number ``%g``."""
+    if value is None or isinstance(value, bool):
+        return ON if value else OFF
+    if isinstance(value, tuple):
+        return ",".join(value)
+    return value if isinstance(value, str) else format(value, "g")
+
+
+def field_help(config: type, name: str, *, default: Any = None, help: str | None = None,
+               choices: Sequence[str] = (), **values: Any) -> str:
+    """The help of the option of field ``name`` of a configuration dataclass: the field's
+    help sentence (its metadata; or ``help``, a command's own) with ``{default}`` filled
+    in as ``default VALUE``, ``{value}`` as the value, ``{choices}`` as ``choices``
+    comma-separated, and any other placeholder from ``values``.
+
+    Args:
+        default: the default shown (None: the field's).
+    """
+    (spec,) = (f for f in fields(config) if f.name == name)
+    value = spec.default if default is None else default
+    return (help or spec.metadata["help"]).format(
+        default=f"default {_shown(value)}", value=value, choices=", ".join(choices), **values)
+
+
+def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *,
+                     flag: str | None = None, default: Any = None, help: str | None = None,
+                     values: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
+    """Add the option of field ``name`` of a configuration dataclass: ``--NAME`` (or
+    ``flag``), its validator from :data:`FIELD_OPTIONS`, its help from
+    :func:`field_help`.
+
+    Args:
+        default: the option's default (None: not given, the configuration's own).
+        help: the command's own help sentence for the field (the field's by default).
+        values: the help sentence's other placeholders.
+        **kwargs: more of ``add_argument``'s arguments (``dest``, ``choices``).
+    """
+    options = {**FIELD_OPTIONS.get(name, {}), **kwargs}
+    parser.add_argument(flag or "--" + name.replace("_", "-"), default=default, **options,
+                        help=field_help(config, name, default=default, help=help,
+                                        choices=options.get("choices", ()), **(values or {})))
 
 
 def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], what: str, *,

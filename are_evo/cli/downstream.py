@@ -5,21 +5,23 @@
 from __future__ import annotations
 
 import argparse
-import functools
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
 
 import numpy as np
 
 from are_design.grid import DEFAULT_VOXEL_SIZE
+from are_evo.ame import RunConfig
 from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
+    OFF,
+    ON,
     InputError,
     add_command,
     add_decode_options,
     add_executor_options,
+    add_field_option,
     add_printer_option,
     add_timestep_option,
     catalogue,
@@ -27,28 +29,32 @@ from are_evo.cli.common import (
     check_kept,
     check_output_dir,
     count,
-    default_help,
-    default_of,
     fraction,
     library_error,
     load_robot,
     open_executor,
     printer,
-    real,
-    seconds,
     seed,
-    step,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.cli.views import CampaignView, TrainingView
 from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import DatabaseError
+from are_evo.ncmaes import StopRules
 from are_evo.selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
 )
 from are_evo.train_database import DOWNSTREAM_TASKS, FILENAME, TrainConfig
 
+#: The help sentences ``are campaign`` gives the fields of its runs and trainings where
+#: they differ from the fields' own (``are evolve``'s and ``are train``'s).
+CAMPAIGN_HELP = {"budget": "counted evaluations per run ({default})",
+                 "population": "evolution population ({default})",
+                 "duration": "simulated seconds per evolution episode ({default})",
+                 "train_budget": "NCMA-ES evaluations per pick and task ({default})",
+                 "novelty_step": "novelty weight moved to the score per generation "
+                                 "({default})"}
 TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
 #: The options of the stop rules (:class:`are_evo.ncmaes.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
@@ -67,24 +73,6 @@ CAMPAIGN_FLAGS = {"replicates": "--replicates", "methods": "--methods", "budget"
                   "train_population": "--train-population", "novelty_step": "--novelty-step",
                   "timestep": "--timestep", **RULE_FLAGS,
                   "max_population": "--train-max-population"}
-#: What ``--target`` and ``--collapse-std`` take to turn their rule off (None in the
-#: configuration), and ``--ipop`` its two values.
-OFF, ON = "off", "on"
-
-
-def _or_off(parse):
-    """A number option's validator that also takes ``off``."""
-    def parse_or_off(text: str):
-        if text == OFF:
-            return OFF
-        try:
-            return parse(text)
-        except argparse.ArgumentTypeError as exc:
-            raise argparse.ArgumentTypeError(str(exc).replace(", got", " or off, got", 1)) \
-                from None
-
-    parse_or_off.__name__ = parse.__name__
-    return parse_or_off
 
 
 def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:
@@ -389,44 +377,16 @@ def add_select(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_select)
 
 
-def add_rule_options(p: argparse.ArgumentParser, config: type | dict[str, Any], *,
+def add_rule_options(p: argparse.ArgumentParser, *,
                      max_flag: str = "--max-population") -> None:
-    """The options of NCMA-ES's stop rules (ARE's; :class:`are_evo.ncmaes.StopRules`),
-    with the defaults of ``config`` (a configuration class, or a mapping of defaults)."""
-    def default(name: str) -> str:
-        value = default_of(config, name)
-        if isinstance(value, bool):
-            return f"default {ON if value else OFF}"
-        return f"default {value}" if isinstance(value, str) else default_help(config, name)
-
-    p.add_argument("--target", type=_or_off(fraction), metavar="SCORE",
-                   help="end a job once a candidate's task score reaches SCORE (solved; "
-                        f"{default('target')}; off: never)")
-    p.add_argument("--stagnation-generations", type=count(0), metavar="N",
-                   help="restart a job's CMA-ES when its score has moved by at most "
-                        "--stagnation-tolerance over its last N generations "
-                        f"({default('stagnation_generations')}; 0: off)")
-    p.add_argument("--stagnation-tolerance", type=real(0.0, 1.0), metavar="T",
-                   help=f"see --stagnation-generations ({default('stagnation_tolerance')})")
-    p.add_argument("--stagnation-of", choices=("best", "mean"),
-                   help="the score the stagnation watches: each generation's best or mean "
-                        f"task score ({default('stagnation_of')})")
-    p.add_argument("--collapse-std", type=_or_off(real(0.0, 1.0)), metavar="S",
-                   help="restart a job's CMA-ES when every dimension of its generation's "
-                        "behaviours (final positions, normalised by the arena) has a "
-                        f"standard deviation of at most S ({default('collapse_std')}; "
-                        "off: never)")
-    p.add_argument("--ipop", choices=(ON, OFF),
-                   help="on: each restart doubles the population up to "
-                        f"{max_flag}, and one asked at that maximum ends the job; off: "
-                        "restarts keep the population, and only --target or the budget "
-                        f"end a job ({default('ipop')})")
-    p.add_argument(max_flag, dest="max_population", type=count(2), metavar="N",
-                   help=f"the largest NCMA-ES population IPOP gives ({default('max_population')})")
+    """The options of NCMA-ES's stop rules (ARE's; :class:`are_evo.ncmaes.StopRules`)."""
+    for name in StopRules().stop_rules():
+        add_field_option(p, StopRules, name, values={"max_flag": max_flag},
+                         **({"flag": max_flag, "dest": name} if name == "max_population"
+                            else {}))
 
 
 def add_train(sub: argparse._SubParsersAction) -> None:
-    default = functools.partial(default_help, TrainConfig)
     p = add_command(
         sub, "train",
         description="NCMA-ES (CMA-ES with a fading novelty bonus) of an Elman controller "
@@ -436,18 +396,11 @@ def add_train(sub: argparse._SubParsersAction) -> None:
                     "way continues with --resume.")
     p.add_argument("source", metavar="ROBOT_OR_RUN_DIR")
     p.add_argument("--task", help=f"the tasks: {TASK_HELP} (required unless --resume)")
-    p.add_argument("--budget", type=count(),
-                   help=f"evaluations per robot and task ({default('budget')})")
-    p.add_argument("--population", type=count(),
-                   help=f"NCMA-ES population ({default('population')})")
-    p.add_argument("--duration", type=seconds,
-                   help="simulated seconds per episode (default: the task's, 240 s; hill 120 s)")
-    p.add_argument("--seed", type=seed, help=f"the training's seed ({default('seed')})")
-    p.add_argument("--novelty-step", type=step,
-                   help="weight moved from novelty to the task score per generation "
-                        f"({default('novelty_step')}: pure score from generation "
-                        f"{round(1 / default_of(TrainConfig, 'novelty_step'))})")
-    add_rule_options(p, TrainConfig)
+    for name in ("budget", "population", "duration", "seed"):
+        add_field_option(p, TrainConfig, name)
+    add_field_option(p, TrainConfig, "novelty_step", values={
+        "generations": round(1 / TrainConfig.novelty_step)})
+    add_rule_options(p)
     add_timestep_option(p, kept="a resumed training keeps its own")
     add_executor_options(p)
     p.add_argument("--resume", action="store_true", help="continue the training where it "
@@ -459,8 +412,6 @@ def add_train(sub: argparse._SubParsersAction) -> None:
 
 
 def add_campaign(sub: argparse._SubParsersAction) -> None:
-    defaults = CampaignConfig().flat()  # the options name the flat layout's fields
-    default = functools.partial(default_help, defaults)
     p = add_command(
         sub, "campaign",
         description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
@@ -468,27 +419,18 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
                     "command again to continue a stopped campaign. Then: are report DIR.")
     p.add_argument("directory", metavar="DIR")
-    p.add_argument("--replicates", type=count(), help=f"runs per method ({default('replicates')})")
-    p.add_argument("--methods", help=f"comma-separated methods ({default('methods')})")
-    p.add_argument("--budget", type=count(),
-                   help=f"counted evaluations per run ({default('budget')})")
-    p.add_argument("--population", type=count(),
-                   help=f"evolution population ({default('population')})")
-    p.add_argument("--duration", type=seconds,
-                   help=f"simulated seconds per evolution episode ({default('duration')})")
+    for name in ("replicates", "methods"):
+        add_field_option(p, CampaignConfig, name)
+    for name in ("budget", "population", "duration"):
+        add_field_option(p, RunConfig, name, help=CAMPAIGN_HELP[name])
     thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
-    p.add_argument("--thresholds",
-                   help=f"selection fitness thresholds, e.g. {thresholds} (default: "
-                        "those, scaled by duration/1200 for episodes shorter than 1200 s)")
-    p.add_argument("--tasks", help="downstream tasks, comma-separated or all (default all)")
-    p.add_argument("--train-budget", type=count(),
-                   help=f"NCMA-ES evaluations per pick and task ({default('train_budget')})")
-    p.add_argument("--train-population", type=count(),
-                   help=f"NCMA-ES population ({default('train_population')})")
-    p.add_argument("--novelty-step", type=step,
-                   help="novelty weight moved to the score per generation "
-                        f"({default('novelty_step')})")
-    add_rule_options(p, defaults, max_flag="--train-max-population")
+    add_field_option(p, CampaignConfig, "thresholds", values={"thresholds": thresholds})
+    add_field_option(p, CampaignConfig, "tasks")
+    for name in ("budget", "population"):
+        add_field_option(p, TrainConfig, name, flag=f"--train-{name}", dest=f"train_{name}",
+                         help=CAMPAIGN_HELP.get(f"train_{name}"))
+    add_field_option(p, TrainConfig, "novelty_step", help=CAMPAIGN_HELP["novelty_step"])
+    add_rule_options(p, max_flag="--train-max-population")
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
     add_config_option(p)

@@ -15,10 +15,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from are_evo.cli.common import (
+    FIELD_OPTIONS,
     InputError,
     add_command,
     add_decode_options,
     add_executor_options,
+    add_field_option,
     add_printer_option,
     add_timestep_option,
     catalogue,
@@ -27,13 +29,10 @@ from are_evo.cli.common import (
     check_output_dir,
     check_output_file,
     count,
-    default_help,
-    default_of,
+    field_help,
     format_duration,
     library_error,
     printer,
-    seconds,
-    seed,
 )
 from are_evo.cli.config_file import add_config_option, config_toml
 from are_evo.database import (
@@ -395,15 +394,10 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
                                 "again to continue a stopped run.")
     p.add_argument("-o", "--output", default="are-quickstart", metavar="DIR",
                    help="where the run and the exported robot go (default %(default)s)")
-    p.add_argument("--budget", type=count(), default=200,
-                   help="counted evaluations (default %(default)s)")
-    p.add_argument("--population", type=count(), default=20,
-                   help="population size (default %(default)s)")
-    p.add_argument("--duration", type=seconds, default=300.0,
-                   help="simulated seconds per evaluation (default %(default)g)")
+    for name, default in (("budget", 200), ("population", 20), ("duration", 300.0)):
+        add_field_option(p, RunConfig, name, default=default)
     p.add_argument("--workers", type=count(), help="evaluations at once (default: one per core)")
-    p.add_argument("--seed", type=seed, default=default_of(RunConfig, "seed"),
-                   help="the run's seed (default %(default)s)")
+    add_field_option(p, RunConfig, "seed", default=RunConfig.seed)
     p.set_defaults(func=cmd_quickstart, voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
                    printer=None)
 
@@ -424,28 +418,17 @@ def add_best(sub: argparse._SubParsersAction) -> None:
 def add_evolve(sub: argparse._SubParsersAction) -> None:
     from are_evo.ame import RunConfig
     from are_evo.evaluation import METHODS
-    from are_sim.profiles import DEFAULT_PROFILE, PROFILES
+    from are_sim.profiles import PROFILES
 
-    default = functools.partial(default_help, RunConfig)
-    methods = list(METHODS)
     p = add_command(sub, "evolve",
                     description="Asynchronous morpho-evolution on the exploration task; "
                                 "every result goes to RUN_DIR/run.db (SQLite). A run "
                                 "stopped in any way continues with --resume.")
     p.add_argument("run_dir", metavar="RUN_DIR", help="a new (or empty) run directory")
-    p.add_argument("--method", choices=methods,
-                   help="mehk: homeokinetic controller (default), mefc: fixed random one")
-    p.add_argument("--budget", type=count(), help=f"counted evaluations ({default('budget')})")
-    p.add_argument("--population", type=count(), help=f"population size ({default('population')})")
-    p.add_argument("--duration", type=seconds,
-                   help=f"simulated seconds per evaluation ({default('duration')})")
-    p.add_argument("--task", help=f"the task scored: {default_of(RunConfig, 'task')} (default: "
-                                  "the paper's), another shipped task, or your own as "
-                                  "package.module:factory")
-    p.add_argument("--seed", type=seed, help=f"the run's seed ({default('seed')})")
-    p.add_argument("--profile", choices=list(PROFILES),
-                   help="how the controllers see and drive the body: " + ", ".join(PROFILES)
-                   + f" (default {DEFAULT_PROFILE}; docs/homeokinesis.md)")
+    add_field_option(p, RunConfig, "method", choices=list(METHODS))
+    for name in ("budget", "population", "duration", "task", "seed"):
+        add_field_option(p, RunConfig, name)
+    add_field_option(p, RunConfig, "profile", choices=list(PROFILES))
     add_timestep_option(p, kept="a resumed run keeps its own")
     add_executor_options(p)
     p.add_argument("--resume", action="store_true",
@@ -454,8 +437,8 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
                    help="on --resume, import the run's own task (package.module:factory) "
                         "without naming it again: it is code, run it only if you trust "
                         "whoever made the run")
-    add_config_option(p, extra={"tournament": (count(), "members drawn per tournament "
-                                                        f"({default('tournament')})")})
+    add_config_option(p, extra={"tournament": (FIELD_OPTIONS["tournament"]["type"],
+                                                field_help(RunConfig, "tournament"))})
     p.set_defaults(func=cmd_evolve)
 
 
