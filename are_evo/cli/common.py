@@ -280,6 +280,12 @@ def field_help(config: type, name: str, *, default: Any = None, help: str | None
         default=f"default {_shown(value)}", value=value, choices=", ".join(choices), **values)
 
 
+def field_flags(*names: str, **flags: str) -> dict[str, str]:
+    """Configuration fields and the options that set them: ``--NAME`` (underscores as
+    dashes), or the one ``flags`` gives a field, in the order of ``names``."""
+    return {name: flags.get(name, "--" + name.replace("_", "-")) for name in names}
+
+
 def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *,
                      flag: str | None = None, default: Any = None, help: str | None = None,
                      values: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
@@ -294,7 +300,7 @@ def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *
         **kwargs: more of ``add_argument``'s arguments (``dest``, ``choices``).
     """
     options = {**FIELD_OPTIONS.get(name, {}), **kwargs}
-    parser.add_argument(flag or "--" + name.replace("_", "-"), default=default, **options,
+    parser.add_argument(flag or field_flags(name)[name], default=default, **options,
                         help=field_help(config, name, default=default, help=help,
                                         choices=options.get("choices", ()), **(values or {})))
 

@@ -29,6 +29,7 @@ from are_evo.cli.common import (
     check_kept,
     check_output_dir,
     count,
+    field_flags,
     fraction,
     library_error,
     load_robot,
@@ -58,21 +59,15 @@ CAMPAIGN_HELP = {"budget": "counted evaluations per run ({default})",
 TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
 #: The options of the stop rules (:class:`are_evo.ncmaes.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
-RULE_FLAGS = {"target": "--target", "stagnation_generations": "--stagnation-generations",
-              "stagnation_tolerance": "--stagnation-tolerance",
-              "stagnation_of": "--stagnation-of", "collapse_std": "--collapse-std",
-              "ipop": "--ipop", "max_population": "--max-population"}
+RULE_FLAGS = field_flags(*StopRules().stop_rules())
 #: The options of ``are train`` that are part of a training's configuration.
-TRAIN_FLAGS = {"budget": "--budget", "population": "--population",
-               "duration": "--duration", "seed": "--seed", "novelty_step": "--novelty-step",
-               "timestep": "--timestep", **RULE_FLAGS}
+TRAIN_FLAGS = {**field_flags("budget", "population", "duration", "seed", "novelty_step",
+                             "timestep"), **RULE_FLAGS}
 #: The options of ``are campaign`` that are part of its configuration.
-CAMPAIGN_FLAGS = {"replicates": "--replicates", "methods": "--methods", "budget": "--budget",
-                  "population": "--population", "duration": "--duration", "tasks": "--tasks",
-                  "thresholds": "--thresholds", "train_budget": "--train-budget",
-                  "train_population": "--train-population", "novelty_step": "--novelty-step",
-                  "timestep": "--timestep", **RULE_FLAGS,
-                  "max_population": "--train-max-population"}
+CAMPAIGN_FLAGS = {**field_flags("replicates", "methods", "budget", "population", "duration",
+                                "tasks", "thresholds", "train_budget", "train_population",
+                                "novelty_step", "timestep"),
+                  **RULE_FLAGS, "max_population": "--train-max-population"}
 
 
 def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:

@@ -29,6 +29,7 @@ from are_evo.cli.common import (
     check_output_dir,
     check_output_file,
     count,
+    field_flags,
     field_help,
     format_duration,
     library_error,
@@ -48,10 +49,8 @@ if TYPE_CHECKING:
 
 #: The options of ``are evolve`` that are part of a run's configuration, and their flags
 #: (``tournament`` has none: ``--config`` files give it).
-CONFIG_FLAGS = {"method": "--method", "budget": "--budget", "population": "--population",
-                "tournament": "--config tournament", "duration": "--duration",
-                "seed": "--seed", "task": "--task", "profile": "--profile",
-                "timestep": "--timestep"}
+CONFIG_FLAGS = field_flags("method", "budget", "population", "tournament", "duration", "seed",
+                           "task", "profile", "timestep", tournament="--config tournament")
 
 
 def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namespace, *,
