@@ -71,10 +71,11 @@ CAMPAIGN_FLAGS = {**field_flags("replicates", "methods", "budget", "population",
 
 
 def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:
-    """The configuration values given on the command line, by field (``off`` None,
-    ``--ipop on/off`` True/False)."""
+    """The configuration values given on the command line, by field (a stop rule's
+    ``off`` None, ``--ipop on/off`` True/False; ``off`` for another option is a value
+    like any, which its field checks)."""
     given = {k: getattr(args, k) for k in flags if getattr(args, k) is not None}
-    return {k: (v == ON if k == "ipop" else None if v == OFF else v)
+    return {k: (v == ON if k == "ipop" else None if v == OFF and k in RULE_FLAGS else v)
             for k, v in given.items()}
 
 

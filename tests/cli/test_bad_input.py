@@ -159,6 +159,7 @@ CASES = [
     ("campaign", "camp", "--replicates", 0),
     ("campaign", "camp", "--methods", "mehk,nosuch"),
     ("campaign", "camp", "--thresholds", "mehk"),
+    *[("campaign", "camp", flag, "off") for flag in ("--methods", "--tasks", "--thresholds")],
     # the physics step: not a number, not positive, not finite, not a divisor of 0.1 s
     *[(*argv, "--timestep", step)
       for argv in (("sim", "genome.json", "--duration", 1), ("view", "genome.json"),
