@@ -20,7 +20,6 @@ continued (its runs ran on the former physics).
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 from collections.abc import Callable, Mapping
@@ -33,7 +32,7 @@ from are_evo.ame import RunConfig
 from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import RunSummary
 from are_evo.evaluation import METHODS, unrecorded_physics
-from are_evo.executors import Executor, make_executor
+from are_evo.executors import Executor, opened_executor
 from are_evo.ncmaes import StopRules
 from are_evo.run import RunProgress, evolve, select_and_export
 from are_evo.selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
@@ -300,8 +299,7 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
     runs = config.runs()
     done = []
     # an executor made here is closed here, abandoning its calls on an exception
-    with make_executor(executor, workers, address) if isinstance(executor, str) \
-            else contextlib.nullcontext(executor) as pool:
+    with opened_executor(executor, workers, address) as pool:
         for number, (method, replicate, name) in enumerate(runs, 1):
             step = functools.partial(_step, on_step, number=number, total=len(runs),
                                      method=method, replicate=replicate,

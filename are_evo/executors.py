@@ -18,6 +18,7 @@ calls in flight under keys, results taken as they finish, lost workers retried.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
@@ -286,6 +287,19 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
     if name == "ray":
         return RayExecutor(workers, address)
     raise ValueError(f"unknown executor {name!r}; expected one of {', '.join(EXECUTORS)}")
+
+
+def opened_executor(executor: Executor | str, workers: int | None = None,
+                    address: str | None = None) -> contextlib.AbstractContextManager[Executor]:
+    """What a driver evaluates on: ``executor`` itself, left open on exit, or for a name
+    :func:`make_executor`'s (with ``workers`` and ``address``), closed on exit.
+
+    Raises:
+        ValueError: what :func:`make_executor` refuses.
+    """
+    if isinstance(executor, Executor):
+        return contextlib.nullcontext(executor)
+    return make_executor(executor, workers, address)
 
 
 class Dispatcher(Generic[Key]):

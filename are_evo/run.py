@@ -36,7 +36,7 @@ from are_evo.database import (
     only_leftovers,
 )
 from are_evo.evaluation import episode_seed, evaluate, failed_result, unrecorded_physics
-from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
+from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
 from are_evo.selection import (
     DEFAULT_K,
     SELECTION_FILENAME,
@@ -165,8 +165,7 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         else:
             config = config or RunConfig()
             check_new_run_dir(run_dir)
-        pool = executor if isinstance(executor, Executor) else \
-            stack.enter_context(make_executor(executor, workers, address))
+        pool = stack.enter_context(opened_executor(executor, workers, address))
         name = executor_name(pool)
         if database is None:
             ame = config.new_loop()

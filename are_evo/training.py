@@ -22,7 +22,6 @@ when it stopped is evaluated again.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -35,7 +34,7 @@ from are_design import decode
 from are_evo.database import FILENAME as RUN_FILENAME
 from are_evo.database import RunDatabase
 from are_evo.evaluation import unrecorded_physics
-from are_evo.executors import Dispatcher, Executor, executor_name, make_executor
+from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
 from are_evo.ncmaes import NCMAES, StopRules
 from are_evo.selection import SELECTION_FILENAME, read_picks, select_run, write_selection
 from are_evo.sqlite_store import DatabaseError
@@ -168,8 +167,7 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None,
     elif not path.exists():
         raise ValueError(f"{path}: no training to resume")
     # an executor made here is closed here, abandoning its calls on an exception
-    with make_executor(executor, workers, address) if isinstance(executor, str) \
-            else contextlib.nullcontext(executor) as pool:
+    with opened_executor(executor, workers, address) as pool:
         database, config = _open(path, config, jobs, pool, resume)
         with database:
             results = _train(database, config, pool, on_record, evaluator, max_attempts)
