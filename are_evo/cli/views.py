@@ -113,7 +113,6 @@ class Progress(_LiveProgress):
                 f"{fitness_line(state.best, state.median)}, ETA {eta}")
 
 
-
 class EvolutionView:
     """What ``are evolve`` (and ``are campaign``) print of a run: its first line, its
     progress (:class:`Progress`) and its last line.
@@ -202,7 +201,6 @@ class TrainProgressView(_LiveProgress):
         if state is None:
             return "no evaluation yet"
         return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
-
 
 
 class TrainingView:

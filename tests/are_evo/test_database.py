@@ -134,7 +134,6 @@ def test_open_refuses_what_is_not_a_run_database(tmp_path):
         RunDatabase.open(other, readonly=True)
 
 
-
 def _record(database, ame, fitness, status="ok", counted=None):
     candidate = ame.ask()
     result = {**RESULT, "fitness": fitness, "status": status}
