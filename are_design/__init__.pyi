@@ -13,6 +13,7 @@ from .reference_robots import REFERENCE_ROBOTS, reference_design
 from .repress import RepressReport, repress
 from .robot_file import load_robot, robot_from_json
 from .robot_model import Inertial, Joint, Link, ModelError, RobotModel, Visual
+from .variation import mutate, random_genome
 
 __all__ = [
     "MAX_LIMBS",
@@ -49,7 +50,9 @@ __all__ = [
     "find_slots",
     "load_profiles",
     "load_robot",
+    "mutate",
     "query_cppn",
+    "random_genome",
     "reference_design",
     "report",
     "repress",

@@ -36,9 +36,9 @@ def draws_a_shape(genome: Genome, *, chassis_threshold: float = 0.0) -> bool:
 
     True when the chassis output is below the threshold somewhere (not the full grid),
     meets the base ring in the bottom layer (so step 2 keeps it) and a wheel or limb
-    output wins at some voxel. :meth:`Genome.random` draws until this holds: networks
-    that fail it decode to the bare ring or a grid without motion, whatever mutation
-    does next.
+    output wins at some voxel. :func:`are_design.variation.random_genome` draws until
+    this holds: networks that fail it decode to the bare ring or a grid without motion,
+    whatever mutation does next.
     """
     chassis, organ_types, _ = query_cppn(genome, chassis_threshold=chassis_threshold)
     if chassis.all() or apply_base(chassis)[1]:

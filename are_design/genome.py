@@ -104,32 +104,6 @@ class Genome:
     def __post_init__(self) -> None:
         _check_structure(self)
 
-    # -- construction -------------------------------------------------------------------
-
-    @classmethod
-    def random(cls, rng: np.random.Generator) -> Genome:
-        """A random genome: 0-5 hidden neurons, 10-100 links, pruned of dangling neurons.
-
-        Networks that draw no robot (see :func:`are_design.decode.draws_a_shape`) are
-        drawn again.
-
-        Args:
-            rng: the source of every random choice.
-        """
-        from are_design.variation import random_genome
-
-        return random_genome(rng)
-
-    def mutate(self, rng: np.random.Generator) -> Genome:
-        """A mutated copy (the parent is unchanged): parameters, then structure.
-
-        Args:
-            rng: the source of every random choice.
-        """
-        from are_design.variation import mutate
-
-        return mutate(self, rng)
-
     # -- evaluation ---------------------------------------------------------------------
 
     @cached_property

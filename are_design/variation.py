@@ -62,7 +62,10 @@ MAX_DRAWS = 1000
 
 
 def random_genome(rng: np.random.Generator) -> Genome:
-    """A random genome that draws a shape; see :meth:`Genome.random`.
+    """A random genome: 0-5 hidden neurons, 10-100 links, pruned of dangling neurons.
+
+    Args:
+        rng: the source of every random choice.
 
     Networks are drawn with :func:`random_network` until one passes
     :func:`are_design.decode.draws_a_shape` (at most :data:`MAX_DRAWS` draws; about 1.6
@@ -111,11 +114,15 @@ def _mutated_neuron(n: Neuron, p0: float, p1: float) -> Neuron:
 
 
 def mutate(genome: Genome, rng: np.random.Generator) -> Genome:
-    """A mutated copy; see :meth:`Genome.mutate`.
+    """A mutated copy of ``genome`` (the parent is unchanged): parameters, then structure.
 
     Every weight and activation parameter is mutated with probability 0.1 (bounded
     polynomial mutation, eta 15, in [-1, 1]); then, each with probability 0.1, a link is
     added, a link removed, a neuron added by splitting a link, a hidden neuron removed.
+
+    Args:
+        genome: the parent.
+        rng: the source of every random choice.
     """
     neurons = genome.neurons
     weights = polynomial_mutation(np.array([k.weight for k in genome.links]), rng)

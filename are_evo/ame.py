@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from are_design import Genome
+from are_design import Genome, mutate, random_genome
 from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
 from are_evo.evaluation import METHODS, TASK
 from are_sim import TASKS, get_task
@@ -113,7 +113,7 @@ class AME:
             candidate = self._random()
         else:
             parent = self.select_parent()
-            candidate = self._new(parent, self._population[parent].genome.mutate(self._rng))
+            candidate = self._new(parent, mutate(self._population[parent].genome, self._rng))
         self._in_flight[candidate.id] = candidate
         return candidate
 
@@ -249,7 +249,7 @@ class AME:
     # -- making candidates --------------------------------------------------------------
 
     def _random(self) -> Candidate:
-        return self._new(None, Genome.random(self._rng))
+        return self._new(None, random_genome(self._rng))
 
     def _new(self, parent_id: int | None, genome: Genome) -> Candidate:
         candidate = Candidate(self._next_id, parent_id, genome)

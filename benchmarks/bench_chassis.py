@@ -18,7 +18,7 @@ import time
 import numpy as np
 import trimesh
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_design.chassis import (
     VOLUME_TOLERANCE,
     ChassisSolid,
@@ -56,7 +56,7 @@ def main() -> None:
     args = parser.parse_args()
 
     rng = np.random.default_rng(args.seed)
-    designs = [decode(Genome.random(rng)) for _ in range(args.designs)]
+    designs = [decode(random_genome(rng)) for _ in range(args.designs)]
     mounts = [[(np.array(o.position), np.array(o.rotation)) for o in d.organs]
               for d in designs]
     for d, m in list(zip(designs, mounts, strict=True))[:10]:  # warm up caches and imports

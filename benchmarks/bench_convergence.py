@@ -53,9 +53,9 @@ from are_design import (
     REFERENCE_ROBOTS,
     Catalogue,
     Design,
-    Genome,
     build,
     decode,
+    random_genome,
     reference_design,
 )
 from are_design.ground import ground_contact
@@ -85,7 +85,7 @@ def limbed_designs(count: int, seed: int) -> list[Design]:
     """``count`` random viable designs with limbs and no wheel, from ``default_rng(seed)``."""
     rng, designs = np.random.default_rng(seed), []
     while len(designs) < count:
-        design = decode(Genome.random(rng))
+        design = decode(random_genome(rng))
         counts = design.traits.organ_counts
         if design.viable and counts["limb"] and not counts["wheel"]:
             designs.append(design)

@@ -5,7 +5,7 @@ The targets are those of docs/method/design-space.md ("What random genomes must 
 Run: ``python benchmarks/bench_decode.py [--genomes 1000] [--seed 0]``. Prints the median
 decode time (repair included), the share of viable and of distinct designs, and the
 distributions of voxel counts and of organ counts per type. It also prints the same
-shares for the raw random networks (before ``Genome.random`` redraws networks that draw
+shares for the raw random networks (before ``random_genome`` redraws networks that draw
 no robot), so the effect of that initialisation rule is visible.
 """
 
@@ -18,7 +18,7 @@ from collections import Counter
 import numpy as np
 
 import are_design.genome as genome_module
-from are_design import ORGAN_TYPES, Genome, decode
+from are_design import ORGAN_TYPES, decode, random_genome
 from are_design.variation import random_network
 
 
@@ -40,7 +40,7 @@ def main() -> None:
 
     rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
-    genomes = [Genome.random(rng) for _ in range(args.genomes)]
+    genomes = [random_genome(rng) for _ in range(args.genomes)]
     draw_ms = (time.perf_counter() - t0) / args.genomes * 1000
     for g in genomes[:20]:  # warm up caches and imports
         decode(g)
@@ -60,7 +60,7 @@ def main() -> None:
     print(f"decode time:        median {np.median(times_ms):.2f} ms, p90 "
           f"{np.percentile(times_ms, 90):.2f} ms, max {times_ms.max():.2f} ms per genome "
           f"(target <= 5 ms median)")
-    print(f"Genome.random:      {draw_ms:.2f} ms per genome (redraws included)")
+    print(f"random_genome:      {draw_ms:.2f} ms per genome (redraws included)")
     print(f"viable:             {viable:.1%} (target >= 80 %)")
     print(f"distinct:           {distinct:.1%} (target >= 95 %)")
     raw_voxels = np.array([d.traits.voxel_count for d in raw])

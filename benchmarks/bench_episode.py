@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 from _timing import wall_line
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from are_design.physics import TIMESTEP, control_substeps
 from are_evo.cli.common import Parser, timestep
 from are_sim import build_scene, get_task, run_episode
@@ -37,7 +37,7 @@ from are_sim import build_scene, get_task, run_episode
 def viable_designs(count: int, seed: int):
     rng = np.random.default_rng(seed)
     while count:
-        design = decode(Genome.random(rng))
+        design = decode(random_genome(rng))
         if design.viable:
             count -= 1
             yield design

@@ -36,7 +36,14 @@ import numpy as np
 from _compare import check_same, shift
 from scipy.stats import brunnermunzel
 
-from are_design import REFERENCE_ROBOTS, Design, Genome, build, decode, reference_design
+from are_design import (
+    REFERENCE_ROBOTS,
+    Design,
+    build,
+    decode,
+    random_genome,
+    reference_design,
+)
 from are_design.physics import TIMESTEP
 from are_evo.cli.common import Parser, timestep
 from are_sim import build_scene, get_task, run_episode
@@ -53,7 +60,7 @@ def random_designs(count: int, seed: int) -> list[Design]:
     """``count`` random viable designs, decoded from genomes of ``default_rng(seed)``."""
     rng, designs = np.random.default_rng(seed), []
     while len(designs) < count:
-        design = decode(Genome.random(rng))
+        design = decode(random_genome(rng))
         if design.viable:
             designs.append(design)
     return designs

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import Catalogue, Genome, build, decode
+from are_design import Catalogue, build, decode, random_genome
 from are_design.printability import blocked_corridors, report
 from exports.bundle import export_bundle
 
@@ -31,11 +31,11 @@ def main() -> None:
                                       "whole chain, CPU time": []}
     printable = 0
     with tempfile.TemporaryDirectory() as tmp:
-        export_bundle(decode(Genome.random(np.random.default_rng(10**6))), Path(tmp) / "warm",
+        export_bundle(decode(random_genome(np.random.default_rng(10**6))), Path(tmp) / "warm",
                       catalogue=catalogue)  # imports and caches, not timed
         done = 0
         while done < args.robots:
-            genome = Genome.random(rng)
+            genome = random_genome(rng)
             t0, c0 = time.perf_counter(), time.process_time()
             design = decode(genome)
             t1, c1 = time.perf_counter(), time.process_time()

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import Genome, build, decode, load_profiles
+from are_design import build, decode, load_profiles, random_genome
 from are_evo.cli.common import Parser, count
 from exports.slicer import SlicerError, slice_estimate
 from exports.stl import write_stl
@@ -55,7 +55,7 @@ def main() -> None:
         rng, ratios, started = np.random.default_rng(args.seed), [], time.perf_counter()
         skipped = 0
         while len(ratios) < args.designs:
-            design = decode(Genome.random(rng))
+            design = decode(random_genome(rng))
             if not design.viable:
                 continue
             chassis = build(design).chassis

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_evo.selection import descriptor_matrix, sparsity
 
 MOVE, RETYPE = 0.3, 0.1
@@ -52,7 +52,7 @@ def main() -> None:
     args = parser.parse_args()
 
     rng = np.random.default_rng(args.seed)
-    pool = [d for d in (list(decode(Genome.random(rng)).descriptor) for _ in range(args.pool))
+    pool = [d for d in (list(decode(random_genome(rng)).descriptor) for _ in range(args.pool))
             if d]
     sizes = [len(d) for d in pool]
     print(f"pool: {len(pool)} decoded random designs with organs (seed {args.seed}); "

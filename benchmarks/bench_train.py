@@ -35,7 +35,7 @@ import numpy as np
 from _compare import check_same, shift
 from _timing import wall_line
 
-from are_design import Genome, decode
+from are_design import Genome, decode, random_genome
 from are_evo.evaluation import evaluate
 from are_evo.ncmaes import StopRules
 from are_evo.train_database import DOWNSTREAM_TASKS, TrainConfig, TrainJob
@@ -48,7 +48,7 @@ def viable_genomes(count: int, seed: int) -> list[Genome]:
     rng = np.random.default_rng(seed)
     found = []
     while len(found) < count:
-        genome = Genome.random(rng)
+        genome = random_genome(rng)
         if decode(genome).viable:
             found.append(genome)
     return found

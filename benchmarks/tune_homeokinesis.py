@@ -12,7 +12,7 @@ import argparse
 
 import numpy as np
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from are_sim import get_task, run_episode
 from are_sim.controllers.homeokinesis import MEHK_PROFILE, SOX_DEFAULTS
 
@@ -35,7 +35,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     robots = []
     while len(robots) < args.designs:
-        design = decode(Genome.random(rng))
+        design = decode(random_genome(rng))
         if design.viable:
             robots.append(build(design))
     task = get_task("explore")

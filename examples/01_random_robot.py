@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import Genome, decode, load_profiles
+from are_design import decode, load_profiles, random_genome
 from exports import export_bundle
 
 
@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
 
     rng = np.random.default_rng(args.seed)
     for attempt in range(1, 101):  # about 4 in 5 random genomes give a viable design
-        genome = Genome.random(rng)
+        genome = random_genome(rng)
         design = decode(genome)
         if design.viable:
             print(f"genome {attempt} of seed {args.seed}: {len(genome.hidden)} hidden "

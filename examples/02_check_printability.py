@@ -21,7 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import FormatError, Genome, check_design, decode, load_profiles, load_robot
+from are_design import (
+    FormatError,
+    check_design,
+    decode,
+    load_profiles,
+    load_robot,
+    random_genome,
+)
 from exports.files import write_text_atomic
 
 
@@ -41,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     robot = args.robot
     if robot is None:
         robot = write_text_atomic(args.output / "design.json",
-                                  decode(Genome.random(np.random.default_rng(3))).to_json())
+                                  decode(random_genome(np.random.default_rng(3))).to_json())
         print(f"wrote {robot} (no ROBOT.json given: a random genome's design)")
     try:
         design, _ = load_robot(robot)  # a design file, or a genome decoded

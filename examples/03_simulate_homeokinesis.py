@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import Genome, build, decode, load_robot
+from are_design import build, decode, load_robot, random_genome
 from are_sim import (
     TASKS,
     RenderError,
@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     duration, frame = (5.0, (160, 120)) if args.quick else (args.duration, (640, 480))
 
     if args.robot is None:
-        design = decode(Genome.random(np.random.default_rng(4)))
+        design = decode(random_genome(np.random.default_rng(4)))
     else:
         design, _ = load_robot(args.robot)  # a design file, or a genome decoded
     task = get_task(args.task)

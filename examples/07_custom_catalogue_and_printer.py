@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from are_design import Catalogue, Genome, build, decode, load_profiles
+from are_design import Catalogue, build, decode, load_profiles, random_genome
 from are_sim import get_task, run_episode
 from exports import export_bundle
 from exports.files import write_text_atomic
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wrote {path}: {big.name}")
 
     rng = np.random.default_rng(0)
-    genomes = [Genome.random(rng) for _ in range(n_genomes)]
+    genomes = [random_genome(rng) for _ in range(n_genomes)]
     wheels = {}
     for name, catalogue in (("shipped", shipped), ("big wheels", big)):
         designs = [decode(g, catalogue=catalogue) for g in genomes]

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from are_design import Catalogue, Design, Genome
+from are_design import Catalogue, Design, Genome, random_genome
 from are_evo import RunDatabase, TrainDatabase
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,7 +80,7 @@ def check_02_check_printability(tmp_path: Path) -> None:
     assert "fits printer" in stdout
     # an existing genome file works too, and a file that is neither is refused in one line
     genome = tmp_path / "genome.json"
-    genome.write_text(Genome.random(np.random.default_rng(5)).to_json())
+    genome.write_text(random_genome(np.random.default_rng(5)).to_json())
     run_example("02_check_printability", tmp_path / "again", str(genome))
     done = run_example("02_check_printability", tmp_path / "bad", str(tmp_path / "genome.js"),
                        status=2)

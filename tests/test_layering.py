@@ -21,7 +21,7 @@ The test fails, naming ``file:line`` and the import, when
   imports ``a``, perhaps through others), counting every import: at module level, in a
   ``TYPE_CHECKING`` block or inside a function. An import names the deepest module it
   loads: ``from pkg import sub`` the module ``pkg.sub``, ``from pkg import Name`` the
-  package ``pkg``. :data:`KNOWN_CIRCLES` lists the circles not broken yet.
+  package ``pkg``.
 
 Imports through strings (``importlib.import_module``, entry points) are not seen.
 """
@@ -43,14 +43,6 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
 }
 """package -> the packages it must not import (are_evo may import the other three)."""
 CLI = "are_evo.cli"
-KNOWN_CIRCLES: frozenset[frozenset[str]] = frozenset({
-    # Genome.random and Genome.mutate import are_design.variation inside the methods, and
-    # a random genome is drawn again until are_design.decode finds a shape in it; breaking
-    # it means moving those two public methods off Genome (issue 28, item 7)
-    frozenset({"are_design.genome", "are_design.variation", "are_design.decode"}),
-})
-"""The import circles inside a package that are known and not broken yet, each as the
-set of its modules."""
 
 
 @dataclass(frozen=True)
@@ -224,9 +216,8 @@ def test_no_import_circle_inside_a_package() -> None:
         module, is_package = module_name(path)
         sources[module] = (path.read_text(encoding="utf-8"), is_package)
     circles = set(import_circles(package_graph(sources)))
-    assert circles - KNOWN_CIRCLES == set(), "import circles:\n" + "\n".join(
-        " <-> ".join(sorted(c)) for c in circles - KNOWN_CIRCLES)
-    assert KNOWN_CIRCLES <= circles, "a known circle is broken: take it off KNOWN_CIRCLES"
+    assert circles == set(), "import circles:\n" + "\n".join(
+        " <-> ".join(sorted(c)) for c in circles)
 
 
 @pytest.mark.parametrize(("sources", "circles"), [

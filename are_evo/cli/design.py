@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from are_design.genome import Genome
+from are_design.variation import mutate, random_genome
 from are_evo.cli.common import (
     InputError,
     add_command,
@@ -63,7 +63,7 @@ def design_summary(design: Design) -> str:
 
 def cmd_random(args: argparse.Namespace) -> int:
     check_output_file(args.output, "-o")
-    genome = Genome.random(np.random.default_rng(args.seed))
+    genome = random_genome(np.random.default_rng(args.seed))
     write_text_atomic(args.output, genome.to_json())
     print(f"wrote {args.output}: {len(genome.hidden)} hidden neurons, {len(genome.links)} links")
     return 0
@@ -72,7 +72,7 @@ def cmd_random(args: argparse.Namespace) -> int:
 def cmd_mutate(args: argparse.Namespace) -> int:
     parent = load_genome(args.genome)
     check_output_file(args.output, "-o")
-    child = parent.mutate(np.random.default_rng(args.seed))
+    child = mutate(parent, np.random.default_rng(args.seed))
     write_text_atomic(args.output, child.to_json())
     print(f"wrote {args.output}: {len(child.hidden)} hidden neurons, {len(child.links)} links")
     return 0

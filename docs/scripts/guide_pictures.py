@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from are_design import Genome, build, decode, query_cppn  # noqa: E402
+from are_design import Genome, build, decode, query_cppn, random_genome  # noqa: E402
 from are_design.catalogue import ORGAN_TYPES  # noqa: E402
 from are_evo.cli import main as are  # noqa: E402
 from are_sim import get_task, run_episode  # noqa: E402
@@ -70,7 +70,7 @@ def genome_picture(genome: Genome) -> None:
         ax.scatter([x], [y], s=500, color="white", edgecolors="black", zorder=2)
         ax.annotate(names.get(node, kinds.get(node, "")[:4]), (x, y), ha="center",
                     va="center", fontsize=7, zorder=3)
-    ax.set_title(f"Genome.random(default_rng({SEED})): {len(genome.hidden)} hidden neurons, "
+    ax.set_title(f"random_genome(default_rng({SEED})): {len(genome.hidden)} hidden neurons, "
                  f"{len(genome.links)} links (blue > 0, red < 0)")
     ax.axis("off")
     save(fig, "genome.png")
@@ -84,7 +84,7 @@ def _voxels(ax, grid: np.ndarray, colours: str | np.ndarray) -> None:
 
 def repress_picture(seed: int) -> None:
     """The CPPN's chassis output against the repaired grid: what went, what came."""
-    genome = Genome.random(np.random.default_rng(seed))
+    genome = random_genome(np.random.default_rng(seed))
     chassis, _, _ = query_cppn(genome)
     design = decode(genome)
     before = np.where(design.voxels[..., None], [1.0, 0.55, 0.1, 1.0], [0.85, 0.1, 0.1, 0.35])
@@ -100,7 +100,7 @@ def repress_picture(seed: int) -> None:
                  "(green: added by the rules)", fontsize=10)
     changed = ", ".join(f"{k} {v}" for k, v in design.repairs.items()
                         if v and k not in ("cppn_voxels", "base_replaced"))
-    fig.text(0.5, 0.03, f"Genome.random(default_rng({seed})): {changed}", ha="center",
+    fig.text(0.5, 0.03, f"random_genome(default_rng({seed})): {changed}", ha="center",
              fontsize=8)
     save(fig, "repress.png")
 
@@ -185,7 +185,7 @@ def run_pictures() -> None:
 
 
 def main() -> None:
-    genome = Genome.random(np.random.default_rng(SEED))
+    genome = random_genome(np.random.default_rng(SEED))
     genome_picture(genome)
     repress_picture(REPRESS_SEED)
     design_picture(genome)

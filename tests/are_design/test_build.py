@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from are_design import Catalogue, Genome, build, decode
+from are_design import Catalogue, build, decode, random_genome
 from are_design.print_profiles import load_profiles
 from are_design.robot_model import ModelError
 
@@ -14,7 +14,7 @@ SEEDS = [0, 1, 2, 3, 5, 8, 13, 21]
 def robots():
     out = []
     for seed in SEEDS:
-        design = decode(Genome.random(np.random.default_rng(seed)))
+        design = decode(random_genome(np.random.default_rng(seed)))
         out.append((design, build(design)))
     return out
 
@@ -78,7 +78,7 @@ def test_the_chassis_weighs_what_the_print_settings_lay():
     assert settings.extruded_volume(block) == pytest.approx(
         shells + settings.infill * (block.volume - shells), rel=1e-9)
     pla = load_profiles().material("PLA")
-    design = decode(Genome.random(np.random.default_rng(0)))
+    design = decode(random_genome(np.random.default_rng(0)))
     model = build(design)
     chassis = model.chassis
     mass = model.base.inertial.mass - Catalogue.default().head_mass

@@ -10,8 +10,8 @@ from are_design.mount_holes import MountHoles
 
 def test_decoding_imports_no_mesh_library(loaded_after):
     code = ("import numpy as np\n"
-            "from are_design import Genome, decode\n"
-            "decode(Genome.random(np.random.default_rng(1)))")
+            "from are_design import decode, random_genome\n"
+            "decode(random_genome(np.random.default_rng(1)))")
     assert loaded_after(code, ("manifold3d", "trimesh", "mujoco", "are_design.chassis")) == []
 
 

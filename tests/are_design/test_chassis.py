@@ -14,7 +14,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_design.chassis import (
     VOLUME_TOLERANCE,
     ChassisSolid,
@@ -47,7 +47,7 @@ def grid(*cells: tuple[int, int, int]) -> np.ndarray:
 
 @cache
 def design(seed: int):
-    return decode(Genome.random(np.random.default_rng(seed)))
+    return decode(random_genome(np.random.default_rng(seed)))
 
 
 def mounts(d) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -7,7 +7,7 @@ from design_rules import rule_violations
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from are_design import Genome, decode
+from are_design import decode, mutate, random_genome
 
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
@@ -16,7 +16,7 @@ SETTINGS = settings(max_examples=60, deadline=None,
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1))
 def test_random_genomes_decode_to_lawful_designs(seed, catalogue):
-    design = decode(Genome.random(np.random.default_rng(seed)))
+    design = decode(random_genome(np.random.default_rng(seed)))
     assert rule_violations(design, catalogue) == []
 
 
@@ -24,9 +24,9 @@ def test_random_genomes_decode_to_lawful_designs(seed, catalogue):
 @given(seed=st.integers(0, 2**32 - 1), steps=st.integers(1, 30))
 def test_mutation_chains_decode_to_lawful_designs(seed, steps, catalogue):
     rng = np.random.default_rng(seed)
-    genome = Genome.random(rng)
+    genome = random_genome(rng)
     for _ in range(steps):
-        genome = genome.mutate(rng)
+        genome = mutate(genome, rng)
     design = decode(genome)
     assert rule_violations(design, catalogue) == []
 
@@ -34,13 +34,13 @@ def test_mutation_chains_decode_to_lawful_designs(seed, steps, catalogue):
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), threshold=st.floats(-0.9, 0.9))
 def test_any_threshold_gives_lawful_designs(seed, threshold, catalogue):
-    design = decode(Genome.random(np.random.default_rng(seed)), chassis_threshold=threshold)
+    design = decode(random_genome(np.random.default_rng(seed)), chassis_threshold=threshold)
     assert rule_violations(design, catalogue) == []
 
 
 def test_the_checker_catches_broken_designs(catalogue):
     """The rule checker is not blind: break a lawful design and it complains."""
-    design = decode(Genome.random(np.random.default_rng(4)))
+    design = decode(random_genome(np.random.default_rng(4)))
     assert rule_violations(design, catalogue) == []
     broken = design.voxels.copy()
     broken[5, 5, 3] = True  # head column

@@ -5,13 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from are_design import Design, FormatError, Genome, decode
+from are_design import Design, FormatError, Genome, decode, random_genome
 
 
 @pytest.fixture(scope="module")
 def designs():
     rng = np.random.default_rng(21)
-    return [decode(Genome.random(rng)) for _ in range(30)]
+    return [decode(random_genome(rng)) for _ in range(30)]
 
 
 def test_json_round_trip_is_exact(designs):
@@ -32,7 +32,7 @@ def test_json_has_the_documented_fields(designs):
 
 
 def test_same_genome_same_design_bytes():
-    g = Genome.random(np.random.default_rng(99))
+    g = random_genome(np.random.default_rng(99))
     assert decode(g).to_json() == decode(Genome.from_json(g.to_json())).to_json()
 
 

@@ -19,9 +19,10 @@ from are_design import (
     Catalogue,
     Design,
     FormatError,
-    Genome,
     decode,
+    mutate,
     query_cppn,
+    random_genome,
     reference_design,
     repress,
     robot_from_json,
@@ -69,9 +70,9 @@ def test_shipped_designs_read_back_byte_identical(name):
        threshold=st.floats(-0.9, 0.9), size=st.floats(0.0184, 0.03))
 def test_every_decoded_design_reads_back_byte_identical(seed, steps, threshold, size):
     rng = np.random.default_rng(seed)
-    genome = Genome.random(rng)
+    genome = random_genome(rng)
     for _ in range(steps):
-        genome = genome.mutate(rng)
+        genome = mutate(genome, rng)
     text = decode(genome, voxel_size=size, chassis_threshold=threshold).to_json()
     assert Design.from_json(text).to_json() == text
 
@@ -79,7 +80,7 @@ def test_every_decoded_design_reads_back_byte_identical(seed, steps, threshold, 
 def test_a_seeded_run_of_designs_reads_back_byte_identical():
     rng = np.random.default_rng(15)
     for _ in range(40):
-        design = decode(Genome.random(rng))
+        design = decode(random_genome(rng))
         text = design.to_json()
         again = Design.from_json(text)
         assert again.to_json() == text and (again.voxels == design.voxels).all()
@@ -94,7 +95,7 @@ def test_a_design_of_a_custom_catalogue_reads_back_with_it():
     big = Catalogue.from_json(json.dumps(doc))
     rng = np.random.default_rng(3)
     for _ in range(10):
-        text = decode(Genome.random(rng), catalogue=big).to_json()
+        text = decode(random_genome(rng), catalogue=big).to_json()
         assert Design.from_json(text, catalogue=big).to_json() == text
         assert robot_from_json(text, catalogue=big)[0].to_json() == text
 
@@ -162,7 +163,7 @@ def test_a_chassis_the_repress_rules_would_change_is_refused(case):
 
 def test_the_invariants_hold_exactly_where_repress_changes_nothing():
     rng = np.random.default_rng(4)
-    grids = [query_cppn(Genome.random(rng), chassis_threshold=t)[0]
+    grids = [query_cppn(random_genome(rng), chassis_threshold=t)[0]
              for t in (-0.6, 0.0, 0.6) for _ in range(15)]
     grids += [repress(g)[0] for g in grids] + [rng.random((N, N, N)) < 0.5 for _ in range(5)]
     grids += [case[0] for case in BAD_CHASSIS.values()] + [CAR, BASE_RING]
@@ -222,7 +223,7 @@ def test_each_rejected_candidate_is_refused_as_an_organ_with_its_rule():
     rng = np.random.default_rng(8)
     seen = set()
     for _ in range(40):
-        design = decode(Genome.random(rng))
+        design = decode(random_genome(rng))
         kept = design.organs[:MAX_ORGANS - 1]
         base = json.loads(design.to_json())
         base.pop("traits"), base.pop("descriptor"), base.pop("reason")

@@ -7,26 +7,26 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from are_design import FormatError, Genome
+from are_design import FormatError, Genome, mutate, random_genome
 from are_design.genome import ACTIVATIONS, OUTPUT_IDS, activate, useful_hidden
 from are_design.grid import normalised_inputs
 from are_design.variation import polynomial_mutation, random_network
 
 
 def test_same_seed_same_bytes():
-    a = Genome.random(np.random.default_rng(7)).to_json()
-    b = Genome.random(np.random.default_rng(7)).to_json()
+    a = random_genome(np.random.default_rng(7)).to_json()
+    b = random_genome(np.random.default_rng(7)).to_json()
     assert a == b
     parent = Genome.from_json(a)
-    assert parent.mutate(np.random.default_rng(3)).to_json() == \
-        Genome.from_json(b).mutate(np.random.default_rng(3)).to_json()
-    assert Genome.random(np.random.default_rng(8)).to_json() != a
+    assert mutate(parent, np.random.default_rng(3)).to_json() == \
+        mutate(Genome.from_json(b), np.random.default_rng(3)).to_json()
+    assert random_genome(np.random.default_rng(8)).to_json() != a
 
 
 def test_mutate_leaves_the_parent_unchanged():
-    parent = Genome.random(np.random.default_rng(1))
+    parent = random_genome(np.random.default_rng(1))
     before = parent.to_json()
-    children = [parent.mutate(np.random.default_rng(s)) for s in range(20)]
+    children = [mutate(parent, np.random.default_rng(s)) for s in range(20)]
     assert parent.to_json() == before
     assert any(c.to_json() != before for c in children)
 
@@ -35,9 +35,9 @@ def test_mutate_leaves_the_parent_unchanged():
 @given(seed=st.integers(0, 2**32 - 1), steps=st.integers(0, 40))
 def test_structure_stays_valid_through_mutation(seed, steps):
     rng = np.random.default_rng(seed)
-    genome = Genome.random(rng)
+    genome = random_genome(rng)
     for _ in range(steps):
-        genome = genome.mutate(rng)
+        genome = mutate(genome, rng)
     text = genome.to_json()
     again = Genome.from_json(text)  # validates: no cycle, no dangling neuron, in range
     assert again.to_json() == text
@@ -58,7 +58,7 @@ def test_initial_ranges():
 
 
 def test_evaluation_is_vectorised_and_matches_a_point_by_point_loop():
-    genome = Genome.random(np.random.default_rng(11))
+    genome = random_genome(np.random.default_rng(11))
     inputs = normalised_inputs()
     grid = genome.evaluate(inputs)
     assert grid.shape == (5, 1331)
@@ -98,7 +98,7 @@ def test_polynomial_mutation_is_bounded_and_rate_controlled():
 
 
 def _doc(seed=2):
-    return json.loads(Genome.random(np.random.default_rng(seed)).to_json())
+    return json.loads(random_genome(np.random.default_rng(seed)).to_json())
 
 
 def _hidden_doc():

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from are_design import Catalogue, Genome, build, decode, reference_design
+from are_design import Catalogue, build, decode, random_genome, reference_design
 from are_design.ground import TOUCHING, ground_contact, shape_points
 from are_design.printability import check_design
 
@@ -86,7 +86,7 @@ def test_the_rest_face_is_a_floor_the_robot_stands_on(seed):
     """Whatever the design: no point of any shape below the floor of the rest pose, the
     parts said to touch it within 0.1 mm of it, the clearance that of the lowest part not
     meant to touch the ground, and the centre of mass over the touching points."""
-    model = build(decode(Genome.random(np.random.default_rng(seed))))
+    model = build(decode(random_genome(np.random.default_rng(seed))))
     ground = ground_contact(model, LEAST)
     points, contact, owner = shape_points(model)
     normal, offset = np.array(ground.floor[:3]), ground.floor[3]

@@ -8,7 +8,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from are_design import Catalogue, FormatError, Genome, build, compose_design, decode
+from are_design import Catalogue, FormatError, Genome, build, compose_design, decode, random_genome
 from are_design.chassis import MountHoles, chassis_solid
 from are_design.grid import BASE_RING
 
@@ -18,7 +18,7 @@ RANGE = "use a voxel size from 18.40 to 909.09 mm (the range of catalogue 'ARE d
 
 @pytest.fixture(scope="module")
 def genome() -> Genome:
-    return Genome.random(np.random.default_rng(1))
+    return random_genome(np.random.default_rng(1))
 
 
 def test_the_shipped_range_is_the_mount_holes_and_the_corridors(catalogue):
@@ -69,7 +69,7 @@ def test_the_hole_check_and_the_smallest_voxel_agree():
         hole.check(hole.smallest_voxel)
         with pytest.raises(ValueError, match="leave walls"):
             hole.check(hole.smallest_voxel - 1e-6)
-    design = decode(Genome.random(np.random.default_rng(2)), voxel_size=0.0184)
+    design = decode(random_genome(np.random.default_rng(2)), voxel_size=0.0184)
     mounts = [(np.array(o.position), np.array(o.rotation)) for o in design.organs]
     assert chassis_solid(design.voxels, 0.0184, mounts).hole_count == 2 * len(mounts)
 

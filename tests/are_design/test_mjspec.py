@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from are_design import Genome, build, decode, mjspec
+from are_design import build, decode, mjspec, random_genome
 from are_design.mjspec import MUJOCO_XML_PRECISION, PRECISION_HOOK, XML_PRECISION, spec_to_xml
 from are_design.robot_model import ModelError
 
@@ -88,7 +88,7 @@ def test_the_mjcf_export_falls_back_to_rounded_masses(hook_removed, tmp_path, ca
     (which a check at full precision would refuse)."""
     from exports.mjcf import ROUNDED_RTOL, check_mjcf, write_mjcf
 
-    robot = build(decode(Genome.random(np.random.default_rng(3))))
+    robot = build(decode(random_genome(np.random.default_rng(3))))
     with caplog.at_level(logging.WARNING, logger="are_design.mjspec"):
         path = write_mjcf(robot, tmp_path / "robot.xml", mesh_files=None)
     assert "masses and inertias are rounded" in caplog.text

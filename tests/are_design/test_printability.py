@@ -5,13 +5,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from are_design.print_profiles import load_profiles
 from are_design.printability import MIN_WALL, report
 
 
 def _report(seed, printer=None):
-    design = decode(Genome.random(np.random.default_rng(seed)))
+    design = decode(random_genome(np.random.default_rng(seed)))
     return design, report(build(design), printer=printer)
 
 

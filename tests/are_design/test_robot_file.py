@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from are_design import FormatError, Genome, decode, load_robot, robot_from_json
+from are_design import FormatError, decode, load_robot, random_genome, robot_from_json
 
 
 def test_a_design_document_and_a_genome_give_the_same_design(tmp_path):
-    genome = Genome.random(np.random.default_rng(5))
+    genome = random_genome(np.random.default_rng(5))
     design = decode(genome)
     from_design, none = robot_from_json(design.to_json())
     from_genome, kept = robot_from_json(genome.to_json())
@@ -18,7 +18,7 @@ def test_a_design_document_and_a_genome_give_the_same_design(tmp_path):
 
 
 def test_the_decoding_options_reach_a_genome_only():
-    genome = Genome.random(np.random.default_rng(5))
+    genome = random_genome(np.random.default_rng(5))
     small = robot_from_json(genome.to_json(), voxel_size=0.019)[0]
     assert small.voxel_size == pytest.approx(0.019)
     design_text = decode(genome).to_json()

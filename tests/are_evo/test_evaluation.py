@@ -6,14 +6,14 @@ import pickle
 import numpy as np
 import pytest
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_evo.evaluation import episode_seed, evaluate
 
 
 def _genome(viable):
     rng = np.random.default_rng(0)
     while True:
-        genome = Genome.random(rng)
+        genome = random_genome(rng)
         if decode(genome).viable == viable:
             return genome
 

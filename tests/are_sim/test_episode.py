@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from are_design import Design, Genome, build, decode
+from are_design import Design, build, decode, random_genome
 from are_design.grid import BASE_RING, HEAD_COLUMN, N
 from are_design.organs import make_organ
 from are_design.physics import TIMESTEP
@@ -54,7 +54,7 @@ def test_same_seed_same_episode(wheeler):
 @pytest.mark.parametrize("controller", ["hk", "fixed", "elman"])
 @pytest.mark.parametrize("task", ["explore", "locomotion", "rough", "hill", "push"])
 def test_every_task_and_controller_runs(task, controller):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     result = run_episode(build(design), get_task(task), controller, 5.0, seed=0)
     assert result.status == "ok", result.error
     assert 0.0 <= result.score <= 1.0

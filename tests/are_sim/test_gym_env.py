@@ -12,7 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import are_sim
-from are_design import Design, Genome, build, decode
+from are_design import Design, Genome, build, decode, random_genome
 from are_design.grid import BASE_RING, HEAD_COLUMN, N
 from are_sim import get_task, run_episode
 from are_sim.controllers import Elman
@@ -26,7 +26,7 @@ DURATION = 3.0
 @pytest.fixture(scope="module")
 def genome() -> Genome:
     """A viable robot with a wheel, a limb and three sensors: every kind of input."""
-    return Genome.random(np.random.default_rng(0))
+    return random_genome(np.random.default_rng(0))
 
 
 @pytest.fixture(scope="module")

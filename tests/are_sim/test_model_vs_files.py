@@ -6,7 +6,7 @@ import pytest
 import trimesh
 from scipy.spatial import ConvexHull
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from are_design.mjspec import robot_mjspec
 from exports.bundle import export_bundle
 from exports.urdf import load_urdf_mujoco
@@ -16,7 +16,7 @@ SEEDS = [0, 3, 7, 12]
 
 @pytest.fixture(scope="module", params=SEEDS)
 def robot(request, tmp_path_factory):
-    design = decode(Genome.random(np.random.default_rng(request.param)))
+    design = decode(random_genome(np.random.default_rng(request.param)))
     model = build(design)
     sim = robot_mjspec(model).compile()
     bundle = export_bundle(design, tmp_path_factory.mktemp("b") / "robot")

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from are_sim.episode import run_episode
 from are_sim.render import LiveViewer, ViewerClosed
 from are_sim.scene import build_scene
@@ -54,7 +54,7 @@ class Launcher:
 
 @pytest.fixture(scope="module")
 def scene():
-    return build_scene(build(decode(Genome.random(np.random.default_rng(3)))),
+    return build_scene(build(decode(random_genome(np.random.default_rng(3)))),
                        get_task("explore"))
 
 

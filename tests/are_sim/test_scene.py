@@ -4,14 +4,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from are_sim import build_scene, get_task
 from are_sim.scene import FLOOR_CONTACT, FLOOR_HULL, lowest_point
 
 
 @pytest.fixture(scope="module")
 def robot():
-    return build(decode(Genome.random(np.random.default_rng(3))))
+    return build(decode(random_genome(np.random.default_rng(3))))
 
 
 @pytest.mark.parametrize("task", ["explore", "locomotion", "rough", "hill", "push"])
@@ -83,7 +83,7 @@ def test_the_base_meets_the_floor_through_its_hull(seed):
     and 0.6 degree where it rests on an edge of its chassis and one wheel (seed 1): there
     the hull meets the floor in two contacts along the edge where the pieces make three,
     and the base creeps (0.7 mm and 0.3 degree in 3 s; docs/performance.md)."""
-    scene = build_scene(build(decode(Genome.random(np.random.default_rng(seed)))),
+    scene = build_scene(build(decode(random_genome(np.random.default_rng(seed)))),
                         get_task("explore"))
     model = scene.model
     hull, floor = model.geom(FLOOR_HULL), model.geom("arena_floor")

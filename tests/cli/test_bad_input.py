@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_evo.ame import RunConfig
 from are_evo.cli import main
 from are_evo.executors import SerialExecutor
@@ -51,7 +51,7 @@ def world(tmp_path_factory):
     """A folder with valid inputs (genome, design, catalogue, a finished run) and hostile
     ones; each case runs in a copy-free way: it must not change anything here."""
     root = tmp_path_factory.mktemp("world")
-    genome = Genome.random(np.random.default_rng(3))
+    genome = random_genome(np.random.default_rng(3))
     design = decode(genome)
     (root / "genome.json").write_text(genome.to_json())
     (root / "design.json").write_text(design.to_json())
@@ -263,7 +263,7 @@ def _assert_handled(status: int, err: str) -> None:
 def _texts():
     from importlib import resources
 
-    genome = Genome.random(np.random.default_rng(8))
+    genome = random_genome(np.random.default_rng(8))
     catalogue = resources.files("are_design").joinpath("data/components.json").read_text()
     return {"genome": genome.to_json(), "design": decode(genome).to_json(),
             "catalogue": catalogue}

@@ -140,10 +140,10 @@ def test_console_script_runs_without_traceback(tmp_path):
 def _viable_and_not(tmp_path):
     import numpy as np
 
-    from are_design import Genome, decode
+    from are_design import decode, random_genome
     viable = nonviable = None
     for seed in range(200):
-        design = decode(Genome.random(np.random.default_rng(seed)))
+        design = decode(random_genome(np.random.default_rng(seed)))
         if design.viable and viable is None:
             viable = tmp_path / "viable.json"
             viable.write_text(design.to_json())
@@ -206,9 +206,9 @@ def test_non_viable_designs_need_force(tmp_path, capsys):
 def test_check_says_not_printable_with_status_1(tmp_path, capsys):
     import numpy as np
 
-    from are_design import Genome, decode
+    from are_design import decode, random_genome
     for seed in range(60):
-        design = decode(Genome.random(np.random.default_rng(seed)))
+        design = decode(random_genome(np.random.default_rng(seed)))
         if min(design.traits.extents) > 0.211:  # too big for the Prusa MK4 every way
             path = tmp_path / "big.json"
             path.write_text(design.to_json())

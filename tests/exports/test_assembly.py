@@ -12,7 +12,7 @@ from fpdf import image_parsing
 from mounting_cases import hook_catalogue, hook_design
 from PIL import Image
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from exports.assembly import draw_views
 from exports.blueprint import parse_blueprint
 from exports.bundle import export_bundle
@@ -44,7 +44,7 @@ class References(HTMLParser):
 
 @pytest.fixture(scope="module")
 def bundle(tmp_path_factory):
-    genome = Genome.random(np.random.default_rng(11))
+    genome = random_genome(np.random.default_rng(11))
     return export_bundle(decode(genome), tmp_path_factory.mktemp("b") / "robot", genome=genome)
 
 
@@ -117,7 +117,7 @@ def test_a_robot_that_cannot_be_assembled_is_flagged_everywhere(tmp_path):
 
 
 def test_formats_can_leave_the_sheet_out(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     bundle = export_bundle(design, tmp_path / "robot", formats=["stl", "bom"])
     assert "bom.csv" in bundle.files and "assembly.html" not in bundle.files
     assert not (tmp_path / "robot" / "blueprint.csv").exists()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from mounting_cases import hook_catalogue, hook_design
 
-from are_design import Design, Genome, build, decode
+from are_design import Design, build, decode, random_genome
 from exports.blueprint import parse_blueprint, read_blueprint, write_blueprint
 from exports.mounting import mounting_plan
 from exports.stl import write_stl
@@ -25,7 +25,7 @@ def mount_poses(model):
 
 @pytest.mark.parametrize("seed", [3, 7])
 def test_round_trip_gives_the_same_robot(seed, tmp_path):
-    design = decode(Genome.random(np.random.default_rng(seed)))
+    design = decode(random_genome(np.random.default_rng(seed)))
     model, _ = export(design, tmp_path)
     back, rebuilt = read_blueprint(tmp_path / "blueprint.csv", tmp_path / "chassis.stl")
     assert np.array_equal(back.voxels, design.voxels)
@@ -39,7 +39,7 @@ def test_round_trip_gives_the_same_robot(seed, tmp_path):
 
 
 def test_rows_follow_the_mounting_order(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(11)))
+    design = decode(random_genome(np.random.default_rng(11)))
     design = Design(design.voxels, design.organs[::-1], (), design.voxel_size, True, "", {})
     model, plan = export(design, tmp_path)
     organs = [p for p in plan.order if p >= 0]
@@ -51,7 +51,7 @@ def test_rows_follow_the_mounting_order(tmp_path):
 
 
 def test_the_convention_head_centre_and_extrinsic_xyz(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     export(design, tmp_path)
     rows = parse_blueprint((tmp_path / "blueprint.csv").read_text())
     assert rows[0] == (0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -93,7 +93,7 @@ def test_bad_rows_name_the_line(text, problem):
 
 
 def test_an_organ_off_the_grid_or_a_wrong_voxel_size_is_refused(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     export(design, tmp_path)
     lines = (tmp_path / "blueprint.csv").read_text().splitlines()
     fields = lines[1].split(",")

@@ -9,7 +9,7 @@ import stat
 import numpy as np
 import pytest
 
-from are_design import Genome, build, decode, load_profiles
+from are_design import Genome, build, decode, load_profiles, random_genome
 from are_evo.cli import main
 from exports.bom import bill_of_materials, design_bill_of_materials
 from exports.mounting import mounting_plan
@@ -20,7 +20,7 @@ SEEDS = [3, 7, 11]
 
 @pytest.fixture(scope="module", params=SEEDS)
 def robot(request):
-    design = decode(Genome.random(np.random.default_rng(request.param)))
+    design = decode(random_genome(np.random.default_rng(request.param)))
     return design, build(design)
 
 
@@ -95,7 +95,7 @@ def fake_slicer(directory, seconds=12345):
 def test_slice_uses_the_slicers_estimate(tmp_path, monkeypatch):
     fake_slicer(tmp_path)
     monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ['PATH']}")
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     bom = design_bill_of_materials(design, use_slicer=True)
     assert bom.chassis.time == 12345
     assert bom.chassis.filament_length == pytest.approx(98.7654)
@@ -122,7 +122,7 @@ def no_slicer(tmp_path, monkeypatch):
 
 def test_slice_without_a_slicer_is_one_line_and_exit_2(no_slicer, tmp_path, capsys):
     genome = tmp_path / "g.json"
-    genome.write_text(Genome.random(np.random.default_rng(3)).to_json())
+    genome.write_text(random_genome(np.random.default_rng(3)).to_json())
     assert main(["bom", str(genome), "--slice"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("are: --slice: no slicer found on PATH")
@@ -134,7 +134,7 @@ def test_slice_without_a_slicer_is_one_line_and_exit_2(no_slicer, tmp_path, caps
 
 def test_are_bom_prints_the_table_and_the_csv(tmp_path, capsys):
     genome = tmp_path / "g.json"
-    genome.write_text(Genome.random(np.random.default_rng(3)).to_json())
+    genome.write_text(random_genome(np.random.default_rng(3)).to_json())
     model = build(decode(Genome.from_json(genome.read_text())))
     assert main(["bom", str(genome), "--printer", "x1c"]) == 0
     out = capsys.readouterr().out
@@ -154,7 +154,7 @@ def test_are_bom_prints_the_table_and_the_csv(tmp_path, capsys):
 def test_are_bom_bad_input_exits_2(make, args, problem, tmp_path, capsys):
     path = tmp_path / "robot.json"
     if make == "ok":
-        path.write_text(Genome.random(np.random.default_rng(3)).to_json())
+        path.write_text(random_genome(np.random.default_rng(3)).to_json())
     elif make:
         path.write_text(make)
     assert main(["bom", str(path), *args]) == 2

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pxr import Usd, UsdPhysics
 
 import exports.bundle as bundle_module
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from exports.bundle import ExportError, export_bundle, mesh_files
 from exports.stl import check_stl
 from exports.urdf import load_urdf_mujoco
@@ -22,7 +22,7 @@ SEEDS = [3, 7, 11]
 
 @pytest.fixture(scope="module", params=SEEDS)
 def bundle(request, tmp_path_factory):
-    genome = Genome.random(np.random.default_rng(request.param))
+    genome = random_genome(np.random.default_rng(request.param))
     design = decode(genome)
     out = tmp_path_factory.mktemp("bundle") / "robot"
     return export_bundle(design, out, genome=genome)
@@ -77,7 +77,7 @@ def test_urdf_usd_mjcf_describe_the_same_robot(bundle):
           HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**32 - 1))
 def test_random_robots_export_consistently(seed, tmp_path):
-    genome = Genome.random(np.random.default_rng(seed))
+    genome = random_genome(np.random.default_rng(seed))
     design = decode(genome)
     assert_same_robot(export_bundle(design, tmp_path / f"r{seed}", genome=genome))
 
@@ -128,7 +128,7 @@ def assert_same_robot(bundle):
 
 
 def test_a_non_empty_directory_is_refused(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     (tmp_path / "keep.txt").write_text("mine")
     with pytest.raises(ExportError, match="not empty"):
         export_bundle(design, tmp_path)
@@ -136,7 +136,7 @@ def test_a_non_empty_directory_is_refused(tmp_path):
 
 
 def test_a_failed_export_leaves_nothing_behind(tmp_path, monkeypatch):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
 
     def broken(*args, **kwargs):
         raise RuntimeError("disk on fire")
@@ -148,7 +148,7 @@ def test_a_failed_export_leaves_nothing_behind(tmp_path, monkeypatch):
 
 
 def test_overwrite_replaces(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     target = tmp_path / "robot"
     export_bundle(design, target, formats=["stl"])
     assert not (target / "robot.urdf").exists()
@@ -158,7 +158,7 @@ def test_overwrite_replaces(tmp_path):
 
 
 def test_an_export_is_the_same_bytes_every_time(tmp_path):
-    genome = Genome.random(np.random.default_rng(7))
+    genome = random_genome(np.random.default_rng(7))
     design = decode(genome)
     first = export_bundle(design, tmp_path / "first", genome=genome)
     second = export_bundle(design, tmp_path / "second", genome=genome)
@@ -177,7 +177,7 @@ def test_the_registry_is_what_formats_offers():
 
 
 def test_an_unknown_format_is_refused_naming_the_known_ones(tmp_path):
-    design = decode(Genome.random(np.random.default_rng(3)))
+    design = decode(random_genome(np.random.default_rng(3)))
     with pytest.raises(ValueError, match="unknown formats \\['gltf'\\]") as refused:
         export_bundle(design, tmp_path / "robot", formats=["stl", "gltf"])
     assert all(name in str(refused.value) for name in bundle_module.REGISTRY)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from mounting_cases import blocked_design, crossings, hook_catalogue, hook_design
 
-from are_design import Catalogue, Design, Genome, build, decode
+from are_design import Catalogue, Design, build, decode, random_genome
 from exports.mounting import HEAD, mounting_plan
 
 SEEDS = [1, 3, 7, 11]
@@ -30,7 +30,7 @@ def assert_order_respects(design, catalogue):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_the_order_keeps_every_corridor_clear(seed):
     catalogue = Catalogue.default()
-    design = decode(Genome.random(np.random.default_rng(seed)))
+    design = decode(random_genome(np.random.default_rng(seed)))
     _, forward = assert_order_respects(design, catalogue)
     plan, backward = assert_order_respects(reversed_design(design), catalogue)
     n = len(design.organs)
@@ -43,7 +43,7 @@ def test_some_robot_has_an_organ_over_another():
     """The check above is not empty: seeds 1 and 11 each have a crossing."""
     catalogue = Catalogue.default()
     found = [crossings(d, build(d), catalogue) for d in
-             (decode(Genome.random(np.random.default_rng(s))) for s in (1, 11))]
+             (decode(random_genome(np.random.default_rng(s))) for s in (1, 11))]
     assert all(found)
 
 

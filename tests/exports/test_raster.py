@@ -6,7 +6,7 @@ import pytest
 from matplotlib.figure import Figure
 from PIL import Image
 
-from are_design import Genome, build, decode
+from are_design import build, decode, random_genome
 from exports.preview import AZIMUTH, ELEVATION, SIZE, TITLE_BAND, draw_model, write_preview
 from exports.raster import Triangles, rasterise, render_views
 
@@ -48,7 +48,7 @@ def test_coincident_triangles_show_the_last_one():
 
 
 def test_a_shared_scene_draws_the_same_pictures(tmp_path):
-    model = build(decode(Genome.random(np.random.default_rng(3))))
+    model = build(decode(random_genome(np.random.default_rng(3))))
     scene = Triangles.of(model)
     directions = [(AZIMUTH, ELEVATION), (0.0, 0.0)]
     own = render_views(model, directions, width=200)
@@ -62,7 +62,7 @@ def test_a_shared_scene_draws_the_same_pictures(tmp_path):
 
 
 def test_preview_is_the_rasterised_view_under_its_title(tmp_path):
-    model = build(decode(Genome.random(np.random.default_rng(3))))
+    model = build(decode(random_genome(np.random.default_rng(3))))
     path = write_preview(model, tmp_path / "preview.png", title="seed 3")
     picture = np.asarray(Image.open(path).convert("RGB"))
     width, height = SIZE
@@ -78,7 +78,7 @@ def test_preview_is_the_rasterised_view_under_its_title(tmp_path):
 
 
 def test_draw_model_shows_the_same_picture_in_an_axes():
-    model = build(decode(Genome.random(np.random.default_rng(3))))
+    model = build(decode(random_genome(np.random.default_rng(3))))
     ax = Figure().add_subplot()
     draw_model(ax, model, width=200, labels={model.base.name: "0"})
     [image] = ax.get_images()

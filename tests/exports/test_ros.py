@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_design.robot_model import ModelError
 from exports.bundle import ExportError, export_bundle
 from exports.urdf import check_mesh_uri, check_urdf, mesh_uri_prefix, rpy
@@ -35,7 +35,7 @@ def urdfdom(tool: str) -> str:
 
 @pytest.fixture(scope="module", params=[3, 7])
 def design(request):
-    return decode(Genome.random(np.random.default_rng(request.param)))
+    return decode(random_genome(np.random.default_rng(request.param)))
 
 
 @pytest.fixture(scope="module", params=URIS, ids=["relative", "package", "file"])

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from are_design import Genome, decode
+from are_design import decode, random_genome
 from are_design.print_profiles import load_profiles
 from are_evo.cli import main
 from exports.bom import design_bill_of_materials
@@ -71,7 +71,7 @@ def test_an_unknown_slicer_kind_is_refused() -> None:
                     reason="no prusa-slicer on PATH (.ci/run installs Debian's prusa-slicer; "
                     "under CI this test runs, and fails without it)")
 def test_prusaslicer_slices_a_bundle_near_the_print_time_model(tmp_path: Path, capsys) -> None:
-    genome = Genome.random(np.random.default_rng(11))
+    genome = random_genome(np.random.default_rng(11))
     (tmp_path / "genome.json").write_text(genome.to_json())
     out = tmp_path / "robot"
     assert main(["export", str(tmp_path / "genome.json"), "-o", str(out), "--slice"]) == 0
