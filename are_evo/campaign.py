@@ -1,15 +1,15 @@
 """A campaign: the paper's whole protocol over replicates of MEHK and MEFC, as one call.
 
 For every method and replicate, :func:`run_campaign` evolves a run
-(``DIR/<method>-<rr>/run.db``, :func:`are_evo.run.evolve`), selects its three picks
-(``selection.json``, :func:`are_evo.run.select_and_export`) and trains each pick on every
-downstream task with NCMA-ES (``train.db`` beside the run, :func:`are_evo.training.train`).
+(``DIR/<method>-<rr>/run.db``, :func:`are_evo.evolution.evolve`), selects its three picks
+(``selection.json``, :func:`are_evo.downstream.select_and_export`) and trains each pick on every
+downstream task with NCMA-ES (``train.db`` beside the run, :func:`are_evo.downstream.train`).
 ``DIR/campaign.json`` holds the configuration; every step resumes where it stopped, so the
 same call (or ``are campaign DIR``) continues a stopped campaign.
 
 A :class:`CampaignConfig` holds the configuration of its runs (a
-:class:`~are_evo.ame.RunConfig`) and of their trainings (a
-:class:`~are_evo.train_database.TrainConfig`); each run takes its method and its
+:class:`~are_evo.evolution.RunConfig`) and of their trainings (a
+:class:`~are_evo.downstream.TrainConfig`); each run takes its method and its
 replicate as seed from the campaign. ``campaign.json`` version 4 (this one) stores them
 as two objects, ``run`` and ``train``. The versions before it stored their fields flat
 (:data:`FLAT_FIELDS`) and still read: version 1, written before NCMA-ES's stop rules,
@@ -28,20 +28,29 @@ from pathlib import Path
 from typing import Any
 
 from are_design.jsonio import load_json
-from are_evo.ame import RunConfig
-from are_evo.database import FILENAME as RUN_FILENAME
-from are_evo.database import RunSummary
-from are_evo.evaluation import METHODS, unrecorded_physics
+from are_evo.downstream import (
+    DOWNSTREAM_TASKS,
+    JobResult,
+    StopRules,
+    TrainConfig,
+    TrainDatabase,
+    TrainProgress,
+    run_jobs,
+    train,
+)
+from are_evo.downstream._export import select_and_export
+from are_evo.downstream._selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
+from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+from are_evo.evolution import RunConfig, RunSummary
+from are_evo.evolution._database import FILENAME as RUN_FILENAME
+from are_evo.evolution._evaluation import METHODS, unrecorded_physics
+from are_evo.evolution._run import RunProgress, evolve
 from are_evo.executors import Executor, opened_executor
-from are_evo.ncmaes import StopRules
-from are_evo.run import RunProgress, evolve, select_and_export
-from are_evo.selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
-from are_evo.train_database import DOWNSTREAM_TASKS, JobResult, TrainConfig, TrainDatabase
-from are_evo.train_database import FILENAME as TRAIN_FILENAME
-from are_evo.training import TrainProgress, run_jobs, train
 from exports.files import write_text_atomic
 
 #: The campaign's configuration file in its directory.
+__all__ = ["CampaignConfig", "CampaignStep", "run_campaign"]
+
 FILENAME = "campaign.json"
 FORMAT = "are-campaign"
 VERSION = 4
@@ -265,8 +274,8 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
 
     Every step resumes what it finds: a run whose ``run.db`` exists is resumed, one with
     a ``selection.json`` keeps its picks, a training whose ``train.db`` exists is
-    resumed. Ctrl-C (KeyboardInterrupt) is passed on as :func:`~are_evo.run.evolve` and
-    :func:`~are_evo.training.train` pass it, everything finished being saved.
+    resumed. Ctrl-C (KeyboardInterrupt) is passed on as :func:`~are_evo.evolution.evolve` and
+    :func:`~are_evo.downstream.train` pass it, everything finished being saved.
 
     Args:
         directory: the campaign directory (created if needed).
@@ -279,8 +288,8 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
         workers: the worker count, with an executor name.
         address: the Ray cluster to join, with ``executor="ray"``.
         on_step: called at each step of each run with a :class:`CampaignStep`.
-        on_record: the runs' and trainings' progress (:func:`~are_evo.run.evolve`'s and
-            :func:`~are_evo.training.train`'s ``on_record``).
+        on_record: the runs' and trainings' progress (:func:`~are_evo.evolution.evolve`'s and
+            :func:`~are_evo.downstream.train`'s ``on_record``).
 
     Returns:
         the ``trained`` step of every run, in :meth:`CampaignConfig.runs` order.
@@ -290,7 +299,7 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
             holds another configuration, a campaign written before campaigns recorded
             their physics step, a run whose selection finds no design above its
             threshold (lower the campaign's ``thresholds``), or what
-            :func:`~are_evo.run.evolve` and :func:`~are_evo.training.train` refuse.
+            :func:`~are_evo.evolution.evolve` and :func:`~are_evo.downstream.train` refuse.
         DatabaseError: a run or training database that cannot be read.
         KeyboardInterrupt: passed on once the run or training is marked stopped.
     """

@@ -36,7 +36,11 @@ if TYPE_CHECKING:
 
 _log = logging.getLogger(__name__)
 
+__all__ = ["EXECUTORS", "Dispatcher", "Executor", "ProcessExecutor", "RayExecutor",
+           "SerialExecutor", "WorkerLost", "executor_name", "make_executor"]
+
 Key = TypeVar("Key", bound="SupportsRichComparison")
+
 EXECUTORS = ("serial", "process", "ray")
 """The executors' names, for :func:`make_executor`."""
 
@@ -142,7 +146,7 @@ class ProcessExecutor(Executor):
     def _current(self) -> ProcessPoolExecutor:
         if self._pool is None:
             context = multiprocessing.get_context("forkserver")
-            context.set_forkserver_preload(["are_evo.evaluation"])
+            context.set_forkserver_preload(["are_evo.evolution._evaluation"])
             workers_end, self._lifeline = context.Pipe(duplex=False)
             self._pool = ProcessPoolExecutor(self.workers, mp_context=context,
                                              initializer=_start_worker,
@@ -304,7 +308,7 @@ def opened_executor(executor: Executor | str, workers: int | None = None,
 
 class Dispatcher(Generic[Key]):
     """Calls in flight on an executor, each under a key; the shared loop of evolution
-    (:func:`are_evo.run.drive`) and training (:func:`are_evo.training.train`).
+    (:func:`are_evo.evolution._run.drive`) and training (:func:`are_evo.downstream.train`).
 
     :meth:`finished` waits for the first calls to finish and gives their results. A call
     whose worker died is submitted again, up to ``max_attempts`` times in all; after

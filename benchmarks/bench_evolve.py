@@ -19,10 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from are_evo.ame import RunConfig
-from are_evo.database import RunDatabase
+from are_evo.evolution import RunConfig, RunDatabase
+from are_evo.evolution._run import drive
 from are_evo.executors import make_executor
-from are_evo.run import drive
 
 PAPER_EVALUATIONS = 10000
 PAPER_DURATION_S = 1200.0

@@ -8,7 +8,7 @@ benchmark descriptor is a random pool member whose organs were each moved, with
 probability 0.3, to another voxel that some pool design holds an organ on, and retyped
 with probability 0.1 (as mutation moves organs about a lineage's chassis), so that some
 designs repeat and most are close to others. Prints the time of
-:func:`are_evo.selection.sparsity` (k = 15, every design scored against all the others;
+:func:`are_evo.downstream.sparsity` (k = 15, every design scored against all the others;
 wall and CPU time, the best of ``--repeats``: on a shared machine the CPU time is the
 steadier one), the share of distinct descriptors and the median score.
 """
@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from are_design import decode, random_genome
-from are_evo.selection import descriptor_matrix, sparsity
+from are_evo.downstream._selection import descriptor_matrix, sparsity
 
 MOVE, RETYPE = 0.3, 0.1
 

@@ -57,7 +57,7 @@ def main() -> None:
     parser.add_argument("--against", type=Path, metavar="DIR",
                         help="also time the toolkit's sources in DIR")
     args = parser.parse_args()
-    from are_evo import RunConfig, evolve
+    from are_evo.evolution import RunConfig, evolve
 
     trees = {"this checkout": dict(os.environ)}
     if args.against:

@@ -28,15 +28,14 @@ from pathlib import Path
 from bench_train import viable_genomes
 
 from are_design import decode
-from are_evo.ncmaes import StopRules
-from are_evo.train_database import (
+from are_evo.downstream import StopRules, train
+from are_evo.downstream._train_database import (
     DOWNSTREAM_TASKS,
     FILENAME,
     TrainConfig,
     TrainDatabase,
     TrainJob,
 )
-from are_evo.training import train
 
 
 def trained(jobs: list[TrainJob], rules: StopRules, args: argparse.Namespace

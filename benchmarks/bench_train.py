@@ -36,11 +36,9 @@ from _compare import check_same, shift
 from _timing import wall_line
 
 from are_design import Genome, decode, random_genome
-from are_evo.evaluation import evaluate
-from are_evo.ncmaes import StopRules
-from are_evo.train_database import DOWNSTREAM_TASKS, TrainConfig, TrainJob
-from are_evo.train_evaluation import controller_size, evaluate_controller
-from are_evo.training import train
+from are_evo.downstream import DOWNSTREAM_TASKS, StopRules, TrainConfig, TrainJob, train
+from are_evo.downstream._train_evaluation import controller_size, evaluate_controller
+from are_evo.evolution import evaluate
 
 
 def viable_genomes(count: int, seed: int) -> list[Genome]:

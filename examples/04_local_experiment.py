@@ -19,15 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from are_evo import (
-    Executor,
-    RunConfig,
-    RunProgress,
-    evolve,
-    executor_name,
-    export_best,
-    make_executor,
-)
+from are_evo.evolution import RunConfig, RunProgress, evolve, export_best
+from are_evo.executors import Executor, executor_name, make_executor
 
 
 def run(run_dir: Path, config: RunConfig, executor: Executor) -> None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from are_evo import make_executor
+from are_evo.executors import make_executor
 
 local = importlib.import_module("04_local_experiment")  # examples/ is on the import path
 

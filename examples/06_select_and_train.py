@@ -23,17 +23,17 @@ import sys
 from pathlib import Path
 
 from are_design import Genome, build, decode
-from are_evo import (
+from are_evo.downstream import (  # DEFAULT_THRESHOLDS: the paper's, for 1200 s runs
+    DEFAULT_THRESHOLDS,
     DOWNSTREAM_TASKS,
-    RunDatabase,
     TrainConfig,
     TrainJob,
-    make_executor,
     select_run,
     train,
     write_selection,
 )
-from are_evo.selection import DEFAULT_THRESHOLDS  # the paper's thresholds, for 1200 s runs
+from are_evo.evolution import RunDatabase
+from are_evo.executors import make_executor
 from are_sim import draw_trajectory, get_task, run_episode
 
 local = importlib.import_module("04_local_experiment")  # examples/ is on the import path

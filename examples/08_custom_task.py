@@ -32,7 +32,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from are_design import Genome, build, decode
-from are_evo import RunConfig, RunDatabase, episode_seed, make_executor
+from are_evo.evolution import RunConfig, RunDatabase, episode_seed
+from are_evo.executors import make_executor
 from are_sim import Task, Trajectory, draw_top, run_episode  # draw_top: any task's arena
 from are_sim.arenas import WALL_THICKNESS, Arena, Extent, Wall  # not re-exported by are_sim
 from exports.files import write_text_atomic

@@ -24,7 +24,8 @@ import pytest
 from are_evo.cli import build_parser
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("are_design", "are_sim", "exports", "are_evo")
+PACKAGES = ("are_design", "are_sim", "exports", "are_evo", "are_evo.evolution",
+            "are_evo.downstream", "are_evo.campaign", "are_evo.executors")
 
 
 def _hooks():
@@ -144,8 +145,9 @@ def test_reading_a_run_page_runs_on_a_real_run(tmp_path, monkeypatch, capsys):
     """docs/guide/reading-runs.md on a small real run at the page's path: its ``are``
     commands (the tables, the run record and the report drawn from it), then its Python
     blocks in order (pandas), then its SQL; what they compute is what the database holds."""
-    from are_evo import RunConfig, RunDatabase, evolve, load_run_record
     from are_evo.cli import main
+    from are_evo.evolution import RunConfig, RunDatabase, evolve
+    from are_evo.report import load_run_record
 
     monkeypatch.chdir(tmp_path)
     evolve("runs/demo", RunConfig(budget=4, population=4, duration=1.0, seed=3),

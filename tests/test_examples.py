@@ -18,7 +18,8 @@ import pytest
 import trimesh
 
 from are_design import Catalogue, Design, Genome, random_genome
-from are_evo import RunDatabase, TrainDatabase
+from are_evo.downstream import TrainDatabase
+from are_evo.evolution import RunDatabase
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

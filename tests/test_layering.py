@@ -6,6 +6,11 @@
                 <--  are_sim          (exports and are_sim do not import each other)
     are_evo     imports all three; the command line sits on top of everything
 
+and inside ``are_evo``::
+
+    executors, sqlite_store, version, bundle_folders  (the floor: none of the rest)
+      <--  evolution  <--  downstream  <--  campaign  <--  report  <--  cli
+
 Every ``.py`` module of the four packages is parsed with ``ast`` (nothing is imported)
 and every import in it is collected: at module level and inside functions or
 ``TYPE_CHECKING`` blocks, ``import x.y`` and ``from x import y`` (whose ``y`` may be a
@@ -15,6 +20,7 @@ The test fails, naming ``file:line`` and the import, when
 * ``are_design`` imports ``are_sim``, ``exports`` or ``are_evo``;
 * ``exports`` imports ``are_sim`` or ``are_evo``;
 * ``are_sim`` imports ``exports`` or ``are_evo``;
+* inside ``are_evo``, a module imports one above it (:data:`FORBIDDEN`);
 * a module outside the command line imports the command line (the module or package
   ``are_evo.cli`` and everything in it);
 * the modules of a package import each other in a circle (``a`` imports ``b``, which
@@ -36,12 +42,24 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("are_design", "are_sim", "exports", "are_evo")
+_ABOVE_THE_FLOOR = ("are_evo.evolution", "are_evo.downstream", "are_evo.campaign",
+                    "are_evo.report")
 FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_design": ("are_sim", "exports", "are_evo"),
     "exports": ("are_sim", "are_evo"),
     "are_sim": ("exports", "are_evo"),
+    # inside are_evo: evolution <- downstream <- campaign <- report, on a floor of shared
+    # modules that import none of them
+    "are_evo.evolution": ("are_evo.downstream", "are_evo.campaign", "are_evo.report"),
+    "are_evo.downstream": ("are_evo.campaign", "are_evo.report"),
+    "are_evo.campaign": ("are_evo.report",),
+    "are_evo.executors": _ABOVE_THE_FLOOR,
+    "are_evo.sqlite_store": _ABOVE_THE_FLOOR,
+    "are_evo.version": _ABOVE_THE_FLOOR,
+    "are_evo.bundle_folders": _ABOVE_THE_FLOOR,
 }
-"""package -> the packages it must not import (are_evo may import the other three)."""
+"""package or module -> the packages and modules it must not import (are_evo may import
+the other three packages)."""
 CLI = "are_evo.cli"
 
 
@@ -108,12 +126,13 @@ def is_cli(module: str) -> bool:
 
 def violations(source: str, module: str, is_package: bool = False) -> list[str]:
     """The imports of ``module`` that break a rule, as ``line: statement (the rule)``."""
-    top = module.split(".")[0]
     bad: dict[tuple[int, str], str] = {}  # one per statement: its first broken rule
     for item in imports_of(source, module, is_package):
-        target = item.module.split(".")[0]
-        if target in FORBIDDEN.get(top, ()):
-            rule = f"{top} must not import {target}"
+        broken = [(owner, target) for owner, targets in FORBIDDEN.items()
+                  if _within(module, owner) for target in targets
+                  if _within(item.module, target)]
+        if broken:
+            rule = "{} must not import {}".format(*broken[0])
         elif is_cli(item.module) and not is_cli(module):
             rule = f"only the command line imports {item.module}"
         else:
@@ -214,7 +233,10 @@ def test_no_import_circle_inside_a_package() -> None:
     sources = {}
     for path in _sources():
         module, is_package = module_name(path)
-        sources[module] = (path.read_text(encoding="utf-8"), is_package)
+        source = path.read_text(encoding="utf-8")
+        stub = path.with_suffix(".pyi")  # a lazy package's names: it imports their modules
+        sources[module] = (source + "\n" + stub.read_text(encoding="utf-8")
+                           if stub.is_file() else source, is_package)
     circles = set(import_circles(package_graph(sources)))
     assert circles == set(), "import circles:\n" + "\n".join(
         " <-> ".join(sorted(c)) for c in circles)
@@ -251,8 +273,8 @@ def test_circles_on_synthetic_sources(sources: dict[str, tuple[str, bool]],
     ("are_design.build", False, "import are_sim", ["1: import are_sim"]),
     ("are_design.build", False, "from exports.stl import write_stl",
      ["1: from exports.stl import write_stl"]),
-    ("are_design.build", False, "def f():\n    import are_evo.ame\n",
-     ["2: import are_evo.ame"]),  # inside a function
+    ("are_design.build", False, "def f():\n    import are_evo.evolution._ame\n",
+     ["2: import are_evo.evolution._ame"]),  # inside a function
     ("are_design.build", False,
      "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from are_sim import Task\n",
      ["3: from are_sim import Task"]),
@@ -270,6 +292,22 @@ def test_circles_on_synthetic_sources(sources: dict[str, tuple[str, bool]],
     ("exports.bundle", False, "from are_design.mjspec import robot_mjspec\nfrom . import stl", []),
     ("are_sim.controllers.reference", False,
      "from .homeokinesis import SOX_DEFAULTS\nfrom are_design import build", []),
+    # inside are_evo: the floor, evolution, downstream, campaign, report, each only downward
+    ("are_evo.evolution._run", False, "from are_evo.downstream._export import PICK_FOLDER",
+     ["1: from are_evo.downstream._export import PICK_FOLDER"]),
+    ("are_evo.evolution._run", False, "from ..downstream import train",
+     ["1: from ..downstream import train"]),
+    ("are_evo.downstream._training", False, "from are_evo.campaign import CampaignConfig",
+     ["1: from are_evo.campaign import CampaignConfig"]),
+    ("are_evo.campaign", False, "from are_evo.report.data import load_run",
+     ["1: from are_evo.report.data import load_run"]),
+    ("are_evo.executors", False, "from are_evo.evolution import evaluate",
+     ["1: from are_evo.evolution import evaluate"]),
+    ("are_evo.downstream._training", False,
+     "from are_evo.evolution._database import RunDatabase\nfrom are_evo.executors import "
+     "Dispatcher\nfrom are_evo.evolution import RunConfig", []),
+    ("are_evo.report.data", False,
+     "from are_evo.campaign import FILENAME\nfrom are_evo.downstream import TrainDatabase", []),
     # only the command line imports the command line, in either layout
     ("are_evo.campaign", False, "from are_evo.cli import run_command",
      ["1: from are_evo.cli import run_command"]),
@@ -277,7 +315,7 @@ def test_circles_on_synthetic_sources(sources: dict[str, tuple[str, bool]],
     ("are_evo.campaign", False, "from . import cli", ["1: from . import cli"]),
     ("are_evo.campaign", False, "import are_evo.cli.evolution",
      ["1: import are_evo.cli.evolution"]),
-    ("are_evo.run", False, "def f():\n    from are_evo.cli.common import load\n",
+    ("are_evo.evolution._run", False, "def f():\n    from are_evo.cli.common import load\n",
      ["2: from are_evo.cli.common import load"]),
     ("are_sim.episode", False, "from are_evo.cli import main",
      ["1: from are_evo.cli import main (are_sim must not import are_evo)"]),
@@ -285,7 +323,8 @@ def test_circles_on_synthetic_sources(sources: dict[str, tuple[str, bool]],
      []),  # the package layout
     ("are_evo.cli", True, "from . import evolution, design\nfrom .common import load", []),
     ("are_evo.campaign", False,
-     "from are_evo.run import evolve\nfrom are_evo import ame\nimport exports, are_sim", []),
+     "from are_evo.evolution._run import evolve\nfrom are_evo import evolution\n"
+     "import exports, are_sim", []),
     ("are_evo.climate", False, "import are_evo.client", []),  # names that merely start so
 ])
 def test_rules_on_synthetic_sources(module: str, is_package: bool, source: str,
@@ -297,8 +336,8 @@ def test_rules_on_synthetic_sources(module: str, is_package: bool, source: str,
 
 
 @pytest.mark.parametrize(("module", "is_package", "source", "imported"), [
-    ("are_evo.cli.design", False, "from ..run import evolve",
-     ["are_evo.run", "are_evo.run.evolve"]),
+    ("are_evo.cli.design", False, "from ..evolution import evolve",
+     ["are_evo.evolution", "are_evo.evolution.evolve"]),
     ("are_evo.cli", True, "from .common import load", ["are_evo.cli.common",
                                                        "are_evo.cli.common.load"]),
     ("are_evo.cli", False, "from . import common", ["are_evo.common"]),  # cli.py

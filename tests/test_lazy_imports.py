@@ -14,15 +14,17 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LAZY = ("are_design", "exports", "are_evo")
+LAZY = ("are_design", "exports", "are_evo", "are_evo.evolution", "are_evo.downstream")
 """The packages whose ``__init__`` loads its names lazily from ``__init__.pyi``."""
 HEAVY = ("trimesh", "mujoco", "numba", "scipy", "matplotlib", "pxr")
 
 
-def _stub(package: str) -> tuple[dict[str, str], list[str]]:
-    """The stub's ``name -> module`` and its ``__all__``."""
-    tree = ast.parse((ROOT / package / "__init__.pyi").read_text(encoding="utf-8"))
-    names = {alias.name: f"{package}.{node.module}" for node in tree.body
+def _stub(package: str) -> tuple[dict[str, str | None], list[str]]:
+    """The stub's ``name -> module`` (None for a submodule: ``from . import name``) and its
+    ``__all__``."""
+    tree = ast.parse((ROOT / package.replace(".", "/") / "__init__.pyi").read_text(
+        encoding="utf-8"))
+    names = {alias.name: node.module and f"{package}.{node.module}" for node in tree.body
              if isinstance(node, ast.ImportFrom) for alias in node.names}
     (listed,) = [ast.literal_eval(node.value) for node in tree.body
                  if isinstance(node, ast.Assign) and node.targets[0].id == "__all__"]
@@ -43,17 +45,20 @@ def test_every_public_name_resolves_to_its_modules_object(package):
     module = importlib.import_module(package)
     assert sorted(listed) == sorted(names) == sorted(module.__all__)
     for name, defined_in in names.items():
-        assert getattr(module, name) is getattr(importlib.import_module(defined_in), name)
+        assert getattr(module, name) is (
+            importlib.import_module(f"{package}.{name}") if defined_in is None
+            else getattr(importlib.import_module(defined_in), name))
     with pytest.raises(AttributeError):
         module.no_such_name  # noqa: B018
 
 
 def test_from_imports_work():
     from are_design import Design, Genome, decode
-    from are_evo import RunConfig, RunDatabase, evolve
+    from are_evo.evolution import RunConfig, RunDatabase, evolve
     from exports import FORMATS, export_bundle, write_stl
 
     assert callable(decode) and callable(evolve) and callable(export_bundle)
     assert callable(write_stl) and "stl" in FORMATS
     assert Design.__module__ == "are_design.design" and Genome.__name__ == "Genome"
-    assert RunConfig.__module__ == "are_evo.ame" and RunDatabase.__name__ == "RunDatabase"
+    assert RunConfig.__module__ == "are_evo.evolution._ame"
+    assert RunDatabase.__name__ == "RunDatabase"

@@ -237,8 +237,9 @@ def or_off(parse: Callable[[str], Any]) -> Callable[[str], Any]:
 
 
 #: The validator (and metavar, or choices) of the option of each field of the
-#: configurations (:class:`~are_evo.ame.RunConfig`, :class:`~are_evo.train_database.\
-#: TrainConfig`, :class:`~are_evo.campaign.CampaignConfig`), whichever command takes it;
+#: configurations (:class:`~are_evo.evolution.RunConfig`,
+#: :class:`~are_evo.downstream.TrainConfig`, :class:`~are_evo.campaign.CampaignConfig`),
+#: whichever command takes it;
 #: a field not here takes text. The help sentences are the fields' own (:func:`field_help`).
 FIELD_OPTIONS: dict[str, dict[str, Any]] = {
     "budget": {"type": count()}, "population": {"type": count()},

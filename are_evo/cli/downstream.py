@@ -11,7 +11,6 @@ from types import SimpleNamespace
 import numpy as np
 
 from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_evo.ame import RunConfig
 from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
@@ -39,14 +38,14 @@ from are_evo.cli.common import (
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.cli.views import CampaignView, TrainingView
-from are_evo.database import FILENAME as RUN_FILENAME
-from are_evo.database import DatabaseError
-from are_evo.ncmaes import StopRules
-from are_evo.selection import (
+from are_evo.downstream import StopRules
+from are_evo.downstream._selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
 )
-from are_evo.train_database import DOWNSTREAM_TASKS, FILENAME, TrainConfig
+from are_evo.downstream._train_database import DOWNSTREAM_TASKS, FILENAME, TrainConfig
+from are_evo.evolution import DatabaseError, RunConfig
+from are_evo.evolution._database import FILENAME as RUN_FILENAME
 
 #: The help sentences ``are campaign`` gives the fields of its runs and trainings where
 #: they differ from the fields' own (``are evolve``'s and ``are train``'s).
@@ -57,7 +56,7 @@ CAMPAIGN_HELP = {"budget": "counted evaluations per run ({default})",
                  "novelty_step": "novelty weight moved to the score per generation "
                                  "({default})"}
 TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
-#: The options of the stop rules (:class:`are_evo.ncmaes.StopRules`), ``are train``'s
+#: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
 RULE_FLAGS = field_flags(*StopRules().stop_rules())
 #: The options of ``are train`` that are part of a training's configuration.
@@ -84,8 +83,8 @@ def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:
 
 def cmd_select(args: argparse.Namespace) -> int:
     """Select a run's designs (print, write ``selection.json``, export the picks) with
-    :func:`are_evo.run.select_and_export`."""
-    from are_evo.run import select_and_export
+    :func:`are_evo.downstream.select_and_export`."""
+    from are_evo.downstream import select_and_export
 
     target = check_output_dir(args.output, "-o", overwrite=args.overwrite) \
         if args.output else None
@@ -141,7 +140,7 @@ def parse_tasks(text: str | None) -> tuple[str, ...] | None:
 
 
 def _run_jobs(run_dir: Path, tasks: tuple[str, ...]) -> list:
-    from are_evo.training import run_jobs
+    from are_evo.downstream import run_jobs
 
     try:
         return run_jobs(run_dir, tasks)
@@ -151,7 +150,7 @@ def _run_jobs(run_dir: Path, tasks: tuple[str, ...]) -> list:
 
 def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
     """The jobs of one robot file on ``tasks``."""
-    from are_evo.train_database import TrainJob
+    from are_evo.downstream import TrainJob
 
     design, _ = load_robot(path, argparse.Namespace(voxel_size=DEFAULT_VOXEL_SIZE,
                                                     catalogue=None))
@@ -166,10 +165,10 @@ def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
 
 def run_training(train_dir: Path, jobs: list | None, job_count: int, config: TrainConfig,
                  args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
-    """Train with :func:`are_evo.training.train` on the executor ``args`` names
+    """Train with :func:`are_evo.downstream.train` on the executor ``args`` names
     (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
     status (130 on Ctrl-C)."""
-    from are_evo.training import train
+    from are_evo.downstream import train
 
     executor = open_executor(args)
     view = TrainingView(train_dir, args.executor)
@@ -189,7 +188,7 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from are_evo.train_database import TrainDatabase
+    from are_evo.downstream import TrainDatabase
 
     check_executor_options(args)
     source = Path(args.source)
@@ -375,7 +374,7 @@ def add_select(sub: argparse._SubParsersAction) -> None:
 
 def add_rule_options(p: argparse.ArgumentParser, *,
                      max_flag: str = "--max-population") -> None:
-    """The options of NCMA-ES's stop rules (ARE's; :class:`are_evo.ncmaes.StopRules`)."""
+    """The options of NCMA-ES's stop rules (ARE's; :class:`are_evo.downstream.StopRules`)."""
     for name in StopRules().stop_rules():
         add_field_option(p, StopRules, name, values={"max_flag": max_flag},
                          **({"flag": max_flag, "dest": name} if name == "max_population"

@@ -1,8 +1,8 @@
 """Evolution commands: ``are quickstart``, ``evolve``, ``runs`` and ``best``, each a shell
-around :mod:`are_evo.run` and :class:`are_evo.database.RunDatabase`.
+around :mod:`are_evo.evolution._run` and :class:`are_evo.evolution.RunDatabase`.
 
-The loop and the simulator (:mod:`are_evo.ame`, :mod:`are_evo.run`) are imported where a
-command or its options need them: ``are runs`` reads a run without them."""
+The loop and the simulator (:mod:`are_evo.evolution._ame`, :mod:`are_evo.evolution._run`)
+are imported where a command or its options need them: ``are runs`` reads a run without them."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ from are_evo.cli.common import (
     printer,
 )
 from are_evo.cli.config_file import add_config_option, config_toml
-from are_evo.database import (
+from are_evo.evolution._database import (
     FILENAME,
     DatabaseError,
     EvaluationTable,
@@ -45,7 +45,7 @@ from are_evo.database import (
 )
 
 if TYPE_CHECKING:
-    from are_evo.ame import RunConfig
+    from are_evo.evolution import RunConfig
 
 #: The options of ``are evolve`` that are part of a run's configuration, and their flags
 #: (``tournament`` has none: ``--config`` files give it).
@@ -55,15 +55,15 @@ CONFIG_FLAGS = field_flags("method", "budget", "population", "tournament", "dura
 
 def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namespace, *,
                   resume: bool, trust_task: bool = False) -> int:
-    """Drive a run with :func:`are_evo.run.evolve` on the executor that ``args`` names
+    """Drive a run with :func:`are_evo.evolution.evolve` on the executor that ``args`` names
     (:func:`~are_evo.cli.common.add_executor_options`), printing its progress;
-    ``trust_task``: import a resumed run's own task (:func:`are_evo.run.evolve`).
+    ``trust_task``: import a resumed run's own task (:func:`are_evo.evolution.evolve`).
 
     Returns:
         the exit status: 0, or 130 after Ctrl-C.
     """
     from are_evo.cli.views import EvolutionView
-    from are_evo.run import evolve
+    from are_evo.evolution import evolve
 
     view = EvolutionView(run_dir, args.executor)
     try:
@@ -94,7 +94,7 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
     name); for a resumed run, None once the options given are checked against the
     stored configuration."""
     if resume:
-        from are_evo.run import run_config
+        from are_evo.evolution import run_config
 
         try:
             stored = run_config(run_dir)
@@ -102,13 +102,13 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
             raise library_error(exc) from None
         check_kept(given, stored, CONFIG_FLAGS, "run")
         return None
-    from are_evo.run import check_new_run_dir
+    from are_evo.evolution._run import check_new_run_dir
 
     try:
         check_new_run_dir(run_dir)
     except ValueError as exc:
         raise library_error(exc) from None
-    from are_evo.ame import RunConfig
+    from are_evo.evolution import RunConfig
 
     try:
         return RunConfig(**given)
@@ -194,7 +194,7 @@ def _stamp(unix_time: float | None) -> str:
 
 
 def run_config_toml(run_dir: Path) -> str:
-    """A run's configuration (:func:`are_evo.run.run_config`: as stored, all of it) as a
+    """A run's configuration (:func:`are_evo.evolution.run_config`: as stored, all of it) as a
     TOML file for ``are evolve NEW_DIR --config FILE``, which repeats the run. A run made
     before runs recorded their physics step has no ``timestep`` key (a new run takes
     today's step, and the comment says so).
@@ -202,7 +202,7 @@ def run_config_toml(run_dir: Path) -> str:
     Raises:
         DatabaseError: no run database in ``run_dir``, or one that cannot be read.
     """
-    from are_evo.run import run_config
+    from are_evo.evolution import run_config
 
     doc = run_config(run_dir).to_dict()
     comment = ("a run's configuration (are runs RUN --config): are evolve NEW_DIR --config "
@@ -357,9 +357,9 @@ def write_record(run_dir: Path, out: Path | None, *,
 
 def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
                 overwrite: bool) -> None:
-    """Export a run's ``n`` fittest designs (:func:`are_evo.run.export_best`), printing
+    """Export a run's ``n`` fittest designs (:func:`are_evo.evolution.export_best`), printing
     each bundle."""
-    from are_evo.run import export_best as export
+    from are_evo.evolution._run import export_best as export
 
     def say(rank, row, bundle) -> None:
         verdict = "printable" if bundle.report.printable else "NOT printable"
@@ -384,7 +384,7 @@ def cmd_best(args: argparse.Namespace) -> int:
 
 def add_quickstart(sub: argparse._SubParsersAction) -> None:
     from are_design.grid import DEFAULT_VOXEL_SIZE
-    from are_evo.ame import RunConfig
+    from are_evo.evolution import RunConfig
 
     p = add_command(sub, "quickstart",
                     description="Evolve robots with MEHK on the embedded defaults (a "
@@ -415,8 +415,7 @@ def add_best(sub: argparse._SubParsersAction) -> None:
 
 
 def add_evolve(sub: argparse._SubParsersAction) -> None:
-    from are_evo.ame import RunConfig
-    from are_evo.evaluation import METHODS
+    from are_evo.evolution import METHODS, RunConfig
     from are_sim.profiles import PROFILES
 
     p = add_command(sub, "evolve",

@@ -14,14 +14,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from are_evo.cli.common import format_duration
-from are_evo.train_database import FILENAME as TRAIN_FILENAME
+from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 
 if TYPE_CHECKING:
     from are_evo.campaign import CampaignStep
-    from are_evo.database import RunSummary
-    from are_evo.run import RunProgress
-    from are_evo.train_database import TrainConfig
-    from are_evo.training import TrainProgress
+    from are_evo.downstream import TrainConfig, TrainProgress
+    from are_evo.evolution import RunProgress, RunSummary
 
 
 def fitness_line(best: float | None, median: float | None) -> str:
@@ -55,7 +53,8 @@ class _LiveProgress:
 class Progress(_LiveProgress):
     """The live progress of ``are evolve``: a bar on a terminal, else a log line every
     ``every_s`` seconds (and at the end). Call it with each
-    :class:`~are_evo.run.RunProgress` (it is :func:`are_evo.run.evolve`'s ``on_record``).
+    :class:`~are_evo.evolution.RunProgress` (it is :func:`are_evo.evolution.evolve`'s
+    ``on_record``).
 
     Args:
         stream: where to write (default: standard output).
@@ -128,7 +127,7 @@ class EvolutionView:
         self._first: RunProgress | None = None
 
     def update(self, state: RunProgress) -> None:
-        """:func:`are_evo.run.evolve`'s ``on_record``."""
+        """:func:`are_evo.evolution.evolve`'s ``on_record``."""
         if self._first is None:
             self._first = state
             if state.done:  # a finished run: nothing to drive
@@ -175,7 +174,7 @@ class TrainProgressView(_LiveProgress):
         self.state: TrainProgress | None = None
 
     def update(self, state: TrainProgress) -> None:
-        """After each evaluation result (:func:`are_evo.training.train`'s ``on_record``)."""
+        """After each evaluation result (:func:`are_evo.downstream.train`'s ``on_record``)."""
         self.state = state
         if self._stream.isatty():
             if self._bar is None:
@@ -223,7 +222,7 @@ class TrainingView:
               f"{self._executor} worker(s)", flush=True)
 
     def update(self, state: TrainProgress) -> None:
-        """:func:`are_evo.training.train`'s ``on_record``."""
+        """:func:`are_evo.downstream.train`'s ``on_record``."""
         self._progress.update(state)
 
     def interrupted(self, resume_hint: str) -> None:
@@ -291,7 +290,7 @@ class CampaignView:
 
     def update(self, state) -> None:
         """A run's or a training's progress."""
-        from are_evo.run import RunProgress
+        from are_evo.evolution import RunProgress
 
         if isinstance(state, RunProgress):
             assert self._evolution is not None

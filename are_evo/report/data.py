@@ -1,9 +1,9 @@
 """The data of the report: a run directory read into :class:`RunData`.
 
 :func:`load_run` reads a run directory's ``run.db`` (through
-:class:`are_evo.database.RunDatabase`), and beside it ``selection.json`` (or the selection
-:func:`are_evo.selection.select_run` computes) and ``train.db`` (through
-:class:`are_evo.train_database.TrainDatabase`) when they exist. A directory that holds no run,
+:class:`are_evo.evolution.RunDatabase`), and beside it ``selection.json`` (or the selection
+:func:`are_evo.downstream.select_run` computes) and ``train.db`` (through
+:class:`are_evo.downstream.TrainDatabase`) when they exist. A directory that holds no run,
 or a file that cannot be read, raises :class:`ReportError`. Run records and campaigns
 (:func:`are_evo.report.record.load_runs`) build on this module.
 
@@ -26,10 +26,10 @@ import numpy as np
 
 from are_design import Genome
 from are_design.jsonio import load_json
-from are_evo.database import FILENAME, DatabaseError, Evaluations, RunDatabase
-from are_evo.selection import SELECTION_FILENAME, check_picks, select_run
-from are_evo.train_database import FILENAME as TRAIN_FILENAME
-from are_evo.train_database import TrainDatabase
+from are_evo.downstream import TrainDatabase
+from are_evo.downstream._selection import SELECTION_FILENAME, check_picks, select_run
+from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+from are_evo.evolution._database import FILENAME, DatabaseError, Evaluations, RunDatabase
 
 
 class ReportError(Exception):
@@ -49,7 +49,7 @@ class SelectionData:
         front: evaluation ids of the Pareto front, in front order.
         picks: pick name (``fittest``, ``middle``, ``sparsest``) -> evaluation id.
         ids, fitness, sparsity: every design above the threshold.
-        source: ``selection.json``, or ``computed`` (by :func:`are_evo.selection.select_run`,
+        source: ``selection.json``, or ``computed`` (by :func:`are_evo.downstream.select_run`,
             for a run without the file).
     """
 
@@ -244,7 +244,7 @@ def missing_pick(run: RunData) -> tuple[str, int, bool] | None:
 
 def selection_from_document(doc: Any, *, source: str) -> SelectionData:
     """A selection read from its document: ``selection.json``'s (see
-    :meth:`are_evo.selection.Selection.to_dict`; ``method`` and ``k`` are not needed).
+    :meth:`are_evo.downstream._selection.Selection.to_dict`; ``method`` and ``k`` are not needed).
 
     Args:
         doc: the parsed document: ``threshold``, ``front``, ``picks`` and ``designs``
@@ -288,7 +288,7 @@ def _read_selection(directory: Path) -> SelectionData | None:
 
 
 def _computed_selection(directory: Path) -> SelectionData | None:
-    """The selection :func:`are_evo.selection.select_run` makes (None: no design is above
+    """The selection :func:`are_evo.downstream.select_run` makes (None: no design is above
     the method's threshold)."""
     try:
         selection = select_run(directory)

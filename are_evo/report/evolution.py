@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.figure import Figure
 
-from are_evo.database import Evaluations
+from are_evo.evolution import Evaluations
 from are_evo.report.data import RunData
 from are_evo.report.style import (
     ReportFigure,
@@ -47,11 +47,11 @@ class EvolutionCurve:
 def evolution_curve(evaluations: Evaluations, population: int) -> EvolutionCurve:
     """Best-so-far and population-median fitness after each counted evaluation.
 
-    The steady-state population of :class:`are_evo.ame.AME` is replayed: every counted
+    The steady-state population of :class:`are_evo.evolution.AME` is replayed: every counted
     result (``ok``, ``unstable`` or ``failed``, with its recorded fitness) joins, and
     beyond ``population`` members the one with the lowest fitness leaves (the oldest,
     lowest id, of equals). Results are replayed in id order, the order of
-    :class:`~are_evo.database.Evaluations` (the order they were told in for a serial
+    :class:`~are_evo.evolution.Evaluations` (the order they were told in for a serial
     run; with parallel workers, results may have come back in another order). Best so
     far counts only ``ok`` episodes, as :attr:`RunData.best_score` does.
 

@@ -22,7 +22,9 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 from scipy import stats
 
-from are_evo.database import Evaluations
+from are_evo.downstream import DOWNSTREAM_TASKS
+from are_evo.downstream._selection import SELECTION_FILENAME
+from are_evo.evolution import Evaluations
 from are_evo.report.data import JobData, RunData
 from are_evo.report.evolution import figure_evolution
 from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
@@ -35,8 +37,6 @@ from are_evo.report.style import (
     methods_of,
     plain_text,
 )
-from are_evo.selection import SELECTION_FILENAME
-from are_evo.train_database import DOWNSTREAM_TASKS
 
 #: The organ counts of figure 2, with their ``evaluation`` columns.
 ORGANS = (("sensors", "sensors"), ("wheels", "wheels"), ("limbs", "limbs"))

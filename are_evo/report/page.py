@@ -18,12 +18,12 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
+from are_evo.downstream._selection import SELECTION_FILENAME
+from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.report.data import RunData
 from are_evo.report.figures import TIME_MEASURE, method_summary, report_figures
 from are_evo.report.gallery import GALLERY_DEFAULT
 from are_evo.report.style import ReportFigure, format_number
-from are_evo.selection import SELECTION_FILENAME
-from are_evo.train_database import FILENAME as TRAIN_FILENAME
 from exports.files import atomic_write, write_text_atomic
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

@@ -15,14 +15,14 @@ A record (:data:`RECORD_FORMAT`, version :data:`RECORD_VERSION`) is one JSON obj
   the run database stores them, with the toolkit's git commit in a checkout), ``started``,
   ``status``, ``evaluated``, ``last_recorded``: the run's row and counts;
 * ``evaluations``: the counted evaluations with a score
-  (:class:`~are_evo.database.Evaluations`), one array per field: ``ids``, ``fitness``,
+  (:class:`~are_evo.evolution.Evaluations`), one array per field: ``ids``, ``fitness``,
   ``ok``, ``wall_time_s``, ``voxel_count``, ``extents`` (``[x, y, z]`` per evaluation)
   and ``organs`` (organ count column -> counts); ``null`` where the database has none
   (NaN in the arrays);
 * ``genomes``: ``[{"id", "genome"}, ...]``, the genome documents of the best design and of
   the selection's picks;
 * ``selection``: the selection the report shows (``selection.json``'s, or the one
-  computed from the run database, see :func:`are_evo.selection.select_run`) as
+  computed from the run database, see :func:`are_evo.downstream.select_run`) as
   ``selection.json``'s document (``threshold``, ``front``, ``picks``, ``designs``) with its
   ``source``; ``null`` without one.
 
@@ -45,7 +45,7 @@ import numpy as np
 from are_design import Genome
 from are_design.errors import FormatError
 from are_design.jsonio import load_json
-from are_evo.database import FILENAME, ORGAN_COLUMNS, Evaluations
+from are_evo.evolution._database import FILENAME, ORGAN_COLUMNS, Evaluations
 from are_evo.report.data import (
     ReportError,
     RunData,

@@ -6,7 +6,7 @@ import zlib
 import numpy as np
 import pytest
 
-from are_evo.ame import AME, RunConfig
+from are_evo.evolution import AME, RunConfig
 
 
 def fake_result(candidate, non_viable_share=0.3):

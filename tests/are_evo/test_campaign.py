@@ -6,11 +6,10 @@ import sqlite3
 
 import pytest
 
-from are_evo.ame import RunConfig
 from are_evo.campaign import CampaignConfig
 from are_evo.cli import main
-from are_evo.ncmaes import StopRules
-from are_evo.train_database import TrainConfig
+from are_evo.downstream import StopRules, TrainConfig
+from are_evo.evolution import RunConfig
 
 TINY = ("--replicates", "1", "--methods", "mehk,mefc", "--budget", "4", "--population", "2",
         "--duration", "2", "--thresholds", "mehk=0,mefc=0", "--tasks", "locomotion",
@@ -183,8 +182,8 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys, argv, message):
 
 def test_run_campaign_from_python_reports_each_step_and_continues(tmp_path):
     from are_evo.campaign import run_campaign
-    from are_evo.run import RunProgress
-    from are_evo.training import TrainProgress
+    from are_evo.downstream import TrainProgress
+    from are_evo.evolution import RunProgress
 
     config = CampaignConfig(replicates=1, methods=("mefc",), thresholds={"mefc": 0.0},
                             tasks=("locomotion",),

@@ -5,8 +5,8 @@ import textwrap
 
 import pytest
 
-from are_evo.ame import RunConfig
 from are_evo.cli import main
+from are_evo.evolution import RunConfig
 from are_sim import get_task
 
 FACTORY = textwrap.dedent('''

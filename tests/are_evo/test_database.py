@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from are_design import decode
-from are_evo.ame import AME, RunConfig
-from are_evo.database import DatabaseError, RunDatabase, driver_running
+from are_evo.evolution import AME, RunConfig
+from are_evo.evolution._database import DatabaseError, RunDatabase, driver_running
 
 RESULT = {"fitness": 0.25, "status": "ok", "wall_time_s": 0.5, "sim_time_s": 60.0,
           "voxel_count": 321, "extents": [0.2, 0.1, 0.05],
@@ -310,7 +310,7 @@ def unprivileged(code: str, *args: Path) -> dict:
 def make_run(run_dir: Path, n: int = 12) -> None:
     """A finished run of real random genomes with synthetic scores, and beside it a
     training database of one job (failed: nothing to evaluate)."""
-    from are_evo.train_database import TrainDatabase, TrainJob
+    from are_evo.downstream import TrainDatabase, TrainJob
 
     config = RunConfig(budget=10, population=3, duration=5.0, seed=5)
     ame = config.new_loop()
@@ -351,10 +351,10 @@ def archived(tmp_path):
 
 
 READERS = """
-from are_evo.database import DatabaseError, RunDatabase, driver_running
+from are_evo.evolution._database import DatabaseError, RunDatabase, driver_running
 from are_evo.report import load_run
-from are_evo.run import evolve, export_best, run_config
-from are_evo.selection import select_run
+from are_evo.evolution import evolve, export_best, run_config
+from are_evo.downstream import select_run
 
 run, out = sys.argv[1], sys.argv[2]
 path = os.path.join(run, "run.db")
@@ -382,9 +382,8 @@ def test_an_archived_run_is_read_by_every_reader(archived, tmp_path, read_before
     """``read_before``: an ordinary SQLite reader (another program) opened it before it
     was archived and left its empty -wal and -shm files; else only run.db is there (its
     driver's last close removed them, and this toolkit's readers make none)."""
-    from are_evo.run import run_config
-    from are_evo.selection import select_run
-    from are_evo.train_database import TrainDatabase
+    from are_evo.downstream import TrainDatabase, select_run
+    from are_evo.evolution import run_config
 
     with RunDatabase.open(archived / "run.db", readonly=True) as database:
         counted, best = database.counted(), [row.id for row in database.best(3)]
@@ -431,7 +430,7 @@ def test_an_archived_run_with_commits_left_in_its_log_says_so(archived, tmp_path
     freeze(logged)
     freeze(with_shm)
     code = """
-    from are_evo.database import DatabaseError, RunDatabase
+    from are_evo.evolution import DatabaseError, RunDatabase
     seen = {}
     for run in sys.argv[1:]:
         try:
@@ -457,7 +456,7 @@ def test_a_driven_run_in_an_unwritable_directory_is_not_read_immutable(archived)
     try:
         freeze(archived)
         code = """
-        from are_evo.database import DatabaseError, RunDatabase, driver_running
+        from are_evo.evolution._database import DatabaseError, RunDatabase, driver_running
         try:
             RunDatabase.open(os.path.join(sys.argv[1], "run.db"), readonly=True).close()
             seen = {"opened": True}
@@ -493,7 +492,7 @@ def test_a_genome_of_a_future_version_is_a_database_error(run):
                                   "toolkit reads version 1)")
     database.set_status("finished")
     database.close()
-    from are_evo.run import evolve, export_best
+    from are_evo.evolution import evolve, export_best
 
     run_dir = database.path.parent
     with pytest.raises(DatabaseError, match=f"the genome of evaluation {second} cannot"):
@@ -510,7 +509,7 @@ def test_one_organ_count_column_per_organ_type():
     """The module's own list, kept apart so that a reader of a run does not import the
     catalogue (and its mesh libraries)."""
     from are_design import ORGAN_TYPES
-    from are_evo.database import ORGAN_COLUMNS
+    from are_evo.evolution._database import ORGAN_COLUMNS
 
     assert set(ORGAN_COLUMNS) == set(ORGAN_TYPES)
     assert len(set(ORGAN_COLUMNS.values())) == len(ORGAN_TYPES)

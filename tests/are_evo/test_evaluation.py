@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from are_design import decode, random_genome
-from are_evo.evaluation import episode_seed, evaluate
+from are_evo.evolution import episode_seed, evaluate
 
 
 def _genome(viable):

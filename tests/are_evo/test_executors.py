@@ -9,16 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from are_evo.ame import RunConfig
-from are_evo.database import RunDatabase
-from are_evo.evaluation import episode_seed, evaluate
+from are_evo.evolution import RunConfig, RunDatabase, episode_seed, evaluate
+from are_evo.evolution._run import drive
 from are_evo.executors import (
     ProcessExecutor,
     SerialExecutor,
     WorkerLost,
     make_executor,
 )
-from are_evo.run import drive
 
 
 def square(x):

@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from are_evo.ncmaes import NCMAES, StopRules, novelty, novelty_weight
+from are_evo.downstream._ncmaes import NCMAES, StopRules, novelty, novelty_weight
 
 
 def brute_novelty(behaviours, archive, k):
@@ -370,7 +370,7 @@ def test_the_rules_are_no_keyword_options_of_their_own():
 
 
 def test_a_configuration_that_extends_the_rules_gives_them_alone():
-    from are_evo.train_database import TrainConfig
+    from are_evo.downstream import TrainConfig
 
     config = TrainConfig(budget=7, target=None, max_population=40)
     assert type(StopRules.of(config)) is StopRules

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from are_design import decode
-from are_evo.ame import AME, RunConfig
 from are_evo.cli import main
-from are_evo.database import Evaluations, RunDatabase
+from are_evo.downstream import TrainDatabase
+from are_evo.evolution import AME, Evaluations, RunConfig, RunDatabase
 from are_evo.report import (
     RECORD_FORMAT,
     ReportError,
@@ -34,7 +34,6 @@ from are_evo.report import (
     save_figure,
     write_run_record,
 )
-from are_evo.train_database import TrainDatabase
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
            "gallery", "evolution")
@@ -186,7 +185,7 @@ def test_reading_a_train_db_imports_no_simulator(campaign, loaded_after):
     """The report reads train.db through the training database module, which imports
     neither the simulator nor MuJoCo (as run.db's readers do not)."""
     code = ("from are_evo.report.data import load_run\n"
-            "from are_evo.train_database import TrainDatabase\n"
+            "from are_evo.downstream._train_database import TrainDatabase\n"
             f"assert len(load_run({str(campaign / 'mehk-01')!r}).jobs) == 6\n"
             f"with TrainDatabase.open({str(campaign / 'mehk-01' / 'train.db')!r}, "
             "readonly=True) as database:\n"
@@ -487,7 +486,7 @@ def assert_same_run(record: RunData, run: RunData) -> None:
 @pytest.fixture(scope="module")
 def real_run(tmp_path_factory):
     """A small real run (4 counted evaluations of 1 s episodes): its run directory."""
-    from are_evo.run import evolve
+    from are_evo.evolution import evolve
 
     run_dir = tmp_path_factory.mktemp("real") / "mehk-real"
     evolve(run_dir, RunConfig(budget=4, population=4, duration=1.0, seed=3),

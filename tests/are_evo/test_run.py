@@ -1,14 +1,12 @@
-"""are_evo.run: a run as one library call (create, resume, interrupt, summarise)."""
+"""are_evo.evolution._run: a run as one library call (create, resume, interrupt, summarise)."""
 
 import re
 
 import pytest
 
 from are_design.physics import TIMESTEP
-from are_evo.ame import RunConfig
-from are_evo.database import RunDatabase
+from are_evo.evolution import RunConfig, RunDatabase, evolve, run_config
 from are_evo.executors import SerialExecutor
-from are_evo.run import evolve, run_config
 
 CONFIG = RunConfig(budget=4, population=2, duration=2.0, seed=3)
 
@@ -189,7 +187,7 @@ def test_a_malformed_stored_task_is_a_corrupt_configuration(tmp_path, task):
     import json
     import sqlite3
 
-    from are_evo.database import DatabaseError
+    from are_evo.evolution import DatabaseError
 
     evolve(tmp_path / "run", CONFIG, executor=SerialExecutor())
     with sqlite3.connect(tmp_path / "run" / "run.db") as db:
@@ -244,8 +242,8 @@ def test_a_run_resumes_at_its_own_step_and_one_without_a_recorded_step_is_refuse
 
 def test_the_step_reaches_every_episode(tmp_path):
     """The driver hands the run's step to every evaluation."""
-    from are_evo.evaluation import evaluate
-    from are_evo.run import drive
+    from are_evo.evolution import evaluate
+    from are_evo.evolution._run import drive
 
     seen = []
 

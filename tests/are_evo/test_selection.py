@@ -8,12 +8,10 @@ import time
 import numpy as np
 import pytest
 
-import are_evo.selection as selection_module
+import are_evo.downstream._selection as selection_module
 from are_design import decode
-from are_evo.ame import RunConfig
 from are_evo.cli import main
-from are_evo.database import DatabaseError, RunDatabase
-from are_evo.selection import (
+from are_evo.downstream._selection import (
     DESCRIPTOR_SIZE,
     Selection,
     pareto_front,
@@ -22,6 +20,7 @@ from are_evo.selection import (
     sparsity,
     write_selection,
 )
+from are_evo.evolution import DatabaseError, RunConfig, RunDatabase
 
 
 def random_descriptors(rng, n, *, slots=200, most=8):
@@ -265,7 +264,10 @@ def test_select_reads_a_running_run(tmp_path):
 def test_select_and_export_selects_writes_exports_and_prunes(tmp_path):
     """The library call behind ``are select``: the selection, its file, the picks'
     bundles; an earlier selection's pick folders go, other folders stay."""
-    from are_evo.run import BEST_FOLDER, PICK_FOLDER, prune_stale, select_and_export
+    from are_evo.bundle_folders import prune_stale
+    from are_evo.downstream import select_and_export
+    from are_evo.downstream._export import PICK_FOLDER
+    from are_evo.evolution._run import BEST_FOLDER
 
     run_dir, out = tmp_path / "run", tmp_path / "picks"
     make_run(run_dir, [0.5, 0.3, 0.9, 0.45, 0.7, 0.6])

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from are_evo.downstream._train_database import FILENAME, TrainDatabase, TrainJob
 from are_evo.sqlite_store import DatabaseError
-from are_evo.train_database import FILENAME, TrainDatabase, TrainJob
 
 UP = "../"  # hostile names climb: spelt with it, so that no file here names a real path
 ESCAPE = f"{UP}{UP}x"
@@ -41,7 +41,7 @@ def test_robot_names_that_could_name_a_path_are_refused(robot, design_json):
 def _result(design_json, robot, task="hill"):
     """A finished job result; the robot name set past TrainJob's check, as a hostile
     caller could."""
-    from are_evo.train_database import JobResult
+    from are_evo.downstream import JobResult
 
     job = TrainJob("roller", task, design_json)
     object.__setattr__(job, "robot", robot)
@@ -49,7 +49,7 @@ def _result(design_json, robot, task="hill"):
 
 
 def test_write_trained_writes_only_into_trained(tmp_path, design_json):
-    from are_evo.train_database import write_trained
+    from are_evo.downstream._train_database import write_trained
 
     train_dir = tmp_path / "a" / "b"
     train_dir.mkdir(parents=True)
@@ -66,7 +66,7 @@ def test_write_trained_writes_only_into_trained(tmp_path, design_json):
 
 
 def test_write_trained_does_not_follow_a_trained_link_out(tmp_path, design_json):
-    from are_evo.train_database import write_trained
+    from are_evo.downstream._train_database import write_trained
 
     train_dir, elsewhere = tmp_path / "run", tmp_path / "elsewhere"
     train_dir.mkdir()

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from are_evo.train_evaluation import _scene, controller_size, evaluate_controller
+from are_evo.downstream._train_evaluation import _scene, controller_size, evaluate_controller
 
 # columns that depend on timing or the machine
 TIMED = {"wall_time_s", "worker"}

@@ -13,13 +13,10 @@ import pytest
 
 from are_design import decode
 from are_design.physics import TIMESTEP
-from are_evo.ame import RunConfig
 from are_evo.cli import main
-from are_evo.database import DatabaseError, RunDatabase
-from are_evo.ncmaes import StopRules
-from are_evo.train_database import FILENAME, TrainConfig, TrainDatabase, TrainJob
-from are_evo.train_evaluation import evaluate_controller
-from are_evo.training import train
+from are_evo.downstream import StopRules, evaluate_controller, train
+from are_evo.downstream._train_database import FILENAME, TrainConfig, TrainDatabase, TrainJob
+from are_evo.evolution import DatabaseError, RunConfig, RunDatabase
 
 # columns that depend on timing or the machine, not on the training's decisions
 TIMED = {"wall_time_s", "worker", "recorded_at", "started", "ended"}
@@ -410,7 +407,7 @@ def test_are_train_a_run_trains_its_three_picks(tmp_path, capsys):
 
 
 def test_are_train_ctrl_c_then_resume(tmp_path, design_json, capsys, monkeypatch):
-    import are_evo.train_evaluation as training
+    import are_evo.downstream._train_evaluation as training
 
     robot = tmp_path / "roller.json"
     robot.write_text(design_json)
@@ -511,7 +508,7 @@ def tree(root: Path) -> set[str]:
 @pytest.mark.parametrize("name", [ESCAPE, "/tmp/are-escape", f"fittest/{ESCAPE}",
                                   f"trained/{ESCAPE}", "", "Fittest", "fittest "])
 def test_a_selection_whose_pick_names_are_paths_is_refused(tmp_path, name, capsys):
-    from are_evo.training import run_jobs
+    from are_evo.downstream import run_jobs
 
     run_dir = tmp_path / "deep" / "run"
     ids = make_run(run_dir, [0.5, 0.3, 0.8])
@@ -536,7 +533,7 @@ def test_a_selection_whose_pick_names_are_paths_is_refused(tmp_path, name, capsy
     (["fittest"], "picks must map"),
 ])
 def test_a_selection_with_malformed_picks_is_refused(tmp_path, picks, message):
-    from are_evo.training import run_jobs
+    from are_evo.downstream import run_jobs
 
     make_run(tmp_path, [0.5, 0.3, 0.8])
     (tmp_path / "selection.json").write_text(json.dumps({"method": "mefc", "picks": picks}))

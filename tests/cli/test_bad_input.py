@@ -19,10 +19,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from are_design import decode, random_genome
-from are_evo.ame import RunConfig
 from are_evo.cli import main
+from are_evo.evolution import RunConfig, evolve
 from are_evo.executors import SerialExecutor
-from are_evo.run import evolve
 
 
 def call(argv, capsys) -> tuple[int, str]:

@@ -10,13 +10,12 @@ from pathlib import Path
 
 import pytest
 
-from are_evo.ame import RunConfig
 from are_evo.cli import build_parser, main
 from are_evo.cli.config_file import parse_args
 from are_evo.cli.downstream import _campaign_given
 from are_evo.cli.evolution import CONFIG_FLAGS
-from are_evo.database import RunDatabase
-from are_evo.train_database import TrainDatabase
+from are_evo.downstream import TrainDatabase
+from are_evo.evolution import RunConfig, RunDatabase
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "experiment.toml"

@@ -12,10 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from are_evo.ame import AME, RunConfig
 from are_evo.cli import main
 from are_evo.cli.views import Progress
-from are_evo.run import RunProgress
+from are_evo.evolution import AME, RunConfig, RunProgress
 
 ARE = str(Path(sys.executable).with_name("are"))  # the installed console script
 SMALL = ["--population", "4", "--duration", "2", "--seed", "3"]
@@ -351,10 +350,9 @@ def test_progress_on_a_terminal_and_elsewhere(stream, expected):
 
 
 def test_report_of_a_run_of_failed_evaluations(tmp_path, capsys):
-    from are_evo.ame import RunConfig
-    from are_evo.database import RunDatabase
+    from are_evo.evolution import RunConfig, RunDatabase
+    from are_evo.evolution._run import drive
     from are_evo.executors import SerialExecutor
-    from are_evo.run import drive
 
     config = RunConfig(budget=3, population=2, duration=2.0)
     ame = config.new_loop()

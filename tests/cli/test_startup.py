@@ -37,7 +37,7 @@ def _are(*argv, cwd) -> dict:
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     """A small real run: four evaluations of one-second episodes."""
-    from are_evo import RunConfig, evolve
+    from are_evo.evolution import RunConfig, evolve
 
     run_dir = tmp_path_factory.mktemp("startup") / "run"
     evolve(run_dir, RunConfig(budget=4, population=4, duration=1.0, seed=3),

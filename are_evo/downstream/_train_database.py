@@ -2,8 +2,8 @@
 results, and the files a training leaves in ``TRAIN_DIR/trained/``.
 
 This module imports no simulator: reading a training (the report, ``are runs``) loads
-neither MuJoCo nor the mesh libraries. The driver is :func:`are_evo.training.train`, the
-worker :mod:`are_evo.train_evaluation`.
+neither MuJoCo nor the mesh libraries. The driver is :func:`are_evo.downstream.train`, the
+worker :mod:`are_evo.downstream._train_evaluation`.
 
 ``train.db`` (SQLite, WAL mode; written by the driver only, under an exclusive lock on
 ``train.db.lock``; readable while the training goes on):
@@ -18,7 +18,7 @@ worker :mod:`are_evo.train_evaluation`.
   list of the Elman parameters), ``evaluations`` (done so far), ``wall_time_s`` (the sum
   of its evaluations' wall times), ``n_params``, ``error``, and, once done,
   ``stop_rule`` (the rule that ended it: ``solved``, ``budget``, ``stagnation``,
-  ``collapse`` or ``cma``; :data:`are_evo.ncmaes.STOP_RULES`) and ``stop_generation``
+  ``collapse`` or ``cma``; :data:`are_evo.downstream._ncmaes.STOP_RULES`) and ``stop_generation``
   (its last generation; its evaluations then are ``evaluations``);
 * ``generation``: (``job_id``, ``generation``) -> ``evaluations`` (cumulative),
   ``novelty_weight``, ``best_score``, ``mean_score``, ``best_so_far``, ``population``,
@@ -34,7 +34,7 @@ Schema version 2 (this one) added the stop rules' columns. A version-1 file stil
 the driver migrates it in place when it resumes it, a reader in a copy in memory. Its
 jobs ran without the stop rules, so the migration records what they did: its finished
 jobs' ``stop_rule`` is ``budget``, its restarts' ``rule`` is ``cma``, and its stored
-configuration gets the rules off (:meth:`are_evo.ncmaes.StopRules.off`), so that its
+configuration gets the rules off (:meth:`are_evo.downstream._ncmaes.StopRules.off`), so that its
 unfinished jobs resume exactly as they would have gone on. Version 1's ``restarts``
 option (a count of restarts that doubled the population) has no equivalent: a
 version-1 training that used it is read, but not resumed.
@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 
 from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
-from are_evo.database import package_versions
-from are_evo.ncmaes import GenerationRecord, StopRules
+from are_evo.downstream._ncmaes import GenerationRecord, StopRules
+from are_evo.evolution._database import package_versions
 from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null, reading
 from exports.files import write_text_atomic
 
@@ -187,8 +187,8 @@ class TrainConfig(StopRules):
             (:meth:`from_dict`): it can be read, not resumed.
 
     The stop rules' fields (``target``, ``stagnation_generations``...) are those of
-    :class:`are_evo.ncmaes.StopRules`, ARE's values by default;
-    ``StopRules.of(config)`` gives them as a plain :class:`~are_evo.ncmaes.StopRules`.
+    :class:`are_evo.downstream.StopRules`, ARE's values by default;
+    ``StopRules.of(config)`` gives them as a plain :class:`~are_evo.downstream.StopRules`.
 
     Raises:
         ValueError: a budget below 1, a population below 2, a duration that is not a
@@ -288,7 +288,7 @@ class JobResult:
         wall_time_s: the sum of their wall times.
         error: why it failed (empty otherwise).
         curve: (evaluations, best_so_far) after each generation.
-        stop_rule: the rule that ended it (:data:`are_evo.ncmaes.STOP_RULES`; None
+        stop_rule: the rule that ended it (:data:`are_evo.downstream._ncmaes.STOP_RULES`; None
             until it is done).
         stop_generation: its last generation then.
     """
@@ -381,9 +381,9 @@ class TrainDatabase(SQLiteStore):
 
         Args:
             job_id: the job.
-            record: what :meth:`~are_evo.ncmaes.NCMAES.tell` returned for it.
+            record: what :meth:`~are_evo.downstream._ncmaes.NCMAES.tell` returned for it.
             results: each candidate's result (the dict of
-                :func:`~are_evo.train_evaluation.evaluate_controller`).
+                :func:`~are_evo.downstream.evaluate_controller`).
             seeds: each candidate's episode seed.
             best_params: the job's best parameters so far.
             done: whether the job is done with this generation.

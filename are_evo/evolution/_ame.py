@@ -3,8 +3,8 @@
 :class:`AME` holds the population and the FIFO evaluation queue and decides everything
 (the convention of pycma and pyribs): ``ask()`` gives a candidate to evaluate,
 ``tell(candidate, result)`` takes its result. Any scheduler can drive it;
-:func:`are_evo.run.drive` does it with an executor of :mod:`are_evo.executors` and
-records every result in a :class:`~are_evo.database.RunDatabase` together with the
+:func:`are_evo.evolution._run.drive` does it with an executor of :mod:`are_evo.executors` and
+records every result in a :class:`~are_evo.evolution.RunDatabase` together with the
 loop's state, so that a run killed at any instant resumes (:meth:`AME.from_state`).
 
 The rules (``docs/method/evolution.md``):
@@ -35,7 +35,7 @@ import numpy as np
 
 from are_design import Genome, mutate, random_genome
 from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
-from are_evo.evaluation import METHODS, TASK
+from are_evo.evolution._evaluation import METHODS, TASK
 from are_sim import TASKS, get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
 
@@ -277,7 +277,7 @@ class RunConfig:
     """Everything that decides a run's results (the run database stores it).
 
     Attributes:
-        method: ``mehk`` or ``mefc`` (see :data:`are_evo.evaluation.METHODS`).
+        method: ``mehk`` or ``mefc`` (see :data:`are_evo.evolution.METHODS`).
         budget: counted evaluations.
         population: the population's size.
         tournament: members drawn per tournament.

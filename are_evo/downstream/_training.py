@@ -1,11 +1,11 @@
 """Downstream training as one library call: NCMA-ES of an Elman controller per (robot,
 task), recorded in ``TRAIN_DIR/train.db``.
 
-:func:`train` is to training what :func:`are_evo.run.evolve` is to evolution. It trains
-every job (one robot on one task) with :class:`~are_evo.ncmaes.NCMAES` on an executor of
-:mod:`are_evo.executors`; a worker runs :func:`~are_evo.train_evaluation.evaluate_controller`.
+:func:`train` is to training what :func:`are_evo.evolution.evolve` is to evolution. It trains
+every job (one robot on one task) with :class:`~are_evo.downstream.NCMAES` on an executor of
+:mod:`are_evo.executors`; a worker runs :func:`~are_evo.downstream.evaluate_controller`.
 A job's generation goes to the executor all at once; once all its results are in, the
-generation is committed to the training database (:mod:`are_evo.train_database`: its
+generation is committed to the training database (:mod:`are_evo.downstream._train_database`: its
 candidates, its row of the learning curve, the job's progress; one transaction) before
 its next ``ask``. While fewer candidates are in flight than the executor has workers,
 the next job starts too, so a large cluster trains several jobs at a time; the results
@@ -31,14 +31,14 @@ from pathlib import Path
 import numpy as np
 
 from are_design import decode
-from are_evo.database import FILENAME as RUN_FILENAME
-from are_evo.database import RunDatabase
-from are_evo.evaluation import unrecorded_physics
-from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
-from are_evo.ncmaes import NCMAES, StopRules
-from are_evo.selection import SELECTION_FILENAME, read_picks, select_run, write_selection
-from are_evo.sqlite_store import DatabaseError
-from are_evo.train_database import (
+from are_evo.downstream._ncmaes import NCMAES, StopRules
+from are_evo.downstream._selection import (
+    SELECTION_FILENAME,
+    read_picks,
+    select_run,
+    write_selection,
+)
+from are_evo.downstream._train_database import (
     FILENAME,
     JobResult,
     TrainConfig,
@@ -46,13 +46,18 @@ from are_evo.train_database import (
     TrainJob,
     write_trained,
 )
-from are_evo.train_evaluation import (
+from are_evo.downstream._train_evaluation import (
     HIDDEN,
     candidate_seed,
     controller_size,
     evaluate_controller,
     failed_evaluation,
 )
+from are_evo.evolution import RunDatabase
+from are_evo.evolution._database import FILENAME as RUN_FILENAME
+from are_evo.evolution._evaluation import unrecorded_physics
+from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
+from are_evo.sqlite_store import DatabaseError
 
 
 @dataclass(frozen=True)
@@ -117,9 +122,9 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None,
     """Train every job with NCMA-ES until a stop rule or its budget ends it, recording
     everything; or continue a stopped training.
 
-    Results go to ``train_dir/train.db`` (:mod:`are_evo.train_database`); once every job
+    Results go to ``train_dir/train.db`` (:mod:`are_evo.downstream._train_database`); once every job
     is done, each job's best controller and each robot's design go to
-    ``train_dir/trained/`` (:func:`~are_evo.train_database.write_trained`). Ctrl-C (or
+    ``train_dir/trained/`` (:func:`~are_evo.downstream._train_database.write_trained`). Ctrl-C (or
     any exception) leaves every committed generation in the database and the training
     ``stopped``; ``resume=True`` then continues it exactly where it was committed.
 
@@ -139,7 +144,7 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None,
         resume: continue the training in ``train_dir``.
         on_record: called after each evaluation result with a :class:`TrainProgress`.
         evaluator: the evaluation function, called as
-            :func:`~are_evo.train_evaluation.evaluate_controller`.
+            :func:`~are_evo.downstream.evaluate_controller`.
         max_attempts: evaluations of one candidate lost to dead workers before it is
             recorded as failed.
 
@@ -320,9 +325,9 @@ def run_jobs(run_dir: str | Path, tasks: Sequence[str]) -> list[TrainJob]:
     """The jobs of a run's three picks on ``tasks``, in pick then task order.
 
     The picks are those of ``RUN_DIR/selection.json`` (read by
-    :func:`are_evo.selection.read_picks`: only the pick names ``fittest``, ``middle`` and
-    ``sparsest``, which name the trained files); without one, the run's selection
-    (:func:`are_evo.selection.select_run`) is made and written first.
+    :func:`are_evo.downstream._selection.read_picks`: only the pick names ``fittest``,
+    ``middle`` and ``sparsest``, which name the trained files); without one, the run's selection
+    (:func:`are_evo.downstream.select_run`) is made and written first.
 
     Raises:
         ValueError: a selection that cannot be read or made (the message names the file),

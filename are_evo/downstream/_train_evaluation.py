@@ -1,5 +1,5 @@
 """What a training's worker runs: one episode of a design on a downstream task under an
-Elman controller (the sibling of :mod:`are_evo.evaluation`, which is evolution's).
+Elman controller (the sibling of :mod:`are_evo.evolution._evaluation`, which is evolution's).
 
 :func:`evaluate_controller` takes small plain inputs (the design's JSON, the parameter
 list, the task name, a seed) and gives a plain dict, never an exception. The scene of a
@@ -18,7 +18,7 @@ import numpy as np
 
 from are_design import Design, build
 from are_design.physics import TIMESTEP
-from are_evo.evaluation import worker_name
+from are_evo.evolution._evaluation import worker_name
 from are_sim import Scene, Task, build_scene, get_task, run_episode
 from are_sim.controllers import Elman
 

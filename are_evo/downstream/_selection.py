@@ -30,13 +30,13 @@ from numpy.typing import ArrayLike
 
 from are_design.grid import N
 from are_design.jsonio import load_json
-from are_evo.database import FILENAME, DatabaseError, RunDatabase
+from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
 from exports.files import write_text_atomic
 
 #: Cells of the dense descriptor (11 x 11 x 11).
 DESCRIPTOR_SIZE = N**3
-#: The default fitness threshold per method (docs/method/downstream.md).
 DEFAULT_THRESHOLDS = {"mehk": 0.4, "mefc": 0.2}
+"""The default fitness threshold per method (docs/method/downstream.md)."""
 #: Neighbours averaged in the sparsity score (the paper's 15).
 DEFAULT_K = 15
 #: The file :func:`write_selection` writes into the run directory.

@@ -1,9 +1,9 @@
 """A run of morpho-evolution as one library call: create, resume, interrupt, summarise.
 
-:func:`evolve` is to evolution what :func:`are_evo.training.train` is to training: it
+:func:`evolve` is to evolution what :func:`are_evo.downstream.train` is to training: it
 checks the run directory, opens (or creates) ``RUN_DIR/run.db``, drives the loop to the
 end of its budget on an executor (:func:`drive`) and returns the run's
-:class:`~are_evo.database.RunSummary`. ``are evolve``, ``are quickstart``,
+:class:`~are_evo.evolution.RunSummary`. ``are evolve``, ``are quickstart``,
 ``are campaign`` and the examples all go through it.
 
 A run stopped in any way (Ctrl-C, a kill, a power cut) continues with ``resume=True``:
@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import re
-import shutil
 import sqlite3
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,8 +25,9 @@ import numpy as np
 
 from are_design import Catalogue, Printer, decode
 from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_evo.ame import AME, Candidate, RunConfig, is_custom_task
-from are_evo.database import (
+from are_evo.bundle_folders import check_out, prune_stale
+from are_evo.evolution._ame import AME, Candidate, RunConfig, is_custom_task
+from are_evo.evolution._database import (
     FILENAME,
     DatabaseError,
     EvaluationRow,
@@ -35,15 +35,8 @@ from are_evo.database import (
     RunSummary,
     only_leftovers,
 )
-from are_evo.evaluation import episode_seed, evaluate, failed_result, unrecorded_physics
+from are_evo.evolution._evaluation import episode_seed, evaluate, failed_result, unrecorded_physics
 from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
-from are_evo.selection import (
-    DEFAULT_K,
-    SELECTION_FILENAME,
-    Selection,
-    select_run,
-    write_selection,
-)
 from exports.bundle import Bundle, export_bundle
 
 
@@ -209,7 +202,7 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
         executor: where evaluations run.
         database: the run's database.
         config: the run's configuration (method, duration, seed of the episodes).
-        evaluator: the evaluation function, called as :func:`~are_evo.evaluation.evaluate`.
+        evaluator: the evaluation function, called as :func:`~are_evo.evolution.evaluate`.
         on_record: called after each committed result.
         max_attempts: evaluations of one candidate lost to dead workers before it fails.
 
@@ -284,7 +277,7 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
             raise DatabaseError(f"{database.path}: an evaluation id that is not a number")
     if not rows:
         raise ValueError(f"{run_dir}: the run has no evaluated design yet")
-    target = _check_out(out, overwrite)
+    target = check_out(out, overwrite)
     exported = []
     for rank, row in enumerate(rows, 1):
         genome = genomes[row.id]
@@ -296,125 +289,6 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
             on_export(rank, row, bundle)
     prune_stale(target, BEST_FOLDER, {bundle.directory.name for _, bundle in exported})
     return exported
-
-
-PICK_FOLDER = re.compile(r"(fittest|middle|sparsest)_id[0-9]+")
-"""The names of the bundle folders :func:`select_and_export` writes: ``<pick>_id<evaluation
-id>``."""
-
-
-@dataclass(frozen=True)
-class SelectionExport:
-    """What :func:`select_and_export` made.
-
-    Attributes:
-        selection: the run's selection.
-        path: the ``selection.json`` written.
-        bundles: pick name -> its bundle (empty without ``out``).
-        removed: the pick folders of an earlier selection removed from ``out``.
-    """
-
-    selection: Selection
-    path: Path
-    bundles: dict[str, Bundle]
-    removed: tuple[Path, ...] = ()
-
-
-def select_and_export(run_dir: str | Path, out: str | Path | None = None, *,
-                      threshold: float | None = None, k: int = DEFAULT_K,
-                      printer: Printer | None = None, catalogue: Catalogue | None = None,
-                      voxel_size: float = DEFAULT_VOXEL_SIZE, overwrite: bool = False,
-                      on_select: Callable[[Selection, Path], None] | None = None,
-                      on_export: Callable[[str, int, Bundle], None] | None = None
-                      ) -> SelectionExport:
-    """Select a run's designs for downstream training (:func:`are_evo.selection.select_run`),
-    write ``RUN_DIR/selection.json`` and, with ``out``, export each pick as a bundle
-    ``out/<pick>_id<evaluation id>/``.
-
-    The picks are decoded before anything is written, so bad decoding options leave
-    nothing behind.
-
-    Args:
-        run_dir: the run directory (also while the run goes on).
-        out: where the picks' bundles go; None exports nothing.
-        threshold: the fitness to exceed (default: the run's method's).
-        k: neighbours averaged in the sparsity.
-        printer: the printer profile the bundles are checked for.
-        catalogue: the components the genomes are decoded with.
-        voxel_size: the voxel edge (m) the genomes are decoded with.
-        overwrite: replace bundles in a non-empty ``out``; the pick folders of an earlier
-            selection there (:data:`PICK_FOLDER`) that this one does not write are
-            removed.
-        on_select: called with (selection, path of ``selection.json``) once it is written.
-        on_export: called with (pick name, evaluation id, bundle) after each bundle.
-
-    Returns:
-        the selection, its file, the bundles and the folders removed.
-
-    Raises:
-        ValueError: what :func:`~are_evo.selection.select_run` refuses (no design above the
-            threshold among them), a non-empty ``out`` without ``overwrite``, bad
-            decoding options.
-        DatabaseError: the run database cannot be read.
-        OSError: ``selection.json`` cannot be written (``PATH: cannot write (why)``).
-        exports.bundle.ExportError: a bundle cannot be written.
-    """
-    target = None if out is None else _check_out(out, overwrite)
-    selection = select_run(run_dir, threshold=threshold, k=k)
-    designs = {}
-    if target is not None:  # decoded before anything is written
-        with RunDatabase.open(Path(run_dir) / FILENAME, readonly=True) as database:
-            genomes = database.genomes(set(selection.picks.values()))
-        designs = {i: (decode(genome, voxel_size=voxel_size, catalogue=catalogue), genome)
-                   for i, genome in genomes.items()}
-    try:
-        path = write_selection(run_dir, selection)
-    except OSError as exc:
-        raise OSError(f"{Path(run_dir) / SELECTION_FILENAME}: cannot write ({exc})") from None
-    if on_select is not None:
-        on_select(selection, path)
-    if target is None:
-        return SelectionExport(selection, path, {})
-    bundles = {}
-    for name, i in selection.picks.items():
-        design, genome = designs[i]
-        bundles[name] = export_bundle(design, target / f"{name}_id{i}", genome=genome,
-                                      catalogue=catalogue, printer=printer,
-                                      overwrite=overwrite)
-        if on_export is not None:
-            on_export(name, i, bundles[name])
-    removed = prune_stale(target, PICK_FOLDER, {b.directory.name for b in bundles.values()})
-    return SelectionExport(selection, path, bundles, tuple(removed))
-
-
-def _check_out(out: str | Path, overwrite: bool) -> Path:
-    """The folder bundles go to, refused when it holds something and ``overwrite`` is
-    False."""
-    target = Path(out)
-    if target.exists() and any(target.iterdir()) and not overwrite:
-        raise ValueError(f"{target}: exists and is not empty; pass overwrite=True to "
-                         "replace it")
-    return target
-
-
-def prune_stale(directory: Path, pattern: re.Pattern[str], current: set[str]) -> list[Path]:
-    """Remove the bundle folders of an earlier export that this one did not write.
-
-    Args:
-        directory: where the bundles are.
-        pattern: the names of the folders an export writes (:data:`BEST_FOLDER`,
-            :data:`PICK_FOLDER`); nothing else is touched.
-        current: the folders this export wrote.
-
-    Returns:
-        the folders removed, in name order.
-    """
-    removed = []
-    for stale in sorted(directory.iterdir()):
-        if stale.is_dir() and pattern.fullmatch(stale.name) and stale.name not in current:
-            shutil.rmtree(stale)
-            removed.append(stale)
-    return removed
 
 
 def _report(on_record: Callable[[RunProgress], None] | None, config: RunConfig, ame: AME,

@@ -11,7 +11,7 @@ by anyone while the run goes on. Tables:
   genome JSON, fitness, status, whether it counted against the budget, wall and
   simulated time, worker, the design's traits (voxel count, extents, organ counts) and
   sparse descriptor, the episode summary, the error, when it was recorded;
-* ``state``: the loop's state (:meth:`are_evo.ame.AME.state`), saved in the same
+* ``state``: the loop's state (:meth:`are_evo.evolution._ame.AME.state`), saved in the same
   transaction as each evaluation, so that a run killed at any instant resumes from its
   last committed result.
 
@@ -48,7 +48,7 @@ from are_evo.sqlite_store import (
 )
 
 if TYPE_CHECKING:  # the loop (and the simulator it imports) stays out of a reader's process
-    from are_evo.ame import Candidate
+    from are_evo.evolution._ame import Candidate
 
 FILENAME = "run.db"
 APPLICATION_ID = 0x41524531  # "ARE1": marks the file as an ARE run database
@@ -113,7 +113,7 @@ class RunInfo:
     """The ``run`` row.
 
     Attributes:
-        config: the configuration as stored (see :meth:`are_evo.ame.RunConfig.to_dict`).
+        config: the configuration as stored (see :meth:`are_evo.evolution._ame.RunConfig.to_dict`).
         seed: the run's seed.
         versions: package name -> version.
         started, ended: Unix times (ended None while not finished or interrupted).
@@ -385,9 +385,9 @@ class RunDatabase(SQLiteStore):
 
         Args:
             candidate: the candidate evaluated.
-            result: its result (:func:`are_evo.evaluation.evaluate`'s dict).
+            result: its result (:func:`are_evo.evolution.evaluate`'s dict).
             counted: whether it counted against the budget.
-            state: the loop's state once told (:meth:`are_evo.ame.AME.state`).
+            state: the loop's state once told (:meth:`are_evo.evolution._ame.AME.state`).
 
         Raises:
             sqlite3.IntegrityError: the candidate was recorded before (the transaction

@@ -44,7 +44,7 @@ generations over the whole search.
 Every random draw (the initial means, CMA-ES's samples, the archive's coin flips) comes
 from the generator passed in, in an order fixed by the values told: a search replayed
 by telling the same values asks exactly the same candidates, which is how a stopped
-training resumes (:mod:`are_evo.training`).
+training resumes (:mod:`are_evo.downstream._training`).
 """
 
 from __future__ import annotations
@@ -258,7 +258,7 @@ class StopRules:
     @classmethod
     def of(cls, config: Any) -> StopRules:
         """The rules of a configuration that extends them (such as
-        :class:`are_evo.train_database.TrainConfig`), as a plain :class:`StopRules`.
+        :class:`are_evo.downstream.TrainConfig`), as a plain :class:`StopRules`.
 
         Args:
             config: any object with the rules' fields as attributes.
@@ -300,7 +300,7 @@ def check_rules(rules: Any) -> StopRules:
         hint = f"{rules.__name__}() (an instance, not the class)"
     else:
         hint = "StopRules() (ARE's), StopRules.off() or StopRules(target=..., ...)"
-    raise ValueError(f"rules must be a StopRules (from are_evo.ncmaes); pass {hint}, not "
+    raise ValueError(f"rules must be a StopRules (from are_evo.downstream); pass {hint}, not "
                      f"a {type(rules).__name__}")
 
 

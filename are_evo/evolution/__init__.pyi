@@ -1,0 +1,26 @@
+"""Names re-exported by are_evo.evolution, for type checkers; ``__init__.py`` loads them
+lazily."""
+
+from ._ame import AME, Candidate, RunConfig
+from ._database import DatabaseError, EvaluationRow, Evaluations, RunDatabase, RunInfo, RunSummary
+from ._evaluation import METHODS, episode_seed, evaluate
+from ._run import RunProgress, evolve, export_best, run_config
+
+__all__ = [
+    "AME",
+    "METHODS",
+    "Candidate",
+    "DatabaseError",
+    "EvaluationRow",
+    "Evaluations",
+    "RunConfig",
+    "RunDatabase",
+    "RunInfo",
+    "RunProgress",
+    "RunSummary",
+    "episode_seed",
+    "evaluate",
+    "evolve",
+    "export_best",
+    "run_config",
+]
