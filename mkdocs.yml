@@ -73,6 +73,7 @@ nav:
   - Command line: cli.md
   - Trust and safety: trust.md
   - MEHK against MEFC: campaign.md
+  - "The confirmation: protocol": confirmation.md
   - Homeokinesis experiments: homeokinesis.md
   - Performance: performance.md
   - Architecture: architecture.md
