@@ -26,7 +26,7 @@ import numpy as np
 from are_design.physics import CONTROL_PERIOD, TIMESTEP, control_substeps
 from are_design.robot_model import RobotModel
 from are_sim import _kernels
-from are_sim.controllers import Elman, FixedController, Homeokinesis
+from are_sim.controllers import Elman, FixedController, Homeokinesis, SharedWeightController
 from are_sim.controllers.mapping import (
     JOINT_LIMIT,
     NOISE_SIGMA,
@@ -37,7 +37,7 @@ from are_sim.profiles import DEFAULT_PROFILE, IN_IR, Embodiment, Profile, get_pr
 from are_sim.scene import RobotIO, Scene, build_scene
 from are_sim.tasks import TaskScore, Trajectory
 
-CONTROLLERS = ("hk", "fixed", "elman")
+CONTROLLERS = ("hk", "fixed", "fixed-are", "elman")
 """Controller names of :func:`make_controller` and :func:`run_episode`."""
 _UNSTABLE = np.array([mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                       mujoco.mjtWarning.mjWARN_BADQPOS], dtype=np.int64)
@@ -77,9 +77,11 @@ def make_controller(kind: str, n_inputs: int, n_outputs: int, *, rng: np.random.
 
     Args:
         kind: ``hk`` (homeokinesis, the MEHK preset), ``fixed`` (random feed-forward, the
-            MEFC baseline) or ``elman`` (needs ``params``; random in [-1, 1] when None).
+            MEFC baseline as the paper describes it), ``fixed-are`` (ARE's MEFC network:
+            ``params`` is its (weight, bias); drawn from ``rng`` when None) or ``elman``
+            (needs ``params``; random in [-1, 1] when None).
         rng: the source of the controller's random draws.
-        params: the Elman network's flat parameter vector.
+        params: the Elman network's flat parameter vector, or ``fixed-are``'s two values.
         options: homeokinesis keywords that replace the MEHK preset's values (a
             profile's, :mod:`are_sim.profiles`, are such keywords).
     """
@@ -87,6 +89,12 @@ def make_controller(kind: str, n_inputs: int, n_outputs: int, *, rng: np.random.
         return Homeokinesis.mehk(n_inputs, n_outputs, rng=rng, **(options or {}))
     if kind == "fixed":
         return FixedController(n_inputs, n_outputs, rng=rng)
+    if kind == "fixed-are":
+        if params is not None and np.shape(params) != (2,):
+            raise ValueError(f"params of fixed-are are its (weight, bias), got shape "
+                             f"{np.shape(params)}")
+        weight, bias = SharedWeightController.draw(rng) if params is None else params
+        return SharedWeightController(n_inputs, n_outputs, weight=weight, bias=bias, rng=rng)
     if kind == "elman":
         if params is None:
             return Elman.random(n_inputs, n_outputs, rng)

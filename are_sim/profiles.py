@@ -143,9 +143,10 @@ class Embodiment:
 
     def limb_mode(self, controller: str) -> str:
         """How ``controller``'s limb outputs are read: ``"frequency"`` (the oscillator)
-        or ``"position"``. The fixed and Elman controllers always drive the oscillator;
-        homeokinesis as :attr:`hk_limbs` says; any other controller gives positions."""
-        if controller in ("fixed", "elman"):
+        or ``"position"``. The fixed controllers (the paper's, ARE's) and Elman always drive
+        the oscillator; homeokinesis as :attr:`hk_limbs` says; any other controller gives
+        positions."""
+        if controller in ("fixed", "fixed-are", "elman"):
             return "frequency"
         if controller == "hk" and self.hk_limbs == "oscillator":
             return "frequency"
@@ -167,8 +168,9 @@ class Profile:
     trained: Embodiment | None = None
 
     def embodiment_for(self, controller: str) -> Embodiment:
-        """The embodiment of ``controller`` (``hk``, ``fixed``, ``elman`` or another)."""
-        if controller in ("hk", "fixed") or self.trained is None:
+        """The embodiment of ``controller`` (``hk``, ``fixed``, ``fixed-are``, ``elman`` or
+        another)."""
+        if controller in ("hk", "fixed", "fixed-are") or self.trained is None:
             return self.embodiment
         return self.trained
 

@@ -35,7 +35,7 @@ from exports.files import write_text_atomic
 
 #: Cells of the dense descriptor (11 x 11 x 11).
 DESCRIPTOR_SIZE = N**3
-DEFAULT_THRESHOLDS = {"mehk": 0.4, "mefc": 0.2}
+DEFAULT_THRESHOLDS = {"mehk": 0.4, "mefc": 0.2, "mefc-are": 0.2}
 """The default fitness threshold per method (docs/method/downstream.md)."""
 #: Neighbours averaged in the sparsity score (the paper's 15).
 DEFAULT_K = 15
@@ -242,7 +242,7 @@ class Selection:
 
     Attributes:
         threshold: the fitness a design had to exceed.
-        method: the run's method (``mehk`` or ``mefc``).
+        method: the run's method (``mehk``, ``mefc`` or ``mefc-are``).
         k: the neighbours averaged in the sparsity.
         ids: evaluation ids of the designs above the threshold, in increasing id.
         fitness: their fitness, in the order of ``ids``.
@@ -299,7 +299,7 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
     Args:
         run_dir: the run directory.
         threshold: the fitness to exceed, in [0, 1]; default by the run's method
-            (:data:`DEFAULT_THRESHOLDS`: 0.4 for mehk, 0.2 for mefc).
+            (:data:`DEFAULT_THRESHOLDS`: 0.4 for mehk, 0.2 for mefc and mefc-are).
         k: the neighbours averaged in the sparsity (at least 1).
 
     Returns:

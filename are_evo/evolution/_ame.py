@@ -277,7 +277,7 @@ class RunConfig:
     """Everything that decides a run's results (the run database stores it).
 
     Attributes:
-        method: ``mehk`` or ``mefc`` (see :data:`are_evo.evolution.METHODS`).
+        method: ``mehk``, ``mefc`` or ``mefc-are`` (see :data:`are_evo.evolution.METHODS`).
         budget: counted evaluations.
         population: the population's size.
         tournament: members drawn per tournament.
@@ -304,7 +304,8 @@ class RunConfig:
     # ``{default}`` stands for ``default VALUE``, ``{value}`` for the value alone,
     # ``{choices}`` for the option's choices (are_evo.cli.common.add_field_option)
     method: str = field(default="mehk", metadata={
-        "help": "mehk: homeokinetic controller (default), mefc: fixed random one"})
+        "help": "mehk: homeokinetic controller (default), mefc: fixed random one (the paper's), "
+                "mefc-are: fixed random one as ARE's code runs it"})
     budget: int = field(default=10000, metadata={"help": "counted evaluations ({default})"})
     population: int = field(default=100, metadata={"help": "population size ({default})"})
     tournament: int = field(default=4, metadata={

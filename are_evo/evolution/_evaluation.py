@@ -17,10 +17,13 @@ import numpy as np
 from are_design import Genome, build, decode
 from are_design.physics import TIMESTEP
 from are_sim import get_task, run_episode
+from are_sim.controllers import SharedWeightController
 from are_sim.profiles import DEFAULT_PROFILE
 
-METHODS = {"mehk": "hk", "mefc": "fixed"}
-"""The evolution methods and the controller each evaluates with."""
+METHODS = {"mehk": "hk", "mefc": "fixed", "mefc-are": "fixed-are"}
+"""The evolution methods and the controller each evaluates with: homeokinesis, the fixed
+random controller as the paper describes it (new weights every evaluation), and as ARE's
+code runs it (one weight and one bias for the whole run, :func:`controller_params`)."""
 
 TASK = "explore"
 """The task evolution evaluates by default (a run's configuration may name another)."""
@@ -47,9 +50,25 @@ def episode_seed(run_seed: int, candidate_id: int) -> int:
     return int(np.random.SeedSequence([run_seed, candidate_id]).generate_state(1)[0])
 
 
+def controller_params(method: str, run_seed: int) -> list[float] | None:
+    """The controller parameters a method's run shares among all its evaluations: for
+    ``mefc-are`` the run's weight and bias (drawn from a stream of the run's seed that
+    nothing else draws from), None for the others.
+
+    Raises:
+        ValueError: an unknown method.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
+    if METHODS[method] != "fixed-are":
+        return None
+    stream = np.random.default_rng(np.random.SeedSequence(run_seed, spawn_key=(1,)))
+    return list(SharedWeightController.draw(stream))
+
+
 def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
-             task: str = TASK, profile: str = DEFAULT_PROFILE,
-             timestep: float = TIMESTEP) -> dict[str, Any]:
+             task: str = TASK, profile: str = DEFAULT_PROFILE, timestep: float = TIMESTEP,
+             params: list[float] | None = None) -> dict[str, Any]:
     """Evaluate a genome on a task (the exploration task) with a fresh controller.
 
     Never raises: an error anywhere (a malformed genome, a model MuJoCo refuses, a bug)
@@ -57,13 +76,16 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
 
     Args:
         genome_json: the genome document (:meth:`are_design.Genome.to_json`).
-        method: ``mehk`` (homeokinetic controller) or ``mefc`` (fixed random controller).
+        method: ``mehk`` (homeokinetic controller), ``mefc`` or ``mefc-are`` (fixed random
+            controllers, :data:`METHODS`).
         duration: simulated seconds of the episode.
         seed: seeds the controller and the sensor and motor noise.
         task: the task's name for :func:`are_sim.get_task` (a shipped one, or
             ``"package.module:factory"``).
         profile: the controller profile (:data:`are_sim.profiles.PROFILES`).
         timestep: the physics step, s.
+        params: the run's controller parameters (:func:`controller_params`; ``mefc-are``
+            needs them).
 
     Returns:
         a dict with ``fitness`` (the task's score; None when non-viable), ``status``
@@ -76,7 +98,7 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
     result = failed_result("", worker_name())
     try:
         result.update(_evaluate(genome_json, method, duration, seed, task, profile,
-                                timestep))
+                                timestep, params))
     except Exception as exc:  # one bad evaluation is recorded, never stops a run
         result["error"] = f"{type(exc).__name__}: {exc}"
     result["wall_time_s"] = time.perf_counter() - started
@@ -99,9 +121,12 @@ def failed_result(error: str, worker: str = "") -> dict[str, Any]:
 
 
 def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: str,
-              profile: str, timestep: float) -> dict[str, Any]:
+              profile: str, timestep: float, params: list[float] | None) -> dict[str, Any]:
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
+    if (params is None) != (controller_params(method, 0) is None):
+        raise ValueError(f"method {method}: params must be "
+                         + ("the run's controller_params" if params is None else "None"))
     design = decode(Genome.from_json(genome_json))
     traits = design.traits
     out: dict[str, Any] = {
@@ -113,7 +138,7 @@ def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: s
         return {**out, "fitness": None, "status": "non-viable",
                 "summary": {"reason": design.reason}}
     episode = run_episode(build(design), get_task(task), METHODS[method], duration, seed,
-                          profile=profile, timestep=timestep)
+                          params=params, profile=profile, timestep=timestep)
     return {**out, "fitness": float(episode.score), "status": episode.status,
             "sim_time_s": float(episode.sim_time_s), "summary": episode.summary,
             "error": episode.error}

@@ -35,7 +35,13 @@ from are_evo.evolution._database import (
     RunSummary,
     only_leftovers,
 )
-from are_evo.evolution._evaluation import episode_seed, evaluate, failed_result, unrecorded_physics
+from are_evo.evolution._evaluation import (
+    controller_params,
+    episode_seed,
+    evaluate,
+    failed_result,
+    unrecorded_physics,
+)
 from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
 from exports.bundle import Bundle, export_bundle
 
@@ -213,6 +219,7 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
     """
     dispatcher: Dispatcher[int] = Dispatcher(executor, failed_result, max_attempts=max_attempts)
     asked: dict[int, Candidate] = {}
+    params = controller_params(config.method, config.seed)
     while not ame.done:
         while dispatcher.idle and ame.remaining > 0:
             candidate = ame.ask()
@@ -220,7 +227,7 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
             dispatcher.submit(candidate.id, evaluator, candidate.genome.to_json(),
                               method=config.method, duration=config.duration,
                               task=config.task, profile=config.profile,
-                              timestep=config.timestep,
+                              timestep=config.timestep, params=params,
                               seed=episode_seed(config.seed, candidate.id))
         if not len(dispatcher):
             raise RuntimeError("the loop has candidates in flight that this driver did not "

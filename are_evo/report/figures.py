@@ -263,7 +263,7 @@ def figure_chassis(runs: Sequence[RunData], *, rng: np.random.Generator) -> Repo
             finite = np.isfinite(x) & np.isfinite(y)
             x, y = x[finite], y[finite]
             if len(x):
-                cmap = {"mehk": "Blues", "mefc": "Oranges"}.get(m, "Greens")
+                cmap = {"mehk": "Blues", "mefc": "Oranges", "mefc-are": "Reds"}.get(m, "Greens")
                 ax.hexbin(x, y, gridsize=18, extent=extent, mincnt=1, vmin=0, cmap=cmap,
                           rasterized=True)
             if not _kde_contours(ax, x, y, extent, rng):

@@ -12,14 +12,16 @@ from matplotlib.figure import Figure
 
 from are_evo.report.data import RunData
 
-_COLOURS = {"mehk": "#1f77b4", "mefc": "#ff7f0e"}
-_OTHER_COLOURS = ("#2ca02c", "#d62728", "#9467bd", "#8c564b")
+_COLOURS = {"mehk": "#1f77b4", "mefc": "#ff7f0e", "mefc-are": "#d62728"}
+_OTHER_COLOURS = ("#2ca02c", "#9467bd", "#8c564b", "#e377c2")
 
 
 def methods_of(runs: Sequence[RunData]) -> list[str]:
-    """The methods of ``runs``: ``mehk``, ``mefc`` first, then any other, sorted."""
+    """The methods of ``runs``: ``mehk``, ``mefc``, ``mefc-are`` first, then any other,
+    sorted."""
     present = {r.method for r in runs}
-    return [m for m in ("mehk", "mefc") if m in present] + sorted(present - {"mehk", "mefc"})
+    known = ("mehk", "mefc", "mefc-are")
+    return [m for m in known if m in present] + sorted(present - set(known))
 
 
 def method_colour(method: str, methods: Sequence[str]) -> str:

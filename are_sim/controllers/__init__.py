@@ -1,12 +1,13 @@
 """Controllers that map sensor readings to motor commands, and the glue to actuators.
 
 Every controller has ``reset()`` and ``step(inputs) -> outputs`` with inputs and outputs
-in [-1, 1]: :class:`Homeokinesis` (MEHK), :class:`FixedController` (the MEFC baseline)
-and :class:`Elman` (trained downstream by NCMA-ES).
+in [-1, 1]: :class:`Homeokinesis` (MEHK), :class:`FixedController` (the MEFC baseline as
+the paper describes it), :class:`SharedWeightController` (as ARE's code runs it) and
+:class:`Elman` (trained downstream by NCMA-ES).
 """
 
 from are_sim.controllers.elman import Elman
-from are_sim.controllers.fixed import FixedController
+from are_sim.controllers.fixed import FixedController, SharedWeightController
 from are_sim.controllers.homeokinesis import Homeokinesis
 from are_sim.controllers.mapping import (
     JointOscillator,
@@ -25,6 +26,7 @@ __all__ = [
     "JointOscillator",
     "MotorMap",
     "Noise",
+    "SharedWeightController",
     "denormalise",
     "motor_scales",
     "normalise",

@@ -29,6 +29,19 @@ def test_a_new_run_to_its_budget(tmp_path):
     assert run_config(tmp_path / "run") == CONFIG
 
 
+def test_a_mefc_are_run_evaluates_with_its_runs_weight_and_bias(tmp_path):
+    """The driver hands every evaluation the run's controller_params (none is refused
+    as failed), and the same seed gives the same run."""
+    config = RunConfig(method="mefc-are", budget=4, population=2, duration=2.0, seed=3)
+    runs = []
+    for name in ("a", "b"):
+        evolve(tmp_path / name, config, executor=SerialExecutor())
+        with RunDatabase.open(tmp_path / name / "run.db", readonly=True) as database:
+            runs.append(database.counted_evaluations())
+    assert len(runs[0]) and runs[0].ok.all()  # every counted one scored, none failed
+    assert list(runs[0].fitness) == list(runs[1].fitness)
+
+
 def test_interrupted_then_resumed_ends_as_the_uninterrupted_run(tmp_path):
     def stop_after_two(state):
         if state.counted == 2 and state.last is not None:

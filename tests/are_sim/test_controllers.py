@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from are_sim.controllers.elman import Elman
-from are_sim.controllers.fixed import FixedController
+from are_sim.controllers.fixed import FixedController, SharedWeightController
 from are_sim.controllers.mapping import (
     JOINT_LIMIT,
     OSCILLATOR_AMPLITUDE,
@@ -104,6 +104,55 @@ def test_fixed_errors() -> None:
     ctrl = FixedController(2, 2, rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="2 input values"):
         ctrl.step(np.zeros(3))
+
+def _signed_sigmoid(p: float) -> float:
+    return 2.0 / (1.0 + math.exp(-p)) - 1.0
+
+
+def test_shared_weight_by_hand_with_the_hidden_layer_one_step_behind() -> None:
+    """ARE's MEFC network without noise: every output is f(w (6 h(t-1) + 1) + b), every
+    hidden neuron f(w (sum x + 1) + b), h(-1) = 0; reset forgets the hidden layer."""
+    w, b = 0.15, -0.05
+    ctrl = SharedWeightController(3, 4, weight=w, bias=b, rng=np.random.default_rng(0),
+                                  noise=0.0)
+    xs = [np.array([0.2, -0.4, 0.9]), np.array([1.0, 1.0, -1.0]), np.zeros(3)]
+    hidden_sum = 0.0
+    for x in xs:
+        expected = _signed_sigmoid(w * (hidden_sum + 1.0) + b)
+        np.testing.assert_allclose(ctrl.step(x), np.full(4, expected), rtol=1e-12)
+        hidden_sum = 6 * _signed_sigmoid(w * (x.sum() + 1.0) + b)
+    ctrl.reset()
+    np.testing.assert_allclose(ctrl.step(xs[0]), _signed_sigmoid(w + b), rtol=1e-12)
+
+
+def test_shared_weight_noise_is_its_own_stream() -> None:
+    """The controller's second noise moves the outputs apart by about its sigma, comes
+    from a child of the episode's generator and leaves the generator's own draws as
+    they are."""
+    rng = np.random.default_rng(4)
+    ctrl = SharedWeightController(2, 3, weight=0.1, bias=0.1, rng=rng)
+    assert rng.random() == np.random.default_rng(4).random()
+    steps = np.array([ctrl.step(np.zeros(2)) for _ in range(400)])
+    spread = steps - steps.mean(axis=1, keepdims=True)
+    assert 0.005 < spread.std() < 0.02 and np.abs(steps).max() < 0.8
+    again = SharedWeightController(2, 3, weight=0.1, bias=0.1, rng=np.random.default_rng(4))
+    np.testing.assert_array_equal(again.step(np.zeros(2)), steps[0])
+
+
+def test_shared_weight_draw_and_errors() -> None:
+    draws = np.array([SharedWeightController.draw(np.random.default_rng(s))
+                      for s in range(200)])
+    assert draws.shape == (200, 2) and np.abs(draws).max() <= 0.2
+    assert draws.min() < -0.15 and draws.max() > 0.15
+    rng = np.random.default_rng(0)
+    with pytest.raises(TypeError, match=r"numpy\.random\.Generator"):
+        SharedWeightController(2, 2, weight=0.1, bias=0.1, rng=3)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="weight must be a finite number"):
+        SharedWeightController(2, 2, weight=math.nan, bias=0.1, rng=rng)
+    with pytest.raises(ValueError, match="noise must be finite"):
+        SharedWeightController(2, 2, weight=0.1, bias=0.1, rng=rng, noise=-1.0)
+    with pytest.raises(ValueError, match="step expects 2 input values"):
+        SharedWeightController(2, 2, weight=0.1, bias=0.1, rng=rng).step(np.zeros(3))
 
 
 # --------------------------------------------------------------------------- Elman
