@@ -40,12 +40,14 @@ RECORDS = Path(__file__).resolve().parent.parent / "docs" / "campaign-1200" / "r
 
 
 def evolve_command(run: Path, method: str, replicate: int, budget: int) -> list[str]:
-    """The ``are evolve`` call of one run (``--resume`` when its directory exists)."""
-    command = [sys.executable, "-m", "are_evo.cli", "evolve", str(run)]
+    """The ``are evolve`` call of one run (``--resume`` when its directory exists), on one
+    worker either way: with more, the order results arrive in, and so the run, would
+    depend on timing."""
+    command = [sys.executable, "-m", "are_evo.cli", "evolve", str(run), "--workers", "1"]
     if (run / "run.db").exists():
         return [*command, "--resume"]
     return [*command, "--method", method, "--seed", str(replicate), "--budget", str(budget),
-            "--population", "100", "--duration", "1200", "--workers", "1"]
+            "--population", "100", "--duration", "1200"]
 
 
 def reading(records: Path) -> list[str]:
