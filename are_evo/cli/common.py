@@ -41,25 +41,31 @@ class InputError(Exception):
     """Bad user input: the message is the whole line to print."""
 
 
-#: The arguments the library's refusals tell you to pass, and the options of ``are``
-#: that pass them: (pattern of the library's words, the command line's).
+#: The arguments the library's words tell you to pass, and the options of ``are`` that
+#: pass them: (pattern of the library's words, the command line's).
 ARGUMENT_OPTIONS = (
     (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
     (re.compile(r"\bpass resume=True\b"), "pass --resume"),
+    (re.compile(r"\bcontinue it with resume=True\b"), "continue it with --resume"),
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
     (re.compile(r"\btrust_task=True\b"), "--trust-task"),
 )
 
 
-def library_error(error: BaseException | str) -> InputError:
-    """A refusal of the library (or a line that quotes one) as the command line's
-    one-line error: the arguments it names (``pass overwrite=True``) become the options
-    that pass them (:data:`ARGUMENT_OPTIONS`)."""
-    text = str(error)
+def cli_words(text: str) -> str:
+    """The library's words (a refusal, a status) as the command line says them: the
+    arguments they name (``pass overwrite=True``) become the options that pass them
+    (:data:`ARGUMENT_OPTIONS`)."""
     for pattern, option in ARGUMENT_OPTIONS:
         text = pattern.sub(option, text)
-    return InputError(text)
+    return text
+
+
+def library_error(error: BaseException | str) -> InputError:
+    """A refusal of the library (or a line that quotes one) as the command line's
+    one-line error (:func:`cli_words`)."""
+    return InputError(cli_words(str(error)))
 
 
 @dataclass(frozen=True)
@@ -571,16 +577,3 @@ def open_executor(args: argparse.Namespace):
         return make_executor(args.executor, args.workers, args.address)
     except ValueError as exc:
         raise InputError(f"--executor {args.executor}: {exc}") from None
-
-
-# -- formatting -------------------------------------------------------------------------
-
-
-def format_duration(seconds: float) -> str:
-    """Seconds as ``42 s``, ``3 min 05 s`` or ``2 h 07 min``."""
-    seconds = round(seconds)
-    if seconds < 60:
-        return f"{seconds} s"
-    if seconds < 3600:
-        return f"{seconds // 60} min {seconds % 60:02d} s"
-    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"

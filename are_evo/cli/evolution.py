@@ -7,7 +7,6 @@ command or its options need them: ``are runs`` reads a run without them."""
 from __future__ import annotations
 
 import argparse
-import datetime
 import functools
 import sys
 from collections.abc import Callable
@@ -28,21 +27,15 @@ from are_evo.cli.common import (
     check_kept,
     check_output_dir,
     check_output_file,
+    cli_words,
     count,
     field_flags,
     field_help,
-    format_duration,
     library_error,
     printer,
 )
-from are_evo.cli.config_file import add_config_option, config_toml
-from are_evo.database import (
-    FILENAME,
-    DatabaseError,
-    EvaluationTable,
-    RunDatabase,
-    driver_running,
-)
+from are_evo.cli.config_file import add_config_option
+from are_evo.database import FILENAME, DatabaseError, RunDatabase
 
 if TYPE_CHECKING:
     from are_evo.ame import RunConfig
@@ -135,86 +128,9 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_report(database: RunDatabase, *, top: int = 5, driving: bool = False) -> str:
-    """A run's status as text: configuration, budget used, timings, the best designs.
-
-    Args:
-        database: the run's database (read-only is enough).
-        top: how many of the best designs to list.
-        driving: whether a driver holds the run now.
-
-    Returns:
-        the report, several lines.
-    """
-    summary = database.summary()
-    info, config = summary.info, summary.info.config
-    status = info.status
-    if status == "running" and not driving:
-        status = "stopped without finishing (killed?): continue it with --resume"
-    counts = summary.by_status
-    lines = [
-        f"run:       {config['method']}, budget {config['budget']}, population "
-        f"{config['population']}, tournament {config['tournament']}, {config['duration']:g} s "
-        f"episodes of {config['task']}, seed {info.seed}",
-        f"status:    {status}; started {_stamp(info.started)}, ended {_stamp(info.ended)}; "
-        f"last session: {info.executor}, {info.workers} worker(s)",
-        "versions:  " + ", ".join(f"{k} {v}" for k, v in info.versions.items()),
-        f"budget:    {summary.counted}/{config['budget']} counted evaluations; "
-        f"{summary.evaluated} evaluated: "
-        + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("ok", "unstable", "failed",
-                                                        "non-viable")),
-    ]
-    if summary.wall_time_median_s is not None:
-        first, last = summary.first_recorded, summary.last_recorded
-        span = (last - first) / 60.0
-        rate = f", {summary.counted / span:.1f} counted per minute" if span > 0 else ""
-        lines.append(f"timings:   evaluation wall time median {summary.wall_time_median_s:.2f} "
-                     f"s, total {format_duration(summary.wall_time_total_s)}; first to last "
-                     f"result {format_duration(last - first)}{rate}")
-    rows = database.best(top, ok_only=False)
-    if rows:
-        lines.append(f"best {len(rows)}:")
-        lines.append(f"  {'id':>6} {'parent':>6} {'fitness':>8} {'voxels':>6} {'wheels':>6} "
-                     f"{'limbs':>5} {'sensors':>7} {'castors':>7}")
-        for r in rows:
-            def cell(value):
-                return "-" if value is None else value
-
-            lines.append(f"  {r.id:>6} {cell(r.parent_id):>6} {r.fitness:>8.4f} "
-                         f"{cell(r.voxel_count):>6} {cell(r.wheels):>6} "
-                         f"{cell(r.limbs):>5} {cell(r.sensors):>7} {cell(r.castors):>7}"
-                         + ("" if r.status == "ok" else f"  ({r.status})"))
-    return "\n".join(lines)
-
-
-def _stamp(unix_time: float | None) -> str:
-    if unix_time is None:
-        return "-"
-    return datetime.datetime.fromtimestamp(unix_time).strftime("%Y-%m-%d %H:%M:%S")
-
-
-def run_config_toml(run_dir: Path) -> str:
-    """A run's configuration (:func:`are_evo.run.run_config`: as stored, all of it) as a
-    TOML file for ``are evolve NEW_DIR --config FILE``, which repeats the run. A run made
-    before runs recorded their physics step has no ``timestep`` key (a new run takes
-    today's step, and the comment says so).
-
-    Raises:
-        DatabaseError: no run database in ``run_dir``, or one that cannot be read.
-    """
-    from are_evo.run import run_config
-
-    doc = run_config(run_dir).to_dict()
-    comment = ("a run's configuration (are runs RUN --config): are evolve NEW_DIR --config "
-               "FILE repeats the run")
-    if doc["timestep"] is None:
-        del doc["timestep"]
-        comment += (" on today's physics (the run was made before runs recorded their "
-                    "physics step)")
-    return config_toml(doc, comment=comment)
-
-
 def cmd_runs(args: argparse.Namespace) -> int:
+    from are_evo.run_status import run_config_toml, run_status, write_tables
+
     if args.config:
         if args.plot or args.csv or args.json or args.record:
             raise InputError("--config: prints the run's configuration alone; leave out "
@@ -227,28 +143,22 @@ def cmd_runs(args: argparse.Namespace) -> int:
     if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
         raise InputError(f"--plot {plot}: expected a .png or .svg file name")
     path = Path(args.run_dir) / FILENAME
-    outputs = check_tables(args, path)
+    outputs = check_outputs(args, path)
     piped = None in outputs.values()  # standard output carries a table or the record only
     say = functools.partial(print, file=sys.stderr) if piped else print
-    try:
-        database = RunDatabase.open(path, readonly=True)
-    except DatabaseError as exc:
-        raise library_error(exc) from None
-    with database:
+    with RunDatabase.open(path, readonly=True) as database:
         if not piped:
-            print(run_report(database, top=args.top, driving=driver_running(path)))
-        write_tables(database, {flag: out for flag, out in outputs.items()
-                                if flag in TABLE_FORMATS}, say=say)
+            print(cli_words(run_status(database, top=args.top)))
+        write_tables(database, {flag[2:]: out for flag, out in outputs.items()
+                                if flag != "--record"},
+                     on_write=lambda out, rows: say(f"wrote {out} ({rows} evaluations)"))
         if "--record" in outputs:
             write_record(Path(args.run_dir), outputs["--record"], say=say)
         if plot is None:
             return 0
         from are_evo.report import RunData, figure_evolution, save_figure_file
 
-        try:
-            run = RunData.from_database(database, args.run_dir)
-        except DatabaseError as exc:
-            raise library_error(exc) from None
+        run = RunData.from_database(database, args.run_dir)
     figure = figure_evolution([run])
     if figure.figure is None:
         raise InputError(f"--plot {plot}: nothing to draw, the run has no counted "
@@ -257,28 +167,15 @@ def cmd_runs(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The table formats of ``are runs``: option -> the text of a table in that format.
-TABLE_FORMATS = {"--csv": EvaluationTable.to_csv, "--json": EvaluationTable.to_json}
-#: The file options of ``are runs`` that take ``-`` for standard output: the tables and
-#: ``--record`` (the run record, :func:`write_record`).
-OUTPUT_OPTIONS = (*TABLE_FORMATS, "--record")
+#: The file options of ``are runs`` that take ``-`` for standard output: the evaluation
+#: tables (:data:`are_evo.run_status.TABLE_FORMATS`) and the run record.
+OUTPUT_OPTIONS = ("--csv", "--json", "--record")
 
 
-def check_tables(args: argparse.Namespace, database: Path) -> dict[str, Path | None]:
+def check_outputs(args: argparse.Namespace, database: Path) -> dict[str, Path | None]:
     """The ``--csv``, ``--json`` and ``--record`` files of ``are runs``, checked before any
-    work.
-
-    Args:
-        args: the command's options.
-        database: the run's database, which no output may replace.
-
-    Returns:
-        option -> the file to write (None: standard output, ``-``), for each option given.
-
-    Raises:
-        InputError: two outputs to standard output, a record not named ``.json``, or a
-            file that cannot be written.
-    """
+    work: option -> the file (None: standard output, ``-``), for each option given; no
+    two to standard output, none replacing the run ``database``, a record ``.json``."""
     given = {flag: getattr(args, flag[2:]) for flag in OUTPUT_OPTIONS
              if getattr(args, flag[2:])}
     piped = [flag for flag, out in given.items() if out == "-"]
@@ -299,49 +196,9 @@ def check_tables(args: argparse.Namespace, database: Path) -> dict[str, Path | N
     return outputs
 
 
-def write_tables(database: RunDatabase, outputs: dict[str, Path | None], *,
-                 say: Callable[[str], None] = print) -> None:
-    """Write a run's evaluation table (:meth:`RunDatabase.evaluation_table`) in each format
-    asked, atomically (or to standard output).
-
-    Args:
-        database: the run's database.
-        outputs: option (``--csv``, ``--json``) -> file (None: standard output).
-        say: prints what was written.
-
-    Raises:
-        InputError: a database that cannot be read.
-    """
-    if not outputs:
-        return
-    from exports.files import write_text_atomic
-
-    try:
-        table = database.evaluation_table()
-    except DatabaseError as exc:
-        raise library_error(exc) from None
-    for flag, out in outputs.items():
-        text = TABLE_FORMATS[flag](table)
-        if out is None:
-            sys.stdout.write(text)
-        else:
-            say(f"wrote {write_text_atomic(out, text)} ({len(table)} evaluations)")
-
-
-def write_record(run_dir: Path, out: Path | None, *,
-                 say: Callable[[str], None] = print) -> None:
-    """Write a run's record (:func:`are_evo.report.write_run_record`: what the report
-    needs of it, to keep instead of its run.db), atomically (or to standard output).
-
-    Args:
-        run_dir: the run directory (its selection is read or computed, as ``are report``
-            does; its ``train.db`` is left out).
-        out: the file (None: standard output).
-        say: prints what was written.
-
-    Raises:
-        InputError: a run directory that cannot be read.
-    """
+def write_record(run_dir: Path, out: Path | None, *, say: Callable[[str], None]) -> None:
+    """Write a run's record (:func:`are_evo.report.write_run_record`; its ``train.db``
+    left out) to ``out`` (None: standard output)."""
     from are_evo.report import ReportError, load_run, record_text, run_record, write_run_record
 
     try:

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from are_evo.cli.common import format_duration
+from are_evo.run_status import format_duration
 from are_evo.train_database import FILENAME as TRAIN_FILENAME
 
 if TYPE_CHECKING:

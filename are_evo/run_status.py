@@ -1,0 +1,157 @@
+"""A run's status as text, its evaluation table as files and its configuration as a TOML
+file: what ``are runs`` prints and writes, for scripts too.
+
+Everything here reads the run database only (:class:`~are_evo.database.RunDatabase`,
+read-only is enough, also while a driver writes it), so it imports neither the simulator
+nor the plotting libraries.
+"""
+
+from __future__ import annotations
+
+import datetime
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TextIO
+
+from are_evo.database import EvaluationTable, RunDatabase, driver_running
+
+TABLE_FORMATS: dict[str, Callable[[EvaluationTable], str]] = {
+    "csv": EvaluationTable.to_csv, "json": EvaluationTable.to_json}
+"""The formats of a run's evaluation table (:func:`write_tables`): name -> its text."""
+
+
+def format_duration(seconds: float) -> str:
+    """Seconds as ``42 s``, ``3 min 05 s`` or ``2 h 07 min`` (rounded to the second)."""
+    seconds = round(seconds)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+def _stamp(unix_time: float | None) -> str:
+    """A Unix time as local ``YYYY-MM-DD HH:MM:SS`` (``-`` for None)."""
+    if unix_time is None:
+        return "-"
+    return datetime.datetime.fromtimestamp(unix_time).strftime("%Y-%m-%d %H:%M:%S")
+
+
+def _cell(value: object) -> object:
+    """A table cell: ``-`` for a missing value."""
+    return "-" if value is None else value
+
+
+def run_status(database: RunDatabase, *, top: int = 5) -> str:
+    """A run's status as text: configuration, budget used, timings, the best designs.
+
+    A run whose database says ``running`` while no driver holds it was stopped without
+    finishing (killed), and the text says to resume it.
+
+    Args:
+        database: the run's database (read-only is enough).
+        top: how many of the best designs to list (0: none).
+
+    Returns:
+        the status, several lines.
+
+    Raises:
+        ValueError: ``top`` below 0.
+        DatabaseError: a database that cannot be read.
+    """
+    if top < 0:
+        raise ValueError(f"top must be 0 or more, got {top}")
+    summary = database.summary()
+    info, config = summary.info, summary.info.config
+    status = info.status
+    if status == "running" and not driver_running(database.path):
+        status = "stopped without finishing (killed?): continue it with resume=True"
+    counts = summary.by_status
+    lines = [
+        f"run:       {config['method']}, budget {config['budget']}, population "
+        f"{config['population']}, tournament {config['tournament']}, {config['duration']:g} s "
+        f"episodes of {config['task']}, seed {info.seed}",
+        f"status:    {status}; started {_stamp(info.started)}, ended {_stamp(info.ended)}; "
+        f"last session: {info.executor}, {info.workers} worker(s)",
+        "versions:  " + ", ".join(f"{k} {v}" for k, v in info.versions.items()),
+        f"budget:    {summary.counted}/{config['budget']} counted evaluations; "
+        f"{summary.evaluated} evaluated: "
+        + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("ok", "unstable", "failed",
+                                                        "non-viable")),
+    ]
+    if summary.wall_time_median_s is not None:
+        first, last = summary.first_recorded, summary.last_recorded
+        span = (last - first) / 60.0
+        rate = f", {summary.counted / span:.1f} counted per minute" if span > 0 else ""
+        lines.append(f"timings:   evaluation wall time median {summary.wall_time_median_s:.2f} "
+                     f"s, total {format_duration(summary.wall_time_total_s)}; first to last "
+                     f"result {format_duration(last - first)}{rate}")
+    rows = database.best(top, ok_only=False)
+    if rows:
+        lines.append(f"best {len(rows)}:")
+        lines.append(f"  {'id':>6} {'parent':>6} {'fitness':>8} {'voxels':>6} {'wheels':>6} "
+                     f"{'limbs':>5} {'sensors':>7} {'castors':>7}")
+        for r in rows:
+            lines.append(f"  {r.id:>6} {_cell(r.parent_id):>6} {r.fitness:>8.4f} "
+                         f"{_cell(r.voxel_count):>6} {_cell(r.wheels):>6} "
+                         f"{_cell(r.limbs):>5} {_cell(r.sensors):>7} {_cell(r.castors):>7}"
+                         + ("" if r.status == "ok" else f"  ({r.status})"))
+    return "\n".join(lines)
+
+
+def write_tables(database: RunDatabase, files: Mapping[str, str | Path | None], *,
+                 stream: TextIO | None = None,
+                 on_write: Callable[[Path, int], None] | None = None) -> None:
+    """Write a run's evaluation table (:meth:`RunDatabase.evaluation_table`: every
+    evaluation, counted or not) in each format asked, each file atomically.
+
+    Args:
+        database: the run's database.
+        files: format (a key of :data:`TABLE_FORMATS`) -> its file; None: ``stream``.
+        stream: where a table without a file goes (default: standard output).
+        on_write: called with each file written and the evaluations in it.
+
+    Raises:
+        ValueError: an unknown format.
+        DatabaseError: a database that cannot be read.
+    """
+    unknown = sorted(set(files) - set(TABLE_FORMATS))
+    if unknown:
+        raise ValueError(f"files: unknown format {unknown[0]!r}; expected "
+                         f"{' or '.join(TABLE_FORMATS)}")
+    if not files:
+        return
+    from exports.files import write_text_atomic
+
+    table = database.evaluation_table()
+    for name, out in files.items():
+        text = TABLE_FORMATS[name](table)
+        if out is None:
+            (stream or sys.stdout).write(text)
+        else:
+            written = write_text_atomic(out, text)
+            if on_write is not None:
+                on_write(written, len(table))
+
+
+def run_config_toml(run_dir: str | Path) -> str:
+    """A run's configuration (:func:`are_evo.run.run_config`: as stored, all of it) as a
+    TOML file for ``are evolve NEW_DIR --config FILE``, which repeats the run. A run made
+    before runs recorded their physics step has no ``timestep`` key (a new run takes
+    today's step, and the file's comment says so).
+
+    Raises:
+        DatabaseError: no run database in ``run_dir``, or one that cannot be read.
+    """
+    from are_evo.config_file import config_toml
+    from are_evo.run import run_config
+
+    doc = run_config(run_dir).to_dict()
+    comment = ("a run's configuration (are runs RUN --config): are evolve NEW_DIR --config "
+               "FILE repeats the run")
+    if doc["timestep"] is None:
+        del doc["timestep"]
+        comment += (" on today's physics (the run was made before runs recorded their "
+                    "physics step)")
+    return config_toml(doc, comment=comment)

@@ -1,0 +1,83 @@
+"""A run's status text, its evaluation tables and its configuration file
+(:mod:`are_evo.run_status`), read from a small real run."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+import sqlite3
+import tomllib
+
+import pytest
+
+from are_evo import RunConfig, RunDatabase, evolve
+from are_evo.run_status import (
+    TABLE_FORMATS,
+    format_duration,
+    run_config_toml,
+    run_status,
+    write_tables,
+)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("status") / "run"
+    evolve(run_dir, RunConfig(budget=4, population=4, duration=1.0, seed=3),
+           executor="serial")
+    return run_dir
+
+
+@pytest.mark.parametrize(("seconds", "text"), [
+    (0.4, "0 s"), (42, "42 s"), (185, "3 min 05 s"), (7620, "2 h 07 min")])
+def test_format_duration(seconds, text):
+    assert format_duration(seconds) == text
+
+
+def test_run_status_names_the_configuration_and_the_best(run_dir):
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        text = run_status(database, top=2)
+        (best,) = database.best(1, ok_only=False)
+        assert "best" not in run_status(database, top=0).split("\n")[-1]
+        with pytest.raises(ValueError, match="top must be 0 or more"):
+            run_status(database, top=-1)
+    lines = text.splitlines()
+    assert lines[0].startswith("run:       mehk, budget 4, population 4")
+    assert lines[1].startswith("status:    finished;")
+    assert "4/4 counted evaluations" in text
+    assert lines[-4] == "best 2:" and lines[-2].split()[0] == str(best.id)
+
+
+def test_write_tables_to_files_and_a_stream(run_dir, tmp_path):
+    written, stream = [], io.StringIO()
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        write_tables(database, {"csv": tmp_path / "t.csv", "json": None}, stream=stream,
+                     on_write=lambda path, rows: written.append((path, rows)))
+        evaluated = database.summary().evaluated
+        with pytest.raises(ValueError, match="unknown format 'xml'"):
+            write_tables(database, {"xml": None})
+    assert written == [(tmp_path / "t.csv", evaluated)]
+    assert len(list(csv.DictReader((tmp_path / "t.csv").open()))) == evaluated
+    assert len(json.loads(stream.getvalue())) == evaluated
+    assert set(TABLE_FORMATS) == {"csv", "json"}
+
+
+def test_run_config_toml_is_the_stored_configuration(run_dir):
+    text = run_config_toml(run_dir)
+    assert text.startswith("# a run's configuration")
+    assert tomllib.loads(text) == RunConfig(budget=4, population=4, duration=1.0,
+                                            seed=3).to_dict()
+
+
+def test_a_run_left_running_without_a_driver_says_to_resume(run_dir, tmp_path):
+    copy = tmp_path / "run.db"
+    shutil.copy(run_dir / "run.db", copy)
+    conn = sqlite3.connect(copy)
+    conn.execute("UPDATE run SET status = 'running'")
+    conn.commit()
+    conn.close()
+    with RunDatabase.open(copy, readonly=True) as database:
+        assert "status:    stopped without finishing (killed?): continue it with " \
+            "resume=True;" in run_status(database)
