@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from are_design.genome import Genome
+from are_design.summary import design_summary
 from are_evo.cli.common import (
     InputError,
     add_command,
@@ -27,54 +27,15 @@ from are_evo.cli.common import (
 )
 from exports.files import write_text_atomic
 
-if TYPE_CHECKING:
-    from are_design import Design
 
-
-def design_summary(design: Design) -> str:
-    """A readable summary: voxels, extents, organs by type, viability, repairs."""
-    traits = design.traits
-    ex = " x ".join(f"{v * 1000:.1f}" for v in traits.extents)
-    organs = ", ".join(f"{n} {t}" for t, n in traits.organ_counts.items())
-    lines = [
-        f"voxels:    {traits.voxel_count} (edge {design.voxel_size * 1000:.1f} mm)",
-        f"extents:   {ex} mm (x, y, z)",
-        f"organs:    {len(design.organs)}: {organs}",
-        "viable:    " + ("yes" if design.viable else f"no ({design.reason})"),
-    ]
-    r = design.repairs
-    lines.append(
-        "repress:   CPPN chassis {cppn_voxels} voxels{base}; removed {removed_head_column} in "
-        "the head column, {removed_disconnected} disconnected, {removed_overhang} "
-        "overhanging; filled {filled_manifold} for manifold contact, {filled_cavity} "
-        "cavity".format(**r, base=" (did not touch the base ring: ring only)"
-                        if r.get("base_replaced") else ""))
-    counts: dict[str, int] = {}
-    for rejection in design.rejected:
-        counts[rejection.rule] = counts.get(rejection.rule, 0) + 1
-    rejected = ", ".join(f"{n} {rule}" for rule, n in sorted(counts.items())) or "none"
-    lines.append(f"rejected:  {len(design.rejected)} organ candidates ({rejected})")
-    for k, organ in enumerate(design.organs):
-        x, y, z = organ.voxel
-        lines.append(f"  organ {k}: {organ.type:<6} voxel ({x:+d}, {y:+d}, {z:+d}) "
-                     f"normal ({organ.normal[0]:+d}, {organ.normal[1]:+d}, 0)")
-    return "\n".join(lines)
-
-
-def cmd_random(args: argparse.Namespace) -> int:
+def cmd_genome(args: argparse.Namespace) -> int:
+    """``are random`` and ``are mutate``: write a random genome or a mutated child."""
+    parent = load_genome(args.genome) if args.genome else None
     check_output_file(args.output, "-o")
-    genome = Genome.random(np.random.default_rng(args.seed))
+    rng = np.random.default_rng(args.seed)
+    genome = parent.mutate(rng) if parent else Genome.random(rng)
     write_text_atomic(args.output, genome.to_json())
     print(f"wrote {args.output}: {len(genome.hidden)} hidden neurons, {len(genome.links)} links")
-    return 0
-
-
-def cmd_mutate(args: argparse.Namespace) -> int:
-    parent = load_genome(args.genome)
-    check_output_file(args.output, "-o")
-    child = parent.mutate(np.random.default_rng(args.seed))
-    write_text_atomic(args.output, child.to_json())
-    print(f"wrote {args.output}: {len(child.hidden)} hidden neurons, {len(child.links)} links")
     return 0
 
 
@@ -158,21 +119,25 @@ def mesh_uri(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def add_random(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "random",
-                    description="Write a random CPPN genome (JSON).")
+def _add_genome_command(sub: argparse._SubParsersAction, name: str, description: str,
+                        output: str, *, parent: bool) -> None:
+    """``are random`` (``parent`` False) or ``are mutate``: a seed and the file to write."""
+    p = add_command(sub, name, description=description)
+    if parent:
+        p.add_argument("genome", metavar="GENOME.json")
     p.add_argument("--seed", type=seed, required=True, help="random seed")
-    p.add_argument("-o", "--output", required=True, metavar="GENOME.json")
-    p.set_defaults(func=cmd_random)
+    p.add_argument("-o", "--output", required=True, metavar=output)
+    p.set_defaults(func=cmd_genome, genome=None)
+
+
+def add_random(sub: argparse._SubParsersAction) -> None:
+    _add_genome_command(sub, "random", "Write a random CPPN genome (JSON).", "GENOME.json",
+                        parent=False)
 
 
 def add_mutate(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "mutate",
-                    description="Mutate a genome (parameters and structure) into a child.")
-    p.add_argument("genome", metavar="GENOME.json")
-    p.add_argument("--seed", type=seed, required=True, help="random seed")
-    p.add_argument("-o", "--output", required=True, metavar="CHILD.json")
-    p.set_defaults(func=cmd_mutate)
+    _add_genome_command(sub, "mutate", "Mutate a genome (parameters and structure) into a "
+                        "child.", "CHILD.json", parent=True)
 
 
 def add_design(sub: argparse._SubParsersAction) -> None:
