@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from are_evo.progress import RunProgressDisplay, TrainProgressDisplay, fitness_line
 from are_evo.run_status import format_duration
 from are_evo.train_database import FILENAME as TRAIN_FILENAME
 
@@ -24,98 +24,9 @@ if TYPE_CHECKING:
     from are_evo.training import TrainProgress
 
 
-def fitness_line(best: float | None, median: float | None) -> str:
-    """``best B, median M`` of a population (or that it is empty)."""
-    if best is None:
-        return "no population yet"
-    return f"best {best:.4f}, median {median:.4f}"
-
-
-class _LiveProgress:
-    """What the two progress displays share: a bar on a terminal (made on the first
-    update), else a log line now and then, each line beginning ``are COMMAND:``."""
-
-    COMMAND = ""
-    _bar: Any = None
-    _stream: Any = None
-    state: Any = None
-
-    def line(self) -> str:
-        """The progress as one line."""
-        raise NotImplementedError
-
-    def close(self) -> None:
-        """End the bar (or write the last log line)."""
-        if self._bar is not None:
-            self._bar.close()
-        elif self.state is not None:
-            print(f"are {self.COMMAND}: {self.line()}", file=self._stream, flush=True)
-
-
-class Progress(_LiveProgress):
-    """The live progress of ``are evolve``: a bar on a terminal, else a log line every
-    ``every_s`` seconds (and at the end). Call it with each
-    :class:`~are_evo.run.RunProgress` (it is :func:`are_evo.run.evolve`'s ``on_record``).
-
-    Args:
-        stream: where to write (default: standard output).
-        every_s: seconds between log lines off a terminal.
-    """
-
-    COMMAND = "evolve"
-
-    def __init__(self, stream=None, every_s: float = 30.0) -> None:
-        self._clock = time.monotonic
-        self._stream, self._every_s = stream or sys.stdout, every_s
-        self._start = self._last_line = self._clock()
-        self._start_counted = 0
-        self._bar = None
-        self.state: RunProgress | None = None
-        """The latest progress given (None before any)."""
-
-    def __call__(self, state) -> None:
-        if self.state is None:
-            self._start, self._start_counted = self._clock(), state.counted
-            self._last_line = self._start
-            if self._stream.isatty():
-                from tqdm import tqdm
-
-                self._bar = tqdm(total=state.budget, initial=state.counted, file=self._stream,
-                                 unit="eval", dynamic_ncols=True,
-                                 bar_format="{n_fmt}/{total_fmt} |{bar}| {percentage:3.0f}% "
-                                            "[{elapsed}<{remaining}{postfix}]")
-        self.state = state
-        if state.last is None:
-            return
-        if self._bar is not None:
-            self._bar.update(int(state.last[2]))
-            self._bar.set_postfix_str(f"{self.rate_per_minute():.1f} eval/min, "
-                                      f"{fitness_line(state.best, state.median)}")
-        elif self._clock() - self._last_line >= self._every_s:
-            self._last_line = self._clock()
-            print(f"are {self.COMMAND}: {self.line()}", file=self._stream, flush=True)
-
-    def rate_per_minute(self) -> float:
-        """Counted evaluations per minute in this session."""
-        elapsed = self._clock() - self._start
-        counted = self.state.counted - self._start_counted if self.state else 0
-        return 60.0 * counted / elapsed if elapsed else 0.0
-
-    def line(self) -> str:
-        """The progress as one line: counts, rate, fitness, ETA."""
-        state, rate = self.state, self.rate_per_minute()
-        if state is None:
-            raise RuntimeError("no progress given yet")
-        left = state.budget - state.counted
-        eta = f"{format_duration(60.0 * left / rate)}" if rate > 0 else "unknown"
-        return (f"{state.counted}/{state.budget} counted ({state.evaluated} evaluated, "
-                f"{state.evaluated - state.counted} not counted), {rate:.1f} evaluations/min, "
-                f"{fitness_line(state.best, state.median)}, ETA {eta}")
-
-
 class EvolutionView:
     """What ``are evolve`` (and ``are campaign``) print of a run: its first line, its
-    progress (:class:`Progress`) and its last line.
+    progress (:class:`~are_evo.progress.RunProgressDisplay`) and its last line.
 
     Args:
         run_dir: the run directory.
@@ -124,7 +35,7 @@ class EvolutionView:
 
     def __init__(self, run_dir: Path, executor: str) -> None:
         self._run_dir, self._executor = run_dir, executor
-        self._progress = Progress()
+        self._progress = RunProgressDisplay(prefix="are evolve: ")
         self._first: RunProgress | None = None
 
     def update(self, state: RunProgress) -> None:
@@ -163,49 +74,9 @@ class EvolutionView:
               f"evaluated), {fitness_line(state.best, state.median)}; see 'are runs {run_dir}'")
 
 
-class TrainProgressView(_LiveProgress):
-    """A bar over all jobs' evaluations on a terminal, else a log line every ``every_s``."""
-
-    COMMAND = "train"
-
-    def __init__(self, stream=None, every_s: float = 30.0) -> None:
-        self._stream = stream or sys.stdout
-        self._every_s, self._last = every_s, time.monotonic()
-        self._bar: Any = None  # a tqdm bar, made on the first update
-        self.state: TrainProgress | None = None
-
-    def update(self, state: TrainProgress) -> None:
-        """After each evaluation result (:func:`are_evo.training.train`'s ``on_record``)."""
-        self.state = state
-        if self._stream.isatty():
-            if self._bar is None:
-                from tqdm import tqdm
-
-                self._bar = tqdm(total=state.total, initial=state.evaluations - 1,
-                                 file=self._stream, unit="eval", dynamic_ncols=True)
-            self._bar.update(state.evaluations - self._bar.n)
-            self._bar.set_postfix_str(self._best(state))
-        elif time.monotonic() - self._last >= self._every_s:
-            self._last = time.monotonic()
-            print(f"are {self.COMMAND}: {self.line()}", file=self._stream, flush=True)
-
-    @staticmethod
-    def _best(state) -> str:
-        top = max(state.best.values(), default=None)
-        return f"jobs {state.jobs_done}/{state.jobs}" + (
-            "" if top is None else f", best score {top:.4f}")
-
-    def line(self) -> str:
-        """The progress as one line."""
-        state = self.state
-        if state is None:
-            return "no evaluation yet"
-        return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
-
-
 class TrainingView:
     """What ``are train`` (and ``are campaign``) print of a training: its first line, its
-    progress (:class:`TrainProgressView`) and each job's result.
+    progress (:class:`~are_evo.progress.TrainProgressDisplay`) and each job's result.
 
     Args:
         train_dir: the training directory.
@@ -214,7 +85,7 @@ class TrainingView:
 
     def __init__(self, train_dir: Path, executor: str) -> None:
         self._train_dir, self._executor = train_dir, executor
-        self._progress = TrainProgressView()
+        self._progress = TrainProgressDisplay(prefix="are train: ")
 
     def started(self, jobs: int, config: TrainConfig, workers: int) -> None:
         """The first line: the jobs, the configuration, the workers."""
@@ -224,7 +95,7 @@ class TrainingView:
 
     def update(self, state: TrainProgress) -> None:
         """:func:`are_evo.training.train`'s ``on_record``."""
-        self._progress.update(state)
+        self._progress(state)
 
     def interrupted(self, resume_hint: str) -> None:
         """After Ctrl-C: end the progress and say how to resume."""

@@ -1,6 +1,5 @@
 """``are evolve`` and ``are runs``: small real runs, refusals, kill -9 and Ctrl-C, resume."""
 
-import io
 import os
 import signal
 import sqlite3
@@ -9,13 +8,9 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from are_evo.ame import AME, RunConfig
 from are_evo.cli import main
-from are_evo.cli.views import Progress
-from are_evo.run import RunProgress
 
 ARE = str(Path(sys.executable).with_name("are"))  # the installed console script
 SMALL = ["--population", "4", "--duration", "2", "--seed", "3"]
@@ -319,35 +314,6 @@ def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path):
     assert not [p for p in os.listdir(run_dir) if p.startswith(".")]
     assert run("evolve", run_dir, "--resume", "--workers", 2) == 0
     check_complete(run_dir, budget)
-
-
-class Terminal(io.StringIO):
-    def isatty(self):
-        return True
-
-
-@pytest.mark.parametrize(("stream", "expected"), [
-    (Terminal(), "eval/min"),  # a tqdm bar
-    (io.StringIO(), "are evolve: 2/4 counted (2 evaluated, 0 not counted)"),  # log lines
-])
-def test_progress_on_a_terminal_and_elsewhere(stream, expected):
-    ame = AME(np.random.default_rng(0), population_size=2, budget=4)
-    config = RunConfig(budget=4, population=2)
-    progress = Progress(stream, every_s=0.0)
-
-    def state(last):
-        fitness = list(ame.population.values())
-        return RunProgress(config, ame.counted, ame.told, max(fitness, default=None),
-                           float(np.median(fitness)) if fitness else None, 1, False, last)
-
-    progress(state(None))
-    for fitness in (0.2, 0.4):
-        candidate = ame.ask()
-        result = {"status": "ok", "fitness": fitness}
-        counted = ame.tell(candidate, result)
-        progress(state((candidate, result, counted)))
-    progress.close()
-    assert expected in stream.getvalue() and "best 0.4000" in stream.getvalue()
 
 
 def test_report_of_a_run_of_failed_evaluations(tmp_path, capsys):
