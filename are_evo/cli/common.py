@@ -70,13 +70,8 @@ def library_error(error: BaseException | str) -> InputError:
 
 @dataclass(frozen=True)
 class Command:
-    """A command of ``are``: the module of its group and its one-line help.
-
-    Attributes:
-        module: the command group's module, ``are_evo.cli.<module>``, whose function
-            ``add_<command>(sub)`` adds the command's parser (with :func:`add_command`).
-        help: the line ``are --help`` shows for the command.
-    """
+    """A command of ``are``: its group's module ``are_evo.cli.<module>``, whose
+    ``add_<command>(sub)`` adds its parser (:func:`add_command`), and its one-line help."""
 
     module: str
     help: str
@@ -108,16 +103,8 @@ COMMANDS = {
 
 def add_command(sub: argparse._SubParsersAction, name: str, **kwargs: Any
                 ) -> argparse.ArgumentParser:
-    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`.
-
-    Args:
-        sub: the sub-parsers of ``are``.
-        name: the command.
-        **kwargs: the parser's other arguments (``description``).
-
-    Returns:
-        the command's parser, to add its options to.
-    """
+    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`
+    (``kwargs``: the parser's other arguments) and return it."""
     return sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
 
 
@@ -411,28 +398,6 @@ def printer(args: argparse.Namespace):
         return load_profiles().printer(args.printer)
     except ValueError as exc:
         raise InputError(f"--printer: {exc}") from None
-
-
-def parameter_vector(text: str) -> np.ndarray:
-    """An Elman parameter file: a JSON list of finite numbers (or ``{"params": [...]}``).
-
-    Raises:
-        FormatError: anything else.
-    """
-    import numpy as np
-
-    from are_design.jsonio import load_json
-
-    values = load_json(text)
-    if isinstance(values, dict):
-        values = values.get("params")
-    try:
-        vector = np.asarray(values, dtype=float) if isinstance(values, list) else None
-    except (TypeError, ValueError):
-        vector = None
-    if vector is None or vector.ndim != 1 or not np.all(np.isfinite(vector)):
-        raise FormatError("expected a JSON list of finite numbers (or {\"params\": [...]})")
-    return vector
 
 
 def save_npy(path: str, array: np.ndarray) -> None:

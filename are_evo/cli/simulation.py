@@ -20,11 +20,11 @@ from are_evo.cli.common import (
     check_output_file,
     load,
     load_robot,
-    parameter_vector,
     save_npy,
     seconds,
     seed,
 )
+from are_sim.controllers.params_file import parameter_vector
 from exports.files import write_text_atomic
 
 
