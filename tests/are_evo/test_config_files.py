@@ -1,4 +1,5 @@
-"""Configuration files read key by key and written back (:mod:`are_evo.config_file`)."""
+"""Configuration files read key by key and written back (:mod:`are_evo.config_file`).
+Not test_config_file.py: tests/cli has one, and pytest needs distinct basenames."""
 
 from __future__ import annotations
 
