@@ -36,15 +36,14 @@ from are_evo.downstream import (
     TrainDatabase,
     TrainProgress,
     run_jobs,
+    select_and_export,
     train,
 )
-from are_evo.downstream._export import select_and_export
 from are_evo.downstream._selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
-from are_evo.evolution import RunConfig, RunSummary
+from are_evo.evolution import RunConfig, RunProgress, RunSummary, evolve
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._evaluation import METHODS, unrecorded_physics
-from are_evo.evolution._run import RunProgress, evolve
 from are_evo.executors import Executor, opened_executor
 from exports.files import write_text_atomic
 

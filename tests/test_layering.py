@@ -10,6 +10,7 @@ and inside ``are_evo``::
 
     executors, sqlite_store, version, bundle_folders  (the floor: none of the rest)
       <--  evolution  <--  downstream  <--  campaign  <--  report  <--  cli
+                                       <--  run_status, progress, config_file
 
 Every ``.py`` module of the four packages is parsed with ``ast`` (nothing is imported)
 and every import in it is collected: at module level and inside functions or
@@ -42,16 +43,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("are_design", "are_sim", "exports", "are_evo")
-_ABOVE_THE_FLOOR = ("are_evo.evolution", "are_evo.downstream", "are_evo.campaign",
-                    "are_evo.report")
+_ABOVE_BOTH = ("are_evo.campaign", "are_evo.report", "are_evo.run_status", "are_evo.progress",
+               "are_evo.config_file")
+_ABOVE_THE_FLOOR = ("are_evo.evolution", "are_evo.downstream", *_ABOVE_BOTH)
 FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_design": ("are_sim", "exports", "are_evo"),
     "exports": ("are_sim", "are_evo"),
     "are_sim": ("exports", "are_evo"),
-    # inside are_evo: evolution <- downstream <- campaign <- report, on a floor of shared
-    # modules that import none of them
-    "are_evo.evolution": ("are_evo.downstream", "are_evo.campaign", "are_evo.report"),
-    "are_evo.downstream": ("are_evo.campaign", "are_evo.report"),
+    # inside are_evo: evolution <- downstream <- the modules above both (campaign <- report,
+    # run_status, progress, config_file), on a floor of shared modules that import none
+    "are_evo.evolution": ("are_evo.downstream", *_ABOVE_BOTH),
+    "are_evo.downstream": _ABOVE_BOTH,
     "are_evo.campaign": ("are_evo.report",),
     "are_evo.executors": _ABOVE_THE_FLOOR,
     "are_evo.sqlite_store": _ABOVE_THE_FLOOR,

@@ -41,36 +41,37 @@ class InputError(Exception):
     """Bad user input: the message is the whole line to print."""
 
 
-#: The arguments the library's refusals tell you to pass, and the options of ``are``
-#: that pass them: (pattern of the library's words, the command line's).
+#: The arguments the library's words tell you to pass, and the options of ``are`` that
+#: pass them: (pattern of the library's words, the command line's).
 ARGUMENT_OPTIONS = (
     (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
     (re.compile(r"\bpass resume=True\b"), "pass --resume"),
+    (re.compile(r"\bcontinue it with resume=True\b"), "continue it with --resume"),
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
     (re.compile(r"\btrust_task=True\b"), "--trust-task"),
 )
 
 
-def library_error(error: BaseException | str) -> InputError:
-    """A refusal of the library (or a line that quotes one) as the command line's
-    one-line error: the arguments it names (``pass overwrite=True``) become the options
-    that pass them (:data:`ARGUMENT_OPTIONS`)."""
-    text = str(error)
+def cli_words(text: str) -> str:
+    """The library's words (a refusal, a status) as the command line says them: the
+    arguments they name (``pass overwrite=True``) become the options that pass them
+    (:data:`ARGUMENT_OPTIONS`)."""
     for pattern, option in ARGUMENT_OPTIONS:
         text = pattern.sub(option, text)
-    return InputError(text)
+    return text
+
+
+def library_error(error: BaseException | str) -> InputError:
+    """A refusal of the library (or a line that quotes one) as the command line's
+    one-line error (:func:`cli_words`)."""
+    return InputError(cli_words(str(error)))
 
 
 @dataclass(frozen=True)
 class Command:
-    """A command of ``are``: the module of its group and its one-line help.
-
-    Attributes:
-        module: the command group's module, ``are_evo.cli.<module>``, whose function
-            ``add_<command>(sub)`` adds the command's parser (with :func:`add_command`).
-        help: the line ``are --help`` shows for the command.
-    """
+    """A command of ``are``: its group's module ``are_evo.cli.<module>``, whose
+    ``add_<command>(sub)`` adds its parser (:func:`add_command`), and its one-line help."""
 
     module: str
     help: str
@@ -102,16 +103,8 @@ COMMANDS = {
 
 def add_command(sub: argparse._SubParsersAction, name: str, **kwargs: Any
                 ) -> argparse.ArgumentParser:
-    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`.
-
-    Args:
-        sub: the sub-parsers of ``are``.
-        name: the command.
-        **kwargs: the parser's other arguments (``description``).
-
-    Returns:
-        the command's parser, to add its options to.
-    """
+    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`
+    (``kwargs``: the parser's other arguments) and return it."""
     return sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
 
 
@@ -408,28 +401,6 @@ def printer(args: argparse.Namespace):
         raise InputError(f"--printer: {exc}") from None
 
 
-def parameter_vector(text: str) -> np.ndarray:
-    """An Elman parameter file: a JSON list of finite numbers (or ``{"params": [...]}``).
-
-    Raises:
-        FormatError: anything else.
-    """
-    import numpy as np
-
-    from are_design.jsonio import load_json
-
-    values = load_json(text)
-    if isinstance(values, dict):
-        values = values.get("params")
-    try:
-        vector = np.asarray(values, dtype=float) if isinstance(values, list) else None
-    except (TypeError, ValueError):
-        vector = None
-    if vector is None or vector.ndim != 1 or not np.all(np.isfinite(vector)):
-        raise FormatError("expected a JSON list of finite numbers (or {\"params\": [...]})")
-    return vector
-
-
 def save_npy(path: str, array: np.ndarray) -> None:
     """Write ``array`` as a ``.npy`` file atomically (creating the folder)."""
     import numpy as np
@@ -572,16 +543,3 @@ def open_executor(args: argparse.Namespace):
         return make_executor(args.executor, args.workers, args.address)
     except ValueError as exc:
         raise InputError(f"--executor {args.executor}: {exc}") from None
-
-
-# -- formatting -------------------------------------------------------------------------
-
-
-def format_duration(seconds: float) -> str:
-    """Seconds as ``42 s``, ``3 min 05 s`` or ``2 h 07 min``."""
-    seconds = round(seconds)
-    if seconds < 60:
-        return f"{seconds} s"
-    if seconds < 3600:
-        return f"{seconds // 60} min {seconds % 60:02d} s"
-    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
