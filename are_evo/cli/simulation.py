@@ -49,7 +49,7 @@ def _scene(design, task, args: argparse.Namespace):
 
 
 def _params(args: argparse.Namespace) -> np.ndarray | None:
-    """The ``--params`` file's Elman parameters (None without it)."""
+    """The ``--params`` file's parameters (None without it)."""
     return load(args.params, parameter_vector) if args.params else None
 
 
@@ -147,8 +147,10 @@ def _add_episode_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     p.add_argument("--task", default="explore", help=_task_help())
     p.add_argument("--controller", default="hk", choices=list(CONTROLLERS),
-                   help="hk: homeokinesis (default), fixed: random network, elman: --params")
-    p.add_argument("--params", metavar="P.json", help="Elman parameters (a JSON list)")
+                   help="hk: homeokinesis (default), fixed: random network (the paper's MEFC), "
+                        "fixed-are: ARE's MEFC network, elman: --params")
+    p.add_argument("--params", metavar="P.json",
+                   help="Elman parameters, or fixed-are's weight and bias (a JSON list)")
     p.add_argument("--duration", type=seconds, help="simulated seconds (default: the task's)")
     p.add_argument("--seed", type=seed, default=0, help="seed of controller and noise")
     add_timestep_option(p)

@@ -407,3 +407,18 @@ def test_library_refusals_name_arguments_and_the_cli_says_its_options():
                                                                     "replace it")
     assert "pass --resume" in str(library_error("r: holds a run: pass resume=True to go on"))
     assert "leave out --slice for" in str(library_error("pass use_slicer=False for the"))
+
+
+def test_sim_with_the_fixed_are_network(tmp_path, capsys):
+    """are sim --controller fixed-are takes the run's weight and bias from --params, and
+    refuses a file that holds anything else, in one line."""
+    car = Path(__file__).resolve().parents[2] / "are_design/data/robots/car.design.json"
+    good, bad = tmp_path / "wb.json", tmp_path / "w.json"
+    good.write_text("[0.1, -0.05]")
+    bad.write_text("[0.1]")
+    assert run("sim", car, "--controller", "fixed-are", "--params", good,
+               "--duration", "1") == 0
+    assert "explore with fixed-are: score" in capsys.readouterr().out
+    assert run("sim", car, "--controller", "fixed-are", "--params", bad,
+               "--duration", "1") == 2
+    assert "w.json: params of fixed-are are its (weight, bias)" in capsys.readouterr().err
