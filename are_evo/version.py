@@ -1,10 +1,12 @@
 """Which build of the toolkit is running: the installed distribution's version and, when
-run from a git checkout, its commit (every run database records both)."""
+run from a git checkout, its commit; with the versions of the packages that decide a
+run's numbers, every run and training database records them."""
 
 from __future__ import annotations
 
 import functools
 import importlib.metadata
+import platform
 import subprocess
 from pathlib import Path
 
@@ -41,3 +43,15 @@ def version_line() -> str:
     """``are-toolkit VERSION`` and, from a checkout, ``(commit C)``."""
     built = commit()
     return f"{DISTRIBUTION} {version()}" + (f" (commit {built})" if built else "")
+
+
+def package_versions() -> dict[str, str]:
+    """The versions that decide a run's numbers: Python, numpy, MuJoCo, the toolkit (and
+    its git commit, when it runs from a checkout)."""
+    import mujoco
+    import numpy
+
+    versions = {"python": platform.python_version(), "numpy": numpy.__version__,
+                "mujoco": mujoco.__version__, "are-toolkit": version()}
+    built = commit()
+    return versions | ({"are-toolkit commit": built} if built else {})

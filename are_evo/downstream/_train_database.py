@@ -56,8 +56,8 @@ import numpy as np
 
 from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
 from are_evo.downstream._ncmaes import GenerationRecord, StopRules
-from are_evo.evolution._database import package_versions
 from are_evo.sqlite_store import DatabaseError, SQLiteStore, StoreFormat, json_or_null, reading
+from are_evo.version import package_versions
 from exports.files import write_text_atomic
 
 FILENAME = "train.db"

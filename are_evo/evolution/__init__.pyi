@@ -2,8 +2,17 @@
 lazily."""
 
 from ._ame import AME, Candidate, RunConfig
-from ._database import DatabaseError, EvaluationRow, Evaluations, RunDatabase, RunInfo, RunSummary
+from ._database import (
+    DatabaseError,
+    EvaluationRow,
+    Evaluations,
+    RescoreRow,
+    RunDatabase,
+    RunInfo,
+    RunSummary,
+)
 from ._evaluation import METHODS, episode_seed, evaluate
+from ._rescore import Rescoring, rescore
 from ._run import RunProgress, evolve, export_best, run_config
 
 __all__ = [
@@ -13,6 +22,8 @@ __all__ = [
     "DatabaseError",
     "EvaluationRow",
     "Evaluations",
+    "RescoreRow",
+    "Rescoring",
     "RunConfig",
     "RunDatabase",
     "RunInfo",
@@ -22,5 +33,6 @@ __all__ = [
     "evaluate",
     "evolve",
     "export_best",
+    "rescore",
     "run_config",
 ]

@@ -13,7 +13,10 @@ by anyone while the run goes on. Tables:
   sparse descriptor, the episode summary, the error, when it was recorded;
 * ``state``: the loop's state (:meth:`are_evo.evolution._ame.AME.state`), saved in the same
   transaction as each evaluation, so that a run killed at any instant resumes from its
-  last committed result.
+  last committed result;
+* ``rescore``: the re-evaluations of a run's designs on fresh episode seeds
+  (:func:`are_evo.evolution.rescore`), one row per (evaluation, controller, seed index):
+  the seed, the score, the status, times, worker, episode summary, error (version 2).
 
 Readers go through :class:`RunDatabase`'s reading methods; :meth:`RunDatabase.evaluation_table`
 gives every evaluation as one flat table for pandas (``docs/guide/reading-runs.md`` lists
@@ -22,10 +25,7 @@ its columns and this schema).
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import platform
 import sqlite3
 import time
 from collections.abc import Iterable, Mapping, Sequence
@@ -37,6 +37,7 @@ import numpy as np
 
 from are_design.errors import FormatError
 from are_design.genome import Genome
+from are_evo.evolution._table import AXES, EvaluationTable, summary_columns
 from are_evo.sqlite_store import (
     DatabaseError,
     SQLiteStore,
@@ -46,13 +47,32 @@ from are_evo.sqlite_store import (
     lock_path,
     reading,
 )
+from are_evo.version import package_versions
 
 if TYPE_CHECKING:  # the loop (and the simulator it imports) stays out of a reader's process
     from are_evo.evolution._ame import Candidate
 
 FILENAME = "run.db"
 APPLICATION_ID = 0x41524531  # "ARE1": marks the file as an ARE run database
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+
+_RESCORE_TABLE = """
+CREATE TABLE rescore (
+    evaluation_id INTEGER NOT NULL REFERENCES evaluation (id),
+    controller TEXT NOT NULL,
+    seed_index INTEGER NOT NULL,
+    seed INTEGER NOT NULL,
+    fitness REAL NOT NULL,
+    status TEXT NOT NULL,
+    wall_time_s REAL NOT NULL,
+    sim_time_s REAL NOT NULL,
+    worker TEXT,
+    summary TEXT,
+    error TEXT NOT NULL,
+    recorded_at REAL NOT NULL,
+    PRIMARY KEY (evaluation_id, controller, seed_index)
+);
+"""
 
 _SCHEMA = """
 CREATE TABLE run (
@@ -93,7 +113,13 @@ CREATE TABLE state (
     ame TEXT NOT NULL,
     saved_at REAL NOT NULL
 );
-"""
+""" + _RESCORE_TABLE
+
+
+def _from_version_1(conn: sqlite3.Connection) -> None:
+    """Version 1 had no re-scoring: add its (empty) table."""
+    conn.execute(_RESCORE_TABLE)
+
 
 #: The evaluation table's organ count columns, by organ type (one per
 #: :data:`are_design.ORGAN_TYPES`, which tests/are_evo/test_database.py checks: importing
@@ -104,8 +130,6 @@ ORGAN_COLUMNS = {"wheel": "wheels", "limb": "limbs", "sensor": "sensors", "casto
 PLAIN_COLUMNS = ("id", "parent_id", "status", "counted", "fitness", "wall_time_s",
                  "sim_time_s", "worker", "voxel_count", *ORGAN_COLUMNS.values(), "error",
                  "recorded_at")
-#: The axis names of the flat table's point columns (``extents.x``...).
-AXES = ("x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -154,6 +178,29 @@ class EvaluationRow:
     limbs: int | None
     sensors: int | None
     castors: int | None
+
+
+@dataclass(frozen=True)
+class RescoreRow:
+    """One re-evaluation of a recorded design (:func:`are_evo.evolution.rescore`).
+
+    Attributes:
+        evaluation_id: the evaluation whose design was re-evaluated.
+        controller: what drove it (``hk``, ``fixed``, ``fixed-are``, ``scripted``).
+        seed_index: which of the design's fresh seeds (0, 1, ...).
+        seed: the episode seed.
+        fitness: the score (0 for an episode that failed).
+        status: the episode's status (``ok``, ``unstable``, ``failed``).
+        wall_time_s: the wall time of the episode, s.
+    """
+
+    evaluation_id: int
+    controller: str
+    seed_index: int
+    seed: int
+    fitness: float
+    status: str
+    wall_time_s: float
 
 
 @dataclass(frozen=True)
@@ -240,62 +287,6 @@ class Evaluations:
                                      for k in parts[0].organs})
 
 
-@dataclass(frozen=True, eq=False)
-class EvaluationTable:
-    """A run's evaluations as one flat table, for pandas and spreadsheets
-    (:meth:`RunDatabase.evaluation_table`, ``are runs RUN --csv/--json``).
-
-    Attributes:
-        columns: the column names, in order.
-        rows: one per evaluation, in id order: column -> value (None where empty; the
-            ``descriptor`` a list of [flat index, code] pairs).
-        genomes: each row's genome document (:meth:`are_design.Genome.to_json`, decoded).
-        summaries: each row's whole episode summary.
-    """
-
-    columns: tuple[str, ...]
-    rows: tuple[dict[str, Any], ...]
-    genomes: tuple[dict[str, Any], ...]
-    summaries: tuple[dict[str, Any], ...]
-
-    def __len__(self) -> int:
-        return len(self.rows)
-
-    def to_csv(self) -> str:
-        """The table as CSV: a header line of the column names, then one line per row;
-        an empty field for None, ``True``/``False`` for ``counted``, the descriptor as
-        JSON text; no genome, no whole summary."""
-        out = io.StringIO()
-        writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(self.columns)
-        for row in self.rows:
-            writer.writerow(["" if value is None else json.dumps(value)
-                             if name == "descriptor" else value for name, value in row.items()])
-        return out.getvalue()
-
-    def to_json(self) -> str:
-        """The table as a JSON array of one object per row (one per line): the columns,
-        then ``genome`` (the genome document) and ``summary`` (the whole episode summary,
-        also the entries no column holds, such as the explored grid)."""
-        rows = (json.dumps({**row, "genome": genome, "summary": summary})
-                for row, genome, summary in zip(self.rows, self.genomes, self.summaries,
-                                                 strict=True))
-        return "[\n" + ",\n".join(rows) + "\n]\n"
-
-
-def _summary_columns(summary: dict[str, Any]) -> dict[str, Any]:
-    """The flat table's columns of one episode summary: ``summary.KEY`` for a number,
-    text or boolean, ``summary.KEY.x``, ``.y`` (, ``.z``) for a point (2 or 3 numbers)."""
-    columns: dict[str, Any] = {}
-    for key, value in summary.items():
-        if isinstance(value, str | int | float):
-            columns[f"summary.{key}"] = value
-        elif (isinstance(value, list) and len(value) in (2, 3)
-              and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
-            columns |= {f"summary.{key}.{axis}": v for axis, v in zip(AXES, value, strict=False)}
-    return columns
-
-
 _ROW_COLUMNS = ("id, parent_id, fitness, status, counted, voxel_count, wheels, limbs, "
                 "sensors, castors")
 
@@ -304,20 +295,6 @@ def _row(row: sqlite3.Row) -> EvaluationRow:
     return EvaluationRow(row["id"], row["parent_id"], row["fitness"], row["status"],
                          bool(row["counted"]), row["voxel_count"], row["wheels"],
                          row["limbs"], row["sensors"], row["castors"])
-
-
-def package_versions() -> dict[str, str]:
-    """The versions that decide a run's numbers: Python, numpy, MuJoCo, the toolkit (and
-    its git commit, when it runs from a checkout: :mod:`are_evo.version`)."""
-    import mujoco
-    import numpy
-
-    from are_evo.version import commit, version
-
-    versions = {"python": platform.python_version(), "numpy": numpy.__version__,
-                "mujoco": mujoco.__version__, "are-toolkit": version()}
-    built = commit()
-    return versions | ({"are-toolkit commit": built} if built else {})
 
 
 def driver_running(path: str | Path) -> bool:
@@ -345,7 +322,8 @@ class RunDatabase(SQLiteStore):
 
     FORMAT = StoreFormat(APPLICATION_ID, SCHEMA_VERSION, _SCHEMA, kind="run database",
                          driver="'are evolve' is driving this run",
-                         rows=(("run", "run"), ("state", "saved state")))
+                         rows=(("run", "run"), ("state", "saved state")),
+                         migrations=(_from_version_1,))
 
     # -- opening --------------------------------------------------------------------------
 
@@ -412,6 +390,34 @@ class RunDatabase(SQLiteStore):
             self._conn.execute(f"INSERT INTO evaluation ({names}) VALUES ({marks})", row)
             self._conn.execute("UPDATE state SET ame = ?, saved_at = ? WHERE id = 1",
                                (json.dumps(dict(state)), row["recorded_at"]))
+
+    def record_rescore(self, evaluation_id: int, controller: str, seed_index: int, seed: int,
+                       result: Mapping[str, Any]) -> None:
+        """Commit one re-evaluation of a recorded design.
+
+        Args:
+            evaluation_id: the evaluation whose design was re-evaluated.
+            controller: what drove it.
+            seed_index: which of its fresh seeds.
+            seed: the episode seed.
+            result: the evaluation's result (:func:`are_evo.evolution.evaluate`'s dict).
+
+        Raises:
+            sqlite3.IntegrityError: that re-evaluation was recorded before, or there is no
+                such evaluation (the transaction is rolled back).
+        """
+        with self._conn:
+            self._conn.execute(
+                "INSERT INTO rescore (evaluation_id, controller, seed_index, seed, fitness, "
+                "status, wall_time_s, sim_time_s, worker, summary, error, recorded_at) "
+                "SELECT ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ? WHERE EXISTS "
+                "(SELECT 1 FROM evaluation WHERE id = ?)",
+                (evaluation_id, controller, seed_index, seed, result["fitness"] or 0.0,
+                 result["status"], result["wall_time_s"], result["sim_time_s"],
+                 result.get("worker"), json_or_null(result.get("summary")),
+                 result.get("error") or "", time.time(), evaluation_id))
+            if self._conn.execute("SELECT changes()").fetchone()[0] != 1:
+                raise sqlite3.IntegrityError(f"no evaluation {evaluation_id} to re-score")
 
     def set_status(self, status: str, *, executor: str | None = None,
                    workers: int | None = None) -> None:
@@ -488,6 +494,21 @@ class RunDatabase(SQLiteStore):
         return [_row(row) for row in rows]
 
     @reading
+    def evaluation_ids(self) -> list[int]:
+        """Every recorded evaluation's id (each had an episode seed of its own), in order."""
+        return [i for (i,) in self._conn.execute("SELECT id FROM evaluation ORDER BY id")]
+
+    @reading
+    def rescores(self, controller: str | None = None) -> list[RescoreRow]:
+        """The recorded re-evaluations (of one controller, or all), by evaluation id,
+        controller and seed index."""
+        where, args = ("WHERE controller = ? ", (controller,)) if controller else ("", ())
+        rows = self.query("SELECT evaluation_id, controller, seed_index, seed, fitness, "
+                          f"status, wall_time_s FROM rescore {where}"
+                          "ORDER BY evaluation_id, controller, seed_index", args)
+        return [RescoreRow(*row) for row in rows]
+
+    @reading
     def summary(self) -> RunSummary:
         """The run at a glance: its ``run`` row, budget used, timings, the fittest design."""
         by_status = dict(self._conn.execute(
@@ -550,7 +571,7 @@ class RunDatabase(SQLiteStore):
                          "counted": bool(record["counted"]),
                          **dict(zip((f"extents.{axis}" for axis in AXES),
                                     decoded["extents"] or [None] * len(AXES), strict=True)),
-                         **_summary_columns(summary), "descriptor": decoded["descriptor"]})
+                         **summary_columns(summary), "descriptor": decoded["descriptor"]})
             genomes.append(decoded["genome"])
             summaries.append(summary)
         names = sorted({name for row in rows for name in row if name.startswith("summary.")})

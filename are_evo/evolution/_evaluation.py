@@ -1,6 +1,8 @@
 """One evaluation of a genome: decode, build, simulate the exploration task, score.
 
-:func:`evaluate` is what a worker runs. Its inputs and its output are small and plain
+:func:`evaluate` is what a worker of evolution runs (the method's controller),
+:func:`evaluate_with` what a worker re-scoring a run's designs runs (any controller, the
+scripted explorer among them). Their inputs and their output are small and plain
 (a genome's JSON text, a few numbers; a dict of numbers, strings and lists), so that any
 executor can ship them: every worker builds its own MuJoCo model.
 """
@@ -16,8 +18,9 @@ import numpy as np
 
 from are_design import Genome, build, decode
 from are_design.physics import TIMESTEP
-from are_sim import get_task, run_episode
+from are_sim import build_scene, get_task, run_episode
 from are_sim.controllers import SharedWeightController
+from are_sim.explorer import ScriptedExplorer
 from are_sim.profiles import DEFAULT_PROFILE
 
 METHODS = {"mehk": "hk", "mefc": "fixed", "mefc-are": "fixed-are"}
@@ -94,10 +97,43 @@ def evaluate(genome_json: str, *, method: str, duration: float, seed: int,
         ([flat index, code] pairs), ``summary`` (the episode's; for a non-viable design,
         the reason), ``error`` and ``worker``.
     """
+    if method not in METHODS:
+        return failed_result(f"ValueError: unknown method {method!r}; expected one of "
+                             f"{sorted(METHODS)}", worker_name())
+    if (params is None) != (controller_params(method, 0) is None):
+        return failed_result(f"ValueError: method {method}: params must be "
+                             + ("the run's controller_params" if params is None else "None"),
+                             worker_name())
+    return evaluate_with(genome_json, controller=METHODS[method], duration=duration, seed=seed,
+                         task=task, profile=profile, timestep=timestep, params=params)
+
+
+CONTROLLERS = ("hk", "fixed", "fixed-are", "scripted")
+"""What :func:`evaluate_with` drives a design with: the controllers of :data:`METHODS`
+and ``scripted``, the scripted explorer (:class:`are_sim.explorer.ScriptedExplorer`)."""
+
+
+def evaluate_with(genome_json: str, *, controller: str, duration: float, seed: int,
+                  task: str = TASK, profile: str = DEFAULT_PROFILE,
+                  timestep: float = TIMESTEP, params: list[float] | None = None
+                  ) -> dict[str, Any]:
+    """Evaluate a genome as :func:`evaluate` does, driven by any of :data:`CONTROLLERS`.
+
+    Never raises, as :func:`evaluate`.
+
+    Args:
+        genome_json: the genome document.
+        controller: one of :data:`CONTROLLERS`.
+        duration, seed, task, profile, timestep: as for :func:`evaluate`.
+        params: ``fixed-are``'s weight and bias (None: drawn from the episode's seed).
+
+    Returns:
+        the result dict of :func:`evaluate`.
+    """
     started = time.perf_counter()
     result = failed_result("", worker_name())
     try:
-        result.update(_evaluate(genome_json, method, duration, seed, task, profile,
+        result.update(_evaluate(genome_json, controller, duration, seed, task, profile,
                                 timestep, params))
     except Exception as exc:  # one bad evaluation is recorded, never stops a run
         result["error"] = f"{type(exc).__name__}: {exc}"
@@ -120,13 +156,11 @@ def failed_result(error: str, worker: str = "") -> dict[str, Any]:
             "summary": {}, "error": error, "worker": worker}
 
 
-def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: str,
+def _evaluate(genome_json: str, controller: str, duration: float, seed: int, task: str,
               profile: str, timestep: float, params: list[float] | None) -> dict[str, Any]:
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
-    if (params is None) != (controller_params(method, 0) is None):
-        raise ValueError(f"method {method}: params must be "
-                         + ("the run's controller_params" if params is None else "None"))
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; expected one of "
+                         f"{', '.join(CONTROLLERS)}")
     design = decode(Genome.from_json(genome_json))
     traits = design.traits
     out: dict[str, Any] = {
@@ -137,8 +171,15 @@ def _evaluate(genome_json: str, method: str, duration: float, seed: int, task: s
     if not design.viable:
         return {**out, "fitness": None, "status": "non-viable",
                 "summary": {"reason": design.reason}}
-    episode = run_episode(build(design), get_task(task), METHODS[method], duration, seed,
-                          params=params, profile=profile, timestep=timestep)
+    the_task = get_task(task)
+    if controller == "scripted":
+        scene = build_scene(build(design), the_task, timestep=timestep)
+        explorer = ScriptedExplorer(scene, rng=np.random.default_rng(seed))
+        episode = run_episode(scene, the_task, explorer, duration, seed, profile=profile,
+                              on_control_step=explorer.observe)
+    else:
+        episode = run_episode(build(design), the_task, controller, duration, seed,
+                              params=params, profile=profile, timestep=timestep)
     return {**out, "fitness": float(episode.score), "status": episode.status,
             "sim_time_s": float(episode.sim_time_s), "summary": episode.summary,
             "error": episode.error}

@@ -91,10 +91,10 @@ def run_config(run_dir: str | Path) -> RunConfig:
     """
     path = Path(run_dir) / FILENAME
     with RunDatabase.open(path, readonly=True) as database:
-        return _stored_config(database)
+        return stored_config(database)
 
 
-def _stored_config(database: RunDatabase) -> RunConfig:
+def stored_config(database: RunDatabase) -> RunConfig:
     """The run's stored configuration; a custom task is not imported."""
     try:
         return RunConfig.from_dict(database.run_info().config, import_task=False)
@@ -330,7 +330,7 @@ def _resumed(run_dir: Path, config: RunConfig | None, trust_task: bool
     (see :func:`evolve`)."""
     database = RunDatabase.open(run_dir / FILENAME)
     try:
-        stored = _stored_config(database)  # imports nothing
+        stored = stored_config(database)  # imports nothing
         if config is not None and config != stored:
             differ = [f"{k} {v!r} (stored {getattr(stored, k)!r})"
                       for k, v in config.to_dict().items() if getattr(stored, k) != v]

@@ -360,8 +360,7 @@ def test_version_names_the_distribution_and_the_checkout(capsys):
 
 
 def test_every_run_database_records_the_build(tmp_path):
-    from are_evo.evolution._database import package_versions
-    from are_evo.version import commit
+    from are_evo.version import commit, package_versions
 
     versions = package_versions()
     assert {"python", "numpy", "mujoco", "are-toolkit"} <= set(versions)
