@@ -29,7 +29,16 @@ from are_design.jsonio import load_json
 from are_evo.downstream import TrainDatabase
 from are_evo.downstream._selection import SELECTION_FILENAME, check_picks, select_run
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
-from are_evo.evolution._database import FILENAME, DatabaseError, Evaluations, RunDatabase
+from are_evo.evolution._database import (
+    FILENAME,
+    DatabaseError,
+    Evaluations,
+    RescoreRow,
+    RunDatabase,
+)
+
+TOP_GENOMES = 20
+"""How many of a run's fittest designs the report (and a run record) keeps the genomes of."""
 
 
 class ReportError(Exception):
@@ -107,9 +116,12 @@ class RunData:
         evaluated: evaluations recorded (counted or not).
         last_recorded: the time of the last recorded evaluation (None before the first).
         evaluations: the counted evaluations with a score.
-        genomes: the genomes of the best design and of the picks, by evaluation id.
+        genomes: the genomes of the :data:`TOP_GENOMES` fittest designs and of the
+            picks, by evaluation id.
         selection: the selection, if stored (or computed), else None.
         jobs: the training jobs of the run's ``train.db`` (empty without one).
+        rescores: the run's re-evaluations on fresh seeds
+            (:func:`are_evo.evolution.rescore`), empty without any.
     """
 
     name: str
@@ -125,6 +137,7 @@ class RunData:
     genomes: dict[int, Genome]
     selection: SelectionData | None
     jobs: tuple[JobData, ...]
+    rescores: tuple[RescoreRow, ...] = ()
 
     @classmethod
     def from_database(cls, database: RunDatabase, directory: str | Path, *,
@@ -140,7 +153,7 @@ class RunData:
             selection: the run's selection, if any: its picks' genomes are read too.
 
         Returns:
-            the run's data, with the genomes of its best design and of the picks.
+            the run's data, with the genomes of its fittest designs and of the picks.
 
         Raises:
             DatabaseError: a database that cannot be read (or a stored genome of another
@@ -148,7 +161,7 @@ class RunData:
         """
         summary = database.summary()
         info, evaluations = summary.info, database.counted_evaluations()
-        wanted = [i for i in (_best(evaluations),) if i is not None]
+        wanted = [row.id for row in database.best(TOP_GENOMES)]
         wanted += list(selection.picks.values()) if selection else []
         directory = Path(directory)
         return cls(name=name or directory.resolve().name, directory=directory,
@@ -156,7 +169,7 @@ class RunData:
                    versions=info.versions, started=info.started, status=info.status,
                    evaluated=summary.evaluated, last_recorded=summary.last_recorded,
                    evaluations=evaluations, genomes=database.genomes(wanted),
-                   selection=selection, jobs=())
+                   selection=selection, jobs=(), rescores=tuple(database.rescores()))
 
     @property
     def best_id(self) -> int | None:

@@ -49,6 +49,24 @@ def _cell(value: Any, digits: int = 3) -> str:
     return html.escape("-" if value is None else str(value))
 
 
+def rescore_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:
+    """One row per run and controller of their re-evaluations: ``run``, ``method``,
+    ``controller``, ``designs``, ``episodes``, ``recorded`` (the designs' mean recorded
+    fitness) and ``rescored`` (the mean of the re-evaluations)."""
+    rows = []
+    for run in runs:
+        recorded = dict(zip(run.evaluations.ids.tolist(), run.evaluations.fitness.tolist(),
+                            strict=True))
+        for controller in sorted({r.controller for r in run.rescores}):
+            mine = [r for r in run.rescores if r.controller == controller]
+            designs = sorted({r.evaluation_id for r in mine})
+            rows.append({"run": run.name, "method": run.method, "controller": controller,
+                         "designs": len(designs), "episodes": len(mine),
+                         "recorded": float(np.mean([recorded[i] for i in designs])),
+                         "rescored": float(np.mean([r.fitness for r in mine]))})
+    return rows
+
+
 def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> str:
     """The report page: the summary per method and per run, then every figure.
 
@@ -87,6 +105,19 @@ def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> st
                  f"{len(run.jobs)} ({done})"]
         out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells) + "</tr>")
     out.append("</table>")
+    rescored = rescore_summary(runs)
+    if rescored:
+        out += ["<h2>Re-scored designs</h2>",
+                "<p>Each run's fittest designs evaluated again on fresh episode seeds "
+                "(<code>are rescore</code>): their recorded fitness and the mean of their "
+                "re-evaluations.</p>", "<table>",
+                "<tr><th>run</th><th>method</th><th>controller</th><th>designs</th>"
+                "<th>episodes</th><th>mean recorded fitness</th><th>mean re-scored</th></tr>"]
+        for row in rescored:
+            out.append("<tr>" + "".join(f"<td>{_cell(row[k])}</td>" for k in (
+                "run", "method", "controller", "designs", "episodes", "recorded",
+                "rescored")) + "</tr>")
+        out.append("</table>")
     for k, fig in enumerate(figures, 1):
         out.append(f'<section id="{e(fig.name)}">')
         out.append(f"<h2>{k}. {e(fig.title)}</h2>")

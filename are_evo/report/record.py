@@ -19,12 +19,16 @@ A record (:data:`RECORD_FORMAT`, version :data:`RECORD_VERSION`) is one JSON obj
   ``ok``, ``wall_time_s``, ``voxel_count``, ``extents`` (``[x, y, z]`` per evaluation)
   and ``organs`` (organ count column -> counts); ``null`` where the database has none
   (NaN in the arrays);
-* ``genomes``: ``[{"id", "genome"}, ...]``, the genome documents of the best design and of
-  the selection's picks;
+* ``genomes``: ``[{"id", "genome"}, ...]``, the genome documents of the
+  :data:`~are_evo.report.data.TOP_GENOMES` fittest designs and of the selection's picks
+  (version 1: of the best design and the picks);
 * ``selection``: the selection the report shows (``selection.json``'s, or the one
   computed from the run database, see :func:`are_evo.downstream.select_run`) as
   ``selection.json``'s document (``threshold``, ``front``, ``picks``, ``designs``) with its
-  ``source``; ``null`` without one.
+  ``source``; ``null`` without one;
+* ``rescores`` (version 2): the run's re-evaluations on fresh seeds
+  (:func:`are_evo.evolution.rescore`), ``[{"evaluation_id", "controller", "seed_index",
+  "seed", "fitness", "status", "wall_time_s"}, ...]``.
 
 A record holds no training jobs: ``train.db`` stays out (the training figures of a report
 from records are left out, with the reason), and so do the evaluations that did not count
@@ -45,7 +49,7 @@ import numpy as np
 from are_design import Genome
 from are_design.errors import FormatError
 from are_design.jsonio import load_json
-from are_evo.evolution._database import FILENAME, ORGAN_COLUMNS, Evaluations
+from are_evo.evolution._database import FILENAME, ORGAN_COLUMNS, Evaluations, RescoreRow
 from are_evo.report.data import (
     ReportError,
     RunData,
@@ -58,14 +62,15 @@ from exports.files import write_text_atomic
 
 RECORD_FORMAT = "are-run-record"
 """The ``format`` of a run record."""
-RECORD_VERSION = 1
-"""The ``version`` of the run records this toolkit writes and reads."""
+RECORD_VERSION = 2
+"""The ``version`` of the run records this toolkit writes (it reads 1 and 2)."""
 RECORD_SUFFIX = ".run.json"
 """How the name of a run record ends where a campaign directory is searched for them (a
 record named as an argument needs only ``.json``)."""
 
 _KEYS = ("name", "config", "versions", "started", "status", "evaluated", "last_recorded",
          "evaluations", "genomes", "selection")
+_RESCORE_KEYS = tuple(field.name for field in dataclasses.fields(RescoreRow))
 _EVALUATION_KEYS = tuple(field.name for field in dataclasses.fields(Evaluations))
 _ORGAN_KEYS = tuple(ORGAN_COLUMNS.values())
 
@@ -105,6 +110,7 @@ def run_record(run: RunData) -> dict[str, Any]:
                 selection.sparsity.tolist(), strict=True)],
             "source": selection.source,
         },
+        "rescores": [dataclasses.asdict(row) for row in run.rescores],
     }
 
 
@@ -213,16 +219,19 @@ def run_from_record(doc: Any, *, path: str | Path, name: str | None = None) -> R
     if doc.get("format") != RECORD_FORMAT:
         raise refuse(f"format is {_shown(doc.get('format'))}, expected {RECORD_FORMAT!r} "
                      "(a run record, written by 'are runs RUN --record')")
-    if doc.get("version") != RECORD_VERSION:
-        raise refuse(f"unsupported run record version {_shown(doc.get('version'))}; this "
-                     f"toolkit reads version {RECORD_VERSION}")
-    missing = [key for key in _KEYS if key not in doc]
+    version = doc.get("version")
+    if isinstance(version, bool) or version not in (1, RECORD_VERSION):
+        raise refuse(f"unsupported run record version {_shown(version)}; this "
+                     f"toolkit reads versions 1 to {RECORD_VERSION}")
+    keys = (*_KEYS, "rescores") if version > 1 else _KEYS
+    missing = [key for key in keys if key not in doc]
     if missing:
         raise refuse(f"not a complete run record: missing {', '.join(missing)}")
     try:
         fields = _fields(doc)
         evaluations = _evaluations(doc["evaluations"])
         genomes = _genomes(doc["genomes"])
+        rescores = _rescores(doc.get("rescores", []))
     except ValueError as exc:
         raise refuse(str(exc)) from None
     selection = doc["selection"]
@@ -235,7 +244,7 @@ def run_from_record(doc: Any, *, path: str | Path, name: str | None = None) -> R
     if name:
         fields["name"] = name
     run = RunData(directory=path, method=run_method(fields["config"]), evaluations=evaluations,
-                  genomes=genomes, selection=selection, jobs=(), **fields)
+                  genomes=genomes, selection=selection, jobs=(), rescores=rescores, **fields)
     if run.best_id is not None and run.best_id not in genomes:
         raise refuse(f"genomes: no genome of evaluation {run.best_id}, the best design")
     missing_genome = missing_pick(run)
@@ -364,6 +373,23 @@ def _genomes(doc: Any) -> dict[int, Genome]:
             raise ValueError(f"genomes: the genome of evaluation {i} cannot be read "
                              f"({exc})") from None
     return genomes
+
+
+def _rescores(doc: Any) -> tuple[RescoreRow, ...]:
+    """The record's ``rescores``, each checked for its keys and types."""
+    types = {"evaluation_id": int, "controller": str, "seed_index": int, "seed": int,
+             "fitness": (int, float), "status": str, "wall_time_s": (int, float)}
+    if not isinstance(doc, list):
+        raise ValueError("rescores: expected an array")
+    rows = []
+    for k, entry in enumerate(doc):
+        if not (isinstance(entry, dict) and set(entry) == set(_RESCORE_KEYS) and all(
+                isinstance(entry[key], kind) and not isinstance(entry[key], bool)
+                for key, kind in types.items())):
+            raise ValueError(f"rescores[{k}]: expected an object of "
+                             f"{', '.join(_RESCORE_KEYS)} (numbers and texts)")
+        rows.append(RescoreRow(**entry))
+    return tuple(rows)
 
 
 # -- runs and campaigns -------------------------------------------------------------------

@@ -34,6 +34,8 @@ from are_evo.report import (
     save_figure,
     write_run_record,
 )
+from are_evo.report.data import TOP_GENOMES
+from are_evo.report.page import render_index, rescore_summary
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
            "gallery", "evolution")
@@ -195,14 +197,16 @@ def test_reading_a_train_db_imports_no_simulator(campaign, loaded_after):
 
 def test_run_data_from_a_database_is_what_load_run_reads_of_it(campaign):
     """One constructor for ``are report`` (load_run) and ``are runs --plot``: the same
-    run, without the training jobs; the picks' genomes only with the selection."""
+    run, without the training jobs; the fittest designs' genomes, the picks' only with the
+    selection."""
     run_dir = campaign / "mehk-01"
     loaded = load_run(run_dir)
     with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
         bare = RunData.from_database(database, run_dir)
         picked = RunData.from_database(database, run_dir, selection=loaded.selection)
+        top = {row.id for row in database.best(TOP_GENOMES)}
     assert (bare.name, bare.selection, bare.jobs) == ("mehk-01", None, ())
-    assert list(bare.genomes) == [loaded.best_id] and loaded.jobs
+    assert set(bare.genomes) == top and loaded.best_id in top and loaded.jobs
     assert picked.genomes.keys() == loaded.genomes.keys() > {loaded.best_id}
     for name in ("directory", "method", "config", "started", "status", "evaluated",
                  "last_recorded", "best_id", "best_score"):
@@ -509,15 +513,45 @@ def test_a_real_run_s_record_reads_back_what_its_database_holds(real_run, tmp_pa
     assert np.array_equal(record.evaluations.voxel_count, stored.voxel_count, equal_nan=True)
     assert record.versions == info.versions and "are-toolkit" in record.versions
     doc = json.loads(path.read_text())
-    assert (doc["format"], doc["version"]) == (RECORD_FORMAT, 1)
+    assert (doc["format"], doc["version"]) == (RECORD_FORMAT, 2)
     assert path.read_text() == record_text(run_record(run))  # the same text again
+
+
+def test_a_record_keeps_the_rescores_and_reads_version_1(real_run, tmp_path):
+    """A run's re-evaluations travel in its record; a version 1 record (before re-scoring
+    was recorded) reads with none."""
+    import shutil
+
+    from are_evo.evolution import rescore
+
+    copy = tmp_path / "mehk-real"
+    shutil.copytree(real_run, copy)
+    rescore(copy, top=2, seeds=2, executor="serial")
+    run = load_run(copy)
+    assert len(run.rescores) == 4
+    path = write_run_record(run, tmp_path / "mehk-real.run.json")
+    assert load_run_record(path).rescores == run.rescores
+    (row,) = rescore_summary([run])
+    assert (row["controller"], row["designs"], row["episodes"]) == ("hk", 2, 4)
+    assert row["rescored"] == pytest.approx(np.mean([r.fitness for r in run.rescores]))
+    assert "<h2>Re-scored designs</h2>" in render_index([run], [])
+    assert "Re-scored" not in render_index([load_run(real_run)], [])
+    doc = json.loads(path.read_text())
+    doc["version"] = 1
+    del doc["rescores"]
+    old = tmp_path / "old.run.json"
+    old.write_text(json.dumps(doc))
+    assert load_run_record(old).rescores == ()
 
 
 def test_a_record_keeps_the_selection_and_the_picks_genomes(campaign, tmp_path):
     run = load_run(campaign / "mehk-01")
     assert run.selection is not None and run.jobs  # a train.db, which the record leaves out
     record = load_run_record(write_run_record(run, tmp_path / "mehk-01.run.json"))
-    assert set(record.genomes) == set(run.selection.picks.values()) | {run.best_id}
+    with RunDatabase.open(campaign / "mehk-01" / "run.db", readonly=True) as database:
+        top = {row.id for row in database.best(TOP_GENOMES)}
+    assert set(record.genomes) == set(run.selection.picks.values()) | top
+    assert run.best_id in top and len(top) == min(TOP_GENOMES, int(run.evaluations.ok.sum()))
     assert_same_run(record, run)
     assert load_run_record(tmp_path / "mehk-01.run.json", name="other").name == "other"
 
@@ -596,7 +630,13 @@ def test_broken_records_are_one_line_errors(records, tmp_path, capsys):
         "[1, 2]": "not a run record (a JSON list, expected an object)",
         _broken(good, lambda d: d.update(format="are-genome")):
             "format is 'are-genome', expected 'are-run-record'",
-        _broken(good, lambda d: d.update(version=2)): "unsupported run record version 2",
+        _broken(good, lambda d: d.update(version=3)): "unsupported run record version 3",
+        _broken(good, lambda d: d.update(version=True)): "unsupported run record version True",
+        _broken(good, lambda d: d.pop("rescores")): "not a complete run record: missing "
+                                                     "rescores",
+        _broken(good, lambda d: d.update(rescores={})): "rescores: expected an array",
+        _broken(good, lambda d: d.update(rescores=[{"evaluation_id": 1}])):
+            "rescores[0]: expected an object of evaluation_id, controller, seed_index",
         _broken(good, lambda d: [d.pop(key) for key in ("evaluations", "config")]):
             "not a complete run record: missing config, evaluations",
         _broken(good, lambda d: d["evaluations"].pop("ok")): "evaluations: missing ok",
