@@ -27,9 +27,9 @@ The package has one module per job, each importing only the ones before it:
 * :mod:`are_evo.report.evolution`: the evolution curve of a run
   (:func:`evolution_curve`) and its figure; :mod:`are_evo.report.gallery`: the
   gallery's robots (:func:`gallery_entries`) and its figure;
-* :mod:`are_evo.report.figures`: the paper's other figures, the statistics
-  (:func:`brunner_munzel`, :func:`method_summary`) and :func:`report_figures`, every
-  figure in order;
+* :mod:`are_evo.report.figures`: the paper's other figures, :func:`method_summary` and
+  :func:`report_figures`, every figure in order; :mod:`are_evo.report.statistics`: the
+  tests (:func:`brunner_munzel`, :func:`permutation_test`, :func:`holm`);
 * :mod:`are_evo.report.page`: the files: :func:`save_figure` (PNG and SVG),
   :func:`save_figure_file` (one of them),
   :func:`render_index` (``index.html``) and :func:`write_report`.
@@ -55,7 +55,6 @@ from are_evo.report.figures import (
     CHASSIS,
     KDE_POINTS,
     ORGANS,
-    brunner_munzel,
     figure_chassis,
     figure_downstream,
     figure_learning,
@@ -79,6 +78,7 @@ from are_evo.report.record import (
     run_record,
     write_run_record,
 )
+from are_evo.report.statistics import brunner_munzel, holm, permutation_test
 from are_evo.report.style import ReportFigure, method_colour, methods_of
 
 __all__ = [
@@ -109,12 +109,14 @@ __all__ = [
     "figure_time_and_score",
     "find_runs",
     "gallery_entries",
+    "holm",
     "load_run",
     "load_run_record",
     "load_runs",
     "method_colour",
     "method_summary",
     "methods_of",
+    "permutation_test",
     "record_text",
     "render_index",
     "report_figures",

@@ -13,13 +13,11 @@ hexbins, large point clouds and the rendered robots are rasterized.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from numpy.typing import ArrayLike
 from scipy import stats
 
 from are_evo.downstream import DOWNSTREAM_TASKS
@@ -28,6 +26,7 @@ from are_evo.evolution import Evaluations
 from are_evo.report.data import JobData, RunData
 from are_evo.report.evolution import figure_evolution
 from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
+from are_evo.report.statistics import brunner_munzel
 from are_evo.report.style import (
     ReportFigure,
     finite_median,
@@ -53,30 +52,6 @@ TIME_MEASURE = ("computation time = last recorded evaluation minus the run's sta
 
 
 # -- helpers of the figures -----------------------------------------------------------
-
-
-def brunner_munzel(a: ArrayLike, b: ArrayLike) -> tuple[float | None, str]:
-    """The two-sided Brunner-Munzel test of two samples, for a caption.
-
-    Args:
-        a: the first sample.
-        b: the second sample.
-
-    Returns:
-        the p-value and ``"p = ..."``, or None and ``"n/a (reason)"`` when the test is
-        undefined (fewer than 2 values in a sample, all values identical, no spread).
-    """
-    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if min(len(x), len(y)) < 2:
-        return None, f"n/a (n = {len(x)} vs {len(y)}; the test needs 2 per method)"
-    if np.ptp(np.concatenate([x, y])) == 0:
-        return None, "n/a (all scores identical)"
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        p = float(stats.brunnermunzel(x, y).pvalue)
-    if not math.isfinite(p):
-        return None, "n/a (the samples do not overlap and neither varies: undefined)"
-    return p, f"p = {p:.3g}"
 
 
 def _spread(n: int, width: float = 0.24) -> np.ndarray:

@@ -687,3 +687,28 @@ def test_broken_records_are_one_line_errors(records, tmp_path, capsys):
     assert "expected a run or campaign directory or a run record (.json)" in \
         capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_exact_permutation_test_and_holm():
+    """p of the exact test by hand (3 against 2: 10 splits), against scipy's own exact
+    enumeration of |difference of means| on a 6 against 5 design, and Holm's step-down."""
+    from scipy import stats
+
+    from are_evo.report import holm, permutation_test
+
+    # splits of {1, 2, 3, 4, 5} into 3 | 2 whose |mean difference| >= that of (3,4,5 | 1,2):
+    # only that split and its mirror (1,2,3 | 4,5 is 2.5 away, as far) -> 2 of 10
+    assert permutation_test([3, 4, 5], [1, 2]) == pytest.approx(0.2)
+    assert permutation_test([1, 1], [1, 1, 1]) == 1.0
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(0.5, 0.1, 6), rng.normal(0.4, 0.1, 5)
+    exact = stats.permutation_test((a, b), lambda x, y: abs(np.mean(x) - np.mean(y)),
+                                   permutation_type="independent", n_resamples=np.inf,
+                                   alternative="greater").pvalue
+    assert permutation_test(a, b) == pytest.approx(exact)
+    with pytest.raises(ValueError, match="both samples need a value"):
+        permutation_test([], [1.0])
+    with pytest.raises(ValueError, match="more than 2000000 to enumerate"):
+        permutation_test(range(15), range(15))
+    assert holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert holm([0.5, 0.9]) == pytest.approx([1.0, 1.0])
