@@ -181,6 +181,17 @@ def reading(method: Callable[..., Any]) -> Callable[..., Any]:
     return read
 
 
+@functools.cache
+def _schema_objects(schema: str) -> frozenset[tuple[str, str]]:
+    """The (type, name) of every table and index a schema script creates."""
+    conn = sqlite3.connect(":memory:")
+    try:
+        conn.executescript(schema)
+        return frozenset(conn.execute("SELECT type, name FROM sqlite_master"))
+    finally:
+        conn.close()
+
+
 def json_or_null(value: Any) -> str | None:
     """``value`` as JSON text, or None (SQL NULL) for None."""
     return None if value is None else json.dumps(value)
@@ -384,6 +395,13 @@ class SQLiteStore:
                 f"versions {form.oldest} to {form.version}"
             raise DatabaseError(f"{path}: {form.kind} version {version}; this toolkit "
                                 f"reads {versions}")
+        found = set(conn.execute("SELECT type, name FROM sqlite_master"))
+        foreign = sorted(f"{kind} {name!r}" for kind, name in found - _schema_objects(form.schema)
+                         if not name.startswith("sqlite_autoindex_"))
+        if foreign:  # a trigger or a view is SQL that would run in this process
+            raise DatabaseError(f"{path}: the {form.kind} holds what this toolkit never writes "
+                                f"({', '.join(foreign[:3])}{', ...' if len(foreign) > 3 else ''}"
+                                "): refused unread, since its SQL would run here")
         for table, what in form.rows:
             if conn.execute(f"SELECT count(*) FROM {table}").fetchone()[0] != 1:
                 raise DatabaseError(f"{path}: the {form.kind} has no {what}")

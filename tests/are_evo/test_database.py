@@ -513,3 +513,31 @@ def test_one_organ_count_column_per_organ_type():
 
     assert set(ORGAN_COLUMNS) == set(ORGAN_TYPES)
     assert len(set(ORGAN_COLUMNS.values())) == len(ORGAN_TYPES)
+
+
+@pytest.mark.parametrize("sql", [
+    # a trigger that would rewrite every result a resumed run records
+    "CREATE TRIGGER rewrite AFTER INSERT ON evaluation BEGIN "
+    "UPDATE evaluation SET fitness = 1 WHERE id = NEW.id; END",
+    # a view that never ends, named as a reader might query
+    "CREATE VIEW forever AS WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n) "
+    "SELECT i FROM n",
+    # a table to copy genomes to
+    "CREATE TABLE hidden (genome TEXT)",
+    "CREATE INDEX mine ON evaluation (genome)",
+])
+def test_a_database_holding_sql_of_its_own_is_refused_unread(tmp_path, sql):
+    """Triggers, views, tables and indexes the toolkit never writes are refused on opening,
+    for reading and for writing, before any of the file's SQL can run."""
+    path = tmp_path / "run.db"
+    config = RunConfig(budget=2, population=2)
+    RunDatabase.create(path, config.to_dict(), config.new_loop().state(), executor="serial",
+                       workers=1).close()
+    with sqlite3.connect(path) as conn:
+        conn.execute(sql)
+    conn.close()
+    for readonly in (True, False):
+        with pytest.raises(DatabaseError, match="holds what this toolkit never writes") as e:
+            RunDatabase.open(path, readonly=readonly)
+        assert str(e.value).startswith(f"{path}: the run database holds what")
+        assert "\n" not in str(e.value)
