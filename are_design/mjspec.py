@@ -11,9 +11,11 @@ Conventions of the built model (units SI):
 
 * one body per link, named as the link; the base body carries a free joint called
   ``<base>_free`` and sits at the world origin (floor at z = 0);
-* collision geoms (group 0) are the link's primitives and convex pieces, named
-  ``<link>_collision_<k>``; visual geoms (group 1, ``contype = conaffinity = 0``) are the
-  link's solids, named ``<link>_<visual>``, using mesh assets named as the visual;
+* collision geoms (group 3, which MuJoCo's viewer and renderer hide by default) are the
+  link's primitives and convex pieces, named ``<link>_collision_<k>``; visual geoms
+  (group 2, ``contype = conaffinity = 0``) are the link's solids, named
+  ``<link>_<visual>``, using mesh assets named as the visual: MuJoCo Menagerie's
+  convention, so that every picture shows the printed parts only;
 * masses and inertias are taken as given (``inertiafromgeom`` false), with the full
   inertia about the centre of mass;
 * one hinge per moving joint; one actuator per organ joint, named as the joint (wheels:
@@ -58,8 +60,10 @@ from are_design.robot_model import (
 )
 from are_design.servos import actuator_gains
 
-VISUAL_GROUP = 1
-"""MuJoCo geom group of the visual (printed) meshes; collision geoms are in group 0."""
+VISUAL_GROUP = 2
+"""MuJoCo geom group of the visual (printed) meshes (Menagerie's)."""
+COLLISION_GROUP = 3
+"""MuJoCo geom group of the collision geoms (Menagerie's; hidden in pictures by default)."""
 
 XML_PRECISION = 17
 """Significant digits of the numbers in written XML (round-trips a double)."""
@@ -166,7 +170,8 @@ _GEOM = {"box": mujoco.mjtGeom.mjGEOM_BOX, "cylinder": mujoco.mjtGeom.mjGEOM_CYL
 def _add_collision(body: mujoco.MjsBody, name: str, collision: Collision,
                    meshname: str) -> None:
     if isinstance(collision, ConvexPiece):
-        body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=meshname)
+        body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=meshname,
+                      group=COLLISION_GROUP)
         return
     centre, rotation = shape_frame(collision)
     if collision.kind == "box":
@@ -176,7 +181,7 @@ def _add_collision(body: mujoco.MjsBody, name: str, collision: Collision,
     else:
         size = np.array([collision.radius, 0.0, 0.0])
     geom = body.add_geom(name=name, type=_GEOM[collision.kind], size=size, pos=centre,
-                         quat=quaternion(rotation))
+                         quat=quaternion(rotation), group=COLLISION_GROUP)
     if collision.friction is not None:
         geom.friction = [collision.friction, *geom.friction[1:]]
         geom.priority = 1  # else MuJoCo takes the larger of the two geoms' friction
@@ -280,3 +285,20 @@ def _precision_hook() -> tuple | None:
     get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
     return (get, set_) if 1 <= get() <= XML_PRECISION else None
 
+
+def lowest_point(model: mujoco.MjModel, *, geoms: np.ndarray | None = None) -> float:
+    """The lowest z (m) of the collision geoms (all, or those where ``geoms`` is True) of a
+    model in its initial pose.
+
+    Each geom's local bounding box is rotated into the world: for rotation R, local box
+    centre c and half sizes h, the lowest point is ``z + (R c)_z - sum_j |R_zj| h_j``.
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    rot = data.geom_xmat.reshape(-1, 3, 3)
+    centre = data.geom_xpos[:, 2] + np.einsum("nj,nj->n", rot[:, 2, :], model.geom_aabb[:, :3])
+    lows = centre - np.einsum("nj,nj->n", np.abs(rot[:, 2, :]), model.geom_aabb[:, 3:])
+    collide = (model.geom_contype | model.geom_conaffinity) > 0
+    if geoms is not None:
+        collide &= geoms
+    return float(lows[collide].min())

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from are_design.geometry import shape_frame
-from are_design.mjspec import robot_mjspec, spec_to_xml
+from are_design.mjspec import lowest_point, robot_mjspec, spec_to_xml
 from are_design.physics import TIMESTEP
 from are_design.robot_model import ConvexPiece, Link, RobotModel
 
@@ -76,24 +76,6 @@ class Scene:
     def to_xml(self) -> str:
         """The complete scene (arena + robot) as MJCF; it reloads to the same model."""
         return spec_to_xml(self.spec)
-
-
-def lowest_point(model: mujoco.MjModel, *, geoms: np.ndarray | None = None) -> float:
-    """The lowest z (m) of the collision geoms (all, or those where ``geoms`` is True) of a
-    model in its initial pose.
-
-    Each geom's local bounding box is rotated into the world: for rotation R, local box
-    centre c and half sizes h, the lowest point is ``z + (R c)_z - sum_j |R_zj| h_j``.
-    """
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    rot = data.geom_xmat.reshape(-1, 3, 3)
-    centre = data.geom_xpos[:, 2] + np.einsum("nj,nj->n", rot[:, 2, :], model.geom_aabb[:, :3])
-    lows = centre - np.einsum("nj,nj->n", np.abs(rot[:, 2, :]), model.geom_aabb[:, 3:])
-    collide = (model.geom_contype | model.geom_conaffinity) > 0
-    if geoms is not None:
-        collide &= geoms
-    return float(lows[collide].min())
 
 
 def build_scene(robot: RobotModel, task, *, timestep: float = TIMESTEP) -> Scene:

@@ -26,7 +26,7 @@ from exports.assembly import write_assembly
 from exports.blueprint import write_blueprint
 from exports.bom import BillOfMaterials, bill_of_materials
 from exports.files import write_text_atomic
-from exports.mjcf import write_mjcf
+from exports.mjcf import write_mjcf, write_mjcf_scene
 from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
 from exports.raster import Triangles
@@ -109,9 +109,10 @@ def _usd(job: _Job) -> list[str]:
 
 
 def _mjcf(job: _Job) -> list[str]:
-    """robot.xml, the MJCF the simulator runs."""
+    """robot.xml, the MJCF the simulator runs, and scene.xml, which opens it on a floor."""
     write_mjcf(job.model, job.out / "robot.xml", mesh_files=job.meshes)
-    return ["robot.xml"]
+    write_mjcf_scene(job.out / "robot.xml", job.out / "scene.xml")
+    return ["robot.xml", "scene.xml"]
 
 
 def _bom(job: _Job) -> list[str]:

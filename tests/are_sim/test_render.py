@@ -96,3 +96,38 @@ def test_real_time_pace_and_waiting_for_the_window(scene) -> None:
 
 def test_waiting_without_a_window_returns() -> None:
     LiveViewer(body=1, launch=Launcher()).wait()
+
+
+def test_pictures_show_the_visual_meshes_only(scene) -> None:
+    """Collision geoms sit in group 3 (Menagerie's), which MuJoCo's renderer hides: a
+    frame is the same with every collision geom made transparent, and changes when group
+    3 is switched on (so they are there, hidden)."""
+    import copy
+
+    try:
+        renderer = mujoco.Renderer(scene.model, 120, 160)
+    except Exception as exc:  # no offscreen OpenGL here
+        pytest.skip(f"no offscreen OpenGL ({exc})")
+    model = scene.model
+    camera = mujoco.MjvCamera()
+    camera.type, camera.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, scene.base_body
+    camera.distance, camera.elevation, camera.azimuth = 0.8, -30.0, 135.0
+
+    def frame(m: mujoco.MjModel, option: mujoco.MjvOption | None = None) -> np.ndarray:
+        data = mujoco.MjData(m)
+        mujoco.mj_forward(m, data)
+        with mujoco.Renderer(m, 120, 160) as r:
+            r.update_scene(data, camera=camera, scene_option=option)
+            return r.render().copy()
+
+    robot = model.geom_bodyid >= scene.base_body
+    touching = (model.geom_contype | model.geom_conaffinity) > 0
+    collision = robot & (model.geom_group == 3) & touching
+    assert collision.any() and (model.geom_group[robot & ~collision] == 2).any()
+    hidden = copy.deepcopy(model)
+    hidden.geom_rgba[collision, 3] = 0.0
+    shown = mujoco.MjvOption()
+    shown.geomgroup[3] = 1
+    renderer.close()
+    assert np.array_equal(frame(model), frame(hidden))
+    assert not np.array_equal(frame(model), frame(model, shown))

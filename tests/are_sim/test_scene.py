@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from are_design import build, decode, random_genome
+from are_design.mjspec import lowest_point
 from are_sim import build_scene, get_task
-from are_sim.scene import FLOOR_CONTACT, FLOOR_HULL, lowest_point
+from are_sim.scene import FLOOR_CONTACT, FLOOR_HULL
 
 
 @pytest.fixture(scope="module")

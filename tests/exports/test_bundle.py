@@ -31,11 +31,32 @@ def bundle(request, tmp_path_factory):
 def test_bundle_holds_every_file(bundle):
     d = bundle.directory
     for name in ("chassis.stl", "chassis.3mf", "robot.urdf", "robot.usda", "robot.xml",
-                 "design.json", "genome.json", "report.json", "report.md", "preview.png", "bom.csv",
-                 "blueprint.csv", "assembly.html", "assembly.pdf", "assembly/views.png"):
+                 "scene.xml", "design.json", "genome.json", "report.json", "report.md",
+                 "preview.png", "bom.csv", "blueprint.csv", "assembly.html", "assembly.pdf",
+                 "assembly/views.png"):
         assert (d / name).is_file(), name
     assert sorted(p.name for p in (d / "parts").glob("*.stl"))
     assert json.loads((d / "report.json").read_text())["printable"] == bundle.report.printable
+
+
+def test_the_scene_stands_the_robot_on_a_floor(bundle):
+    """scene.xml (Menagerie's layout) includes robot.xml over a floor touching its lowest
+    collision geom, with a light: simulated for a second, the robot neither falls through
+    nor jumps."""
+    import mujoco
+
+    from are_design.mjspec import lowest_point
+
+    d = bundle.directory
+    assert '<include file="robot.xml"/>' in (d / "scene.xml").read_text()
+    scene = mujoco.MjModel.from_xml_path(str(d / "scene.xml"))
+    robot = mujoco.MjModel.from_xml_path(str(d / "robot.xml"))
+    floor = scene.geom("floor")
+    assert floor.pos[2] == pytest.approx(lowest_point(robot)) and scene.nlight == 1
+    data = mujoco.MjData(scene)
+    start = data.qpos[2]
+    mujoco.mj_step(scene, data, nstep=round(1.0 / scene.opt.timestep))
+    assert abs(data.qpos[2] - start) < 0.02
 
 
 def test_stl_reads_back_as_the_chassis(bundle):

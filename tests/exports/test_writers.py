@@ -427,7 +427,8 @@ def test_mjspec_actuators_sensors_and_geoms(robot: RobotModel) -> None:
     foot = compiled.geom("limb1_knee_collision_1")
     assert foot.friction[0] == 0.9 and compiled.geom("base_collision_0").friction[0] == 1.0
     chassis = compiled.geom("base_chassis")
-    assert chassis.contype[0] == chassis.conaffinity[0] == 0 and chassis.group[0] == 1
+    assert chassis.contype[0] == chassis.conaffinity[0] == 0 and chassis.group[0] == 2
+    assert compiled.geom("base_collision_0").group[0] == 3  # Menagerie: visual 2, collision 3
     bumper = data.geom("base_collision_2")  # a cylinder along the link's y axis
     assert np.allclose(np.abs(bumper.xmat.reshape(3, 3)[:, 2]), [0, 1, 0])
     for link in robot.links:
