@@ -29,6 +29,11 @@ N_IN = len(INPUT_NAMES)
 N_OUT = len(OUTPUT_NAMES)
 FIRST_HIDDEN_ID = N_IN + N_OUT
 OUTPUT_IDS = tuple(range(N_IN, FIRST_HIDDEN_ID))
+MAX_HIDDEN = 256
+"""The most hidden neurons a genome may have: far beyond what evolution grows (its
+networks start with 0 to 5), small enough that mutating one stays cheap."""
+MAX_LINKS = 4096
+"""The most links a genome may have (evolution starts with 10 to 100)."""
 
 P0_SCALE = 5.0
 """Scale of the slope parameter p0, chosen by the random-genome benchmark.
@@ -305,9 +310,14 @@ def _topological_order(genome: Genome) -> list[Neuron]:
 
 
 def _check_structure(genome: Genome) -> None:
-    """Raise FormatError unless the genome is a well-formed acyclic CPPN."""
+    """Raise FormatError unless the genome is a well-formed acyclic CPPN within the size
+    limits."""
     if tuple(n.id for n in genome.outputs) != OUTPUT_IDS:
         raise FormatError(f"outputs must have ids {OUTPUT_IDS}")
+    for what, count, most in (("hidden neurons", len(genome.hidden), MAX_HIDDEN),
+                              ("links", len(genome.links), MAX_LINKS)):
+        if count > most:
+            raise FormatError(f"{count} {what}, more than the {most} a genome may have")
     hidden_ids = [n.id for n in genome.hidden]
     if len(set(hidden_ids)) != len(hidden_ids) or any(i < FIRST_HIDDEN_ID for i in hidden_ids):
         raise FormatError(f"hidden neuron ids must be unique and >= {FIRST_HIDDEN_ID}")

@@ -7,6 +7,8 @@ import numpy as np
 from are_design.genome import (
     ACTIVATIONS,
     FIRST_HIDDEN_ID,
+    MAX_HIDDEN,
+    MAX_LINKS,
     N_IN,
     OUTPUT_IDS,
     Genome,
@@ -118,7 +120,10 @@ def mutate(genome: Genome, rng: np.random.Generator) -> Genome:
 
     Every weight and activation parameter is mutated with probability 0.1 (bounded
     polynomial mutation, eta 15, in [-1, 1]); then, each with probability 0.1, a link is
-    added, a link removed, a neuron added by splitting a link, a hidden neuron removed.
+    added, a link removed, a neuron added by splitting a link, a hidden neuron removed. A
+    change that would take the child beyond :data:`~are_design.genome.MAX_HIDDEN` hidden
+    neurons or :data:`~are_design.genome.MAX_LINKS` links is not made, so that every child
+    loads.
 
     Args:
         genome: the parent.
@@ -133,11 +138,13 @@ def mutate(genome: Genome, rng: np.random.Generator) -> Genome:
     hidden = changed[len(genome.outputs):]
     links = [Link(k.source, k.target, float(w)) for k, w in zip(genome.links, weights, strict=True)]
 
-    if rng.random() < STRUCTURE_RATE:
+    # a draw is made whether or not a limit stops the change: the stream stays the same
+    if rng.random() < STRUCTURE_RATE and len(links) < MAX_LINKS:
         links = _add_link(hidden, links, rng)
     if rng.random() < STRUCTURE_RATE and links:
         del links[int(rng.integers(len(links)))]
-    if rng.random() < STRUCTURE_RATE and links:
+    if rng.random() < STRUCTURE_RATE and links and len(hidden) < MAX_HIDDEN \
+            and len(links) < MAX_LINKS:
         split = links.pop(int(rng.integers(len(links))))
         new = _random_neuron(genome.next_id(), rng)
         hidden.append(new)
@@ -155,12 +162,14 @@ def _add_link(hidden: list[Neuron], links: list[Link], rng: np.random.Generator)
     forward: dict[int, list[int]] = {}
     for k in links:
         forward.setdefault(k.source, []).append(k.target)
+    targets = [*hidden_ids, *OUTPUT_IDS]
+    downstream = {t: reachable([t], forward) for t in targets}  # once per target, not pair
 
     candidates = [
         (s, t)
         for s in [*range(N_IN), *hidden_ids]
-        for t in [*hidden_ids, *OUTPUT_IDS]
-        if s != t and (s, t) not in existing and s not in reachable([t], forward)
+        for t in targets
+        if s != t and (s, t) not in existing and s not in downstream[t]
     ]
     if not candidates:
         return links

@@ -1,6 +1,7 @@
 """The CPPN genome: random draws, mutation, evaluation, JSON."""
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -8,7 +9,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from are_design import FormatError, Genome, mutate, random_genome
-from are_design.genome import ACTIVATIONS, OUTPUT_IDS, activate, useful_hidden
+from are_design.genome import (
+    ACTIVATIONS,
+    MAX_HIDDEN,
+    MAX_LINKS,
+    OUTPUT_IDS,
+    Link,
+    Neuron,
+    activate,
+    useful_hidden,
+)
 from are_design.grid import normalised_inputs
 from are_design.variation import polynomial_mutation, random_network
 
@@ -148,3 +158,36 @@ def test_loading_refuses_bad_documents(case):
 def test_not_json():
     with pytest.raises(FormatError, match="not JSON"):
         Genome.from_json("{oops")
+
+
+def _wide(hidden: int, extra_links: int = 0) -> Genome:
+    """A valid genome with ``hidden`` neurons, each fed by input 0 and feeding output 0,
+    plus ``extra_links`` more: from the other inputs, to the other outputs, then forward
+    between hidden neurons."""
+    outputs = tuple(Neuron(i, "linear", 0.5, 0.0) for i in OUTPUT_IDS)
+    first = OUTPUT_IDS[-1] + 1
+    neurons = tuple(Neuron(first + k, "sine", 0.5, 0.0) for k in range(hidden))
+    links = [Link(0, n.id, 0.5) for n in neurons] + [Link(n.id, OUTPUT_IDS[0], 0.5)
+                                                     for n in neurons]
+    ids = [n.id for n in neurons]
+    more = [(s, h) for s in (1, 2, 3) for h in ids] + [(h, o) for h in ids for o in OUTPUT_IDS[1:]]
+    more += [(a, b) for i, a in enumerate(ids) for b in ids[i + 1:]]
+    links += [Link(s, t, 0.1) for s, t in more[:extra_links]]
+    return Genome(outputs, neurons, tuple(links))
+
+
+def test_size_limits_are_kept_by_the_loader_and_by_mutation():
+    """A genome beyond MAX_HIDDEN neurons or MAX_LINKS links is refused in one line; one at
+    the limits mutates quickly into children that load again."""
+    with pytest.raises(FormatError, match=f"{MAX_HIDDEN + 1} hidden neurons, more than"):
+        _wide(MAX_HIDDEN + 1)
+    with pytest.raises(FormatError, match=f"{MAX_LINKS + 1} links, more than the"):
+        _wide(MAX_HIDDEN, MAX_LINKS + 1 - 2 * MAX_HIDDEN)
+    genome = _wide(MAX_HIDDEN, MAX_LINKS - 2 * MAX_HIDDEN)
+    rng = np.random.default_rng(0)
+    started = time.perf_counter()
+    for _ in range(30):
+        genome = mutate(genome, rng)
+        assert len(genome.hidden) <= MAX_HIDDEN and len(genome.links) <= MAX_LINKS
+        assert Genome.from_json(genome.to_json()) == genome
+    assert time.perf_counter() - started < 20
