@@ -2,8 +2,10 @@
 line now and then (and at the end).
 
 :class:`RunProgressDisplay` is an ``on_record`` for :func:`are_evo.evolution.evolve`,
-:class:`TrainProgressDisplay` one for :func:`are_evo.downstream.train`; ``are evolve`` and
-``are train`` print their progress with them::
+:class:`TrainProgressDisplay` one for :func:`are_evo.downstream.train`. The views around
+them print what ``are evolve`` (:class:`RunView`), ``are train`` (:class:`TrainView`) and
+``are campaign`` (:class:`CampaignView`) print while they work: a first line, the
+progress and the last lines::
 
     from are_evo.evolution import evolve
     from are_evo.progress import RunProgressDisplay
@@ -15,15 +17,20 @@ line now and then (and at the end).
 
 from __future__ import annotations
 
+import json
 import sys
 import time
+from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.run_status import format_duration
 
 if TYPE_CHECKING:
-    from are_evo.downstream import TrainProgress
-    from are_evo.evolution import RunProgress
+    from are_evo.campaign import CampaignStep
+    from are_evo.downstream import JobResult, TrainConfig, TrainProgress
+    from are_evo.evolution import RunProgress, RunSummary
 
 
 def fitness_line(best: float | None, median: float | None) -> str:
@@ -158,3 +165,214 @@ class TrainProgressDisplay(_ProgressDisplay):
         if state is None:
             return "no evaluation yet"
         return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
+
+
+class RunView:
+    """What ``are evolve`` prints of a run: its first line, its progress (a
+    :class:`RunProgressDisplay`) and its last line. Call it with each
+    :class:`~are_evo.evolution.RunProgress` (:func:`are_evo.evolution.evolve`'s
+    ``on_record``), then :meth:`finished` with the summary, or :meth:`interrupted`::
+
+        view = RunView("runs/demo", "process")
+        try:
+            summary = evolve("runs/demo", config, on_record=view)
+        except KeyboardInterrupt:
+            view.interrupted()
+        else:
+            view.finished(summary)
+
+    Args:
+        run_dir: the run directory.
+        executor: the executor's name, for the first line.
+        stream: where the lines and the progress go (default: standard output).
+        errors: where :meth:`interrupted` writes (default: standard error).
+        prefix: what the first line and the log lines begin with (``are evolve: ``).
+    """
+
+    def __init__(self, run_dir: str | Path, executor: str, *, stream: TextIO | None = None,
+                 errors: TextIO | None = None, prefix: str = "") -> None:
+        self._run_dir, self._executor, self._prefix = Path(run_dir), executor, prefix
+        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
+        self._progress = RunProgressDisplay(self._stream, prefix=prefix)
+        self._first: RunProgress | None = None
+
+    def __call__(self, state: RunProgress) -> None:
+        if self._first is None:
+            self._first = state
+            if state.done:  # a finished run: nothing to drive
+                return
+            print(f"{self._prefix}{self._run_dir}: {state.config.method}, population "
+                  f"{state.config.population}, {state.config.duration:g} s episodes, seed "
+                  f"{state.config.seed}; {'resumed at' if state.resumed else 'starting'} "
+                  f"{state.counted}/{state.budget} counted evaluations on {state.workers} "
+                  f"{self._executor} worker(s)", file=self._stream, flush=True)
+        self._progress(state)
+
+    def interrupted(self, resume_hint: str | None = None) -> None:
+        """After Ctrl-C: end the progress and say how to resume.
+
+        Args:
+            resume_hint: the command that resumes (default ``are evolve RUN_DIR --resume``).
+        """
+        progress = self._progress
+        progress.close()
+        where = f"{progress.state.counted}/{progress.state.budget}" if progress.state else "0"
+        hint = resume_hint or f"are evolve {self._run_dir} --resume"
+        print(f"{self._prefix}interrupted at {where} counted evaluations; every finished "
+              f"evaluation is saved. Resume with: {hint}", file=self._errors)
+
+    def finished(self, summary: RunSummary) -> None:
+        """Once the budget is counted: the run's last line.
+
+        Args:
+            summary: what :func:`~are_evo.evolution.evolve` returned.
+        """
+        run_dir = self._run_dir
+        if self._first is not None and self._first.done:
+            print(f"{run_dir}: the run is finished ({summary.counted}/{summary.budget} "
+                  f"counted evaluations); see 'are runs {run_dir}'", file=self._stream)
+            return
+        self._progress.close()
+        state = self._progress.state
+        assert state is not None  # evolve reports when the session starts
+        print(f"finished: {summary.counted} counted evaluations ({summary.evaluated} "
+              f"evaluated), {fitness_line(state.best, state.median)}; see 'are runs {run_dir}'",
+              file=self._stream)
+
+
+class TrainView:
+    """What ``are train`` prints of a training: its first line (:meth:`started`), its
+    progress (a :class:`TrainProgressDisplay`; call the view with each
+    :class:`~are_evo.downstream.TrainProgress`, :func:`are_evo.downstream.train`'s
+    ``on_record``) and each job's result (:meth:`finished`).
+
+    Args:
+        train_dir: the training directory.
+        executor: the executor's name, for the first line.
+        stream: where the lines and the progress go (default: standard output).
+        errors: where :meth:`interrupted` writes (default: standard error).
+        prefix: what the first line and the log lines begin with (``are train: ``).
+    """
+
+    def __init__(self, train_dir: str | Path, executor: str, *, stream: TextIO | None = None,
+                 errors: TextIO | None = None, prefix: str = "") -> None:
+        self._train_dir, self._executor, self._prefix = Path(train_dir), executor, prefix
+        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
+        self._progress = TrainProgressDisplay(self._stream, prefix=prefix)
+
+    def started(self, jobs: int, config: TrainConfig, workers: int) -> None:
+        """The first line.
+
+        Args:
+            jobs: the training's jobs.
+            config: its configuration.
+            workers: evaluations at once.
+        """
+        print(f"{self._prefix}{self._train_dir}: {jobs} job(s), budget {config.budget} each, "
+              f"population {config.population}, seed {config.seed}, on {workers} "
+              f"{self._executor} worker(s)", file=self._stream, flush=True)
+
+    def __call__(self, state: TrainProgress) -> None:
+        self._progress(state)
+
+    def interrupted(self, resume_hint: str) -> None:
+        """After Ctrl-C: end the progress and say how to resume.
+
+        Args:
+            resume_hint: the command that resumes.
+        """
+        self._progress.close()
+        print(f"{self._prefix}interrupted; every finished generation is saved in "
+              f"{self._train_dir / TRAIN_FILENAME}. Resume with: {resume_hint}", file=self._errors)
+
+    def finished(self, results: Sequence[JobResult]) -> None:
+        """Once every job is done: each job's result, and where the results are.
+
+        Args:
+            results: what :func:`~are_evo.downstream.train` returned.
+        """
+        self._progress.close()
+        for result in results:
+            score = "-" if result.best_score is None else f"{result.best_score:.4f}"
+            extra = f" ({result.error})" if result.error else ""
+            stopped = "" if result.stop_rule in (None, "budget") else \
+                f" ({result.stop_rule} at generation {result.stop_generation})"
+            print(f"  {result.job.robot:<12} {result.job.task:<10} {result.status:<7} best "
+                  f"{score} after {result.evaluations} evaluations{stopped}, "
+                  f"{format_duration(result.wall_time_s)} of episodes{extra}",
+                  file=self._stream)
+        print(f"done: results in {self._train_dir / TRAIN_FILENAME}, best controllers in "
+              f"{self._train_dir / 'trained'}/", file=self._stream)
+
+
+class CampaignView:
+    """What ``are campaign`` prints: each run's steps (:meth:`step`,
+    :func:`are_evo.campaign.run_campaign`'s ``on_step``), as a :class:`RunView` and a
+    :class:`TrainView` print them (call the view with their progress, ``run_campaign``'s
+    ``on_record``).
+
+    Args:
+        directory: the campaign directory.
+        executor: the executor's name.
+        stream: where the lines and the progress go (default: standard output).
+        errors: where :meth:`interrupted` writes (default: standard error).
+        prefixes: what the campaign's, its runs' and its trainings' lines begin with
+            (``are campaign: ``, ``are evolve: ``, ``are train: ``).
+    """
+
+    def __init__(self, directory: str | Path, executor: str, *, stream: TextIO | None = None,
+                 errors: TextIO | None = None, prefixes: tuple[str, str, str] = ("", "", "")
+                 ) -> None:
+        self._directory, self._executor = Path(directory), executor
+        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
+        self._prefix, self._run_prefix, self._train_prefix = prefixes
+        self._step: CampaignStep | None = None
+        self._evolution: RunView | None = None
+        self._training: TrainView | None = None
+
+    def step(self, step: CampaignStep) -> None:
+        """A step of a run: what it prints.
+
+        Args:
+            step: where the campaign stands.
+        """
+        self._step = step
+        name, views = step.run_dir.name, {"stream": self._stream, "errors": self._errors}
+        if step.phase == "evolve":
+            print(f"{self._prefix}run {step.number}/{step.total}: {name}", file=self._stream,
+                  flush=True)
+            self._evolution = RunView(step.run_dir, self._executor, prefix=self._run_prefix,
+                                      **views)
+        elif step.phase == "evolved":
+            assert self._evolution is not None and step.summary is not None
+            self._evolution.finished(step.summary)
+        elif step.phase == "selected":
+            assert step.selection is not None
+            print(f"{self._prefix}{name}: picks " + json.dumps(step.selection.picks),
+                  file=self._stream, flush=True)
+        elif step.phase == "train":
+            assert step.train_config is not None
+            self._training = TrainView(step.run_dir, self._executor,
+                                       prefix=self._train_prefix, **views)
+            self._training.started(step.jobs, step.train_config, step.workers)
+        elif step.phase == "trained":
+            assert self._training is not None
+            self._training.finished(step.results)
+
+    def __call__(self, state: RunProgress | TrainProgress) -> None:
+        from are_evo.evolution import RunProgress
+
+        view = self._evolution if isinstance(state, RunProgress) else self._training
+        assert view is not None
+        view(state)
+
+    def interrupted(self) -> None:
+        """After Ctrl-C: end the progress of the step it stopped and say how to go on."""
+        phase = self._step.phase if self._step else None
+        if phase == "evolve" and self._evolution is not None:
+            self._evolution.interrupted()
+        elif phase == "train" and self._training is not None:
+            self._training.interrupted(f"are campaign {self._directory}")
+        else:
+            print(f"{self._prefix}interrupted; continue with: are campaign {self._directory}",
+                  file=self._errors)

@@ -37,7 +37,6 @@ from are_evo.cli.common import (
     seed,
 )
 from are_evo.cli.config_file import add_config_option
-from are_evo.cli.views import CampaignView, TrainingView
 from are_evo.downstream import StopRules
 from are_evo.downstream._selection import (
     DEFAULT_K,
@@ -169,14 +168,15 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
     (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
     status (130 on Ctrl-C)."""
     from are_evo.downstream import train
+    from are_evo.progress import TrainView
 
     executor = open_executor(args)
-    view = TrainingView(train_dir, args.executor)
+    view = TrainView(train_dir, args.executor, prefix="are train: ")
     with executor:
         view.started(job_count, config, executor.workers)
         try:
             results = train(train_dir, jobs, config, executor=executor, resume=resume,
-                            on_record=view.update)
+                            on_record=view)
         except KeyboardInterrupt:
             executor.close(abandon=True)
             view.interrupted(resume_hint)
@@ -285,14 +285,16 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     """Evolve, select and train every run of a campaign with
     :func:`are_evo.campaign.run_campaign`, printing each step."""
     from are_evo.campaign import run_campaign
+    from are_evo.progress import CampaignView
 
     check_executor_options(args)
     directory = check_output_dir(args.directory, "DIR", replaces=False)
-    view = CampaignView(directory, args.executor)
+    view = CampaignView(directory, args.executor,
+                        prefixes=("are campaign: ", "are evolve: ", "are train: "))
     try:
         done = run_campaign(directory, _campaign_config(directory, args),
                             executor=args.executor, workers=args.workers,
-                            address=args.address, on_step=view.step, on_record=view.update)
+                            address=args.address, on_step=view.step, on_record=view)
     except KeyboardInterrupt:
         view.interrupted()
         return 130

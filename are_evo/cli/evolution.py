@@ -55,13 +55,13 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     Returns:
         the exit status: 0, or 130 after Ctrl-C.
     """
-    from are_evo.cli.views import EvolutionView
     from are_evo.evolution import evolve
+    from are_evo.progress import RunView
 
-    view = EvolutionView(run_dir, args.executor)
+    view = RunView(run_dir, args.executor, prefix="are evolve: ")
     try:
         summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
-                         address=args.address, resume=resume, on_record=view.update,
+                         address=args.address, resume=resume, on_record=view,
                          trust_task=trust_task)
     except KeyboardInterrupt:
         view.interrupted()

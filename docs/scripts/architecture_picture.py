@@ -20,7 +20,7 @@ OUT = Path(__file__).resolve().parents[1] / "architecture.png"
 #: package -> (x, y, width, height of its box, colour, its modules, one per line)
 BOXES = {
     "are_evo.cli": (2.5, 10.2, 7.0, 1.0, "#f4d6a0",
-                    "design · simulation · evolution · downstream · views\n"
+                    "design · simulation · evolution · downstream\n"
                     "common · config_file  (the `are` command: a shell over the library)"),
     "are_evo.report, are_evo.campaign": (
         0.4, 8.85, 11.2, 0.95, "#f7e7c6",

@@ -2,13 +2,23 @@
 a terminal, log lines elsewhere."""
 
 import io
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from are_evo.downstream import TrainProgress
+from are_evo.campaign import CampaignStep
+from are_evo.downstream import JobResult, TrainConfig, TrainJob, TrainProgress
 from are_evo.evolution import AME, RunConfig, RunProgress
-from are_evo.progress import RunProgressDisplay, TrainProgressDisplay, fitness_line
+from are_evo.progress import (
+    CampaignView,
+    RunProgressDisplay,
+    RunView,
+    TrainProgressDisplay,
+    TrainView,
+    fitness_line,
+)
 
 
 class Terminal(io.StringIO):
@@ -56,3 +66,79 @@ def test_training_progress_on_a_terminal_and_elsewhere(stream, expected):
 def test_fitness_line():
     assert fitness_line(None, None) == "no population yet"
     assert fitness_line(0.5, 0.25) == "best 0.5000, median 0.2500"
+
+
+def _summary(counted, evaluated):
+    """What the views read of a :class:`~are_evo.evolution.RunSummary`."""
+    return SimpleNamespace(counted=counted, evaluated=evaluated, budget=4)
+
+
+def test_run_view_prints_the_first_line_the_progress_and_the_last():
+    out, err = io.StringIO(), io.StringIO()
+    view = RunView("runs/a", "serial", stream=out, errors=err, prefix="are evolve: ")
+    config = RunConfig(budget=4, population=2)
+    view(RunProgress(config, 1, 1, 0.5, 0.25, 1, True))
+    view.finished(_summary(4, 5))
+    assert out.getvalue().splitlines() == [
+        "are evolve: runs/a: mehk, population 2, 1200 s episodes, seed 0; resumed at 1/4 "
+        "counted evaluations on 1 serial worker(s)",
+        "are evolve: 1/4 counted (1 evaluated, 0 not counted), 0.0 evaluations/min, best "
+        "0.5000, median 0.2500, ETA unknown",
+        "finished: 4 counted evaluations (5 evaluated), best 0.5000, median 0.2500; see "
+        "'are runs runs/a'"]
+    view.interrupted()
+    assert err.getvalue() == ("are evolve: interrupted at 1/4 counted evaluations; every "
+                              "finished evaluation is saved. Resume with: are evolve runs/a "
+                              "--resume\n")
+
+
+def test_run_view_of_a_finished_run_says_so():
+    out = io.StringIO()
+    view = RunView(Path("runs/a"), "process", stream=out)
+    view(RunProgress(RunConfig(budget=4, population=2), 4, 4, 0.5, 0.25, 1, True))
+    view.finished(_summary(4, 4))
+    assert out.getvalue() == ("runs/a: the run is finished (4/4 counted evaluations); see "
+                              "'are runs runs/a'\n")
+
+
+def _result(status, score, stop_rule=None):
+    return JobResult(1, TrainJob("fittest", "hill", "{}"), status, score, None, 8, 65.0,
+                     stop_rule=stop_rule, stop_generation=3)
+
+
+def test_train_view_prints_each_job():
+    out, err = io.StringIO(), io.StringIO()
+    view = TrainView("runs/a", "serial", stream=out, errors=err, prefix="are train: ")
+    view.started(2, TrainConfig(budget=8, population=4), 1)
+    view(TrainProgress(8, 16, 1, 2, {"fittest/hill": 0.5}))
+    view.finished([_result("done", 0.5, "stagnation"), _result("failed", None)])
+    lines = out.getvalue().splitlines()
+    assert lines[0] == ("are train: runs/a: 2 job(s), budget 8 each, population 4, seed 0, "
+                        "on 1 serial worker(s)")
+    assert lines[2] == ("  fittest      hill       done    best 0.5000 after 8 evaluations "
+                        "(stagnation at generation 3), 1 min 05 s of episodes")
+    assert "failed  best - after 8 evaluations, " in lines[3]
+    assert lines[4] == "done: results in runs/a/train.db, best controllers in runs/a/trained/"
+    view.interrupted("are train runs/a --resume")
+    assert err.getvalue().startswith("are train: interrupted; every finished generation is "
+                                     "saved in runs/a/train.db. Resume with: are train")
+
+
+def test_campaign_view_follows_the_steps():
+    out, err = io.StringIO(), io.StringIO()
+    view = CampaignView("c", "serial", stream=out, errors=err,
+                        prefixes=("are campaign: ", "are evolve: ", "are train: "))
+    view.interrupted()
+    assert err.getvalue() == "are campaign: interrupted; continue with: are campaign c\n"
+    view.step(CampaignStep("evolve", 1, 2, "mehk", 0, Path("c/mehk-00")))
+    view(RunProgress(RunConfig(budget=4, population=2), 0, 0, None, None, 1, False))
+    view.step(CampaignStep("train", 1, 2, "mehk", 0, Path("c/mehk-00"), jobs=3,
+                           train_config=TrainConfig(), workers=1))
+    view(TrainProgress(1, 3, 0, 3, {}))
+    view.interrupted()
+    assert out.getvalue().splitlines()[:2] == [
+        "are campaign: run 1/2: mehk-00",
+        "are evolve: c/mehk-00: mehk, population 2, 1200 s episodes, seed 0; starting 0/4 "
+        "counted evaluations on 1 serial worker(s)"]
+    assert "are train: c/mehk-00: 3 job(s)" in out.getvalue()
+    assert err.getvalue().endswith("Resume with: are campaign c\n")
