@@ -1,22 +1,11 @@
-"""The ``are`` command line: a thin shell over the library.
+"""The ``are`` command line: a thin shell over the library, one module per command group
+(:mod:`~are_evo.cli.design`, :mod:`~are_evo.cli.simulation`, :mod:`~are_evo.cli.evolution`,
+:mod:`~are_evo.cli.downstream`; :mod:`~are_evo.cli.common`: what they share).
 
-One module per command group, each adding its commands to the parser and turning bad
-input into :class:`~are_evo.cli.common.InputError`:
-
-* :mod:`~are_evo.cli.design`: ``random``, ``mutate``, ``design``, ``check``, ``export``,
-  ``bom`` (design and fabrication);
-* :mod:`~are_evo.cli.simulation`: ``sim``, ``view``;
-* :mod:`~are_evo.cli.evolution`: ``quickstart``, ``evolve``, ``runs``, ``best``;
-* :mod:`~are_evo.cli.downstream`: ``select``, ``train``, ``campaign``, ``report``;
-* :mod:`~are_evo.cli.common`: input loading, the shared options, formatting.
-
-Every command reads its inputs fully and checks them before it writes anything; bad input
-ends with one line on stderr (``are: FILE: problem``) and exit status 2.
-
-:func:`main` builds in full the parser of the command it runs only: the others' are
-placeholders with their one-line help (:data:`~are_evo.cli.common.COMMANDS`), so that
-``are --help`` and ``are runs`` import no module of another command (the simulator, the
-mesh libraries, matplotlib).
+Every command checks its inputs before it writes anything; bad input ends with one line
+on stderr (``are: FILE: problem``) and exit status 2. :func:`main` builds in full only the
+parser of the command it runs (:data:`~are_evo.cli.common.COMMANDS`), so that ``are
+--help`` and ``are runs`` import neither the simulator, the mesh libraries nor matplotlib.
 """
 
 from __future__ import annotations

@@ -1,12 +1,7 @@
-"""What every command group of ``are`` shares: the bad-input error, reading input files,
-the options that several commands take, and small formatting helpers.
-
-Bad input ends a command with one line on stderr (``are: FILE: problem``) and exit status
-:data:`EXIT_BAD_INPUT`: a command raises :class:`InputError` with that line, and
-:func:`are_evo.cli.main` prints it.
-
-The table of the commands (:data:`COMMANDS`) is here too. Importing this module loads no
-numerical library (``are --help`` imports it): each helper imports what it uses.
+"""What the command groups of ``are`` share: the table of commands (:data:`COMMANDS`), the
+bad-input error (:class:`InputError`, printed by :func:`are_evo.cli.main` as one line with
+exit status :data:`EXIT_BAD_INPUT`), reading input files, the shared options. Importing it
+loads no numerical library (``are --help`` does): each helper imports what it uses.
 """
 
 from __future__ import annotations
@@ -101,11 +96,14 @@ COMMANDS = {
 }
 
 
-def add_command(sub: argparse._SubParsersAction, name: str, **kwargs: Any
+def add_command(sub: argparse._SubParsersAction, name: str,
+                func: Callable[[argparse.Namespace], int] | None = None, **kwargs: Any
                 ) -> argparse.ArgumentParser:
-    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`
-    (``kwargs``: the parser's other arguments) and return it."""
-    return sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
+    """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`,
+    running ``func`` (``kwargs``: the parser's other arguments), and return it."""
+    parser = sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
+    parser.set_defaults(func=func)
+    return parser
 
 
 class Parser(argparse.ArgumentParser):

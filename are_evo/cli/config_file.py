@@ -1,13 +1,9 @@
 """``--config FILE.toml``: a command's options read from a TOML file
-(:mod:`are_evo.config_file`).
-
-A file holds one key per option of the command, named as the option's destination: its
-long name with underscores, which is also the field of the configuration dataclass
-(``novelty_step = 0.1`` for ``--novelty-step 0.1``, ``output`` for ``-o``), and the
-configuration fields that have no flag (``tournament`` of ``are evolve``). Each value is
-checked by the flag's own validator. A flag given on the command line wins over the file:
-the file's values become the command's defaults and the command line is parsed again
-(:func:`parse_args`).
+(:mod:`are_evo.config_file`), one key per option named as its destination (``novelty_step
+= 0.1`` for ``--novelty-step 0.1``, ``output`` for ``-o``), plus the configuration fields
+without a flag (``tournament`` of ``are evolve``), each checked by the flag's validator.
+The file's values become the command's defaults and the command line is parsed again, so
+a flag given wins (:func:`parse_args`).
 """
 
 from __future__ import annotations

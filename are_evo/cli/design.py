@@ -122,12 +122,12 @@ def mesh_uri(text: str) -> str:
 def _add_genome_command(sub: argparse._SubParsersAction, name: str, description: str,
                         output: str, *, parent: bool) -> None:
     """``are random`` (``parent`` False) or ``are mutate``: a seed and the file to write."""
-    p = add_command(sub, name, description=description)
+    p = add_command(sub, name, cmd_genome, description=description)
     if parent:
         p.add_argument("genome", metavar="GENOME.json")
     p.add_argument("--seed", type=seed, required=True, help="random seed")
     p.add_argument("-o", "--output", required=True, metavar=output)
-    p.set_defaults(func=cmd_genome, genome=None)
+    p.set_defaults(genome=None)
 
 
 def add_random(sub: argparse._SubParsersAction) -> None:
@@ -141,30 +141,28 @@ def add_mutate(sub: argparse._SubParsersAction) -> None:
 
 
 def add_design(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "design",
+    p = add_command(sub, "design", cmd_design,
                     description="Decode a genome through the repress rules into a design.")
     p.add_argument("genome", metavar="GENOME.json")
     p.add_argument("-o", "--output", metavar="DESIGN.json", help="write the design JSON")
     p.add_argument("--json", action="store_true", help="print the design JSON on stdout")
     add_decode_options(p)
-    p.set_defaults(func=cmd_design)
 
 
 def add_check(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "check",
+    p = add_command(sub, "check", cmd_check,
                     description="Build the printed chassis and check it for printing. "
                                 "Exit status 0: printable, 1: not printable, 2: bad input.")
     p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     add_printer_option(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     add_decode_options(p)
-    p.set_defaults(func=cmd_check)
 
 
 def add_export(sub: argparse._SubParsersAction) -> None:
     from exports.bundle import FORMATS
 
-    p = add_command(sub, "export",
+    p = add_command(sub, "export", cmd_export,
                     description="Write chassis.stl, chassis.3mf, parts/, robot.urdf, "
                                 "robot.usda, robot.xml, design.json, report.json, report.md, "
                                 "preview.png, bom.csv, blueprint.csv and the assembly "
@@ -186,11 +184,10 @@ def add_export(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing, non-empty output directory")
     add_decode_options(p)
-    p.set_defaults(func=cmd_export)
 
 
 def add_bom(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "bom",
+    p = add_command(sub, "bom", cmd_bom,
                     description="Build the robot and print every part with count and "
                                 "mass, the chassis' volume, filament and print time on "
                                 "the printer, the fasteners, the totals and whether it "
@@ -202,4 +199,3 @@ def add_bom(sub: argparse._SubParsersAction) -> None:
                    help="print time and filament from an installed slicer (PrusaSlicer or "
                         "CuraEngine) instead of the built-in model")
     add_decode_options(p)
-    p.set_defaults(func=cmd_bom)

@@ -330,7 +330,7 @@ def add_report(sub: argparse._SubParsersAction) -> None:
     from are_evo.report import GALLERY_DEFAULT
 
     p = add_command(
-        sub, "report",
+        sub, "report", cmd_report,
         description="Draw the paper's figures (PNG and SVG) from run databases, with "
                     "selection.json and train.db where present, or from run records, and "
                     "an index.html that shows them all. Each argument is a run directory "
@@ -347,13 +347,12 @@ def add_report(sub: argparse._SubParsersAction) -> None:
                         "picks (default %(default)s; 0 leaves it out)")
     p.add_argument("--seed", type=seed, default=0,
                    help="seed of the random subsample of each density estimate (default 0)")
-    p.set_defaults(func=cmd_report)
 
 
 def add_select(sub: argparse._SubParsersAction) -> None:
     thresholds = ", ".join(f"{t:g} for {m}" for m, t in DEFAULT_THRESHOLDS.items())
     p = add_command(
-        sub, "select",
+        sub, "select", cmd_select,
         description="Keep a run's designs whose fitness is above a threshold, score each "
                     "one's sparsity (mean distance of its morphological descriptor to its "
                     "K nearest among all evaluated designs), take the Pareto front of "
@@ -371,7 +370,6 @@ def add_select(sub: argparse._SubParsersAction) -> None:
                    help="replace existing bundles (and remove the pick folders of an "
                         "earlier selection)")
     add_decode_options(p)
-    p.set_defaults(func=cmd_select)
 
 
 def add_rule_options(p: argparse.ArgumentParser, *,
@@ -385,7 +383,7 @@ def add_rule_options(p: argparse.ArgumentParser, *,
 
 def add_train(sub: argparse._SubParsersAction) -> None:
     p = add_command(
-        sub, "train",
+        sub, "train", cmd_train,
         description="NCMA-ES (CMA-ES with a fading novelty bonus) of an Elman controller "
                     "per robot and task. ROBOT: a genome or design file, results in -o "
                     "DIR/train.db; RUN_DIR: the run's three picks (fittest, middle, "
@@ -405,12 +403,11 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="DIR",
                    help="the training directory for a robot file (required then)")
     add_config_option(p)
-    p.set_defaults(func=cmd_train)
 
 
 def add_campaign(sub: argparse._SubParsersAction) -> None:
     p = add_command(
-        sub, "campaign",
+        sub, "campaign", cmd_campaign,
         description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
                     "select its three picks, train them on every downstream task with "
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
@@ -431,4 +428,3 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
     add_config_option(p)
-    p.set_defaults(func=cmd_campaign)

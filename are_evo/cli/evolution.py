@@ -1,8 +1,5 @@
-"""Evolution commands: ``are quickstart``, ``evolve``, ``runs`` and ``best``, each a shell
-around :mod:`are_evo.evolution._run` and :class:`are_evo.evolution.RunDatabase`.
-
-The loop and the simulator (:mod:`are_evo.evolution._ame`, :mod:`are_evo.evolution._run`)
-are imported where a command or its options need them: ``are runs`` reads a run without them."""
+"""Evolution commands: ``are quickstart``, ``evolve``, ``runs`` and ``best``; ``are runs``
+reads a run without importing the simulator."""
 
 from __future__ import annotations
 
@@ -243,7 +240,7 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
     from are_design.grid import DEFAULT_VOXEL_SIZE
     from are_evo.evolution import RunConfig
 
-    p = add_command(sub, "quickstart",
+    p = add_command(sub, "quickstart", cmd_quickstart,
                     description="Evolve robots with MEHK on the embedded defaults (a "
                                 "small budget, a local process pool, DIR/run/run.db), then "
                                 "export the best one as a bundle in DIR/best/. Run it "
@@ -254,12 +251,12 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
         add_field_option(p, RunConfig, name, default=default)
     p.add_argument("--workers", type=count(), help="evaluations at once (default: one per core)")
     add_field_option(p, RunConfig, "seed", default=RunConfig.seed)
-    p.set_defaults(func=cmd_quickstart, voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
+    p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
                    printer=None)
 
 
 def add_best(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "best",
+    p = add_command(sub, "best", cmd_best,
                     description="Export the K fittest evaluated designs of a run, each "
                                 "as an export bundle in DIR/<rank>_id<id>/.")
     p.add_argument("run_dir", metavar="RUN_DIR")
@@ -268,14 +265,13 @@ def add_best(sub: argparse._SubParsersAction) -> None:
     add_printer_option(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
     add_decode_options(p)
-    p.set_defaults(func=cmd_best)
 
 
 def add_evolve(sub: argparse._SubParsersAction) -> None:
     from are_evo.evolution import METHODS, RunConfig
     from are_sim.profiles import PROFILES
 
-    p = add_command(sub, "evolve",
+    p = add_command(sub, "evolve", cmd_evolve,
                     description="Asynchronous morpho-evolution on the exploration task; "
                                 "every result goes to RUN_DIR/run.db (SQLite). A run "
                                 "stopped in any way continues with --resume.")
@@ -294,11 +290,10 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
                         "whoever made the run")
     add_config_option(p, extra={"tournament": (FIELD_OPTIONS["tournament"]["type"],
                                                 field_help(RunConfig, "tournament"))})
-    p.set_defaults(func=cmd_evolve)
 
 
 def add_runs(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "runs",
+    p = add_command(sub, "runs", cmd_runs,
                     description="Print a run's configuration, budget used, timings and "
                                 "best designs (also while it runs).")
     p.add_argument("run_dir", metavar="RUN_DIR")
@@ -325,4 +320,3 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--config", action="store_true",
                    help="print only the run's configuration, as a TOML file with which "
                         "'are evolve NEW_DIR --config FILE' repeats the run")
-    p.set_defaults(func=cmd_runs)

@@ -157,7 +157,7 @@ def _add_episode_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_sim(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "sim",
+    p = add_command(sub, "sim", cmd_sim,
                     description="Run one episode in MuJoCo and print the result.")
     _add_episode_options(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -168,11 +168,10 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trajectory-out", metavar="OUT.png",
                    help="draw the arena from above with the robot's path")
     add_decode_options(p)
-    p.set_defaults(func=cmd_sim)
 
 
 def add_view(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "view",
+    p = add_command(sub, "view", cmd_view,
                     description="Run one episode as 'are sim' does and show it in "
                                 "MuJoCo's interactive (passive) viewer in real time, the "
                                 "camera following the robot; the window stays open on "
@@ -180,4 +179,3 @@ def add_view(sub: argparse._SubParsersAction) -> None:
                                 "ends the episode. Needs a display.")
     _add_episode_options(p)
     add_decode_options(p)
-    p.set_defaults(func=cmd_view)
