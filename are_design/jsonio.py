@@ -22,13 +22,15 @@ import json
 import math
 import re
 from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from are_design.errors import FormatError
 
-__all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "document_json", "json_depth", "load_json"]
+__all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "document_json", "json_depth", "load_json",
+           "read_text"]
 
 MAX_JSON_CHARS = 16 * 1024 * 1024
 """The longest JSON text read, in characters (16 Mi). A design the toolkit writes is well
@@ -45,6 +47,33 @@ fails near 1000."""
 _STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*(?:"|\Z)', re.DOTALL)
 """A JSON string literal (an unterminated one runs to the end of the text)."""
 _OPEN, _CLOSE = np.frombuffer(b"[{", dtype=np.uint8), np.frombuffer(b"]}", dtype=np.uint8)
+
+
+def read_text(path: str | Path) -> str:
+    """A user's document file's text; a file larger than any document the toolkit reads
+    (:data:`MAX_JSON_CHARS` bytes) is refused before it is read.
+
+    Args:
+        path: the file.
+
+    Returns:
+        its text.
+
+    Raises:
+        FormatError: one line naming the file and the problem (missing, a directory,
+            too large, unreadable).
+    """
+    try:
+        if Path(path).stat().st_size > MAX_JSON_CHARS:
+            raise FormatError(f"{path}: larger than {MAX_JSON_CHARS // 2**20} MiB, more than "
+                              "any document the toolkit reads")
+        return Path(path).read_text()
+    except FileNotFoundError:
+        raise FormatError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise FormatError(f"{path}: is a directory, expected a file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FormatError(f"{path}: cannot read ({exc})") from None
 
 
 def json_depth(text: str) -> int:

@@ -18,6 +18,7 @@ progress and the last lines::
 from __future__ import annotations
 
 import json
+import logging
 import sys
 import time
 from collections.abc import Sequence
@@ -31,6 +32,35 @@ if TYPE_CHECKING:
     from are_evo.campaign import CampaignStep
     from are_evo.downstream import JobResult, TrainConfig, TrainProgress
     from are_evo.evolution import RunProgress, RunSummary
+
+
+#: The toolkit's loggers, one per package.
+LOGGERS = ("are_design", "are_sim", "exports", "are_evo")
+
+
+def configure_logging(*, verbose: int = 0, quiet: bool = False, stream: TextIO | None = None,
+                      prefix: str = "are: ") -> None:
+    """Show the toolkit's log (:data:`LOGGERS`) on a console, as ``are`` does: warnings by
+    default, INFO with ``verbose`` 1 (MuJoCo's warnings, logger ``are_sim.mujoco``; failed
+    evaluations, ``are_evo``), DEBUG with 2, errors only with ``quiet``.
+
+    Args:
+        verbose: 0, 1 or 2 (or more: 2).
+        quiet: errors only (wins over ``verbose``).
+        stream: where the lines go (default: standard error).
+        prefix: what each line begins with, before ``LEVEL: logger: message``.
+    """
+    if quiet:
+        level = logging.ERROR
+    else:
+        level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    handler = logging.StreamHandler(stream or sys.stderr)
+    handler.setFormatter(logging.Formatter(f"{prefix}%(levelname)s: %(name)s: %(message)s"))
+    for name in LOGGERS:
+        logger = logging.getLogger(name)
+        logger.handlers = [handler]
+        logger.setLevel(level)
+        logger.propagate = False
 
 
 def fitness_line(best: float | None, median: float | None) -> str:
@@ -167,7 +197,20 @@ class TrainProgressDisplay(_ProgressDisplay):
         return f"{state.evaluations}/{state.total} evaluations, {self._best(state)}"
 
 
-class RunView:
+class _View:
+    """What the views of a run and a training share: the directory, the executor's name,
+    the streams, the prefix and the progress display (of class ``_display``)."""
+
+    _display: type[_ProgressDisplay]
+
+    def __init__(self, directory: str | Path, executor: str, *, stream: TextIO | None = None,
+                 errors: TextIO | None = None, prefix: str = "") -> None:
+        self._directory, self._executor, self._prefix = Path(directory), executor, prefix
+        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
+        self._progress = self._display(self._stream, prefix=prefix)
+
+
+class RunView(_View):
     """What ``are evolve`` prints of a run: its first line, its progress (a
     :class:`RunProgressDisplay`) and its last line. Call it with each
     :class:`~are_evo.evolution.RunProgress` (:func:`are_evo.evolution.evolve`'s
@@ -189,19 +232,16 @@ class RunView:
         prefix: what the first line and the log lines begin with (``are evolve: ``).
     """
 
-    def __init__(self, run_dir: str | Path, executor: str, *, stream: TextIO | None = None,
-                 errors: TextIO | None = None, prefix: str = "") -> None:
-        self._run_dir, self._executor, self._prefix = Path(run_dir), executor, prefix
-        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
-        self._progress = RunProgressDisplay(self._stream, prefix=prefix)
-        self._first: RunProgress | None = None
+    _display = RunProgressDisplay
+    _progress: RunProgressDisplay
+    _first: RunProgress | None = None
 
     def __call__(self, state: RunProgress) -> None:
         if self._first is None:
             self._first = state
             if state.done:  # a finished run: nothing to drive
                 return
-            print(f"{self._prefix}{self._run_dir}: {state.config.method}, population "
+            print(f"{self._prefix}{self._directory}: {state.config.method}, population "
                   f"{state.config.population}, {state.config.duration:g} s episodes, seed "
                   f"{state.config.seed}; {'resumed at' if state.resumed else 'starting'} "
                   f"{state.counted}/{state.budget} counted evaluations on {state.workers} "
@@ -217,7 +257,7 @@ class RunView:
         progress = self._progress
         progress.close()
         where = f"{progress.state.counted}/{progress.state.budget}" if progress.state else "0"
-        hint = resume_hint or f"are evolve {self._run_dir} --resume"
+        hint = resume_hint or f"are evolve {self._directory} --resume"
         print(f"{self._prefix}interrupted at {where} counted evaluations; every finished "
               f"evaluation is saved. Resume with: {hint}", file=self._errors)
 
@@ -227,7 +267,7 @@ class RunView:
         Args:
             summary: what :func:`~are_evo.evolution.evolve` returned.
         """
-        run_dir = self._run_dir
+        run_dir = self._directory
         if self._first is not None and self._first.done:
             print(f"{run_dir}: the run is finished ({summary.counted}/{summary.budget} "
                   f"counted evaluations); see 'are runs {run_dir}'", file=self._stream)
@@ -240,7 +280,7 @@ class RunView:
               file=self._stream)
 
 
-class TrainView:
+class TrainView(_View):
     """What ``are train`` prints of a training: its first line (:meth:`started`), its
     progress (a :class:`TrainProgressDisplay`; call the view with each
     :class:`~are_evo.downstream.TrainProgress`, :func:`are_evo.downstream.train`'s
@@ -254,11 +294,7 @@ class TrainView:
         prefix: what the first line and the log lines begin with (``are train: ``).
     """
 
-    def __init__(self, train_dir: str | Path, executor: str, *, stream: TextIO | None = None,
-                 errors: TextIO | None = None, prefix: str = "") -> None:
-        self._train_dir, self._executor, self._prefix = Path(train_dir), executor, prefix
-        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
-        self._progress = TrainProgressDisplay(self._stream, prefix=prefix)
+    _display = TrainProgressDisplay
 
     def started(self, jobs: int, config: TrainConfig, workers: int) -> None:
         """The first line.
@@ -268,7 +304,7 @@ class TrainView:
             config: its configuration.
             workers: evaluations at once.
         """
-        print(f"{self._prefix}{self._train_dir}: {jobs} job(s), budget {config.budget} each, "
+        print(f"{self._prefix}{self._directory}: {jobs} job(s), budget {config.budget} each, "
               f"population {config.population}, seed {config.seed}, on {workers} "
               f"{self._executor} worker(s)", file=self._stream, flush=True)
 
@@ -283,7 +319,7 @@ class TrainView:
         """
         self._progress.close()
         print(f"{self._prefix}interrupted; every finished generation is saved in "
-              f"{self._train_dir / TRAIN_FILENAME}. Resume with: {resume_hint}", file=self._errors)
+              f"{self._directory / TRAIN_FILENAME}. Resume with: {resume_hint}", file=self._errors)
 
     def finished(self, results: Sequence[JobResult]) -> None:
         """Once every job is done: each job's result, and where the results are.
@@ -301,8 +337,8 @@ class TrainView:
                   f"{score} after {result.evaluations} evaluations{stopped}, "
                   f"{format_duration(result.wall_time_s)} of episodes{extra}",
                   file=self._stream)
-        print(f"done: results in {self._train_dir / TRAIN_FILENAME}, best controllers in "
-              f"{self._train_dir / 'trained'}/", file=self._stream)
+        print(f"done: results in {self._directory / TRAIN_FILENAME}, best controllers in "
+              f"{self._directory / 'trained'}/", file=self._stream)
 
 
 class CampaignView:

@@ -65,6 +65,13 @@ class EpisodeResult:
     error: str = ""
     trajectory: Trajectory | None = field(default=None, repr=False, compare=False)
 
+    def line(self) -> str:
+        """The result as one line (what ``are sim`` prints): task, controller, score,
+        status, the simulated and the wall time, the steps."""
+        return (f"{self.task} with {self.controller}: score {self.score:.3f} ({self.status}), "
+                f"{self.sim_time_s:.0f} s simulated in {self.wall_time_s:.2f} s, "
+                f"{self.physics_steps} physics steps, {self.control_steps} control steps")
+
     def to_json(self) -> str:
         """The result as JSON (without the trajectory arrays)."""
         doc = {k: v for k, v in asdict(self).items() if k != "trajectory"}

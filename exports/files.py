@@ -1,4 +1,5 @@
-"""Writing files so that nothing half-written is ever left at the target path."""
+"""Writing files so that nothing half-written is ever left at the target path, and the
+checks of an output file or folder made before any work starts."""
 
 from __future__ import annotations
 
@@ -72,6 +73,80 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write(path, lambda temp: temp.write_text(text), lambda temp: None)
+
+
+def write_npy(path: str | Path, array: np.ndarray) -> Path:
+    """Write ``array`` as a ``.npy`` file atomically (creating the parent folder)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return atomic_write(path, lambda temp: np.save(temp, array), lambda temp: None)
+
+
+def _writable_place(target: Path) -> None:
+    """Refuse a path whose nearest existing ancestor is a file or cannot be written."""
+    ancestor = target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ValueError(f"{target}: {ancestor} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ValueError(f"{target}: cannot write in {ancestor} (permission denied)")
+
+
+def check_output_file(path: str | Path) -> Path:
+    """Refuse, before any work, a file that cannot be written: an existing directory, a
+    path under a file, a folder without write permission.
+
+    Args:
+        path: the file to write.
+
+    Returns:
+        ``path`` as a Path.
+
+    Raises:
+        ValueError: naming the path and the problem.
+    """
+    target = Path(path)
+    if target.is_dir():
+        raise ValueError(f"{target}: is a directory, expected a file")
+    if target.exists() and not os.access(target, os.W_OK):
+        raise ValueError(f"{target}: cannot write it (permission denied)")
+    _writable_place(target)
+    return target
+
+
+def check_output_dir(path: str | Path, *, overwrite: bool = False, replaces: bool = True
+                     ) -> Path:
+    """Refuse, before any work, a directory that cannot be filled: a file, a place without
+    write permission; for a directory the work ``replaces``, also a non-empty one without
+    ``overwrite`` and the current directory (or one holding it).
+
+    Args:
+        path: the directory to fill.
+        overwrite: whether a non-empty directory may be replaced.
+        replaces: whether the work replaces the directory (an export bundle), rather than
+            adding to it (a run, a report).
+
+    Returns:
+        ``path`` as a Path.
+
+    Raises:
+        ValueError: naming the path and the problem.
+    """
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"{target}: is a file, expected a directory")
+    if replaces and target.exists() and any(target.iterdir()):
+        if not overwrite:
+            raise ValueError(f"{target}: exists and is not empty; pass overwrite=True to "
+                             "replace it")
+        if Path.cwd().resolve().is_relative_to(target.resolve()):
+            raise ValueError(f"{target}: is the current directory or holds it, which "
+                             "overwrite=True would replace; choose another directory")
+    if target.exists() and not os.access(target, os.W_OK | os.X_OK):
+        raise ValueError(f"{target}: cannot write in it (permission denied)")
+    _writable_place(target)
+    return target
 
 
 def write_png(path: str | Path, pixels: np.ndarray) -> Path:

@@ -12,16 +12,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import os
 import sys
 from collections.abc import Collection, Sequence
 
 from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add_command
 from are_evo.cli.config_file import parse_args
+from are_evo.progress import configure_logging
 from are_evo.sqlite_store import DatabaseError
 
-__all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "main"]
+__all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "configure_logging", "main"]
 
 
 class _Version(argparse.Action):
@@ -35,23 +35,6 @@ class _Version(argparse.Action):
 
         print(version_line())
         parser.exit(0)
-
-
-def configure_logging(*, verbose: int = 0, quiet: bool = False) -> None:
-    """Show the toolkit's log on stderr: warnings by default, INFO with ``-v`` (MuJoCo's
-    warnings, logger ``are_sim.mujoco``; failed evaluations, ``are_evo``), DEBUG with
-    ``-vv``, errors only with ``-q``."""
-    if quiet:
-        level = logging.ERROR
-    else:
-        level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("are: %(levelname)s: %(name)s: %(message)s"))
-    for name in ("are_design", "are_sim", "exports", "are_evo"):
-        logger = logging.getLogger(name)
-        logger.handlers = [handler]
-        logger.setLevel(level)
-        logger.propagate = False
 
 
 def build_parser(*, full: Collection[str] | None = None) -> argparse.ArgumentParser:

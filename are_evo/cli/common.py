@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import re
 import signal
 from collections.abc import Callable, Mapping, Sequence
@@ -19,8 +18,6 @@ from typing import TYPE_CHECKING, Any
 from are_design.errors import FormatError
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from are_design import Catalogue, Design, Genome
 
 EXIT_BAD_INPUT = 2
@@ -40,6 +37,7 @@ class InputError(Exception):
 #: pass them: (pattern of the library's words, the command line's).
 ARGUMENT_OPTIONS = (
     (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
+    (re.compile(r"\bwhich overwrite=True\b"), "which --overwrite"),
     (re.compile(r"\bpass resume=True\b"), "pass --resume"),
     (re.compile(r"\bcontinue it with resume=True\b"), "continue it with --resume"),
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
@@ -325,22 +323,13 @@ def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], wha
 
 
 def read_text(path: str) -> str:
-    """A file's text, or InputError naming the file and the problem (also for a file
-    larger than any document the toolkit reads, :data:`are_design.jsonio.MAX_JSON_CHARS`,
-    refused before it is read)."""
-    from are_design.jsonio import MAX_JSON_CHARS
+    """:func:`are_design.jsonio.read_text`, its refusal an InputError."""
+    from are_design.jsonio import read_text as read
 
     try:
-        if Path(path).stat().st_size > MAX_JSON_CHARS:
-            raise InputError(f"{path}: larger than {MAX_JSON_CHARS // 2**20} MiB, more than "
-                             "any document the toolkit reads")
-        return Path(path).read_text()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, expected a file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read ({exc})") from None
+        return read(path)
+    except FormatError as exc:
+        raise InputError(str(exc)) from None
 
 
 def load(path: str, parse: Callable[[str], Any]) -> Any:
@@ -399,73 +388,30 @@ def printer(args: argparse.Namespace):
         raise InputError(f"--printer: {exc}") from None
 
 
-def save_npy(path: str, array: np.ndarray) -> None:
-    """Write ``array`` as a ``.npy`` file atomically (creating the folder)."""
-    import numpy as np
-
-    from exports.files import atomic_write
-
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, lambda temp: np.save(temp, array), lambda temp: None)
-
-
 # -- output paths: checked before the work starts ----------------------------------------
 
 
-def _writable_place(target: Path, option: str) -> None:
-    """Refuse a path whose nearest existing ancestor is a file or cannot be written."""
-    ancestor = target.parent
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise InputError(f"{option} {target}: {ancestor} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {target}: cannot write in {ancestor} (permission denied)")
-
-
 def check_output_file(path: str | Path, option: str) -> Path:
-    """Refuse, before any work, a file that cannot be written: an existing directory, a
-    path under a file, a folder without write permission.
+    """:func:`exports.files.check_output_file`, its refusal an InputError after ``option``
+    (``-o``, ``--video``...)."""
+    from exports.files import check_output_file as check
 
-    Args:
-        path: the file to write.
-        option: the option that named it, for the message (``-o``, ``--video``...).
-
-    Raises:
-        InputError: naming the option, the path and the problem.
-    """
-    target = Path(path)
-    if target.is_dir():
-        raise InputError(f"{option} {target}: is a directory, expected a file")
-    if target.exists() and not os.access(target, os.W_OK):
-        raise InputError(f"{option} {target}: cannot write it (permission denied)")
-    _writable_place(target, option)
-    return target
+    return _checked(option, check, path)
 
 
 def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
                      replaces: bool = True) -> Path:
-    """Refuse, before any work, a directory a command cannot fill: a file, a place
-    without write permission; for a command that ``replaces`` the directory, also a
-    non-empty one without ``overwrite`` and the current directory (or one holding it).
+    """:func:`exports.files.check_output_dir`, its refusal an InputError after ``option``."""
+    from exports.files import check_output_dir as check
 
-    Raises:
-        InputError: naming the option, the path and the problem.
-    """
-    target = Path(path)
-    if target.exists() and not target.is_dir():
-        raise InputError(f"{option} {target}: is a file, expected a directory")
-    if replaces and target.exists() and any(target.iterdir()):
-        if not overwrite:
-            raise InputError(f"{option} {target}: exists and is not empty; pass --overwrite "
-                             "to replace it")
-        if Path.cwd().resolve().is_relative_to(target.resolve()):
-            raise InputError(f"{option} {target}: is the current directory or holds it, "
-                             "which --overwrite would replace; choose another directory")
-    if target.exists() and not os.access(target, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {target}: cannot write in it (permission denied)")
-    _writable_place(target, option)
-    return target
+    return _checked(option, check, path, overwrite=overwrite, replaces=replaces)
+
+
+def _checked(option: str, check: Callable[..., Path], *args: Any, **kwargs: Any) -> Path:
+    try:
+        return check(*args, **kwargs)
+    except ValueError as exc:
+        raise InputError(f"{option} {cli_words(str(exc))}") from None
 
 
 # -- shared options ---------------------------------------------------------------------

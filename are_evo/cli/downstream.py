@@ -96,30 +96,14 @@ def cmd_select(args: argparse.Namespace) -> int:
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
                                  printer=printer(args), catalogue=catalogue(args),
                                  voxel_size=args.voxel_size, overwrite=args.overwrite,
-                                 on_select=_print_selection, on_export=exported)
+                                 on_select=lambda selection, path: print(
+                                     f"{selection.to_text()}wrote {path}"),
+                                 on_export=exported)
     except (DatabaseError, ValueError, OSError) as exc:  # ExportError is a ValueError
         raise library_error(exc) from None
     for stale in done.removed:
         print(f"removed {stale}/ (a pick of an earlier selection)")
     return 0
-
-
-def _print_selection(selection, path: Path) -> None:
-    """The selection as ``are select`` prints it: the threshold, the front, the picks."""
-    by_id = dict(zip(selection.ids, zip(selection.fitness, selection.sparsity, strict=True),
-                     strict=True))
-    print(f"threshold: fitness above {selection.threshold:g} ({selection.method}); "
-          f"{len(selection.ids)} design(s) passed; sparsity over k = {selection.k} "
-          "neighbours among all evaluated designs")
-    print(f"front ({len(selection.front)}, fittest end first):")
-    print(f"  {'id':>6} {'fitness':>8} {'sparsity':>8}")
-    for i in selection.front:
-        print(f"  {i:>6} {by_id[i][0]:>8.4f} {by_id[i][1]:>8.4f}")
-    print("picks:")
-    for name, i in selection.picks.items():
-        print(f"  {name:<8} evaluation {i}: fitness {by_id[i][0]:.4f}, "
-              f"sparsity {by_id[i][1]:.4f}")
-    print(f"wrote {path}")
 
 
 # -- train --------------------------------------------------------------------------------

@@ -20,12 +20,11 @@ from are_evo.cli.common import (
     check_output_file,
     load,
     load_robot,
-    save_npy,
     seconds,
     seed,
 )
 from are_sim.controllers.params_file import parameter_vector
-from exports.files import write_text_atomic
+from exports.files import write_npy, write_text_atomic
 
 
 def _robot_and_task(args: argparse.Namespace):
@@ -65,13 +64,6 @@ def _run(scene, task, args: argparse.Namespace, params: np.ndarray | None, **opt
         raise InputError(f"{args.params or '--controller'}: {exc}") from None
 
 
-def _result_line(result) -> str:
-    return (f"{result.task} with {result.controller}: score {result.score:.3f} "
-            f"({result.status}), {result.sim_time_s:.0f} s simulated in "
-            f"{result.wall_time_s:.2f} s, {result.physics_steps} physics steps, "
-            f"{result.control_steps} control steps")
-
-
 def cmd_sim(args: argparse.Namespace) -> int:
     design, task = _robot_and_task(args)
     params = _params(args)
@@ -101,11 +93,11 @@ def cmd_sim(args: argparse.Namespace) -> int:
         draw_trajectory(task, result.trajectory, title=f"{task.name}, {result.controller}: "
                         f"score {result.score:.3f}").savefig(args.trajectory_out, dpi=110)
     if controls is not None:
-        save_npy(args.controls_out, np.array(controls).reshape(len(controls), -1))
+        write_npy(args.controls_out, np.array(controls).reshape(len(controls), -1))
     if args.json:
         sys.stdout.write(result.to_json())
     else:
-        print(_result_line(result))
+        print(result.line())
     return 0
 
 
@@ -124,7 +116,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         except ViewerClosed as closed:
             print(f"are view: {closed}")
             return 0
-        print(_result_line(result))
+        print(result.line())
         print("close the viewer window to quit")
         viewer.wait()
     return 0

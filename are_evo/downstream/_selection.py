@@ -275,6 +275,25 @@ class Selection:
                         for i, f, s in zip(self.ids, self.fitness, self.sparsity, strict=True)],
         }
 
+    def to_text(self) -> str:
+        """The selection as ``are select`` prints it: the threshold, the front (fittest end
+        first) with each member's fitness and sparsity, then the picks.
+
+        Returns:
+            lines of text, each ending in a newline.
+        """
+        by_id = dict(zip(self.ids, zip(self.fitness, self.sparsity, strict=True),
+                         strict=True))
+        lines = [f"threshold: fitness above {self.threshold:g} ({self.method}); "
+                 f"{len(self.ids)} design(s) passed; sparsity over k = {self.k} neighbours "
+                 "among all evaluated designs", f"front ({len(self.front)}, fittest end first):",
+                 f"  {'id':>6} {'fitness':>8} {'sparsity':>8}"]
+        lines += [f"  {i:>6} {by_id[i][0]:>8.4f} {by_id[i][1]:>8.4f}" for i in self.front]
+        lines.append("picks:")
+        lines += [f"  {name:<8} evaluation {i}: fitness {by_id[i][0]:.4f}, "
+                  f"sparsity {by_id[i][1]:.4f}" for name, i in self.picks.items()]
+        return "".join(line + "\n" for line in lines)
+
 
 def _check_threshold(threshold: float) -> float:
     if isinstance(threshold, bool) or not isinstance(threshold, int | float | np.floating) \

@@ -129,3 +129,18 @@ def test_document_json_puts_each_voxel_on_its_line():
         ' "organs": []', "}"]
     with pytest.raises(ValueError):
         document_json({"x": float("nan")})
+
+
+def test_read_text_names_the_file_and_the_problem(tmp_path, monkeypatch):
+    from are_design import jsonio
+    from are_design.errors import FormatError
+
+    (tmp_path / "a.json").write_text("{}")
+    assert jsonio.read_text(tmp_path / "a.json") == "{}"
+    for path, problem in ((tmp_path / "no.json", "no such file"),
+                          (tmp_path, "is a directory, expected a file")):
+        with pytest.raises(FormatError, match=f"^{path}: {problem}$"):
+            jsonio.read_text(path)
+    monkeypatch.setattr(jsonio, "MAX_JSON_CHARS", 1)
+    with pytest.raises(FormatError, match=r"a.json: larger than 0 MiB, more than any"):
+        jsonio.read_text(tmp_path / "a.json")

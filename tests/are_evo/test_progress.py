@@ -142,3 +142,22 @@ def test_campaign_view_follows_the_steps():
         "counted evaluations on 1 serial worker(s)"]
     assert "are train: c/mehk-00: 3 job(s)" in out.getvalue()
     assert err.getvalue().endswith("Resume with: are campaign c\n")
+
+
+def test_configure_logging_shows_the_toolkits_log():
+    import logging
+
+    from are_evo.progress import configure_logging
+
+    stream = io.StringIO()
+    try:
+        configure_logging(verbose=1, stream=stream, prefix="x: ")
+        logging.getLogger("are_evo.test").info("hello")
+        logging.getLogger("are_sim.test").debug("not shown")
+        configure_logging(quiet=True, stream=stream)
+        logging.getLogger("exports.test").warning("not shown either")
+        assert stream.getvalue() == "x: INFO: are_evo.test: hello\n"
+        configure_logging(verbose=5)
+        assert logging.getLogger("are_design").level == logging.DEBUG
+    finally:
+        configure_logging()

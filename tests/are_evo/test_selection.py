@@ -185,6 +185,22 @@ FITNESS = [0.45, 0.9, 0.2, 0.6, 0.5, 0.41, None, 0.95]
 STATUSES = ["ok", "ok", "ok", "unstable", "ok", "ok", "non-viable", "failed"]
 
 
+def test_selection_as_text():
+    selection = Selection(0.4, "mehk", 2, (3, 5, 9), (0.9, 0.6, 0.5), (0.1, 0.3, 0.2),
+                          (3, 5), {"fittest": 3, "middle": 3, "sparsest": 5})
+    assert selection.to_text() == (
+        "threshold: fitness above 0.4 (mehk); 3 design(s) passed; sparsity over k = 2 "
+        "neighbours among all evaluated designs\n"
+        "front (2, fittest end first):\n"
+        "      id  fitness sparsity\n"
+        "       3   0.9000   0.1000\n"
+        "       5   0.6000   0.3000\n"
+        "picks:\n"
+        "  fittest  evaluation 3: fitness 0.9000, sparsity 0.1000\n"
+        "  middle   evaluation 3: fitness 0.9000, sparsity 0.1000\n"
+        "  sparsest evaluation 5: fitness 0.6000, sparsity 0.3000\n")
+
+
 def test_select_run_on_a_small_run(tmp_path):
     ids = make_run(tmp_path, FITNESS, statuses=STATUSES, descriptors=DESCRIPTORS)
     chosen = select_run(tmp_path)

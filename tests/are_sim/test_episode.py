@@ -235,3 +235,11 @@ def test_one_control_period_is_bit_for_bit_one_mj_step_call():
         for field in ("qpos", "qvel", "act", "sensordata"):
             assert np.array_equal(getattr(sim.data, field), getattr(plain, field)), (k, field)
     assert scene.model.opt.disableflags == 0
+
+
+def test_a_result_as_one_line():
+    from are_sim.episode import EpisodeResult
+
+    result = EpisodeResult(0.12345, "ok", 60.0, 1.5, 30000, 3000, "explore", "hk")
+    assert result.line() == ("explore with hk: score 0.123 (ok), 60 s simulated in 1.50 s, "
+                             "30000 physics steps, 3000 control steps")

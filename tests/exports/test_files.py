@@ -1,12 +1,13 @@
-"""``exports.files``: atomic writes and the PNG encoder."""
+"""``exports.files``: atomic writes, the PNG encoder and the checks of output paths."""
 
 import io
+import os
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from exports.files import png_bytes, write_png
+from exports.files import check_output_dir, check_output_file, png_bytes, write_png
 
 
 @pytest.mark.parametrize("channels, mode", [(3, "RGB"), (4, "RGBA")])
@@ -34,3 +35,49 @@ def test_write_png_writes_the_file_and_a_flat_picture_compresses(tmp_path):
 def test_png_refuses_other_pixels(pixels):
     with pytest.raises(ValueError, match="pass uint8"):
         png_bytes(pixels)
+
+
+def test_an_output_file_is_refused_where_it_cannot_be_written(tmp_path):
+    (tmp_path / "file").write_text("x")
+    assert check_output_file(str(tmp_path / "new" / "a.json")) == tmp_path / "new" / "a.json"
+    with pytest.raises(ValueError, match=r"is a directory, expected a file$"):
+        check_output_file(tmp_path)
+    with pytest.raises(ValueError, match=rf"^{tmp_path}/file/a.json: {tmp_path}/file is a "
+                                         "file, not a folder$"):
+        check_output_file(tmp_path / "file" / "a.json")
+
+
+def test_an_output_dir_is_refused_where_it_cannot_be_filled(tmp_path, monkeypatch):
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "x").write_text("x")
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match=r"file: is a file, expected a directory$"):
+        check_output_dir(tmp_path / "file")
+    with pytest.raises(ValueError, match=r"not empty; pass overwrite=True to replace it$"):
+        check_output_dir(tmp_path / "full")
+    assert check_output_dir(tmp_path / "full", overwrite=True) == tmp_path / "full"
+    assert check_output_dir(tmp_path / "full", replaces=False) == tmp_path / "full"
+    monkeypatch.chdir(tmp_path / "full")
+    with pytest.raises(ValueError, match=r"holds it, which overwrite=True would replace"):
+        check_output_dir(tmp_path, overwrite=True)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere")
+def test_a_folder_without_write_permission_is_refused(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    try:
+        with pytest.raises(ValueError, match=r"cannot write in .*locked \(permission denied\)$"):
+            check_output_file(locked / "a.json")
+        with pytest.raises(ValueError, match=r"locked: cannot write in it \(permission denied\)$"):
+            check_output_dir(locked, replaces=False)
+    finally:
+        locked.chmod(0o700)
+
+
+def test_write_npy_creates_the_folder(tmp_path):
+    from exports.files import write_npy
+
+    array = np.arange(6.0).reshape(2, 3)
+    path = write_npy(tmp_path / "new" / "a.npy", array)
+    np.testing.assert_array_equal(np.load(path), array)
