@@ -25,7 +25,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.run_status import format_duration
 
 if TYPE_CHECKING:
@@ -317,6 +316,8 @@ class TrainView(_View):
         Args:
             resume_hint: the command that resumes.
         """
+        from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+
         self._progress.close()
         print(f"{self._prefix}interrupted; every finished generation is saved in "
               f"{self._directory / TRAIN_FILENAME}. Resume with: {resume_hint}", file=self._errors)
@@ -327,6 +328,8 @@ class TrainView(_View):
         Args:
             results: what :func:`~are_evo.downstream.train` returned.
         """
+        from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+
         self._progress.close()
         for result in results:
             score = "-" if result.best_score is None else f"{result.best_score:.4f}"
