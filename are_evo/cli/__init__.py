@@ -1,38 +1,27 @@
-"""The ``are`` command line: a thin shell over the library.
+"""The ``are`` command line: a thin shell over the library, one module per command group
+(:mod:`~are_evo.cli.design`, :mod:`~are_evo.cli.simulation`, :mod:`~are_evo.cli.evolution`,
+:mod:`~are_evo.cli.downstream`; :mod:`~are_evo.cli.common`: what they share).
 
-One module per command group, each adding its commands to the parser and turning bad
-input into :class:`~are_evo.cli.common.InputError`:
-
-* :mod:`~are_evo.cli.design`: ``random``, ``mutate``, ``design``, ``check``, ``export``,
-  ``bom`` (design and fabrication);
-* :mod:`~are_evo.cli.simulation`: ``sim``, ``view``;
-* :mod:`~are_evo.cli.evolution`: ``quickstart``, ``evolve``, ``runs``, ``best``;
-* :mod:`~are_evo.cli.downstream`: ``select``, ``train``, ``campaign``, ``report``;
-* :mod:`~are_evo.cli.common`: input loading, the shared options, formatting.
-
-Every command reads its inputs fully and checks them before it writes anything; bad input
-ends with one line on stderr (``are: FILE: problem``) and exit status 2.
-
-:func:`main` builds in full the parser of the command it runs only: the others' are
-placeholders with their one-line help (:data:`~are_evo.cli.common.COMMANDS`), so that
-``are --help`` and ``are runs`` import no module of another command (the simulator, the
-mesh libraries, matplotlib).
+Every command checks its inputs before it writes anything; bad input ends with one line
+on stderr (``are: FILE: problem``) and exit status 2. :func:`main` builds in full only the
+parser of the command it runs (:data:`~are_evo.cli.common.COMMANDS`), so that ``are
+--help`` and ``are runs`` import neither the simulator, the mesh libraries nor matplotlib.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import os
 import sys
 from collections.abc import Collection, Sequence
 
 from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add_command
 from are_evo.cli.config_file import parse_args
+from are_evo.progress import configure_logging
 from are_evo.sqlite_store import DatabaseError
 
-__all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "main"]
+__all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "configure_logging", "main"]
 
 
 class _Version(argparse.Action):
@@ -46,23 +35,6 @@ class _Version(argparse.Action):
 
         print(version_line())
         parser.exit(0)
-
-
-def configure_logging(*, verbose: int = 0, quiet: bool = False) -> None:
-    """Show the toolkit's log on stderr: warnings by default, INFO with ``-v`` (MuJoCo's
-    warnings, logger ``are_sim.mujoco``; failed evaluations, ``are_evo``), DEBUG with
-    ``-vv``, errors only with ``-q``."""
-    if quiet:
-        level = logging.ERROR
-    else:
-        level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("are: %(levelname)s: %(name)s: %(message)s"))
-    for name in ("are_design", "are_sim", "exports", "are_evo"):
-        logger = logging.getLogger(name)
-        logger.handlers = [handler]
-        logger.setLevel(level)
-        logger.propagate = False
 
 
 def build_parser(*, full: Collection[str] | None = None) -> argparse.ArgumentParser:

@@ -37,7 +37,6 @@ from are_evo.cli.common import (
     seed,
 )
 from are_evo.cli.config_file import add_config_option
-from are_evo.cli.views import CampaignView, TrainingView
 from are_evo.downstream import StopRules
 from are_evo.downstream._selection import (
     DEFAULT_K,
@@ -97,30 +96,14 @@ def cmd_select(args: argparse.Namespace) -> int:
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
                                  printer=printer(args), catalogue=catalogue(args),
                                  voxel_size=args.voxel_size, overwrite=args.overwrite,
-                                 on_select=_print_selection, on_export=exported)
+                                 on_select=lambda selection, path: print(
+                                     f"{selection.to_text()}wrote {path}"),
+                                 on_export=exported)
     except (DatabaseError, ValueError, OSError) as exc:  # ExportError is a ValueError
         raise library_error(exc) from None
     for stale in done.removed:
         print(f"removed {stale}/ (a pick of an earlier selection)")
     return 0
-
-
-def _print_selection(selection, path: Path) -> None:
-    """The selection as ``are select`` prints it: the threshold, the front, the picks."""
-    by_id = dict(zip(selection.ids, zip(selection.fitness, selection.sparsity, strict=True),
-                     strict=True))
-    print(f"threshold: fitness above {selection.threshold:g} ({selection.method}); "
-          f"{len(selection.ids)} design(s) passed; sparsity over k = {selection.k} "
-          "neighbours among all evaluated designs")
-    print(f"front ({len(selection.front)}, fittest end first):")
-    print(f"  {'id':>6} {'fitness':>8} {'sparsity':>8}")
-    for i in selection.front:
-        print(f"  {i:>6} {by_id[i][0]:>8.4f} {by_id[i][1]:>8.4f}")
-    print("picks:")
-    for name, i in selection.picks.items():
-        print(f"  {name:<8} evaluation {i}: fitness {by_id[i][0]:.4f}, "
-              f"sparsity {by_id[i][1]:.4f}")
-    print(f"wrote {path}")
 
 
 # -- train --------------------------------------------------------------------------------
@@ -169,14 +152,15 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
     (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
     status (130 on Ctrl-C)."""
     from are_evo.downstream import train
+    from are_evo.progress import TrainView
 
     executor = open_executor(args)
-    view = TrainingView(train_dir, args.executor)
+    view = TrainView(train_dir, args.executor, prefix="are train: ")
     with executor:
         view.started(job_count, config, executor.workers)
         try:
             results = train(train_dir, jobs, config, executor=executor, resume=resume,
-                            on_record=view.update)
+                            on_record=view)
         except KeyboardInterrupt:
             executor.close(abandon=True)
             view.interrupted(resume_hint)
@@ -285,14 +269,16 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     """Evolve, select and train every run of a campaign with
     :func:`are_evo.campaign.run_campaign`, printing each step."""
     from are_evo.campaign import run_campaign
+    from are_evo.progress import CampaignView
 
     check_executor_options(args)
     directory = check_output_dir(args.directory, "DIR", replaces=False)
-    view = CampaignView(directory, args.executor)
+    view = CampaignView(directory, args.executor,
+                        prefixes=("are campaign: ", "are evolve: ", "are train: "))
     try:
         done = run_campaign(directory, _campaign_config(directory, args),
                             executor=args.executor, workers=args.workers,
-                            address=args.address, on_step=view.step, on_record=view.update)
+                            address=args.address, on_step=view.step, on_record=view)
     except KeyboardInterrupt:
         view.interrupted()
         return 130
@@ -328,7 +314,7 @@ def add_report(sub: argparse._SubParsersAction) -> None:
     from are_evo.report import GALLERY_DEFAULT
 
     p = add_command(
-        sub, "report",
+        sub, "report", cmd_report,
         description="Draw the paper's figures (PNG and SVG) from run databases, with "
                     "selection.json and train.db where present, or from run records, and "
                     "an index.html that shows them all. Each argument is a run directory "
@@ -345,13 +331,12 @@ def add_report(sub: argparse._SubParsersAction) -> None:
                         "picks (default %(default)s; 0 leaves it out)")
     p.add_argument("--seed", type=seed, default=0,
                    help="seed of the random subsample of each density estimate (default 0)")
-    p.set_defaults(func=cmd_report)
 
 
 def add_select(sub: argparse._SubParsersAction) -> None:
     thresholds = ", ".join(f"{t:g} for {m}" for m, t in DEFAULT_THRESHOLDS.items())
     p = add_command(
-        sub, "select",
+        sub, "select", cmd_select,
         description="Keep a run's designs whose fitness is above a threshold, score each "
                     "one's sparsity (mean distance of its morphological descriptor to its "
                     "K nearest among all evaluated designs), take the Pareto front of "
@@ -369,7 +354,6 @@ def add_select(sub: argparse._SubParsersAction) -> None:
                    help="replace existing bundles (and remove the pick folders of an "
                         "earlier selection)")
     add_decode_options(p)
-    p.set_defaults(func=cmd_select)
 
 
 def add_rule_options(p: argparse.ArgumentParser, *,
@@ -383,7 +367,7 @@ def add_rule_options(p: argparse.ArgumentParser, *,
 
 def add_train(sub: argparse._SubParsersAction) -> None:
     p = add_command(
-        sub, "train",
+        sub, "train", cmd_train,
         description="NCMA-ES (CMA-ES with a fading novelty bonus) of an Elman controller "
                     "per robot and task. ROBOT: a genome or design file, results in -o "
                     "DIR/train.db; RUN_DIR: the run's three picks (fittest, middle, "
@@ -403,12 +387,11 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="DIR",
                    help="the training directory for a robot file (required then)")
     add_config_option(p)
-    p.set_defaults(func=cmd_train)
 
 
 def add_campaign(sub: argparse._SubParsersAction) -> None:
     p = add_command(
-        sub, "campaign",
+        sub, "campaign", cmd_campaign,
         description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
                     "select its three picks, train them on every downstream task with "
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
@@ -429,4 +412,3 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
     add_config_option(p)
-    p.set_defaults(func=cmd_campaign)
