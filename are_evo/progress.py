@@ -224,7 +224,7 @@ class RunView(_View):
             view.finished(summary)
 
     Args:
-        run_dir: the run directory.
+        directory: the run directory.
         executor: the executor's name, for the first line.
         stream: where the lines and the progress go (default: standard output).
         errors: where :meth:`interrupted` writes (default: standard error).
@@ -286,7 +286,7 @@ class TrainView(_View):
     ``on_record``) and each job's result (:meth:`finished`).
 
     Args:
-        train_dir: the training directory.
+        directory: the training directory.
         executor: the executor's name, for the first line.
         stream: where the lines and the progress go (default: standard output).
         errors: where :meth:`interrupted` writes (default: standard error).

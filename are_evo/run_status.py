@@ -97,7 +97,25 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
                          f"{_cell(r.voxel_count):>6} {_cell(r.wheels):>6} "
                          f"{_cell(r.limbs):>5} {_cell(r.sensors):>7} {_cell(r.castors):>7}"
                          + ("" if r.status == "ok" else f"  ({r.status})"))
+    lines += rescore_lines(database)
     return "\n".join(lines)
+
+
+def rescore_lines(database: RunDatabase) -> list[str]:
+    """The run's re-scorings (:func:`are_evo.evolution.rescore`) as lines of its status:
+    per controller, the designs and episodes, and their mean recorded and re-scored
+    fitness."""
+    rows = database.rescores()
+    recorded = {r.id: r.fitness for r in database.best(len({r.evaluation_id for r in rows}))}
+    lines = []
+    for controller in sorted({r.controller for r in rows}):
+        mine = [r for r in rows if r.controller == controller]
+        ids = sorted({r.evaluation_id for r in mine})
+        before = [recorded[i] for i in ids if i in recorded]
+        lines.append(f"rescored:  {controller}: {len(ids)} designs, {len(mine)} episodes on "
+                     f"fresh seeds, mean {sum(r.fitness for r in mine) / len(mine):.4f}"
+                     + (f" (recorded {sum(before) / len(before):.4f})" if before else ""))
+    return lines
 
 
 def write_tables(database: RunDatabase, files: Mapping[str, str | Path | None], *,

@@ -79,6 +79,7 @@ COMMANDS = {
     "check": Command("design", "print the printability report of a robot"),
     "export": Command("design", "write the export bundle of a robot"),
     "sim": Command("simulation", "simulate one episode of a robot on a task"),
+    "rescore": Command("evolution", "re-evaluate a run's best designs on fresh seeds"),
     "best": Command("evolution", "export the best designs of a run as bundles"),
     "view": Command("simulation", "watch an episode live in MuJoCo's viewer"),
     "evolve": Command("evolution", "run (or resume) an evolution: MEHK or MEFC"),

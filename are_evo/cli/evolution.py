@@ -29,6 +29,7 @@ from are_evo.cli.common import (
     field_flags,
     field_help,
     library_error,
+    open_executor,
     printer,
 )
 from are_evo.cli.config_file import add_config_option
@@ -227,6 +228,37 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
         raise library_error(exc) from None
 
 
+def cmd_rescore(args: argparse.Namespace) -> int:
+    """Re-evaluate a run's best designs on fresh seeds with
+    :func:`are_evo.evolution.rescore`, printing each design's scores."""
+    from are_evo.evolution import rescore
+
+    check_executor_options(args)
+    executor = open_executor(args)
+    with executor:
+        try:
+            done = rescore(args.run_dir, top=args.top, seeds=args.seeds,
+                           controller=args.controller, executor=executor,
+                           trust_task=args.trust_task, on_record=lambda row, n, total: print(
+                               f"are rescore: {n}/{total} episodes (evaluation "
+                               f"{row.evaluation_id}, seed {row.seed}: {row.fitness:.4f})",
+                               flush=True) if not args.quiet else None)
+        except KeyboardInterrupt:
+            executor.close(abandon=True)
+            print(f"are rescore: interrupted; every finished episode is saved. Continue "
+                  f"with: are rescore {args.run_dir} --top {args.top} --seeds {args.seeds} "
+                  f"--controller {args.controller}", file=sys.stderr)
+            return 130
+        except (ValueError, DatabaseError) as exc:
+            raise library_error(exc) from None
+    for design in done.designs:
+        print(f"evaluation {design.evaluation_id}: recorded {design.recorded:.4f}, re-scored "
+              f"{design.mean:.4f} (" + ", ".join(f"{s:.4f}" for s in design.scores) + ")")
+    print(f"{done.controller}: mean of {len(done.designs)} designs x {args.seeds} seeds "
+          f"{done.mean:.4f}")
+    return 0
+
+
 def cmd_best(args: argparse.Namespace) -> int:
     check_output_dir(args.output, "-o", overwrite=args.overwrite)
     export_best(Path(args.run_dir), Path(args.output), args.n, args, overwrite=args.overwrite)
@@ -253,6 +285,28 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
     add_field_option(p, RunConfig, "seed", default=RunConfig.seed)
     p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
                    printer=None)
+
+
+def add_rescore(sub: argparse._SubParsersAction) -> None:
+    from are_evo.evolution._rescore import RESCORE_CONTROLLERS
+
+    p = add_command(sub, "rescore", cmd_rescore,
+                    description="Evaluate a run's K fittest designs again, each on S fresh "
+                                "episode seeds (none an episode seed of the run), and store "
+                                "every result in the run's database: a re-scoring that "
+                                "stops continues where it stopped.")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("--top", type=count(), default=5, metavar="K",
+                   help="how many of the fittest designs (default 5)")
+    p.add_argument("--seeds", type=count(), default=5, metavar="S",
+                   help="fresh seeds per design (default 5)")
+    p.add_argument("--controller", choices=RESCORE_CONTROLLERS, default="own",
+                   help="own: the run's method's (default), hk: homeokinesis, fixed: the "
+                        "paper's fixed random controller, scripted: the scripted explorer")
+    p.add_argument("--trust-task", action="store_true",
+                   help="import the run's task when it is your own code")
+    p.add_argument("-q", "--quiet", action="store_true", help="no line per episode")
+    add_executor_options(p)
 
 
 def add_best(sub: argparse._SubParsersAction) -> None:
