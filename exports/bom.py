@@ -23,6 +23,7 @@ from are_design.design import Design
 from are_design.mount_holes import MountHoles
 from are_design.print_profiles import Material, Printer, load_profiles
 from are_design.robot_model import RobotModel
+from exports.files import spreadsheet_cell
 from exports.mounting import MountingPlan, mounting_plan
 from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
 from exports.stl import write_stl
@@ -106,8 +107,9 @@ class BillOfMaterials:
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow(COLUMNS)
-        writer.writerows(self._rows())
-        writer.writerow(["assembly", "check", "", "", "", "", "", "", self.assembly])
+        writer.writerows([spreadsheet_cell(cell) for cell in row] for row in self._rows())
+        writer.writerow(["assembly", "check", "", "", "", "", "", "",
+                         spreadsheet_cell(self.assembly)])
         return buffer.getvalue()
 
     def to_markdown(self) -> str:

@@ -1,5 +1,6 @@
-"""Writing files so that nothing half-written is ever left at the target path, and the
-checks of an output file or folder made before any work starts."""
+"""Writing files so that nothing half-written is ever left at the target path, the checks
+of an output file or folder made before any work starts, and CSV cells no spreadsheet
+runs."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import struct
 import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -189,3 +191,23 @@ def png_bytes(pixels: np.ndarray, *, level: int = 3) -> bytes:
 def _png_chunk(kind: bytes, data: bytes) -> bytes:
     """A PNG chunk: length, type, data and the CRC-32 of type and data."""
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+"""The first characters that make a spreadsheet read a cell as a formula."""
+
+
+def spreadsheet_cell(value: Any) -> Any:
+    """A CSV cell that no spreadsheet runs: a text beginning with a formula character
+    (:data:`FORMULA_START`, such as ``=HYPERLINK(...)`` or ``@SUM(...)``) gets a leading
+    ``'``, as OWASP advises against CSV injection; numbers and other texts are unchanged.
+
+    Args:
+        value: the cell's value.
+
+    Returns:
+        the value to write.
+    """
+    if isinstance(value, str) and value.startswith(FORMULA_START):
+        return "'" + value
+    return value

@@ -10,6 +10,8 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
+from exports.files import spreadsheet_cell
+
 #: The axis names of the flat table's point columns (``extents.x``...).
 AXES = ("x", "y", "z")
 
@@ -38,13 +40,16 @@ class EvaluationTable:
     def to_csv(self) -> str:
         """The table as CSV: a header line of the column names, then one line per row;
         an empty field for None, ``True``/``False`` for ``counted``, the descriptor as
-        JSON text; no genome, no whole summary."""
+        JSON text; no genome, no whole summary. A text that a spreadsheet would read as a
+        formula (``=...``, ``@...``: from a crafted database) gets a leading ``'``
+        (:func:`exports.files.spreadsheet_cell`)."""
         out = io.StringIO()
         writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(self.columns)
+        writer.writerow([spreadsheet_cell(name) for name in self.columns])
         for row in self.rows:
-            writer.writerow(["" if value is None else json.dumps(value)
-                             if name == "descriptor" else value for name, value in row.items()])
+            writer.writerow([spreadsheet_cell("" if value is None else json.dumps(value)
+                                              if name == "descriptor" else value)
+                             for name, value in row.items()])
         return out.getvalue()
 
     def to_json(self) -> str:

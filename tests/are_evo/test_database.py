@@ -541,3 +541,18 @@ def test_a_database_holding_sql_of_its_own_is_refused_unread(tmp_path, sql):
             RunDatabase.open(path, readonly=readonly)
         assert str(e.value).startswith(f"{path}: the run database holds what")
         assert "\n" not in str(e.value)
+
+
+def test_the_csv_table_runs_no_formula(run):
+    """Texts a crafted database holds (a worker, an error, a summary key) reach the CSV
+    table with a leading quote when a spreadsheet would run them."""
+    database, _, ame = run
+    candidate = ame.ask()
+    hostile = {**RESULT, "worker": "@SUM(1+1)", "error": '=HYPERLINK("http://x","y")',
+               "summary": {"=cmd": "+cmd|' /C calc'!A0"}}
+    ame.tell(candidate, hostile)
+    database.record(candidate, hostile, True, ame.state())
+    text = database.evaluation_table().to_csv()
+    assert "'@SUM(1+1)" in text and "'=HYPERLINK" in text and "'summary.=cmd" not in text
+    header, row = text.splitlines()[:2]
+    assert all(not cell.startswith(("=", "+", "@")) for cell in header.split(",") + row.split(","))

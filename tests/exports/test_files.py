@@ -81,3 +81,14 @@ def test_write_npy_creates_the_folder(tmp_path):
     array = np.arange(6.0).reshape(2, 3)
     path = write_npy(tmp_path / "new" / "a.npy", array)
     np.testing.assert_array_equal(np.load(path), array)
+
+
+def test_spreadsheet_cells_never_run():
+    """Texts a spreadsheet would read as formulas get a leading quote; the rest is kept."""
+    from exports.files import spreadsheet_cell
+
+    for text in ("=HYPERLINK(\"http://x\")", "+cmd|' /C calc'!A0", "-2+3", "@SUM(A1)",
+                 "\tx", "\rx"):
+        assert spreadsheet_cell(text) == "'" + text
+    for value in ("wheel", "", "a=b", -0.5, 3, None, True):
+        assert spreadsheet_cell(value) == value
