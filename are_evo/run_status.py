@@ -47,7 +47,8 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
     """A run's status as text: configuration, budget used, timings, the best designs.
 
     A run whose database says ``running`` while no driver holds it was stopped without
-    finishing (killed), and the text says to resume it.
+    finishing (killed), and the text says to resume it. Text from the database is shown
+    with its control characters escaped (:func:`terminal_safe`).
 
     Args:
         database: the run's database (read-only is enough).
@@ -98,7 +99,15 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
                          f"{_cell(r.limbs):>5} {_cell(r.sensors):>7} {_cell(r.castors):>7}"
                          + ("" if r.status == "ok" else f"  ({r.status})"))
     lines += rescore_lines(database)
-    return "\n".join(lines)
+    return "\n".join(terminal_safe(line) for line in lines)
+
+
+def terminal_safe(text: str) -> str:
+    """``text`` with every character a terminal would act on (escape sequences, OSC
+    clipboard writes, carriage returns, other control and format characters) written as
+    its Python escape (``\\x1b``), so that text from a crafted database is shown, never run."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in text)
 
 
 def rescore_lines(database: RunDatabase) -> list[str]:

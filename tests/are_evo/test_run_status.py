@@ -81,3 +81,20 @@ def test_a_run_left_running_without_a_driver_says_to_resume(run_dir, tmp_path):
     with RunDatabase.open(copy, readonly=True) as database:
         assert "status:    stopped without finishing (killed?): continue it with " \
             "resume=True;" in run_status(database)
+
+
+def test_text_from_a_crafted_database_reaches_the_terminal_escaped(run_dir, tmp_path):
+    """Escape sequences stored in a run (a screen clear, an OSC 52 clipboard write, a
+    right-to-left override) are shown as their escapes, never sent raw."""
+    from are_evo.run_status import terminal_safe
+
+    copy = tmp_path / "run"
+    shutil.copytree(run_dir, copy)
+    with sqlite3.connect(copy / "run.db") as conn:
+        conn.execute("UPDATE run SET executor = ?", ("x\x1b[2J\x1b]52;c;aGk=\x07\u202e",))
+    conn.close()
+    with RunDatabase.open(copy / "run.db", readonly=True) as database:
+        text = run_status(database)
+    assert "\x1b" not in text and "\x07" not in text and "\u202e" not in text
+    assert "last session: x\\x1b[2J\\x1b]52;c;aGk=\\x07\\u202e, " in text
+    assert terminal_safe("wheel é ✓") == "wheel é ✓"
