@@ -43,6 +43,9 @@ Key = TypeVar("Key", bound="SupportsRichComparison")
 
 EXECUTORS = ("serial", "process", "ray")
 """The executors' names, for :func:`make_executor`."""
+MAX_WORKERS_PER_CORE = 4
+"""The most worker processes per core a process executor starts: each simulates on its
+own, so more only shares the cores (and memory) among more processes."""
 
 
 class WorkerLost(Exception):
@@ -129,16 +132,23 @@ class ProcessExecutor(Executor):
     nothing with the driver (its database connection, its threads).
 
     Args:
-        workers: the number of processes (default: one per core).
+        workers: the number of processes (default: one per core; at most
+            :data:`MAX_WORKERS_PER_CORE` per core).
 
     Raises:
-        ValueError: fewer than one worker.
+        ValueError: fewer than one worker, or more than the machine can run.
     """
 
     def __init__(self, workers: int | None = None) -> None:
-        self.workers = (os.cpu_count() or 1) if workers is None else workers
+        cores = os.cpu_count() or 1
+        self.workers = cores if workers is None else workers
         if self.workers < 1:
             raise ValueError(f"workers must be at least 1, got {self.workers}")
+        if self.workers > MAX_WORKERS_PER_CORE * cores:
+            raise ValueError(f"workers {self.workers}: more than {MAX_WORKERS_PER_CORE} per "
+                             f"core of this machine's {cores}; pass at most "
+                             f"{MAX_WORKERS_PER_CORE * cores} (or use the ray executor on a "
+                             "cluster)")
         self._pool: ProcessPoolExecutor | None = None
         self._lifeline: Connection | None = None  # the driver's end; workers hold the other
         self._owner: dict[Future, ProcessPoolExecutor] = {}

@@ -77,6 +77,10 @@ def test_make_executor():
         make_executor("cluster")
     with pytest.raises(ValueError, match="at least 1"):
         make_executor("process", 0)
+    cores = os.cpu_count() or 1
+    assert make_executor("process", 4 * cores).workers == 4 * cores  # nothing started yet
+    with pytest.raises(ValueError, match=f"workers {4 * cores + 1}: more than 4 per core"):
+        make_executor("process", 4 * cores + 1)
 
 
 # -- the driver on a process pool with dying workers ------------------------------------
