@@ -44,7 +44,7 @@ Key = TypeVar("Key", bound="SupportsRichComparison")
 EXECUTORS = ("serial", "process", "ray")
 """The executors' names, for :func:`make_executor`."""
 MAX_WORKERS_PER_CORE = 4
-"""The most worker processes per core a process executor starts: each simulates on its
+"""Worker processes per core above which a process executor warns: each simulates on its
 own, so more only shares the cores (and memory) among more processes."""
 
 
@@ -132,11 +132,11 @@ class ProcessExecutor(Executor):
     nothing with the driver (its database connection, its threads).
 
     Args:
-        workers: the number of processes (default: one per core; at most
-            :data:`MAX_WORKERS_PER_CORE` per core).
+        workers: the number of processes (default: one per core; more than
+            :data:`MAX_WORKERS_PER_CORE` per core is logged as a warning).
 
     Raises:
-        ValueError: fewer than one worker, or more than the machine can run.
+        ValueError: fewer than one worker.
     """
 
     def __init__(self, workers: int | None = None) -> None:
@@ -145,10 +145,9 @@ class ProcessExecutor(Executor):
         if self.workers < 1:
             raise ValueError(f"workers must be at least 1, got {self.workers}")
         if self.workers > MAX_WORKERS_PER_CORE * cores:
-            raise ValueError(f"workers {self.workers}: more than {MAX_WORKERS_PER_CORE} per "
-                             f"core of this machine's {cores}; pass at most "
-                             f"{MAX_WORKERS_PER_CORE * cores} (or use the ray executor on a "
-                             "cluster)")
+            _log.warning("%d worker processes on %d cores: more than %d per core only "
+                         "shares the cores among more processes", self.workers, cores,
+                         MAX_WORKERS_PER_CORE)
         self._pool: ProcessPoolExecutor | None = None
         self._lifeline: Connection | None = None  # the driver's end; workers hold the other
         self._owner: dict[Future, ProcessPoolExecutor] = {}

@@ -126,7 +126,7 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         executor: where evaluations run: an :class:`~are_evo.executors.Executor` (left
             open), or a name for :func:`~are_evo.executors.make_executor` (started with
             ``workers`` and ``address`` once every check has passed, closed here).
-        workers: the worker count, with an executor name.
+        workers: the worker count, with an executor name (at most the budget).
         address: the Ray cluster to join, with ``executor="ray"``.
         resume: continue the run stored in ``run_dir``.
         trust_task: on resume, import the stored task even when it is your own
@@ -164,6 +164,8 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         else:
             config = config or RunConfig()
             check_new_run_dir(run_dir)
+        if workers is not None:  # more workers than evaluations would only wait
+            workers = min(workers, config.budget)
         pool = stack.enter_context(opened_executor(executor, workers, address))
         name = executor_name(pool)
         if database is None:

@@ -77,10 +77,6 @@ def test_make_executor():
         make_executor("cluster")
     with pytest.raises(ValueError, match="at least 1"):
         make_executor("process", 0)
-    cores = os.cpu_count() or 1
-    assert make_executor("process", 4 * cores).workers == 4 * cores  # nothing started yet
-    with pytest.raises(ValueError, match=f"workers {4 * cores + 1}: more than 4 per core"):
-        make_executor("process", 4 * cores + 1)
 
 
 # -- the driver on a process pool with dying workers ------------------------------------
@@ -215,3 +211,12 @@ def test_dispatcher_gives_up_after_max_attempts():
     assert dispatcher.finished() == [("a", "failed: its worker died 3 times (lost 9)")]
     with pytest.raises(ValueError, match="max_attempts"):
         Dispatcher(SerialExecutor(), str, max_attempts=0)
+
+
+def test_many_workers_per_core_are_warned_about(caplog):
+    cores = os.cpu_count() or 1
+    with caplog.at_level("WARNING", logger="are_evo.executors"):
+        assert make_executor("process", 4 * cores).workers == 4 * cores  # nothing started
+        assert not caplog.records
+        make_executor("process", 4 * cores + 1)
+    assert f"{4 * cores + 1} worker processes on {cores} cores" in caplog.text

@@ -270,3 +270,10 @@ def test_the_step_reaches_every_episode(tmp_path):
                             workers=1) as database:
         drive(config.new_loop(), SerialExecutor(), database, config, evaluator=evaluator)
     assert seen == [0.02, 0.02]
+
+
+def test_workers_are_capped_at_the_budget(tmp_path):
+    seen = []
+    evolve(tmp_path / "run", RunConfig(budget=2, population=2, duration=1.0, seed=3),
+           executor="process", workers=50, on_record=seen.append)
+    assert seen[0].workers == 2
