@@ -24,7 +24,7 @@ import numpy as np
 
 from are_design.errors import FormatError
 from are_design.grid import HEAD_HALF_WIDTH, LENGTH_ROUNDING, N
-from are_design.jsonio import load_json
+from are_design.jsonio import bounded_text, load_json
 from are_design.mount_holes import MountHoles
 from are_design.placed_shapes import CORRIDOR_TOP, PlacedShapes
 from are_design.tuples import float2, float3, int2
@@ -183,7 +183,7 @@ class Catalogue:
     @classmethod
     def load(cls, path: str | Path) -> Catalogue:
         """Read a catalogue file; raises FormatError naming the problem."""
-        return cls.from_json(Path(path).read_text(), source=str(path))
+        return cls.from_json(bounded_text(path), source=str(path))
 
     @classmethod
     def from_json(cls, text: str, *, source: str = "") -> Catalogue:

@@ -29,8 +29,8 @@ import numpy as np
 
 from are_design.errors import FormatError
 
-__all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "document_json", "json_depth", "load_json",
-           "read_text"]
+__all__ = ["MAX_JSON_CHARS", "MAX_JSON_DEPTH", "bounded_text", "document_json", "json_depth",
+           "load_json", "read_text"]
 
 MAX_JSON_CHARS = 16 * 1024 * 1024
 """The longest JSON text read, in characters (16 Mi). A design the toolkit writes is well
@@ -49,9 +49,31 @@ _STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*(?:"|\Z)', re.DOTALL)
 _OPEN, _CLOSE = np.frombuffer(b"[{", dtype=np.uint8), np.frombuffer(b"]}", dtype=np.uint8)
 
 
+def bounded_text(path: str | Path) -> str:
+    """A file's UTF-8 text, read with a bound: a file larger than any document the
+    toolkit reads (:data:`MAX_JSON_CHARS`) is refused after at most that many characters
+    and one, whatever the file is (a device, a pipe, a ``/proc`` file, whose size says 0).
+
+    Raises:
+        FormatError: ``PATH: larger than 16 MiB, ...``.
+        OSError, UnicodeDecodeError: the file cannot be read.
+    """
+    too_large = FormatError(f"{path}: larger than {MAX_JSON_CHARS // 2**20} MiB, more "
+                            "than any document the toolkit reads")
+    if Path(path).stat().st_size > MAX_JSON_CHARS:
+        raise too_large
+    with open(path, encoding="utf-8") as file:
+        text = file.read(MAX_JSON_CHARS + 1)
+    if len(text) > MAX_JSON_CHARS:
+        raise too_large
+    return text
+
+
 def read_text(path: str | Path) -> str:
     """A user's document file's text; a file larger than any document the toolkit reads
-    (:data:`MAX_JSON_CHARS` bytes) is refused before it is read.
+    (:data:`MAX_JSON_CHARS` bytes) is refused before it is read, and whatever the file is
+    (a device, a pipe, a ``/proc`` file, whose size says 0), no more than that many
+    characters and one are ever read.
 
     Args:
         path: the file.
@@ -64,10 +86,7 @@ def read_text(path: str | Path) -> str:
             too large, unreadable).
     """
     try:
-        if Path(path).stat().st_size > MAX_JSON_CHARS:
-            raise FormatError(f"{path}: larger than {MAX_JSON_CHARS // 2**20} MiB, more than "
-                              "any document the toolkit reads")
-        return Path(path).read_text()
+        return bounded_text(path)
     except FileNotFoundError:
         raise FormatError(f"{path}: no such file") from None
     except IsADirectoryError:

@@ -15,7 +15,7 @@ from are_design.design import Design
 from are_design.errors import FormatError
 from are_design.genome import Genome
 from are_design.grid import DEFAULT_VOXEL_SIZE
-from are_design.jsonio import load_json
+from are_design.jsonio import bounded_text, load_json
 
 DESIGN_FORMAT = "are-design"
 """The ``format`` field of a design document."""
@@ -71,7 +71,8 @@ def load_robot(path: str | Path, *, voxel_size: float = DEFAULT_VOXEL_SIZE,
 
     Raises:
         OSError: the file cannot be read.
-        FormatError, ValueError: as :func:`robot_from_json`.
+        FormatError, ValueError: as :func:`robot_from_json`, or a file larger than any
+            robot file (read with a bound, :func:`are_design.jsonio.bounded_text`).
     """
-    return robot_from_json(Path(path).read_text(encoding="utf-8"), voxel_size=voxel_size,
+    return robot_from_json(bounded_text(path), voxel_size=voxel_size,
                            catalogue=catalogue)

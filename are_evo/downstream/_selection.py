@@ -29,7 +29,7 @@ import scipy.sparse
 from numpy.typing import ArrayLike
 
 from are_design.grid import N
-from are_design.jsonio import load_json
+from are_design.jsonio import bounded_text, load_json
 from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
 from exports.files import write_text_atomic
 
@@ -408,7 +408,7 @@ def read_picks(run_dir: str | Path) -> tuple[dict[str, int], str]:
     """
     path = Path(run_dir) / SELECTION_FILENAME
     try:
-        doc = load_json(path.read_text())
+        doc = load_json(bounded_text(path))
         picks, method = check_picks(doc["picks"]), doc["method"]
         if not isinstance(method, str):
             raise ValueError(f"method {str(method)[:80]!r} is not a name")

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from are_design import Genome
-from are_design.jsonio import load_json
+from are_design.jsonio import bounded_text, load_json
 from are_evo.downstream import TrainDatabase
 from are_evo.downstream._selection import SELECTION_FILENAME, check_picks, select_run
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
@@ -292,7 +292,7 @@ def _read_selection(directory: Path) -> SelectionData | None:
     if not path.is_file():
         return _computed_selection(directory)
     try:
-        return selection_from_document(load_json(path.read_text()), source=SELECTION_FILENAME)
+        return selection_from_document(load_json(bounded_text(path)), source=SELECTION_FILENAME)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ReportError(f"{path}: cannot read ({exc})") from None
     except (KeyError, TypeError, ValueError, AttributeError) as exc:

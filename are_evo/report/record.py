@@ -48,7 +48,7 @@ import numpy as np
 
 from are_design import Genome
 from are_design.errors import FormatError
-from are_design.jsonio import load_json
+from are_design.jsonio import bounded_text, load_json
 from are_evo.evolution._database import FILENAME, ORGAN_COLUMNS, Evaluations, RescoreRow
 from are_evo.report.data import (
     ReportError,
@@ -183,8 +183,8 @@ def load_run_record(path: str | Path, *, name: str | None = None) -> RunData:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+        text = bounded_text(path)
+    except (OSError, UnicodeDecodeError, FormatError) as exc:
         raise ReportError(f"{path}: cannot read ({exc})") from None
     try:
         doc = load_json(text)

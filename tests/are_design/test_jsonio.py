@@ -1,6 +1,7 @@
 """One JSON reader for user files: size and nesting limits, no recursion, one-line errors."""
 
 import json
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -144,3 +145,22 @@ def test_read_text_names_the_file_and_the_problem(tmp_path, monkeypatch):
     monkeypatch.setattr(jsonio, "MAX_JSON_CHARS", 1)
     with pytest.raises(FormatError, match=r"a.json: larger than 0 MiB, more than any"):
         jsonio.read_text(tmp_path / "a.json")
+
+
+def test_an_endless_file_is_read_with_a_bound():
+    """A device whose size says 0 (/dev/zero never ends) is refused after the limit plus
+    one character, not read until memory runs out."""
+    import resource
+    import time
+
+    from are_design.jsonio import MAX_JSON_CHARS, read_text
+
+    zero = Path("/dev/zero")
+    if not zero.exists():
+        pytest.skip("no /dev/zero here")
+    started = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with pytest.raises(FormatError, match="/dev/zero: larger than 16 MiB"):
+        read_text(zero)
+    grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert time.perf_counter() - started < 10 and grown_kib < 8 * MAX_JSON_CHARS // 1024
