@@ -11,10 +11,13 @@ parser of the command it runs (:data:`~are_evo.cli.common.COMMANDS`), so that ``
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
+import signal
 import sys
-from collections.abc import Collection, Sequence
+import threading
+from collections.abc import Collection, Iterator, Sequence
 
 from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add_command
 from are_evo.cli.config_file import parse_args
@@ -85,8 +88,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"are: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     configure_logging(verbose=args.verbose, quiet=args.quiet)
+    received: list[int] = []
+    with _signals_as_interrupts(received):
+        return _run(args, received)
+
+
+@contextlib.contextmanager
+def _signals_as_interrupts(received: list[int]) -> Iterator[None]:
+    """SIGTERM and SIGHUP take Ctrl-C's path (a ``KeyboardInterrupt``: the command cleans
+    up, saves what it did, says so in one line) while the block runs; the signal is
+    appended to ``received``."""
+    def interrupt(signum: int, _frame: object) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        return args.func(args)
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def _run(args: argparse.Namespace, received: list[int]) -> int:
+    """The command's exit status, every failure as one line on stderr."""
+    try:
+        status = args.func(args)
+    except KeyboardInterrupt:  # a command that does not save anything stops here
+        print("are: interrupted", file=sys.stderr)
+        status = 130
     except (InputError, DatabaseError) as exc:  # a database read after the checks, too
         print(f"are: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -94,6 +127,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except OSError as exc:  # a write the checks before the work could not foresee
-        where = exc.filename or "are"
-        print(f"are: {where}: {exc.strerror or exc}", file=sys.stderr)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"are: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    return 128 + received[0] if received and status == 130 else status
