@@ -14,7 +14,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TextIO
 
-from are_evo.evolution._database import EvaluationTable, RunDatabase, driver_running
+from are_evo.evolution._database import EvaluationTable, RunDatabase
+from are_evo.sqlite_store import driver_running
 
 TABLE_FORMATS: dict[str, Callable[[EvaluationTable], str]] = {
     "csv": EvaluationTable.to_csv, "json": EvaluationTable.to_json}

@@ -141,6 +141,15 @@ def lock_held(path: Path) -> bool:
     return False
 
 
+def driver_running(path: str | Path) -> bool:
+    """Whether a driver holds the database at ``path`` open for writing now (False
+    where its lock file cannot be read: nobody can tell)."""
+    try:
+        return lock_held(Path(path))
+    except OSError:
+        return False
+
+
 def _at_rest(path: Path) -> bool:
     """Whether no driver holds ``path`` and its write-ahead log holds nothing: a reader
     may then open it ``immutable``, which makes no ``-wal`` or ``-shm`` file beside it (a

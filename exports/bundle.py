@@ -9,12 +9,14 @@ place at the end, so a failed export leaves nothing half-written.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -173,7 +175,8 @@ def mesh_files(model: RobotModel) -> dict[str, str]:
 def export_bundle(design: Design, directory: str | Path, *, genome: Genome | None = None,
                   catalogue: Catalogue | None = None, printer: Printer | None = None,
                   formats: Sequence[str] = FORMATS, overwrite: bool = False,
-                  use_slicer: bool = False, mesh_uri: str = "") -> Bundle:
+                  use_slicer: bool = False, mesh_uri: str = "",
+                  evaluation: Mapping[str, Any] | None = None) -> Bundle:
     """Write the bundle of one robot into ``directory``.
 
     Args:
@@ -190,6 +193,8 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         mesh_uri: how robot.urdf names its meshes: ``""`` relative paths,
             ``package://NAME/`` (the bundle is the ROS package NAME) or ``file://``
             (absolute URIs of the bundle's place); :func:`exports.urdf.check_mesh_uri`.
+        evaluation: where the robot comes from (its run, evaluation, score and everything
+            that replays its episode), written as ``evaluation.json`` when given.
 
     Returns:
         what was written.
@@ -234,6 +239,10 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         job = _Job(model, design, plan, bom, catalogue, staging, meshes, uri_prefix,
                    Triangles.of(model), title, files=sorted(set(meshes.values())))
         files = _write_all(job, genome, verdict, set(formats))
+        if evaluation is not None:
+            (staging / "evaluation.json").write_text(json.dumps(dict(evaluation), indent=1)
+                                                     + "\n")
+            files = sorted([*files, "evaluation.json"])
         _replace_dir(staging, place)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

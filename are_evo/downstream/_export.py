@@ -19,6 +19,7 @@ from are_evo.downstream._selection import (
     write_selection,
 )
 from are_evo.evolution._database import FILENAME, RunDatabase
+from are_evo.evolution._run import provenance
 from exports.bundle import Bundle, export_bundle
 
 PICK_FOLDER = re.compile(r"(fittest|middle|sparsest)_id[0-9]+")
@@ -88,6 +89,8 @@ def select_and_export(run_dir: str | Path, out: str | Path | None = None, *,
     if target is not None:  # decoded before anything is written
         with RunDatabase.open(Path(run_dir) / FILENAME, readonly=True) as database:
             genomes = database.genomes(set(selection.picks.values()))
+            info = database.run_info()
+            rows = database.rows(selection.picks.values())
         designs = {i: (decode(genome, voxel_size=voxel_size, catalogue=catalogue), genome)
                    for i, genome in genomes.items()}
     try:
@@ -103,7 +106,8 @@ def select_and_export(run_dir: str | Path, out: str | Path | None = None, *,
         design, genome = designs[i]
         bundles[name] = export_bundle(design, target / f"{name}_id{i}", genome=genome,
                                       catalogue=catalogue, printer=printer,
-                                      overwrite=overwrite)
+                                      overwrite=overwrite,
+                                      evaluation=provenance(run_dir, info, rows[i]))
         if on_export is not None:
             on_export(name, i, bundles[name])
     removed = prune_stale(target, PICK_FOLDER, {b.directory.name for b in bundles.values()})

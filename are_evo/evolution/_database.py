@@ -18,9 +18,8 @@ by anyone while the run goes on. Tables:
   (:func:`are_evo.evolution.rescore`), one row per (evaluation, controller, seed index):
   the seed, the score, the status, times, worker, episode summary, error (version 2).
 
-Readers go through :class:`RunDatabase`'s reading methods; :meth:`RunDatabase.evaluation_table`
-gives every evaluation as one flat table for pandas (``docs/guide/reading-runs.md`` lists
-its columns and this schema).
+Readers go through :class:`RunDatabase`'s reading methods (``docs/guide/reading-runs.md``
+lists the flat table's columns and this schema).
 """
 
 from __future__ import annotations
@@ -43,7 +42,6 @@ from are_evo.sqlite_store import (
     SQLiteStore,
     StoreFormat,
     json_or_null,
-    lock_held,
     lock_path,
     reading,
 )
@@ -297,15 +295,6 @@ def _row(row: sqlite3.Row) -> EvaluationRow:
                          row["limbs"], row["sensors"], row["castors"])
 
 
-def driver_running(path: str | Path) -> bool:
-    """Whether a driver holds the run database at ``path`` open for writing now (False
-    where its lock file cannot be read: nobody can tell)."""
-    try:
-        return lock_held(Path(path))
-    except OSError:
-        return False
-
-
 def only_leftovers(run_dir: str | Path) -> bool:
     """Whether a directory holds nothing but what a :meth:`RunDatabase.create` killed
     before it finished leaves behind (its lock, its temporary file), or nothing at all."""
@@ -478,6 +467,13 @@ class RunDatabase(SQLiteStore):
         """How many evaluations counted against the budget."""
         return self._conn.execute("SELECT count(*) FROM evaluation WHERE counted = 1"
                                   ).fetchone()[0]
+
+    @reading
+    def rows(self, ids: Iterable[int]) -> dict[int, EvaluationRow]:
+        """The recorded evaluations of ``ids``, by id (missing ids are left out)."""
+        rows = self.query(f"SELECT {_ROW_COLUMNS} FROM evaluation WHERE id IN (SELECT value "
+                          "FROM json_each(?))", (json.dumps([int(i) for i in ids]),))
+        return {row["id"]: _row(row) for row in rows}
 
     @reading
     def best(self, n: int, *, ok_only: bool = True) -> list[EvaluationRow]:

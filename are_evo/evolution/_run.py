@@ -32,6 +32,7 @@ from are_evo.evolution._database import (
     DatabaseError,
     EvaluationRow,
     RunDatabase,
+    RunInfo,
     RunSummary,
     only_leftovers,
 )
@@ -43,6 +44,7 @@ from are_evo.evolution._evaluation import (
     unrecorded_physics,
 )
 from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
+from are_evo.version import commit, version
 from exports.bundle import Bundle, export_bundle
 
 
@@ -242,6 +244,22 @@ def drive(ame: AME, executor: Executor, database: RunDatabase, config: RunConfig
                 on_record(candidate, result, counted)
 
 
+def provenance(run_dir: str | Path, info: RunInfo, row: EvaluationRow) -> dict[str, Any]:
+    """Where an exported robot comes from, as a bundle's ``evaluation.json`` holds it:
+    the run, the evaluation, its score and status, and everything that replays its
+    episode (method, task, duration, profile, physics step, episode seed, the run's
+    controller parameters), with the toolkit's version and commit."""
+    config = info.config
+    return {"format": "are-evaluation", "version": 1, "run": str(Path(run_dir).resolve()),
+            "evaluation_id": row.id, "fitness": row.fitness, "status": row.status,
+            "method": config["method"], "task": config["task"],
+            "duration": config["duration"], "profile": config.get("profile"),
+            "timestep": config.get("timestep"), "run_seed": info.seed,
+            "episode_seed": episode_seed(info.seed, row.id),
+            "controller_params": controller_params(config["method"], info.seed),
+            "toolkit": {"version": version(), "commit": commit()}}
+
+
 BEST_FOLDER = re.compile(r"[0-9]{2,}_id[0-9]+")
 """The names of the bundle folders :func:`export_best` writes: ``<rank>_id<evaluation id>``."""
 
@@ -281,6 +299,7 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
     with RunDatabase.open(Path(run_dir) / FILENAME, readonly=True) as database:
         rows = database.best(n)
         genomes = database.genomes(row.id for row in rows)
+        info = database.run_info()
         if any(isinstance(row.id, bool) or not isinstance(row.id, int) for row in rows):
             # the folder names hold only the rank and the id: digits, nothing from a path
             raise DatabaseError(f"{database.path}: an evaluation id that is not a number")
@@ -292,7 +311,8 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
         genome = genomes[row.id]
         design = decode(genome, voxel_size=voxel_size, catalogue=catalogue)
         bundle = export_bundle(design, target / f"{rank:02d}_id{row.id}", genome=genome,
-                               catalogue=catalogue, printer=printer, overwrite=overwrite)
+                               catalogue=catalogue, printer=printer, overwrite=overwrite,
+                               evaluation=provenance(run_dir, info, row))
         exported.append((row, bundle))
         if on_export is not None:
             on_export(rank, row, bundle)

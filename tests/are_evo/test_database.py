@@ -15,7 +15,8 @@ import pytest
 
 from are_design import decode
 from are_evo.evolution import AME, RunConfig
-from are_evo.evolution._database import DatabaseError, RunDatabase, driver_running
+from are_evo.evolution._database import DatabaseError, RunDatabase
+from are_evo.sqlite_store import driver_running
 
 RESULT = {"fitness": 0.25, "status": "ok", "wall_time_s": 0.5, "sim_time_s": 60.0,
           "voxel_count": 321, "extents": [0.2, 0.1, 0.05],
@@ -351,7 +352,8 @@ def archived(tmp_path):
 
 
 READERS = """
-from are_evo.evolution._database import DatabaseError, RunDatabase, driver_running
+from are_evo.evolution._database import DatabaseError, RunDatabase
+from are_evo.sqlite_store import driver_running
 from are_evo.report import load_run
 from are_evo.evolution import evolve, export_best, run_config
 from are_evo.downstream import select_run
@@ -456,7 +458,8 @@ def test_a_driven_run_in_an_unwritable_directory_is_not_read_immutable(archived)
     try:
         freeze(archived)
         code = """
-        from are_evo.evolution._database import DatabaseError, RunDatabase, driver_running
+        from are_evo.evolution._database import DatabaseError, RunDatabase
+        from are_evo.sqlite_store import driver_running
         try:
             RunDatabase.open(os.path.join(sys.argv[1], "run.db"), readonly=True).close()
             seen = {"opened": True}

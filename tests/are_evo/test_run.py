@@ -277,3 +277,27 @@ def test_workers_are_capped_at_the_budget(tmp_path):
     evolve(tmp_path / "run", RunConfig(budget=2, population=2, duration=1.0, seed=3),
            executor="process", workers=50, on_record=seen.append)
     assert seen[0].workers == 2
+
+
+def test_an_exported_robot_says_where_it_comes_from(tmp_path):
+    """evaluation.json in every bundle of are best (and are select -o) names the run, the
+    evaluation, its score and what replays its episode."""
+    import json
+
+    from are_evo.downstream import select_and_export
+    from are_evo.evolution import episode_seed, export_best
+
+    run_dir = tmp_path / "run"
+    evolve(run_dir, CONFIG, executor=SerialExecutor())
+    ((row, bundle),) = export_best(run_dir, tmp_path / "best", 1)
+    doc = json.loads((bundle.directory / "evaluation.json").read_text())
+    assert (doc["format"], doc["evaluation_id"], doc["fitness"]) == ("are-evaluation", row.id,
+                                                                     row.fitness)
+    assert doc["episode_seed"] == episode_seed(3, row.id) and doc["run"] == str(run_dir.resolve())
+    assert (doc["method"], doc["task"], doc["duration"], doc["timestep"]) == (
+        "mehk", "explore", 2.0, TIMESTEP) and "version" in doc["toolkit"]
+    assert "evaluation.json" in bundle.files
+    done = select_and_export(run_dir, tmp_path / "picks", threshold=0.0)
+    for name, picked in done.bundles.items():
+        doc = json.loads((picked.directory / "evaluation.json").read_text())
+        assert doc["evaluation_id"] == done.selection.picks[name]
