@@ -12,7 +12,7 @@ from ._database import (
     RunSummary,
 )
 from ._evaluation import METHODS, episode_seed, evaluate
-from ._rescore import Rescoring, rescore
+from ._rescore import Rescoring, replay, rescore
 from ._run import RunProgress, evolve, export_best, run_config
 
 __all__ = [
@@ -33,6 +33,7 @@ __all__ = [
     "evaluate",
     "evolve",
     "export_best",
+    "replay",
     "rescore",
     "run_config",
 ]

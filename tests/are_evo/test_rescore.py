@@ -144,3 +144,19 @@ def test_a_version_1_run_database_opens_with_an_empty_rescore_table(fresh):
     rescore(fresh, top=1, seeds=1, executor=SerialExecutor())  # the driver migrates in place
     with sqlite3.connect(fresh / "run.db") as conn:
         assert conn.execute("PRAGMA user_version").fetchone() == (2,)
+
+
+@pytest.mark.parametrize("method", ["mehk", "mefc", "mefc-are"])
+def test_replay_gives_the_recorded_score_bit_for_bit(tmp_path, method):
+    from are_evo.evolution import replay
+
+    run_dir = tmp_path / method
+    evolve(run_dir, RunConfig(method=method, budget=3, population=2, duration=2.0, seed=4),
+           executor=SerialExecutor())
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        ids = [row.id for row in database.best(3, ok_only=False)]
+    for i in ids:
+        recorded, again = replay(run_dir, i)
+        assert again["fitness"] == recorded  # exactly, not approximately
+    with pytest.raises(ValueError, match="no evaluation 999"):
+        replay(run_dir, 999)
