@@ -19,6 +19,7 @@ from are_design.errors import FormatError
 
 if TYPE_CHECKING:
     from are_design import Catalogue, Design, Genome
+    from are_evo.evolution import KeptConfigError
 
 EXIT_BAD_INPUT = 2
 MAX_SEED = 2**63 - 1
@@ -43,6 +44,13 @@ ARGUMENT_OPTIONS = (
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
     (re.compile(r"\btrust_task=True\b"), "--trust-task"),
+    # are_evo.downstream.plan_training's (are train's)
+    (re.compile(r"^argument out(=|: )"), "-o "),
+    (re.compile(r"\bpass out=None\b"), "leave -o out"),
+    (re.compile(r"\bneeds out=DIR\b"), "needs -o DIR"),
+    (re.compile(r"^argument tasks="), "--task "),
+    (re.compile(r"^argument tasks:"), "--task:"),
+    (re.compile(r"^argument config: "), "train: "),
 )
 
 
@@ -318,6 +326,16 @@ def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], wha
             raise InputError(f"{flags[name]} {value}: the {what} was started with "
                              f"{getattr(stored, name)}, and a {continued} {what} keeps its "
                              "configuration")
+
+
+def kept_error(error: KeptConfigError, flags: Mapping[str, str], *,
+               shown: Mapping[str, Any] | None = None) -> InputError:
+    """A value differing from a stored configuration
+    (:class:`~are_evo.evolution.KeptConfigError`) as the command line says it: the
+    field's option (``flags``) and the value as given (``shown``, by field; default the
+    value the library was given)."""
+    value = (shown or {}).get(error.field, error.value)
+    return InputError(f"{flags[error.field]} {value}: {error.reason}")
 
 
 # -- input files ------------------------------------------------------------------------

@@ -10,7 +10,6 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from are_design.grid import DEFAULT_VOXEL_SIZE
 from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
@@ -30,21 +29,22 @@ from are_evo.cli.common import (
     count,
     field_flags,
     fraction,
+    kept_error,
     library_error,
-    load_robot,
     open_executor,
     printer,
     seed,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.downstream import StopRules
+from are_evo.downstream._plan import TASKS_TEXT as TASK_HELP
+from are_evo.downstream._plan import parse_tasks
 from are_evo.downstream._selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
 )
-from are_evo.downstream._train_database import DOWNSTREAM_TASKS, FILENAME, TrainConfig
+from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
-from are_evo.evolution._database import FILENAME as RUN_FILENAME
 
 #: The help sentences ``are campaign`` gives the fields of its runs and trainings where
 #: they differ from the fields' own (``are evolve``'s and ``are train``'s).
@@ -54,7 +54,6 @@ CAMPAIGN_HELP = {"budget": "counted evaluations per run ({default})",
                  "train_budget": "NCMA-ES evaluations per pick and task ({default})",
                  "novelty_step": "novelty weight moved to the score per generation "
                                  "({default})"}
-TASK_HELP = f"{', '.join(DOWNSTREAM_TASKS)}, a comma-separated list of them, or all"
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
 RULE_FLAGS = field_flags(*StopRules().stop_rules())
@@ -109,43 +108,6 @@ def cmd_select(args: argparse.Namespace) -> int:
 # -- train --------------------------------------------------------------------------------
 
 
-def parse_tasks(text: str | None) -> tuple[str, ...] | None:
-    """``--task``/``--tasks``: downstream task names, comma-separated, or ``all``."""
-    if text is None:
-        return None
-    if text == "all":
-        return DOWNSTREAM_TASKS
-    names = tuple(dict.fromkeys(t.strip() for t in text.split(",") if t.strip()))
-    unknown = [t for t in names if t not in DOWNSTREAM_TASKS]
-    if unknown or not names:
-        raise InputError(f"--task {text}: expected {TASK_HELP}")
-    return names
-
-
-def _run_jobs(run_dir: Path, tasks: tuple[str, ...]) -> list:
-    from are_evo.downstream import run_jobs
-
-    try:
-        return run_jobs(run_dir, tasks)
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc) from None
-
-
-def _file_jobs(path: str, tasks: tuple[str, ...]) -> list:
-    """The jobs of one robot file on ``tasks``."""
-    from are_evo.downstream import TrainJob
-
-    design, _ = load_robot(path, argparse.Namespace(voxel_size=DEFAULT_VOXEL_SIZE,
-                                                    catalogue=None))
-    if not design.viable:
-        raise InputError(f"{path}: the design is not viable ({design.reason}); nothing "
-                         "to train")
-    try:
-        return [TrainJob(Path(path).stem, task, design.to_json()) for task in tasks]
-    except ValueError as exc:  # the file's name names the outputs
-        raise InputError(f"{path}: {exc}; rename the file") from None
-
-
 def run_training(train_dir: Path, jobs: list | None, job_count: int, config: TrainConfig,
                  args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
     """Train with :func:`are_evo.downstream.train` on the executor ``args`` names
@@ -172,58 +134,22 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from are_evo.downstream import TrainDatabase
+    """Plan a training with :func:`are_evo.downstream.plan_training` and run it."""
+    from are_evo.downstream import plan_training
+    from are_evo.evolution import KeptConfigError
 
     check_executor_options(args)
-    source = Path(args.source)
-    is_run = source.is_dir()
-    if not source.exists():
-        raise InputError(f"{source}: no such file or directory")
-    if is_run:
-        if args.output:
-            raise InputError(f"-o {args.output}: a run directory trains in place "
-                             f"({source}/{FILENAME}); leave -o out")
-        if not (source / RUN_FILENAME).is_file():
-            raise InputError(f"{source}: not a run directory (no run.db)")
-        train_dir = source
-    elif not args.output:
-        raise InputError(f"{source}: training a robot file needs -o DIR (where train.db goes)")
-    else:
-        train_dir = check_output_dir(args.output, "-o", replaces=False)
-    path = train_dir / FILENAME
-    tasks = parse_tasks(args.task)
-    given = _given(args, TRAIN_FLAGS)
-    if args.resume:
-        try:
-            with TrainDatabase.open(path, readonly=True) as database:
-                stored, jobs_stored = database.config(), database.jobs()
-            config = TrainConfig.from_dict(stored)
-        except (DatabaseError, ValueError, TypeError, KeyError) as exc:
-            raise InputError(str(exc) if isinstance(exc, DatabaseError)
-                             else f"{path}: corrupt training configuration ({exc})") from None
-        check_kept(given, config, TRAIN_FLAGS, "training", shown=vars(args))
-        if tasks is not None and set(tasks) != {j.job.task for j in jobs_stored}:
-            raise InputError(f"--task {args.task}: the training was started for "
-                             + ", ".join(sorted({j.job.task for j in jobs_stored})))
-        jobs = None if is_run else _file_jobs(args.source, tuple(dict.fromkeys(
-            j.job.task for j in jobs_stored)))
-        job_count = len(jobs_stored)
-    else:
-        if path.exists():
-            raise InputError(f"{path}: a training is there; pass --resume to continue it, "
-                             "or choose another directory")
-        if tasks is None:
-            raise InputError("--task: say which tasks to train on: " + TASK_HELP)
-        try:
-            config = TrainConfig(**given)
-        except ValueError as exc:
-            raise InputError(f"train: {exc}") from None
-        jobs = _run_jobs(source, tasks) if is_run else _file_jobs(args.source, tasks)
-        job_count = len(jobs)
+    try:
+        plan = plan_training(args.source, args.output, tasks=args.task,
+                             config=_given(args, TRAIN_FLAGS), resume=args.resume)
+    except KeptConfigError as exc:
+        raise kept_error(exc, TRAIN_FLAGS, shown=vars(args)) from None
+    except (ValueError, DatabaseError) as exc:
+        raise library_error(exc) from None
     resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
         + " --resume"
-    return run_training(train_dir, jobs, job_count, config, args, resume=args.resume,
-                        resume_hint=resume_hint)
+    return run_training(plan.directory, plan.jobs, plan.job_count, plan.config, args,
+                        resume=args.resume, resume_hint=resume_hint)
 
 
 # -- campaign -----------------------------------------------------------------------------
@@ -235,7 +161,10 @@ def _campaign_given(args: argparse.Namespace) -> dict:
     if "methods" in given:
         given["methods"] = tuple(m.strip() for m in given["methods"].split(",") if m.strip())
     if "tasks" in given:
-        given["tasks"] = parse_tasks(given["tasks"])
+        try:
+            given["tasks"] = parse_tasks(given["tasks"])
+        except ValueError as exc:
+            raise library_error(exc) from None
     if "thresholds" in given:
         try:
             pairs = [item.split("=") for item in given["thresholds"].split(",")]

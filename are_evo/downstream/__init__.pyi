@@ -3,6 +3,7 @@ lazily."""
 
 from ._export import SelectionExport, select_and_export
 from ._ncmaes import NCMAES, StopRules, novelty
+from ._plan import TrainingPlan, parse_tasks, plan_training
 from ._selection import (
     DEFAULT_THRESHOLDS,
     Selection,
@@ -28,10 +29,13 @@ __all__ = [
     "TrainDatabase",
     "TrainJob",
     "TrainProgress",
+    "TrainingPlan",
     "evaluate_controller",
     "novelty",
     "pareto_front",
+    "parse_tasks",
     "picks",
+    "plan_training",
     "run_jobs",
     "select_and_export",
     "select_run",

@@ -12,6 +12,7 @@ from ._database import (
     RunSummary,
 )
 from ._evaluation import METHODS, episode_seed, evaluate
+from ._kept import KeptConfigError, changed_field, check_kept
 from ._rescore import Rescoring, rescore
 from ._run import RunProgress, evolve, export_best, run_config
 
@@ -22,6 +23,7 @@ __all__ = [
     "DatabaseError",
     "EvaluationRow",
     "Evaluations",
+    "KeptConfigError",
     "RescoreRow",
     "Rescoring",
     "RunConfig",
@@ -29,6 +31,8 @@ __all__ = [
     "RunInfo",
     "RunProgress",
     "RunSummary",
+    "changed_field",
+    "check_kept",
     "episode_seed",
     "evaluate",
     "evolve",
