@@ -25,6 +25,7 @@ import json
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 from are_design.jsonio import load_json
@@ -35,13 +36,14 @@ from are_evo.downstream import (
     TrainConfig,
     TrainDatabase,
     TrainProgress,
+    parse_tasks,
     run_jobs,
     select_and_export,
     train,
 )
 from are_evo.downstream._selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
-from are_evo.evolution import RunConfig, RunProgress, RunSummary, evolve
+from are_evo.evolution import RunConfig, RunProgress, RunSummary, check_kept, evolve
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._evaluation import METHODS, unrecorded_physics
 from are_evo.executors import Executor, opened_executor
@@ -187,6 +189,74 @@ class CampaignConfig:
             parts["run"]["timestep"] = parts["train"]["timestep"] = values["timestep"]
         return cls(**{k: v for k, v in values.items() if k in own},
                    run=RunConfig(**parts["run"]), train=TrainConfig(**parts["train"]))
+
+    @staticmethod
+    def parse_flat(values: Mapping[str, Any]) -> dict[str, Any]:
+        """Values in the flat layout (:meth:`flat`'s names) with the texts of the list
+        fields parsed: ``methods`` (comma-separated), ``tasks``
+        (:func:`are_evo.downstream.parse_tasks`) and ``thresholds``
+        (``METHOD=VALUE`` pairs, comma-separated: ``mehk=0.4,mefc=0.2``); the other values,
+        and list fields that are not texts, as given.
+
+        Args:
+            values: flat values by name.
+
+        Returns:
+            the values, parsed.
+
+        Raises:
+            ValueError: tasks or thresholds that cannot be read (``argument NAME=TEXT:
+                ...``).
+        """
+        parsed = dict(values)
+        if isinstance(parsed.get("methods"), str):
+            parsed["methods"] = tuple(m.strip() for m in parsed["methods"].split(",")
+                                      if m.strip())
+        if isinstance(parsed.get("tasks"), str):
+            parsed["tasks"] = parse_tasks(parsed["tasks"])
+        text = parsed.get("thresholds")
+        if isinstance(text, str):
+            try:
+                pairs = [item.split("=") for item in text.split(",")]
+                parsed["thresholds"] = {m.strip(): float(t) for m, t in pairs}
+            except ValueError:
+                raise ValueError(f"argument thresholds={text}: expected METHOD=VALUE "
+                                 "pairs, e.g. mehk=0.4,mefc=0.2") from None
+        return parsed
+
+    @classmethod
+    def for_directory(cls, directory: str | Path, values: Mapping[str, Any]
+                      ) -> CampaignConfig | None:
+        """The configuration of a new campaign in ``directory`` from flat values (those
+        left out keep their defaults); for a campaign whose ``campaign.json`` exists,
+        None once the values are checked against it.
+
+        Args:
+            directory: the campaign's directory.
+            values: flat values by name (:meth:`from_flat`; texts: :meth:`parse_flat`).
+
+        Returns:
+            the new campaign's configuration, or None for an existing campaign.
+
+        Raises:
+            ValueError: a ``campaign.json`` that cannot be read (the message names it), a
+                value differing from the stored one
+                (:class:`~are_evo.evolution.KeptConfigError`), values the configuration
+                refuses (``argument config: ...``).
+        """
+        path = Path(directory) / FILENAME
+        if path.exists():
+            try:
+                stored = cls.from_json(path.read_text())
+            except (OSError, ValueError) as exc:
+                raise ValueError(f"{path}: {exc}") from None
+            check_kept(values, SimpleNamespace(**stored.flat()), "campaign",
+                       continued="continued")
+            return None
+        try:
+            return cls.from_flat(values)
+        except ValueError as exc:
+            raise ValueError(f"argument config: {exc}") from None
 
     def to_json(self) -> str:
         """The configuration document of ``campaign.json`` (version 4)."""

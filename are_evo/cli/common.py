@@ -50,7 +50,8 @@ ARGUMENT_OPTIONS = (
     (re.compile(r"\bneeds out=DIR\b"), "needs -o DIR"),
     (re.compile(r"^argument tasks="), "--task "),
     (re.compile(r"^argument tasks:"), "--task:"),
-    (re.compile(r"^argument config: "), "train: "),
+    # are_evo.campaign.CampaignConfig.parse_flat's (are campaign's)
+    (re.compile(r"^argument thresholds="), "--thresholds "),
 )
 
 
@@ -63,10 +64,13 @@ def cli_words(text: str) -> str:
     return text
 
 
-def library_error(error: BaseException | str) -> InputError:
+def library_error(error: BaseException | str, *, command: str | None = None) -> InputError:
     """A refusal of the library (or a line that quotes one) as the command line's
-    one-line error (:func:`cli_words`)."""
-    return InputError(cli_words(str(error)))
+    one-line error (:func:`cli_words`); with ``command``, a refusal of the configuration
+    (``argument config: ...``) as the command's (``train: ...``)."""
+    text = cli_words(str(error))
+    return InputError(re.sub(r"^argument config: ", f"{command}: ", text) if command
+                      else text)
 
 
 @dataclass(frozen=True)

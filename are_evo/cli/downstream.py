@@ -6,16 +6,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
-from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
     OFF,
     ON,
-    InputError,
     add_command,
     add_decode_options,
     add_executor_options,
@@ -24,7 +21,6 @@ from are_evo.cli.common import (
     add_timestep_option,
     catalogue,
     check_executor_options,
-    check_kept,
     check_output_dir,
     count,
     field_flags,
@@ -38,7 +34,6 @@ from are_evo.cli.common import (
 from are_evo.cli.config_file import add_config_option
 from are_evo.downstream import StopRules
 from are_evo.downstream._plan import TASKS_TEXT as TASK_HELP
-from are_evo.downstream._plan import parse_tasks
 from are_evo.downstream._selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
@@ -145,7 +140,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     except KeptConfigError as exc:
         raise kept_error(exc, TRAIN_FLAGS, shown=vars(args)) from None
     except (ValueError, DatabaseError) as exc:
-        raise library_error(exc) from None
+        raise library_error(exc, command="train") from None
     resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
         + " --resume"
     return run_training(plan.directory, plan.jobs, plan.job_count, plan.config, args,
@@ -156,42 +151,24 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def _campaign_given(args: argparse.Namespace) -> dict:
-    """The campaign's configuration values given on the command line, parsed."""
-    given = _given(args, CAMPAIGN_FLAGS)
-    if "methods" in given:
-        given["methods"] = tuple(m.strip() for m in given["methods"].split(",") if m.strip())
-    if "tasks" in given:
-        try:
-            given["tasks"] = parse_tasks(given["tasks"])
-        except ValueError as exc:
-            raise library_error(exc) from None
-    if "thresholds" in given:
-        try:
-            pairs = [item.split("=") for item in given["thresholds"].split(",")]
-            given["thresholds"] = {m.strip(): float(t) for m, t in pairs}
-        except ValueError:
-            raise InputError(f"--thresholds {args.thresholds}: expected METHOD=VALUE pairs, "
-                             "e.g. mehk=0.4,mefc=0.2") from None
-    return given
+    """The campaign's configuration values given on the command line, parsed
+    (:meth:`are_evo.campaign.CampaignConfig.parse_flat`)."""
+    try:
+        return CampaignConfig.parse_flat(_given(args, CAMPAIGN_FLAGS))
+    except ValueError as exc:
+        raise library_error(exc) from None
 
 
 def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig | None:
-    """The configuration of a new campaign from the options given; for a campaign whose
-    ``campaign.json`` exists, None once the options given are checked against it."""
-    path = directory / CAMPAIGN_FILENAME
-    given = _campaign_given(args)
-    if path.exists():
-        try:
-            stored = CampaignConfig.from_json(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise InputError(f"{path}: {exc}") from None
-        check_kept(given, SimpleNamespace(**stored.flat()), CAMPAIGN_FLAGS, "campaign",
-                   continued="continued", shown=vars(args))
-        return None
+    """:meth:`are_evo.campaign.CampaignConfig.for_directory` of the options given."""
+    from are_evo.evolution import KeptConfigError
+
     try:
-        return CampaignConfig.from_flat(given)
+        return CampaignConfig.for_directory(directory, _campaign_given(args))
+    except KeptConfigError as exc:
+        raise kept_error(exc, CAMPAIGN_FLAGS, shown=vars(args)) from None
     except ValueError as exc:
-        raise InputError(f"campaign: {exc}") from None
+        raise library_error(exc, command="campaign") from None
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:

@@ -207,3 +207,36 @@ def test_run_campaign_from_python_reports_each_step_and_continues(tmp_path):
                                          "given replicates 2"):
         run_campaign(tmp_path / "c", dataclasses.replace(config, replicates=2),
                      executor="serial")
+
+
+def test_parse_flat_reads_the_texts_of_the_list_fields():
+    assert CampaignConfig.parse_flat({"methods": " mefc, mehk,", "tasks": "push,hill",
+                                      "thresholds": "mehk=0.3, mefc = 0.1",
+                                      "budget": 5}) == {
+        "methods": ("mefc", "mehk"), "tasks": ("push", "hill"),
+        "thresholds": {"mehk": 0.3, "mefc": 0.1}, "budget": 5}
+    assert CampaignConfig.parse_flat({"tasks": ("hill",)}) == {"tasks": ("hill",)}
+    for text in ("x", "mehk=0.4,mefc", "mehk=a"):
+        with pytest.raises(ValueError, match=f"^argument thresholds={text}: expected "
+                                             "METHOD=VALUE pairs"):
+            CampaignConfig.parse_flat({"thresholds": text})
+    with pytest.raises(ValueError, match=r"^argument tasks=fly: expected"):
+        CampaignConfig.parse_flat({"tasks": "fly"})
+
+
+def test_for_directory_makes_a_new_configuration_or_checks_the_stored_one(tmp_path):
+    from are_evo.evolution import KeptConfigError
+
+    config = CampaignConfig.for_directory(tmp_path, {"replicates": 2, "train_budget": 7})
+    assert config == CampaignConfig.from_flat({"replicates": 2, "train_budget": 7})
+    with pytest.raises(ValueError, match=r"^argument config: replicates must be"):
+        CampaignConfig.for_directory(tmp_path, {"replicates": 0})
+    (tmp_path / "campaign.json").write_text(config.to_json())
+    assert CampaignConfig.for_directory(tmp_path, {"replicates": 2}) is None
+    with pytest.raises(KeptConfigError) as refused:
+        CampaignConfig.for_directory(tmp_path, {"replicates": 2, "train_budget": 8})
+    assert (refused.value.field, refused.value.stored) == ("train_budget", 7)
+    assert "a continued campaign keeps its configuration" in str(refused.value)
+    (tmp_path / "campaign.json").write_text("{")
+    with pytest.raises(ValueError, match=r"campaign\.json: not JSON"):
+        CampaignConfig.for_directory(tmp_path, {})
