@@ -308,30 +308,6 @@ def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *
                                         choices=options.get("choices", ()), **(values or {})))
 
 
-def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], what: str, *,
-               continued: str = "resumed", shown: dict[str, Any] | None = None) -> None:
-    """Refuse options that differ from a stored configuration: a continued run, training
-    or campaign keeps its own.
-
-    Args:
-        given: the options given, by field name.
-        stored: the stored configuration (its attributes are the fields).
-        flags: field name -> its option, for the message.
-        what: what was started (``run``, ``training``, ``campaign``).
-        continued: how the message says it goes on (``resumed``, ``continued``).
-        shown: field name -> the value to show for it (default: the value given).
-
-    Raises:
-        InputError: naming the first option that differs.
-    """
-    for name, value in given.items():
-        if value != getattr(stored, name):
-            value = (shown or {}).get(name, value)
-            raise InputError(f"{flags[name]} {value}: the {what} was started with "
-                             f"{getattr(stored, name)}, and a {continued} {what} keeps its "
-                             "configuration")
-
-
 def kept_error(error: KeptConfigError, flags: Mapping[str, str], *,
                shown: Mapping[str, Any] | None = None) -> InputError:
     """A value differing from a stored configuration

@@ -11,8 +11,6 @@ import numpy as np
 
 from are_evo.campaign import CampaignConfig
 from are_evo.cli.common import (
-    OFF,
-    ON,
     add_command,
     add_decode_options,
     add_executor_options,
@@ -63,12 +61,10 @@ CAMPAIGN_FLAGS = {**field_flags("replicates", "methods", "budget", "population",
 
 
 def _given(args: argparse.Namespace, flags: dict[str, str]) -> dict:
-    """The configuration values given on the command line, by field (a stop rule's
-    ``off`` None, ``--ipop on/off`` True/False; ``off`` for another option is a value
-    like any, which its field checks)."""
-    given = {k: getattr(args, k) for k in flags if getattr(args, k) is not None}
-    return {k: (v == ON if k == "ipop" else None if v == OFF and k in RULE_FLAGS else v)
-            for k, v in given.items()}
+    """The configuration values given on the command line, by field, the rules' texts read
+    (:meth:`are_evo.downstream.StopRules.parse_texts`)."""
+    return StopRules.parse_texts({k: getattr(args, k) for k in flags
+                                  if getattr(args, k) is not None})
 
 
 # -- select -------------------------------------------------------------------------------

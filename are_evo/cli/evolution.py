@@ -21,13 +21,13 @@ from are_evo.cli.common import (
     add_timestep_option,
     catalogue,
     check_executor_options,
-    check_kept,
     check_output_dir,
     check_output_file,
     cli_words,
     count,
     field_flags,
     field_help,
+    kept_error,
     library_error,
     open_executor,
     printer,
@@ -85,13 +85,14 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
     name); for a resumed run, None once the options given are checked against the
     stored configuration."""
     if resume:
-        from are_evo.evolution import run_config
+        from are_evo.evolution import KeptConfigError, check_kept, run_config
 
         try:
-            stored = run_config(run_dir)
+            check_kept(given, run_config(run_dir), "run")
+        except KeptConfigError as exc:
+            raise kept_error(exc, CONFIG_FLAGS) from None
         except DatabaseError as exc:
             raise library_error(exc) from None
-        check_kept(given, stored, CONFIG_FLAGS, "run")
         return None
     from are_evo.evolution._run import check_new_run_dir
 

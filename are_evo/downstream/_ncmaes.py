@@ -271,6 +271,22 @@ class StopRules:
         """
         return StopRules(**StopRules.stop_rules(config))
 
+    @staticmethod
+    def parse_texts(values: Mapping[str, Any]) -> dict[str, Any]:
+        """Configuration values by field with the rules' texts read: ``off`` for a rule
+        is None (the rule off), ``ipop`` is True for ``on`` (False otherwise); any other
+        value (``off`` for another field too) as given, for its field to check.
+
+        Args:
+            values: values by field name (those of the command line: ``are train``'s).
+
+        Returns:
+            the values, the rules' read.
+        """
+        rules = {f.name for f in fields(StopRules)}
+        return {k: (v == "on" if k == "ipop" else None if v == "off" and k in rules else v)
+                for k, v in values.items()}
+
     def stop_rules(self) -> dict[str, Any]:
         """The rules' values by name (of this object, or of a configuration that extends
         it), as a stored configuration holds them."""

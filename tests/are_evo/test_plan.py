@@ -92,3 +92,13 @@ def test_a_resumed_training_keeps_its_configuration_and_tasks(tmp_path, robot, d
     with pytest.raises(ValueError, match=r"^argument tasks=push: the training was started "
                                          r"for hill$"):
         plan_training(robot, out, tasks="push", resume=True)
+
+
+def test_stop_rules_read_the_texts_of_the_command_line():
+    from are_evo.downstream import StopRules
+
+    assert StopRules.parse_texts({"target": "off", "collapse_std": 0.1, "ipop": "on",
+                                  "budget": 4}) == {
+        "target": None, "collapse_std": 0.1, "ipop": True, "budget": 4}
+    assert StopRules.parse_texts({"ipop": "off", "methods": "off"}) == {
+        "ipop": False, "methods": "off"}
