@@ -173,3 +173,77 @@ def run_config_toml(run_dir: str | Path) -> str:
         comment += (" on today's physics (the run was made before runs recorded their "
                     "physics step)")
     return config_toml(doc, comment=comment)
+
+
+#: The files :func:`check_outputs` checks: the evaluation tables (:data:`TABLE_FORMATS`)
+#: and the run record (:func:`write_record`).
+OUTPUT_NAMES = (*TABLE_FORMATS, "record")
+
+
+def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
+                  ) -> dict[str, Path | None]:
+    """Check, before any work, the files a run's tables and record go to.
+
+    Args:
+        run_dir: the run's directory (its ``run.db``).
+        files: name (of :data:`OUTPUT_NAMES`) -> its file, ``-`` for standard output;
+            a name whose file is None or empty is not asked for.
+
+    Returns:
+        name -> the file (None: standard output), for each name asked for.
+
+    Raises:
+        ValueError: more than one to standard output, a file that cannot be written, one
+            of the run database's files, a record not named ``.json`` (the messages name
+            the arguments: ``argument csv=OUT: ...``).
+    """
+    from are_evo.evolution._database import FILENAME
+    from exports.files import check_output_file
+
+    database = Path(run_dir) / FILENAME
+    given = {name: files[name] for name in OUTPUT_NAMES if files.get(name)}
+    piped = [name for name, out in given.items() if out == "-"]
+    if len(piped) > 1:
+        raise ValueError(f"{', '.join(f'argument {name}=-' for name in piped)}: only one "
+                         "table or record can go to standard output")
+    outputs: dict[str, Path | None] = {}
+    for name, out in given.items():
+        try:
+            outputs[name] = None if out == "-" else check_output_file(out)
+        except ValueError as exc:
+            raise ValueError(f"argument {name}: {exc}") from None
+    for name, out in outputs.items():
+        if out is not None and out.resolve().parent == database.resolve().parent \
+                and out.name.startswith(database.name):
+            raise ValueError(f"argument {name}={out}: is one of the run database's files; "
+                             "choose another name")
+    record = outputs.get("record")
+    if record is not None and record.suffix.lower() != ".json":
+        raise ValueError(f"argument record={record}: expected a .json file name (*.run.json "
+                         "for 'are report CAMPAIGN_DIR' to find it)")
+    return outputs
+
+
+def write_record(run_dir: str | Path, out: str | Path | None, *,
+                 stream: TextIO | None = None) -> tuple[Path, int] | None:
+    """Write a run's record (:func:`are_evo.report.write_run_record`; its ``train.db`` left
+    out).
+
+    Args:
+        run_dir: the run's directory.
+        out: the record's file; None: ``stream``.
+        stream: where a record without a file goes (default: standard output).
+
+    Returns:
+        the file written and its counted evaluations (None for ``stream``).
+
+    Raises:
+        ReportError: the run cannot be read (:class:`are_evo.report.ReportError`).
+    """
+    from are_evo.report import load_run, record_text, run_record, write_run_record
+
+    run = load_run(run_dir, training=False)
+    if out is None:
+        (stream or sys.stdout).write(record_text(run_record(run)))
+        return None
+    return write_run_record(run, out), len(run.evaluations)

@@ -128,7 +128,7 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
-    from are_evo.run_status import run_config_toml, run_status, write_tables
+    from are_evo.run_status import check_outputs, run_config_toml, run_status, write_tables
 
     if args.config:
         if args.plot or args.csv or args.json or args.record:
@@ -141,18 +141,19 @@ def cmd_runs(args: argparse.Namespace) -> int:
         raise InputError(f"--plot {plot}: no such folder {plot.parent}")
     if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
         raise InputError(f"--plot {plot}: expected a .png or .svg file name")
-    path = Path(args.run_dir) / FILENAME
-    outputs = check_outputs(args, path)
+    try:
+        outputs = check_outputs(args.run_dir, vars(args))
+    except ValueError as exc:
+        raise library_error(exc) from None
     piped = None in outputs.values()  # standard output carries a table or the record only
     say = functools.partial(print, file=sys.stderr) if piped else print
-    with RunDatabase.open(path, readonly=True) as database:
+    with RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True) as database:
         if not piped:
             print(cli_words(run_status(database, top=args.top)))
-        write_tables(database, {flag[2:]: out for flag, out in outputs.items()
-                                if flag != "--record"},
+        write_tables(database, {k: out for k, out in outputs.items() if k != "record"},
                      on_write=lambda out, rows: say(f"wrote {out} ({rows} evaluations)"))
-        if "--record" in outputs:
-            write_record(Path(args.run_dir), outputs["--record"], say=say)
+        if "record" in outputs:
+            _write_record(args.run_dir, outputs["record"], say)
         if plot is None:
             return 0
         from are_evo.report import RunData, figure_evolution, save_figure_file
@@ -166,49 +167,17 @@ def cmd_runs(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The file options of ``are runs`` that take ``-`` for standard output: the evaluation
-#: tables (:data:`are_evo.run_status.TABLE_FORMATS`) and the run record.
-OUTPUT_OPTIONS = ("--csv", "--json", "--record")
-
-
-def check_outputs(args: argparse.Namespace, database: Path) -> dict[str, Path | None]:
-    """The ``--csv``, ``--json`` and ``--record`` files of ``are runs``, checked before any
-    work: option -> the file (None: standard output, ``-``), for each option given; no
-    two to standard output, none replacing the run ``database``, a record ``.json``."""
-    given = {flag: getattr(args, flag[2:]) for flag in OUTPUT_OPTIONS
-             if getattr(args, flag[2:])}
-    piped = [flag for flag, out in given.items() if out == "-"]
-    if len(piped) > 1:
-        raise InputError(f"{', '.join(f'{flag} -' for flag in piped)}: only one table or "
-                         "record can go to standard output")
-    outputs = {flag: None if out == "-" else check_output_file(out, flag)
-               for flag, out in given.items()}
-    for flag, out in outputs.items():
-        if out is not None and out.resolve().parent == database.resolve().parent \
-                and out.name.startswith(database.name):
-            raise InputError(f"{flag} {out}: is one of the run database's files; choose "
-                             "another name")
-    record = outputs.get("--record")
-    if record is not None and record.suffix.lower() != ".json":
-        raise InputError(f"--record {record}: expected a .json file name (*.run.json for "
-                         "'are report CAMPAIGN_DIR' to find it)")
-    return outputs
-
-
-def write_record(run_dir: Path, out: Path | None, *, say: Callable[[str], None]) -> None:
-    """Write a run's record (:func:`are_evo.report.write_run_record`; its ``train.db``
-    left out) to ``out`` (None: standard output)."""
-    from are_evo.report import ReportError, load_run, record_text, run_record, write_run_record
+def _write_record(run_dir: str, out: Path | None, say: Callable[[str], None]) -> None:
+    """:func:`are_evo.run_status.write_record`, saying the file written."""
+    from are_evo.report import ReportError
+    from are_evo.run_status import write_record
 
     try:
-        run = load_run(run_dir, training=False)
+        written = write_record(run_dir, out)
     except ReportError as exc:
         raise library_error(exc) from None
-    if out is None:
-        sys.stdout.write(record_text(run_record(run)))
-    else:
-        say(f"wrote {write_run_record(run, out)} (run record: {len(run.evaluations)} "
-            "counted evaluations)")
+    if written is not None:
+        say(f"wrote {written[0]} (run record: {written[1]} counted evaluations)")
 
 
 def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,

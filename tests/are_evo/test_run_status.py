@@ -15,9 +15,11 @@ import pytest
 from are_evo.evolution import RunConfig, RunDatabase, evolve
 from are_evo.run_status import (
     TABLE_FORMATS,
+    check_outputs,
     format_duration,
     run_config_toml,
     run_status,
+    write_record,
     write_tables,
 )
 
@@ -81,3 +83,27 @@ def test_a_run_left_running_without_a_driver_says_to_resume(run_dir, tmp_path):
     with RunDatabase.open(copy, readonly=True) as database:
         assert "status:    stopped without finishing (killed?): continue it with " \
             "resume=True;" in run_status(database)
+
+
+def test_check_outputs_refuses_before_any_work(run_dir, tmp_path):
+    table, record = tmp_path / "t.csv", tmp_path / "r.run.json"
+    assert check_outputs(run_dir, {"csv": table, "json": "-", "record": record,
+                                   "top": 5, "plot": None}) == {
+        "csv": table, "json": None, "record": record}
+    assert check_outputs(run_dir, {"csv": None, "json": ""}) == {}
+    (tmp_path / "a_file").write_text("x")
+    cases = [({"csv": "-", "record": "-"}, "^argument csv=-, argument record=-: only one "),
+             ({"json": run_dir / "run.db-wal"}, "^argument json=.*run database's files"),
+             ({"record": tmp_path / "r.txt"}, "^argument record=.*expected a .json file"),
+             ({"csv": tmp_path / "a_file" / "t.csv"}, "^argument csv: .*is a file")]
+    for files, match in cases:
+        with pytest.raises(ValueError, match=match):
+            check_outputs(run_dir, files)
+
+
+def test_write_record_to_a_file_and_a_stream(run_dir, tmp_path):
+    path, counted = write_record(run_dir, tmp_path / "r.run.json")
+    assert path == tmp_path / "r.run.json" and counted == 4
+    stream = io.StringIO()
+    assert write_record(run_dir, None, stream=stream) is None
+    assert json.loads(stream.getvalue()) == json.loads(path.read_text())
