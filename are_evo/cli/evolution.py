@@ -81,31 +81,16 @@ def cmd_evolve(args: argparse.Namespace) -> int:
 
 
 def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
-    """The configuration of a new run from the options given (by :data:`CONFIG_FLAGS`
-    name); for a resumed run, None once the options given are checked against the
-    stored configuration."""
-    if resume:
-        from are_evo.evolution import KeptConfigError, check_kept, run_config
-
-        try:
-            check_kept(given, run_config(run_dir), "run")
-        except KeptConfigError as exc:
-            raise kept_error(exc, CONFIG_FLAGS) from None
-        except DatabaseError as exc:
-            raise library_error(exc) from None
-        return None
-    from are_evo.evolution._run import check_new_run_dir
+    """:func:`are_evo.evolution.plan_run` of the options given (by :data:`CONFIG_FLAGS`
+    name): a new run's configuration, or None for a resumed run, checked."""
+    from are_evo.evolution import KeptConfigError, plan_run
 
     try:
-        check_new_run_dir(run_dir)
-    except ValueError as exc:
-        raise library_error(exc) from None
-    from are_evo.evolution import RunConfig
-
-    try:
-        return RunConfig(**given)
-    except ValueError as exc:
-        raise InputError(f"evolve: {exc}") from None
+        return plan_run(run_dir, given, resume=resume)
+    except KeptConfigError as exc:
+        raise kept_error(exc, CONFIG_FLAGS) from None
+    except (ValueError, DatabaseError) as exc:
+        raise library_error(exc, command="evolve") from None
 
 
 def cmd_quickstart(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ from ._database import (
 from ._evaluation import METHODS, episode_seed, evaluate
 from ._kept import KeptConfigError, changed_field, check_kept
 from ._rescore import Rescoring, rescore
-from ._run import RunProgress, evolve, export_best, run_config
+from ._run import RunProgress, evolve, export_best, plan_run, run_config
 
 __all__ = [
     "AME",
@@ -37,6 +37,7 @@ __all__ = [
     "evaluate",
     "evolve",
     "export_best",
+    "plan_run",
     "rescore",
     "run_config",
 ]

@@ -16,7 +16,7 @@ from __future__ import annotations
 import contextlib
 import re
 import sqlite3
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,6 +42,7 @@ from are_evo.evolution._evaluation import (
     failed_result,
     unrecorded_physics,
 )
+from are_evo.evolution._kept import check_kept
 from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
 from exports.bundle import Bundle, export_bundle
 
@@ -321,6 +322,37 @@ def check_new_run_dir(run_dir: str | Path) -> None:
         hint = " (it holds a run: pass resume=True to continue it)" if (
             run_dir / FILENAME).exists() else ""
         raise ValueError(f"{run_dir}: exists and is not empty{hint}; choose a new RUN_DIR")
+
+
+def plan_run(run_dir: str | Path, config: Mapping[str, Any], *, resume: bool
+             ) -> RunConfig | None:
+    """The configuration to pass :func:`evolve`, checked before any work: for a new run
+    a :class:`RunConfig` of the values given (the directory checked by
+    :func:`check_new_run_dir`); for a resumed run None, once the values given are
+    checked against its stored configuration (:func:`~are_evo.evolution.check_kept`).
+
+    Args:
+        run_dir: the run directory.
+        config: :class:`RunConfig` values by field (a resumed run's must be its own).
+        resume: whether the run continues.
+
+    Returns:
+        the new run's configuration, or None for a resumed run.
+
+    Raises:
+        DatabaseError: a resumed run's database cannot be read.
+        ValueError: a value differing from the stored one
+            (:class:`~are_evo.evolution.KeptConfigError`), a directory a new run cannot
+            go in, values the configuration refuses (``argument config: ...``).
+    """
+    if resume:
+        check_kept(config, run_config(run_dir), "run")
+        return None
+    check_new_run_dir(run_dir)
+    try:
+        return RunConfig(**config)
+    except ValueError as exc:
+        raise ValueError(f"argument config: {exc}") from None
 
 
 def _resumed(run_dir: Path, config: RunConfig | None, trust_task: bool

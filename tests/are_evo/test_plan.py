@@ -102,3 +102,19 @@ def test_stop_rules_read_the_texts_of_the_command_line():
         "target": None, "collapse_std": 0.1, "ipop": True, "budget": 4}
     assert StopRules.parse_texts({"ipop": "off", "methods": "off"}) == {
         "ipop": False, "methods": "off"}
+
+
+def test_plan_run_makes_a_new_configuration_or_checks_the_stored_one(tmp_path):
+    from are_evo.evolution import RunConfig, evolve, plan_run
+
+    run_dir = tmp_path / "run"
+    assert plan_run(run_dir, {"budget": 2, "population": 2, "duration": 1.0},
+                    resume=False) == RunConfig(budget=2, population=2, duration=1.0)
+    with pytest.raises(ValueError, match=r"^argument config: "):
+        plan_run(run_dir, {"budget": 0}, resume=False)
+    evolve(run_dir, RunConfig(budget=2, population=2, duration=1.0), executor="serial")
+    with pytest.raises(ValueError, match="pass resume=True"):
+        plan_run(run_dir, {}, resume=False)
+    assert plan_run(run_dir, {"budget": 2}, resume=True) is None
+    with pytest.raises(KeptConfigError, match=r"^budget=3: the run was started with 2"):
+        plan_run(run_dir, {"budget": 3}, resume=True)
