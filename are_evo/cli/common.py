@@ -19,6 +19,7 @@ from are_design.errors import FormatError
 
 if TYPE_CHECKING:
     from are_design import Catalogue, Design, Genome
+    from are_evo.evolution import KeptConfigError
 
 EXIT_BAD_INPUT = 2
 MAX_SEED = 2**63 - 1
@@ -43,6 +44,16 @@ ARGUMENT_OPTIONS = (
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
     (re.compile(r"\btrust_task=True\b"), "--trust-task"),
+    # are_evo.downstream.plan_training's (are train's)
+    (re.compile(r"^argument out(=|: )"), "-o "),
+    (re.compile(r"\bpass out=None\b"), "leave -o out"),
+    (re.compile(r"\bneeds out=DIR\b"), "needs -o DIR"),
+    (re.compile(r"^argument tasks="), "--task "),
+    (re.compile(r"^argument tasks:"), "--task:"),
+    # are_evo.run_status.check_outputs's (are runs's)
+    (re.compile(r"\bargument (csv|json|record)(=|: )"), r"--\1 "),
+    # are_evo.campaign.CampaignConfig.parse_flat's (are campaign's)
+    (re.compile(r"^argument thresholds="), "--thresholds "),
 )
 
 
@@ -55,10 +66,13 @@ def cli_words(text: str) -> str:
     return text
 
 
-def library_error(error: BaseException | str) -> InputError:
+def library_error(error: BaseException | str, *, command: str | None = None) -> InputError:
     """A refusal of the library (or a line that quotes one) as the command line's
-    one-line error (:func:`cli_words`)."""
-    return InputError(cli_words(str(error)))
+    one-line error (:func:`cli_words`); with ``command``, a refusal of the configuration
+    (``argument config: ...``) as the command's (``train: ...``)."""
+    text = cli_words(str(error))
+    return InputError(re.sub(r"^argument config: ", f"{command}: ", text) if command
+                      else text)
 
 
 @dataclass(frozen=True)
@@ -296,28 +310,14 @@ def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *
                                         choices=options.get("choices", ()), **(values or {})))
 
 
-def check_kept(given: dict[str, Any], stored: object, flags: dict[str, str], what: str, *,
-               continued: str = "resumed", shown: dict[str, Any] | None = None) -> None:
-    """Refuse options that differ from a stored configuration: a continued run, training
-    or campaign keeps its own.
-
-    Args:
-        given: the options given, by field name.
-        stored: the stored configuration (its attributes are the fields).
-        flags: field name -> its option, for the message.
-        what: what was started (``run``, ``training``, ``campaign``).
-        continued: how the message says it goes on (``resumed``, ``continued``).
-        shown: field name -> the value to show for it (default: the value given).
-
-    Raises:
-        InputError: naming the first option that differs.
-    """
-    for name, value in given.items():
-        if value != getattr(stored, name):
-            value = (shown or {}).get(name, value)
-            raise InputError(f"{flags[name]} {value}: the {what} was started with "
-                             f"{getattr(stored, name)}, and a {continued} {what} keeps its "
-                             "configuration")
+def kept_error(error: KeptConfigError, flags: Mapping[str, str], *,
+               shown: Mapping[str, Any] | None = None) -> InputError:
+    """A value differing from a stored configuration
+    (:class:`~are_evo.evolution.KeptConfigError`) as the command line says it: the
+    field's option (``flags``) and the value as given (``shown``, by field; default the
+    value the library was given)."""
+    value = (shown or {}).get(error.field, error.value)
+    return InputError(f"{flags[error.field]} {value}: {error.reason}")
 
 
 # -- input files ------------------------------------------------------------------------

@@ -12,8 +12,9 @@ from ._database import (
     RunSummary,
 )
 from ._evaluation import METHODS, episode_seed, evaluate
+from ._kept import KeptConfigError, changed_field, check_kept
 from ._rescore import Rescoring, replay, rescore
-from ._run import RunProgress, evolve, export_best, run_config
+from ._run import RunProgress, evolve, export_best, plan_run, run_config
 
 __all__ = [
     "AME",
@@ -22,6 +23,7 @@ __all__ = [
     "DatabaseError",
     "EvaluationRow",
     "Evaluations",
+    "KeptConfigError",
     "RescoreRow",
     "Rescoring",
     "RunConfig",
@@ -29,10 +31,13 @@ __all__ = [
     "RunInfo",
     "RunProgress",
     "RunSummary",
+    "changed_field",
+    "check_kept",
     "episode_seed",
     "evaluate",
     "evolve",
     "export_best",
+    "plan_run",
     "replay",
     "rescore",
     "run_config",
