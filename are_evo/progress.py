@@ -294,6 +294,7 @@ class TrainView(_View):
     """
 
     _display = TrainProgressDisplay
+    _progress: TrainProgressDisplay
 
     def started(self, jobs: int, config: TrainConfig, workers: int) -> None:
         """The first line.
@@ -401,9 +402,12 @@ class CampaignView:
     def __call__(self, state: RunProgress | TrainProgress) -> None:
         from are_evo.evolution import RunProgress
 
-        view = self._evolution if isinstance(state, RunProgress) else self._training
-        assert view is not None
-        view(state)
+        if isinstance(state, RunProgress):
+            assert self._evolution is not None
+            self._evolution(state)
+        else:
+            assert self._training is not None
+            self._training(state)
 
     def interrupted(self) -> None:
         """After Ctrl-C: end the progress of the step it stopped and say how to go on."""

@@ -219,7 +219,7 @@ def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
     outputs: dict[str, Path | None] = {}
     for name, out in given.items():
         try:
-            outputs[name] = None if out == "-" else check_output_file(out)
+            outputs[name] = None if out is None or out == "-" else check_output_file(out)
         except ValueError as exc:
             raise ValueError(f"argument {name}: {exc}") from None
     for name, out in outputs.items():

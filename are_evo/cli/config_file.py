@@ -24,6 +24,7 @@ their validators: options that take a TOML number."""
 def _config_key(parse: Callable[[str], Any] | None, choices=None) -> ConfigKey:
     """The key of an option's validator, its refusals as ValueError."""
     def checked(text: str) -> Any:
+        assert parse is not None
         try:
             return parse(text)
         except argparse.ArgumentTypeError as exc:

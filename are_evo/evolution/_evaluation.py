@@ -179,7 +179,8 @@ def _evaluate(genome_json: str, controller: str, duration: float, seed: int, tas
                               on_control_step=explorer.observe)
     else:
         episode = run_episode(build(design), the_task, controller, duration, seed,
-                              params=params, profile=profile, timestep=timestep)
+                              params=None if params is None else np.asarray(params),
+                              profile=profile, timestep=timestep)
     return {**out, "fitness": float(episode.score), "status": episode.status,
             "sim_time_s": float(episode.sim_time_s), "summary": episode.summary,
             "error": episode.error}

@@ -15,7 +15,7 @@ seed the run used; every controller gets the same seeds.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -83,7 +83,7 @@ class Rescoring:
 
 
 def rescore_seeds(run_seed: int, evaluation_id: int, count: int, *,
-                  taken: set[int] = frozenset()) -> list[int]:
+                  taken: Collection[int] = frozenset()) -> list[int]:
     """The fresh episode seeds of one design: ``count`` seeds in [0, 2**32), none in
     ``taken`` (the run's own episode seeds), the same for every controller.
 
@@ -150,6 +150,7 @@ def rescore(run_dir: str | Path, *, top: int = 5, seeds: int = 5, controller: st
     path = Path(run_dir) / FILENAME
     with RunDatabase.open(path) as database:
         config = stored_config(database)
+        timestep = _recorded_step(path, config)
         if is_custom_task(config.task) and not trust_task:
             raise ValueError(f"{path}: the run's task {config.task!r} is code (a Python "
                              "module); re-scoring imports it: pass trust_task=True if you "
@@ -174,7 +175,7 @@ def rescore(run_dir: str | Path, *, top: int = 5, seeds: int = 5, controller: st
                         dispatcher.submit(key, evaluate_with, genomes[key[0]].to_json(),
                                           controller=drive, duration=config.duration,
                                           seed=jobs[key], task=config.task,
-                                          profile=config.profile, timestep=config.timestep,
+                                          profile=config.profile, timestep=timestep,
                                           params=params)
                     for (i, k), result in dispatcher.finished():
                         database.record_rescore(i, drive, k, jobs[(i, k)], result)
@@ -213,6 +214,7 @@ def replay(run_dir: str | Path, evaluation_id: int, *, trust_task: bool = False
     path = Path(run_dir) / FILENAME
     with RunDatabase.open(path, readonly=True) as database:
         config = stored_config(database)
+        timestep = _recorded_step(path, config)
         rows = database.rows([evaluation_id])
         genomes = database.genomes([evaluation_id])
     if evaluation_id not in rows or evaluation_id not in genomes:
@@ -222,9 +224,19 @@ def replay(run_dir: str | Path, evaluation_id: int, *, trust_task: bool = False
                          "replaying imports it: pass trust_task=True if you trust it")
     result = evaluate(genomes[evaluation_id].to_json(), method=config.method,
                       duration=config.duration, seed=episode_seed(config.seed, evaluation_id),
-                      task=config.task, profile=config.profile, timestep=config.timestep,
+                      task=config.task, profile=config.profile, timestep=timestep,
                       params=controller_params(config.method, config.seed))
     return rows[evaluation_id].fitness, result
+
+
+def _recorded_step(path: Path, config: RunConfig) -> float:
+    """The run's physics step; a run made before runs recorded it ran on the former
+    physics, which no episode of today's toolkit reproduces: refused."""
+    if config.timestep is None:
+        raise ValueError(f"{path}: the run was made on the former physics (it records no "
+                         "physics step); evaluating its designs again on today's would not "
+                         "be the run's episodes")
+    return config.timestep
 
 
 def _controller(controller: str, config: RunConfig) -> tuple[str, list[float] | None]:

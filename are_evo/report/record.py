@@ -377,8 +377,9 @@ def _genomes(doc: Any) -> dict[int, Genome]:
 
 def _rescores(doc: Any) -> tuple[RescoreRow, ...]:
     """The record's ``rescores``, each checked for its keys and types."""
-    types = {"evaluation_id": int, "controller": str, "seed_index": int, "seed": int,
-             "fitness": (int, float), "status": str, "wall_time_s": (int, float)}
+    types: dict[str, type | tuple[type, ...]] = {
+        "evaluation_id": int, "controller": str, "seed_index": int, "seed": int,
+        "fitness": (int, float), "status": str, "wall_time_s": (int, float)}
     if not isinstance(doc, list):
         raise ValueError("rescores: expected an array")
     rows = []

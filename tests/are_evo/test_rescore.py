@@ -160,3 +160,19 @@ def test_replay_gives_the_recorded_score_bit_for_bit(tmp_path, method):
         assert again["fitness"] == recorded  # exactly, not approximately
     with pytest.raises(ValueError, match="no evaluation 999"):
         replay(run_dir, 999)
+
+
+def test_a_run_of_the_former_physics_is_not_re_scored(fresh):
+    import json
+
+    with sqlite3.connect(fresh / "run.db") as conn:
+        (config,) = conn.execute("SELECT config FROM run").fetchone()
+        conn.execute("UPDATE run SET config = ?",
+                     (json.dumps({**json.loads(config), "timestep": None}),))
+    conn.close()
+    from are_evo.evolution import replay
+
+    for call in (lambda: rescore(fresh, executor=Counting(refuse=True)),
+                 lambda: replay(fresh, 1)):
+        with pytest.raises(ValueError, match="made on the former physics"):
+            call()
