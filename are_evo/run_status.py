@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TextIO
 
 from are_evo.evolution._database import EvaluationTable, RunDatabase
+from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.sqlite_store import driver_running
 
 TABLE_FORMATS: dict[str, Callable[[EvaluationTable], str]] = {
@@ -116,16 +117,11 @@ def rescore_lines(database: RunDatabase) -> list[str]:
     per controller, the designs and episodes, and their mean recorded and re-scored
     fitness."""
     rows = database.rescores()
-    recorded = {r.id: r.fitness for r in database.best(len({r.evaluation_id for r in rows}))}
-    lines = []
-    for controller in sorted({r.controller for r in rows}):
-        mine = [r for r in rows if r.controller == controller]
-        ids = sorted({r.evaluation_id for r in mine})
-        before = [recorded[i] for i in ids if i in recorded]
-        lines.append(f"rescored:  {controller}: {len(ids)} designs, {len(mine)} episodes on "
-                     f"fresh seeds, mean {sum(r.fitness for r in mine) / len(mine):.4f}"
-                     + (f" (recorded {sum(before) / len(before):.4f})" if before else ""))
-    return lines
+    recorded = {i: row.fitness for i, row in database.rows(r.evaluation_id for r in rows).items()}
+    return [f"rescored:  {s.controller}: {s.designs} designs, {s.episodes} episodes on fresh "
+            f"seeds, mean {s.rescored:.4f}"
+            + ("" if s.recorded is None else f" (recorded {s.recorded:.4f})")
+            for s in rescore_summary(rows, recorded)]
 
 
 def write_tables(database: RunDatabase, files: Mapping[str, str | Path | None], *,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable, Sequence
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,7 @@ from matplotlib.figure import Figure
 
 from are_evo.downstream._selection import SELECTION_FILENAME
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.report.data import RunData
 from are_evo.report.figures import TIME_MEASURE, method_summary, report_figures
 from are_evo.report.gallery import GALLERY_DEFAULT
@@ -49,21 +51,17 @@ def _cell(value: Any, digits: int = 3) -> str:
     return html.escape("-" if value is None else str(value))
 
 
-def rescore_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:
+def rescore_table(runs: Sequence[RunData]) -> list[dict[str, Any]]:
     """One row per run and controller of their re-evaluations: ``run``, ``method``,
     ``controller``, ``designs``, ``episodes``, ``recorded`` (the designs' mean recorded
-    fitness) and ``rescored`` (the mean of the re-evaluations)."""
+    fitness) and ``rescored`` (the mean of the re-evaluations), as
+    :func:`are_evo.evolution._rescore_summary.rescore_summary` gives them."""
     rows = []
     for run in runs:
         recorded = dict(zip(run.evaluations.ids.tolist(), run.evaluations.fitness.tolist(),
                             strict=True))
-        for controller in sorted({r.controller for r in run.rescores}):
-            mine = [r for r in run.rescores if r.controller == controller]
-            designs = sorted({r.evaluation_id for r in mine})
-            rows.append({"run": run.name, "method": run.method, "controller": controller,
-                         "designs": len(designs), "episodes": len(mine),
-                         "recorded": float(np.mean([recorded[i] for i in designs])),
-                         "rescored": float(np.mean([r.fitness for r in mine]))})
+        rows += [{"run": run.name, "method": run.method, **asdict(summary)}
+                 for summary in rescore_summary(run.rescores, recorded)]
     return rows
 
 
@@ -105,7 +103,7 @@ def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> st
                  f"{len(run.jobs)} ({done})"]
         out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells) + "</tr>")
     out.append("</table>")
-    rescored = rescore_summary(runs)
+    rescored = rescore_table(runs)
     if rescored:
         out += ["<h2>Re-scored designs</h2>",
                 "<p>Each run's fittest designs evaluated again on fresh episode seeds "

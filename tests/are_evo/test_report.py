@@ -35,7 +35,7 @@ from are_evo.report import (
     write_run_record,
 )
 from are_evo.report.data import TOP_GENOMES
-from are_evo.report.page import render_index, rescore_summary
+from are_evo.report.page import render_index, rescore_table
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
            "gallery", "evolution")
@@ -531,7 +531,7 @@ def test_a_record_keeps_the_rescores_and_reads_version_1(real_run, tmp_path):
     assert len(run.rescores) == 4
     path = write_run_record(run, tmp_path / "mehk-real.run.json")
     assert load_run_record(path).rescores == run.rescores
-    (row,) = rescore_summary([run])
+    (row,) = rescore_table([run])
     assert (row["controller"], row["designs"], row["episodes"]) == ("hk", 2, 4)
     assert row["rescored"] == pytest.approx(np.mean([r.fitness for r in run.rescores]))
     assert "<h2>Re-scored designs</h2>" in render_index([run], [])

@@ -176,3 +176,16 @@ def test_a_run_of_the_former_physics_is_not_re_scored(fresh):
                  lambda: replay(fresh, 1)):
         with pytest.raises(ValueError, match="made on the former physics"):
             call()
+
+
+def test_rescore_summary_per_controller():
+    from are_evo.evolution import RescoreRow
+    from are_evo.evolution._rescore_summary import rescore_summary
+
+    rows = [RescoreRow(i, controller, k, 10 + k, fitness, "ok", 1.0)
+            for i, controller, k, fitness in ((1, "hk", 0, 0.2), (1, "hk", 1, 0.4),
+                                              (2, "hk", 0, 0.6), (2, "fixed", 0, 0.1))]
+    fixed, hk = rescore_summary(rows, {1: 0.5, 2: None})
+    assert (hk.controller, hk.designs, hk.episodes) == ("hk", 2, 3)
+    assert hk.recorded == pytest.approx(0.5) and hk.rescored == pytest.approx(0.4)
+    assert (fixed.designs, fixed.recorded, fixed.rescored) == (1, None, pytest.approx(0.1))
