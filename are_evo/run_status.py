@@ -232,8 +232,8 @@ def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
 
 def write_record(run_dir: str | Path, out: str | Path | None, *,
                  stream: TextIO | None = None) -> tuple[Path, int] | None:
-    """Write a run's record (:func:`are_evo.report.write_run_record`; its ``train.db`` left
-    out).
+    """Write a run's record (:func:`are_evo.report.write_run_record`, with the jobs of its
+    ``train.db``).
 
     Args:
         run_dir: the run's directory.
@@ -248,7 +248,7 @@ def write_record(run_dir: str | Path, out: str | Path | None, *,
     """
     from are_evo.report import load_run, record_text, run_record, write_run_record
 
-    run = load_run(run_dir, training=False)
+    run = load_run(run_dir)
     if out is None:
         (stream or sys.stdout).write(record_text(run_record(run)))
         return None

@@ -28,12 +28,15 @@ A record (:data:`RECORD_FORMAT`, version :data:`RECORD_VERSION`) is one JSON obj
   ``source``; ``null`` without one;
 * ``rescores`` (version 2): the run's re-evaluations on fresh seeds
   (:func:`are_evo.evolution.rescore`), ``[{"evaluation_id", "controller", "seed_index",
-  "seed", "fitness", "status", "wall_time_s"}, ...]``.
+  "seed", "fitness", "status", "wall_time_s"}, ...]``;
+* ``jobs`` (version 3): the training jobs of the run's ``train.db`` (``[]`` without one),
+  ``[{"id", "robot", "evaluation_id", "method", "task", "status", "best_score",
+  "evaluations", "wall_time_s", "curve"}, ...]`` (:class:`~are_evo.report.data.JobData`;
+  ``curve`` as ``[[evaluations, best], ...]``, best ``null`` where unknown).
 
-A record holds no training jobs: ``train.db`` stays out (the training figures of a report
-from records are left out, with the reason), and so do the evaluations that did not count
-and the episode summaries. Numbers are written as Python writes them (:func:`repr`), so a
-record reads back exactly what the database held.
+A record holds no controllers (the trained parameters stay in ``train.db``), no
+evaluations that did not count and no episode summaries. Numbers are written as Python
+writes them (:func:`repr`), so a record reads back exactly what the databases held.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ from are_design.errors import FormatError
 from are_design.jsonio import bounded_text, load_json
 from are_evo.evolution._database import FILENAME, ORGAN_COLUMNS, Evaluations, RescoreRow
 from are_evo.report.data import (
+    JobData,
     ReportError,
     RunData,
     load_run,
@@ -62,8 +66,8 @@ from exports.files import write_text_atomic
 
 RECORD_FORMAT = "are-run-record"
 """The ``format`` of a run record."""
-RECORD_VERSION = 2
-"""The ``version`` of the run records this toolkit writes (it reads 1 and 2)."""
+RECORD_VERSION = 3
+"""The ``version`` of the run records this toolkit writes (it reads 1 to 3)."""
 RECORD_SUFFIX = ".run.json"
 """How the name of a run record ends where a campaign directory is searched for them (a
 record named as an argument needs only ``.json``)."""
@@ -71,6 +75,7 @@ record named as an argument needs only ``.json``)."""
 _KEYS = ("name", "config", "versions", "started", "status", "evaluated", "last_recorded",
          "evaluations", "genomes", "selection")
 _RESCORE_KEYS = tuple(field.name for field in dataclasses.fields(RescoreRow))
+_JOB_KEYS = tuple(field.name for field in dataclasses.fields(JobData))
 _EVALUATION_KEYS = tuple(field.name for field in dataclasses.fields(Evaluations))
 _ORGAN_KEYS = tuple(ORGAN_COLUMNS.values())
 
@@ -82,7 +87,7 @@ def run_record(run: RunData) -> dict[str, Any]:
     """A run's record, as a JSON-ready document (see the module's description).
 
     Args:
-        run: the run (its training jobs are left out).
+        run: the run (:func:`~are_evo.report.data.load_run`, its training jobs read).
 
     Returns:
         the document: plain lists, numbers, ``None`` for NaN.
@@ -111,6 +116,9 @@ def run_record(run: RunData) -> dict[str, Any]:
             "source": selection.source,
         },
         "rescores": [dataclasses.asdict(row) for row in run.rescores],
+        "jobs": [{**{key: getattr(job, key) for key in _JOB_KEYS if key != "curve"},
+                  "curve": [[int(n), None if b != b else b] for n, b in job.curve.tolist()]}
+                 for job in run.jobs],
     }
 
 
@@ -175,7 +183,8 @@ def load_run_record(path: str | Path, *, name: str | None = None) -> RunData:
 
     Returns:
         the run's data, as :func:`~are_evo.report.data.load_run` read it from the run
-        directory, without training jobs; its ``directory`` is the record file.
+        directory (without training jobs for a record before version 3); its
+        ``directory`` is the record file.
 
     Raises:
         ReportError: ``FILE: problem``, one line: a file that cannot be read, not JSON,
@@ -202,7 +211,7 @@ def run_from_record(doc: Any, *, path: str | Path, name: str | None = None) -> R
         name: the run's label (default: the name the record holds).
 
     Returns:
-        the run's data, without training jobs.
+        the run's data.
 
     Raises:
         ReportError: ``FILE: problem``: another format or version, a missing key, a value
@@ -220,10 +229,11 @@ def run_from_record(doc: Any, *, path: str | Path, name: str | None = None) -> R
         raise refuse(f"format is {_shown(doc.get('format'))}, expected {RECORD_FORMAT!r} "
                      "(a run record, written by 'are runs RUN --record')")
     version = doc.get("version")
-    if isinstance(version, bool) or version not in (1, RECORD_VERSION):
+    if isinstance(version, bool) or not isinstance(version, int) \
+            or not 1 <= version <= RECORD_VERSION:
         raise refuse(f"unsupported run record version {_shown(version)}; this "
                      f"toolkit reads versions 1 to {RECORD_VERSION}")
-    keys = (*_KEYS, "rescores") if version > 1 else _KEYS
+    keys = (*_KEYS, *("rescores", "jobs")[:version - 1])
     missing = [key for key in keys if key not in doc]
     if missing:
         raise refuse(f"not a complete run record: missing {', '.join(missing)}")
@@ -232,6 +242,7 @@ def run_from_record(doc: Any, *, path: str | Path, name: str | None = None) -> R
         evaluations = _evaluations(doc["evaluations"])
         genomes = _genomes(doc["genomes"])
         rescores = _rescores(doc.get("rescores", []))
+        jobs = _jobs(doc.get("jobs", []))
     except ValueError as exc:
         raise refuse(str(exc)) from None
     selection = doc["selection"]
@@ -244,7 +255,7 @@ def run_from_record(doc: Any, *, path: str | Path, name: str | None = None) -> R
     if name:
         fields["name"] = name
     run = RunData(directory=path, method=run_method(fields["config"]), evaluations=evaluations,
-                  genomes=genomes, selection=selection, jobs=(), rescores=rescores, **fields)
+                  genomes=genomes, selection=selection, jobs=jobs, rescores=rescores, **fields)
     if run.best_id is not None and run.best_id not in genomes:
         raise refuse(f"genomes: no genome of evaluation {run.best_id}, the best design")
     missing_genome = missing_pick(run)
@@ -391,6 +402,35 @@ def _rescores(doc: Any) -> tuple[RescoreRow, ...]:
                              f"{', '.join(_RESCORE_KEYS)} (numbers and texts)")
         rows.append(RescoreRow(**entry))
     return tuple(rows)
+
+
+def _jobs(doc: Any) -> tuple[JobData, ...]:
+    """The record's ``jobs``, each checked for its keys and types."""
+    if not isinstance(doc, list):
+        raise ValueError("jobs: expected an array")
+    jobs = []
+    for k, entry in enumerate(doc):
+        where = f"jobs[{k}]"
+        if not isinstance(entry, dict) or set(entry) != set(_JOB_KEYS):
+            raise ValueError(f"{where}: expected an object of {', '.join(_JOB_KEYS)}")
+        whole = [entry[key] for key in ("id", "evaluations")]
+        if entry["evaluation_id"] is not None:
+            whole.append(entry["evaluation_id"])
+        texts = [entry[key] for key in ("robot", "method", "task", "status")]
+        score = entry["best_score"]
+        curve = entry["curve"]
+        if not (all(isinstance(v, int) and not isinstance(v, bool) for v in whole)
+                and all(isinstance(v, str) for v in texts) and _number(entry["wall_time_s"])
+                and (score is None or _number(score)) and isinstance(curve, list)
+                and all(isinstance(p, list) and len(p) == 2 for p in curve)):
+            raise ValueError(f"{where}: expected whole numbers (id, evaluation_id, "
+                             "evaluations), texts (robot, method, task, status), numbers "
+                             "(best_score, wall_time_s) and a curve of [evaluations, best]")
+        points = _column([v for p in curve for v in p], f"{where}.curve").reshape(-1, 2)
+        jobs.append(JobData(**{**entry, "wall_time_s": float(entry["wall_time_s"]),
+                               "best_score": None if score is None else float(score),
+                               "curve": points}))
+    return tuple(jobs)
 
 
 # -- runs and campaigns -------------------------------------------------------------------

@@ -17,6 +17,7 @@ from are_evo.downstream import TrainDatabase
 from are_evo.evolution import AME, Evaluations, RunConfig, RunDatabase
 from are_evo.report import (
     RECORD_FORMAT,
+    RECORD_VERSION,
     ReportError,
     RunData,
     brunner_munzel,
@@ -34,7 +35,7 @@ from are_evo.report import (
     save_figure,
     write_run_record,
 )
-from are_evo.report.data import TOP_GENOMES
+from are_evo.report.data import TOP_GENOMES, JobData
 from are_evo.report.page import render_index, rescore_table
 
 FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
@@ -458,13 +459,20 @@ def test_evolution_figure_gives_the_median_and_band_of_several_runs(campaign):
 
 
 def assert_same_run(record: RunData, run: RunData) -> None:
-    """A run read back from its record is the run as load_run read it, without its
-    training jobs: every array equal (NaN equal to NaN, the same dtypes), the genomes'
-    documents, the selection, the report's summary."""
+    """A run read back from its record is the run as load_run read it: every array equal
+    (NaN equal to NaN, the same dtypes), the genomes' documents, the selection, the
+    training jobs, the report's summary."""
     for name in ("name", "method", "config", "versions", "started", "status", "evaluated",
                  "last_recorded", "best_id", "best_score", "hours", "cpu_hours"):
         assert getattr(record, name) == getattr(run, name), name
-    assert record.jobs == ()
+    assert len(record.jobs) == len(run.jobs)
+    for mine, stored in zip(record.jobs, run.jobs, strict=True):
+        for field in dataclasses.fields(JobData):
+            a, b = getattr(mine, field.name), getattr(stored, field.name)
+            if field.name == "curve":
+                assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+            else:
+                assert a == b, field.name
     ours, theirs = record.evaluations, run.evaluations
     for field in dataclasses.fields(Evaluations):
         a, b = getattr(ours, field.name), getattr(theirs, field.name)
@@ -513,13 +521,16 @@ def test_a_real_run_s_record_reads_back_what_its_database_holds(real_run, tmp_pa
     assert np.array_equal(record.evaluations.voxel_count, stored.voxel_count, equal_nan=True)
     assert record.versions == info.versions and "are-toolkit" in record.versions
     doc = json.loads(path.read_text())
-    assert (doc["format"], doc["version"]) == (RECORD_FORMAT, 2)
+    assert (doc["format"], doc["version"]) == (RECORD_FORMAT, RECORD_VERSION) == \
+        (RECORD_FORMAT, 3)
+    assert doc["jobs"] == []  # no train.db
     assert path.read_text() == record_text(run_record(run))  # the same text again
 
 
-def test_a_record_keeps_the_rescores_and_reads_version_1(real_run, tmp_path):
-    """A run's re-evaluations travel in its record; a version 1 record (before re-scoring
-    was recorded) reads with none."""
+def test_a_record_keeps_the_rescores_and_reads_versions_1_and_2(real_run, tmp_path):
+    """A run's re-evaluations travel in its record; a version 2 record (before training
+    jobs were recorded) reads with no jobs, a version 1 (before re-scoring) with no
+    re-scores."""
     import shutil
 
     from are_evo.evolution import rescore
@@ -537,17 +548,22 @@ def test_a_record_keeps_the_rescores_and_reads_version_1(real_run, tmp_path):
     assert "<h2>Re-scored designs</h2>" in render_index([run], [])
     assert "Re-scored" not in render_index([load_run(real_run)], [])
     doc = json.loads(path.read_text())
+    doc["version"] = 2
+    del doc["jobs"]  # version 2: before the training jobs were recorded
+    old = tmp_path / "old.run.json"
+    old.write_text(json.dumps(doc))
+    assert load_run_record(old).rescores == run.rescores and load_run_record(old).jobs == ()
     doc["version"] = 1
     del doc["rescores"]
-    old = tmp_path / "old.run.json"
     old.write_text(json.dumps(doc))
     assert load_run_record(old).rescores == ()
 
 
 def test_a_record_keeps_the_selection_and_the_picks_genomes(campaign, tmp_path):
     run = load_run(campaign / "mehk-01")
-    assert run.selection is not None and run.jobs  # a train.db, which the record leaves out
+    assert run.selection is not None and run.jobs  # a train.db: its jobs travel too
     record = load_run_record(write_run_record(run, tmp_path / "mehk-01.run.json"))
+    assert {j.status for j in record.jobs} == {"done"} and all(len(j.curve) for j in record.jobs)
     with RunDatabase.open(campaign / "mehk-01" / "run.db", readonly=True) as database:
         top = {row.id for row in database.best(TOP_GENOMES)}
     assert set(record.genomes) == set(run.selection.picks.values()) | top
@@ -580,18 +596,18 @@ def records(campaign, tmp_path_factory):
     return root
 
 
-def test_report_from_a_directory_of_records(records, tmp_path, capsys):
+def test_report_from_a_directory_of_records(campaign, records, tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["report", str(records), "-o", str(out), "--gallery", "2"]) == 0
     printed = capsys.readouterr().out
     assert printed.splitlines()[0] == "read 2 run(s): 1 mehk, 1 mefc"
-    drawn = [name for name in FIGURES if name not in ("downstream", "learning")]
-    for name in drawn:
+    for name in FIGURES:  # the training figures too: a record holds the training jobs
         assert (out / f"{name}.png").read_bytes()[:4] == b"\x89PNG", name
         assert b"<svg" in (out / f"{name}.svg").read_bytes()[:4096], name
-    assert not (out / "downstream.png").exists() and not (out / "learning.png").exists()
     page = (out / "index.html").read_text()
-    assert page.count("Left out: no run has a train.db.") == 2  # a record holds no training
+    assert "Left out" not in page
+    assert figure_downstream(load_runs([records])).caption == \
+        figure_downstream(load_runs([campaign])).caption
     assert "<td>mehk-01</td>" in page and "<td>selection.json</td>" in page
     assert "MEHK: 1 run (mehk-01), 10 counted evaluations, final best" in page
 
@@ -603,7 +619,7 @@ def test_records_and_run_directories_mix_and_a_run_counts_once(campaign, records
     assert {r.name: r.directory.is_dir() for r in mixed} == {"mefc-01": False, "mehk-01": True}
     assert [r.name for r in load_runs([records / "mefc-01.run.json"])] == ["mefc-01"]
     for run in load_runs([records]):
-        assert_same_run(run, dataclasses.replace(from_dirs[run.name], jobs=()))
+        assert_same_run(run, from_dirs[run.name])
     # another run of the same name, in another folder: told apart by that folder
     doc = run_record(load_run_record(records / "mehk-01.run.json"))
     doc["started"] += 1.0
@@ -630,7 +646,14 @@ def test_broken_records_are_one_line_errors(records, tmp_path, capsys):
         "[1, 2]": "not a run record (a JSON list, expected an object)",
         _broken(good, lambda d: d.update(format="are-genome")):
             "format is 'are-genome', expected 'are-run-record'",
-        _broken(good, lambda d: d.update(version=3)): "unsupported run record version 3",
+        _broken(good, lambda d: d.update(version=4)): "unsupported run record version 4",
+        _broken(good, lambda d: d.pop("jobs")): "not a complete run record: missing jobs",
+        _broken(good, lambda d: d.update(jobs={})): "jobs: expected an array",
+        _broken(good, lambda d: d["jobs"][0].pop("task")): "jobs[0]: expected an object of id,",
+        _broken(good, lambda d: d["jobs"][0].update(best_score="high")):
+            "jobs[0]: expected whole numbers",
+        _broken(good, lambda d: d["jobs"][0]["curve"].append([1])):
+            "jobs[0]: expected whole numbers",
         _broken(good, lambda d: d.update(version=True)): "unsupported run record version True",
         _broken(good, lambda d: d.pop("rescores")): "not a complete run record: missing "
                                                      "rescores",
