@@ -74,6 +74,7 @@ nav:
   - Trust and safety: trust.md
   - MEHK against MEFC: campaign.md
   - "The confirmation: protocol": confirmation.md
+  - "The confirmation: reading": confirmation/reading.md
   - Homeokinesis experiments: homeokinesis.md
   - Performance: performance.md
   - Architecture: architecture.md
