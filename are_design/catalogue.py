@@ -44,6 +44,15 @@ and of URDF, MJCF and USD names, so nothing else (no ``/``, ``\\``, ``.``, space
 control character) is accepted; names of one component must differ, ignoring case."""
 
 
+MIN_PRINCIPAL_INERTIA = 1e-12
+"""The smallest principal moment of inertia (kg m^2) a component link may have, as
+estimated from its mass and solids when the catalogue is read. MuJoCo refuses a body
+whose inertia has an eigenvalue below 1e-15; the estimate (the solids summed, their
+overlaps counted twice) is close to, not equal to, the mesh inertia the design gets, so
+the floor keeps three orders of magnitude above MuJoCo's. A shipped part's smallest
+moment is about 1e-6."""
+
+
 def mount_rotation(normal: tuple[int, int]) -> np.ndarray:
     """Rotation (3, 3) whose columns are the mount frame's x, y, z in the robot frame."""
     nx, ny = normal
@@ -407,6 +416,12 @@ def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> C
             shapes = _shapes(connector["shapes"]) + shapes
         if not mass > 0:
             raise FormatError(f"{where}: mass must be positive, got {mass}")
+        smallest = _smallest_principal_inertia(mass, shapes)
+        if not smallest >= MIN_PRINCIPAL_INERTIA:
+            raise FormatError(f"{where}: its mass ({mass:g} kg) and solids give no valid "
+                              f"inertia (smallest principal moment {smallest:.3g} kg m^2, "
+                              f"at least {MIN_PRINCIPAL_INERTIA:g} needed: a simulator "
+                              "refuses the part); give it more mass or larger solids")
         if (k == 0) != ("joint" not in raw):
             raise FormatError(f"{where}: the first link is fixed, every later one needs a joint")
         joint = _joint(raw["joint"], where) if k else None
@@ -419,6 +434,39 @@ def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> C
         float2(entry.get("footprint", connector["footprint"])),
         SensorSpec(float3(sensor["origin"]), float(sensor["range"]),
                    float(sensor["cone_angle"]), float(sensor["ir_radius"])) if sensor else None)
+
+
+def _smallest_principal_inertia(mass: float, shapes: tuple[Shape, ...]) -> float:
+    """The smallest principal moment (kg m^2) of a link of ``mass`` (kg) spread uniformly
+    over its solids (overlaps counted twice), about its centre of mass; NaN where the
+    numbers overflow."""
+    volumes, inertias = [], []  # per solid: volume (m^3), inertia per unit density
+    for shape in shapes:
+        half = shape.half_extents()
+        if shape.kind == "box":
+            volume = 8 * float(np.prod(half))
+            moments = volume / 3 * (half @ half - half**2)  # m (b^2 + c^2) / 12, full sizes
+        elif shape.kind == "sphere":
+            volume = 4 / 3 * math.pi * shape.radius**3
+            moments = np.full(3, 0.4 * volume * shape.radius**2)
+        else:
+            volume = math.pi * shape.radius**2 * shape.length
+            moments = np.full(3, volume * (3 * shape.radius**2 + shape.length**2) / 12)
+            moments[shape.axis] = volume * shape.radius**2 / 2
+        volumes.append(volume)
+        inertias.append(np.diag(moments))
+    with np.errstate(all="ignore"):
+        density = mass / sum(volumes)
+        centres = np.array([s.centre for s in shapes], dtype=float)
+        weights = density * np.array(volumes)
+        com = weights @ centres / mass
+        d = centres - com
+        inertia = density * np.sum(inertias, axis=0) + np.einsum(
+            "k,kij->ij", weights, (d * d).sum(axis=1)[:, None, None] * np.eye(3)
+            - d[:, :, None] * d[:, None, :])
+        if not np.isfinite(inertia).all():
+            return math.nan
+        return float(np.linalg.eigvalsh(inertia)[0])
 
 
 def _place(shapes: tuple[Shape, ...], rotation: np.ndarray) -> PlacedShapes:

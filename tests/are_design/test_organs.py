@@ -86,3 +86,30 @@ def test_a_user_catalogue_with_a_bad_field_is_refused():
     from are_design import FormatError
     with pytest.raises(FormatError, match="missing field"):
         Catalogue.from_json('{"format": "are-catalogue", "version": 1, "components": {}}')
+
+
+@pytest.mark.parametrize("change, moment", [
+    (lambda wheel: wheel.update(mass=1e-30), "2.3e-34"),  # a mass MuJoCo cannot hold
+    (lambda wheel: wheel["shapes"][0].update(radius=1e-9, length=1e-9), "1.5e-21"),
+])
+def test_a_catalogue_part_without_a_valid_inertia_is_refused_when_read(change, moment):
+    """A part whose mass and solids give a moment of inertia a simulator refuses is refused
+    with the catalogue, in one line, not when a robot carrying it is simulated."""
+    import json
+    from importlib import resources
+
+    from are_design import FormatError
+    from are_design.catalogue import MIN_PRINCIPAL_INERTIA, _smallest_principal_inertia
+
+    doc = json.loads(resources.files("are_design").joinpath("data/components.json").read_text())
+    change(doc["components"]["wheel"]["links"][1])
+    with pytest.raises(FormatError, match=f"wheel link 1: .* give no valid inertia "
+                                          f"\\(smallest principal moment {moment} kg m\\^2"):
+        Catalogue.from_json(json.dumps(doc))
+    shipped = Catalogue.default()
+    wheel = shipped.components["wheel"].links[1]  # one cylinder: m (3 r^2 + l^2) / 12
+    assert _smallest_principal_inertia(wheel.mass, wheel.shapes) == pytest.approx(
+        0.0045 * (3 * 0.03**2 + 0.008**2) / 12)
+    assert min(_smallest_principal_inertia(link.mass, link.shapes)
+               for part in shipped.components.values() for link in part.links) \
+        > 1e5 * MIN_PRINCIPAL_INERTIA

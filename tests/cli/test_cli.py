@@ -120,6 +120,16 @@ def test_bad_catalogue_and_voxel_size(tmp_path, capsys):
     assert "cat.json: missing field" in capsys.readouterr().err
     assert run("design", g, "--voxel-size", "0.01") == 2
     assert "too narrow" in capsys.readouterr().err
+    import json
+    from importlib import resources
+
+    doc = json.loads(resources.files("are_design").joinpath("data/components.json").read_text())
+    doc["components"]["wheel"]["links"][1]["mass"] = 1e-30  # no inertia a simulator takes
+    cat.write_text(json.dumps(doc))
+    assert run("sim", g, "--catalogue", cat, "--duration", "0.1") == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"are: {cat}: wheel link 1: its mass (1e-30 kg) and solids give "
+                          "no valid inertia") and err.count("\n") == 1
 
 
 def test_every_command_has_help():
