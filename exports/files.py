@@ -1,14 +1,26 @@
-"""Writing files so that nothing half-written is ever left at the target path, the checks
-of an output file or folder made before any work starts, and CSV cells no spreadsheet
-runs."""
+"""Writing files so that nothing half-written is ever left at the target path, the
+staging folders a directory is built in, the checks of an output file or folder made
+before any work starts, and CSV cells no spreadsheet runs.
+
+Temporary files and staging folders have short names of a fixed length (``.are-`` and
+8 hexadecimal digits, a temporary file keeping its target's suffix when it fits), so
+that any name the file system accepts as a target works: none adds to the target's
+name.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import os
+import re
 import secrets
+import shutil
+import stat
 import struct
 import zlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -57,17 +69,207 @@ def atomic_write_all(paths: Sequence[str | Path], write: Callable[[int, Path], o
     """
     targets = [Path(path) for path in paths]
     # fresh names the writer creates itself, so the files get the usual permissions
-    temps = [t.with_name(f".{t.stem}.{secrets.token_hex(6)}{t.suffix}") for t in targets]
+    temps = [t.with_name(temporary_name(t.name)) for t in targets]
     try:
         for i, temp in enumerate(temps):
             write(i, temp)
         check(temps)
         for temp, target in zip(temps, targets, strict=True):
             os.replace(temp, target)
+    except OSError as exc:  # named by its target, never by the temporary
+        for name in ("filename", "filename2"):
+            if getattr(exc, name) is not None and Path(getattr(exc, name)) in temps:
+                setattr(exc, name, str(targets[temps.index(Path(getattr(exc, name)))]))
+        raise
     finally:
         for temp in temps:
             temp.unlink(missing_ok=True)
     return targets
+
+
+NAME_MAX = 255
+"""The longest file name (bytes) of the usual file systems (ext4, XFS, Btrfs, APFS, tmpfs)."""
+TEMPORARY_NAME = re.compile(r"\.are-[0-9a-f]{8}")
+"""The names of staging folders (a temporary file adds its target's suffix)."""
+
+
+def temporary_name(name: str) -> str:
+    """A fresh hidden name for a temporary sibling of the file ``name``: ``.are-`` and 8
+    random hexadecimal digits (13 bytes), then ``name``'s suffix when the whole fits in
+    :data:`NAME_MAX` bytes (writers such as ``numpy.save`` or Matplotlib go by it)."""
+    stem = f".are-{secrets.token_hex(4)}"
+    suffix = Path(name).suffix
+    return stem + suffix if len(os.fsencode(stem + suffix)) <= NAME_MAX else stem
+
+
+STAGING_LOCK = "are-staging.lock"
+"""The file in a staging folder that marks it as the toolkit's; its writer holds an
+exclusive ``flock`` on it while the folder is in use."""
+STAGING_TEXT = b"A folder ARE builds an output in; the next export removes it once unused.\n"
+"""What :data:`STAGING_LOCK` holds (a lock file without it is not one of ours)."""
+
+
+class Staging:
+    """A private folder, ``.are-<8 hex>`` in ``parent``, that a directory is built in
+    before it is renamed into place (the same file system, so the rename is atomic).
+
+    It holds :data:`STAGING_LOCK`, locked while the folder is in use, and the folders
+    ``new`` (what is built, created empty) and ``old`` (free, for what a replacement moves
+    aside). Leftovers of a killed process (its lock released by the kernel) are removed by
+    :func:`sweep_staging`; :meth:`close` removes the folder and everything in it.
+
+    Use it as a context manager; the staging path never has to appear in a message
+    (:meth:`hide`).
+    """
+
+    def __init__(self, parent: str | Path):
+        parent = Path(parent)
+        while True:
+            path = parent / f".are-{secrets.token_hex(4)}"
+            try:
+                path.mkdir(mode=0o700)
+                break
+            except FileExistsError:
+                continue
+        self.path = path
+        self._lock = -1
+        self._kept = False
+        try:
+            self._lock = os.open(path / STAGING_LOCK, os.O_WRONLY | os.O_CREAT | os.O_EXCL
+                                 | os.O_NOFOLLOW, 0o600)
+            with contextlib.suppress(OSError):  # no locks (some network file systems):
+                fcntl.flock(self._lock, fcntl.LOCK_EX)  # then no sweeper takes it either
+            os.write(self._lock, STAGING_TEXT)  # from now on it is recognised as ours
+            self.new.mkdir()  # an ordinary folder: the usual permissions
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def new(self) -> Path:
+        """The folder the output is built in."""
+        return self.path / "new"
+
+    @property
+    def old(self) -> Path:
+        """A free path for what a replacement moves aside (removed with the folder)."""
+        return self.path / "old"
+
+    def hide(self, error: BaseException, target: str | Path) -> BaseException:
+        """``error`` naming ``target`` where it names :attr:`new` (an OSError's file names,
+        the text of a ValueError); the same object when it does not."""
+        new, place = str(self.new), str(target)
+        if isinstance(error, OSError):
+            for name in ("filename", "filename2"):
+                value = getattr(error, name)
+                if isinstance(value, str) and value.startswith(new):
+                    setattr(error, name, place + value[len(new):])
+            return error
+        text = str(error)
+        if isinstance(error, ValueError) and new in text:
+            with contextlib.suppress(Exception):  # an exception type of other arguments
+                return type(error)(text.replace(new, place))
+        return error
+
+    def keep(self, path: Path) -> Path:
+        """Keep ``path``, inside the folder, from its removal (what a replacement moved
+        aside and could not put back): renamed beside the folder as
+        ``are-kept-<8 hex>``, or else the whole folder kept, no longer marked as staging.
+
+        Returns:
+            where it is now.
+        """
+        kept = self.path.parent / f"are-kept-{secrets.token_hex(4)}"
+        try:
+            os.rename(path, kept)
+            return kept
+        except OSError:
+            self._kept = True
+            with contextlib.suppress(OSError):
+                (self.path / STAGING_LOCK).unlink()
+            return path
+
+    def close(self) -> None:
+        """Remove the folder with everything left in it (unless :meth:`keep` could not
+        move what it keeps out), then release the lock."""
+        if not self._kept:
+            shutil.rmtree(self.path, ignore_errors=True)
+        if self._lock >= 0:
+            os.close(self._lock)
+            self._lock = -1
+
+    def __enter__(self) -> Staging:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def is_staging(path: str | Path) -> bool:
+    """Whether ``path`` is a staging folder of the toolkit (:class:`Staging`): its name,
+    a real folder, and its lock file holding :data:`STAGING_TEXT`."""
+    path = Path(path)
+    if not TEMPORARY_NAME.fullmatch(path.name) or path.is_symlink() or not path.is_dir():
+        return False
+    try:
+        with _open_lock(path) as fd:
+            return stat.S_ISREG(os.fstat(fd).st_mode) \
+                and os.pread(fd, len(STAGING_TEXT) + 1, 0) == STAGING_TEXT
+    except OSError:
+        return False
+
+
+@contextlib.contextmanager
+def _open_lock(path: Path) -> Iterator[int]:
+    fd = os.open(path / STAGING_LOCK, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    try:
+        yield fd
+    finally:
+        os.close(fd)
+
+
+def sweep_staging(parent: str | Path) -> list[Path]:
+    """Remove the staging folders in ``parent`` that a killed process left: those that
+    :func:`is_staging` recognises and whose lock nobody holds. Nothing else is touched,
+    nor a folder in use (its lock held), nor anything where locks are not supported.
+
+    Returns:
+        the folders removed.
+    """
+    removed: list[Path] = []
+    try:
+        entries = sorted(Path(parent).iterdir())
+    except OSError:
+        return removed
+    for entry in entries:
+        if not is_staging(entry):
+            continue
+        try:
+            with _open_lock(entry) as fd:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails while in use
+                if not os.path.samestat(os.fstat(fd), os.stat(entry / STAGING_LOCK,
+                                                              follow_symlinks=False)):
+                    continue  # removed and made again since we opened it
+                shutil.rmtree(entry, ignore_errors=True)
+                removed.append(entry)
+        except OSError:
+            continue
+    return removed
+
+
+def holds_anything(directory: str | Path) -> bool:
+    """Whether the folder ``directory`` holds anything but staging folders
+    (:func:`is_staging`, which the next export removes)."""
+    return any(not is_staging(entry) for entry in Path(directory).iterdir())
+
+
+def rename_error(error: OSError, target: str | Path) -> str:
+    """The one line that says why a folder could not be renamed onto ``target``."""
+    if error.errno in (errno.ENOTEMPTY, errno.EEXIST):
+        return f"{target}: exists and is not empty; pass overwrite=True to replace it"
+    if error.errno == errno.ENOTDIR:
+        return f"{target}: is a file, expected a directory"
+    return f"{target}: cannot write it ({error.strerror or error})"
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
@@ -121,7 +323,11 @@ def check_output_dir(path: str | Path, *, overwrite: bool = False, replaces: boo
                      ) -> Path:
     """Refuse, before any work, a directory that cannot be filled: a file, a place without
     write permission; for a directory the work ``replaces``, also a non-empty one without
-    ``overwrite`` and the current directory (or one holding it).
+    ``overwrite`` and the current directory (or one holding it). Staging folders that an
+    earlier export left (:func:`is_staging`) do not count: the next export removes them.
+
+    The check is made once; what the work does when the directory changes meanwhile is
+    the work's (an export bundle: :func:`exports.bundle.export_bundle`).
 
     Args:
         path: the directory to fill.
@@ -138,7 +344,7 @@ def check_output_dir(path: str | Path, *, overwrite: bool = False, replaces: boo
     target = Path(path)
     if target.exists() and not target.is_dir():
         raise ValueError(f"{target}: is a file, expected a directory")
-    if replaces and target.exists() and any(target.iterdir()):
+    if replaces and target.is_dir() and holds_anything(target):
         if not overwrite:
             raise ValueError(f"{target}: exists and is not empty; pass overwrite=True to "
                              "replace it")

@@ -214,7 +214,7 @@ def _relative_copy(path: Path, mesh_uri: str, name: str) -> Iterator[Path]:
         if not file.startswith(mesh_uri):
             raise ModelError(f"{name}: mesh file {file} does not start with {mesh_uri}")
         mesh.set("filename", file.removeprefix(mesh_uri))
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".urdf")
+    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=".are-", suffix=".urdf")
     os.close(handle)
     try:
         tree.write(temp, encoding="utf-8", xml_declaration=True)

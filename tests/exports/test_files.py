@@ -2,6 +2,7 @@
 
 import io
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -92,3 +93,95 @@ def test_spreadsheet_cells_never_run():
         assert spreadsheet_cell(text) == "'" + text
     for value in ("wheel", "", "a=b", -0.5, 3, None, True):
         assert spreadsheet_cell(value) == value
+
+
+# -- temporaries and staging folders --------------------------------------------------------
+
+LONG = "r" * 246 + ".npy"  # 250 bytes: a legal name, 5 bytes short of the limit
+
+
+@pytest.mark.parametrize("name", [LONG, "x" * 255, "a." + "b" * 253, "é" * 125 + ".png"])
+def test_a_temporary_name_fits_beside_any_legal_name(name):
+    from exports.files import NAME_MAX, TEMPORARY_NAME, temporary_name
+
+    temp = temporary_name(name)
+    assert len(os.fsencode(temp)) <= NAME_MAX
+    assert TEMPORARY_NAME.fullmatch(temp[:13]) and temp.startswith(".are-")
+    if len(os.fsencode(name)) < 240:
+        assert temp.endswith(Path(name).suffix)
+
+
+def test_atomic_write_works_for_a_250_byte_name(tmp_path):
+    from exports.files import write_npy, write_text_atomic
+
+    array = np.arange(3.0)
+    np.testing.assert_array_equal(np.load(write_npy(tmp_path / LONG, array)), array)
+    assert write_text_atomic(tmp_path / ("t" * 255), "x").read_text() == "x"
+    assert sorted(len(p.name) for p in tmp_path.iterdir()) == [250, 255]
+
+
+def test_a_failed_write_names_the_target_not_the_temporary(tmp_path):
+    import errno
+
+    from exports.files import atomic_write
+
+    def full(temp):
+        temp.write_text("half")
+        raise OSError(errno.ENOSPC, "No space left on device", str(temp))
+
+    with pytest.raises(OSError) as failed:
+        atomic_write(tmp_path / "a.txt", full, lambda temp: None)
+    assert failed.value.filename == str(tmp_path / "a.txt")
+    assert ".are-" not in str(failed.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+def killed_staging(parent: Path) -> Path:
+    """A staging folder as a killed export leaves it: made by a process that then died
+    without removing it (its lock released by the kernel)."""
+    import subprocess
+    import sys
+
+    code = ("import os, sys; from exports.files import Staging; s = Staging(sys.argv[1]); "
+            "(s.new / 'robot.urdf').write_text('half'); print(s.path); os._exit(9)")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
+    done = subprocess.run([sys.executable, "-c", code, str(parent)], capture_output=True,
+                          text=True, env=env)
+    assert done.returncode == 9, done.stderr
+    return Path(done.stdout.strip())
+
+
+def test_staging_left_by_a_killed_process_is_swept_and_nothing_else(tmp_path):
+    from exports.files import STAGING_LOCK, Staging, is_staging, sweep_staging
+
+    dead = killed_staging(tmp_path)
+    assert is_staging(dead) and (dead / "new" / "robot.urdf").is_file()
+    impostors = [tmp_path / ".are-0123abcd", tmp_path / ".are-4567cdef", tmp_path / "mine"]
+    for folder in impostors:
+        folder.mkdir()
+        (folder / "keep.txt").write_text("mine")
+    (impostors[1] / STAGING_LOCK).write_text("not ours")  # a lock file of other words
+    (tmp_path / ".are-89abcdef").write_text("a file")
+    with Staging(tmp_path) as live:  # in use: its lock held
+        assert len(os.fsencode(live.path.name)) == 13
+        assert sweep_staging(tmp_path) == [dead]
+        assert live.new.is_dir() and is_staging(live.path)
+    assert not live.path.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        ".are-0123abcd", ".are-4567cdef", ".are-89abcdef", "mine"]
+    assert all((folder / "keep.txt").read_text() == "mine" for folder in impostors)
+
+
+def test_staging_leftovers_do_not_make_a_folder_non_empty(tmp_path):
+    """A rerun after a killed export is not refused for the leftover it sweeps."""
+    from exports.files import holds_anything
+
+    out = tmp_path / "best"
+    out.mkdir()
+    killed_staging(out)
+    assert not holds_anything(out)
+    assert check_output_dir(out) == out
+    (out / ".are-0123abcd").mkdir()  # not ours
+    assert holds_anything(out)
+    with pytest.raises(ValueError, match="not empty"):
+        check_output_dir(out)
