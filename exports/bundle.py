@@ -2,15 +2,22 @@
 
 The files are those of docs/method/fabrication.md ("The export bundle").
 
-Everything is written into a temporary directory beside the target and renamed into
-place at the end, so a failed export leaves nothing half-written.
+Everything is written into a staging folder beside the target
+(:class:`exports.files.Staging`) and renamed into place at the end, so a failed export
+leaves nothing half-written. The rename is the only step that can meet what is at the
+target: without ``overwrite`` it succeeds only where the target is absent or an empty
+folder at that moment (the kernel's rename refuses a non-empty one), and with
+``overwrite`` only a folder that holds nothing but the files an export writes
+(:func:`foreign_entry`) is moved aside and removed.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -27,7 +34,12 @@ from are_design.robot_model import ModelError, RobotModel, Visual
 from exports.assembly import write_assembly
 from exports.blueprint import write_blueprint
 from exports.bom import BillOfMaterials, bill_of_materials
-from exports.files import write_text_atomic
+from exports.files import (
+    Staging,
+    rename_error,
+    sweep_staging,
+    write_text_atomic,
+)
 from exports.mjcf import write_mjcf, write_mjcf_scene
 from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
@@ -50,6 +62,18 @@ LINKS = {
     "design.json": "the design",
 }
 """Files the assembly sheet lists when the bundle has them, with what each is for."""
+
+
+BUNDLE_FILES = frozenset({
+    *LINKS, "genome.json", "report.json", "preview.png", "scene.xml", "evaluation.json",
+    "assembly.html", "assembly.pdf"})
+"""The files an export writes at the top of a bundle."""
+BUNDLE_FOLDERS = {"parts": re.compile(r"[^/]+\.stl"), "parts/collision": re.compile(r"[^/]+\.stl"),
+                  "assembly": re.compile(r"views\.png")}
+"""The folders an export writes in a bundle (relative paths), and the names of the files
+in each."""
+ALWAYS_WRITTEN = ("design.json", "report.json", "report.md", "preview.png")
+"""The files every bundle holds, whatever its formats."""
 
 
 class ExportError(ValueError):
@@ -187,7 +211,10 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         printer: the printer profile for the report (default: the shipped default).
         formats: any of :data:`FORMATS` (``stl`` writes ``chassis.3mf`` too; the STL
             parts are written whenever URDF or MJCF, which reference them, is asked for).
-        overwrite: replace a non-empty directory.
+        overwrite: replace a non-empty directory, which must then be an earlier bundle:
+            holding nothing but the files an export writes (:func:`foreign_entry`),
+            anything else refuses it. Only the final swap removes it, moved aside in
+            the staging folder and checked again first.
         use_slicer: take the chassis' print time and filament in the bill of materials
             from an installed slicer (PrusaSlicer or CuraEngine) instead of the model.
         mesh_uri: how robot.urdf names its meshes: ``""`` relative paths,
@@ -196,13 +223,25 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
         evaluation: where the robot comes from (its run, evaluation, score and everything
             that replays its episode), written as ``evaluation.json`` when given.
 
+    A symbolic link as ``directory`` is written through: the bundle goes where it points
+    (:func:`os.path.realpath`) and the link stays. The bundle is built in a staging
+    folder ``.are-<8 hex>`` beside that place, whose name adds nothing to the target's
+    (a target of any legal name works) and never appears in a message; staging folders
+    of killed exports there are removed first (:func:`exports.files.sweep_staging`).
+
+    Without ``overwrite``, the bundle is renamed onto the target only if, at that
+    moment, the target is absent or an empty folder: a target that another writer (or
+    the user) filled meanwhile is left as it is and the export refused in one line, as
+    at the start. Two exports into one new target: one wins, the other is refused.
+
     Returns:
         what was written.
 
     Raises:
-        ExportError: bad formats or mesh URI, a non-empty directory without
-            ``overwrite``, or the current directory (or one holding it), which would be
-            replaced.
+        ExportError: bad formats or mesh URI, a file, a non-empty directory without
+            ``overwrite`` (also one filled while the export ran), with ``overwrite`` a
+            directory holding what no export writes, the current directory (or one
+            holding it), which would be replaced, or a rename the system refuses.
         SlicerError: ``use_slicer`` and no slicer is installed, or it failed.
         ModelError: a writer's validation failed (nothing is left behind).
     """
@@ -210,14 +249,19 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
     if unknown:
         raise ExportError(f"unknown formats {sorted(unknown)}; use some of {', '.join(FORMATS)}")
     target = Path(directory)
-    if target.exists() and (not target.is_dir() or any(target.iterdir())) and not overwrite:
-        raise ExportError(f"{target}: exists and is not empty; pass overwrite=True to replace it")
-    if target.exists() and Path.cwd().resolve().is_relative_to(target.resolve()):
+    place = Path(os.path.realpath(target))  # a symbolic link is written through
+    if place.exists() and not place.is_dir():
+        raise ExportError(f"{target}: is a file, expected a directory")
+    if place.is_dir() and any(place.iterdir()):
+        if not overwrite:
+            raise ExportError(f"{target}: exists and is not empty; pass overwrite=True to "
+                              "replace it")
+        _refuse_foreign(place, target)
+    if place.exists() and Path.cwd().resolve().is_relative_to(place):
         raise ExportError(f"{target}: is the current directory or holds it, which the bundle "
                           "would replace; choose another directory")
-    place = target.absolute()  # "dir/." or "dir/.." have no name to put a staging folder by
     try:
-        uri_prefix = mesh_uri_prefix(mesh_uri, place)
+        uri_prefix = mesh_uri_prefix(mesh_uri, target.absolute())
     except ValueError as exc:
         raise ExportError(f"mesh URI: {exc}") from None
     if use_slicer:
@@ -226,28 +270,163 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
     printer = printer or load_profiles().printer()
     model, verdict = check_design(design, catalogue=catalogue, printer=printer)
     plan = mounting_plan(design, catalogue=catalogue)
-    place.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(dir=place.parent, prefix=f".{place.name}."))
-    umask = os.umask(0)
-    os.umask(umask)
-    staging.chmod(0o777 & ~umask)  # mkdtemp makes it private; the bundle is an ordinary dir
     try:
-        meshes = _write_meshes(model, staging, set(formats))
-        sliced = _slice(model, staging, printer) if use_slicer else None
-        bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
-        title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
-        job = _Job(model, design, plan, bom, catalogue, staging, meshes, uri_prefix,
-                   Triangles.of(model), title, files=sorted(set(meshes.values())))
-        files = _write_all(job, genome, verdict, set(formats))
-        if evaluation is not None:
-            (staging / "evaluation.json").write_text(json.dumps(dict(evaluation), indent=1)
+        place.parent.mkdir(parents=True, exist_ok=True)
+        sweep_staging(place.parent)
+        staging = Staging(place.parent)
+    except OSError as exc:
+        raise ExportError(f"{target}: cannot write it ({exc.strerror or exc})") from None
+    with staging:
+        try:
+            out = staging.new
+            meshes = _write_meshes(model, out, set(formats))
+            sliced = _slice(model, out, printer) if use_slicer else None
+            bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
+            title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
+            job = _Job(model, design, plan, bom, catalogue, out, meshes, uri_prefix,
+                       Triangles.of(model), title, files=sorted(set(meshes.values())))
+            files = _write_all(job, genome, verdict, set(formats))
+            if evaluation is not None:
+                (out / "evaluation.json").write_text(json.dumps(dict(evaluation), indent=1)
                                                      + "\n")
-            files = sorted([*files, "evaluation.json"])
-        _replace_dir(staging, place)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+                files = sorted([*files, "evaluation.json"])
+        except Exception as exc:
+            hidden = staging.hide(exc, target)
+            if hidden is exc:
+                raise
+            raise hidden from None
+        _put_in_place(staging, place, target, overwrite)
     return Bundle(target, tuple(files), verdict, model, plan, bom)
+
+
+def foreign_entry(directory: str | Path) -> str | None:
+    """The first thing in ``directory`` that no export writes, as a relative path; None
+    when it holds only bundle files (what ``overwrite`` may replace).
+
+    The rule, a conservative one (a bundle carries no manifest): every entry is a
+    regular file named as in :data:`BUNDLE_FILES`, or one of :data:`BUNDLE_FOLDERS`
+    holding only regular files of its names (and its own folders there); no symbolic
+    link, nothing else; and the files of :data:`ALWAYS_WRITTEN` are all there. A name
+    that is missing is reported as ``"<name> (missing)"``, a link as ``directory`` as
+    ``"a symbolic link"``.
+
+    Raises:
+        OSError: ``directory`` cannot be listed (absent, a file).
+    """
+    directory = Path(directory)
+    if directory.is_symlink():
+        return "a symbolic link"
+    folders = [(directory, "")]
+    while folders:
+        folder, relative = folders.pop()
+        for entry in sorted(folder.iterdir()):
+            name = f"{relative}{entry.name}"
+            if name in BUNDLE_FOLDERS and not entry.is_symlink() and entry.is_dir():
+                folders.append((entry, f"{name}/"))
+            elif not _regular(entry) or not (
+                    BUNDLE_FOLDERS[relative[:-1]].fullmatch(entry.name) if relative
+                    else entry.name in BUNDLE_FILES):
+                return name
+    missing = [name for name in ALWAYS_WRITTEN if not _regular(directory / name)]
+    return f"{missing[0]} (missing)" if missing else None
+
+
+def remove_bundle(directory: str | Path) -> bool:
+    """Remove the folder ``directory`` if it is a bundle (:func:`foreign_entry` finds
+    nothing else in it) or empty: moved into a staging folder beside it, checked again
+    there, and removed with it; put back when it changed in between.
+
+    Returns:
+        whether it was removed (not: absent, not a bundle, or it cannot be moved).
+    """
+    directory = Path(directory)
+    try:
+        if not _removable(directory):
+            return False
+        staging = Staging(directory.parent)
+    except OSError:
+        return False
+    with staging:
+        try:
+            os.rename(directory, staging.old)
+        except OSError:
+            return False
+        if not _removable(staging.old):
+            try:
+                os.rename(staging.old, directory)
+            except OSError:
+                staging.keep(staging.old)
+            return False
+    return True
+
+
+def _removable(directory: Path) -> bool:
+    """Whether the folder ``directory`` holds nothing or only a bundle."""
+    return not directory.is_symlink() and (not any(directory.iterdir())
+                                           or foreign_entry(directory) is None)
+
+
+def _regular(path: Path) -> bool:
+    return not path.is_symlink() and path.is_file()
+
+
+def _refuse_foreign(place: Path, target: Path) -> None:
+    """Refuse a target folder that holds what no export writes (:func:`foreign_entry`)."""
+    foreign = foreign_entry(place)
+    if foreign is not None:
+        raise ExportError(f"{target}: is not an export bundle ({foreign}); overwrite=True "
+                          "replaces only a bundle the toolkit wrote, so move it or choose "
+                          "another directory")
+
+
+def _put_in_place(staging: Staging, place: Path, target: Path, overwrite: bool) -> None:
+    """Rename the staged bundle onto ``place`` (``target`` in messages).
+
+    The rename succeeds where ``place`` is absent or an empty folder at that moment.
+    Where it holds something, with ``overwrite`` and a bundle there, the bundle is moved
+    aside into the staging folder, checked again (it may have changed since the start;
+    then it is put back and the export refused), and the staged one renamed in; the old
+    one goes with the staging folder. Where another writer moves things meanwhile, this
+    tries again a few times, then refuses.
+
+    Raises:
+        ExportError: the one line of :func:`exports.files.rename_error`, or a target that
+            is not a bundle.
+    """
+    for _ in range(3):
+        try:
+            os.rename(staging.new, place)
+            return
+        except OSError as exc:
+            if not overwrite or exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                raise ExportError(rename_error(exc, target)) from None
+        try:
+            _refuse_foreign(place, target)
+        except FileNotFoundError:
+            continue  # another writer moved it: the target may be free now
+        except OSError as exc:
+            raise ExportError(rename_error(exc, target)) from None
+        try:
+            os.rename(place, staging.old)
+        except FileNotFoundError:
+            continue  # another writer moved it: the target may be free now
+        except OSError as exc:
+            raise ExportError(rename_error(exc, target)) from None
+        foreign = foreign_entry(staging.old)
+        if foreign is not None:  # changed since the check: put back, untouched
+            try:
+                os.rename(staging.old, place)
+            except OSError:  # and the target taken meanwhile: keep it beside
+                kept = staging.keep(staging.old)
+                raise ExportError(f"{target}: changed while the export ran; what it held "
+                                  f"is kept in {kept}") from None
+            _refuse_foreign(place, target)
+        try:
+            os.rename(staging.new, place)
+            return
+        except OSError as exc:  # another writer's is there now: it won
+            raise ExportError(rename_error(exc, target)) from None
+    raise ExportError(f"{target}: other writers replace it at the same time; try again")
 
 
 def _slice(model: RobotModel, staging: Path, printer: Printer) -> SlicerEstimate:
@@ -321,16 +500,6 @@ def _written(out: Path) -> list[str]:
     return sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
 
 
-def _replace_dir(staging: Path, target: Path) -> None:
-    """Move ``staging`` to ``target``, replacing what is there (old one removed last)."""
-    if not target.exists():
-        os.rename(staging, target)
-        return
-    old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.old."))
-    os.rename(target, old / "bundle")
-    os.rename(staging, target)
-    shutil.rmtree(old, ignore_errors=True)
-
-
-__all__ = ["FORMATS", "LINKS", "REGISTRY", "Bundle", "ExportError", "Format", "ModelError",
-           "export_bundle", "mesh_files"]
+__all__ = ["ALWAYS_WRITTEN", "BUNDLE_FILES", "BUNDLE_FOLDERS", "FORMATS", "LINKS",
+           "REGISTRY", "Bundle", "ExportError", "Format", "ModelError", "export_bundle",
+           "foreign_entry", "mesh_files", "remove_bundle"]

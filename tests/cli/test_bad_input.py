@@ -232,6 +232,38 @@ def test_a_folder_that_cannot_be_written(world, capsys, monkeypatch):
     assert snapshot(world) == before
 
 
+def test_export_races_and_links(tmp_path, capsys, monkeypatch):
+    """A folder someone fills while ``are export`` works is left as it is, and the export
+    refused in one line that names it (never a staging folder); with --overwrite too,
+    as it is not a bundle. A symbolic link as -o is written through, the link kept."""
+    import exports.bundle as bundle_module
+
+    (tmp_path / "genome.json").write_text(random_genome(np.random.default_rng(3)).to_json())
+    monkeypatch.chdir(tmp_path)
+    write_all = bundle_module._write_all
+
+    def filled_meanwhile(job, *args):
+        files = write_all(job, *args)
+        Path("out").mkdir(exist_ok=True)
+        Path("out/notes.txt").write_text("mine")
+        return files
+
+    monkeypatch.setattr(bundle_module, "_write_all", filled_meanwhile)
+    export = ("export", "genome.json", "--formats", "bom", "--force", "-o")
+    for extra in ((), ("--overwrite",)):
+        status, err = call((*export, "out", *extra), capsys)
+        assert_refused(status, err)
+        assert "out: exists and is not empty" in err or "out: is not an export bundle" in err
+        assert ".are-" not in err
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["genome.json", "out"]
+        assert [p.name for p in Path("out").iterdir()] == ["notes.txt"]
+    monkeypatch.setattr(bundle_module, "_write_all", write_all)
+    Path("real").mkdir()
+    Path("link").symlink_to("real")
+    assert call((*export, "link"), capsys)[0] == 0
+    assert Path("link").is_symlink() and Path("real/design.json").is_file()
+
+
 # -- mutated valid files -------------------------------------------------------------------
 
 

@@ -203,3 +203,176 @@ def test_an_unknown_format_is_refused_naming_the_known_ones(tmp_path):
         export_bundle(design, tmp_path / "robot", formats=["stl", "gltf"])
     assert all(name in str(refused.value) for name in bundle_module.REGISTRY)
     assert not (tmp_path / "robot").exists()
+
+
+# -- writes that cannot destroy or race -----------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small():
+    return decode(random_genome(np.random.default_rng(3)))
+
+
+QUICK = ["bom"]  # the files every bundle has and bom.csv: a fraction of a second
+
+
+def during_the_export(monkeypatch, action):
+    """Run ``action(job)`` once the bundle is staged, before the swap."""
+    write_all = bundle_module._write_all
+
+    def staged(job, *args):
+        files = write_all(job, *args)
+        action(job)
+        return files
+
+    monkeypatch.setattr(bundle_module, "_write_all", staged)
+
+
+def assert_no_staging(folder):
+    assert not [p for p in folder.iterdir() if p.name.startswith(".are-")]
+
+
+def test_a_target_filled_during_the_export_is_left_alone(tmp_path, monkeypatch, small):
+    target = tmp_path / "robot"
+
+    def user_fills(job):
+        target.mkdir()
+        (target / "notes.txt").write_text("mine")
+
+    during_the_export(monkeypatch, user_fills)
+    with pytest.raises(ExportError) as refused:
+        export_bundle(small, target, formats=QUICK)
+    assert str(refused.value) == (f"{target}: exists and is not empty; pass overwrite=True "
+                                  "to replace it")
+    assert [p.name for p in target.iterdir()] == ["notes.txt"]
+    assert (target / "notes.txt").read_text() == "mine"
+    assert [p.name for p in tmp_path.iterdir()] == ["robot"]
+
+
+def test_overwrite_refuses_a_folder_the_toolkit_did_not_write(tmp_path, monkeypatch, small):
+    target = tmp_path / "robot"
+    target.mkdir()
+    (target / "notes.txt").write_text("mine")
+    with pytest.raises(ExportError, match=r"robot: is not an export bundle \(notes.txt\)"):
+        export_bundle(small, target, formats=QUICK, overwrite=True)
+    export_bundle(small, tmp_path / "other", formats=QUICK)
+    (tmp_path / "other" / "design.json").unlink()  # a bundle the user took a file from
+    with pytest.raises(ExportError, match=r"\(design.json \(missing\)\)"):
+        export_bundle(small, tmp_path / "other", formats=QUICK, overwrite=True)
+    (target / "notes.txt").unlink()  # appears while the export works: left alone
+    during_the_export(monkeypatch, lambda job: (target / "notes.txt").write_text("mine"))
+    with pytest.raises(ExportError, match=r"robot: is not an export bundle \(notes.txt\)"):
+        export_bundle(small, target, formats=QUICK, overwrite=True)
+    assert [p.name for p in target.iterdir()] == ["notes.txt"]
+    assert_no_staging(tmp_path)
+
+
+def test_overwrite_puts_back_a_bundle_that_changed_at_the_swap(tmp_path, monkeypatch, small):
+    """A file added to the old bundle between the last check and its move aside: the
+    moved folder is checked again, put back whole, and the export refused."""
+    target = tmp_path / "robot"
+    export_bundle(small, target, formats=QUICK)
+    before = {p.name: p.read_bytes() for p in target.iterdir()}
+    refuse = bundle_module._refuse_foreign
+    calls = []
+
+    def then_the_user_writes(place, shown):
+        refuse(place, shown)
+        calls.append(place)
+        if len(calls) == 2:  # the check at the swap has passed
+            (place / "notes.txt").write_text("mine")
+
+    monkeypatch.setattr(bundle_module, "_refuse_foreign", then_the_user_writes)
+    with pytest.raises(ExportError, match=r"robot: is not an export bundle \(notes.txt\)"):
+        export_bundle(small, target, formats=["bom", "blueprint"], overwrite=True)
+    assert {p.name: p.read_bytes() for p in target.iterdir()} == {**before,
+                                                                  "notes.txt": b"mine"}
+    assert_no_staging(tmp_path)
+
+
+def test_two_writers_into_one_new_target_one_wins(tmp_path, monkeypatch, small):
+    import threading
+
+    target = tmp_path / "robot"
+    both_staged = threading.Barrier(2, timeout=30)
+    during_the_export(monkeypatch, lambda job: both_staged.wait())
+    outcomes: dict[str, object] = {}
+
+    def export(formats):
+        try:
+            outcomes[formats[-1]] = export_bundle(small, target, formats=formats)
+        except ExportError as exc:
+            outcomes[formats[-1]] = exc
+
+    writers = [threading.Thread(target=export, args=(formats,))
+               for formats in (["bom"], ["bom", "blueprint"])]
+    for writer in writers:
+        writer.start()
+    for writer in writers:
+        writer.join()
+    won = [name for name, what in outcomes.items() if not isinstance(what, Exception)]
+    lost = [what for what in outcomes.values() if isinstance(what, Exception)]
+    assert len(won) == 1 and len(lost) == 1
+    assert str(lost[0]) == (f"{target}: exists and is not empty; pass overwrite=True to "
+                            "replace it")
+    assert sorted(str(p.relative_to(target)) for p in target.rglob("*")) == list(
+        outcomes[won[0]].files)  # the winner's bundle, whole
+    assert [p.name for p in tmp_path.iterdir()] == ["robot"]
+
+
+def test_a_symlinked_target_is_written_through(tmp_path, small):
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to("real")
+    bundle = export_bundle(small, link, formats=QUICK)
+    assert bundle.directory == link and link.is_symlink()
+    assert (real / "design.json").is_file()
+    export_bundle(small, link, formats=["bom", "blueprint"], overwrite=True)
+    assert link.is_symlink() and (real / "blueprint.csv").is_file()
+    (real / "notes.txt").write_text("mine")
+    with pytest.raises(ExportError, match=r"^.*link: is not an export bundle"):
+        export_bundle(small, link, formats=QUICK, overwrite=True)
+    assert link.is_symlink() and (real / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]
+
+
+def test_a_250_byte_target_name_works(tmp_path, small):
+    target = tmp_path / ("r" * 250)
+    export_bundle(small, target, formats=QUICK)
+    export_bundle(small, target, formats=["bom", "blueprint"], overwrite=True)
+    assert (target / "blueprint.csv").is_file()
+    assert export_bundle(small, tmp_path / ("s" * 255), formats=QUICK).files
+    assert sorted(len(p.name) for p in tmp_path.iterdir()) == [250, 255]
+
+
+def test_a_killed_exports_staging_is_swept_by_the_next(tmp_path, small):
+    from tests.exports.test_files import killed_staging
+
+    killed_staging(tmp_path)
+    (tmp_path / ".are-0123abcd").mkdir()  # not ours: kept
+    export_bundle(small, tmp_path / "robot", formats=QUICK)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".are-0123abcd", "robot"]
+
+
+def test_errors_name_the_target_not_the_staging_folder(tmp_path, monkeypatch, small):
+    import errno
+
+    target = tmp_path / "robot"
+
+    def full(model, path, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(bundle_module, "write_preview", full)
+    with pytest.raises(OSError) as failed:
+        export_bundle(small, target, formats=QUICK)
+    assert failed.value.filename == str(target / "preview.png")
+
+    def unreadable(model, path, **kwargs):
+        raise bundle_module.ModelError(f"{path}: does not read back")
+
+    monkeypatch.setattr(bundle_module, "write_preview", unreadable)
+    with pytest.raises(bundle_module.ModelError) as failed:
+        export_bundle(small, target, formats=QUICK)
+    assert str(failed.value) == f"{target / 'preview.png'}: does not read back"
+    assert list(tmp_path.iterdir()) == []
