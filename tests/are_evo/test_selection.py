@@ -305,6 +305,29 @@ def test_select_and_export_selects_writes_exports_and_prunes(tmp_path):
     assert PICK_FOLDER.fullmatch("middle_id3") and not PICK_FOLDER.fullmatch("01_id3")
 
 
+def test_pruning_removes_only_bundles_the_toolkit_wrote(tmp_path):
+    """A folder named as an earlier export's that holds anything else, or is a link, is
+    left as it is; the bundle a link points to is untouched too."""
+    from are_design import random_genome
+    from are_evo.bundle_folders import prune_stale
+    from are_evo.evolution._run import BEST_FOLDER
+    from exports.bundle import export_bundle
+
+    design = decode(random_genome(np.random.default_rng(3)))
+    out = tmp_path / "best"
+    for name in ("01_id4", "03_id6"):
+        export_bundle(design, out / name, formats=["bom"])
+    (out / "02_id5").mkdir()
+    (out / "02_id5" / "notes.txt").write_text("mine")
+    (out / "03_id6" / "notes.txt").write_text("mine")
+    elsewhere = export_bundle(design, tmp_path / "elsewhere", formats=["bom"]).directory
+    (out / "04_id7").symlink_to(elsewhere)
+    assert prune_stale(out, BEST_FOLDER, set()) == [out / "01_id4"]
+    assert sorted(p.name for p in out.iterdir()) == ["02_id5", "03_id6", "04_id7"]
+    assert (out / "03_id6" / "notes.txt").read_text() == "mine"
+    assert (elsewhere / "design.json").is_file()
+
+
 # -- the command line -------------------------------------------------------------------
 
 

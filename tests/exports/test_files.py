@@ -173,14 +173,15 @@ def test_staging_left_by_a_killed_process_is_swept_and_nothing_else(tmp_path):
 
 
 def test_staging_leftovers_do_not_make_a_folder_non_empty(tmp_path):
-    """A rerun after a killed export is not refused for the leftover it sweeps."""
+    """A rerun after a killed ``are best`` is not refused for the leftover it sweeps."""
+    from are_evo.bundle_folders import check_out
     from exports.files import holds_anything
 
     out = tmp_path / "best"
     out.mkdir()
     killed_staging(out)
     assert not holds_anything(out)
-    assert check_output_dir(out) == out
+    assert check_output_dir(out) == out and check_out(out, False) == out
     (out / ".are-0123abcd").mkdir()  # not ours
     assert holds_anything(out)
     with pytest.raises(ValueError, match="not empty"):
