@@ -10,6 +10,7 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pxr import Usd, UsdPhysics
+from staging_cases import killed_staging
 
 import exports.bundle as bundle_module
 from are_design import decode, random_genome
@@ -347,8 +348,6 @@ def test_a_250_byte_target_name_works(tmp_path, small):
 
 
 def test_a_killed_exports_staging_is_swept_by_the_next(tmp_path, small):
-    from tests.exports.test_files import killed_staging
-
     killed_staging(tmp_path)
     (tmp_path / ".are-0123abcd").mkdir()  # not ours: kept
     export_bundle(small, tmp_path / "robot", formats=QUICK)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from staging_cases import killed_staging
 
 from exports.files import check_output_dir, check_output_file, png_bytes, write_png
 
@@ -134,21 +135,6 @@ def test_a_failed_write_names_the_target_not_the_temporary(tmp_path):
     assert failed.value.filename == str(tmp_path / "a.txt")
     assert ".are-" not in str(failed.value)
     assert list(tmp_path.iterdir()) == []
-
-
-def killed_staging(parent: Path) -> Path:
-    """A staging folder as a killed export leaves it: made by a process that then died
-    without removing it (its lock released by the kernel)."""
-    import subprocess
-    import sys
-
-    code = ("import os, sys; from exports.files import Staging; s = Staging(sys.argv[1]); "
-            "(s.new / 'robot.urdf').write_text('half'); print(s.path); os._exit(9)")
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
-    done = subprocess.run([sys.executable, "-c", code, str(parent)], capture_output=True,
-                          text=True, env=env)
-    assert done.returncode == 9, done.stderr
-    return Path(done.stdout.strip())
 
 
 def test_staging_left_by_a_killed_process_is_swept_and_nothing_else(tmp_path):
