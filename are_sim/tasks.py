@@ -371,6 +371,13 @@ TASKS: dict[str, Callable[..., Task]] = {
 """Task name -> factory taking the task's keyword options."""
 
 
+def _shown(exc: Exception) -> str:
+    """An exception of a user's task code as one line of a message: its type for any
+    but an ImportError, and its text, newlines escaped, at most 200 characters."""
+    text = str(exc).replace("\n", "\\n")[:200]
+    return text if isinstance(exc, ImportError) else f"{type(exc).__name__}: {text}"
+
+
 def get_task(name: str, **options: Any) -> Task:
     """The task called ``name``, built by its factory with ``options``.
 
@@ -383,7 +390,8 @@ def get_task(name: str, **options: Any) -> Task:
 
     Raises:
         ValueError: an unknown name (the message lists the valid names), a factory that
-            cannot be imported, or one that does not return a :class:`Task`.
+            cannot be imported, one that raises (the message names the exception), or
+            one that does not return a :class:`Task`.
     """
     if name in TASKS:
         return TASKS[name](**options)
@@ -393,9 +401,12 @@ def get_task(name: str, **options: Any) -> Task:
                          "own as 'package.module:factory'")
     try:
         factory = getattr(importlib.import_module(module_name), attribute)
-    except (ImportError, AttributeError) as exc:
-        raise ValueError(f"task {name!r}: cannot import it ({exc})") from None
-    task = factory(**options)
+    except Exception as exc:  # importing runs the module: anything may come of it
+        raise ValueError(f"task {name!r}: cannot import it ({_shown(exc)})") from None
+    try:
+        task = factory(**options)
+    except Exception as exc:
+        raise ValueError(f"task {name!r}: its factory raised {_shown(exc)}") from None
     if not isinstance(task, Task):
         raise ValueError(f"task {name!r}: the factory returned {type(task).__name__}, "
                          "not an are_sim.Task")

@@ -20,12 +20,16 @@ FACTORY = textwrap.dedent('''
 
     def not_a_task(*, duration=60.0):
         return 42
+
+    def raises(*, duration=60.0):
+        raise RuntimeError("no arena\\nhere")
 ''')
 
 
 @pytest.fixture
 def task_module(tmp_path, monkeypatch):
     (tmp_path / "my_tasks.py").write_text(FACTORY)
+    (tmp_path / "broken_tasks.py").write_text("1 / 0\n")  # importing it raises
     monkeypatch.syspath_prepend(str(tmp_path))
     return "my_tasks"
 
@@ -40,6 +44,8 @@ def test_get_task_imports_a_factory(task_module):
     ("no_such_module:f", "cannot import it"),
     ("my_tasks:missing", "cannot import it"),
     ("my_tasks:not_a_task", "returned int, not an are_sim.Task"),
+    ("my_tasks:raises", r"its factory raised RuntimeError: no arena\\nhere$"),
+    ("broken_tasks:f", r"cannot import it \(ZeroDivisionError: division by zero\)"),
 ])
 def test_bad_task_names_are_refused(task_module, name, message):
     with pytest.raises(ValueError, match=message):
@@ -79,3 +85,13 @@ def test_a_stored_configuration_is_read_without_importing_its_task(task_module):
             RunConfig.from_dict({**doc, "task": bad}, import_task=False)
     with pytest.raises(ValueError, match="task must be a task name"):
         RunConfig.from_dict({**doc, "task": 5}, import_task=False)
+
+
+def test_a_factory_that_raises_is_one_line_and_no_run(task_module, tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    assert main(["evolve", str(run_dir), "--task", f"{task_module}:raises", "--budget", "4",
+                 "--population", "2", "--executor", "serial"]) == 2
+    err = capsys.readouterr().err
+    assert err == "are: evolve: task 'my_tasks:raises': its factory raised RuntimeError: " \
+                  "no arena\\nhere\n"
+    assert not run_dir.exists()
