@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from are_evo.evolution import Evaluations
 from are_evo.report.data import RunData
+from are_evo.report.groups import grouped
 from are_evo.report.style import (
     ReportFigure,
     finite_median,
@@ -103,8 +104,9 @@ def _across_runs(curves: Sequence[np.ndarray], grid: np.ndarray) -> np.ndarray:
 
 def figure_evolution(runs: Sequence[RunData]) -> ReportFigure:
     """Figure 8: the evolution curve, best-so-far and population-median fitness against
-    counted evaluations (:func:`evolution_curve`); a method with several runs is drawn
-    as the median across its runs, with the interquartile band of best so far.
+    counted evaluations (:func:`evolution_curve`); a method (a group, where the runs of a
+    method differ in their setting: :mod:`are_evo.report.groups`) with several runs is
+    drawn as the median across its runs, with the interquartile band of best so far.
 
     Args:
         runs: the runs.
@@ -113,7 +115,7 @@ def figure_evolution(runs: Sequence[RunData]) -> ReportFigure:
         the figure (left out without counted evaluations).
     """
     name, title = "evolution", "Evolution curve: best and median fitness"
-    with_data = [r for r in runs if len(r.evaluations)]
+    with_data = [r for r in grouped(runs) if len(r.evaluations)]
     if not with_data:
         return ReportFigure(name, title, "Left out: no counted evaluation in any run.", None)
     methods = methods_of(with_data)

@@ -26,15 +26,24 @@ from are_evo.evolution import Evaluations
 from are_evo.report.data import JobData, RunData
 from are_evo.report.evolution import figure_evolution
 from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
+from are_evo.report.groups import (
+    PAPER_SETTING,
+    grouped,
+    paired_groups,
+    paper_difference,
+    value_text,
+)
 from are_evo.report.statistics import brunner_munzel
 from are_evo.report.style import (
     ReportFigure,
     finite_median,
+    format_duration,
     format_number,
     method_colour,
     method_label,
     methods_of,
     plain_text,
+    time_unit,
 )
 
 #: The organ counts of figure 2, with their ``evaluation`` columns.
@@ -49,6 +58,9 @@ _VECTOR_POINTS = 500
 #: How the report measures a run's computation time (words of a caption and of the page).
 TIME_MEASURE = ("computation time = last recorded evaluation minus the run's start "
                 "(wall clock, pauses between sessions included)")
+#: The colour maps of the chassis hexbins, by the group's colour.
+_CMAPS = {"#1f77b4": "Blues", "#ff7f0e": "Oranges", "#d62728": "Reds", "#2ca02c": "Greens",
+          "#9467bd": "Purples", "#8c564b": "YlOrBr", "#e377c2": "RdPu"}
 
 
 # -- helpers of the figures -----------------------------------------------------------
@@ -57,6 +69,11 @@ TIME_MEASURE = ("computation time = last recorded evaluation minus the run's sta
 def _spread(n: int, width: float = 0.24) -> np.ndarray:
     """Horizontal offsets of a strip of ``n`` points (deterministic, no jitter)."""
     return np.linspace(-width / 2, width / 2, n) if n > 1 else np.zeros(n)
+
+
+def _tick(method: str) -> str:
+    """A method's (group's) tick label: a group's setting on lines of its own."""
+    return plain_text(method_label(method)).replace(" (", "\n(").replace(", ", ",\n")
 
 
 def _pooled(runs: Sequence[RunData], method: str) -> Evaluations:
@@ -75,7 +92,7 @@ def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
     for p, g, m in zip(positions, groups, methods, strict=True):
         ax.scatter(p + _spread(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
                    color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
-    ax.set_xticks(positions, [plain_text(method_label(m)) for m in methods])
+    ax.set_xticks(positions, [_tick(m) for m in methods])
     ax.set_xlim(-0.6, len(groups) - 0.4)
 
 
@@ -92,32 +109,52 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
         the figure (left out when no run has an evaluation yet).
     """
     name, title = "time_and_score", "Computation time and best exploration score"
-    scored = [r for r in runs if r.best_score is not None]
+    scored = [r for r in grouped(runs) if r.best_score is not None]
     if not scored:
         return ReportFigure(name, title, "Left out: no run has a scored evaluation yet.", None)
     methods = methods_of(scored)
-    hours = [np.array([r.hours for r in scored if r.method == m]) for m in methods]
+    seconds = [np.array([math.nan if r.hours is None else r.hours * 3600 for r in scored
+                         if r.method == m]) for m in methods]
+    unit, length = time_unit(max((float(np.nanmax(g)) for g in seconds
+                                  if np.isfinite(g).any()), default=None))
     best = [np.array([r.best_score for r in scored if r.method == m]) for m in methods]
     fig = Figure(figsize=(9, 4), dpi=100, layout="constrained")
     ax_time, ax_best = fig.subplots(1, 2)
-    _strip_box(ax_time, hours, methods, methods)
-    ax_time.set_ylabel("hours (last result - start)")
+    _strip_box(ax_time, [g / length for g in seconds], methods, methods)
+    ax_time.set_ylabel({"s": "seconds", "min": "minutes", "h": "hours"}[unit]
+                       + " (last result - start)")
     ax_time.set_title("computation time per replicate")
     _strip_box(ax_best, best, methods, methods)
     ax_best.set_ylabel("best exploration score")
     ax_best.set_title("best exploration score per replicate")
     parts = [f"{method_label(m)}: n = {len(b)} replicates, median best score "
-             f"{format_number(finite_median(b))}, median time {format_number(finite_median(h))} h"
-             for m, h, b in zip(methods, hours, best, strict=True)]
-    test = ""
-    if {"mehk", "mefc"} <= set(methods):
-        _, text = brunner_munzel(best[methods.index("mehk")], best[methods.index("mefc")])
-        test = f" Best score, MEHK vs MEFC, Brunner-Munzel: {text}."
-        ax_best.set_title(plain_text(f"best exploration score per replicate\nMEHK vs MEFC, "
-                                f"Brunner-Munzel {text}"), fontsize=9)
+             f"{format_number(finite_median(b))}, median time "
+             f"{format_duration(finite_median(h))}"
+             for m, h, b in zip(methods, seconds, best, strict=True)]
+    pairs, unpaired = paired_groups(scored)
+    tests = []
+    for a, b in pairs:
+        _, text = brunner_munzel(best[methods.index(a)], best[methods.index(b)])
+        tests.append((f"{method_label(a)} vs {method_label(b)}", text))
+    test = "".join(f" Best score, {which}, Brunner-Munzel: {text}." for which, text in tests)
+    if unpaired:
+        test += f" Best score: no Brunner-Munzel test; {unpaired}."
+    if pairs == [("mehk", "mefc")]:
+        ax_best.set_title(plain_text(f"best exploration score per replicate\n{tests[0][0]}, "
+                                     f"Brunner-Munzel {tests[0][1]}"), fontsize=9)
+    elif tests:  # the groups' names are in the caption
+        ax_best.set_title(plain_text("best exploration score per replicate\nMEHK vs MEFC "
+                                     "at one setting, Brunner-Munzel:\n"
+                                     + ", ".join(t for _, t in tests)), fontsize=9)
+    differs = paper_difference(scored)
+    paper = " The paper: median 0.8 (MEHK) vs 0.45 (MEFC), about 40 h per run"
+    if differs:
+        at = ", ".join(f"{k} {value_text(k, v)}" for k, v in PAPER_SETTING.items())
+        paper += (f", at its setting ({at}); these runs' setting differs: {differs}. "
+                  "Their numbers are not the paper's to compare with")
     caption = (f"Each point is one replicate; boxes show quartiles. Left: {TIME_MEASURE}. "
                f"Right: the best exploration score of the run. " + "; ".join(parts) + "."
-               + test + " The paper: median 0.8 (MEHK) vs 0.45 (MEFC), about 40 h per run.")
+               + test + paper + ".")
     return ReportFigure(name, title, caption, fig)
 
 
@@ -132,7 +169,7 @@ def figure_organs(runs: Sequence[RunData]) -> ReportFigure:
         the figure (left out without counted evaluations).
     """
     name, title = "organs", "Share of robots and score by number of sensors, wheels, limbs"
-    with_data = [r for r in runs if len(r.evaluations)]
+    with_data = [r for r in grouped(runs) if len(r.evaluations)]
     if not with_data:
         return ReportFigure(name, title, "Left out: no counted evaluation in any run.", None)
     methods = methods_of(with_data)
@@ -212,7 +249,7 @@ def figure_chassis(runs: Sequence[RunData], *, rng: np.random.Generator) -> Repo
         the figure (left out without counted evaluations that have chassis traits).
     """
     name, title = "chassis", "Exploration score against chassis size"
-    with_data = [r for r in runs if np.isfinite(r.evaluations.voxel_count).any()]
+    with_data = [r for r in grouped(runs) if np.isfinite(r.evaluations.voxel_count).any()]
     if not with_data:
         return ReportFigure(name, title, "Left out: no counted evaluation with chassis "
                             "traits in any run.", None)
@@ -238,7 +275,7 @@ def figure_chassis(runs: Sequence[RunData], *, rng: np.random.Generator) -> Repo
             finite = np.isfinite(x) & np.isfinite(y)
             x, y = x[finite], y[finite]
             if len(x):
-                cmap = {"mehk": "Blues", "mefc": "Oranges", "mefc-are": "Reds"}.get(m, "Greens")
+                cmap = _CMAPS.get(method_colour(m, methods), "Greens")
                 ax.hexbin(x, y, gridsize=18, extent=extent, mincnt=1, vmin=0, cmap=cmap,
                           rasterized=True)
             if not _kde_contours(ax, x, y, extent, rng):
@@ -271,6 +308,7 @@ def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
         the figure (left out when no run has a selection).
     """
     name, title = "pareto", "Fitness-sparsity Pareto fronts and the picks"
+    runs = grouped(runs)
     chosen = [r for r in runs if r.selection is not None]
     if not chosen:
         return ReportFigure(name, title, f"Left out: no run has a {SELECTION_FILENAME} (written "
@@ -338,6 +376,7 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
         the figure (left out when no training job is done).
     """
     name, title = "downstream", "Downstream best scores per task"
+    runs = grouped(runs)
     jobs = [j for r in runs for j in r.jobs if j.status == "done" and j.best_score is not None]
     if not jobs:
         return _left_out_training(runs, name, title, "no training job is done yet")
@@ -357,14 +396,16 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
                     patch.set_facecolor(colour)
                     patch.set_alpha(0.5)
             ax.scatter(k + _spread(len(g), 0.16), np.sort(g), s=14, color=colour, zorder=3)
-        ax.set_xticks(range(len(methods)), [plain_text(method_label(m)) for m in methods])
+        ax.set_xticks(range(len(methods)), [_tick(m) for m in methods])
         ax.set_xlim(-0.6, len(methods) - 0.4)
         ax.set_ylabel("best score")
-        if {"mehk", "mefc"} <= set(methods):
-            _, text = brunner_munzel(groups[methods.index("mehk")],
-                                     groups[methods.index("mefc")])
-        else:
-            text = f"n/a (only {', '.join(method_label(m) for m in methods)})"
+        pairs, unpaired = paired_groups(runs)
+        texts = [brunner_munzel(groups[methods.index(a)], groups[methods.index(b)])[1]
+                 + ("" if len(pairs) == 1 else f" ({method_label(a)} vs {method_label(b)})")
+                 for a, b in pairs]
+        text = "; ".join(texts) if texts else (
+            f"n/a ({unpaired})" if unpaired
+            else f"n/a (only {', '.join(method_label(m) for m in methods)})")
         ax.set_title(plain_text(f"{task}\nBrunner-Munzel {text}"), fontsize=8)
         counts = ", ".join(f"{method_label(m)} n = {len(g)} median "
                            f"{format_number(finite_median(g.tolist()))}"
@@ -389,6 +430,7 @@ def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
         the figure (left out when no job has a generation recorded).
     """
     name, title = "learning", "NCMA-ES learning curves"
+    runs = grouped(runs)
     jobs = [j for r in runs for j in r.jobs if len(j.curve)]
     if not jobs:
         return _left_out_training(runs, name, title, "no training generation is recorded yet")
@@ -444,15 +486,20 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
 
 
 def method_summary(runs: Sequence[RunData]) -> list[dict[str, Any]]:
-    """One row per method: replicates, evaluations, median best score, median time.
+    """One row per method, or per group where the runs of a method differ in their
+    setting (:mod:`are_evo.report.groups`): replicates, evaluations, median best score,
+    median time.
 
     Args:
         runs: the runs.
 
     Returns:
-        dicts with ``method``, ``replicates``, ``evaluated``, ``counted`` (with a score),
-        ``median_best``, ``median_hours`` (wall clock) and ``median_cpu_hours``.
+        dicts with ``method`` (the group's label: the method, with the keys that set its
+        group apart where the method's runs differ), ``replicates``, ``evaluated``,
+        ``counted`` (with a score), ``median_best``, ``median_hours`` (wall clock) and
+        ``median_cpu_hours``.
     """
+    runs = grouped(runs)
     rows = []
     for m in methods_of(runs):
         mine = [r for r in runs if r.method == m]

@@ -12,6 +12,7 @@ from matplotlib.figure import Figure
 
 from are_design import Genome, build, decode
 from are_evo.report.data import RunData
+from are_evo.report.groups import grouped
 from are_evo.report.style import (
     ReportFigure,
     method_colour,
@@ -105,6 +106,7 @@ def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> Repo
     if n == 0:
         return ReportFigure(name, title, "Left out: a gallery of 0 robots was asked for.",
                             None)
+    runs = grouped(runs)  # the titles' colours are the groups'
     entries = gallery_entries(runs, n)
     if not entries:
         return ReportFigure(name, title, "Left out: no run has a scored design yet.", None)

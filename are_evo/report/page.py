@@ -2,7 +2,9 @@
 
 :func:`save_figure` writes one figure as PNG and SVG, :func:`save_figure_file` as one
 file, atomically and reproducibly; :func:`render_index`
-makes the page (the summary per method and per run, then every figure with its caption);
+makes the page (the summary per method, or per group where the runs of a method differ in
+their setting, and per run, each run's configuration and versions
+(:func:`configuration_table`), then every figure with its caption);
 :func:`write_report` draws every figure of :func:`are_evo.report.figures.report_figures`
 and writes them and ``index.html`` into a directory.
 """
@@ -25,10 +27,22 @@ from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.report.data import RunData
 from are_evo.report.figures import TIME_MEASURE, method_summary, report_figures
 from are_evo.report.gallery import GALLERY_DEFAULT
-from are_evo.report.style import ReportFigure, format_number
+from are_evo.report.groups import (
+    differing_keys,
+    group_labels,
+    natural_key,
+    setting_of,
+    value_text,
+)
+from are_evo.report.style import ReportFigure, format_duration, format_number
 from exports.files import atomic_write, write_text_atomic
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: The configuration's keys in the order of the configuration table (others follow).
+_CONFIG_ORDER = ("seed", "duration", "population", "budget", "tournament", "task", "profile",
+                 "timestep")
+#: The versions' keys in the order of the configuration table (others follow).
+_VERSION_ORDER = ("are-toolkit", "are-toolkit commit", "mujoco", "numpy", "python")
 
 
 _CSS = """
@@ -42,7 +56,13 @@ th { background: #f0f0f0; }
 figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.92em; color: #333; }
 .missing { color: #8a4b00; font-style: italic; }
+.warning { color: #8a4b00; font-weight: bold; }
 """
+
+
+def _time(hours: float | None) -> str:
+    """A time given in hours, in the unit of its size (``8 s``, ``12.5 min``, ``40 h``)."""
+    return html.escape(format_duration(None if hours is None else hours * 3600))
 
 
 def _cell(value: Any, digits: int = 3) -> str:
@@ -65,8 +85,59 @@ def rescore_table(runs: Sequence[RunData]) -> list[dict[str, Any]]:
     return rows
 
 
+def _ordered(keys: set[str], first: Sequence[str]) -> list[str]:
+    return [k for k in first if k in keys] + sorted(keys - set(first))
+
+
+def configuration_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
+    """Each run's configuration and versions, one row per run: ``run``, ``group`` (its
+    group's label, :func:`are_evo.report.groups.group_labels`), ``method``, then every
+    configuration key of any run (the seed, then what decides what a run measures:
+    duration, population, budget, ...) and every version of any run (the toolkit, its git
+    commit, mujoco, numpy, python, ...); ``-`` where a run has none.
+
+    Args:
+        runs: the runs.
+
+    Returns:
+        the column names (version columns named as the runs' databases name them) and
+        the rows' texts.
+    """
+    config_keys = _ordered({k for r in runs for k in r.config if k != "method"}, _CONFIG_ORDER)
+    version_keys = _ordered({k for r in runs for k in r.versions}, _VERSION_ORDER)
+    rows = []
+    for run, group in zip(runs, group_labels(runs), strict=True):
+        rows.append([run.name, group, run.method]
+                    + [value_text(k, run.config[k]) if k in run.config else "-"
+                       for k in config_keys]
+                    + [run.versions.get(k, "-") for k in version_keys])
+    return ["run", "group", "method", *config_keys, *version_keys], rows
+
+
+def pooling_notes(runs: Sequence[RunData]) -> list[str]:
+    """A sentence per method whose runs differ in their setting: which keys differ, with
+    their values, and that each setting is reported as a group of its own."""
+    notes = []
+    labels = group_labels(runs)
+    for method in dict.fromkeys(r.method for r in runs):
+        mine = [r for r in runs if r.method == method]
+        keys = differing_keys(mine)
+        if not keys:
+            continue
+        values = "; ".join(
+            f"{k} " + ", ".join(sorted({value_text(k, setting_of(r).get(k)) for r in mine},
+                                       key=natural_key)) for k in keys)
+        groups = sorted({g for r, g in zip(runs, labels, strict=True) if r.method == method},
+                        key=natural_key)
+        notes.append(f"The {len(mine)} {method} runs differ in their setting ({values}): "
+                     f"they are not pooled as replicates; each setting is a group of its own "
+                     f"({', '.join(groups)}) in the summary and the figures.")
+    return notes
+
+
 def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> str:
-    """The report page: the summary per method and per run, then every figure.
+    """The report page: the summary per method (or group) and per run, each run's
+    configuration and versions, then every figure.
 
     Args:
         runs: the runs.
@@ -82,26 +153,40 @@ def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> st
            f"<p>{len(runs)} run(s), drawn from their databases only (run.db, or its run "
            f"record, and {SELECTION_FILENAME} and {TRAIN_FILENAME} where present). "
            f"{e(TIME_MEASURE)}; "
-           "CPU hours = the summed wall time of the counted evaluations.</p>",
-           "<h2>Summary per method</h2>", "<table>",
-           "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"
-           "<th>counted, scored</th><th>median best exploration score</th>"
-           "<th>median wall time (h)</th><th>median CPU time (h)</th></tr>"]
+           "CPU time = the summed wall time of the counted evaluations.</p>",
+           "<h2>Summary per method</h2>"]
+    out += [f'<p class="warning">{e(note)}</p>' for note in pooling_notes(runs)]
+    out += ["<table>",
+            "<tr><th>method</th><th>replicates</th><th>evaluations (recorded)</th>"
+            "<th>counted, scored</th><th>median best exploration score</th>"
+            "<th>median wall time</th><th>median CPU time</th></tr>"]
     for row in method_summary(runs):
         out.append("<tr>" + "".join(f"<td>{_cell(row[k])}</td>" for k in (
-            "method", "replicates", "evaluated", "counted", "median_best", "median_hours",
-            "median_cpu_hours")) + "</tr>")
+            "method", "replicates", "evaluated", "counted", "median_best")) + "".join(
+            f"<td>{_time(row[k])}</td>" for k in ("median_hours", "median_cpu_hours"))
+            + "</tr>")
     out += ["</table>", "<h2>Runs</h2>", "<table>",
             "<tr><th>run</th><th>method</th><th>status</th><th>budget</th>"
-            "<th>counted, scored</th><th>best score</th><th>wall time (h)</th>"
+            "<th>counted, scored</th><th>best score</th><th>wall time</th>"
             "<th>selection</th><th>training jobs (done)</th></tr>"]
     for run in runs:
         done = sum(j.status == "done" for j in run.jobs)
         cells = [run.name, run.method, run.status, run.config.get("budget"),
-                 len(run.evaluations), run.best_score, run.hours,
-                 run.selection.source if run.selection else "none",
-                 f"{len(run.jobs)} ({done})"]
-        out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells) + "</tr>")
+                 len(run.evaluations), run.best_score]
+        out.append("<tr>" + "".join(f"<td>{_cell(c)}</td>" for c in cells)
+                   + f"<td>{_time(run.hours)}</td>" + "".join(
+                       f"<td>{_cell(c)}</td>" for c in (
+                           run.selection.source if run.selection else "none",
+                           f"{len(run.jobs)} ({done})")) + "</tr>")
+    out.append("</table>")
+    columns, rows = configuration_table(runs)
+    out += ["<h2>Configuration and versions</h2>",
+            "<p>Each run's stored configuration (the seed tells replicates apart, the "
+            "other keys decide what a run measures: runs of one method are pooled only "
+            "where they all agree) and the versions of the session that created it.</p>",
+            '<table class="configuration">',
+            "<tr>" + "".join(f"<th>{e(c)}</th>" for c in columns) + "</tr>"]
+    out += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in rows]
     out.append("</table>")
     rescored = rescore_table(runs)
     if rescored:
