@@ -22,8 +22,13 @@ The package has one module per job, each importing only the ones before it:
   :func:`write_run_record`, :func:`load_run_record`, :func:`run_from_record`,
   :data:`RECORD_FORMAT`, :data:`RECORD_VERSION`, :data:`RECORD_SUFFIX`) and reading runs
   and campaigns from directories and records alike (:func:`find_runs`, :func:`load_runs`);
+* :mod:`are_evo.report.groups`: which runs are pooled: the runs of one method at one
+  setting (their configuration but for the seed), a group labelled by the keys that
+  differ where the runs of a method differ (``mehk (duration 30 s, population 10)``),
+  never pooled as replicates; the figures and the summary count groups;
 * :mod:`are_evo.report.style`: what every figure shares: :class:`ReportFigure`, the
-  methods' order and colours (:func:`methods_of`, :func:`method_colour`);
+  methods' (groups') order and colours (:func:`methods_of`, :func:`method_colour`), times
+  in the unit of their size (``format_duration``: ``8 s``, ``12.5 min``, ``40 h``);
 * :mod:`are_evo.report.evolution`: the evolution curve of a run
   (:func:`evolution_curve`) and its figure; :mod:`are_evo.report.gallery`: the
   gallery's robots (:func:`gallery_entries`) and its figure;
@@ -32,10 +37,12 @@ The package has one module per job, each importing only the ones before it:
   tests (:func:`brunner_munzel`, :func:`permutation_test`, :func:`holm`);
 * :mod:`are_evo.report.page`: the files: :func:`save_figure` (PNG and SVG),
   :func:`save_figure_file` (one of them),
-  :func:`render_index` (``index.html``) and :func:`write_report`.
+  :func:`render_index` (``index.html``, with each run's configuration and versions,
+  ``configuration_table``) and :func:`write_report`.
 
 Import these names from ``are_evo.report`` itself, which re-exports them (its
-``__all__``). ``format_number`` of :mod:`are_evo.report.style` and ``TIME_MEASURE`` of
+``__all__``). ``format_number`` and ``format_duration`` of :mod:`are_evo.report.style`,
+the functions of :mod:`are_evo.report.groups` and ``TIME_MEASURE`` of
 :mod:`are_evo.report.figures` serve only the figures and the page, and ``run_method``,
 ``selection_from_document`` and ``missing_pick`` of :mod:`are_evo.report.data` only the
 readers; they are not re-exported.
