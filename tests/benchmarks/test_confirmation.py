@@ -1,0 +1,101 @@
+"""The confirmation driver (``benchmarks/confirmation.py``): its stages and their order,
+and the endpoints it reads, without running any simulation."""
+
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from are_evo.evolution import Evaluations
+from are_evo.report import evolution_curve
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+confirmation = pytest.importorskip("confirmation")
+
+
+def test_stages_go_exploration_first_one_per_run(tmp_path):
+    plan = confirmation.planned(("mehk", "mefc"), (6, 7))
+    assert [name for *_, name in plan] == ["mehk-06", "mefc-06", "mehk-07", "mefc-07"]
+    progress = confirmation.Progress(tmp_path, tmp_path)
+    for stage in confirmation.EXPLORATION_STAGES:
+        progress.add("mehk-06", stage)
+    progress.add("mefc-06", "evolve")
+    ready = [(name, stage) for _, _, name, stage in confirmation._ready(plan, progress, {})]
+    # every run's exploration stages come before any run's selection and training
+    assert ready == [("mefc-06", "rescore:own"), ("mehk-07", "evolve"),
+                     ("mefc-07", "evolve"), ("mehk-06", "select")]
+    assert [n for _, _, n, _ in confirmation._ready(plan, progress, {"mefc-06": None})] == \
+        ["mehk-07", "mefc-07", "mehk-06"]  # never two commands of one run
+    # the state survives a restart, and a run with no selection has nothing left
+    progress.add("mehk-06", "select:none")
+    again = confirmation.Progress(tmp_path, tmp_path)
+    assert again.done == progress.done and again.next_stage("mehk-06") is None
+    assert again.next_stage("mefc-06") == "rescore:own"
+
+
+def test_a_record_of_the_first_driver_counts_as_an_evolution_done(tmp_path):
+    (tmp_path / "records").mkdir()
+    (tmp_path / "records" / "mehk-06.run.json").write_text("{}")
+    progress = confirmation.Progress(tmp_path, tmp_path / "records")
+    assert progress.next_stage("mehk-06") == "rescore:own"
+    assert progress.next_stage("mefc-06") == "evolve"
+
+
+def test_stage_commands_follow_the_protocol(tmp_path):
+    command = confirmation.stage_command(tmp_path, "mefc-are", 9, "mefc-are-09", "rescore:hk")
+    assert command[3:] == ["rescore", str(tmp_path / "mefc-are-09"), "--top", "5", "--seeds",
+                           "5", "--controller", "hk", "--workers", "1", "-q"]
+    train = confirmation.stage_command(tmp_path, "mehk", 9, "mehk-09", "train")
+    assert train[3:] == ["train", str(tmp_path / "mehk-09"), "--task", "all", "--budget",
+                         "500", "--population", "20", "--seed", "9", "--workers", "1"]
+    (tmp_path / "mehk-09").mkdir()
+    (tmp_path / "mehk-09" / "train.db").write_bytes(b"")
+    assert confirmation.stage_command(tmp_path, "mehk", 9, "mehk-09", "train")[3:] == \
+        ["train", str(tmp_path / "mehk-09"), "--resume", "--workers", "1"]
+    evolve = confirmation.stage_command(tmp_path, "mehk", 9, "mehk-10", "evolve")
+    assert evolve[3:] == ["evolve", str(tmp_path / "mehk-10"), "--workers", "1", "--method",
+                          "mehk", "--seed", "9", "--budget", "500", "--population", "100",
+                          "--duration", "1200"]
+
+
+def _evaluations(fitness: np.ndarray) -> Evaluations:
+    n = len(fitness)
+    return Evaluations(ids=np.arange(n), fitness=fitness, ok=np.ones(n, bool),
+                       wall_time_s=np.ones(n), voxel_count=np.arange(n, dtype=float),
+                       extents=np.ones((n, 3)),
+                       organs={k: np.zeros(n) for k in ("wheels", "limbs", "sensors",
+                                                        "castors")})
+
+
+def test_the_final_population_is_the_one_the_evolution_curve_replays():
+    rng = np.random.default_rng(0)
+    fitness = rng.integers(0, 20, 300) / 64  # many equal scores: the tie rule matters
+    ev = _evaluations(fitness)
+    final = confirmation.final_population(ev, 50)
+    assert len(final) == 50
+    assert np.median(fitness[final]) == evolution_curve(ev, 50).median[-1]
+    threshold = np.sort(fitness)[-50]
+    assert (fitness[final] >= threshold).all()
+    ties = np.flatnonzero(fitness == threshold)
+    kept = sorted(set(final) & set(ties))
+    assert kept == sorted(ties)[len(ties) - len(kept):]  # the newest of equals stay
+
+
+def test_downstream_endpoint_is_the_mean_over_the_picks_of_finished_tasks():
+    def job(task, score, status="done"):
+        return SimpleNamespace(task=task, best_score=score, status=status)
+
+    run = SimpleNamespace(jobs=[job("hill", 0.2), job("hill", 0.4), job("hill", 0.9),
+                                job("push", 0.5), job("push", None, "running")])
+    assert confirmation.downstream_means(run) == {"hill": pytest.approx(0.5)}
+
+
+def test_the_organ_entropy_counts_combinations_in_bits():
+    ev = _evaluations(np.linspace(0, 1, 8))
+    ev.organs["wheels"][:] = [0, 0, 1, 1, 2, 2, 3, 3]
+    run = SimpleNamespace(evaluations=ev, config={"population": 8}, selection=None)
+    measures = confirmation.diversity(run)
+    assert measures["entropy"] == pytest.approx(2.0)  # 4 combinations, equally often
+    assert np.isnan(measures["front sparsity"]) and measures["voxels"] == 3.5
