@@ -41,8 +41,14 @@ from are_evo.downstream import (
     select_and_export,
     train,
 )
-from are_evo.downstream._selection import DEFAULT_THRESHOLDS, SELECTION_FILENAME, Selection
+from are_evo.downstream._selection import (
+    DEFAULT_THRESHOLDS,
+    PICK_NAMES,
+    SELECTION_FILENAME,
+    Selection,
+)
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+from are_evo.downstream._training import in_flight_limit
 from are_evo.evolution import RunConfig, RunProgress, RunSummary, check_kept, evolve
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._evaluation import METHODS, unrecorded_physics
@@ -376,6 +382,9 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
     config = _open_campaign(directory, config)
     runs = config.runs()
     done = []
+    if workers is not None:  # more than a run's budget or a training's jobs would wait
+        workers = min(workers, max(config.run.budget, in_flight_limit(
+            config.train, len(PICK_NAMES) * len(config.tasks))))
     # an executor made here is closed here, abandoning its calls on an exception
     with opened_executor(executor, workers, address) as pool:
         for number, (method, replicate, name) in enumerate(runs, 1):

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -171,6 +172,8 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None,
             raise ValueError(f"{path} exists; pass resume=True to continue that training")
     elif not path.exists():
         raise ValueError(f"{path}: no training to resume")
+    if workers is not None:  # more workers than evaluations in flight would only wait
+        workers = min(workers, _useful_workers(path, config, jobs, resume=resume))
     # an executor made here is closed here, abandoning its calls on an exception
     with opened_executor(executor, workers, address) as pool:
         database, config = _open(path, config, jobs, pool, resume)
@@ -178,6 +181,31 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None,
             results = _train(database, config, pool, on_record, evaluator, max_attempts)
     write_trained(train_dir, results)
     return results
+
+
+def in_flight_limit(config: TrainConfig, jobs: int) -> int:
+    """The most evaluations a training of ``jobs`` jobs can have in flight at once: each
+    job's largest generation (its population, or IPOP's maximum, at most its budget)."""
+    largest = max(config.population, config.max_population) if config.ipop \
+        else config.population
+    return max(1, jobs * min(largest, config.budget))
+
+
+def _useful_workers(path: Path, config: TrainConfig | None,
+                    jobs: Sequence[TrainJob] | None, *, resume: bool) -> int:
+    """:func:`in_flight_limit` of a new or resumed training (the stored jobs and
+    configuration read where they are not given); with a database that cannot be read, a
+    count that caps nothing (opening it for the training then says what is wrong)."""
+    if resume and (config is None or jobs is None):
+        try:
+            with TrainDatabase.open(path, readonly=True) as database:
+                config = config or TrainConfig.from_dict(database.config())
+                count = len(database.jobs()) if jobs is None else len(jobs)
+        except (DatabaseError, ValueError, TypeError, KeyError):
+            return sys.maxsize
+    else:
+        count = len(jobs or ())
+    return in_flight_limit(config or TrainConfig(), count)
 
 
 def _open(path: Path, config: TrainConfig | None, jobs: Sequence[TrainJob] | None,

@@ -240,3 +240,27 @@ def test_for_directory_makes_a_new_configuration_or_checks_the_stored_one(tmp_pa
     (tmp_path / "campaign.json").write_text("{")
     with pytest.raises(ValueError, match=r"campaign\.json: not JSON"):
         CampaignConfig.for_directory(tmp_path, {})
+
+
+def test_a_campaign_s_workers_are_capped_at_what_a_run_or_a_training_can_use(
+        tmp_path, monkeypatch):
+    from are_evo import campaign
+
+    asked = []
+
+    class Stop(Exception):
+        pass
+
+    def capture(executor, workers, address):
+        asked.append(workers)
+        raise Stop
+
+    monkeypatch.setattr(campaign, "opened_executor", capture)
+    config = CampaignConfig(replicates=1, tasks=("hill", "push"),
+                            run=RunConfig(budget=7, population=2),
+                            train=TrainConfig(population=4, max_population=8))
+    for workers, expected in ((100_000, 3 * 2 * 8), (5, 5), (None, None)):
+        with pytest.raises(Stop):
+            campaign.run_campaign(tmp_path / f"c{workers}", config, executor="process",
+                                  workers=workers)
+        assert asked[-1] == expected  # 3 picks x 2 tasks x IPOP's 8, above the budget 7

@@ -541,3 +541,28 @@ def test_a_selection_with_malformed_picks_is_refused(tmp_path, picks, message):
         run_jobs(tmp_path, ["push"])
 
 
+
+
+def test_workers_are_capped_at_the_evaluations_a_training_can_have_in_flight(
+        tmp_path, design_json, monkeypatch):
+    """--workers 100000 starts no more processes than every job's largest generation
+    (its population, or IPOP's maximum, at most its budget), new or resumed."""
+    from are_evo.downstream import _training
+
+    opened, real = [], _training.opened_executor
+
+    def capture(executor, workers, address):
+        opened.append(workers)
+        return real("serial", None, None)  # what was asked is recorded; the work is serial
+
+    monkeypatch.setattr(_training, "opened_executor", capture)
+    jobs = [TrainJob("roller", task, design_json) for task in ("locomotion", "push")]
+    train(tmp_path, jobs, TINY, executor="process", workers=100_000)
+    assert opened == [2 * 4]  # two jobs of population 4, IPOP off
+    train(tmp_path, None, executor="process", workers=100_000, resume=True)
+    assert opened == [8, 8]  # the stored jobs and configuration
+    with_ipop = replace(RESTARTING, budget=6)  # IPOP up to 8, but a budget of 6
+    train(tmp_path / "ipop", jobs[:1], with_ipop, executor="process", workers=100_000)
+    assert opened[-1] == 6
+    train(tmp_path / "few", jobs[:1], TINY, executor="process", workers=3)
+    assert opened[-1] == 3  # fewer asked than could be used: as asked
