@@ -42,10 +42,10 @@ from are_evo.downstream import (
     train,
 )
 from are_evo.downstream._selection import (
-    DEFAULT_THRESHOLDS,
     PICK_NAMES,
     SELECTION_FILENAME,
     Selection,
+    default_threshold,
 )
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.downstream._training import in_flight_limit
@@ -145,7 +145,7 @@ class CampaignConfig:
         """The selection's fitness threshold for a method's runs."""
         if self.thresholds is not None:
             return self.thresholds[method]
-        return DEFAULT_THRESHOLDS[method] * min(1.0, self.run.duration / 1200.0)
+        return default_threshold(method, self.run.duration)
 
     def runs(self) -> list[tuple[str, int, str]]:
         """Every run of the campaign as (method, replicate, folder name), replicate-major.

@@ -23,8 +23,7 @@ import sys
 from pathlib import Path
 
 from are_design import Genome, build, decode
-from are_evo.downstream import (  # DEFAULT_THRESHOLDS: the paper's, for 1200 s runs
-    DEFAULT_THRESHOLDS,
+from are_evo.downstream import (
     DOWNSTREAM_TASKS,
     TrainConfig,
     TrainJob,
@@ -70,12 +69,8 @@ def main(argv: list[str] | None = None) -> int:
         with make_executor("process", args.workers) as executor:
             local.run(run_dir, config, executor)
 
-    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
-        run = database.run_info().config
-    threshold = args.threshold
-    if threshold is None:  # shorter episodes explore less: scale the paper's threshold
-        threshold = 0.0 if args.quick else \
-            DEFAULT_THRESHOLDS[run["method"]] * min(1.0, run["duration"] / 1200.0)
+    # default: the paper's threshold scaled by the episode length (default_threshold)
+    threshold = 0.0 if args.quick and args.threshold is None else args.threshold
     try:
         selection = select_run(run_dir, threshold=threshold)
     except ValueError as exc:  # no design above the threshold

@@ -7,6 +7,7 @@ from ._plan import TrainingPlan, parse_tasks, plan_training
 from ._selection import (
     DEFAULT_THRESHOLDS,
     Selection,
+    default_threshold,
     pareto_front,
     picks,
     select_run,
@@ -30,6 +31,7 @@ __all__ = [
     "TrainJob",
     "TrainProgress",
     "TrainingPlan",
+    "default_threshold",
     "evaluate_controller",
     "novelty",
     "pareto_front",

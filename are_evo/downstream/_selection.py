@@ -36,7 +36,28 @@ from exports.files import write_text_atomic
 #: Cells of the dense descriptor (11 x 11 x 11).
 DESCRIPTOR_SIZE = N**3
 DEFAULT_THRESHOLDS = {"mehk": 0.4, "mefc": 0.2, "mefc-are": 0.2}
-"""The default fitness threshold per method (docs/method/downstream.md)."""
+"""The default fitness threshold per method at the paper's 1200 s episodes
+(docs/method/downstream.md); :func:`default_threshold` scales it to shorter ones."""
+#: The episode length (s) at which :data:`DEFAULT_THRESHOLDS` hold.
+THRESHOLD_DURATION = 1200.0
+
+
+def default_threshold(method: str, duration: float) -> float:
+    """The default selection threshold of a run: its method's (:data:`DEFAULT_THRESHOLDS`)
+    scaled by its episode length below the paper's 1200 s, since a shorter episode
+    explores less of the arena.
+
+    Args:
+        method: the run's method.
+        duration: its episode length, s.
+
+    Returns:
+        the threshold, in [0, 1].
+
+    Raises:
+        KeyError: an unknown method.
+    """
+    return DEFAULT_THRESHOLDS[method] * min(1.0, float(duration) / THRESHOLD_DURATION)
 #: Neighbours averaged in the sparsity score (the paper's 15).
 DEFAULT_K = 15
 #: The file :func:`write_selection` writes into the run directory.
@@ -317,8 +338,9 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
 
     Args:
         run_dir: the run directory.
-        threshold: the fitness to exceed, in [0, 1]; default by the run's method
-            (:data:`DEFAULT_THRESHOLDS`: 0.4 for mehk, 0.2 for mefc and mefc-are).
+        threshold: the fitness to exceed, in [0, 1]; default by the run's method and
+            episode length (:func:`default_threshold`: 0.4 for mehk, 0.2 for mefc and
+            mefc-are at 1200 s, in proportion below).
         k: the neighbours averaged in the sparsity (at least 1).
 
     Returns:
@@ -336,14 +358,15 @@ def select_run(run_dir: str | Path, *, threshold: float | None = None,
     path = Path(run_dir) / FILENAME
     with RunDatabase.open(path, readonly=True) as database:
         try:
-            method = str(database.run_info().config.get("method"))
+            stored = database.run_info().config
+            method = str(stored.get("method"))
             found = database.descriptors(EVALUATED_STATUSES)
         except sqlite3.DatabaseError as exc:
             raise DatabaseError(f"{path}: corrupt run database ({exc})") from None
     if threshold is None:
         if method not in DEFAULT_THRESHOLDS:
             raise DatabaseError(f"{path}: unknown method {method!r} in the run's configuration")
-        threshold = DEFAULT_THRESHOLDS[method]
+        threshold = default_threshold(method, stored.get("duration", THRESHOLD_DURATION))
     try:
         matrix = descriptor_matrix([descriptor for *_, descriptor in found])
     except ValueError as exc:

@@ -14,6 +14,7 @@ from are_evo.cli import main
 from are_evo.downstream._selection import (
     DESCRIPTOR_SIZE,
     Selection,
+    default_threshold,
     pareto_front,
     picks,
     select_run,
@@ -157,10 +158,12 @@ def test_picks():
 # -- runs -------------------------------------------------------------------------------
 
 
-def make_run(run_dir, fitness, *, method="mehk", statuses=None, descriptors=None):
+def make_run(run_dir, fitness, *, method="mehk", statuses=None, descriptors=None,
+             duration=1200.0):
     """A finished run database whose evaluations have these fitness values (real random
-    genomes and, unless given, their real descriptors)."""
-    config = RunConfig(method=method, budget=100, population=3, duration=5.0, seed=4)
+    genomes and, unless given, their real descriptors); nothing is simulated, so the
+    episode length is the paper's unless given."""
+    config = RunConfig(method=method, budget=100, population=3, duration=duration, seed=4)
     ame = config.new_loop()
     database = RunDatabase.create(run_dir / "run.db", config.to_dict(), ame.state(),
                                   executor="serial", workers=1)
@@ -240,6 +243,20 @@ def test_select_run_default_threshold_by_method_and_file(tmp_path):
     assert isinstance(chosen, Selection)
     with pytest.raises(AttributeError):
         chosen.k = 3
+
+
+def test_the_default_threshold_is_scaled_by_the_episode_length(tmp_path):
+    """Shorter episodes explore less: below 1200 s the paper's threshold shrinks in
+    proportion, as the campaign's does (one function for both)."""
+    from are_evo.campaign import CampaignConfig
+
+    make_run(tmp_path, [0.05, 0.2, 0.11], descriptors=DESCRIPTORS[:3], duration=300.0)
+    chosen = select_run(tmp_path)
+    assert chosen.threshold == pytest.approx(0.1) and len(chosen.ids) == 2
+    assert default_threshold("mefc-are", 600) == pytest.approx(0.1)
+    assert default_threshold("mehk", 3600) == 0.4  # never above the paper's
+    campaign = CampaignConfig(run=RunConfig(duration=300.0))
+    assert campaign.threshold("mehk") == chosen.threshold
 
 
 def test_select_run_refuses_what_is_not_a_run(tmp_path):
