@@ -10,6 +10,7 @@ same settings lays (``benchmarks/bench_mass.py``: within 10 %, docs/fabrication.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from importlib import resources
 from typing import TYPE_CHECKING
@@ -23,14 +24,24 @@ from are_design.tuples import float3
 if TYPE_CHECKING:
     import trimesh
 
+CURRENCY = re.compile(r"[A-Z]{3}")
+"""A currency: three capital letters, as ISO 4217 (``EUR``, ``GBP``, ``USD``)."""
+
 
 @dataclass(frozen=True)
 class Material:
-    """A printing material: its solid density (kg/m^3) and filament diameter (m)."""
+    """A printing material: its solid density (kg/m^3) and filament diameter (m); where
+    the profile gives them, the nozzle and bed temperatures a slicer is told (degrees C)
+    and the filament's price per kg (``price_per_kg`` in ``currency``, a 3-letter code),
+    which prices the printed chassis in the bill of materials (None: unknown)."""
 
     name: str
     density: float
     filament_diameter: float
+    nozzle_temperature: float | None = None
+    bed_temperature: float | None = None
+    price_per_kg: float | None = None
+    currency: str = ""
 
 
 @dataclass(frozen=True)
@@ -158,8 +169,7 @@ def load_profiles() -> Profiles:
     doc = load_json(resources.files("are_design").joinpath("data/profiles.json").read_text())
     if doc.get("format") != "are-profiles" or doc.get("version") != 1:
         raise FormatError("data/profiles.json is not an are-profiles version 1 document")
-    materials = {k: Material(k, float(v["density"]), float(v["filament_diameter"]))
-                 for k, v in doc["materials"].items()}
+    materials = {k: _material(k, v) for k, v in doc["materials"].items()}
     printers = {k: Printer(k, v["name"], float3(v["build_volume"]),
                            float(v["nozzle"]), float(v["layer_height"]),
                            float(v["line_width"]), float(v["overhang_angle"]),
@@ -171,3 +181,28 @@ def load_profiles() -> Profiles:
                     PrintSettings(float(settings["walls"]), float(settings["top"]),
                                   float(settings["bottom"]), float(settings["infill"]),
                                   str(settings["infill_pattern"])))
+
+
+def _optional_number(raw: dict, key: str, where: str) -> float | None:
+    """``raw[key]`` as a finite number >= 0, or None where absent or null."""
+    value = raw.get(key)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) \
+            or not math.isfinite(value) or value < 0:
+        raise FormatError(f"{where}.{key}: {value!r} is not a finite number >= 0")
+    return float(value)
+
+
+def _material(key: str, raw: dict) -> Material:
+    """One material of ``profiles.json``; its optional temperatures and price checked."""
+    where = f"materials.{key}"
+    price = _optional_number(raw, "price_per_kg", where)
+    currency = raw.get("currency") or ""
+    if price is not None and not (isinstance(currency, str) and CURRENCY.fullmatch(currency)):
+        raise FormatError(f"{where}.currency: {currency!r}; a price_per_kg needs a currency, "
+                          "three capital letters (ISO 4217, e.g. EUR)")
+    return Material(key, float(raw["density"]), float(raw["filament_diameter"]),
+                    _optional_number(raw, "nozzle_temperature", where),
+                    _optional_number(raw, "bed_temperature", where), price,
+                    currency if price is not None else "")

@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import shutil
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -44,7 +45,15 @@ from exports.mjcf import write_mjcf, write_mjcf_scene
 from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
 from exports.raster import Triangles
-from exports.slicer import SlicerEstimate, find_slicer, slice_estimate
+from exports.slicer import (
+    CONFIG,
+    SlicerEstimate,
+    find_slicer,
+    slice_estimate,
+    slicing_command,
+    slicing_markdown,
+    write_prusa_config,
+)
 from exports.stl import write_stl, write_stls
 from exports.threemf import write_3mf
 from exports.urdf import mesh_uri_prefix, write_urdf
@@ -53,6 +62,7 @@ from exports.usd import write_usd
 LINKS = {
     "chassis.stl": "the part to print (mm, +z up, no support)",
     "chassis.3mf": "the same part as 3MF (millimetres declared in the file)",
+    CONFIG: f"PrusaSlicer's settings for the printer: {slicing_command()}",
     "bom.csv": "the bill of materials",
     "blueprint.csv": "ARE's layout of the organs (0,type,x,y,z,rx,ry,rz; metres, radians)",
     "report.md": "printability report and bill of materials",
@@ -99,6 +109,7 @@ class _Job:
     scene: Triangles
     title: str
     files: list[str]
+    printer: Printer | None = None
 
 
 @dataclass(frozen=True)
@@ -117,9 +128,12 @@ class Format:
 
 
 def _stl(job: _Job) -> list[str]:
-    """chassis.3mf (the STL parts are written before, for every format that needs them)."""
+    """chassis.3mf and print.ini, PrusaSlicer's settings for the printer (the STL parts
+    are written before, for every format that needs them)."""
     write_3mf(job.model.chassis, job.out / "chassis.3mf")
-    return ["chassis.3mf"]
+    write_prusa_config(job.out / CONFIG, job.printer or load_profiles().printer(),
+                       load_profiles().material(job.model.material))
+    return ["chassis.3mf", CONFIG]
 
 
 def _urdf(job: _Job) -> list[str]:
@@ -188,6 +202,15 @@ class Bundle:
     model: RobotModel
     plan: MountingPlan
     bom: BillOfMaterials
+
+    @property
+    def slicing_command(self) -> str | None:
+        """The shell command that slices the chassis with the bundle's ``print.ini``
+        (``cd DIR && prusa-slicer --load print.ini --export-gcode chassis.stl``); None
+        when the bundle has no ``print.ini`` (no ``stl`` format)."""
+        if CONFIG not in self.files or "chassis.stl" not in self.files:
+            return None
+        return f"cd {shlex.quote(str(self.directory))} && {slicing_command()}"
 
 
 def mesh_files(model: RobotModel) -> dict[str, str]:
@@ -284,7 +307,8 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
             bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
             title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
             job = _Job(model, design, plan, bom, catalogue, out, meshes, uri_prefix,
-                       Triangles.of(model), title, files=sorted(set(meshes.values())))
+                       Triangles.of(model), title, files=sorted(set(meshes.values())),
+                       printer=printer)
             files = _write_all(job, genome, verdict, set(formats))
             if evaluation is not None:
                 (out / "evaluation.json").write_text(json.dumps(dict(evaluation), indent=1)
@@ -486,7 +510,9 @@ def _write_all(job: _Job, genome: Genome | None, verdict: PrintabilityReport,
         (out / "genome.json").write_text(genome.to_json())
         job.files.append("genome.json")
     (out / "report.json").write_text(verdict.to_json())
-    (out / "report.md").write_text(verdict.to_markdown() + "\n" + job.bom.to_markdown())
+    slicing = "\n" + slicing_markdown(job.printer) if job.printer and "stl" in formats else ""
+    (out / "report.md").write_text(verdict.to_markdown() + "\n" + job.bom.to_markdown()
+                                   + slicing)
     write_preview(job.model, out / "preview.png", title=job.title, scene=job.scene)
     job.files.extend(["report.json", "report.md", "preview.png"])
     for name, kind in REGISTRY.items():

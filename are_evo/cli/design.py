@@ -88,6 +88,8 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"  {name}")
     print(bundle.report.summary())
     print(f"assembly: {bundle.plan.verdict()}")
+    if bundle.slicing_command:
+        print(f"slice it: {bundle.slicing_command}")
     return 0
 
 

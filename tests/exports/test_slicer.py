@@ -1,5 +1,6 @@
 """The slicer call: the printer profile's bed and height on each slicer's command line,
-and (where PrusaSlicer is installed, as in CI) one bundle sliced for real."""
+the same settings in the bundle's print.ini, and (where PrusaSlicer is installed, as in
+CI) one bundle sliced for real, by --slice and by the README's command."""
 
 from __future__ import annotations
 
@@ -17,7 +18,10 @@ from are_design import decode, random_genome
 from are_design.print_profiles import load_profiles
 from are_evo.cli import main
 from exports.bom import design_bill_of_materials
-from exports.slicer import slicer_command
+from exports.bundle import export_bundle, foreign_entry
+from exports.slicer import CONFIG, prusa_config, prusa_settings, slicer_command, slicing_command
+
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 PROFILES = load_profiles()
 PRINTERS = ["taz6", "mk4", "x1c"]
@@ -62,6 +66,37 @@ def test_curaengine_is_told_the_printers_machine_size(key: str) -> None:
     assert cmd[cmd.index("-l") + 1] == "part.stl" and cmd[cmd.index("-o") + 1] == "part.gcode"
 
 
+@pytest.mark.parametrize("key", PRINTERS)
+def test_print_ini_holds_what_prusaslicer_is_told(key: str) -> None:
+    printer, material = PROFILES.printer(key), PROFILES.material()
+    text = prusa_config(printer, material)
+    assert slicing_command() in text and printer.name in text
+    ini = dict(line.split(" = ", 1) for line in text.splitlines() if not line.startswith("#"))
+    assert ini == prusa_settings(printer, material)
+    options = {arg[2:].split("=", 1)[0].replace("-", "_"): arg.split("=", 1)[1]
+               for arg in _command("prusa", key) if arg.startswith("--") and "=" in arg}
+    assert options == ini  # one source: the command line and print.ini say the same
+    assert ini["support_material"] == "0" and ini["fill_density"] == "20%"
+    assert ini["temperature"] == f"{material.nozzle_temperature:g}"
+
+
+def test_a_bundle_with_the_print_files_carries_print_ini(tmp_path: Path) -> None:
+    design = decode(random_genome(np.random.default_rng(3)))
+    bundle = export_bundle(design, tmp_path / "my robot", formats=["stl"])
+    assert CONFIG in bundle.files and foreign_entry(bundle.directory) is None
+    assert (bundle.directory / CONFIG).read_text() == prusa_config(PROFILES.printer(),
+                                                                    PROFILES.material())
+    assert bundle.slicing_command == f"cd '{tmp_path}/my robot' && {slicing_command()}"
+    assert f"`{slicing_command()}`" in (bundle.directory / "report.md").read_text()
+    bare = export_bundle(design, tmp_path / "bare", formats=["bom"])
+    assert CONFIG not in bare.files and bare.slicing_command is None
+    assert "# Slicing" not in (bare.directory / "report.md").read_text()
+
+
+def test_the_readme_gives_the_bundles_slicing_command() -> None:
+    assert f"`{slicing_command()}`" in README.read_text()
+
+
 def test_an_unknown_slicer_kind_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown slicer kind 'slic3r'"):
         _command("slic3r", "taz6")
@@ -75,7 +110,13 @@ def test_prusaslicer_slices_a_bundle_near_the_print_time_model(tmp_path: Path, c
     (tmp_path / "genome.json").write_text(genome.to_json())
     out = tmp_path / "robot"
     assert main(["export", str(tmp_path / "genome.json"), "-o", str(out), "--slice"]) == 0
-    capsys.readouterr()
+    assert capsys.readouterr().out.endswith(f"slice it: cd {out} && {slicing_command()}\n")
+    # the README's command, as written, in the bundle (not on PrusaSlicer's default
+    # printer, whose bed the chassis does not fit: "Objects could not fit on the bed")
+    done = subprocess.run(slicing_command().split(), cwd=out, capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert done.returncode == 0, done.stderr[-500:]
+    assert "; estimated printing time" in (out / "chassis.gcode").read_text()
     assert "prusa-slicer's estimate" in (out / "report.md").read_text()
     with (out / "bom.csv").open() as f:
         chassis = next(row for row in csv.DictReader(f) if row["part"] == "chassis")
