@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import unicodedata
 from dataclasses import dataclass, field
 from functools import cache, cached_property
 from importlib import resources
@@ -27,6 +28,7 @@ from are_design.grid import HEAD_HALF_WIDTH, LENGTH_ROUNDING, N
 from are_design.jsonio import bounded_text, load_json
 from are_design.mount_holes import MountHoles
 from are_design.placed_shapes import CORRIDOR_TOP, PlacedShapes
+from are_design.print_profiles import CURRENCY
 from are_design.tuples import float2, float3, int2
 
 ORGAN_TYPES = ("wheel", "limb", "sensor", "castor")
@@ -42,6 +44,12 @@ LINK_NAME = re.compile(r"[A-Za-z0-9_]{1,64}")
 link's name becomes part of file names in an export bundle (``parts/wheel0_mount.stl``)
 and of URDF, MJCF and USD names, so nothing else (no ``/``, ``\\``, ``.``, space or
 control character) is accepted; names of one component must differ, ignoring case."""
+
+
+SOURCING_FIELDS = ("supplier", "part_number", "unit_cost", "currency")
+"""The fields of a bought part's optional ``sourcing`` object in a catalogue."""
+MAX_SOURCING_TEXT = 200
+"""The longest ``supplier`` or ``part_number`` a catalogue may give, in characters."""
 
 
 MIN_PRINCIPAL_INERTIA = 1e-12
@@ -136,6 +144,19 @@ class SensorSpec:
 
 
 @dataclass(frozen=True)
+class Sourcing:
+    """Where a bought part comes from, as a catalogue gives it: the supplier, its part
+    number, and the price of one (``unit_cost`` in ``currency``, three capital letters as
+    ISO 4217). ``""`` and None mean unknown, as everywhere in the shipped catalogue
+    (which parts ARE's robots were made of, and their prices, is not guessed)."""
+
+    supplier: str = ""
+    part_number: str = ""
+    unit_cost: float | None = None
+    currency: str = ""
+
+
+@dataclass(frozen=True)
 class Component:
     """One organ type: its links (connector included), ARE type code and mount footprint.
 
@@ -148,6 +169,7 @@ class Component:
     links: tuple[ComponentLink, ...]
     footprint: tuple[float, float]
     sensor: SensorSpec | None = None
+    sourcing: Sourcing = Sourcing()
 
     @property
     def shapes(self) -> tuple[Shape, ...]:
@@ -171,6 +193,7 @@ class Catalogue:
     z = 0) a part meant to touch the ground may reach (m); ``ground_clearance`` the least
     height at which those parts must hold every other part above a flat floor for the
     robot not to drag (m; :mod:`are_design.ground`, docs/design.md, "Floor").
+    ``head_sourcing`` is where the head comes from (unknown in the shipped catalogue).
     """
 
     name: str
@@ -182,6 +205,7 @@ class Catalogue:
     intersection_tolerance: float
     ground_clearance: float = 0.002
     source: str = field(default="", compare=False)
+    head_sourcing: Sourcing = Sourcing()
 
     @classmethod
     def default(cls) -> Catalogue:
@@ -201,7 +225,10 @@ class Catalogue:
         The text is read by :func:`are_design.jsonio.load_json` (size and nesting limits).
         Each component link's ``name`` must match :data:`LINK_NAME` (1 to 64 ASCII
         letters, digits or ``_``; it becomes a file name in an export bundle), and the
-        names of one component must differ, ignoring case.
+        names of one component must differ, ignoring case. A component's and the head's
+        optional ``sourcing`` (:class:`Sourcing`) holds only :data:`SOURCING_FIELDS`:
+        texts of at most :data:`MAX_SOURCING_TEXT` characters with no control
+        characters, a ``unit_cost`` that is a finite number >= 0 with a ``currency``.
 
         Raises:
             FormatError: naming the field and the problem.
@@ -226,6 +253,7 @@ class Catalogue:
                 intersection_tolerance=float(doc.get("intersection_tolerance", 1e-4)),
                 ground_clearance=float(doc.get("ground_clearance", 0.002)),
                 source=source,
+                head_sourcing=_sourcing(head.get("sourcing"), "head.sourcing"),
             )
         except FormatError:
             raise
@@ -433,7 +461,50 @@ def _component(name: str, entry: dict[str, Any], connector: dict[str, Any]) -> C
         name, ORGAN_CODES[name], tuple(links),
         float2(entry.get("footprint", connector["footprint"])),
         SensorSpec(float3(sensor["origin"]), float(sensor["range"]),
-                   float(sensor["cone_angle"]), float(sensor["ir_radius"])) if sensor else None)
+                   float(sensor["cone_angle"]), float(sensor["ir_radius"])) if sensor else None,
+        _sourcing(entry.get("sourcing"), f"components.{name}.sourcing"))
+
+
+def _sourcing(raw: Any, where: str) -> Sourcing:
+    """A ``sourcing`` object (None: all unknown), refused in one line naming the field."""
+    if raw is None:
+        return Sourcing()
+    if not isinstance(raw, dict):
+        raise FormatError(f"{where}: must be an object with {', '.join(SOURCING_FIELDS)}")
+    for key in raw:
+        if key not in SOURCING_FIELDS:
+            raise FormatError(f"{where}.{key}: unknown field; use {', '.join(SOURCING_FIELDS)}")
+    texts = {key: _plain_text(raw.get(key), f"{where}.{key}")
+             for key in ("supplier", "part_number", "currency")}
+    cost = raw.get("unit_cost")
+    if cost is not None:
+        if isinstance(cost, bool) or not isinstance(cost, numbers.Real) \
+                or not math.isfinite(cost) or cost < 0:
+            raise FormatError(f"{where}.unit_cost: {cost!r} is not a finite number >= 0")
+        cost = float(cost)
+    currency = texts["currency"]
+    if (cost is not None or currency) and not CURRENCY.fullmatch(currency):
+        raise FormatError(f"{where}.currency: {currency!r}; "
+                          f"{'a unit_cost needs ' if cost is not None else 'use '}three "
+                          "capital letters (ISO 4217, e.g. EUR)")
+    return Sourcing(texts["supplier"], texts["part_number"], cost, currency)
+
+
+def _plain_text(raw: Any, where: str) -> str:
+    """A short text field (None: ``""``): a string of at most :data:`MAX_SOURCING_TEXT`
+    characters, none of them a control, format or line-separator character."""
+    if raw is None:
+        return ""
+    if not isinstance(raw, str):
+        raise FormatError(f"{where}: {raw!r} is not a text")
+    if len(raw) > MAX_SOURCING_TEXT:
+        raise FormatError(f"{where}: {len(raw)} characters, at most {MAX_SOURCING_TEXT}")
+    bad = next((c for c in raw if unicodedata.category(c)[0] == "C"
+                or unicodedata.category(c) in ("Zl", "Zp")), None)
+    if bad is not None:
+        raise FormatError(f"{where}: holds the control character U+{ord(bad):04X}; use "
+                          "plain text on one line")
+    return raw
 
 
 def _smallest_principal_inertia(mass: float, shapes: tuple[Shape, ...]) -> float:

@@ -6,6 +6,12 @@ line also gives its volume, filament and print time: the printer profile's model
 (:meth:`are_design.print_profiles.Printer.print_time`) or, with ``slice=True``, an installed
 slicer's own estimate (:mod:`exports.slicer`). Fasteners are listed per organ mount; they
 are not in the model, and carry no mass here.
+
+Each bought line carries its sourcing from the catalogue (supplier, part number, unit
+cost: :class:`are_design.catalogue.Sourcing`), the chassis its filament at the material
+profile's price per kg; the total cost adds the known ones and says how many lines have
+none (:class:`CostTotal`). The shipped catalogue and profiles know no price: the columns
+are there, empty, for a catalogue of one's own.
 """
 
 from __future__ import annotations
@@ -14,11 +20,11 @@ import csv
 import io
 import math
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from are_design.build import build
-from are_design.catalogue import Catalogue
+from are_design.catalogue import Catalogue, Sourcing, default_catalogue
 from are_design.design import Design
 from are_design.mount_holes import MountHoles
 from are_design.print_profiles import Material, Printer, load_profiles
@@ -36,24 +42,63 @@ FASTENERS = (
 )
 """What each organ's mount takes: (fastener, count per mount, specification)."""
 COLUMNS = ("part", "kind", "count", "unit_mass_g", "mass_g", "volume_cm3", "filament_m",
-           "print_time_h", "note")
+           "print_time_h", "supplier", "part_number", "unit_cost", "cost", "currency", "note")
+"""bom.csv's columns: ``unit_cost`` and ``cost`` (count x unit cost) in ``currency``, empty
+where the catalogue (or, for the chassis, the material profile) gives no price."""
 
 
 @dataclass(frozen=True)
 class BomLine:
     """One line: ``count`` of a part (kind ``printed``, ``bought`` or ``fastener``), each of
-    ``unit_mass`` kg (None: not modelled)."""
+    ``unit_mass`` kg (None: not modelled), and where it comes from (``sourcing``: the
+    catalogue's supplier, part number and unit cost; for the printed chassis its filament
+    at the material's price per kg; unknown by default)."""
 
     part: str
     kind: str
     count: int
     unit_mass: float | None
     note: str = ""
+    sourcing: Sourcing = field(default_factory=Sourcing)
 
     @property
     def mass(self) -> float | None:
         """Mass of the line, kg (None for fasteners)."""
         return None if self.unit_mass is None else self.unit_mass * self.count
+
+    @property
+    def cost(self) -> float | None:
+        """Cost of the line, ``count`` times the unit cost, in ``sourcing.currency``
+        (None: no unit cost known)."""
+        unit = self.sourcing.unit_cost
+        return None if unit is None else unit * self.count
+
+
+@dataclass(frozen=True)
+class CostTotal:
+    """The cost of the lines whose unit cost is known: ``total`` in ``currency`` (None when
+    no line has a cost, or they are in more than one currency: ``currencies`` lists them),
+    over ``priced`` of the ``lines``; ``unpriced_parts`` counts the parts of the others."""
+
+    total: float | None
+    currency: str
+    currencies: tuple[str, ...]
+    priced: int
+    lines: int
+    unpriced_parts: int
+
+    def describe(self) -> str:
+        """One phrase: the total and how many lines (and parts) have no unit cost."""
+        if len(self.currencies) > 1:
+            head = f"costs in {', '.join(self.currencies)}, not added"
+        elif self.total is None:
+            return f"no unit cost known for any of the {self.lines} lines"
+        else:
+            head = f"{self.total:.2f} {self.currency}"
+        if self.priced == self.lines:
+            return f"{head}, over all {self.lines} lines"
+        return (f"{head}, over the {self.priced} of {self.lines} lines with a unit cost; "
+                f"{self.lines - self.priced} lines ({self.unpriced_parts} parts) have none")
 
 
 @dataclass(frozen=True)
@@ -67,6 +112,10 @@ class PrintEstimate:
     height: float
     time: float
     source: str
+
+
+def _money(value: float | None) -> str:
+    return "" if value is None else f"{value:.2f}"
 
 
 @dataclass(frozen=True)
@@ -85,56 +134,84 @@ class BillOfMaterials:
         """Mass of every modelled part, kg: the RobotModel's total mass."""
         return sum(line.mass for line in self.lines if line.mass is not None)
 
+    @property
+    def total_cost(self) -> CostTotal:
+        """The cost of the lines with a known unit cost, and how many have none."""
+        priced = [line for line in self.lines if line.cost is not None]
+        currencies = tuple(sorted({line.sourcing.currency for line in priced}))
+        total = (sum(line.cost for line in priced if line.cost is not None)
+                 if len(currencies) == 1 else None)
+        return CostTotal(total, currencies[0] if len(currencies) == 1 else "", currencies,
+                         len(priced), len(self.lines),
+                         sum(line.count for line in self.lines if line.cost is None))
+
     def _rows(self) -> list[list[str]]:
+        """The table's rows, one cell per :data:`COLUMNS`: the lines and the total."""
         rows = []
         for line in self.lines:
             printed = line.kind == "printed"
+            source = line.sourcing
             rows.append([
                 line.part, line.kind, str(line.count),
                 "" if line.unit_mass is None else f"{line.unit_mass * 1000:.1f}",
                 "" if line.mass is None else f"{line.mass * 1000:.1f}",
                 f"{self.chassis.volume * 1e6:.1f}" if printed else "",
                 f"{self.chassis.filament_length:.1f}" if printed else "",
-                f"{self.chassis.time / 3600:.2f}" if printed else "", line.note])
+                f"{self.chassis.time / 3600:.2f}" if printed else "",
+                source.supplier, source.part_number, _money(source.unit_cost),
+                _money(line.cost), source.currency if line.cost is not None else "",
+                line.note])
+        cost = self.total_cost
         rows.append(["total", "", str(sum(line.count for line in self.lines)), "",
                      f"{self.total_mass * 1000:.1f}", "", "",
-                     f"{self.chassis.time / 3600:.2f}", "all modelled parts; fasteners "
-                     "not weighed"])
+                     f"{self.chassis.time / 3600:.2f}", "", "", "", _money(cost.total),
+                     cost.currency, "all modelled parts; fasteners not weighed; cost: "
+                     + cost.describe()])
         return rows
 
     def to_csv(self) -> str:
-        """``bom.csv``: a header, one row per line, a total row and an assembly row."""
+        """``bom.csv``: a header (:data:`COLUMNS`), one row per line, a total row and an
+        assembly row; every text cell through :func:`exports.files.spreadsheet_cell`."""
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow(COLUMNS)
         writer.writerows([spreadsheet_cell(cell) for cell in row] for row in self._rows())
-        writer.writerow(["assembly", "check", "", "", "", "", "", "",
+        writer.writerow(["assembly", "check", *[""] * (len(COLUMNS) - 3),
                          spreadsheet_cell(self.assembly)])
         return buffer.getvalue()
 
     def to_markdown(self) -> str:
-        """A section for ``report.md``: the table, the print estimate, the assembly verdict."""
+        """A section for ``report.md``: the table, the print estimate, the cost, the
+        assembly verdict."""
+        head = ["part", "kind", "count", "unit mass (g)", "mass (g)", "volume (cm3)",
+                "filament (m)", "print time (h)", "supplier", "part number", "unit cost",
+                "cost", "currency", "note"]
         lines = ["# Bill of materials", "",
                  f"Printer {self.printer}, material {self.material}. Chassis: "
                  f"{_print_line(self.chassis)}.", "",
-                 "| part | kind | count | unit mass (g) | mass (g) | volume (cm3) | "
-                 "filament (m) | print time (h) | note |",
-                 "|---|---|---|---|---|---|---|---|---|"]
-        lines += ["| " + " | ".join(row) + " |" for row in self._rows()]
-        lines += ["", f"**Assembly**: {self.assembly}."]
+                 "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |"
+                  for row in self._rows()]
+        lines += ["", f"**Cost**: {self.total_cost.describe()} (unit costs from the "
+                  "catalogue's sourcing, the chassis' from the material's price per kg).",
+                  "", f"**Assembly**: {self.assembly}."]
         return "\n".join(lines) + "\n"
 
     def to_text(self) -> str:
         """An aligned table for the terminal."""
-        head = ["part", "kind", "count", "unit g", "mass g", "note"]
-        body = [[r[0], r[1], r[2], r[3], r[4], r[8]] for r in self._rows()]
-        widths = [max(len(row[i]) for row in [head, *body]) for i in range(5)]
+        head = ["part", "kind", "count", "unit g", "mass g", "cost"]
+        pick = [COLUMNS.index(c) for c in ("part", "kind", "count", "unit_mass_g", "mass_g")]
+        cost_at, currency_at = COLUMNS.index("cost"), COLUMNS.index("currency")
+        body = [[*(r[i] for i in pick), f"{r[cost_at]} {r[currency_at]}".strip(), r[-1]]
+                for r in self._rows()]
+        widths = [max(len(row[i]) for row in [head, *body]) for i in range(6)]
         out = [f"Bill of materials on {self.printer} ({self.material})"]
-        for row in [head, *body]:
+        for row in [[*head, ""], *body]:
             cells = [row[i].ljust(widths[i]) if i < 2 else row[i].rjust(widths[i])
-                     for i in range(5)]
-            out.append("  " + "  ".join(cells) + ("  " + row[5] if row[5] else ""))
-        out += [f"chassis: {_print_line(self.chassis)}", f"assembly: {self.assembly}"]
+                     for i in range(6)]
+            out.append("  " + "  ".join(cells) + ("  " + row[6] if row[6] else ""))
+        out += [f"chassis: {_print_line(self.chassis)}",
+                f"cost: {self.total_cost.describe()}", f"assembly: {self.assembly}"]
         return "\n".join(out)
 
 
@@ -174,7 +251,8 @@ def print_estimate(model: RobotModel, *, printer: Printer, material: Material,
 
 
 def bill_of_materials(model: RobotModel, *, plan: MountingPlan, printer: Printer | None = None,
-                      sliced: SlicerEstimate | None = None) -> BillOfMaterials:
+                      sliced: SlicerEstimate | None = None, catalogue: Catalogue | None = None,
+                      material: Material | None = None) -> BillOfMaterials:
     """The bill of materials of a robot.
 
     Args:
@@ -182,21 +260,33 @@ def bill_of_materials(model: RobotModel, *, plan: MountingPlan, printer: Printer
         plan: its mounting plan (the assembly verdict).
         printer: the printer profile (default: the shipped default).
         sliced: a slicer's estimate for the chassis, if one was run.
+        catalogue: where the head's and organs' sourcing comes from (supplier, part
+            number, unit cost; default: the shipped catalogue, which knows none); the one
+            the model was built with.
+        material: the chassis' material profile (default: the shipped profile of the
+            model's material); its ``price_per_kg``, when given, prices the chassis'
+            filament (:attr:`PrintEstimate.filament_mass`).
 
     Returns:
         the bill: chassis, head, one line per organ type and mass, fasteners.
     """
     profiles = load_profiles()
     printer = printer or profiles.printer()
-    material = profiles.material(model.material)
+    material = material or profiles.material(model.material)
+    catalogue = catalogue or default_catalogue()
     chassis = print_estimate(model, printer=printer, material=material, sliced=sliced)
+    filament = Sourcing() if material.price_per_kg is None else Sourcing(
+        unit_cost=chassis.filament_mass * material.price_per_kg, currency=material.currency)
+    price = ("" if material.price_per_kg is None else
+             f"; filament at {material.price_per_kg:g} {material.currency}/kg")
     head = next(v.mesh for v in model.base.visuals if v.name == "head")
     chassis_mass = profiles.print.mass(model.chassis, material)  # as the model's base has it
     size = " x ".join(f"{v * 1000:g}" for v in head.extents)
     lines = [BomLine("chassis", "printed", 1, chassis_mass,
-                     f"{material.name}; print as exported (+z up), no support"),
+                     f"{material.name}; print as exported (+z up), no support{price}",
+                     filament),
              BomLine("head", "bought", 1, model.base.inertial.mass - chassis_mass,
-                     f"computer, battery and PCBs; box {size} mm")]
+                     f"computer, battery and PCBs; box {size} mm", catalogue.head_sourcing)]
     masses = {link.name: link.inertial.mass for link in model.links}
     groups: dict[tuple[str, float], list] = {}
     for organ in model.organs:
@@ -206,7 +296,8 @@ def bill_of_materials(model: RobotModel, *, plan: MountingPlan, printer: Printer
         parts = ", ".join(name.split("_", 1)[1] for name in organs[0].links)
         numbers = " ".join(str(o.index) for o in organs)
         lines.append(BomLine(f"{kind} organ", "bought", len(organs), mass,
-                             f"connector included; links {parts}; organs {numbers}"))
+                             f"connector included; links {parts}; organs {numbers}",
+                             catalogue.components[kind].sourcing))
     for fastener, per_mount, spec in FASTENERS:
         if model.organs:
             lines.append(BomLine(fastener, "fastener", per_mount * len(model.organs), None,
@@ -243,8 +334,8 @@ def design_bill_of_materials(design: Design, *, catalogue: Catalogue | None = No
             stl = write_stl(model.chassis, Path(tmp) / "chassis.stl")
             sliced = slice_estimate(stl, printer, load_profiles().material(model.material))
     return bill_of_materials(model, plan=mounting_plan(design, catalogue=catalogue),
-                             printer=printer, sliced=sliced)
+                             printer=printer, sliced=sliced, catalogue=catalogue)
 
 
-__all__ = ["COLUMNS", "FASTENERS", "BillOfMaterials", "BomLine", "PrintEstimate",
+__all__ = ["COLUMNS", "FASTENERS", "BillOfMaterials", "BomLine", "CostTotal", "PrintEstimate",
            "bill_of_materials", "design_bill_of_materials", "print_estimate"]

@@ -304,7 +304,8 @@ def export_bundle(design: Design, directory: str | Path, *, genome: Genome | Non
             out = staging.new
             meshes = _write_meshes(model, out, set(formats))
             sliced = _slice(model, out, printer) if use_slicer else None
-            bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced)
+            bom = bill_of_materials(model, plan=plan, printer=printer, sliced=sliced,
+                                    catalogue=catalogue)
             title = f"{len(design.organs)} organs, {design.traits.voxel_count} voxels"
             job = _Job(model, design, plan, bom, catalogue, out, meshes, uri_prefix,
                        Triangles.of(model), title, files=sorted(set(meshes.values())),
