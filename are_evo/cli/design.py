@@ -165,7 +165,7 @@ def add_export(sub: argparse._SubParsersAction) -> None:
     from exports.bundle import FORMATS
 
     p = add_command(sub, "export", cmd_export,
-                    description="Write chassis.stl, chassis.3mf, parts/, robot.urdf, "
+                    description="Write chassis.stl, chassis.3mf, print.ini, parts/, robot.urdf, "
                                 "robot.usda, robot.xml, design.json, report.json, report.md, "
                                 "preview.png, bom.csv, blueprint.csv and the assembly "
                                 "sheet (assembly.html, assembly.pdf, assembly/) into a "
