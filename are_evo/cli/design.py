@@ -88,6 +88,8 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"  {name}")
     print(bundle.report.summary())
     print(f"assembly: {bundle.plan.verdict()}")
+    if bundle.slicing_command:
+        print(f"slice it: {bundle.slicing_command}")
     return 0
 
 
@@ -163,7 +165,7 @@ def add_export(sub: argparse._SubParsersAction) -> None:
     from exports.bundle import FORMATS
 
     p = add_command(sub, "export", cmd_export,
-                    description="Write chassis.stl, chassis.3mf, parts/, robot.urdf, "
+                    description="Write chassis.stl, chassis.3mf, print.ini, parts/, robot.urdf, "
                                 "robot.usda, robot.xml, design.json, report.json, report.md, "
                                 "preview.png, bom.csv, blueprint.csv and the assembly "
                                 "sheet (assembly.html, assembly.pdf, assembly/) into a "
