@@ -318,11 +318,15 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
 
     Raises:
         ValueError: a physics step that does not divide the control period (or is not a
-            finite positive number), an unknown controller or profile.
+            finite positive number), a duration shorter than one control period
+            (0.1 s: no control step), an unknown controller or profile.
     """
     control_substeps(timestep)
     started = time.perf_counter()
     duration = float(task.duration if duration is None else duration)
+    if not duration >= CONTROL_PERIOD * (1 - 1e-9):  # NaN too
+        raise ValueError(f"duration {duration:g} s is shorter than one control period "
+                         f"({CONTROL_PERIOD:g} s): the episode would have no control step")
     try:
         scene = robot if isinstance(robot, Scene) else build_scene(robot, task,
                                                                    timestep=timestep)

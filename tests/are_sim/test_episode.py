@@ -79,6 +79,15 @@ def test_a_step_that_does_not_divide_the_control_period_is_refused(wheeler, step
             EpisodeSim(scene, task, 1.0, "position")
 
 
+@pytest.mark.parametrize("duration", [0.01, 0.05, 0.0999, 0.0, -1.0, float("nan")])
+def test_an_episode_shorter_than_one_control_period_is_refused(wheeler, duration):
+    """It would run no control step and score as if it had run: refused instead."""
+    with pytest.raises(ValueError, match=r"shorter than one control period \(0\.1 s\): the "
+                                         "episode would have no control step"):
+        run_episode(wheeler, get_task("explore"), "hk", duration)
+    assert run_episode(wheeler, get_task("explore"), "hk", 0.1).control_steps == 1
+
+
 def test_a_simulation_that_blows_up_is_unstable_not_an_exception(wheeler):
     result = run_episode(wheeler, get_task("explore"), "hk", 10.0, seed=0, timestep=0.1)
     assert result.status in ("ok", "unstable")
