@@ -18,6 +18,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from are_design.physics import CONTROL_PERIOD
+
+REAL_TIME_FPS = round(1.0 / CONTROL_PERIOD)
+"""Frames per second at which a film of one frame per control step plays in real time."""
+
 
 class RenderError(RuntimeError):
     """Offscreen rendering or video encoding is not available here; the message says why."""
@@ -27,12 +32,37 @@ class VideoRecorder:
     """Renders a frame per call from a camera that follows a body, into an MP4 file.
 
     Use as a context manager; call the recorder with (model, data) after each step to
-    film, e.g. as ``run_episode(..., on_control_step=recorder)``.
+    film, e.g. as ``run_episode(..., on_control_step=recorder)``: a frame per control step
+    (0.1 s simulated), so the default 10 frames per second play the episode in real time.
+
+    Args:
+        path: the MP4 file.
+        model: the model to film.
+        body: the body the camera follows (the robot's base).
+        width, height: the frame's size in pixels (16 to 4096 each).
+        fps: frames per second of the file; 10 (the control rate) is real time, 30
+            plays three times faster.
+        distance: the camera's distance from the body, m.
+        azimuth, elevation: the camera's direction, degrees (azimuth about the vertical
+            from +x; elevation below 0 looks down).
+
+    Raises:
+        ValueError: a size, frame rate or distance out of range.
+        RenderError: no video encoder or offscreen OpenGL here.
     """
 
     def __init__(self, path: str | Path, model: mujoco.MjModel, *, body: int,
-                 width: int = 640, height: int = 480, fps: int = 30,
-                 distance: float = 1.2) -> None:
+                 width: int = 640, height: int = 480, fps: float = REAL_TIME_FPS,
+                 distance: float = 1.2, azimuth: float = 135.0,
+                 elevation: float = -30.0) -> None:
+        for name, pixels in (("width", width), ("height", height)):
+            if isinstance(pixels, bool) or not isinstance(pixels, int) \
+                    or not 16 <= pixels <= 4096:
+                raise ValueError(f"{name} must be a whole number of pixels from 16 to 4096, "
+                                 f"got {pixels!r}")
+        for name, value, most in (("fps", fps, 240.0), ("distance", distance, 100.0)):
+            if not 0 < value <= most:  # NaN too
+                raise ValueError(f"{name} must be above 0 and at most {most:g}, got {value!r}")
         try:
             import imageio_ffmpeg
         except ImportError as exc:
@@ -46,9 +76,10 @@ class VideoRecorder:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         self.camera.trackbodyid = body
         self.camera.distance = distance
-        self.camera.elevation = -30.0
-        self.camera.azimuth = 135.0
+        self.camera.elevation = elevation
+        self.camera.azimuth = azimuth
         self.path = Path(path)
+        self.fps = float(fps)
         self.writer = imageio_ffmpeg.write_frames(str(self.path), (width, height), fps=fps,
                                                   macro_block_size=1)
         self.writer.send(None)

@@ -131,3 +131,28 @@ def test_pictures_show_the_visual_meshes_only(scene) -> None:
     renderer.close()
     assert np.array_equal(frame(model), frame(hidden))
     assert not np.array_equal(frame(model), frame(model, shown))
+
+
+def test_a_film_plays_in_real_time_at_the_size_asked(scene, tmp_path) -> None:
+    """A frame per control step at 10 frames per second: 2 s simulated play for 2 s."""
+    import imageio_ffmpeg
+
+    from are_sim.render import REAL_TIME_FPS, VideoRecorder
+
+    path = tmp_path / "film.mp4"
+    base = scene.base_body
+    with VideoRecorder(path, scene.model, body=base, width=160, height=96) as film:
+        run_episode(scene, get_task("explore"), "hk", 2.0, on_control_step=film)
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(path))
+    assert REAL_TIME_FPS == 10 and (frames, film.frames) == (20, 20)
+    assert seconds == pytest.approx(2.0, abs=0.11)
+    reader = imageio_ffmpeg.read_frames(str(path))
+    assert next(reader)["size"] == (160, 96)
+    reader.close()
+    for bad, message in (({"width": 8}, "width must be a whole number of pixels"),
+                         ({"height": 96.5}, "height must be a whole number"),
+                         ({"fps": 0}, "fps must be above 0"),
+                         ({"distance": float("nan")}, "distance must be above 0")):
+        with pytest.raises(ValueError, match=message):
+            VideoRecorder(tmp_path / "bad.mp4", scene.model, body=base, **bad)
+    assert not (tmp_path / "bad.mp4").exists()
