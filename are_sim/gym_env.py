@@ -7,7 +7,8 @@ score), with the policy in place of the controller, so a policy trained here is 
 the way NCMA-ES measures an Elman network:
 
 * **observation**: the controller inputs (float64, one per input, in the order of the
-  default profile's embodiment for trained controllers, :mod:`are_sim.profiles`): wheel
+  profile's embodiment for trained controllers, by default the default profile's,
+  :mod:`are_sim.profiles`; ``profile=`` picks another): wheel
   velocities / 6 rad/s and joint angles / (pi/2) clipped to [-1, 1], then per sensor its
   proximity and IR bit, each plus the episode's Gaussian noise (sigma 0.01). The noise is
   not clipped (run_episode does not clip it either), so the space is each channel's range
@@ -57,7 +58,7 @@ from are_design import Design, FormatError, RobotModel, build, robot_from_json
 from are_design.physics import CONTROL_PERIOD, TIMESTEP, control_substeps
 from are_sim.controllers.mapping import NOISE_SIGMA
 from are_sim.episode import EpisodeSim
-from are_sim.profiles import DEFAULT_PROFILE, get_profile
+from are_sim.profiles import DEFAULT_PROFILE, Profile, get_profile
 from are_sim.render import RenderError
 from are_sim.scene import Scene, build_scene
 from are_sim.tasks import Task, get_task
@@ -133,11 +134,14 @@ class RobotTaskEnv(gymnasium.Env):
         width: picture width, pixels.
         height: picture height, pixels.
         timestep: the physics step, s (:data:`are_design.physics.TIMESTEP`).
+        profile: the controller profile whose embodiment for trained controllers the
+            policy gets (its inputs and their order, :data:`are_sim.profiles.PROFILES`),
+            as ``run_episode(..., profile=...)`` gives an Elman network.
 
     Raises:
         ValueError: a bad robot (path named), task name, duration, render mode, joint
-            mode, ``score_every`` or physics step, or a robot without motors (nothing to
-            control).
+            mode, ``score_every``, physics step or profile, or a robot without motors
+            (nothing to control).
     """
 
     # gymnasium.Env annotates metadata as an instance attribute; it is one per class
@@ -147,7 +151,8 @@ class RobotTaskEnv(gymnasium.Env):
     def __init__(self, robot: RobotModel | Design | str | Path, task: str | Task = "locomotion",
                  *, duration: float | None = None, render_mode: str | None = None,
                  joints: str = "frequency", score_every: int = 1, width: int = 640,
-                 height: int = 480, timestep: float = TIMESTEP) -> None:
+                 height: int = 480, timestep: float = TIMESTEP,
+                 profile: str | Profile = DEFAULT_PROFILE) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if joints not in JOINT_MODES:
@@ -176,7 +181,7 @@ class RobotTaskEnv(gymnasium.Env):
         self.joints = joints
         self.render_mode = render_mode
         self.size = (int(height), int(width))
-        self.embodiment = get_profile(DEFAULT_PROFILE).embodiment_for("policy")
+        self.embodiment = get_profile(profile).embodiment_for("policy")
         low, high = self.embodiment.bounds(io, OBSERVATION_MARGIN)
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (io.n_outputs,), np.float64)

@@ -85,6 +85,26 @@ def test_the_return_of_an_elman_episode_is_run_episodes_score(robot, task):
     assert info["score"] == ref.score and info["summary"] == ref.summary
 
 
+def test_a_profile_gives_the_policy_that_profile_s_inputs(robot):
+    """profile="are": ARE's inputs (distances, no IR, ARE's order), and the return is
+    run_episode's score under the same profile."""
+    from are_sim.profiles import get_profile
+
+    env = RobotTaskEnv(robot, "locomotion", duration=DURATION, profile="are")
+    assert env.embodiment == get_profile("are").embodiment_for("policy")
+    assert env.embodiment != RobotTaskEnv(robot, "locomotion").embodiment
+    n_in, n_out = env.observation_space.shape[0], env.action_space.shape[0]
+    assert n_in < env.scene.io.n_inputs  # no IR bits
+    net = Elman(n_in, n_out, np.random.default_rng(2).uniform(-1, 1, Elman.n_params(n_in,
+                                                                                 n_out)))
+    total, _, info = drive(env, net.step, seed=7)
+    ref = run_episode(robot, get_task("locomotion"), "elman", DURATION, seed=7,
+                      params=net.params, profile="are")
+    assert total == pytest.approx(ref.score, abs=1e-9) and info["score"] == ref.score
+    with pytest.raises(ValueError, match="unknown profile 'paper'"):
+        RobotTaskEnv(robot, "locomotion", profile="paper")
+
+
 class Linear:
     """A controller object for run_episode (its limb outputs are positions)."""
 
