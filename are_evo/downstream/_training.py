@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from are_design import decode
-from are_evo.downstream._ncmaes import NCMAES, StopRules
+from are_evo.downstream._ncmaes import NCMAES, GenerationRecord, StopRules
 from are_evo.downstream._selection import (
     SELECTION_FILENAME,
     read_picks,
@@ -57,6 +57,7 @@ from are_evo.evolution import RunDatabase
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._evaluation import unrecorded_physics
 from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
+from are_evo.run_log import TRAIN_LOG, RunLog
 from are_evo.sqlite_store import DatabaseError
 
 
@@ -72,6 +73,10 @@ class TrainProgress:
         jobs_done: jobs done or failed.
         jobs: all jobs.
         best: ``robot/task`` -> best score so far, for the jobs that have one.
+        config: the training's configuration.
+        generation: on the call that follows a job's committed generation, the job
+            (``robot/task``) and that generation's record (its number, best and mean
+            score, best so far...); None on the other calls.
     """
 
     evaluations: int
@@ -79,6 +84,8 @@ class TrainProgress:
     jobs_done: int
     jobs: int
     best: dict[str, float]
+    config: TrainConfig | None = None
+    generation: tuple[str, GenerationRecord] | None = None
 
 
 def job_search(config: TrainConfig, job_id: int, n_params: int) -> NCMAES:
@@ -172,10 +179,15 @@ def train(train_dir: str | Path, jobs: Sequence[TrainJob] | None,
     elif not path.exists():
         raise ValueError(f"{path}: no training to resume")
     # an executor made here is closed here, abandoning its calls on an exception
-    with opened_executor(executor, workers, address) as pool:
+    with opened_executor(executor, workers, address) as pool, \
+            RunLog(Path(train_dir) / TRAIN_LOG) as log:
         database, config = _open(path, config, jobs, pool, resume)
         with database:
-            results = _train(database, config, pool, on_record, evaluator, max_attempts)
+            log.line("start", {"session": "resumed" if resume else "new",
+                               "executor": executor_name(pool), "workers": pool.workers,
+                               "jobs": len(database.jobs()), **config.to_dict()})
+            results = _train(database, config, pool, on_record, evaluator, max_attempts,
+                             log)
     write_trained(train_dir, results)
     return results
 
@@ -248,8 +260,12 @@ class _Job:
 
 def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
            on_record: Callable[[TrainProgress], None] | None,
-           evaluator: Callable[..., dict], max_attempts: int) -> list[JobResult]:
+           evaluator: Callable[..., dict], max_attempts: int, log: RunLog) -> list[JobResult]:
     stored = database.jobs()
+    for j in stored:
+        if j.status == "failed" and not j.evaluations:  # a job that could not train
+            log.line("job", {"id": j.id, "job": f"{j.job.robot}/{j.job.task}",
+                             "status": "failed"}, f"error: {j.error}")
     waiting = [_Job(j, _replay(database, config, j)) for j in stored
                if j.status in ("pending", "running")]
     finished = len(stored) - len(waiting)
@@ -287,15 +303,25 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
                                    best_params=job.search.best_params, done=done)
         best[job.name] = record.best_so_far
         job.asked = None
+        log.line("generation", {
+            "job": job.id, "name": job.name, "generation": record.generation,
+            "evaluations": f"{record.evaluations}/{config.budget}",
+            "best": record.best_score, "mean": record.mean_score,
+            "best_so_far": record.best_so_far, "population": record.population,
+            "rule": record.rule, "done": done})
         if done:  # a job a rule ended leaves the rest of its budget: counted as done
             done_evaluations += config.budget - record.evaluations
+        committed.append((job.name, record))
         return done
 
+    committed: list[tuple[str, GenerationRecord]] = []  # by finish(), for on_record
     try:
         while waiting or len(dispatcher):
             while waiting and dispatcher.idle:
                 job = waiting.pop(0)
                 database.set_job_status(job.id, "running")
+                log.line("job", {"id": job.id, "job": job.name, "status": "running",
+                                 "evaluations": f"{job.search.evaluations}/{config.budget}"})
                 start(job)
             for (job_id, k), result in dispatcher.finished():
                 job = in_flight[job_id]
@@ -309,12 +335,20 @@ def _train(database: TrainDatabase, config: TrainConfig, executor: Executor,
                         start(job)
                 if on_record is not None:
                     on_record(TrainProgress(done_evaluations, total, finished, len(stored),
-                                           dict(best)))
-    except BaseException:
+                                            dict(best), config,
+                                            committed[-1] if committed else None))
+                committed.clear()
+    except BaseException as exc:
         database.set_status("stopped")
+        log.line("end", {"session": "stopped", "jobs_done": f"{finished}/{len(stored)}",
+                         "evaluations": f"{done_evaluations}/{total}"},
+                 None if isinstance(exc, KeyboardInterrupt)
+                 else f"error: {type(exc).__name__}: {exc}")
         raise
     if database.status() != "done":
         database.set_status("done")
+    log.line("end", {"session": "done", "jobs_done": f"{finished}/{len(stored)}",
+                     "evaluations": f"{done_evaluations}/{total}"})
     return database.jobs()
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -295,11 +295,11 @@ def _row(row: sqlite3.Row) -> EvaluationRow:
                          row["limbs"], row["sensors"], row["castors"])
 
 
-def only_leftovers(run_dir: str | Path) -> bool:
+def only_leftovers(run_dir: str | Path, also: Collection[str] = ()) -> bool:
     """Whether a directory holds nothing but what a :meth:`RunDatabase.create` killed
-    before it finished leaves behind (its lock, its temporary file), or nothing at all."""
+    before it finished leaves behind (its lock, its temporary file), files named ``also``."""
     return all(p.name == lock_path(Path(FILENAME)).name or p.name.startswith(f".{FILENAME}.")
-               for p in Path(run_dir).iterdir())
+               or p.name in also for p in Path(run_dir).iterdir())
 
 
 class RunDatabase(SQLiteStore):

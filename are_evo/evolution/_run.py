@@ -45,6 +45,7 @@ from are_evo.evolution._evaluation import (
 )
 from are_evo.evolution._kept import check_kept
 from are_evo.executors import Dispatcher, Executor, executor_name, opened_executor
+from are_evo.run_log import RUN_LOG, RunLog
 from are_evo.version import commit, version
 from exports.bundle import Bundle, export_bundle
 
@@ -155,14 +156,18 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         KeyboardInterrupt: passed on once the run is marked ``interrupted``.
     """
     run_dir = Path(run_dir)
+    log = RunLog(run_dir / RUN_LOG)
     with contextlib.ExitStack() as stack:
+        stack.callback(log.close)
         database: RunDatabase | None = None
         if resume:
             database, ame, config = _resumed(run_dir, config, trust_task)
             stack.enter_context(database)
             if ame.done:  # nothing left to evaluate: no executor to start
                 database.set_status("finished")
-                _report(on_record, config, ame, 0, resume, None)
+                _log_start(log, config, resume, "-", 0)
+                _report(on_record, _progress(config, ame, 0, resume, None))
+                _log_end(log, "finished", config, ame)
                 return database.summary()
         else:
             config = config or RunConfig()
@@ -181,15 +186,26 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
             except FileExistsError as exc:
                 raise ValueError(f"{run_dir / FILENAME}: exists ({exc})") from None
         database.set_status("running", executor=name, workers=pool.workers)
-        _report(on_record, config, ame, pool.workers, resume, None)
+        _log_start(log, config, resume, name, pool.workers)
+
+        def recorded(*last: Any) -> None:
+            progress = _progress(config, ame, pool.workers, resume, last)
+            _log_evaluation(log, progress)
+            _report(on_record, progress)
+
+        _report(on_record, _progress(config, ame, pool.workers, resume, None))
         try:
-            drive(ame, pool, database, config, on_record=lambda *last: _report(
-                on_record, config, ame, pool.workers, resume, last))
+            drive(ame, pool, database, config, on_record=recorded)
         except KeyboardInterrupt:
             pool.close(abandon=True)
             database.set_status("interrupted")
+            _log_end(log, "interrupted", config, ame)
+            raise
+        except BaseException as exc:
+            _log_end(log, "failed", config, ame, f"{type(exc).__name__}: {exc}")
             raise
         database.set_status("finished")
+        _log_end(log, "finished", config, ame)
         return database.summary()
 
 
@@ -321,13 +337,46 @@ def export_best(run_dir: str | Path, out: str | Path, n: int = 3, *,
     return exported
 
 
-def _report(on_record: Callable[[RunProgress], None] | None, config: RunConfig, ame: AME,
-            workers: int, resumed: bool, last: tuple | None) -> None:
+def _progress(config: RunConfig, ame: AME, workers: int, resumed: bool,
+              last: tuple | None) -> RunProgress:
+    fitness = list(ame.population.values())
+    return RunProgress(config, ame.counted, ame.told, max(fitness) if fitness else None,
+                       float(np.median(fitness)) if fitness else None, workers, resumed,
+                       last)
+
+
+def _report(on_record: Callable[[RunProgress], None] | None, progress: RunProgress) -> None:
     if on_record is not None:
-        fitness = list(ame.population.values())
-        on_record(RunProgress(config, ame.counted, ame.told, max(fitness) if fitness else None,
-                              float(np.median(fitness)) if fitness else None, workers,
-                              resumed, last))
+        on_record(progress)
+
+
+# -- RUN_DIR/run.log (are_evo.run_log): one line per session start, evaluation and end --
+
+
+def _log_start(log: RunLog, config: RunConfig, resumed: bool, executor: str,
+               workers: int) -> None:
+    log.line("start", {"session": "resumed" if resumed else "new", "executor": executor,
+                       "workers": workers, **config.to_dict()})
+
+
+def _log_evaluation(log: RunLog, progress: RunProgress) -> None:
+    assert progress.last is not None
+    candidate, result, counted = progress.last
+    wall = result.get("wall_time_s")
+    log.line("evaluation", {
+        "id": candidate.id, "parent": candidate.parent_id, "status": result.get("status"),
+        "fitness": result.get("fitness"), "counts": counted,
+        "counted": f"{progress.counted}/{progress.budget}", "best": progress.best,
+        "median": progress.median,
+        "wall_s": round(wall, 3) if isinstance(wall, int | float) else None})
+
+
+def _log_end(log: RunLog, how: str, config: RunConfig, ame: AME,
+             error: str | None = None) -> None:
+    fitness = list(ame.population.values())
+    log.line("end", {"session": how, "counted": f"{ame.counted}/{config.budget}",
+                     "evaluated": ame.told, "best": max(fitness) if fitness else None},
+             None if error is None else f"error: {error}")
 
 
 def check_new_run_dir(run_dir: str | Path) -> None:
@@ -335,12 +384,13 @@ def check_new_run_dir(run_dir: str | Path) -> None:
 
     Raises:
         ValueError: ``run_dir`` is a file, or holds anything but what a creation killed
-            before it finished leaves behind (a run: the message says to resume it).
+            before it finished leaves behind, or a ``run.log`` without its ``run.db`` (a
+            run: the message says to resume it).
     """
     run_dir = Path(run_dir)
     if run_dir.exists() and not run_dir.is_dir():
         raise ValueError(f"{run_dir}: is a file, expected a run directory")
-    if run_dir.exists() and not only_leftovers(run_dir):
+    if run_dir.exists() and not only_leftovers(run_dir, also=(RUN_LOG,)):
         hint = " (it holds a run: pass resume=True to continue it)" if (
             run_dir / FILENAME).exists() else ""
         raise ValueError(f"{run_dir}: exists and is not empty{hint}; choose a new RUN_DIR")
