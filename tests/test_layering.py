@@ -8,9 +8,9 @@
 
 and inside ``are_evo``::
 
-    executors, sqlite_store, version, bundle_folders  (the floor: none of the rest)
+    executors, sqlite_store, version, bundle_folders, run_log  (the floor: none of the rest)
       <--  evolution  <--  downstream  <--  campaign  <--  report  <--  cli
-                                       <--  run_status, progress, config_file
+                                       <--  run_status, progress, config_file, tracking
 
 Every ``.py`` module of the four packages is parsed with ``ast`` (nothing is imported)
 and every import in it is collected: at module level and inside functions or
@@ -44,14 +44,15 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("are_design", "are_sim", "exports", "are_evo")
 _ABOVE_BOTH = ("are_evo.campaign", "are_evo.report", "are_evo.run_status", "are_evo.progress",
-               "are_evo.config_file")
+               "are_evo.config_file", "are_evo.tracking")
 _ABOVE_THE_FLOOR = ("are_evo.evolution", "are_evo.downstream", *_ABOVE_BOTH)
 FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_design": ("are_sim", "exports", "are_evo"),
     "exports": ("are_sim", "are_evo"),
     "are_sim": ("exports", "are_evo"),
     # inside are_evo: evolution <- downstream <- the modules above both (campaign <- report,
-    # run_status, progress, config_file), on a floor of shared modules that import none
+    # run_status, progress, config_file, tracking), on a floor of shared modules that
+    # import none
     "are_evo.evolution": ("are_evo.downstream", *_ABOVE_BOTH),
     "are_evo.downstream": _ABOVE_BOTH,
     "are_evo.campaign": ("are_evo.report",),
@@ -59,6 +60,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_evo.sqlite_store": _ABOVE_THE_FLOOR,
     "are_evo.version": _ABOVE_THE_FLOOR,
     "are_evo.bundle_folders": _ABOVE_THE_FLOOR,
+    "are_evo.run_log": _ABOVE_THE_FLOOR,
 }
 """package or module -> the packages and modules it must not import (are_evo may import
 the other three packages)."""
