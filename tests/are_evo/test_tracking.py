@@ -1,8 +1,9 @@
 """are_evo.tracking: TensorBoard and MLflow loggers through on_record, offline (event files,
-a local store), for runs and trainings.
+a local store), for runs and trainings; and the recipe of docs/guide/runs.md, run as written.
 
 Skipped where the ``[tracking]`` extra is not installed (CI installs it with ``[test]``)."""
 
+import re
 import struct
 import sys
 from pathlib import Path
@@ -13,6 +14,7 @@ from are_evo.downstream import StopRules, TrainConfig, TrainJob, train
 from are_evo.evolution import RunConfig, RunDatabase, evolve
 from are_evo.executors import SerialExecutor
 
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = RunConfig(budget=4, population=2, duration=1.0, seed=3)
 
 
@@ -181,3 +183,38 @@ def test_a_record_of_another_kind_is_refused(tmp_path):
     with TensorBoardLogger(tmp_path / "tb") as logger, \
             pytest.raises(TypeError, match="expected a RunProgress or a TrainProgress"):
         logger({"best": 1.0})
+
+
+def _section(page: str, heading: str) -> str:
+    return re.split(r"^## ", page.split(f"## {heading}\n", 1)[1], maxsplit=1, flags=re.M)[0]
+
+
+def test_the_guides_tracking_recipe_runs_as_written(tmp_path, monkeypatch):
+    """docs/guide/runs.md's section on logs and tracking: its Python blocks, run in order
+    in an empty folder, write run.log, TensorBoard event files and an MLflow database
+    whose values are the run's; its shell block names those paths."""
+    pytest.importorskip("tensorboardX")
+    pytest.importorskip("mlflow")
+    pytest.importorskip("sqlalchemy")
+    page = (ROOT / "docs" / "guide" / "runs.md").read_text(encoding="utf-8")
+    section = _section(page, "Logs and experiment tracking")
+    blocks = re.findall(r"^```python\n(.*?)^```$", section, flags=re.M | re.S)
+    assert len(blocks) == 2
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    for block in blocks:
+        exec(compile(block, "docs/guide/runs.md", "exec"), namespace)
+    assert "runs/tensorboard" in section and "sqlite:///runs/mlflow.db" in section
+    log = Path("runs/demo/run.log").read_text(encoding="utf-8").splitlines()
+    assert " start session=new " in log[0] and " end session=finished " in log[-1]
+    fitness = counted_fitness("runs/demo")
+    scalars, _, _ = event_scalars("runs/tensorboard/demo")
+    assert max(v for _, v in scalars["evolution/best"]) == pytest.approx(max(
+        fitness.values()))
+    import mlflow
+
+    client = mlflow.MlflowClient(tracking_uri="sqlite:///runs/mlflow.db")
+    (run,) = client.search_runs([client.get_experiment_by_name("are-demo").experiment_id])
+    assert run.info.status == "FINISHED"
+    best = _mlflow_metrics(client, run.info.run_id, "evolution/best")
+    assert best[-1][1] == pytest.approx(max(counted_fitness("runs/demo-mlflow").values()))
