@@ -29,11 +29,14 @@ SQLAlchemy store MLflow's local database needs). They are imported when a logger
 made, never by the rest of the toolkit. A logger never changes a run: it only reads
 what ``on_record`` is given.
 
-One logger serves one session (one call of ``evolve`` or ``train``): a resumed run is a
-new MLflow run (tag ``are.resumed``), a new event file in the same TensorBoard folder, its
-steps continuing the earlier ones. Use it in a ``with`` block, or call :meth:`close`: the
-MLflow run then ends ``FINISHED`` (``KILLED`` after Ctrl-C, ``FAILED`` after another
-exception); a session that reaches the end of its budget ends it by itself.
+Each session (one call of ``evolve`` or ``train``) is one MLflow run, and one set of
+hparams in TensorBoard's folder: a resumed run is a new MLflow run (tag ``are.resumed``),
+its steps continuing the earlier ones; a logger given to
+:func:`~are_evo.campaign.run_campaign` begins a session at each run and each training
+(their steps overlap in TensorBoard's tags: one folder per run reads best). A session
+that reaches the end of its budget ends its MLflow run ``FINISHED``; use the logger in a
+``with`` block, or call :meth:`close`, to end an unfinished one (``KILLED`` after Ctrl-C,
+``FAILED`` after another exception) and release the files.
 """
 
 from __future__ import annotations
@@ -83,7 +86,7 @@ class _Tracker:
     _owner = "tracker"
 
     def __init__(self) -> None:
-        self._params_logged = False
+        self._kind: str | None = None  # the open session's: evolution, training or None
         self._closed = False
         self._session_start: tuple[float, int] | None = None  # (monotonic time, step)
 
@@ -91,13 +94,18 @@ class _Tracker:
 
     def _log_params(self, params: dict[str, bool | str | int | float], kind: str,
                     resumed: bool) -> None:
+        """Begin a session with its parameters."""
         raise NotImplementedError
 
     def _log_scalars(self, scalars: list[tuple[str, float, int]]) -> None:
         raise NotImplementedError
 
     def _end(self, status: str) -> None:
+        """End the open session."""
         raise NotImplementedError
+
+    def _close(self) -> None:
+        """Release what the logger holds (after the last session)."""
 
     # -- the record -----------------------------------------------------------------------
 
@@ -113,7 +121,7 @@ class _Tracker:
             RuntimeError: the logger was closed.
         """
         if self._closed:
-            raise RuntimeError(f"{self._owner}: closed; make a new one for another session")
+            raise RuntimeError(f"{self._owner}: closed; make a new one")
         if hasattr(record, "counted") and hasattr(record, "config"):
             self._run_record(record)  # type: ignore[arg-type]
         elif hasattr(record, "jobs_done"):
@@ -131,13 +139,26 @@ class _Tracker:
         started, first = self._session_start
         return (step - first) * 60.0 / (now - started) if now > started else None
 
+    def _begin(self, kind: str, params: dict[str, bool | str | int | float],
+               resumed: bool) -> None:
+        """End the open session, if any, and begin one."""
+        if self._kind is not None:
+            self._end_session("FINISHED")
+        self._log_params(params, kind, resumed)
+        self._kind = kind
+        self._session_start = None
+
+    def _end_session(self, status: str) -> None:
+        if self._kind is not None:
+            self._kind = None
+            self._end(status)
+
     def _run_record(self, record: RunProgress) -> None:
         step = record.evaluated
-        if not self._params_logged:
-            self._params_logged = True
-            self._log_params({**{k: _param(v) for k, v in record.config.to_dict().items()},
-                              "workers": record.workers, "resumed": record.resumed},
-                             "evolution", record.resumed)
+        if record.last is None or self._kind != "evolution":  # a session of evolve starts
+            config = {k: _param(v) for k, v in record.config.to_dict().items()}
+            self._begin("evolution", {**config, "workers": record.workers,
+                                      "resumed": record.resumed}, record.resumed)
         rate = self._rate(step)
         if record.last is not None:
             scalars = {"counted": record.counted, "evaluated": record.evaluated,
@@ -148,15 +169,14 @@ class _Tracker:
                                for name, value in scalars.items()
                                if isinstance(value, int | float)])
         if record.done:
-            self.close()
+            self._end_session("FINISHED")
 
     def _train_record(self, record: TrainProgress) -> None:
         step = record.evaluations
-        if not self._params_logged:
-            self._params_logged = True
+        if self._kind != "training":  # the first record of a session of train
             config = {} if record.config is None else record.config.to_dict()
-            self._log_params({**{k: _param(v) for k, v in config.items()},
-                              "jobs": record.jobs}, "training", False)
+            self._begin("training", {**{k: _param(v) for k, v in config.items()},
+                                     "jobs": record.jobs}, False)
         rate = self._rate(step)
         if record.generation is not None:
             name, generation = record.generation
@@ -172,19 +192,21 @@ class _Tracker:
                         if value is not None]
             self._log_scalars(scalars)
         if record.jobs_done >= record.jobs:
-            self.close()
+            self._end_session("FINISHED")
 
     # -- the end --------------------------------------------------------------------------
 
     def close(self, status: str = "FINISHED") -> None:
-        """End the logging (and the MLflow run, with ``status``); idempotent.
+        """End the open session (its MLflow run, with ``status``) and the logging;
+        idempotent.
 
         Args:
-            status: how the session ended: ``FINISHED``, ``KILLED`` or ``FAILED``.
+            status: how the open session ended: ``FINISHED``, ``KILLED`` or ``FAILED``.
         """
         if not self._closed:
             self._closed = True
-            self._end(status)
+            self._end_session(status)
+            self._close()
 
     def __enter__(self) -> Self:
         return self
@@ -204,7 +226,8 @@ class TensorBoardLogger(_Tracker):
         log_dir: the folder of the event files (created if needed); each session adds
             one file.
         flush: flush the file after every record, so that TensorBoard shows a running
-            session at once (default); False leaves it to the writer (every 2 minutes).
+            session at once (default); False leaves it to the writer (every 2 minutes) and
+            to the end of each session.
 
     Raises:
         ImportError: ``tensorboardX`` is not installed (the message says how to).
@@ -236,6 +259,9 @@ class TensorBoardLogger(_Tracker):
             self._writer.flush()
 
     def _end(self, status: str) -> None:
+        self._writer.flush()
+
+    def _close(self) -> None:
         self._writer.close()
 
 

@@ -98,7 +98,8 @@ def test_tensorboard_logs_a_training(tmp_path, train_records):
     records, results = train_records
     logger = TensorBoardLogger(tmp_path / "tb")
     for record in records:
-        logger(record)  # the last record (every job done) closes it
+        logger(record)  # the last record (every job done) ends the session
+    logger.close()
     with pytest.raises(RuntimeError, match="closed"):
         logger(records[-1])
     scalars, texts, _ = event_scalars(tmp_path / "tb")
@@ -148,6 +149,25 @@ def test_mlflow_logs_a_run_and_a_training_to_a_local_file_store(tmp_path, monkey
         assert [s for s, _ in history] == [4, 8]
         assert history[-1][1] == pytest.approx(job.best_score)
     assert run_logger.experiment_id == train_logger.experiment_id  # found, not made again
+
+
+def test_one_logger_follows_the_sessions_of_a_campaign(tmp_path, monkeypatch, run_records,
+                                                      train_records):
+    """A run, then its training, then another run (a campaign's on_record): each session
+    one MLflow run, each ended FINISHED at its end."""
+    pytest.importorskip("mlflow")
+    from are_evo.tracking import MLflowLogger
+
+    monkeypatch.setenv("MLFLOW_ALLOW_FILE_STORE", "true")
+    with MLflowLogger((tmp_path / "mlruns").as_uri(), "are-test") as logger:
+        ids = []
+        for records in (run_records[0], train_records[0], run_records[0]):
+            for record in records:
+                logger(record)
+            ids.append(logger.run_id)
+    runs = [logger.client.get_run(i) for i in ids]
+    assert len(set(ids)) == 3 and {r.info.status for r in runs} == {"FINISHED"}
+    assert [r.data.tags["are.kind"] for r in runs] == ["evolution", "training", "evolution"]
 
 
 def test_an_interrupted_session_ends_its_mlflow_run_killed(tmp_path, monkeypatch, run_records):
