@@ -40,7 +40,7 @@ class RunLogWarning(UserWarning):
     """A run's or a training's log could not be written; the run goes on without it."""
 
 
-def escaped(text: str) -> str:
+def terminal_safe(text: str) -> str:
     """``text`` with every character a terminal would act on (escapes, carriage returns,
     newlines, other control and format characters) written as its Python escape, so that
     one event stays one line and the log can be printed safely."""
@@ -50,7 +50,7 @@ def escaped(text: str) -> str:
 
 def value_text(value: Any) -> str:
     """A value as a log shows it: ``-`` for None, floats with 6 significant digits,
-    text escaped (:func:`escaped`) with spaces kept out (``_``), so that a line splits
+    text escaped (:func:`terminal_safe`) with spaces kept out (``_``), so that a line splits
     on spaces into its ``key=value`` fields."""
     if value is None:
         return "-"
@@ -58,7 +58,7 @@ def value_text(value: Any) -> str:
         return "yes" if value else "no"
     if isinstance(value, float):
         return f"{value:.6g}" if math.isfinite(value) else str(value)
-    return escaped(str(value)).replace(" ", "_")
+    return terminal_safe(str(value)).replace(" ", "_")
 
 
 def fields(values: Mapping[str, Any]) -> str:
@@ -100,11 +100,11 @@ class RunLog:
         """
         if self._failed:
             return
-        parts = [now_iso(), escaped(event)]
+        parts = [now_iso(), terminal_safe(event)]
         if values:
             parts.append(fields(values))
         if tail:
-            parts.append(escaped(tail))
+            parts.append(terminal_safe(tail))
         try:
             if self._file is None:
                 self._file = open(self.path, "a", encoding="utf-8", newline="\n",

@@ -16,6 +16,7 @@ from typing import TextIO
 
 from are_evo.evolution._database import EvaluationTable, RunDatabase
 from are_evo.evolution._rescore_summary import rescore_summary
+from are_evo.run_log import terminal_safe
 from are_evo.sqlite_store import driver_running
 
 TABLE_FORMATS: dict[str, Callable[[EvaluationTable], str]] = {
@@ -102,14 +103,6 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
                          + ("" if r.status == "ok" else f"  ({r.status})"))
     lines += rescore_lines(database)
     return "\n".join(terminal_safe(line) for line in lines)
-
-
-def terminal_safe(text: str) -> str:
-    """``text`` with every character a terminal would act on (escape sequences, OSC
-    clipboard writes, carriage returns, other control and format characters) written as
-    its Python escape (``\\x1b``), so that text from a crafted database is shown, never run."""
-    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
-                   for c in text)
 
 
 def rescore_lines(database: RunDatabase) -> list[str]:
