@@ -40,6 +40,7 @@ from exports.files import (
     sweep_staging,
     write_text_atomic,
 )
+from exports.glb import write_glb
 from exports.mjcf import write_mjcf, write_mjcf_scene
 from exports.mounting import MountingPlan, mounting_plan
 from exports.preview import write_preview
@@ -58,6 +59,7 @@ LINKS = {
     "report.md": "printability report and bill of materials",
     "robot.urdf": "the robot for ROS and other simulators",
     "robot.usda": "the robot for Omniverse / Isaac",
+    "robot.glb": "the robot at rest as binary glTF (any 3D viewer, Blender, three.js)",
     "robot.xml": "the MJCF the simulator runs",
     "design.json": "the design",
 }
@@ -73,7 +75,8 @@ BUNDLE_FOLDERS = {"parts": re.compile(r"[^/]+\.stl"), "parts/collision": re.comp
 """The folders an export writes in a bundle (relative paths), and the names of the files
 in each."""
 ALWAYS_WRITTEN = ("design.json", "report.json", "report.md", "preview.png")
-"""The files every bundle holds, whatever its formats."""
+"""The files every bundle holds, whatever its formats (robot.glb too, which
+:func:`foreign_entry` does not require: bundles written before it may be replaced)."""
 
 
 class ExportError(ValueError):
@@ -488,7 +491,8 @@ def _write_all(job: _Job, genome: Genome | None, verdict: PrintabilityReport,
     (out / "report.json").write_text(verdict.to_json())
     (out / "report.md").write_text(verdict.to_markdown() + "\n" + job.bom.to_markdown())
     write_preview(job.model, out / "preview.png", title=job.title, scene=job.scene)
-    job.files.extend(["report.json", "report.md", "preview.png"])
+    write_glb(job.model, out / "robot.glb")
+    job.files.extend(["report.json", "report.md", "preview.png", "robot.glb"])
     for name, kind in REGISTRY.items():
         if name in formats:
             job.files.extend(kind.write(job))
