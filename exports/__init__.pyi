@@ -3,6 +3,7 @@
 from .blueprint import read_blueprint, write_blueprint
 from .bom import BillOfMaterials, bill_of_materials, design_bill_of_materials
 from .bundle import FORMATS, Bundle, ExportError, export_bundle
+from .glb import write_glb
 from .mjcf import write_mjcf
 from .mounting import MountingPlan, mounting_plan
 from .stl import write_stl, write_stls
@@ -22,6 +23,7 @@ __all__ = [
     "mounting_plan",
     "read_blueprint",
     "write_blueprint",
+    "write_glb",
     "write_mjcf",
     "write_stl",
     "write_stls",

@@ -1,11 +1,14 @@
-"""The assembly sheet: ``assembly.html`` (printable, no scripts, no web resources),
-``assembly.pdf`` and the picture they show, ``assembly/views.png``.
+"""The assembly sheet: ``assembly.html`` (printable, no web resources), ``assembly.pdf``
+and the picture they show, ``assembly/views.png``.
 
 The picture shows the robot from its four sides and from above (rasterised by
 :mod:`exports.raster`, shaded as ``preview.png``), every part numbered with its
 mounting step; the table lists the parts in mounting order (:mod:`exports.mounting`) with
 each organ's face, its position in mm from the head centre, its orientation (the
-blueprint's extrinsic x-y-z angles, in degrees) and the fasteners its mount takes.
+blueprint's extrinsic x-y-z angles, in degrees) and the fasteners its mount takes. Given
+the robot's GLB (``robot.glb``), the HTML page also shows the robot in 3D, turned with the
+mouse: its one script is :mod:`exports.viewer`'s, inline, with the robot's data, so the
+page works offline (left out when printed).
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from exports.bom import FASTENERS, BillOfMaterials
 from exports.files import atomic_write, write_png, write_text_atomic
 from exports.mounting import HEAD, MountingPlan
 from exports.raster import Triangles, font, render_views
+from exports.viewer import viewer_html
 
 VIEWS = (("from -y", -90.0, 0.0), ("from +x", 0.0, 0.0), ("from +y", 90.0, 0.0),
          ("from -x", 180.0, 0.0), ("from above", -90.0, 89.99))
@@ -277,8 +281,9 @@ def write_assembly_pdf(path: str | Path, page: FPDF) -> Path:
 
 
 def write_assembly_html(path: str | Path, rows: list[SheetRow], bom: BillOfMaterials, *,
-                        title: str, views: str, links: dict[str, str]) -> Path:
-    """``assembly.html``: one printable page, CSS inline, no scripts or web resources.
+                        title: str, views: str, links: dict[str, str],
+                        glb: bytes | None = None) -> Path:
+    """``assembly.html``: one printable page, CSS inline, no web resources.
 
     Args:
         path: the file to write.
@@ -287,6 +292,12 @@ def write_assembly_html(path: str | Path, rows: list[SheetRow], bom: BillOfMater
         title: the page's title.
         views: the relative path of the views picture.
         links: relative file -> what it is, for the "files" list (only files that exist).
+        glb: the robot as binary glTF (:func:`exports.glb.glb_bytes`): the page then shows
+            it in 3D (:func:`exports.viewer.viewer_html`, its data and script inline; not
+            printed); None: no 3D view, and no script.
+
+    Returns:
+        the written path.
     """
     esc = html.escape
     ok = bom.assemblable
@@ -300,6 +311,9 @@ def write_assembly_html(path: str | Path, rows: list[SheetRow], bom: BillOfMater
         for line in bom.lines)
     files = "\n".join(f'<li><a href="{esc(href)}">{esc(href)}</a>: {esc(what)}</li>'
                       for href, what in links.items())
+    view = "" if glb is None else (
+        '<section class="view3d">\n<h2>The robot in 3D</h2>\n'
+        + viewer_html([(title, glb)], element_id="robot-view") + "\n</section>")
     fastener_notes = "".join(f"<li>{n} x {esc(name)}: {esc(spec)}</li>"
                              for name, n, spec in FASTENERS)
     text = f"""<!DOCTYPE html>
@@ -317,13 +331,14 @@ img {{ max-width: 100%; }}
 .verdict {{ padding: 0.5em; border: 2px solid {"#2a7" if ok else "#b00020"};
   color: {"#111" if ok else "#b00020"}; font-weight: {"normal" if ok else "bold"}; }}
 @media print {{ body {{ margin: 0; }} a {{ color: #111; text-decoration: none; }}
-  table, img {{ page-break-inside: avoid; }} }}
+  table, img {{ page-break-inside: avoid; }} .view3d {{ display: none; }} }}
 </style>
 </head>
 <body>
 <h1>{esc(title)}</h1>
 <p class="verdict">{esc(bom.assembly)}</p>
 <img src="{esc(views)}" alt="the robot from four sides and from above, every part numbered">
+{view}
 <h2>Mounting order</h2>
 <p>Print <code>chassis.stl</code> (or <code>chassis.3mf</code>) as it is (+z up, no support);
 press the heat-set inserts into the two holes of every organ face; then mount the parts
@@ -358,7 +373,8 @@ radians).</p>
 def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
                    bom: BillOfMaterials, directory: str | Path, *,
                    links: dict[str, str], catalogue: Catalogue | None = None,
-                   title: str = "Assembly sheet", scene: Triangles | None = None) -> list[str]:
+                   title: str = "Assembly sheet", scene: Triangles | None = None,
+                   glb: bytes | None = None) -> list[str]:
     """Write the sheet into a bundle directory: views picture, PDF, HTML.
 
     Args:
@@ -373,6 +389,7 @@ def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
         title: the page title.
         scene: ``Triangles.of(model)`` when the caller has it already (the bundle shares it
             with ``preview.png``); default: computed here.
+        glb: the robot's ``robot.glb`` bytes, for the page's 3D view (none when None).
 
     Returns:
         the relative paths written.
@@ -385,7 +402,7 @@ def write_assembly(model: RobotModel, design: Design, plan: MountingPlan,
     write_assembly_pdf(out / "assembly.pdf", sheet_page(views, rows, title, bom))
     links = {**links, "assembly.pdf": "this sheet as a PDF"}
     write_assembly_html(out / "assembly.html", rows, bom, title=title, views=VIEWS_PNG,
-                        links=links)
+                        links=links, glb=glb)
     return [VIEWS_PNG, "assembly.pdf", "assembly.html"]
 
 

@@ -157,11 +157,12 @@ def _blueprint(job: _Job) -> list[str]:
 
 
 def _assembly(job: _Job) -> list[str]:
-    """The sheet lists the bundle's files written before it (:data:`LINKS`)."""
+    """The sheet lists the bundle's files written before it (:data:`LINKS`) and shows
+    robot.glb in 3D."""
     links = {name: what for name, what in LINKS.items() if name in job.files}
     return write_assembly(job.model, job.design, job.plan, job.bom, job.out, links=links,
                           catalogue=job.catalogue, title=f"Assembly sheet: {job.title}",
-                          scene=job.scene)
+                          scene=job.scene, glb=(job.out / "robot.glb").read_bytes())
 
 
 REGISTRY: dict[str, Format] = {

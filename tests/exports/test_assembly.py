@@ -61,7 +61,11 @@ def test_the_page_references_only_files_that_exist(bundle):
         assert "://" not in ref and not ref.startswith("/"), ref
         assert (bundle.directory / ref).is_file(), ref
         assert ref in bundle.files
-    assert "<script" not in (bundle.directory / "assembly.html").read_text()
+    text = (bundle.directory / "assembly.html").read_text()
+    # its scripts are inline (the 3D view and its robot's data): nothing to fetch
+    assert re.findall(r"<script[^>]*>", text) == [
+        '<script type="application/octet-stream" id="robot-view-0">', "<script>"]
+    assert "http://" not in text and "https://" not in text
 
 
 def test_the_sheet_files(bundle):
