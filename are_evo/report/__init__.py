@@ -31,7 +31,8 @@ The package has one module per job, each importing only the ones before it:
   in the unit of their size (``format_duration``: ``8 s``, ``12.5 min``, ``40 h``);
 * :mod:`are_evo.report.evolution`: the evolution curve of a run
   (:func:`evolution_curve`) and its figure; :mod:`are_evo.report.gallery`: the
-  gallery's robots (:func:`gallery_entries`) and its figure;
+  gallery's robots (:func:`gallery_entries`), its figure and its 3D page
+  (:func:`gallery_page`, ``gallery.html``: offline, turned with the mouse);
 * :mod:`are_evo.report.figures`: the paper's other figures, :func:`method_summary` and
   :func:`report_figures`, every figure in order; :mod:`are_evo.report.statistics`: the
   tests (:func:`brunner_munzel`, :func:`permutation_test`, :func:`holm`);
@@ -71,7 +72,14 @@ from are_evo.report.figures import (
     method_summary,
     report_figures,
 )
-from are_evo.report.gallery import GALLERY_DEFAULT, GalleryEntry, figure_gallery, gallery_entries
+from are_evo.report.gallery import (
+    GALLERY_DEFAULT,
+    GALLERY_PAGE,
+    GalleryEntry,
+    figure_gallery,
+    gallery_entries,
+    gallery_page,
+)
 from are_evo.report.page import render_index, save_figure, save_figure_file, write_report
 from are_evo.report.record import (
     RECORD_FORMAT,
@@ -92,6 +100,7 @@ __all__ = [
     "CHASSIS",
     "CURVE_POINTS",
     "GALLERY_DEFAULT",
+    "GALLERY_PAGE",
     "KDE_POINTS",
     "ORGANS",
     "RECORD_FORMAT",
@@ -116,6 +125,7 @@ __all__ = [
     "figure_time_and_score",
     "find_runs",
     "gallery_entries",
+    "gallery_page",
     "holm",
     "load_run",
     "load_run_record",

@@ -1,8 +1,10 @@
 """The gallery of the report: each run's best robot, then its picks, drawn
-(:func:`gallery_entries`, :func:`figure_gallery`)."""
+(:func:`gallery_entries`, :func:`figure_gallery`) and shown in 3D on a page of their own
+(:func:`gallery_page`, ``gallery.html``: offline, the robots inline)."""
 
 from __future__ import annotations
 
+import html
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,10 +21,14 @@ from are_evo.report.style import (
     methods_of,
     plain_text,
 )
+from exports.glb import glb_bytes
 from exports.preview import draw_model
+from exports.viewer import viewer_html
 
 #: Gallery robots drawn by default.
 GALLERY_DEFAULT = 12
+#: The file name of the gallery's 3D page in a report directory.
+GALLERY_PAGE = "gallery.html"
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,3 +138,50 @@ def figure_gallery(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> Repo
                + "; ".join(f"{e.run} #{e.evaluation_id} {'/'.join(e.labels)} "
                            f"{e.fitness:.3f}" for e in entries) + ".")
     return ReportFigure(name, title, caption, fig)
+
+
+def entry_label(entry: GalleryEntry) -> str:
+    """How a gallery robot is named: ``RUN #ID (LABELS), explore SCORE``."""
+    return (f"{entry.run} #{entry.evaluation_id} ({', '.join(entry.labels)}), explore "
+            f"{entry.fitness:.3f}")
+
+
+def gallery_page(runs: Sequence[RunData], *, n: int = GALLERY_DEFAULT) -> str | None:
+    """The gallery's robots in an interactive 3D view (``gallery.html``).
+
+    The robots are those of :func:`figure_gallery`, decoded from their genomes, each as
+    its ``robot.glb`` (:func:`exports.glb.glb_bytes`) inline with the viewer's script
+    (:func:`exports.viewer.viewer_html`): the page works from a file, offline; a list
+    chooses the robot shown.
+
+    Args:
+        runs: the runs.
+        n: the most robots to show.
+
+    Returns:
+        a self-contained HTML document, or None when there is no robot to show (n is 0
+        or no run has a scored design).
+
+    Raises:
+        ValueError: n below 0.
+    """
+    if n < 0:
+        raise ValueError(f"n must be at least 0 (0 leaves the gallery out), got {n}")
+    entries = gallery_entries(grouped(runs), n) if n else []
+    if not entries:
+        return None
+    robots = [(entry_label(e), glb_bytes(build(decode(e.genome)))) for e in entries]
+    esc = html.escape
+    return "\n".join([
+        "<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+        "<title>ARE report: the gallery in 3D</title>",
+        "<style>body { font-family: system-ui, sans-serif; margin: 2em auto; "
+        "max-width: 760px; padding: 0 1em; color: #222; }</style>", "</head>", "<body>",
+        "<h1>The gallery in 3D</h1>",
+        f"<p>{len(entries)} robots of the report's gallery "
+        '(<a href="index.html#gallery">index.html</a>), decoded from their genomes, at '
+        "rest: the best design of each run, then the selection's picks, coloured by part as "
+        "in the previews.</p>",
+        viewer_html(robots, element_id="gallery-view"),
+        "<ul>" + "".join(f"<li>{esc(label)}</li>" for label, _ in robots) + "</ul>",
+        "</body>", "</html>", ""])

@@ -6,7 +6,8 @@ makes the page (the summary per method, or per group where the runs of a method 
 their setting, and per run, each run's configuration and versions
 (:func:`configuration_table`), then every figure with its caption);
 :func:`write_report` draws every figure of :func:`are_evo.report.figures.report_figures`
-and writes them and ``index.html`` into a directory.
+and writes them, ``index.html`` and the gallery's 3D view (``gallery.html``,
+:func:`are_evo.report.gallery.gallery_page`) into a directory.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.report.data import RunData
 from are_evo.report.figures import TIME_MEASURE, method_summary, report_figures
-from are_evo.report.gallery import GALLERY_DEFAULT
+from are_evo.report.gallery import GALLERY_DEFAULT, GALLERY_PAGE, gallery_page
 from are_evo.report.groups import (
     differing_keys,
     group_labels,
@@ -135,13 +136,16 @@ def pooling_notes(runs: Sequence[RunData]) -> list[str]:
     return notes
 
 
-def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> str:
+def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure], *,
+                 gallery_3d: str | None = None) -> str:
     """The report page: the summary per method (or group) and per run, each run's
     configuration and versions, then every figure.
 
     Args:
         runs: the runs.
         figures: the figures (drawn ones are shown as ``NAME.png`` linking ``NAME.svg``).
+        gallery_3d: the relative link of the gallery's 3D page, given in the gallery's
+            section when drawn (none when None).
 
     Returns:
         a self-contained HTML document (inline CSS, relative links only).
@@ -211,6 +215,9 @@ def render_index(runs: Sequence[RunData], figures: Sequence[ReportFigure]) -> st
             out += ["<figure>", f'<a href="{svg}"><img src="{png}" alt="{e(fig.title)}"></a>',
                     f'<figcaption>{e(fig.caption)} <a href="{svg}">SVG</a></figcaption>',
                     "</figure>"]
+            if fig.name == "gallery" and gallery_3d is not None:
+                out.append(f'<p><a href="{e(gallery_3d)}">These robots in 3D</a>: turn each '
+                           "with the mouse (works offline).</p>")
         out.append("</section>")
     out += ["</body>", "</html>", ""]
     return "\n".join(out)
@@ -272,7 +279,8 @@ def save_figure(figure: Figure, stem: str | Path) -> list[Path]:
 def write_report(runs: Sequence[RunData], out: str | Path, *, gallery: int = GALLERY_DEFAULT,
                  rng: np.random.Generator,
                  on_write: Callable[[Path], None] | None = None) -> list[Path]:
-    """Draw every figure and write them and ``index.html`` into ``out``.
+    """Draw every figure and write them, the gallery's 3D page (:data:`GALLERY_PAGE`,
+    when the gallery has robots) and ``index.html`` into ``out``.
 
     Args:
         runs: the runs (:func:`load_runs`).
@@ -302,7 +310,14 @@ def write_report(runs: Sequence[RunData], out: str | Path, *, gallery: int = GAL
                 written.append(path)
                 if on_write:
                     on_write(path)
-    index = write_text_atomic(out / "index.html", render_index(runs, figures))
+    drawn = any(fig.name == "gallery" and fig.figure is not None for fig in figures)
+    page = gallery_page(runs, n=gallery) if drawn else None
+    if page is not None:
+        written.append(write_text_atomic(out / GALLERY_PAGE, page))
+        if on_write:
+            on_write(written[-1])
+    index = write_text_atomic(out / "index.html", render_index(
+        runs, figures, gallery_3d=None if page is None else GALLERY_PAGE))
     written.append(index)
     if on_write:
         on_write(index)

@@ -4,6 +4,7 @@ import contextlib
 import dataclasses
 import io
 import json
+import re
 import sqlite3
 from html.parser import HTMLParser
 from pathlib import Path
@@ -26,6 +27,7 @@ from are_evo.report import (
     figure_downstream,
     figure_evolution,
     gallery_entries,
+    gallery_page,
     load_run,
     load_run_record,
     load_runs,
@@ -170,7 +172,8 @@ def test_the_command_prints_each_file(report):
     lines = printed.splitlines()
     assert lines[0] == "read 2 run(s): 1 mehk, 1 mefc"  # the campaign expanded to its runs
     written = {Path(line.removeprefix("wrote ")).name for line in lines[1:]}
-    assert written == {f"{n}.{e}" for n in FIGURES for e in ("png", "svg")} | {"index.html"}
+    assert written == {f"{n}.{e}" for n in FIGURES for e in ("png", "svg")} | {
+        "index.html", "gallery.html"}
     assert all(Path(line.removeprefix("wrote ")).parent == out for line in lines[1:])
 
 
@@ -225,6 +228,7 @@ def test_without_training_the_figures_are_left_out_with_a_reason(tmp_path, capsy
         assert not (out / f"{name}.png").exists() and not (out / f"{name}.svg").exists()
     assert page.count("Left out: no run has a train.db.") == 2
     assert "Left out: a gallery of 0 robots was asked for." in page
+    assert not (out / "gallery.html").exists() and "gallery.html" not in page
     assert (out / "time_and_score.png").exists() and (out / "pareto.svg").exists()
 
 
@@ -245,6 +249,27 @@ def test_gallery_shows_each_best_then_the_picks(campaign):
     assert len(entries) == 2 * 3  # 2 bests (= fittest), 2 middles, 2 sparsests
     assert set(entries[0].downstream) == set(TRAIN_TASKS)
     assert len(gallery_entries(runs, 3)) == 3
+
+
+def test_the_gallery_in_3d_is_a_page_of_its_own_linked_from_the_index(report, campaign):
+    """gallery.html: the gallery's robots (as robot.glb, inline), one list entry each,
+    nothing fetched; index.html links it from the gallery's section."""
+    _, out, _ = report
+    page = (out / "gallery.html").read_text()
+    entries = gallery_entries(load_runs([campaign]), 3)
+    assert page.count('<script type="application/octet-stream"') == len(entries) == 3
+    assert page.count("<option ") == 3 and f"{entries[0].run} #{entries[0].evaluation_id}" in page
+    assert "://" not in page and '<a href="index.html#gallery">' in page
+    index = (out / "index.html").read_text()
+    gallery = index[index.index('<section id="gallery">'):]
+    assert '<a href="gallery.html">These robots in 3D</a>' in gallery[:gallery.index("</section>")]
+    assert gallery_page(load_runs([campaign]), n=0) is None
+
+
+def test_chromium_draws_the_gallery_offline(report, chromium):
+    _, out, _ = report
+    dom = chromium(out / "gallery.html", "--dump-dom")
+    assert re.search(r'<body[^>]*data-drawn="\d+ triangles"', dom), dom[:300]
 
 
 def test_no_run_db_is_one_line_and_exit_2(tmp_path, capsys):
@@ -354,7 +379,8 @@ def test_run_names_with_mathtext_specials_are_drawn_as_they_are(tmp_path):
     assert sorted(r.name for r in runs) == sorted(names)
     written = write_report(runs, tmp_path / "out", gallery=4, rng=np.random.default_rng(1))
     assert sorted(p.name for p in written) == sorted(
-        [f"{f}.{s}" for f in FIGURES for s in ("png", "svg")] + ["index.html"])
+        [f"{f}.{s}" for f in FIGURES for s in ("png", "svg")] + ["gallery.html", "index.html"])
+    assert "x$^$ #" in (tmp_path / "out" / "gallery.html").read_text()  # HTML: no escapes
     titles = [ax.get_title() for ax in figure_pareto(runs).figure.axes if ax.get_visible()]
     assert sorted(titles) == sorted(f"{name.replace('$', chr(92) + '$')} "
                                     f"({r.method.upper()})" for name, r in

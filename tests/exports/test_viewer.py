@@ -1,14 +1,11 @@
 """The offline 3D view (exports/data/viewer.js) of assembly.html, drawn by headless
-Chromium with software WebGL (SwiftShader) and no network."""
+Chromium with software WebGL (SwiftShader) and no network (the ``chromium`` fixture of
+tests/conftest.py, which skips where Chromium is missing)."""
 
 from __future__ import annotations
 
 import base64
-import os
 import re
-import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,25 +16,7 @@ from are_design.build import COLOURS
 from exports.bundle import export_bundle
 from exports.viewer import viewer_html, viewer_script
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-needs_chromium = pytest.mark.skipif(
-    CHROMIUM is None and not os.environ.get("CI"),
-    reason="no chromium on PATH (.ci/run installs Debian's chromium; apt-get install chromium)")
-FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-         "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND",
-         "--virtual-time-budget=10000"]
-"""Headless Chromium with software WebGL (``--enable-unsafe-swiftshader``: the automatic
-fallback to it is deprecated) and no name resolution, so no network."""
 DRAWN = re.compile(r'<body[^>]*\bdata-drawn="(\d+) triangles"')
-
-
-def chromium(page: Path, profile: Path, *args: str) -> str:
-    """Load ``page`` in headless Chromium with :data:`FLAGS` and ``args``: its stdout."""
-    assert CHROMIUM is not None, "chromium is not installed (.ci/run installs it)"
-    done = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args,
-                           page.absolute().as_uri()], capture_output=True, text=True,
-                          timeout=120, check=True)
-    return done.stdout
 
 
 @pytest.fixture(scope="module")
@@ -74,13 +53,12 @@ def part_pixels(image: np.ndarray, rgb: tuple[float, ...]) -> int:
     return int(np.sum(close & (shade > 0.3) & (shade < 1.05)))
 
 
-@needs_chromium
-def test_chromium_draws_the_robot_offline(bundle, tmp_path):
+def test_chromium_draws_the_robot_offline(bundle, tmp_path, chromium):
     """The page as written draws every triangle of robot.glb (its marker in the DOM); the
     canvas alone (the page's other content hidden) shows the chassis' and organs'
     colours, shaded, over the white background."""
     page = bundle.directory / "assembly.html"
-    dom = chromium(page, tmp_path / "profile", "--dump-dom")
+    dom = chromium(page, "--dump-dom")
     triangles = sum(len(v.mesh.faces) for link in bundle.model.links for v in link.visuals)
     drawn = DRAWN.search(dom)
     assert drawn and int(drawn[1]) == triangles, dom[:300]
@@ -89,7 +67,7 @@ def test_chromium_draws_the_robot_offline(bundle, tmp_path):
     only_view.write_text(page.read_text().replace(
         "</style>", "body > :not(.view3d), .view3d > :not(canvas) { display: none; }\n"
         "body { margin: 0; }\n</style>"))
-    chromium(only_view, tmp_path / "profile", "--window-size=720,440",
+    chromium(only_view, "--window-size=720,440",
              f"--screenshot={tmp_path / 'view.png'}")
     with Image.open(tmp_path / "view.png") as shot:
         image = np.asarray(shot.convert("RGB"))
@@ -101,10 +79,8 @@ def test_chromium_draws_the_robot_offline(bundle, tmp_path):
         assert part_pixels(image, COLOURS[kind]) > 0.002 * area, kind
 
 
-@needs_chromium
-def test_without_webgl_the_page_says_so(bundle, tmp_path):
-    dom = chromium(bundle.directory / "assembly.html", tmp_path / "profile", "--dump-dom",
-                   "--disable-3d-apis")
+def test_without_webgl_the_page_says_so(bundle, chromium):
+    dom = chromium(bundle.directory / "assembly.html", "--dump-dom", "--disable-3d-apis")
     assert re.search(r'<body[^>]*data-error="this browser has no WebGL"', dom), dom[:300]
     assert "The 3D view cannot be shown here (this browser has no WebGL)." in dom
     assert '<canvas class="are-view" id=' not in dom
