@@ -64,9 +64,7 @@ def test_chromium_draws_the_robot_offline(bundle, tmp_path, chromium):
     assert drawn and int(drawn[1]) == triangles, dom[:300]
     assert not re.search(r"<(body|canvas)[^>]*data-error", dom)
     only_view = tmp_path / "view.html"  # the same page, its other content hidden
-    only_view.write_text(page.read_text().replace(
-        "</style>", "body > :not(.view3d), .view3d > :not(canvas) { display: none; }\n"
-        "body { margin: 0; }\n</style>"))
+    only_view.write_text(view_only(page.read_text()))
     chromium(only_view, "--window-size=720,440",
              f"--screenshot={tmp_path / 'view.png'}")
     with Image.open(tmp_path / "view.png") as shot:
@@ -77,6 +75,41 @@ def test_chromium_draws_the_robot_offline(bundle, tmp_path, chromium):
     assert part_pixels(image, COLOURS["chassis"]) > 0.02 * area
     for kind in {organ.type for organ in bundle.model.organs} & {"limb", "sensor"}:
         assert part_pixels(image, COLOURS[kind]) > 0.002 * area, kind
+
+
+DRAG_AND_ZOOM = """<script>
+setTimeout(function () {  // once the first view is drawn: drag 160 px right, wheel in
+  var canvas = document.getElementById("robot-view"), at = {bubbles: true, pointerId: 1};
+  canvas.dispatchEvent(new PointerEvent("pointerdown", {...at, clientX: 100, clientY: 100}));
+  canvas.dispatchEvent(new PointerEvent("pointermove", {...at, clientX: 260, clientY: 160}));
+  canvas.dispatchEvent(new PointerEvent("pointerup", at));
+  canvas.dispatchEvent(new WheelEvent("wheel", {deltaY: -300, bubbles: true, cancelable: true}));
+}, 500);
+</script>
+"""
+
+
+def view_only(page: str, script: str = "") -> str:
+    """The page with everything but the 3D view's canvas hidden, and ``script`` added."""
+    return page.replace(
+        "</style>", "body > :not(.view3d), .view3d > :not(canvas) { display: none; }\n"
+        "body { margin: 0; }\n</style>").replace("</body>", f"{script}</body>")
+
+
+def test_dragging_turns_the_robot_and_the_wheel_zooms_in(bundle, tmp_path, chromium):
+    """Pointer events turn the view and a wheel event brings the camera closer: the
+    chassis covers more of the canvas than in the first view, and the picture changed."""
+    page = (bundle.directory / "assembly.html").read_text()
+    shots = []
+    for name, script in (("first", ""), ("moved", DRAG_AND_ZOOM)):
+        (tmp_path / f"{name}.html").write_text(view_only(page, script))
+        chromium(tmp_path / f"{name}.html", "--window-size=720,440",
+                 f"--screenshot={tmp_path / name}.png")
+        with Image.open(tmp_path / f"{name}.png") as shot:
+            shots.append(np.asarray(shot.convert("RGB")))
+    first, moved = (part_pixels(image, COLOURS["chassis"]) for image in shots)
+    assert moved > 2 * first > 0
+    assert not np.array_equal(*shots)
 
 
 def test_without_webgl_the_page_says_so(bundle, chromium):
