@@ -7,10 +7,11 @@ loads no numerical library (``are --help`` does): each helper imports what it us
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import re
 import signal
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -73,6 +74,36 @@ def library_error(error: BaseException | str, *, command: str | None = None) -> 
     text = cli_words(str(error))
     return InputError(re.sub(r"^argument config: ", f"{command}: ", text) if command
                       else text)
+
+
+@contextlib.contextmanager
+def refused(*errors: type[Exception], prefix: str = "", command: str | None = None,
+            words: bool = True, kept: Mapping[str, str] | None = None,
+            shown: Mapping[str, Any] | None = None) -> Iterator[None]:
+    """A context in which the library's refusals become the command line's one-line error
+    (``with refused(prefix="--task: "): task = get_task(name)``).
+
+    Args:
+        errors: the exceptions that are refusals (default ValueError); any other passes.
+        prefix: what the line says before the refusal (an option or a file, and ``: ``).
+        command: as :func:`library_error`'s.
+        words: say the refusal in the command line's words (:func:`library_error`);
+            False: as the library said it.
+        kept: with it, a value differing from a stored configuration
+            (:class:`~are_evo.evolution.KeptConfigError`) is :func:`kept_error`'s line,
+            with these flags and ``shown``.
+    """
+    caught = errors or (ValueError,)
+    try:
+        yield
+    except caught as exc:
+        if kept is not None:
+            from are_evo.evolution import KeptConfigError
+
+            if isinstance(exc, KeptConfigError):
+                raise kept_error(exc, kept, shown=shown) from None
+        text = f"{prefix}{exc}"
+        raise (library_error(text, command=command) if words else InputError(text)) from None
 
 
 @dataclass(frozen=True)
@@ -327,18 +358,14 @@ def read_text(path: str) -> str:
     """:func:`are_design.jsonio.read_text`, its refusal an InputError."""
     from are_design.jsonio import read_text as read
 
-    try:
+    with refused(FormatError, words=False):
         return read(path)
-    except FormatError as exc:
-        raise InputError(str(exc)) from None
 
 
 def load(path: str, parse: Callable[[str], Any]) -> Any:
     """``parse`` of a file's text; a FormatError becomes InputError naming the file."""
-    try:
+    with refused(FormatError, prefix=f"{path}: ", words=False):
         return parse(read_text(path))
-    except FormatError as exc:
-        raise InputError(f"{path}: {exc}") from None
 
 
 def load_genome(path: str) -> Genome:
@@ -354,22 +381,17 @@ def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | No
     from are_design import robot_from_json
 
     text = read_text(path)
-    try:
+    with (refused(prefix="--voxel-size: ", words=False),
+          refused(FormatError, prefix=f"{path}: ", words=False)):
         return robot_from_json(text, voxel_size=args.voxel_size, catalogue=catalogue(args))
-    except FormatError as exc:
-        raise InputError(f"{path}: {exc}") from None
-    except ValueError as exc:
-        raise InputError(f"--voxel-size: {exc}") from None
 
 
 def decode_genome(genome: Genome, args: argparse.Namespace) -> Design:
     """A genome decoded with the options of :func:`add_decode_options`."""
     from are_design import decode
 
-    try:
+    with refused(prefix="--voxel-size: ", words=False):
         return decode(genome, voxel_size=args.voxel_size, catalogue=catalogue(args))
-    except ValueError as exc:
-        raise InputError(f"--voxel-size: {exc}") from None
 
 
 def catalogue(args: argparse.Namespace) -> Catalogue | None:
@@ -383,10 +405,8 @@ def printer(args: argparse.Namespace):
     """The ``--printer`` profile (:class:`are_design.Printer`)."""
     from are_design.print_profiles import load_profiles
 
-    try:
+    with refused(prefix="--printer: ", words=False):
         return load_profiles().printer(args.printer)
-    except ValueError as exc:
-        raise InputError(f"--printer: {exc}") from None
 
 
 # -- output paths: checked before the work starts ----------------------------------------
@@ -484,7 +504,5 @@ def open_executor(args: argparse.Namespace):
     """
     from are_evo.executors import make_executor
 
-    try:
+    with refused(prefix=f"--executor {args.executor}: ", words=False):
         return make_executor(args.executor, args.workers, args.address)
-    except ValueError as exc:
-        raise InputError(f"--executor {args.executor}: {exc}") from None

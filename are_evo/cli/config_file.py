@@ -13,7 +13,7 @@ import functools
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from are_evo.cli.common import InputError, read_text
+from are_evo.cli.common import read_text, refused
 from are_evo.config_file import ConfigKey, read_config
 
 _NUMBERS = ("count", "number")
@@ -45,10 +45,8 @@ def _load(parser: argparse.ArgumentParser, extra: Mapping[str, Callable[[str], A
             keys[action.dest] = ConfigKey(switch=(action.const, action.default)) \
                 if action.nargs == 0 else \
                 _config_key(action.type if callable(action.type) else None, action.choices)
-    try:
+    with refused(words=False):
         parser.set_defaults(**read_config(read_text(path), keys, source=path))
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
 
 
 def add_config_option(parser: argparse.ArgumentParser, *,

@@ -19,10 +19,10 @@ from are_evo.cli.common import (
     check_output_dir,
     check_output_file,
     decode_genome,
-    library_error,
     load_genome,
     load_robot,
     printer,
+    refused,
     seed,
 )
 from exports.files import write_text_atomic
@@ -74,15 +74,11 @@ def cmd_export(args: argparse.Namespace) -> int:
                          "pass --force to export it anyway")
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
     check_output_dir(args.output, "-o", overwrite=args.overwrite)
-    try:
+    with refused(SlicerError, prefix="--slice: "), refused(ExportError):
         bundle = export_bundle(design, args.output, genome=genome, catalogue=catalogue(args),
                                printer=printer(args), formats=formats,
                                overwrite=args.overwrite, use_slicer=args.slice,
                                mesh_uri=args.mesh_uri)
-    except ExportError as exc:
-        raise library_error(exc) from None
-    except SlicerError as exc:
-        raise library_error(f"--slice: {exc}") from None
     print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
     for name in bundle.files:
         print(f"  {name}")
@@ -97,11 +93,9 @@ def cmd_bom(args: argparse.Namespace) -> int:
     from exports.slicer import SlicerError
 
     design, _ = load_robot(args.robot, args)
-    try:
+    with refused(SlicerError, prefix="--slice: "):
         bom = design_bill_of_materials(design, catalogue=catalogue(args),
                                        printer=printer(args), use_slicer=args.slice)
-    except SlicerError as exc:
-        raise library_error(f"--slice: {exc}") from None
     print(bom.to_csv() if args.csv else bom.to_text(), end="" if args.csv else "\n")
     return 0
 

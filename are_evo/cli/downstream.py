@@ -23,10 +23,9 @@ from are_evo.cli.common import (
     count,
     field_flags,
     fraction,
-    kept_error,
-    library_error,
     open_executor,
     printer,
+    refused,
     seed,
 )
 from are_evo.cli.config_file import add_config_option
@@ -82,15 +81,13 @@ def cmd_select(args: argparse.Namespace) -> int:
         verdict = "printable" if bundle.report.printable else "NOT printable"
         print(f"{name}: evaluation {i} -> {bundle.directory}/ ({verdict})")
 
-    try:
+    with refused(DatabaseError, ValueError, OSError):  # ExportError is a ValueError
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
                                  printer=printer(args), catalogue=catalogue(args),
                                  voxel_size=args.voxel_size, overwrite=args.overwrite,
                                  on_select=lambda selection, path: print(
                                      f"{selection.to_text()}wrote {path}"),
                                  on_export=exported)
-    except (DatabaseError, ValueError, OSError) as exc:  # ExportError is a ValueError
-        raise library_error(exc) from None
     for stale in done.removed:
         print(f"removed {stale}/ (a pick of an earlier selection)")
     return 0
@@ -109,7 +106,7 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
 
     executor = open_executor(args)
     view = TrainView(train_dir, args.executor, prefix="are train: ")
-    with executor:
+    with executor, refused(ValueError, DatabaseError):
         view.started(job_count, config, executor.workers)
         try:
             results = train(train_dir, jobs, config, executor=executor, resume=resume,
@@ -118,8 +115,6 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
             executor.close(abandon=True)
             view.interrupted(resume_hint)
             return 130
-        except (ValueError, DatabaseError) as exc:
-            raise library_error(exc) from None
     view.finished(results)
     return 0
 
@@ -127,16 +122,12 @@ def run_training(train_dir: Path, jobs: list | None, job_count: int, config: Tra
 def cmd_train(args: argparse.Namespace) -> int:
     """Plan a training with :func:`are_evo.downstream.plan_training` and run it."""
     from are_evo.downstream import plan_training
-    from are_evo.evolution import KeptConfigError
 
     check_executor_options(args)
-    try:
+    with refused(ValueError, DatabaseError, command="train", kept=TRAIN_FLAGS,
+                 shown=vars(args)):
         plan = plan_training(args.source, args.output, tasks=args.task,
                              config=_given(args, TRAIN_FLAGS), resume=args.resume)
-    except KeptConfigError as exc:
-        raise kept_error(exc, TRAIN_FLAGS, shown=vars(args)) from None
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc, command="train") from None
     resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
         + " --resume"
     return run_training(plan.directory, plan.jobs, plan.job_count, plan.config, args,
@@ -149,22 +140,14 @@ def cmd_train(args: argparse.Namespace) -> int:
 def _campaign_given(args: argparse.Namespace) -> dict:
     """The campaign's configuration values given on the command line, parsed
     (:meth:`are_evo.campaign.CampaignConfig.parse_flat`)."""
-    try:
+    with refused():
         return CampaignConfig.parse_flat(_given(args, CAMPAIGN_FLAGS))
-    except ValueError as exc:
-        raise library_error(exc) from None
 
 
 def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig | None:
     """:meth:`are_evo.campaign.CampaignConfig.for_directory` of the options given."""
-    from are_evo.evolution import KeptConfigError
-
-    try:
+    with refused(command="campaign", kept=CAMPAIGN_FLAGS, shown=vars(args)):
         return CampaignConfig.for_directory(directory, _campaign_given(args))
-    except KeptConfigError as exc:
-        raise kept_error(exc, CAMPAIGN_FLAGS, shown=vars(args)) from None
-    except ValueError as exc:
-        raise library_error(exc, command="campaign") from None
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
@@ -177,15 +160,14 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     directory = check_output_dir(args.directory, "DIR", replaces=False)
     view = CampaignView(directory, args.executor,
                         prefixes=("are campaign: ", "are evolve: ", "are train: "))
-    try:
-        done = run_campaign(directory, _campaign_config(directory, args),
-                            executor=args.executor, workers=args.workers,
-                            address=args.address, on_step=view.step, on_record=view)
-    except KeyboardInterrupt:
-        view.interrupted()
-        return 130
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc) from None
+    with refused(ValueError, DatabaseError):
+        try:
+            done = run_campaign(directory, _campaign_config(directory, args),
+                                executor=args.executor, workers=args.workers,
+                                address=args.address, on_step=view.step, on_record=view)
+        except KeyboardInterrupt:
+            view.interrupted()
+            return 130
     print(f"are campaign: {directory}: all {len(done)} runs evolved, selected and trained; "
           f"draw the figures with: are report {directory} -o {directory}/report")
     return 0
@@ -198,10 +180,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from are_evo.report import ReportError, load_runs, method_summary, write_report
 
     out = check_output_dir(args.output, "-o", replaces=False)
-    try:
+    with refused(ReportError):
         runs = load_runs(args.dirs)
-    except ReportError as exc:
-        raise library_error(exc) from None
     methods = ", ".join(f"{row['replicates']} {row['method']}" for row in method_summary(runs))
     print(f"read {len(runs)} run(s): {methods}", flush=True)
     write_report(runs, out, gallery=args.gallery, rng=np.random.default_rng(args.seed),

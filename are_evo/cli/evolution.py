@@ -27,10 +27,9 @@ from are_evo.cli.common import (
     count,
     field_flags,
     field_help,
-    kept_error,
-    library_error,
     open_executor,
     printer,
+    refused,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
@@ -57,15 +56,14 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     from are_evo.progress import RunView
 
     view = RunView(run_dir, args.executor, prefix="are evolve: ")
-    try:
-        summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
-                         address=args.address, resume=resume, on_record=view,
-                         trust_task=trust_task)
-    except KeyboardInterrupt:
-        view.interrupted()
-        return 130
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc) from None
+    with refused(ValueError, DatabaseError):
+        try:
+            summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
+                             address=args.address, resume=resume, on_record=view,
+                             trust_task=trust_task)
+        except KeyboardInterrupt:
+            view.interrupted()
+            return 130
     view.finished(summary)
     return 0
 
@@ -83,14 +81,10 @@ def cmd_evolve(args: argparse.Namespace) -> int:
 def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
     """:func:`are_evo.evolution.plan_run` of the options given (by :data:`CONFIG_FLAGS`
     name): a new run's configuration, or None for a resumed run, checked."""
-    from are_evo.evolution import KeptConfigError, plan_run
+    from are_evo.evolution import plan_run
 
-    try:
+    with refused(ValueError, DatabaseError, command="evolve", kept=CONFIG_FLAGS):
         return plan_run(run_dir, given, resume=resume)
-    except KeptConfigError as exc:
-        raise kept_error(exc, CONFIG_FLAGS) from None
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc, command="evolve") from None
 
 
 def cmd_quickstart(args: argparse.Namespace) -> int:
@@ -126,10 +120,8 @@ def cmd_runs(args: argparse.Namespace) -> int:
         raise InputError(f"--plot {plot}: no such folder {plot.parent}")
     if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
         raise InputError(f"--plot {plot}: expected a .png or .svg file name")
-    try:
+    with refused():
         outputs = check_outputs(args.run_dir, vars(args))
-    except ValueError as exc:
-        raise library_error(exc) from None
     piped = None in outputs.values()  # standard output carries a table or the record only
     say = functools.partial(print, file=sys.stderr) if piped else print
     with RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True) as database:
@@ -157,10 +149,8 @@ def _write_record(run_dir: str, out: Path | None, say: Callable[[str], None]) ->
     from are_evo.report import ReportError
     from are_evo.run_status import write_record
 
-    try:
+    with refused(ReportError):
         written = write_record(run_dir, out)
-    except ReportError as exc:
-        raise library_error(exc) from None
     if written is not None:
         say(f"wrote {written[0]} (run record: {written[1]} counted evaluations)")
 
@@ -176,11 +166,9 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
         print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> {bundle.directory}/ "
               f"({verdict})")
 
-    try:
+    with refused(ValueError, DatabaseError):  # exports' ExportError is a ValueError
         export(run_dir, out, n, printer=printer(args), catalogue=catalogue(args),
                voxel_size=args.voxel_size, overwrite=overwrite, on_export=say)
-    except (ValueError, DatabaseError) as exc:  # exports' ExportError is a ValueError
-        raise library_error(exc) from None
 
 
 def cmd_rescore(args: argparse.Namespace) -> int:
@@ -190,7 +178,7 @@ def cmd_rescore(args: argparse.Namespace) -> int:
 
     check_executor_options(args)
     executor = open_executor(args)
-    with executor:
+    with executor, refused(ValueError, DatabaseError):
         try:
             done = rescore(args.run_dir, top=args.top, seeds=args.seeds,
                            controller=args.controller, executor=executor,
@@ -204,8 +192,6 @@ def cmd_rescore(args: argparse.Namespace) -> int:
                   f"with: are rescore {args.run_dir} --top {args.top} --seeds {args.seeds} "
                   f"--controller {args.controller}", file=sys.stderr)
             return 130
-        except (ValueError, DatabaseError) as exc:
-            raise library_error(exc) from None
     for design in done.designs:
         print(f"evaluation {design.evaluation_id}: recorded {design.recorded:.4f}, re-scored "
               f"{design.mean:.4f} (" + ", ".join(f"{s:.4f}" for s in design.scores) + ")")

@@ -20,6 +20,7 @@ from are_evo.cli.common import (
     check_output_file,
     load,
     load_robot,
+    refused,
     seconds,
     seed,
 )
@@ -32,10 +33,8 @@ def _robot_and_task(args: argparse.Namespace):
     from are_sim.tasks import get_task
 
     design, _ = load_robot(args.robot, args)
-    try:
+    with refused(prefix="--task: ", words=False):
         return design, get_task(args.task)
-    except ValueError as exc:
-        raise InputError(f"--task: {exc}") from None
 
 
 def _scene(design, task, args: argparse.Namespace):
@@ -57,11 +56,10 @@ def _run(scene, task, args: argparse.Namespace, params: np.ndarray | None, **opt
     (:func:`are_sim.episode.run_episode` with ``options``)."""
     from are_sim.episode import run_episode
 
-    try:
+    # a refusal: e.g. an Elman vector of the wrong length
+    with refused(prefix=f"{args.params or '--controller'}: ", words=False):
         return run_episode(scene, task, args.controller, args.duration, args.seed,
                            params=params, **options)
-    except ValueError as exc:  # e.g. an Elman vector of the wrong length
-        raise InputError(f"{args.params or '--controller'}: {exc}") from None
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -79,11 +77,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
         if args.video:
             from are_sim.render import RenderError, VideoRecorder
 
-            try:
+            with refused(RenderError, prefix="--video: ", words=False):
                 film = stack.enter_context(VideoRecorder(args.video, scene.model,
                                                          body=scene.base_body))
-            except RenderError as exc:
-                raise InputError(f"--video: {exc}") from None
         result = _run(scene, task, args, params, controls_out=controls, on_control_step=film,
                       keep_trajectory=bool(args.trajectory_out))
     if args.trajectory_out and result.trajectory is not None:
