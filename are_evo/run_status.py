@@ -3,7 +3,8 @@ file: what ``are runs`` prints and writes, for scripts too.
 
 Everything here reads the run database only (:class:`~are_evo.evolution.RunDatabase`,
 read-only is enough, also while a driver writes it), so it imports neither the simulator
-nor the plotting libraries.
+nor, unless asked to draw the evolution curve (:func:`write_outputs`), the plotting
+libraries.
 """
 
 from __future__ import annotations
@@ -182,8 +183,9 @@ def run_config_toml(run_dir: str | Path) -> str:
 
 
 #: The files :func:`check_outputs` checks: the evaluation tables (:data:`TABLE_FORMATS`)
-#: and the run record (:func:`write_record`).
-OUTPUT_NAMES = (*TABLE_FORMATS, "record")
+#: and the run record (:func:`write_record`), which may go to standard output, and the
+#: evolution curve (``plot``, a PNG or SVG file).
+OUTPUT_NAMES = (*TABLE_FORMATS, "record", "plot")
 
 
 def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
@@ -192,22 +194,24 @@ def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
 
     Args:
         run_dir: the run's directory (its ``run.db``).
-        files: name (of :data:`OUTPUT_NAMES`) -> its file, ``-`` for standard output;
-            a name whose file is None or empty is not asked for.
+        files: name (of :data:`OUTPUT_NAMES`) -> its file, ``-`` for standard output
+            (not the plot's); a name whose file is None or empty is not asked for.
 
     Returns:
         name -> the file (None: standard output), for each name asked for.
 
     Raises:
         ValueError: more than one to standard output, a file that cannot be written, one
-            of the run database's files, a record not named ``.json`` (the messages name
-            the arguments: ``argument csv=OUT: ...``).
+            of the run database's files, a record not named ``.json``, a plot not named
+            ``.png`` or ``.svg`` or in no folder (the messages name the arguments:
+            ``argument csv=OUT: ...``).
     """
     from are_evo.evolution._database import FILENAME
     from exports.files import check_output_file
 
+    plot = _checked_plot(files.get("plot"))
     database = Path(run_dir) / FILENAME
-    given = {name: files[name] for name in OUTPUT_NAMES if files.get(name)}
+    given = {name: files[name] for name in OUTPUT_NAMES if name != "plot" and files.get(name)}
     piped = [name for name, out in given.items() if out == "-"]
     if len(piped) > 1:
         raise ValueError(f"{', '.join(f'argument {name}=-' for name in piped)}: only one "
@@ -227,7 +231,66 @@ def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
     if record is not None and record.suffix.lower() != ".json":
         raise ValueError(f"argument record={record}: expected a .json file name (*.run.json "
                          "for 'are report CAMPAIGN_DIR' to find it)")
-    return outputs
+    return outputs if plot is None else {**outputs, "plot": plot}
+
+
+def _checked_plot(out: str | Path | None) -> Path | None:
+    """The evolution curve's file, checked (None: not asked for)."""
+    from exports.files import check_output_file
+
+    if not out:
+        return None
+    try:
+        plot = check_output_file(out)
+    except ValueError as exc:
+        raise ValueError(f"argument plot: {exc}") from None
+    if not plot.parent.is_dir():
+        raise ValueError(f"argument plot={plot}: no such folder {plot.parent}")
+    if plot.suffix.lower() not in (".png", ".svg"):
+        raise ValueError(f"argument plot={plot}: expected a .png or .svg file name")
+    return plot
+
+
+def write_outputs(database: RunDatabase, run_dir: str | Path,
+                  outputs: Mapping[str, Path | None], *, stream: TextIO | None = None,
+                  on_write: Callable[[str], None] | None = None) -> None:
+    """Write the files :func:`check_outputs` checked, in this order: the evaluation tables
+    (:func:`write_tables`), the run record (:func:`write_record`), the evolution curve (as
+    ``are report`` draws it).
+
+    Args:
+        database: the run's database, open.
+        run_dir: the run's directory.
+        outputs: what :func:`check_outputs` returned.
+        stream: where a table or the record without a file goes (default: standard
+            output).
+        on_write: called with a line that says each file written
+            (``wrote OUT.csv (12 evaluations)``).
+
+    Raises:
+        ValueError: a plot of a run without a counted evaluation yet (``argument
+            plot=OUT: nothing to draw, ...``).
+        ReportError: the run cannot be read for its record
+            (:class:`are_evo.report.ReportError`).
+        DatabaseError: a database that cannot be read.
+    """
+    say = on_write or (lambda line: None)
+    write_tables(database, {k: out for k, out in outputs.items() if k in TABLE_FORMATS},
+                 stream=stream, on_write=lambda out, rows: say(f"wrote {out} ({rows} evaluations)"))
+    if "record" in outputs:
+        written = write_record(run_dir, outputs["record"], stream=stream)
+        if written is not None:
+            say(f"wrote {written[0]} (run record: {written[1]} counted evaluations)")
+    plot = outputs.get("plot")
+    if plot is None:
+        return
+    from are_evo.report import RunData, figure_evolution, save_figure_file
+
+    figure = figure_evolution([RunData.from_database(database, run_dir)])
+    if figure.figure is None:
+        raise ValueError(f"argument plot={plot}: nothing to draw, the run has no counted "
+                         "evaluation yet")
+    say(f"wrote {save_figure_file(figure.figure, plot)}")
 
 
 def write_record(run_dir: str | Path, out: str | Path | None, *,

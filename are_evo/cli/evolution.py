@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import functools
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,7 +21,6 @@ from are_evo.cli.common import (
     catalogue,
     check_executor_options,
     check_output_dir,
-    check_output_file,
     cli_words,
     count,
     field_flags,
@@ -107,7 +105,7 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
-    from are_evo.run_status import check_outputs, run_config_toml, run_status, write_tables
+    from are_evo.run_status import check_outputs, run_config_toml, run_status, write_outputs
 
     if args.config:
         if args.plot or args.csv or args.json or args.record:
@@ -115,44 +113,21 @@ def cmd_runs(args: argparse.Namespace) -> int:
                              "--plot, --csv, --json and --record")
         print(run_config_toml(Path(args.run_dir)), end="")
         return 0
-    plot = check_output_file(args.plot, "--plot") if args.plot else None
-    if plot is not None and not plot.parent.is_dir():
-        raise InputError(f"--plot {plot}: no such folder {plot.parent}")
-    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
-        raise InputError(f"--plot {plot}: expected a .png or .svg file name")
     with refused():
         outputs = check_outputs(args.run_dir, vars(args))
     piped = None in outputs.values()  # standard output carries a table or the record only
     say = functools.partial(print, file=sys.stderr) if piped else print
+    refusals: tuple[type[Exception], ...] = (ValueError,)
+    if "record" in outputs:  # the record reads the run as the report does (its refusals)
+        from are_evo.report import ReportError
+
+        refusals += (ReportError,)
     with RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True) as database:
         if not piped:
             print(cli_words(run_status(database, top=args.top)))
-        write_tables(database, {k: out for k, out in outputs.items() if k != "record"},
-                     on_write=lambda out, rows: say(f"wrote {out} ({rows} evaluations)"))
-        if "record" in outputs:
-            _write_record(args.run_dir, outputs["record"], say)
-        if plot is None:
-            return 0
-        from are_evo.report import RunData, figure_evolution, save_figure_file
-
-        run = RunData.from_database(database, args.run_dir)
-    figure = figure_evolution([run])
-    if figure.figure is None:
-        raise InputError(f"--plot {plot}: nothing to draw, the run has no counted "
-                         "evaluation yet")
-    say(f"wrote {save_figure_file(figure.figure, plot)}")
+        with refused(*refusals):
+            write_outputs(database, args.run_dir, outputs, on_write=say)
     return 0
-
-
-def _write_record(run_dir: str, out: Path | None, say: Callable[[str], None]) -> None:
-    """:func:`are_evo.run_status.write_record`, saying the file written."""
-    from are_evo.report import ReportError
-    from are_evo.run_status import write_record
-
-    with refused(ReportError):
-        written = write_record(run_dir, out)
-    if written is not None:
-        say(f"wrote {written[0]} (run record: {written[1]} counted evaluations)")
 
 
 def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,

@@ -19,6 +19,7 @@ from are_evo.run_status import (
     format_duration,
     run_config_toml,
     run_status,
+    write_outputs,
     write_record,
     write_tables,
 )
@@ -112,7 +113,10 @@ def test_check_outputs_refuses_before_any_work(run_dir, tmp_path):
     cases = [({"csv": "-", "record": "-"}, "^argument csv=-, argument record=-: only one "),
              ({"json": run_dir / "run.db-wal"}, "^argument json=.*run database's files"),
              ({"record": tmp_path / "r.txt"}, "^argument record=.*expected a .json file"),
-             ({"csv": tmp_path / "a_file" / "t.csv"}, "^argument csv: .*is a file")]
+             ({"csv": tmp_path / "a_file" / "t.csv"}, "^argument csv: .*is a file"),
+             ({"plot": tmp_path / "missing" / "c.png"}, "^argument plot=.*no such folder"),
+             ({"plot": tmp_path / "c.pdf"}, r"^argument plot=.*expected a \.png or \.svg"),
+             ({"plot": tmp_path / "a_file" / "c.png"}, "^argument plot: .*is a file")]
     for files, match in cases:
         with pytest.raises(ValueError, match=match):
             check_outputs(run_dir, files)
@@ -124,3 +128,18 @@ def test_write_record_to_a_file_and_a_stream(run_dir, tmp_path):
     stream = io.StringIO()
     assert write_record(run_dir, None, stream=stream) is None
     assert json.loads(stream.getvalue()) == json.loads(path.read_text())
+
+
+def test_write_outputs_writes_tables_record_and_curve_in_order(run_dir, tmp_path):
+    outputs = check_outputs(run_dir, {"csv": tmp_path / "t.csv", "json": "-",
+                                      "record": tmp_path / "r.run.json",
+                                      "plot": tmp_path / "curve.svg"})
+    assert outputs["plot"] == tmp_path / "curve.svg"
+    lines, stream = [], io.StringIO()
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        write_outputs(database, run_dir, outputs, stream=stream, on_write=lines.append)
+    evaluations = len(json.loads(stream.getvalue()))  # every one, counted or not
+    assert lines == [f"wrote {tmp_path / 't.csv'} ({evaluations} evaluations)",
+                     f"wrote {tmp_path / 'r.run.json'} (run record: 4 counted evaluations)",
+                     f"wrote {tmp_path / 'curve.svg'}"]
+    assert (tmp_path / "curve.svg").read_text().lstrip().startswith("<?xml")
