@@ -5,7 +5,7 @@ line now and then (and at the end).
 :class:`TrainProgressDisplay` one for :func:`are_evo.downstream.train`. The views around
 them print what ``are evolve`` (:class:`RunView`), ``are train`` (:class:`TrainView`) and
 ``are campaign`` (:class:`CampaignView`) print while they work: a first line, the
-progress and the last lines::
+progress and the last lines; :class:`RescoreView` what ``are rescore`` prints::
 
     from are_evo.evolution import evolve
     from are_evo.progress import RunProgressDisplay
@@ -30,7 +30,7 @@ from are_evo.run_status import format_duration
 if TYPE_CHECKING:
     from are_evo.campaign import CampaignStep
     from are_evo.downstream import JobResult, TrainConfig, TrainProgress
-    from are_evo.evolution import RunProgress, RunSummary
+    from are_evo.evolution import RescoreRow, Rescoring, RunProgress, RunSummary
 
 
 #: The toolkit's loggers, one per package.
@@ -419,3 +419,53 @@ class CampaignView:
         else:
             print(f"{self._prefix}interrupted; continue with: are campaign {self._directory}",
                   file=self._errors)
+
+
+class RescoreView:
+    """What ``are rescore`` prints of a re-scoring (:func:`are_evo.evolution.rescore`): a
+    line per episode (call the view with each of ``rescore``'s ``on_record`` calls: the
+    row, the episodes done, their total), after Ctrl-C how to continue
+    (:meth:`interrupted`), at the end each design's scores (:meth:`finished`).
+
+    Args:
+        run_dir: the run directory.
+        top: how many of the fittest designs are re-scored.
+        seeds: fresh seeds per design.
+        controller: the controller asked for (``own``, ``hk``, ``fixed``, ``scripted``).
+        quiet: no line per episode.
+        stream: where the lines go (default: standard output).
+        errors: where :meth:`interrupted` writes (default: standard error).
+        prefix: what the episodes' lines and the interruption's begin with
+            (``are rescore: ``).
+    """
+
+    def __init__(self, run_dir: str | Path, *, top: int, seeds: int, controller: str,
+                 quiet: bool = False, stream: TextIO | None = None,
+                 errors: TextIO | None = None, prefix: str = "") -> None:
+        self._run_dir, self._top, self._seeds = run_dir, top, seeds
+        self._controller, self._quiet, self._prefix = controller, quiet, prefix
+        self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
+
+    def __call__(self, row: RescoreRow, done: int, total: int) -> None:
+        if not self._quiet:
+            print(f"{self._prefix}{done}/{total} episodes (evaluation {row.evaluation_id}, "
+                  f"seed {row.seed}: {row.fitness:.4f})", file=self._stream, flush=True)
+
+    def interrupted(self) -> None:
+        """After Ctrl-C: say that every finished episode is saved, and how to continue."""
+        print(f"{self._prefix}interrupted; every finished episode is saved. Continue with: "
+              f"are rescore {self._run_dir} --top {self._top} --seeds {self._seeds} "
+              f"--controller {self._controller}", file=self._errors)
+
+    def finished(self, done: Rescoring) -> None:
+        """Each design's recorded and re-scored fitness, then the mean of them all.
+
+        Args:
+            done: what :func:`~are_evo.evolution.rescore` returned.
+        """
+        for design in done.designs:
+            print(f"evaluation {design.evaluation_id}: recorded {design.recorded:.4f}, "
+                  f"re-scored {design.mean:.4f} ("
+                  + ", ".join(f"{s:.4f}" for s in design.scores) + ")", file=self._stream)
+        print(f"{done.controller}: mean of {len(done.designs)} designs x {self._seeds} seeds "
+              f"{done.mean:.4f}", file=self._stream)

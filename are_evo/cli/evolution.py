@@ -150,28 +150,22 @@ def cmd_rescore(args: argparse.Namespace) -> int:
     """Re-evaluate a run's best designs on fresh seeds with
     :func:`are_evo.evolution.rescore`, printing each design's scores."""
     from are_evo.evolution import rescore
+    from are_evo.progress import RescoreView
 
     check_executor_options(args)
     executor = open_executor(args)
+    view = RescoreView(args.run_dir, top=args.top, seeds=args.seeds, controller=args.controller,
+                       quiet=args.quiet, prefix="are rescore: ")
     with executor, refused(ValueError, DatabaseError):
         try:
             done = rescore(args.run_dir, top=args.top, seeds=args.seeds,
                            controller=args.controller, executor=executor,
-                           trust_task=args.trust_task, on_record=lambda row, n, total: print(
-                               f"are rescore: {n}/{total} episodes (evaluation "
-                               f"{row.evaluation_id}, seed {row.seed}: {row.fitness:.4f})",
-                               flush=True) if not args.quiet else None)
+                           trust_task=args.trust_task, on_record=view)
         except KeyboardInterrupt:
             executor.close(abandon=True)
-            print(f"are rescore: interrupted; every finished episode is saved. Continue "
-                  f"with: are rescore {args.run_dir} --top {args.top} --seeds {args.seeds} "
-                  f"--controller {args.controller}", file=sys.stderr)
+            view.interrupted()
             return 130
-    for design in done.designs:
-        print(f"evaluation {design.evaluation_id}: recorded {design.recorded:.4f}, re-scored "
-              f"{design.mean:.4f} (" + ", ".join(f"{s:.4f}" for s in design.scores) + ")")
-    print(f"{done.controller}: mean of {len(done.designs)} designs x {args.seeds} seeds "
-          f"{done.mean:.4f}")
+    view.finished(done)
     return 0
 
 

@@ -13,6 +13,7 @@ from are_evo.downstream import JobResult, TrainConfig, TrainJob, TrainProgress
 from are_evo.evolution import AME, RunConfig, RunProgress
 from are_evo.progress import (
     CampaignView,
+    RescoreView,
     RunProgressDisplay,
     RunView,
     TrainProgressDisplay,
@@ -161,3 +162,26 @@ def test_configure_logging_shows_the_toolkits_log():
         assert logging.getLogger("are_design").level == logging.DEBUG
     finally:
         configure_logging()
+
+
+def test_rescore_view_prints_each_episode_and_each_design():
+    from are_evo.evolution import RescoreRow, Rescoring
+    from are_evo.evolution._rescore import RescoredDesign
+
+    out, err = io.StringIO(), io.StringIO()
+    view = RescoreView("runs/a", top=1, seeds=2, controller="own", stream=out, errors=err,
+                       prefix="are rescore: ")
+    view(RescoreRow(7, "hk", 0, 123, 0.25, "ok", 1.0), 1, 2)
+    view.finished(Rescoring("hk", (RescoredDesign(7, 0.5, (0.25, 0.75)),)))
+    assert out.getvalue().splitlines() == [
+        "are rescore: 1/2 episodes (evaluation 7, seed 123: 0.2500)",
+        "evaluation 7: recorded 0.5000, re-scored 0.5000 (0.2500, 0.7500)",
+        "hk: mean of 1 designs x 2 seeds 0.5000"]
+    view.interrupted()
+    assert err.getvalue() == ("are rescore: interrupted; every finished episode is saved. "
+                              "Continue with: are rescore runs/a --top 1 --seeds 2 "
+                              "--controller own\n")
+    quiet = io.StringIO()
+    RescoreView("r", top=1, seeds=1, controller="hk", quiet=True, stream=quiet)(
+        RescoreRow(7, "hk", 0, 1, 0.5, "ok", 1.0), 1, 1)
+    assert quiet.getvalue() == ""
