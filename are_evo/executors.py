@@ -13,7 +13,8 @@ not failed: the driver runs it again). Implementations:
   (the optional extra ``[ray]``); a Ray object reference gives a concurrent future.
 
 :class:`Dispatcher` is the loop evolution and training share on top of an executor:
-calls in flight under keys, results taken as they finish, lost workers retried.
+calls in flight under keys, results taken as they finish, lost workers retried;
+:func:`signals_as_interrupts` lets SIGTERM and SIGHUP stop a driver as Ctrl-C does.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import os
 import signal
 import threading
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import Connection
@@ -37,7 +38,8 @@ if TYPE_CHECKING:
 _log = logging.getLogger(__name__)
 
 __all__ = ["EXECUTORS", "Dispatcher", "Executor", "ProcessExecutor", "RayExecutor",
-           "SerialExecutor", "WorkerLost", "executor_name", "make_executor"]
+           "SerialExecutor", "WorkerLost", "executor_name", "make_executor",
+           "signals_as_interrupts"]
 
 Key = TypeVar("Key", bound="SupportsRichComparison")
 
@@ -300,6 +302,32 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
     if name == "ray":
         return RayExecutor(workers, address)
     raise ValueError(f"unknown executor {name!r}; expected one of {', '.join(EXECUTORS)}")
+
+
+@contextlib.contextmanager
+def signals_as_interrupts(received: list[int]) -> Iterator[None]:
+    """While the block runs, SIGTERM and SIGHUP take Ctrl-C's path: a
+    ``KeyboardInterrupt``, so that a driver stops as after Ctrl-C (what it finished is
+    saved, and it says so); the previous handlers come back after the block. Off the
+    main thread (where Python takes no signal handler) the block runs as it is.
+
+    Args:
+        received: each signal taken is appended to it (a command's exit status then
+            says which: 128 + the signal).
+    """
+    def interrupt(signum: int, _frame: object) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def opened_executor(executor: Executor | str, workers: int | None = None,

@@ -11,13 +11,10 @@ parser of the command it runs (:data:`~are_evo.cli.common.COMMANDS`), so that ``
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
 import os
-import signal
 import sys
-import threading
-from collections.abc import Collection, Iterator, Sequence
+from collections.abc import Collection, Sequence
 
 from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add_command
 from are_evo.cli.config_file import parse_args
@@ -87,30 +84,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:  # a --config file refused
         print(f"are: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from are_evo.executors import signals_as_interrupts
+
     configure_logging(verbose=args.verbose, quiet=args.quiet)
     received: list[int] = []
-    with _signals_as_interrupts(received):
+    with signals_as_interrupts(received):  # they stop a command as Ctrl-C does
         return _run(args, received)
-
-
-@contextlib.contextmanager
-def _signals_as_interrupts(received: list[int]) -> Iterator[None]:
-    """SIGTERM and SIGHUP take Ctrl-C's path (a ``KeyboardInterrupt``: the command cleans
-    up, saves what it did, says so in one line) while the block runs; the signal is
-    appended to ``received``."""
-    def interrupt(signum: int, _frame: object) -> None:
-        received.append(signum)
-        raise KeyboardInterrupt
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGTERM, signal.SIGHUP)}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
 
 
 def _run(args: argparse.Namespace, received: list[int]) -> int:

@@ -16,6 +16,7 @@ from are_evo.executors import (
     SerialExecutor,
     WorkerLost,
     make_executor,
+    signals_as_interrupts,
 )
 
 
@@ -220,3 +221,12 @@ def test_many_workers_per_core_are_warned_about(caplog):
         assert not caplog.records
         make_executor("process", 4 * cores + 1)
     assert f"{4 * cores + 1} worker processes on {cores} cores" in caplog.text
+
+
+def test_signals_as_interrupts_raise_keyboard_interrupt_then_restore_the_handlers():
+    before = signal.getsignal(signal.SIGTERM)
+    received: list[int] = []
+    with pytest.raises(KeyboardInterrupt), signals_as_interrupts(received):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises as soon as the signal arrives
+    assert received == [signal.SIGTERM] and signal.getsignal(signal.SIGTERM) is before
