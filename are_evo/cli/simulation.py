@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -28,47 +29,45 @@ from are_sim.controllers.params_file import parameter_vector
 from exports.files import write_npy, write_text_atomic
 
 
-def _robot_and_task(args: argparse.Namespace):
-    """The design of ``args.robot`` and the task of ``args.task``."""
+def _episode(args: argparse.Namespace, check: Callable[[], None]):
+    """What ``are sim`` and ``are view`` share: the robot of ``args.robot``, the task of
+    ``args.task`` and the ``--params`` file read (in this order), then ``check`` (the
+    command's own checks), then the robot built in the task's arena.
+
+    Returns:
+        the scene, the task, and a call that runs the episode of ``--controller``,
+        ``--duration`` and ``--seed`` in the scene (:func:`are_sim.episode.run_episode`
+        with the options it is given).
+    """
+    from are_design import build
+    from are_sim.episode import run_episode
+    from are_sim.scene import build_scene
     from are_sim.tasks import get_task
 
     design, _ = load_robot(args.robot, args)
     with refused(prefix="--task: ", words=False):
-        return design, get_task(args.task)
+        task = get_task(args.task)
+    params = load(args.params, parameter_vector) if args.params else None
+    check()
+    scene = build_scene(build(design, catalogue=catalogue(args)), task,
+                        timestep=args.timestep)
 
+    def run(**options):
+        # a refusal: e.g. an Elman vector of the wrong length
+        with refused(prefix=f"{args.params or '--controller'}: ", words=False):
+            return run_episode(scene, task, args.controller, args.duration, args.seed,
+                               params=params, **options)
 
-def _scene(design, task, args: argparse.Namespace):
-    """The robot in the task's arena."""
-    from are_design import build
-    from are_sim.scene import build_scene
-
-    return build_scene(build(design, catalogue=catalogue(args)), task,
-                       timestep=args.timestep)
-
-
-def _params(args: argparse.Namespace) -> np.ndarray | None:
-    """The ``--params`` file's parameters (None without it)."""
-    return load(args.params, parameter_vector) if args.params else None
-
-
-def _run(scene, task, args: argparse.Namespace, params: np.ndarray | None, **options):
-    """The episode of ``--controller``, ``--duration`` and ``--seed``
-    (:func:`are_sim.episode.run_episode` with ``options``)."""
-    from are_sim.episode import run_episode
-
-    # a refusal: e.g. an Elman vector of the wrong length
-    with refused(prefix=f"{args.params or '--controller'}: ", words=False):
-        return run_episode(scene, task, args.controller, args.duration, args.seed,
-                           params=params, **options)
+    return scene, task, run
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    design, task = _robot_and_task(args)
-    params = _params(args)
-    for option in ("scene_out", "controls_out", "video", "trajectory_out"):
-        if getattr(args, option):
-            check_output_file(getattr(args, option), "--" + option.replace("_", "-"))
-    scene = _scene(design, task, args)
+    def check() -> None:
+        for option in ("scene_out", "controls_out", "video", "trajectory_out"):
+            if getattr(args, option):
+                check_output_file(getattr(args, option), "--" + option.replace("_", "-"))
+
+    scene, task, run = _episode(args, check)
     if args.scene_out:
         write_text_atomic(args.scene_out, scene.to_xml())
     controls: list | None = [] if args.controls_out else None
@@ -80,8 +79,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
             with refused(RenderError, prefix="--video: ", words=False):
                 film = stack.enter_context(VideoRecorder(args.video, scene.model,
                                                          body=scene.base_body))
-        result = _run(scene, task, args, params, controls_out=controls, on_control_step=film,
-                      keep_trajectory=bool(args.trajectory_out))
+        result = run(controls_out=controls, on_control_step=film,
+                     keep_trajectory=bool(args.trajectory_out))
     if args.trajectory_out and result.trajectory is not None:
         from are_sim.pictures import draw_trajectory
 
@@ -100,15 +99,15 @@ def cmd_sim(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     from are_sim.render import LiveViewer, ViewerClosed
 
-    design, task = _robot_and_task(args)
-    params = _params(args)
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise InputError("no display here (neither DISPLAY nor WAYLAND_DISPLAY is set); use "
-                         "'are sim ROBOT --video OUT.mp4' to film the episode instead")
-    scene = _scene(design, task, args)
+    def check() -> None:
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise InputError("no display here (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+                             "use 'are sim ROBOT --video OUT.mp4' to film the episode instead")
+
+    scene, _, run = _episode(args, check)
     with LiveViewer(body=scene.base_body) as viewer:
         try:
-            result = _run(scene, task, args, params, on_control_step=viewer)
+            result = run(on_control_step=viewer)
         except ViewerClosed as closed:
             print(f"are view: {closed}")
             return 0
