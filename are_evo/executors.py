@@ -37,14 +37,18 @@ if TYPE_CHECKING:
 
 _log = logging.getLogger(__name__)
 
-__all__ = ["EXECUTORS", "Dispatcher", "Executor", "ProcessExecutor", "RayExecutor",
-           "SerialExecutor", "WorkerLost", "executor_name", "make_executor",
+__all__ = ["EXECUTORS", "EXECUTOR_TEXTS", "Dispatcher", "Executor", "ProcessExecutor",
+           "RayExecutor", "SerialExecutor", "WorkerLost", "executor_name", "make_executor",
            "signals_as_interrupts"]
 
 Key = TypeVar("Key", bound="SupportsRichComparison")
 
 EXECUTORS = ("serial", "process", "ray")
 """The executors' names, for :func:`make_executor`."""
+EXECUTOR_TEXTS = {"process": "a pool of worker processes", "serial": "in process",
+                  "ray": "a Ray cluster (pip install 'are-toolkit[ray]')"}
+"""What each executor of :data:`EXECUTORS` is, in a few words; ``process`` (the drivers'
+default) first."""
 MAX_WORKERS_PER_CORE = 4
 """Worker processes per core above which a process executor warns: each simulates on its
 own, so more only shares the cores (and memory) among more processes."""

@@ -386,14 +386,6 @@ def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | No
         return robot_from_json(text, voxel_size=args.voxel_size, catalogue=catalogue(args))
 
 
-def decode_genome(genome: Genome, args: argparse.Namespace) -> Design:
-    """A genome decoded with the options of :func:`add_decode_options`."""
-    from are_design import decode
-
-    with refused(prefix="--voxel-size: ", words=False):
-        return decode(genome, voxel_size=args.voxel_size, catalogue=catalogue(args))
-
-
 def catalogue(args: argparse.Namespace) -> Catalogue | None:
     """The ``--catalogue`` file's catalogue (None: the shipped one)."""
     from are_design import Catalogue
@@ -458,18 +450,13 @@ def add_printer_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--printer", type=name, help=f"printer profile: {names}")
 
 
-_EXECUTOR_HELP = {"process": "a pool of worker processes", "serial": "in process",
-                  "ray": "a Ray cluster (pip install 'are-toolkit[ray]')"}
-
-
 def add_executor_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--executor``, ``--workers`` and ``--address`` (read by :func:`open_executor`)."""
-    from are_evo.executors import EXECUTORS
+    from are_evo.executors import EXECUTOR_TEXTS, EXECUTORS
 
-    assert set(_EXECUTOR_HELP) == set(EXECUTORS)
     parser.add_argument("--executor", choices=list(EXECUTORS), default="process",
                         help=", ".join(f"{name}: {text}" + " (default)" * (name == "process")
-                                       for name, text in _EXECUTOR_HELP.items()))
+                                       for name, text in EXECUTOR_TEXTS.items()))
     parser.add_argument("--workers", type=count(),
                         help="evaluations at once (default: one per core; ray: the "
                              "cluster's CPUs)")

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 
+from are_design import decode
 from are_design.summary import design_summary
 from are_design.variation import mutate, random_genome
 from are_evo.cli.common import (
@@ -18,7 +19,6 @@ from are_evo.cli.common import (
     catalogue,
     check_output_dir,
     check_output_file,
-    decode_genome,
     load_genome,
     load_robot,
     printer,
@@ -43,7 +43,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     genome = load_genome(args.genome)
     if args.output:
         check_output_file(args.output, "-o")
-    design = decode_genome(genome, args)
+    with refused(prefix="--voxel-size: ", words=False):
+        design = decode(genome, voxel_size=args.voxel_size, catalogue=catalogue(args))
     if args.output:
         write_text_atomic(args.output, design.to_json())
     if args.json:

@@ -88,7 +88,6 @@ def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
 def cmd_quickstart(args: argparse.Namespace) -> int:
     out = Path(args.output)
     run_dir, best_dir = out / "run", out / "best"
-    args.executor, args.address = "process", None
     check_executor_options(args)
     resume = (run_dir / FILENAME).exists()
     given = {"method": "mehk", "budget": args.budget, "population": args.population,
@@ -193,8 +192,8 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
         add_field_option(p, RunConfig, name, default=default)
     p.add_argument("--workers", type=count(), help="evaluations at once (default: one per core)")
     add_field_option(p, RunConfig, "seed", default=RunConfig.seed)
-    p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
-                   printer=None)
+    p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None, printer=None,
+                   executor="process", address=None)
 
 
 def add_rescore(sub: argparse._SubParsersAction) -> None:

@@ -12,6 +12,8 @@ import pytest
 from are_evo.evolution import RunConfig, RunDatabase, episode_seed, evaluate
 from are_evo.evolution._run import drive
 from are_evo.executors import (
+    EXECUTOR_TEXTS,
+    EXECUTORS,
     ProcessExecutor,
     SerialExecutor,
     WorkerLost,
@@ -230,3 +232,7 @@ def test_signals_as_interrupts_raise_keyboard_interrupt_then_restore_the_handler
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)  # the handler raises as soon as the signal arrives
     assert received == [signal.SIGTERM] and signal.getsignal(signal.SIGTERM) is before
+
+
+def test_every_executor_has_its_text():
+    assert set(EXECUTOR_TEXTS) == set(EXECUTORS) and next(iter(EXECUTOR_TEXTS)) == "process"
