@@ -93,7 +93,8 @@ class CampaignConfig:
     """
 
     # the help sentences of the fields' options (``{default}``: ``default VALUE``;
-    # are_evo.cli.common.field_help); ``run`` and ``train`` hold their fields' own
+    # are_evo.cli.common.field_help); ``run`` and ``train`` hold their fields' own, and
+    # theirs (by field) the campaign's sentences where those differ
     replicates: int = field(default=30, metadata={"help": "runs per method ({default})"})
     methods: tuple[str, ...] = field(default=("mehk", "mefc"), metadata={
         "help": "comma-separated methods ({default})"})
@@ -102,8 +103,13 @@ class CampaignConfig:
                 "duration/1200 for episodes shorter than 1200 s)"})
     tasks: tuple[str, ...] = field(default=DOWNSTREAM_TASKS, metadata={
         "help": "downstream tasks, comma-separated or all (default all)"})
-    run: RunConfig = field(default_factory=RunConfig)
-    train: TrainConfig = field(default_factory=TrainConfig)
+    run: RunConfig = field(default_factory=RunConfig, metadata={"help": {
+        "budget": "counted evaluations per run ({default})",
+        "population": "evolution population ({default})",
+        "duration": "simulated seconds per evolution episode ({default})"}})
+    train: TrainConfig = field(default_factory=TrainConfig, metadata={"help": {
+        "budget": "NCMA-ES evaluations per pick and task ({default})",
+        "novelty_step": "novelty weight moved to the score per generation ({default})"}})
 
     def __post_init__(self) -> None:
         value = self.replicates

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -38,14 +39,6 @@ from are_evo.downstream._selection import (
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
 
-#: The help sentences ``are campaign`` gives the fields of its runs and trainings where
-#: they differ from the fields' own (``are evolve``'s and ``are train``'s).
-CAMPAIGN_HELP = {"budget": "counted evaluations per run ({default})",
-                 "population": "evolution population ({default})",
-                 "duration": "simulated seconds per evolution episode ({default})",
-                 "train_budget": "NCMA-ES evaluations per pick and task ({default})",
-                 "novelty_step": "novelty weight moved to the score per generation "
-                                 "({default})"}
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
 RULE_FLAGS = field_flags(*StopRules().stop_rules())
@@ -96,42 +89,32 @@ def cmd_select(args: argparse.Namespace) -> int:
 # -- train --------------------------------------------------------------------------------
 
 
-def run_training(train_dir: Path, jobs: list | None, job_count: int, config: TrainConfig,
-                 args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
-    """Train with :func:`are_evo.downstream.train` on the executor ``args`` names
-    (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
-    status (130 on Ctrl-C)."""
-    from are_evo.downstream import train
-    from are_evo.progress import TrainView
-
-    executor = open_executor(args)
-    view = TrainView(train_dir, args.executor, prefix="are train: ")
-    with executor, refused(ValueError, DatabaseError):
-        view.started(job_count, config, executor.workers)
-        try:
-            results = train(train_dir, jobs, config, executor=executor, resume=resume,
-                            on_record=view)
-        except KeyboardInterrupt:
-            executor.close(abandon=True)
-            view.interrupted(resume_hint)
-            return 130
-    view.finished(results)
-    return 0
-
-
 def cmd_train(args: argparse.Namespace) -> int:
-    """Plan a training with :func:`are_evo.downstream.plan_training` and run it."""
-    from are_evo.downstream import plan_training
+    """Plan a training with :func:`are_evo.downstream.plan_training`, train with
+    :func:`are_evo.downstream.train` on the executor the options name and print each
+    job's result; the exit status (130 on Ctrl-C)."""
+    from are_evo.downstream import plan_training, train
+    from are_evo.progress import TrainView
 
     check_executor_options(args)
     with refused(ValueError, DatabaseError, command="train", kept=TRAIN_FLAGS,
                  shown=vars(args)):
         plan = plan_training(args.source, args.output, tasks=args.task,
                              config=_given(args, TRAIN_FLAGS), resume=args.resume)
-    resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
-        + " --resume"
-    return run_training(plan.directory, plan.jobs, plan.job_count, plan.config, args,
-                        resume=args.resume, resume_hint=resume_hint)
+    executor = open_executor(args)
+    view = TrainView(plan.directory, args.executor, prefix="are train: ")
+    with executor, refused(ValueError, DatabaseError):
+        view.started(plan.job_count, plan.config, executor.workers)
+        try:
+            results = train(plan.directory, plan.jobs, plan.config, executor=executor,
+                            resume=args.resume, on_record=view)
+        except KeyboardInterrupt:
+            executor.close(abandon=True)
+            view.interrupted(f"are train {args.source}"
+                             + (f" -o {args.output}" if args.output else "") + " --resume")
+            return 130
+    view.finished(results)
+    return 0
 
 
 # -- campaign -----------------------------------------------------------------------------
@@ -281,15 +264,16 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("directory", metavar="DIR")
     for name in ("replicates", "methods"):
         add_field_option(p, CampaignConfig, name)
+    helps = {f.name: f.metadata.get("help", {}) for f in fields(CampaignConfig)}
     for name in ("budget", "population", "duration"):
-        add_field_option(p, RunConfig, name, help=CAMPAIGN_HELP[name])
+        add_field_option(p, RunConfig, name, help=helps["run"][name])
     thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
     add_field_option(p, CampaignConfig, "thresholds", values={"thresholds": thresholds})
     add_field_option(p, CampaignConfig, "tasks")
     for name in ("budget", "population"):
         add_field_option(p, TrainConfig, name, flag=f"--train-{name}", dest=f"train_{name}",
-                         help=CAMPAIGN_HELP.get(f"train_{name}"))
-    add_field_option(p, TrainConfig, "novelty_step", help=CAMPAIGN_HELP["novelty_step"])
+                         help=helps["train"].get(name))
+    add_field_option(p, TrainConfig, "novelty_step", help=helps["train"]["novelty_step"])
     add_rule_options(p, max_flag="--train-max-population")
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
