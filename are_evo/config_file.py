@@ -10,6 +10,7 @@ text (``are``'s ``--config FILE.toml`` gives each key its option's validator).
 
 from __future__ import annotations
 
+from argparse import ArgumentTypeError
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -23,8 +24,9 @@ class ConfigKey:
     """How a key of a configuration file takes its value (see the module docstring).
 
     Attributes:
-        parse: the value's text -> the value, raising ValueError (or TypeError) to refuse
-            it; None: the text itself.
+        parse: the value's text -> the value, raising ValueError (or TypeError, or
+            :class:`argparse.ArgumentTypeError`: an option's validator) to refuse it; None:
+            the text itself.
         number: whether the key takes a TOML number (else a string, array or table).
         choices: the values allowed (None: any that ``parse`` accepts).
         switch: for a key that takes ``true`` or ``false``: the values they stand for.
@@ -103,7 +105,7 @@ def _value(where: str, raw: Any, key: ConfigKey) -> Any:
                          f"got {toml_type(raw)} {raw!r}")
     try:
         value = key.parse(text) if key.parse else text
-    except (ValueError, TypeError) as exc:
+    except (ValueError, TypeError, ArgumentTypeError) as exc:
         raise ValueError(f"{where}: {exc}") from None
     if key.choices is not None and value not in key.choices:
         raise ValueError(f"{where}: expected one of {', '.join(map(str, key.choices))}, "

@@ -22,15 +22,8 @@ their validators: options that take a TOML number."""
 
 
 def _config_key(parse: Callable[[str], Any] | None, choices=None) -> ConfigKey:
-    """The key of an option's validator, its refusals as ValueError."""
-    def checked(text: str) -> Any:
-        assert parse is not None
-        try:
-            return parse(text)
-        except argparse.ArgumentTypeError as exc:
-            raise ValueError(str(exc)) from None
-
-    return ConfigKey(checked if parse else None, choices=choices,
+    """The key of an option's validator (whose refusals the key's reader takes)."""
+    return ConfigKey(parse, choices=choices,
                      number=getattr(parse, "__name__", None) in _NUMBERS)
 
 

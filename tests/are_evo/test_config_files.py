@@ -55,3 +55,14 @@ def test_toml_types_and_the_written_document():
     text = config_toml({"budget": 4, "methods": ["mehk"]}, comment="a note")
     assert text.startswith("# a note\n") and tomllib.loads(text) == {
         "budget": 4, "methods": ["mehk"]}
+
+
+def test_a_key_takes_an_option_validators_refusal():
+    """An argparse validator (``are``'s options') refuses with ArgumentTypeError."""
+    import argparse
+
+    def whole(text):
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}")
+
+    with pytest.raises(ValueError, match=r"^f\.toml: budget: expected a whole number, got 'x'$"):
+        read_config('budget = "x"', {"budget": ConfigKey(whole)}, source="f.toml")
