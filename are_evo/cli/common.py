@@ -20,7 +20,6 @@ from are_design.errors import FormatError
 
 if TYPE_CHECKING:
     from are_design import Catalogue, Design, Genome
-    from are_evo.evolution import KeptConfigError
 
 EXIT_BAD_INPUT = 2
 MAX_SEED = 2**63 - 1
@@ -38,13 +37,11 @@ class InputError(Exception):
 #: The arguments the library's words tell you to pass, and the options of ``are`` that
 #: pass them: (pattern of the library's words, the command line's).
 ARGUMENT_OPTIONS = (
-    (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
-    (re.compile(r"\bwhich overwrite=True\b"), "which --overwrite"),
-    (re.compile(r"\bpass resume=True\b"), "pass --resume"),
-    (re.compile(r"\bcontinue it with resume=True\b"), "continue it with --resume"),
+    # a switch's argument (overwrite=True): the switch (--overwrite)
+    (re.compile(r"\b(overwrite|resume|trust_task)=True\b"),
+     lambda match: "--" + match[1].replace("_", "-")),
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
-    (re.compile(r"\btrust_task=True\b"), "--trust-task"),
     # are_evo.downstream.plan_training's (are train's)
     (re.compile(r"^argument out(=|: )"), "-o "),
     (re.compile(r"\bpass out=None\b"), "leave -o out"),
@@ -86,12 +83,13 @@ def refused(*errors: type[Exception], prefix: str = "", command: str | None = No
     Args:
         errors: the exceptions that are refusals (default ValueError); any other passes.
         prefix: what the line says before the refusal (an option or a file, and ``: ``).
-        command: as :func:`library_error`'s.
+        command: as :func:`library_error`'s (which says the refusal, not the prefix).
         words: say the refusal in the command line's words (:func:`library_error`);
             False: as the library said it.
         kept: with it, a value differing from a stored configuration
-            (:class:`~are_evo.evolution.KeptConfigError`) is :func:`kept_error`'s line,
-            with these flags and ``shown``.
+            (:class:`~are_evo.evolution.KeptConfigError`) is said with its field's option
+            (by field: ``kept``) and the value as given (``shown``, by field; default the
+            value the library was given).
     """
     caught = errors or (ValueError,)
     try:
@@ -101,9 +99,10 @@ def refused(*errors: type[Exception], prefix: str = "", command: str | None = No
             from are_evo.evolution import KeptConfigError
 
             if isinstance(exc, KeptConfigError):
-                raise kept_error(exc, kept, shown=shown) from None
-        text = f"{prefix}{exc}"
-        raise (library_error(text, command=command) if words else InputError(text)) from None
+                value = (shown or {}).get(exc.field, exc.value)
+                raise InputError(f"{kept[exc.field]} {value}: {exc.reason}") from None
+        text = str(library_error(exc, command=command)) if words else str(exc)
+        raise InputError(prefix + text) from None
 
 
 @dataclass(frozen=True)
@@ -140,13 +139,20 @@ COMMANDS = {
 }
 
 
+#: The positional arguments that several commands take, by name: their metavars.
+POSITIONALS = {"robot": "GENOME_OR_DESIGN.json", "run_dir": "RUN_DIR", "genome": "GENOME.json"}
+
+
 def add_command(sub: argparse._SubParsersAction, name: str,
-                func: Callable[[argparse.Namespace], int] | None = None, **kwargs: Any
-                ) -> argparse.ArgumentParser:
+                func: Callable[[argparse.Namespace], int] | None = None, *positionals: str,
+                **kwargs: Any) -> argparse.ArgumentParser:
     """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`,
-    running ``func`` (``kwargs``: the parser's other arguments), and return it."""
+    running ``func``, with the arguments ``positionals`` (names of :data:`POSITIONALS`;
+    ``kwargs``: the parser's other arguments), and return it."""
     parser = sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
     parser.set_defaults(func=func)
+    for positional in positionals:
+        parser.add_argument(positional, metavar=POSITIONALS[positional])
     return parser
 
 
@@ -341,16 +347,6 @@ def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *
                                         choices=options.get("choices", ()), **(values or {})))
 
 
-def kept_error(error: KeptConfigError, flags: Mapping[str, str], *,
-               shown: Mapping[str, Any] | None = None) -> InputError:
-    """A value differing from a stored configuration
-    (:class:`~are_evo.evolution.KeptConfigError`) as the command line says it: the
-    field's option (``flags``) and the value as given (``shown``, by field; default the
-    value the library was given)."""
-    value = (shown or {}).get(error.field, error.value)
-    return InputError(f"{flags[error.field]} {value}: {error.reason}")
-
-
 # -- input files ------------------------------------------------------------------------
 
 
@@ -366,13 +362,6 @@ def load(path: str, parse: Callable[[str], Any]) -> Any:
     """``parse`` of a file's text; a FormatError becomes InputError naming the file."""
     with refused(FormatError, prefix=f"{path}: ", words=False):
         return parse(read_text(path))
-
-
-def load_genome(path: str) -> Genome:
-    """Read a genome file, or raise InputError naming the file and the problem."""
-    from are_design.genome import Genome
-
-    return load(path, Genome.from_json)
 
 
 def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | None]:
@@ -409,7 +398,8 @@ def check_output_file(path: str | Path, option: str) -> Path:
     (``-o``, ``--video``...)."""
     from exports.files import check_output_file as check
 
-    return _checked(option, check, path)
+    with refused(prefix=f"{option} "):
+        return check(path)
 
 
 def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
@@ -417,14 +407,8 @@ def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
     """:func:`exports.files.check_output_dir`, its refusal an InputError after ``option``."""
     from exports.files import check_output_dir as check
 
-    return _checked(option, check, path, overwrite=overwrite, replaces=replaces)
-
-
-def _checked(option: str, check: Callable[..., Path], *args: Any, **kwargs: Any) -> Path:
-    try:
-        return check(*args, **kwargs)
-    except ValueError as exc:
-        raise InputError(f"{option} {cli_words(str(exc))}") from None
+    with refused(prefix=f"{option} "):
+        return check(path, overwrite=overwrite, replaces=replaces)
 
 
 # -- shared options ---------------------------------------------------------------------

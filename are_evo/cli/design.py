@@ -9,6 +9,7 @@ import sys
 import numpy as np
 
 from are_design import decode
+from are_design.genome import Genome
 from are_design.summary import design_summary
 from are_design.variation import mutate, random_genome
 from are_evo.cli.common import (
@@ -19,7 +20,7 @@ from are_evo.cli.common import (
     catalogue,
     check_output_dir,
     check_output_file,
-    load_genome,
+    load,
     load_robot,
     printer,
     refused,
@@ -30,7 +31,7 @@ from exports.files import write_text_atomic
 
 def cmd_genome(args: argparse.Namespace) -> int:
     """``are random`` and ``are mutate``: write a random genome or a mutated child."""
-    parent = load_genome(args.genome) if args.genome else None
+    parent = load(args.genome, Genome.from_json) if args.genome else None
     check_output_file(args.output, "-o")
     rng = np.random.default_rng(args.seed)
     genome = mutate(parent, rng) if parent else random_genome(rng)
@@ -40,7 +41,7 @@ def cmd_genome(args: argparse.Namespace) -> int:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
-    genome = load_genome(args.genome)
+    genome = load(args.genome, Genome.from_json)
     if args.output:
         check_output_file(args.output, "-o")
     with refused(prefix="--voxel-size: ", words=False):
@@ -117,9 +118,7 @@ def mesh_uri(text: str) -> str:
 def _add_genome_command(sub: argparse._SubParsersAction, name: str, description: str,
                         output: str, *, parent: bool) -> None:
     """``are random`` (``parent`` False) or ``are mutate``: a seed and the file to write."""
-    p = add_command(sub, name, cmd_genome, description=description)
-    if parent:
-        p.add_argument("genome", metavar="GENOME.json")
+    p = add_command(sub, name, cmd_genome, *["genome"] * parent, description=description)
     p.add_argument("--seed", type=seed, required=True, help="random seed")
     p.add_argument("-o", "--output", required=True, metavar=output)
     p.set_defaults(genome=None)
@@ -136,19 +135,17 @@ def add_mutate(sub: argparse._SubParsersAction) -> None:
 
 
 def add_design(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "design", cmd_design,
+    p = add_command(sub, "design", cmd_design, "genome",
                     description="Decode a genome through the repress rules into a design.")
-    p.add_argument("genome", metavar="GENOME.json")
     p.add_argument("-o", "--output", metavar="DESIGN.json", help="write the design JSON")
     p.add_argument("--json", action="store_true", help="print the design JSON on stdout")
     add_decode_options(p)
 
 
 def add_check(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "check", cmd_check,
+    p = add_command(sub, "check", cmd_check, "robot",
                     description="Build the printed chassis and check it for printing. "
                                 "Exit status 0: printable, 1: not printable, 2: bad input.")
-    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     add_printer_option(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     add_decode_options(p)
@@ -157,13 +154,12 @@ def add_check(sub: argparse._SubParsersAction) -> None:
 def add_export(sub: argparse._SubParsersAction) -> None:
     from exports.bundle import FORMATS
 
-    p = add_command(sub, "export", cmd_export,
+    p = add_command(sub, "export", cmd_export, "robot",
                     description="Write chassis.stl, chassis.3mf, parts/, robot.urdf, "
                                 "robot.usda, robot.xml, design.json, report.json, report.md, "
                                 "preview.png, bom.csv, blueprint.csv and the assembly "
                                 "sheet (assembly.html, assembly.pdf, assembly/) into a "
                                 "directory.")
-    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     add_printer_option(p)
     p.add_argument("--formats", default=",".join(FORMATS),
@@ -182,12 +178,11 @@ def add_export(sub: argparse._SubParsersAction) -> None:
 
 
 def add_bom(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "bom", cmd_bom,
+    p = add_command(sub, "bom", cmd_bom, "robot",
                     description="Build the robot and print every part with count and "
                                 "mass, the chassis' volume, filament and print time on "
                                 "the printer, the fasteners, the totals and whether it "
                                 "can be assembled.")
-    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
     add_printer_option(p)
     p.add_argument("--csv", action="store_true", help="print bom.csv instead of a table")
     p.add_argument("--slice", action="store_true",

@@ -201,14 +201,13 @@ def add_report(sub: argparse._SubParsersAction) -> None:
 def add_select(sub: argparse._SubParsersAction) -> None:
     thresholds = ", ".join(f"{t:g} for {m}" for m, t in DEFAULT_THRESHOLDS.items())
     p = add_command(
-        sub, "select", cmd_select,
+        sub, "select", cmd_select, "run_dir",
         description="Keep a run's designs whose fitness is above a threshold, score each "
                     "one's sparsity (mean distance of its morphological descriptor to its "
                     "K nearest among all evaluated designs), take the Pareto front of "
                     "(fitness, sparsity) and pick its fittest end, its middle and its "
                     "sparsest end. Writes RUN_DIR/selection.json; with -o, exports each "
                     "pick as a bundle DIR/<pick>_id<id>/. Works while the run goes on.")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-o", "--output", metavar="DIR", help="export the three picks here")
     p.add_argument("--threshold", type=fraction, metavar="T",
                    help=f"fitness to exceed, in [0, 1] (default: {thresholds})")

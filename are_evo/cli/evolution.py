@@ -199,12 +199,11 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
 def add_rescore(sub: argparse._SubParsersAction) -> None:
     from are_evo.evolution._rescore import RESCORE_CONTROLLERS
 
-    p = add_command(sub, "rescore", cmd_rescore,
+    p = add_command(sub, "rescore", cmd_rescore, "run_dir",
                     description="Evaluate a run's K fittest designs again, each on S fresh "
                                 "episode seeds (none an episode seed of the run), and store "
                                 "every result in the run's database: a re-scoring that "
                                 "stops continues where it stopped.")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("--top", type=count(), default=5, metavar="K",
                    help="how many of the fittest designs (default 5)")
     p.add_argument("--seeds", type=count(), default=5, metavar="S",
@@ -219,10 +218,9 @@ def add_rescore(sub: argparse._SubParsersAction) -> None:
 
 
 def add_best(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "best", cmd_best,
+    p = add_command(sub, "best", cmd_best, "run_dir",
                     description="Export the K fittest evaluated designs of a run, each "
                                 "as an export bundle in DIR/<rank>_id<id>/.")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", type=count(), default=3, help="how many designs (default 3)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     add_printer_option(p)
@@ -256,10 +254,9 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
 
 
 def add_runs(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "runs", cmd_runs,
+    p = add_command(sub, "runs", cmd_runs, "run_dir",
                     description="Print a run's configuration, budget used, timings and "
                                 "best designs (also while it runs).")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
     p.add_argument("--plot", metavar="OUT.png",

@@ -120,19 +120,14 @@ def cmd_view(args: argparse.Namespace) -> int:
 # -- the parsers --------------------------------------------------------------------------
 
 
-def _task_help() -> str:
+def _add_episode_options(p: argparse.ArgumentParser) -> None:
+    """The options of the episode, shared by ``are sim`` and ``are view``."""
+    from are_sim.episode import CONTROLLERS
     from are_sim.tasks import TASKS
 
     names = list(TASKS)
-    return f"{names[0]} (default), {', '.join(names[1:-1])} or {names[-1]}"
-
-
-def _add_episode_options(p: argparse.ArgumentParser) -> None:
-    """The robot and the options of the episode, shared by ``are sim`` and ``are view``."""
-    from are_sim.episode import CONTROLLERS
-
-    p.add_argument("robot", metavar="GENOME_OR_DESIGN.json")
-    p.add_argument("--task", default="explore", help=_task_help())
+    p.add_argument("--task", default="explore",
+                   help=f"{names[0]} (default), {', '.join(names[1:-1])} or {names[-1]}")
     p.add_argument("--controller", default="hk", choices=list(CONTROLLERS),
                    help="hk: homeokinesis (default), fixed: random network (the paper's MEFC), "
                         "fixed-are: ARE's MEFC network, elman: --params")
@@ -144,7 +139,7 @@ def _add_episode_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_sim(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "sim", cmd_sim,
+    p = add_command(sub, "sim", cmd_sim, "robot",
                     description="Run one episode in MuJoCo and print the result.")
     _add_episode_options(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -158,7 +153,7 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
 
 
 def add_view(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "view", cmd_view,
+    p = add_command(sub, "view", cmd_view, "robot",
                     description="Run one episode as 'are sim' does and show it in "
                                 "MuJoCo's interactive (passive) viewer in real time, the "
                                 "camera following the robot; the window stays open on "
