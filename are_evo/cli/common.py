@@ -7,10 +7,11 @@ loads no numerical library (``are --help`` does): each helper imports what it us
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import re
 import signal
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,7 +20,6 @@ from are_design.errors import FormatError
 
 if TYPE_CHECKING:
     from are_design import Catalogue, Design, Genome
-    from are_evo.evolution import KeptConfigError
 
 EXIT_BAD_INPUT = 2
 MAX_SEED = 2**63 - 1
@@ -37,13 +37,11 @@ class InputError(Exception):
 #: The arguments the library's words tell you to pass, and the options of ``are`` that
 #: pass them: (pattern of the library's words, the command line's).
 ARGUMENT_OPTIONS = (
-    (re.compile(r"\bpass overwrite=True\b"), "pass --overwrite"),
-    (re.compile(r"\bwhich overwrite=True\b"), "which --overwrite"),
-    (re.compile(r"\bpass resume=True\b"), "pass --resume"),
-    (re.compile(r"\bcontinue it with resume=True\b"), "continue it with --resume"),
+    # a switch's argument (overwrite=True): the switch (--overwrite)
+    (re.compile(r"\b(overwrite|resume|trust_task)=True\b"),
+     lambda match: "--" + match[1].replace("_", "-")),
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
-    (re.compile(r"\btrust_task=True\b"), "--trust-task"),
     # are_evo.downstream.plan_training's (are train's)
     (re.compile(r"^argument out(=|: )"), "-o "),
     (re.compile(r"\bpass out=None\b"), "leave -o out"),
@@ -51,7 +49,7 @@ ARGUMENT_OPTIONS = (
     (re.compile(r"^argument tasks="), "--task "),
     (re.compile(r"^argument tasks:"), "--task:"),
     # are_evo.run_status.check_outputs's (are runs's)
-    (re.compile(r"\bargument (csv|json|record)(=|: )"), r"--\1 "),
+    (re.compile(r"\bargument (csv|json|record|plot)(=|: )"), r"--\1 "),
     # are_evo.campaign.CampaignConfig.parse_flat's (are campaign's)
     (re.compile(r"^argument thresholds="), "--thresholds "),
 )
@@ -73,6 +71,38 @@ def library_error(error: BaseException | str, *, command: str | None = None) -> 
     text = cli_words(str(error))
     return InputError(re.sub(r"^argument config: ", f"{command}: ", text) if command
                       else text)
+
+
+@contextlib.contextmanager
+def refused(*errors: type[Exception], prefix: str = "", command: str | None = None,
+            words: bool = True, kept: Mapping[str, str] | None = None,
+            shown: Mapping[str, Any] | None = None) -> Iterator[None]:
+    """A context in which the library's refusals become the command line's one-line error
+    (``with refused(prefix="--task: "): task = get_task(name)``).
+
+    Args:
+        errors: the exceptions that are refusals (default ValueError); any other passes.
+        prefix: what the line says before the refusal (an option or a file, and ``: ``).
+        command: as :func:`library_error`'s (which says the refusal, not the prefix).
+        words: say the refusal in the command line's words (:func:`library_error`);
+            False: as the library said it.
+        kept: with it, a value differing from a stored configuration
+            (:class:`~are_evo.evolution.KeptConfigError`) is said with its field's option
+            (by field: ``kept``) and the value as given (``shown``, by field; default the
+            value the library was given).
+    """
+    caught = errors or (ValueError,)
+    try:
+        yield
+    except caught as exc:
+        if kept is not None:
+            from are_evo.evolution import KeptConfigError
+
+            if isinstance(exc, KeptConfigError):
+                value = (shown or {}).get(exc.field, exc.value)
+                raise InputError(f"{kept[exc.field]} {value}: {exc.reason}") from None
+        text = str(library_error(exc, command=command)) if words else str(exc)
+        raise InputError(prefix + text) from None
 
 
 @dataclass(frozen=True)
@@ -109,13 +139,20 @@ COMMANDS = {
 }
 
 
+#: The positional arguments that several commands take, by name: their metavars.
+POSITIONALS = {"robot": "GENOME_OR_DESIGN.json", "run_dir": "RUN_DIR", "genome": "GENOME.json"}
+
+
 def add_command(sub: argparse._SubParsersAction, name: str,
-                func: Callable[[argparse.Namespace], int] | None = None, **kwargs: Any
-                ) -> argparse.ArgumentParser:
+                func: Callable[[argparse.Namespace], int] | None = None, *positionals: str,
+                **kwargs: Any) -> argparse.ArgumentParser:
     """Add the parser of command ``name`` with its one-line help from :data:`COMMANDS`,
-    running ``func`` (``kwargs``: the parser's other arguments), and return it."""
+    running ``func``, with the arguments ``positionals`` (names of :data:`POSITIONALS`;
+    ``kwargs``: the parser's other arguments), and return it."""
     parser = sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
     parser.set_defaults(func=func)
+    for positional in positionals:
+        parser.add_argument(positional, metavar=POSITIONALS[positional])
     return parser
 
 
@@ -310,16 +347,6 @@ def add_field_option(parser: argparse.ArgumentParser, config: type, name: str, *
                                         choices=options.get("choices", ()), **(values or {})))
 
 
-def kept_error(error: KeptConfigError, flags: Mapping[str, str], *,
-               shown: Mapping[str, Any] | None = None) -> InputError:
-    """A value differing from a stored configuration
-    (:class:`~are_evo.evolution.KeptConfigError`) as the command line says it: the
-    field's option (``flags``) and the value as given (``shown``, by field; default the
-    value the library was given)."""
-    value = (shown or {}).get(error.field, error.value)
-    return InputError(f"{flags[error.field]} {value}: {error.reason}")
-
-
 # -- input files ------------------------------------------------------------------------
 
 
@@ -327,25 +354,14 @@ def read_text(path: str) -> str:
     """:func:`are_design.jsonio.read_text`, its refusal an InputError."""
     from are_design.jsonio import read_text as read
 
-    try:
+    with refused(FormatError, words=False):
         return read(path)
-    except FormatError as exc:
-        raise InputError(str(exc)) from None
 
 
 def load(path: str, parse: Callable[[str], Any]) -> Any:
     """``parse`` of a file's text; a FormatError becomes InputError naming the file."""
-    try:
+    with refused(FormatError, prefix=f"{path}: ", words=False):
         return parse(read_text(path))
-    except FormatError as exc:
-        raise InputError(f"{path}: {exc}") from None
-
-
-def load_genome(path: str) -> Genome:
-    """Read a genome file, or raise InputError naming the file and the problem."""
-    from are_design.genome import Genome
-
-    return load(path, Genome.from_json)
 
 
 def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | None]:
@@ -354,22 +370,9 @@ def load_robot(path: str, args: argparse.Namespace) -> tuple[Design, Genome | No
     from are_design import robot_from_json
 
     text = read_text(path)
-    try:
+    with (refused(prefix="--voxel-size: ", words=False),
+          refused(FormatError, prefix=f"{path}: ", words=False)):
         return robot_from_json(text, voxel_size=args.voxel_size, catalogue=catalogue(args))
-    except FormatError as exc:
-        raise InputError(f"{path}: {exc}") from None
-    except ValueError as exc:
-        raise InputError(f"--voxel-size: {exc}") from None
-
-
-def decode_genome(genome: Genome, args: argparse.Namespace) -> Design:
-    """A genome decoded with the options of :func:`add_decode_options`."""
-    from are_design import decode
-
-    try:
-        return decode(genome, voxel_size=args.voxel_size, catalogue=catalogue(args))
-    except ValueError as exc:
-        raise InputError(f"--voxel-size: {exc}") from None
 
 
 def catalogue(args: argparse.Namespace) -> Catalogue | None:
@@ -383,10 +386,8 @@ def printer(args: argparse.Namespace):
     """The ``--printer`` profile (:class:`are_design.Printer`)."""
     from are_design.print_profiles import load_profiles
 
-    try:
+    with refused(prefix="--printer: ", words=False):
         return load_profiles().printer(args.printer)
-    except ValueError as exc:
-        raise InputError(f"--printer: {exc}") from None
 
 
 # -- output paths: checked before the work starts ----------------------------------------
@@ -397,7 +398,8 @@ def check_output_file(path: str | Path, option: str) -> Path:
     (``-o``, ``--video``...)."""
     from exports.files import check_output_file as check
 
-    return _checked(option, check, path)
+    with refused(prefix=f"{option} "):
+        return check(path)
 
 
 def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
@@ -405,14 +407,8 @@ def check_output_dir(path: str | Path, option: str, *, overwrite: bool = False,
     """:func:`exports.files.check_output_dir`, its refusal an InputError after ``option``."""
     from exports.files import check_output_dir as check
 
-    return _checked(option, check, path, overwrite=overwrite, replaces=replaces)
-
-
-def _checked(option: str, check: Callable[..., Path], *args: Any, **kwargs: Any) -> Path:
-    try:
-        return check(*args, **kwargs)
-    except ValueError as exc:
-        raise InputError(f"{option} {cli_words(str(exc))}") from None
+    with refused(prefix=f"{option} "):
+        return check(path, overwrite=overwrite, replaces=replaces)
 
 
 # -- shared options ---------------------------------------------------------------------
@@ -438,18 +434,13 @@ def add_printer_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--printer", type=name, help=f"printer profile: {names}")
 
 
-_EXECUTOR_HELP = {"process": "a pool of worker processes", "serial": "in process",
-                  "ray": "a Ray cluster (pip install 'are-toolkit[ray]')"}
-
-
 def add_executor_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--executor``, ``--workers`` and ``--address`` (read by :func:`open_executor`)."""
-    from are_evo.executors import EXECUTORS
+    from are_evo.executors import EXECUTOR_TEXTS, EXECUTORS
 
-    assert set(_EXECUTOR_HELP) == set(EXECUTORS)
     parser.add_argument("--executor", choices=list(EXECUTORS), default="process",
                         help=", ".join(f"{name}: {text}" + " (default)" * (name == "process")
-                                       for name, text in _EXECUTOR_HELP.items()))
+                                       for name, text in EXECUTOR_TEXTS.items()))
     parser.add_argument("--workers", type=count(),
                         help="evaluations at once (default: one per core; ray: the "
                              "cluster's CPUs)")
@@ -484,7 +475,5 @@ def open_executor(args: argparse.Namespace):
     """
     from are_evo.executors import make_executor
 
-    try:
+    with refused(prefix=f"--executor {args.executor}: ", words=False):
         return make_executor(args.executor, args.workers, args.address)
-    except ValueError as exc:
-        raise InputError(f"--executor {args.executor}: {exc}") from None

@@ -13,7 +13,7 @@ import functools
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from are_evo.cli.common import InputError, read_text
+from are_evo.cli.common import read_text, refused
 from are_evo.config_file import ConfigKey, read_config
 
 _NUMBERS = ("count", "number")
@@ -22,15 +22,8 @@ their validators: options that take a TOML number."""
 
 
 def _config_key(parse: Callable[[str], Any] | None, choices=None) -> ConfigKey:
-    """The key of an option's validator, its refusals as ValueError."""
-    def checked(text: str) -> Any:
-        assert parse is not None
-        try:
-            return parse(text)
-        except argparse.ArgumentTypeError as exc:
-            raise ValueError(str(exc)) from None
-
-    return ConfigKey(checked if parse else None, choices=choices,
+    """The key of an option's validator (whose refusals the key's reader takes)."""
+    return ConfigKey(parse, choices=choices,
                      number=getattr(parse, "__name__", None) in _NUMBERS)
 
 
@@ -45,10 +38,8 @@ def _load(parser: argparse.ArgumentParser, extra: Mapping[str, Callable[[str], A
             keys[action.dest] = ConfigKey(switch=(action.const, action.default)) \
                 if action.nargs == 0 else \
                 _config_key(action.type if callable(action.type) else None, action.choices)
-    try:
+    with refused(words=False):
         parser.set_defaults(**read_config(read_text(path), keys, source=path))
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
 
 
 def add_config_option(parser: argparse.ArgumentParser, *,

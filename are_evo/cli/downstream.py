@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -23,10 +24,9 @@ from are_evo.cli.common import (
     count,
     field_flags,
     fraction,
-    kept_error,
-    library_error,
     open_executor,
     printer,
+    refused,
     seed,
 )
 from are_evo.cli.config_file import add_config_option
@@ -39,14 +39,6 @@ from are_evo.downstream._selection import (
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
 
-#: The help sentences ``are campaign`` gives the fields of its runs and trainings where
-#: they differ from the fields' own (``are evolve``'s and ``are train``'s).
-CAMPAIGN_HELP = {"budget": "counted evaluations per run ({default})",
-                 "population": "evolution population ({default})",
-                 "duration": "simulated seconds per evolution episode ({default})",
-                 "train_budget": "NCMA-ES evaluations per pick and task ({default})",
-                 "novelty_step": "novelty weight moved to the score per generation "
-                                 "({default})"}
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
 RULE_FLAGS = field_flags(*StopRules().stop_rules())
@@ -82,15 +74,13 @@ def cmd_select(args: argparse.Namespace) -> int:
         verdict = "printable" if bundle.report.printable else "NOT printable"
         print(f"{name}: evaluation {i} -> {bundle.directory}/ ({verdict})")
 
-    try:
+    with refused(DatabaseError, ValueError, OSError):  # ExportError is a ValueError
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
                                  printer=printer(args), catalogue=catalogue(args),
                                  voxel_size=args.voxel_size, overwrite=args.overwrite,
                                  on_select=lambda selection, path: print(
                                      f"{selection.to_text()}wrote {path}"),
                                  on_export=exported)
-    except (DatabaseError, ValueError, OSError) as exc:  # ExportError is a ValueError
-        raise library_error(exc) from None
     for stale in done.removed:
         print(f"removed {stale}/ (a pick of an earlier selection)")
     return 0
@@ -99,48 +89,32 @@ def cmd_select(args: argparse.Namespace) -> int:
 # -- train --------------------------------------------------------------------------------
 
 
-def run_training(train_dir: Path, jobs: list | None, job_count: int, config: TrainConfig,
-                 args: argparse.Namespace, *, resume: bool, resume_hint: str) -> int:
-    """Train with :func:`are_evo.downstream.train` on the executor ``args`` names
-    (``jobs`` None: the stored ones, on resume) and print each job's result; the exit
-    status (130 on Ctrl-C)."""
-    from are_evo.downstream import train
+def cmd_train(args: argparse.Namespace) -> int:
+    """Plan a training with :func:`are_evo.downstream.plan_training`, train with
+    :func:`are_evo.downstream.train` on the executor the options name and print each
+    job's result; the exit status (130 on Ctrl-C)."""
+    from are_evo.downstream import plan_training, train
     from are_evo.progress import TrainView
 
-    executor = open_executor(args)
-    view = TrainView(train_dir, args.executor, prefix="are train: ")
-    with executor:
-        view.started(job_count, config, executor.workers)
-        try:
-            results = train(train_dir, jobs, config, executor=executor, resume=resume,
-                            on_record=view)
-        except KeyboardInterrupt:
-            executor.close(abandon=True)
-            view.interrupted(resume_hint)
-            return 130
-        except (ValueError, DatabaseError) as exc:
-            raise library_error(exc) from None
-    view.finished(results)
-    return 0
-
-
-def cmd_train(args: argparse.Namespace) -> int:
-    """Plan a training with :func:`are_evo.downstream.plan_training` and run it."""
-    from are_evo.downstream import plan_training
-    from are_evo.evolution import KeptConfigError
-
     check_executor_options(args)
-    try:
+    with refused(ValueError, DatabaseError, command="train", kept=TRAIN_FLAGS,
+                 shown=vars(args)):
         plan = plan_training(args.source, args.output, tasks=args.task,
                              config=_given(args, TRAIN_FLAGS), resume=args.resume)
-    except KeptConfigError as exc:
-        raise kept_error(exc, TRAIN_FLAGS, shown=vars(args)) from None
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc, command="train") from None
-    resume_hint = f"are train {args.source}" + (f" -o {args.output}" if args.output else "") \
-        + " --resume"
-    return run_training(plan.directory, plan.jobs, plan.job_count, plan.config, args,
-                        resume=args.resume, resume_hint=resume_hint)
+    executor = open_executor(args)
+    view = TrainView(plan.directory, args.executor, prefix="are train: ")
+    with executor, refused(ValueError, DatabaseError):
+        view.started(plan.job_count, plan.config, executor.workers)
+        try:
+            results = train(plan.directory, plan.jobs, plan.config, executor=executor,
+                            resume=args.resume, on_record=view)
+        except KeyboardInterrupt:
+            executor.close(abandon=True)
+            view.interrupted(f"are train {args.source}"
+                             + (f" -o {args.output}" if args.output else "") + " --resume")
+            return 130
+    view.finished(results)
+    return 0
 
 
 # -- campaign -----------------------------------------------------------------------------
@@ -149,22 +123,14 @@ def cmd_train(args: argparse.Namespace) -> int:
 def _campaign_given(args: argparse.Namespace) -> dict:
     """The campaign's configuration values given on the command line, parsed
     (:meth:`are_evo.campaign.CampaignConfig.parse_flat`)."""
-    try:
+    with refused():
         return CampaignConfig.parse_flat(_given(args, CAMPAIGN_FLAGS))
-    except ValueError as exc:
-        raise library_error(exc) from None
 
 
 def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig | None:
     """:meth:`are_evo.campaign.CampaignConfig.for_directory` of the options given."""
-    from are_evo.evolution import KeptConfigError
-
-    try:
+    with refused(command="campaign", kept=CAMPAIGN_FLAGS, shown=vars(args)):
         return CampaignConfig.for_directory(directory, _campaign_given(args))
-    except KeptConfigError as exc:
-        raise kept_error(exc, CAMPAIGN_FLAGS, shown=vars(args)) from None
-    except ValueError as exc:
-        raise library_error(exc, command="campaign") from None
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
@@ -177,15 +143,14 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     directory = check_output_dir(args.directory, "DIR", replaces=False)
     view = CampaignView(directory, args.executor,
                         prefixes=("are campaign: ", "are evolve: ", "are train: "))
-    try:
-        done = run_campaign(directory, _campaign_config(directory, args),
-                            executor=args.executor, workers=args.workers,
-                            address=args.address, on_step=view.step, on_record=view)
-    except KeyboardInterrupt:
-        view.interrupted()
-        return 130
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc) from None
+    with refused(ValueError, DatabaseError):
+        try:
+            done = run_campaign(directory, _campaign_config(directory, args),
+                                executor=args.executor, workers=args.workers,
+                                address=args.address, on_step=view.step, on_record=view)
+        except KeyboardInterrupt:
+            view.interrupted()
+            return 130
     print(f"are campaign: {directory}: all {len(done)} runs evolved, selected and trained; "
           f"draw the figures with: are report {directory} -o {directory}/report")
     return 0
@@ -198,10 +163,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from are_evo.report import ReportError, load_runs, method_summary, write_report
 
     out = check_output_dir(args.output, "-o", replaces=False)
-    try:
+    with refused(ReportError):
         runs = load_runs(args.dirs)
-    except ReportError as exc:
-        raise library_error(exc) from None
     methods = ", ".join(f"{row['replicates']} {row['method']}" for row in method_summary(runs))
     print(f"read {len(runs)} run(s): {methods}", flush=True)
     write_report(runs, out, gallery=args.gallery, rng=np.random.default_rng(args.seed),
@@ -238,14 +201,13 @@ def add_report(sub: argparse._SubParsersAction) -> None:
 def add_select(sub: argparse._SubParsersAction) -> None:
     thresholds = ", ".join(f"{t:g} for {m}" for m, t in DEFAULT_THRESHOLDS.items())
     p = add_command(
-        sub, "select", cmd_select,
+        sub, "select", cmd_select, "run_dir",
         description="Keep a run's designs whose fitness is above a threshold, score each "
                     "one's sparsity (mean distance of its morphological descriptor to its "
                     "K nearest among all evaluated designs), take the Pareto front of "
                     "(fitness, sparsity) and pick its fittest end, its middle and its "
                     "sparsest end. Writes RUN_DIR/selection.json; with -o, exports each "
                     "pick as a bundle DIR/<pick>_id<id>/. Works while the run goes on.")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-o", "--output", metavar="DIR", help="export the three picks here")
     p.add_argument("--threshold", type=fraction, metavar="T",
                    help=f"fitness to exceed, in [0, 1] (default: {thresholds})")
@@ -301,15 +263,16 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("directory", metavar="DIR")
     for name in ("replicates", "methods"):
         add_field_option(p, CampaignConfig, name)
+    helps = {f.name: f.metadata.get("help", {}) for f in fields(CampaignConfig)}
     for name in ("budget", "population", "duration"):
-        add_field_option(p, RunConfig, name, help=CAMPAIGN_HELP[name])
+        add_field_option(p, RunConfig, name, help=helps["run"][name])
     thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
     add_field_option(p, CampaignConfig, "thresholds", values={"thresholds": thresholds})
     add_field_option(p, CampaignConfig, "tasks")
     for name in ("budget", "population"):
         add_field_option(p, TrainConfig, name, flag=f"--train-{name}", dest=f"train_{name}",
-                         help=CAMPAIGN_HELP.get(f"train_{name}"))
-    add_field_option(p, TrainConfig, "novelty_step", help=CAMPAIGN_HELP["novelty_step"])
+                         help=helps["train"].get(name))
+    add_field_option(p, TrainConfig, "novelty_step", help=helps["train"]["novelty_step"])
     add_rule_options(p, max_flag="--train-max-population")
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)

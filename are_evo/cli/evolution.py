@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import functools
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,15 +21,13 @@ from are_evo.cli.common import (
     catalogue,
     check_executor_options,
     check_output_dir,
-    check_output_file,
     cli_words,
     count,
     field_flags,
     field_help,
-    kept_error,
-    library_error,
     open_executor,
     printer,
+    refused,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
@@ -57,15 +54,14 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     from are_evo.progress import RunView
 
     view = RunView(run_dir, args.executor, prefix="are evolve: ")
-    try:
-        summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
-                         address=args.address, resume=resume, on_record=view,
-                         trust_task=trust_task)
-    except KeyboardInterrupt:
-        view.interrupted()
-        return 130
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc) from None
+    with refused(ValueError, DatabaseError):
+        try:
+            summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
+                             address=args.address, resume=resume, on_record=view,
+                             trust_task=trust_task)
+        except KeyboardInterrupt:
+            view.interrupted()
+            return 130
     view.finished(summary)
     return 0
 
@@ -83,20 +79,15 @@ def cmd_evolve(args: argparse.Namespace) -> int:
 def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
     """:func:`are_evo.evolution.plan_run` of the options given (by :data:`CONFIG_FLAGS`
     name): a new run's configuration, or None for a resumed run, checked."""
-    from are_evo.evolution import KeptConfigError, plan_run
+    from are_evo.evolution import plan_run
 
-    try:
+    with refused(ValueError, DatabaseError, command="evolve", kept=CONFIG_FLAGS):
         return plan_run(run_dir, given, resume=resume)
-    except KeptConfigError as exc:
-        raise kept_error(exc, CONFIG_FLAGS) from None
-    except (ValueError, DatabaseError) as exc:
-        raise library_error(exc, command="evolve") from None
 
 
 def cmd_quickstart(args: argparse.Namespace) -> int:
     out = Path(args.output)
     run_dir, best_dir = out / "run", out / "best"
-    args.executor, args.address = "process", None
     check_executor_options(args)
     resume = (run_dir / FILENAME).exists()
     given = {"method": "mehk", "budget": args.budget, "population": args.population,
@@ -113,7 +104,7 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
-    from are_evo.run_status import check_outputs, run_config_toml, run_status, write_tables
+    from are_evo.run_status import check_outputs, run_config_toml, run_status, write_outputs
 
     if args.config:
         if args.plot or args.csv or args.json or args.record:
@@ -121,48 +112,21 @@ def cmd_runs(args: argparse.Namespace) -> int:
                              "--plot, --csv, --json and --record")
         print(run_config_toml(Path(args.run_dir)), end="")
         return 0
-    plot = check_output_file(args.plot, "--plot") if args.plot else None
-    if plot is not None and not plot.parent.is_dir():
-        raise InputError(f"--plot {plot}: no such folder {plot.parent}")
-    if plot is not None and plot.suffix.lower() not in (".png", ".svg"):
-        raise InputError(f"--plot {plot}: expected a .png or .svg file name")
-    try:
+    with refused():
         outputs = check_outputs(args.run_dir, vars(args))
-    except ValueError as exc:
-        raise library_error(exc) from None
     piped = None in outputs.values()  # standard output carries a table or the record only
     say = functools.partial(print, file=sys.stderr) if piped else print
+    refusals: tuple[type[Exception], ...] = (ValueError,)
+    if "record" in outputs:  # the record reads the run as the report does (its refusals)
+        from are_evo.report import ReportError
+
+        refusals += (ReportError,)
     with RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True) as database:
         if not piped:
             print(cli_words(run_status(database, top=args.top)))
-        write_tables(database, {k: out for k, out in outputs.items() if k != "record"},
-                     on_write=lambda out, rows: say(f"wrote {out} ({rows} evaluations)"))
-        if "record" in outputs:
-            _write_record(args.run_dir, outputs["record"], say)
-        if plot is None:
-            return 0
-        from are_evo.report import RunData, figure_evolution, save_figure_file
-
-        run = RunData.from_database(database, args.run_dir)
-    figure = figure_evolution([run])
-    if figure.figure is None:
-        raise InputError(f"--plot {plot}: nothing to draw, the run has no counted "
-                         "evaluation yet")
-    say(f"wrote {save_figure_file(figure.figure, plot)}")
+        with refused(*refusals):
+            write_outputs(database, args.run_dir, outputs, on_write=say)
     return 0
-
-
-def _write_record(run_dir: str, out: Path | None, say: Callable[[str], None]) -> None:
-    """:func:`are_evo.run_status.write_record`, saying the file written."""
-    from are_evo.report import ReportError
-    from are_evo.run_status import write_record
-
-    try:
-        written = write_record(run_dir, out)
-    except ReportError as exc:
-        raise library_error(exc) from None
-    if written is not None:
-        say(f"wrote {written[0]} (run record: {written[1]} counted evaluations)")
 
 
 def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
@@ -176,41 +140,31 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
         print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> {bundle.directory}/ "
               f"({verdict})")
 
-    try:
+    with refused(ValueError, DatabaseError):  # exports' ExportError is a ValueError
         export(run_dir, out, n, printer=printer(args), catalogue=catalogue(args),
                voxel_size=args.voxel_size, overwrite=overwrite, on_export=say)
-    except (ValueError, DatabaseError) as exc:  # exports' ExportError is a ValueError
-        raise library_error(exc) from None
 
 
 def cmd_rescore(args: argparse.Namespace) -> int:
     """Re-evaluate a run's best designs on fresh seeds with
     :func:`are_evo.evolution.rescore`, printing each design's scores."""
     from are_evo.evolution import rescore
+    from are_evo.progress import RescoreView
 
     check_executor_options(args)
     executor = open_executor(args)
-    with executor:
+    view = RescoreView(args.run_dir, top=args.top, seeds=args.seeds, controller=args.controller,
+                       quiet=args.quiet, prefix="are rescore: ")
+    with executor, refused(ValueError, DatabaseError):
         try:
             done = rescore(args.run_dir, top=args.top, seeds=args.seeds,
                            controller=args.controller, executor=executor,
-                           trust_task=args.trust_task, on_record=lambda row, n, total: print(
-                               f"are rescore: {n}/{total} episodes (evaluation "
-                               f"{row.evaluation_id}, seed {row.seed}: {row.fitness:.4f})",
-                               flush=True) if not args.quiet else None)
+                           trust_task=args.trust_task, on_record=view)
         except KeyboardInterrupt:
             executor.close(abandon=True)
-            print(f"are rescore: interrupted; every finished episode is saved. Continue "
-                  f"with: are rescore {args.run_dir} --top {args.top} --seeds {args.seeds} "
-                  f"--controller {args.controller}", file=sys.stderr)
+            view.interrupted()
             return 130
-        except (ValueError, DatabaseError) as exc:
-            raise library_error(exc) from None
-    for design in done.designs:
-        print(f"evaluation {design.evaluation_id}: recorded {design.recorded:.4f}, re-scored "
-              f"{design.mean:.4f} (" + ", ".join(f"{s:.4f}" for s in design.scores) + ")")
-    print(f"{done.controller}: mean of {len(done.designs)} designs x {args.seeds} seeds "
-          f"{done.mean:.4f}")
+    view.finished(done)
     return 0
 
 
@@ -238,19 +192,18 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
         add_field_option(p, RunConfig, name, default=default)
     p.add_argument("--workers", type=count(), help="evaluations at once (default: one per core)")
     add_field_option(p, RunConfig, "seed", default=RunConfig.seed)
-    p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None,
-                   printer=None)
+    p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None, printer=None,
+                   executor="process", address=None)
 
 
 def add_rescore(sub: argparse._SubParsersAction) -> None:
     from are_evo.evolution._rescore import RESCORE_CONTROLLERS
 
-    p = add_command(sub, "rescore", cmd_rescore,
+    p = add_command(sub, "rescore", cmd_rescore, "run_dir",
                     description="Evaluate a run's K fittest designs again, each on S fresh "
                                 "episode seeds (none an episode seed of the run), and store "
                                 "every result in the run's database: a re-scoring that "
                                 "stops continues where it stopped.")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("--top", type=count(), default=5, metavar="K",
                    help="how many of the fittest designs (default 5)")
     p.add_argument("--seeds", type=count(), default=5, metavar="S",
@@ -265,10 +218,9 @@ def add_rescore(sub: argparse._SubParsersAction) -> None:
 
 
 def add_best(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "best", cmd_best,
+    p = add_command(sub, "best", cmd_best, "run_dir",
                     description="Export the K fittest evaluated designs of a run, each "
                                 "as an export bundle in DIR/<rank>_id<id>/.")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", type=count(), default=3, help="how many designs (default 3)")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     add_printer_option(p)
@@ -302,10 +254,9 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
 
 
 def add_runs(sub: argparse._SubParsersAction) -> None:
-    p = add_command(sub, "runs", cmd_runs,
+    p = add_command(sub, "runs", cmd_runs, "run_dir",
                     description="Print a run's configuration, budget used, timings and "
                                 "best designs (also while it runs).")
-    p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
     p.add_argument("--plot", metavar="OUT.png",
