@@ -7,10 +7,11 @@ can be read where its directory cannot be written (opened ``immutable``, see
 :meth:`SQLiteStore.open`). A new database is built in a temporary file beside it (format
 marks, schema, initial rows) and moved into place, so that it exists complete or not at
 all. Its ``application_id`` marks its kind, its ``user_version`` the schema version;
-:meth:`SQLiteStore.open` checks both. A file of an older version that the kind knows how
-to migrate (:attr:`StoreFormat.migrations`) is brought to the current version when it
-is opened: in place, in one transaction, by the driver; in a copy in memory for a
-reader, which leaves the file as it is.
+:meth:`SQLiteStore.open` checks both, and that its schema (``sqlite_master``) is one this
+toolkit writes at that version (:func:`schemas`), before anything else is read. A file
+of an older version that the kind knows how to migrate (:attr:`StoreFormat.migrations`)
+is brought to the current version when it is opened: in place, in one transaction, by
+the driver; in a copy in memory for a reader, which leaves the file as it is.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import fcntl
 import functools
 import json
 import os
+import re
 import sqlite3
 import textwrap
 from collections.abc import Callable, Iterable
@@ -49,6 +51,9 @@ class StoreFormat:
             brings a file of version ``version - len(migrations) + i`` to the next (it
             runs inside the transaction that then sets the new ``user_version``). The
             oldest version read is ``version - len(migrations)``.
+        old_schemas: the schema script of each older version, oldest first (one per
+            migration): what the toolkits of that version created. A file of an older
+            version must hold that schema, or one migrated from an older still.
     """
 
     application_id: int
@@ -58,6 +63,12 @@ class StoreFormat:
     driver: str
     rows: tuple[tuple[str, str], ...]
     migrations: tuple[Callable[[sqlite3.Connection], None], ...] = ()
+    old_schemas: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if len(self.old_schemas) != len(self.migrations):
+            raise ValueError(f"{self.kind}: one old schema per migration, got "
+                             f"{len(self.old_schemas)} for {len(self.migrations)}")
 
     @property
     def oldest(self) -> int:
@@ -190,15 +201,103 @@ def reading(method: Callable[..., Any]) -> Callable[..., Any]:
     return read
 
 
+#: SQL text as SQLite splits it into tokens, for :func:`sql_tokens`: a quoted string or
+#: name (``'...'``, ``"..."``, `` `...` ``, ``[...]``), a comment, a run of the characters
+#: of names, numbers and keywords (SQLite's: letters, digits, ``_``, ``$`` and every
+#: character beyond ASCII), or any other single character (an operator, a parenthesis),
+#: with SQLite's white space (space, tab, newline, form feed, carriage return) between.
+_TOKEN = re.compile(r"""'(?:[^']|'')*'?|"(?:[^"]|"")*"?|`(?:[^`]|``)*`?|\[[^\]]*\]?"""
+                    r"|--[^\n]*|/\*.*?(?:\*/|\Z)|[\w$\x80-\U0010ffff]+|[^ \t\n\f\r]", re.S)
+
+#: One object of a schema, as :func:`schema_of` compares it: sqlite_master's type, name
+#: and table, and its SQL's tokens (None for an index SQLite makes for a constraint).
+SchemaObject = tuple[str, str, str, tuple[str, ...] | None]
+
+
+def sql_tokens(sql: Any) -> tuple[str, ...] | None:
+    """The tokens of an object's SQL text in sqlite_master (None for none).
+
+    Two texts with the same tokens are the same statement to SQLite: only the white space
+    between tokens is dropped, which SQLite ignores. That is all that tells a file's
+    schema from this toolkit's script: SQLite stores each ``CREATE`` statement as it was
+    written, and its ``ALTER TABLE ... ADD COLUMN`` splices the new column into that text
+    (``error TEXT NOT NULL, stop_rule TEXT)``). Keywords are compared as written too
+    (``not null`` is not ``NOT NULL``): the toolkit always writes them one way.
+    """
+    return None if sql is None else tuple(_TOKEN.findall(str(sql)))
+
+
+def _text(value: Any) -> str:
+    """A text of sqlite_master as it is stored (read as bytes: text that is not UTF-8
+    keeps its bytes as surrogates, which no SQL of the toolkit's holds)."""
+    return value.decode("utf-8", "surrogateescape") if isinstance(value, bytes) else str(value)
+
+
+def schema_of(conn: sqlite3.Connection) -> frozenset[SchemaObject]:
+    """Every object in the schema of ``conn``'s database (:data:`SchemaObject`)."""
+    rows = conn.execute("SELECT CAST(type AS BLOB), CAST(name AS BLOB), "
+                        "CAST(tbl_name AS BLOB), CAST(sql AS BLOB) FROM sqlite_master")
+    return frozenset((_text(kind), _text(name), _text(table),
+                      None if sql is None else sql_tokens(_text(sql)))
+                     for kind, name, table, sql in rows)
+
+
 @functools.cache
-def _schema_objects(schema: str) -> frozenset[tuple[str, str]]:
-    """The (type, name) of every table and index a schema script creates."""
-    conn = sqlite3.connect(":memory:")
-    try:
-        conn.executescript(schema)
-        return frozenset(conn.execute("SELECT type, name FROM sqlite_master"))
-    finally:
-        conn.close()
+def schemas(form: StoreFormat, version: int) -> tuple[frozenset[SchemaObject], ...]:
+    """The schemas that a file of ``form``'s kind at ``version`` holds when this toolkit
+    wrote it: created at ``version``, or created at an older version (its script in
+    :attr:`StoreFormat.old_schemas`) and migrated to ``version`` by the steps of
+    :attr:`StoreFormat.migrations`, each made in memory the way the toolkit makes them."""
+    found: dict[frozenset[SchemaObject], None] = {}
+    for old in range(form.oldest, version + 1):
+        conn = sqlite3.connect(":memory:")
+        try:
+            conn.executescript(form.schema if old == form.version
+                               else form.old_schemas[old - form.oldest])
+            for step in form.migrations[old - form.oldest:version - form.oldest]:
+                step(conn)
+            found[schema_of(conn)] = None
+        finally:
+            conn.close()
+    return tuple(found)
+
+
+def _named(objects: Iterable[SchemaObject]) -> dict[str, SchemaObject]:
+    return {obj[1]: obj for obj in objects}
+
+
+def _listed(objects: Iterable[SchemaObject]) -> str:
+    names = sorted(f"{kind} {name!r}" for kind, name, _, _ in objects)
+    return ", ".join(names[:3]) + (", ..." if len(names) > 3 else "")
+
+
+def schema_difference(form: StoreFormat, version: int, found: frozenset[SchemaObject]
+                      ) -> str | None:
+    """Why ``found``, the schema of a file of ``form``'s kind at ``version``, is none that
+    this toolkit writes (:func:`schemas`), in words after the file's name; None if it is
+    one. Objects the toolkit never writes come first (a trigger, a view), then objects it
+    writes otherwise (a table with other columns or constraints), then those missing."""
+    if found in (choices := schemas(form, version)):
+        return None
+    nearest: frozenset[SchemaObject] = min(choices, key=lambda choice: len(choice ^ found))
+    want = _named(nearest)
+    have = _named(found)
+    foreign = [obj for name, obj in have.items() if name not in want]
+    other = [obj for name, obj in have.items() if name in want and obj != want[name]]
+    missing = [obj for name, obj in want.items() if name not in have]
+    if other:  # SQLite names the index of a UNIQUE constraint sqlite_autoindex_TABLE_N:
+        # its table's SQL differs, which says more
+        foreign = [obj for obj in foreign if not obj[1].startswith("sqlite_autoindex_")]
+    if foreign:  # a trigger or a view is SQL that would run in this process
+        return (f"the {form.kind} holds what this toolkit never writes ({_listed(foreign)}): "
+                "refused unread, since its SQL would run here")
+    if other:  # a CHECK that fails the toolkit's writes, a GENERATED column that forges
+        return (f"the {form.kind}'s {_listed(other)} is not as this toolkit writes it at "
+                f"version {version} (its SQL differs): refused unread, since its SQL "
+                "would run here")
+    missing = [obj for obj in missing if not obj[1].startswith("sqlite_autoindex_")] or missing
+    return (f"the {form.kind} of version {version} lacks {_listed(missing)}, which this "
+            "toolkit writes: refused unread")
 
 
 def json_or_null(value: Any) -> str | None:
@@ -310,7 +409,8 @@ class SQLiteStore:
             if lock is not None:
                 os.close(lock)
             if isinstance(exc, sqlite3.DatabaseError):
-                raise DatabaseError(f"{path}: corrupt or not a {kind} ({exc})") from None
+                detail = textwrap.shorten(str(exc), 200, placeholder="...")
+                raise DatabaseError(f"{path}: corrupt or not a {kind} ({detail})") from None
             raise
         return cls(conn, path, lock)
 
@@ -392,8 +492,10 @@ class SQLiteStore:
 
     @classmethod
     def _check(cls, conn: sqlite3.Connection, path: Path) -> None:
-        """Raise DatabaseError unless ``conn`` is on a database of this kind and of a
-        version this toolkit reads (the current one, or one it migrates)."""
+        """Raise DatabaseError unless ``conn`` is on a database of this kind, of a version
+        this toolkit reads (the current one, or one it migrates), whose schema is one the
+        toolkit writes at that version (:func:`schema_difference`), with its one-row
+        tables' rows."""
         form = cls.FORMAT
         (app,), (version,) = (conn.execute(f"PRAGMA {p}").fetchone()
                               for p in ("application_id", "user_version"))
@@ -404,15 +506,12 @@ class SQLiteStore:
                 f"versions {form.oldest} to {form.version}"
             raise DatabaseError(f"{path}: {form.kind} version {version}; this toolkit "
                                 f"reads {versions}")
-        found = set(conn.execute("SELECT type, name FROM sqlite_master"))
-        foreign = sorted(f"{kind} {name!r}" for kind, name in found - _schema_objects(form.schema)
-                         if not name.startswith("sqlite_autoindex_"))
-        if foreign:  # a trigger or a view is SQL that would run in this process
-            raise DatabaseError(f"{path}: the {form.kind} holds what this toolkit never writes "
-                                f"({', '.join(foreign[:3])}{', ...' if len(foreign) > 3 else ''}"
-                                "): refused unread, since its SQL would run here")
+        why = schema_difference(form, version, schema_of(conn))
+        if why is not None:
+            raise DatabaseError(f"{path}: {why}")
         for table, what in form.rows:
-            if conn.execute(f"SELECT count(*) FROM {table}").fetchone()[0] != 1:
+            if conn.execute(f"SELECT count(*) FROM (SELECT 1 FROM {table} LIMIT 2)"
+                            ).fetchone()[0] != 1:
                 raise DatabaseError(f"{path}: the {form.kind} has no {what}")
 
     def close(self) -> None:

@@ -133,6 +133,9 @@ CREATE TABLE candidate (
     PRIMARY KEY (job_id, generation, k)
 );
 """
+#: Schema version 1 (before the stop rules), as the toolkits of that version wrote it.
+_SCHEMA_1 = _SCHEMA.replace(",\n    stop_rule TEXT,\n    stop_generation INTEGER\n",
+                            "\n").replace("    rule TEXT,\n", "")
 
 
 def _from_version_1(conn: sqlite3.Connection) -> None:
@@ -149,9 +152,9 @@ def _from_version_1(conn: sqlite3.Connection) -> None:
     conn.execute("UPDATE generation SET rule = 'budget' WHERE EXISTS (SELECT 1 FROM job "
                  "WHERE job.id = generation.job_id AND job.stop_generation = "
                  "generation.generation)")
-    (text,) = conn.execute("SELECT config FROM train WHERE id = 1").fetchone()
-    conn.execute("UPDATE train SET config = ? WHERE id = 1",
-                 (json.dumps({**json.loads(text), **StopRules.off().stop_rules()}),))
+    for (text,) in conn.execute("SELECT config FROM train WHERE id = 1").fetchall():
+        conn.execute("UPDATE train SET config = ? WHERE id = 1",
+                     (json.dumps({**json.loads(text), **StopRules.off().stop_rules()}),))
 
 
 def check_robot_name(name: Any) -> str:
@@ -318,7 +321,8 @@ class TrainDatabase(SQLiteStore):
 
     FORMAT = StoreFormat(APPLICATION_ID, SCHEMA_VERSION, _SCHEMA, kind="training database",
                          driver="'are train' is driving this training",
-                         rows=(("train", "train row"),), migrations=(_from_version_1,))
+                         rows=(("train", "train row"),), migrations=(_from_version_1,),
+                         old_schemas=(_SCHEMA_1,))
 
     @classmethod
     def create(cls, path: str | Path, config: Mapping[str, Any], jobs: Sequence[TrainJob],

@@ -72,7 +72,7 @@ CREATE TABLE rescore (
 );
 """
 
-_SCHEMA = """
+_SCHEMA_1 = """
 CREATE TABLE run (
     id INTEGER PRIMARY KEY CHECK (id = 1),
     config TEXT NOT NULL,
@@ -111,7 +111,8 @@ CREATE TABLE state (
     ame TEXT NOT NULL,
     saved_at REAL NOT NULL
 );
-""" + _RESCORE_TABLE
+"""
+_SCHEMA = _SCHEMA_1 + _RESCORE_TABLE
 
 
 def _from_version_1(conn: sqlite3.Connection) -> None:
@@ -312,7 +313,7 @@ class RunDatabase(SQLiteStore):
     FORMAT = StoreFormat(APPLICATION_ID, SCHEMA_VERSION, _SCHEMA, kind="run database",
                          driver="'are evolve' is driving this run",
                          rows=(("run", "run"), ("state", "saved state")),
-                         migrations=(_from_version_1,))
+                         migrations=(_from_version_1,), old_schemas=(_SCHEMA_1,))
 
     # -- opening --------------------------------------------------------------------------
 

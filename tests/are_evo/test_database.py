@@ -546,6 +546,130 @@ def test_a_database_holding_sql_of_its_own_is_refused_unread(tmp_path, sql):
         assert "\n" not in str(e.value)
 
 
+def crafted_run(path, schema, version=2):
+    """A run database of ``schema`` (the toolkit's, or a variant of it) at ``version``,
+    holding a real new run's ``run`` and ``state`` rows."""
+    config = RunConfig(budget=2, population=2)
+    real = path.with_name(f"real-{path.name}")
+    RunDatabase.create(real, config.to_dict(), config.new_loop().state(), executor="serial",
+                       workers=1).close()
+    conn = sqlite3.connect(path)
+    conn.execute(f"PRAGMA application_id = {RunDatabase.FORMAT.application_id}")
+    conn.execute(f"PRAGMA user_version = {version}")
+    conn.execute("PRAGMA journal_mode = WAL")
+    conn.executescript(schema)
+    conn.execute("ATTACH ? AS real", (str(real),))
+    with conn:
+        for table in ("run", "state"):
+            conn.execute(f"INSERT INTO main.{table} SELECT * FROM real.{table}")
+    conn.close()
+    return path
+
+
+LAST_COLUMN = "    recorded_at REAL NOT NULL\n);\nCREATE INDEX"
+
+
+@pytest.mark.parametrize("table, old, new", [
+    # a CHECK that makes the toolkit's own writes fail
+    ("table 'evaluation'", LAST_COLUMN,
+     LAST_COLUMN.replace("NULL\n", "NULL,\n    CHECK (fitness < 0.5)\n")),
+    # a generated column that forges every score read
+    ("table 'evaluation'", "    fitness REAL,",
+     "    fitness REAL GENERATED ALWAYS AS (1.0) VIRTUAL,"),
+    ("table 'evaluation'", "    counted INTEGER NOT NULL,",
+     "    counted INTEGER NOT NULL DEFAULT 1,"),  # another DEFAULT
+    ("table 'evaluation'", LAST_COLUMN, LAST_COLUMN.replace("NULL\n", "NULL,\n    extra\n")),
+    ("table 'evaluation'", "    status TEXT NOT NULL,\n    counted",
+     "    status TEXT NOT NULL COLLATE NOCASE,\n    counted"),
+    ("table 'evaluation'", "    fitness REAL,", "    fitness TEXT,"),
+    ("table 'run'", "    ended REAL,", "    ended REAL NOT NULL ON CONFLICT IGNORE,"),
+    ("table 'state'", "    saved_at REAL NOT NULL\n)", "    saved_at REAL NOT NULL\n) STRICT"),
+    ("table 'rescore'", "    controller TEXT NOT NULL,", "    controller TEXT NOT NULL UNIQUE,"),
+    ("index 'evaluation_fitness'", "(counted, fitness)", "(fitness)"),
+    ("index 'evaluation_fitness'", "(counted, fitness)", "(counted, fitness) WHERE counted"),
+])
+def test_a_table_or_index_unlike_the_toolkits_is_refused_unread(tmp_path, table, old, new):
+    """A table or an index of the toolkit's name whose SQL is not the toolkit's is refused
+    on opening, naming it, for reading and for writing: its constraints, defaults and
+    generated columns would run inside the toolkit."""
+    from are_evo.evolution._database import _SCHEMA
+
+    assert old in _SCHEMA
+    path = crafted_run(tmp_path / "run.db", _SCHEMA.replace(old, new, 1))
+    for readonly in (True, False):
+        with pytest.raises(DatabaseError) as refused:
+            RunDatabase.open(path, readonly=readonly)
+        assert str(refused.value) == (f"{path}: the run database's {table} is not as this "
+                                      "toolkit writes it at version 2 (its SQL differs): "
+                                      "refused unread, since its SQL would run here")
+
+
+def test_white_space_is_all_that_may_differ_from_the_toolkits_schema(tmp_path):
+    from are_evo.evolution._database import _SCHEMA
+
+    spaced = _SCHEMA.replace("    ", "\t \r\n").replace("(", " ( ").replace(",", " ,")
+    with RunDatabase.open(crafted_run(tmp_path / "run.db", spaced), readonly=True) as database:
+        assert database.evaluation_ids() == []
+    for other in ("NOT NULL", "NOT/**/NULL"), ("INTEGER NOT NULL", "integer not null"), \
+            ("ended REAL", "ended\xa0REAL"), ("ended REAL", '"ended" REAL'), \
+            ("ended REAL", "ended REAL -- a comment\n"):
+        path = crafted_run(tmp_path / f"{len(list(tmp_path.iterdir()))}.db",
+                           _SCHEMA.replace(*other, 1))
+        with pytest.raises(DatabaseError, match="is not as this toolkit writes it"):
+            RunDatabase.open(path, readonly=True)
+
+
+def test_a_run_database_lacking_a_table_is_refused(tmp_path):
+    from are_evo.evolution._database import _SCHEMA_1
+
+    path = crafted_run(tmp_path / "run.db", _SCHEMA_1)  # version 2 without its rescore table
+    with pytest.raises(DatabaseError) as refused:
+        RunDatabase.open(path, readonly=True)
+    assert str(refused.value) == (f"{path}: the run database of version 2 lacks table "
+                                  "'rescore', which this toolkit writes: refused unread")
+    # and a version-1 file holding version 2's table
+    from are_evo.evolution._database import _SCHEMA
+
+    path = crafted_run(tmp_path / "v1.db", _SCHEMA, version=1)
+    with pytest.raises(DatabaseError, match=r"holds what this toolkit never writes .*'rescore'"):
+        RunDatabase.open(path, readonly=True)
+
+
+def test_a_version_1_run_database_as_version_1_wrote_it_opens_and_migrates(tmp_path):
+    """A file of schema version 1 (created by version 1's script) opens for a reader, which
+    migrates a copy in memory and leaves the file as it is; the driver migrates it in
+    place, and the migrated schema opens again."""
+    from are_evo.evolution._database import _SCHEMA_1
+
+    path = crafted_run(tmp_path / "run.db", _SCHEMA_1, version=1)
+    before = path.read_bytes()
+    with RunDatabase.open(path, readonly=True) as database:
+        assert database.rescores() == [] and database.run_info().status == "running"
+    assert path.read_bytes() == before
+    RunDatabase.open(path).close()  # the driver: migrated in place
+    with sqlite3.connect(path) as conn:
+        assert conn.execute("PRAGMA user_version").fetchone() == (2,)
+    conn.close()
+    for readonly in (True, False):
+        with RunDatabase.open(path, readonly=readonly) as database:
+            assert database.rescores() == []
+
+
+def test_sql_tokens_drop_only_white_space():
+    from are_evo.sqlite_store import sql_tokens
+
+    assert sql_tokens("CREATE TABLE t (a INTEGER NOT NULL)") == \
+        sql_tokens("CREATE  TABLE\tt(\r\n a INTEGER NOT NULL )") == \
+        ("CREATE", "TABLE", "t", "(", "a", "INTEGER", "NOT", "NULL", ")")
+    assert sql_tokens("a b") != sql_tokens("ab")
+    assert sql_tokens("x DEFAULT 'a  b'") == ("x", "DEFAULT", "'a  b'")
+    assert sql_tokens("x DEFAULT 'it''s'") == ("x", "DEFAULT", "'it''s'")
+    assert sql_tokens('"a b" [c d] `e f`') == ('"a b"', "[c d]", "`e f`")
+    assert sql_tokens("a -- b c\nd /* e  f */ g") == ("a", "-- b c", "d", "/* e  f */", "g")
+    assert sql_tokens("a\xa0b") == ("a\xa0b",) and sql_tokens("a\vb") == ("a", "\v", "b")
+    assert sql_tokens("x<=1") == ("x", "<", "=", "1") and sql_tokens(None) is None
+
+
 def test_the_csv_table_runs_no_formula(run):
     """Texts a crafted database holds (a worker, an error, a summary key) reach the CSV
     table with a leading quote when a spreadsheet would run them."""

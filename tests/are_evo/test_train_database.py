@@ -89,3 +89,60 @@ def test_a_training_database_with_a_hostile_robot_name_is_refused(tmp_path, desi
         database.jobs()
     assert str(refused.value).startswith(f"{path}: job 1 cannot be read (robot name "
                                          f"{ESCAPE!r}: expected")
+
+
+def crafted_train(path, schema, version=2):
+    """A training database of ``schema`` (the toolkit's, or a variant of it) at
+    ``version``, with its ``train`` row and one job."""
+    form = TrainDatabase.FORMAT
+    conn = sqlite3.connect(path)
+    conn.execute(f"PRAGMA application_id = {form.application_id}")
+    conn.execute(f"PRAGMA user_version = {version}")
+    conn.execute("PRAGMA journal_mode = WAL")
+    conn.executescript(schema)
+    with conn:
+        conn.execute("INSERT INTO train (id, config, versions, seed, started, status) "
+                     "VALUES (1, '{\"seed\": 0}', '{}', 0, 0, 'stopped')")
+        conn.execute("INSERT INTO job (id, robot, task, design, status, evaluations, "
+                     "wall_time_s, error) VALUES (1, 'roller', 'hill', '{}', 'done', 4, 0, '')")
+    conn.close()
+    return path
+
+
+def test_a_version_1_training_database_as_version_1_wrote_it_opens_and_migrates(tmp_path):
+    """Version 1's schema (before the stop rules) opens: a reader migrates a copy in
+    memory, the driver the file in place, whose migrated schema then opens again."""
+    from are_evo.downstream._train_database import _SCHEMA_1
+
+    path = crafted_train(tmp_path / FILENAME, _SCHEMA_1, version=1)
+    with sqlite3.connect(path) as conn:  # version 1's columns, as version 1 wrote them
+        assert [c[1] for c in conn.execute("PRAGMA table_info(job)")][-3:] == \
+            ["wall_time_s", "n_params", "error"]
+        assert [c[1] for c in conn.execute("PRAGMA table_info(generation)")][-2:] == \
+            ["restarted", "recorded_at"]
+    conn.close()
+    before = path.read_bytes()
+    with TrainDatabase.open(path, readonly=True) as database:
+        assert [(j.status, j.stop_rule) for j in database.jobs()] == [("done", "budget")]
+    assert path.read_bytes() == before
+    TrainDatabase.open(path).close()  # migrated in place
+    for readonly in (True, False):
+        with TrainDatabase.open(path, readonly=readonly) as database:
+            assert [j.stop_rule for j in database.jobs()] == ["budget"]
+
+
+@pytest.mark.parametrize("old, new", [
+    ("    score REAL NOT NULL,", "    score REAL NOT NULL CHECK (score < 0.5),"),
+    ("    best_score REAL,", "    best_score REAL GENERATED ALWAYS AS (1.0) STORED,"),
+])
+def test_a_training_database_unlike_the_toolkits_is_refused_unread(tmp_path, old, new):
+    from are_evo.downstream._train_database import _SCHEMA
+
+    assert old in _SCHEMA
+    path = crafted_train(tmp_path / FILENAME, _SCHEMA.replace(old, new))
+    with pytest.raises(DatabaseError) as refused:
+        TrainDatabase.open(path, readonly=True)
+    table = "candidate" if "score <" in new else "job"
+    assert str(refused.value) == (f"{path}: the training database's table {table!r} is not "
+                                  "as this toolkit writes it at version 2 (its SQL differs): "
+                                  "refused unread, since its SQL would run here")
