@@ -12,6 +12,10 @@ toolkit writes at that version (:func:`schemas`), before anything else is read. 
 of an older version that the kind knows how to migrate (:attr:`StoreFormat.migrations`)
 is brought to the current version when it is opened: in place, in one transaction, by
 the driver; in a copy in memory for a reader, which leaves the file as it is.
+
+Every statement on an open database has a time bound (:data:`MAX_QUERY_SECONDS`) and
+every query a row bound (:data:`MAX_ROWS`): past either, the read is one
+:class:`DatabaseError` naming the file.
 """
 
 from __future__ import annotations
@@ -19,14 +23,32 @@ from __future__ import annotations
 import fcntl
 import functools
 import json
+import math
 import os
 import re
 import sqlite3
 import textwrap
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar, Self, cast
+
+#: How long one statement on a database may run, s: SQLite's progress handler looks at
+#: the clock every :data:`_PROGRESS_STEPS` steps of its machine and stops a statement that
+#: began longer ago (its rows read since included). The toolkit's statements on a
+#: database it wrote take milliseconds; a crafted one (billions of rows to count) is
+#: stopped, and the read refused, instead of hanging the reader.
+MAX_QUERY_SECONDS = 60.0
+#: The most rows one query on a database may give (its cursor counts them as they are
+#: fetched; beyond it the read is refused): ten million, a thousand times the paper's
+#: runs (10000 evaluations) and far beyond what a run or a training job records in
+#: days; a crafted table of billions of rows is refused before it fills the memory.
+MAX_ROWS = 10_000_000
+#: Steps of SQLite's machine between two looks at the clock.
+_PROGRESS_STEPS = 10_000
+#: Rows fetched at a time by :meth:`BoundedCursor.fetchall`.
+_FETCH = 1000
 
 
 class DatabaseError(Exception):
@@ -76,8 +98,132 @@ class StoreFormat:
         return self.version - len(self.migrations)
 
 
-def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.Connection:
-    """A connection to an existing database file, waiting up to 30 s on a busy one.
+class _Deadline:
+    """The time bound of the statement a connection runs (:data:`MAX_QUERY_SECONDS`),
+    armed as each statement starts; :meth:`expired` is the connection's progress handler
+    (kept apart from the connection, so that the two hold no cycle)."""
+
+    __slots__ = ("at", "overran")
+
+    def __init__(self) -> None:
+        self.at = math.inf
+        self.overran = False
+
+    def start(self) -> None:
+        self.at = time.monotonic() + MAX_QUERY_SECONDS
+        self.overran = False
+
+    def expired(self) -> bool:
+        """Whether the statement runs past its bound (True stops it)."""
+        if time.monotonic() > self.at:
+            self.overran = True
+        return self.overran
+
+
+class BoundedConnection(sqlite3.Connection):
+    """A connection to a store's file (:func:`connect`): every statement gets
+    :data:`MAX_QUERY_SECONDS`, every query :data:`MAX_ROWS` rows; past either, a
+    :class:`DatabaseError` naming the file (``execute`` and ``cursor`` give a
+    :class:`BoundedCursor`).
+
+    Attributes:
+        path: the database file, for the messages.
+        kind: the kind of database, for the messages (e.g. ``run database``).
+    """
+
+    path: Path
+    kind: str
+    deadline: _Deadline
+
+    def bound(self, path: Path, kind: str) -> Self:
+        """Arm the bounds of this new connection, whose messages name ``path``."""
+        self.path, self.kind, self.deadline = path, kind, _Deadline()
+        self.set_progress_handler(self.deadline.expired, _PROGRESS_STEPS)
+        return self
+
+    def cursor(self, factory: Any = None) -> BoundedCursor:  # type: ignore[override]
+        """A :class:`BoundedCursor` (whatever ``factory`` says)."""
+        return super().cursor(BoundedCursor)
+
+    def execute(self, sql: str, parameters: Any = (), /) -> BoundedCursor:
+        return self.cursor().execute(sql, parameters)
+
+    def executemany(self, sql: str, parameters: Any, /) -> BoundedCursor:
+        return self.cursor().executemany(sql, parameters)
+
+    def executescript(self, script: str, /) -> BoundedCursor:
+        return self.cursor().executescript(script)
+
+
+class BoundedCursor(sqlite3.Cursor):
+    """A cursor of a :class:`BoundedConnection`: each statement it runs is stopped past
+    :data:`MAX_QUERY_SECONDS`, and the rows of each beyond :data:`MAX_ROWS` refused."""
+
+    _rows = 0
+
+    def _bounded(self) -> BoundedConnection:
+        return cast(BoundedConnection, self.connection)
+
+    def _run(self, call: Callable[..., Any], *args: Any) -> Any:
+        try:
+            return call(*args)
+        except sqlite3.OperationalError:
+            conn = self._bounded()
+            if conn.deadline.overran:  # "interrupted", by the progress handler
+                raise DatabaseError(f"{conn.path}: a query of the {conn.kind} ran past "
+                                    f"{MAX_QUERY_SECONDS:g} s (are_evo.sqlite_store."
+                                    "MAX_QUERY_SECONDS): stopped") from None
+            raise
+
+    def _count(self, rows: int) -> None:
+        self._rows += rows
+        if self._rows > MAX_ROWS:
+            conn = self._bounded()
+            raise DatabaseError(f"{conn.path}: a query of the {conn.kind} gives more than "
+                                f"{MAX_ROWS} rows (are_evo.sqlite_store.MAX_ROWS): refused")
+
+    def execute(self, sql: str, parameters: Any = (), /) -> Self:
+        self._rows = 0
+        self._bounded().deadline.start()
+        return cast(Self, self._run(super().execute, sql, parameters))
+
+    def executemany(self, sql: str, parameters: Any, /) -> Self:
+        self._rows = 0
+        self._bounded().deadline.start()
+        return cast(Self, self._run(super().executemany, sql, parameters))
+
+    def executescript(self, script: str, /) -> Self:
+        self._rows = 0
+        self._bounded().deadline.start()
+        return cast(Self, self._run(super().executescript, script))
+
+    def fetchone(self) -> Any:
+        row = self._run(super().fetchone)
+        if row is not None:
+            self._count(1)
+        return row
+
+    def fetchmany(self, size: int | None = None) -> list[Any]:
+        rows = self._run(super().fetchmany, self.arraysize if size is None else size)
+        self._count(len(rows))
+        return cast(list[Any], rows)
+
+    def fetchall(self) -> list[Any]:
+        rows: list[Any] = []
+        while part := self.fetchmany(_FETCH):  # refused before all are in memory
+            rows.extend(part)
+        return rows
+
+    def __next__(self) -> Any:
+        row = self._run(super().__next__)
+        self._count(1)
+        return row
+
+
+def connect(path: Path, *, readonly: bool, immutable: bool = False,
+            kind: str = "database") -> BoundedConnection:
+    """A connection to an existing database file, waiting up to 30 s on a busy one, with
+    the time and row bounds of :class:`BoundedConnection`.
 
     Args:
         path: the file.
@@ -86,6 +232,7 @@ def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.C
         immutable: (read-only) SQLite's ``immutable=1``: no lock, no ``-wal`` or ``-shm``
             file read or made; only for a file nothing writes and whose write-ahead log
             is empty (see :meth:`SQLiteStore.open`).
+        kind: the kind of database, for the messages of the bounds.
 
     Raises:
         sqlite3.OperationalError: the file cannot be opened.
@@ -93,8 +240,10 @@ def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.C
     query = f"mode={'ro' if readonly or immutable else 'rw'}" + (
         "&immutable=1" if immutable else "")
     uri = f"{path.resolve().as_uri()}?{query}"
-    conn = sqlite3.connect(uri, uri=True, timeout=30.0)
+    conn = sqlite3.connect(uri, uri=True, timeout=30.0, factory=BoundedConnection)
+    conn.bound(path, kind)
     conn.execute("PRAGMA busy_timeout = 30000")
+    conn.execute("PRAGMA trusted_schema = OFF")  # no function with side effects in its SQL
     if not readonly:
         conn.execute("PRAGMA synchronous = FULL")  # a commit survives a power cut
     return conn
@@ -357,7 +506,7 @@ class SQLiteStore:
         finally:
             for leftover in (temp, Path(f"{temp}-wal"), Path(f"{temp}-shm")):
                 leftover.unlink(missing_ok=True)
-        return cls(connect(path, readonly=False), path, lock)
+        return cls(connect(path, readonly=False, kind=cls.FORMAT.kind), path, lock)
 
     @classmethod
     def open(cls, path: str | Path, *, readonly: bool = False) -> Self:
@@ -390,10 +539,10 @@ class SQLiteStore:
         conn = None
         try:
             if readonly and _at_rest(path):  # nothing writes it: read it as it is
-                conn = connect(path, readonly=True, immutable=True)
+                conn = connect(path, readonly=True, immutable=True, kind=kind)
                 cls._check(conn, path)
             else:
-                conn = connect(path, readonly=readonly)
+                conn = connect(path, readonly=readonly, kind=kind)
                 try:
                     cls._check(conn, path)
                 except sqlite3.OperationalError as exc:
@@ -416,7 +565,7 @@ class SQLiteStore:
 
     @classmethod
     def _immutable_reader(cls, path: Path, refused: sqlite3.OperationalError
-                          ) -> sqlite3.Connection:
+                          ) -> BoundedConnection:
         """An ``immutable`` connection to a database whose directory cannot be written,
         once it is sure that nothing writes it and its write-ahead log is empty.
 
@@ -447,7 +596,7 @@ class SQLiteStore:
                                 "before it could fold them in), and its directory cannot "
                                 "be written to fold them in now; copy the directory "
                                 "somewhere writable and read the copy")
-        conn = connect(path, readonly=True, immutable=True)
+        conn = connect(path, readonly=True, immutable=True, kind=cls.FORMAT.kind)
         try:
             cls._check(conn, path)
         except BaseException:
@@ -456,7 +605,7 @@ class SQLiteStore:
         return conn
 
     @classmethod
-    def _migrated(cls, conn: sqlite3.Connection, *, in_place: bool) -> sqlite3.Connection:
+    def _migrated(cls, conn: BoundedConnection, *, in_place: bool) -> BoundedConnection:
         """``conn``, on a database of the current version: an older file is migrated in
         place (one transaction; ``in_place``, by the driver) or copied into memory and
         migrated there (a reader's; ``conn`` is closed then).
@@ -469,7 +618,8 @@ class SQLiteStore:
         if version == form.version:
             return conn
         if not in_place:
-            copy = sqlite3.connect(":memory:")
+            copy = sqlite3.connect(":memory:", factory=BoundedConnection).bound(
+                conn.path, conn.kind)
             try:
                 conn.backup(copy)
             except BaseException:

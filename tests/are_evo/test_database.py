@@ -655,6 +655,68 @@ def test_a_version_1_run_database_as_version_1_wrote_it_opens_and_migrates(tmp_p
             assert database.rescores() == []
 
 
+def new_run(path, evaluations):
+    """A new run's database at ``path`` with ``evaluations`` rows of one genome, fast."""
+    config = RunConfig(budget=2, population=2)
+    ame = config.new_loop()
+    RunDatabase.create(path, config.to_dict(), ame.state(), executor="serial",
+                       workers=1).close()
+    with sqlite3.connect(path) as conn:
+        conn.execute("WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE "
+                     "i < ?) INSERT INTO evaluation (id, genome, fitness, status, counted, "
+                     "wall_time_s, sim_time_s, error, recorded_at) SELECT i, ?, i * 0.5, "
+                     "'ok', 1, 0.5, 1, '', i FROM n", (evaluations, ame.ask().genome.to_json()))
+    conn.close()
+    return path
+
+
+def test_a_query_past_its_time_bound_is_stopped_in_one_line(tmp_path, monkeypatch):
+    """Each statement is stopped once it has run MAX_QUERY_SECONDS (here 0: past the
+    first look at the clock, after 10000 steps of SQLite's machine): a read of a crafted
+    table that takes long is one line naming the file, and the next query runs."""
+    from are_evo import sqlite_store
+
+    path = new_run(tmp_path / "run.db", 20_000)
+    monkeypatch.setattr(sqlite_store, "MAX_QUERY_SECONDS", 0.0)
+    for readonly in (True, False):
+        with RunDatabase.open(path, readonly=readonly) as database:  # small statements run
+            assert database.run_info().status == "running"
+            for read in (database.summary, database.evaluation_ids, database.counted,
+                         database.evaluation_table, lambda: database.genomes(range(20_000))):
+                with pytest.raises(DatabaseError) as stopped:
+                    read()
+                assert str(stopped.value) == (f"{path}: a query of the run database ran past "
+                                              "0 s (are_evo.sqlite_store.MAX_QUERY_SECONDS): "
+                                              "stopped")
+            assert database.state()["budget"] == 2  # the next query runs
+    monkeypatch.setattr(sqlite_store, "MAX_QUERY_SECONDS", 60.0)
+    with RunDatabase.open(path, readonly=True) as database:
+        assert database.counted() == 20_000
+
+
+def test_a_query_past_its_row_bound_is_refused_in_one_line(tmp_path, monkeypatch):
+    """A query gives at most MAX_ROWS rows (here 13, then 12), whether fetched all at
+    once, a few at a time or one by one: beyond, the read is one line naming the file."""
+    from are_evo import sqlite_store
+
+    path = new_run(tmp_path / "run.db", 13)
+    monkeypatch.setattr(sqlite_store, "MAX_ROWS", 13)
+    with RunDatabase.open(path, readonly=True) as database:
+        assert len(database.evaluation_ids()) == len(database.evaluation_table().rows) == 13
+        assert len(database.genomes(range(20))) == database.summary().counted == 13
+    monkeypatch.setattr(sqlite_store, "MAX_ROWS", 12)
+    with RunDatabase.open(path, readonly=True) as database:
+        for read in (database.evaluation_ids, database.evaluation_table, database.summary,
+                     lambda: database.genomes(range(20)),
+                     lambda: database.query("SELECT id FROM evaluation")):
+            with pytest.raises(DatabaseError) as refused:
+                read()
+            assert str(refused.value) == (f"{path}: a query of the run database gives more "
+                                          "than 12 rows (are_evo.sqlite_store.MAX_ROWS): "
+                                          "refused")
+        assert database.counted() == 13  # one row: within the bound
+
+
 def test_sql_tokens_drop_only_white_space():
     from are_evo.sqlite_store import sql_tokens
 

@@ -232,6 +232,59 @@ def test_a_folder_that_cannot_be_written(world, capsys, monkeypatch):
     assert snapshot(world) == before
 
 
+#: A real run's database made to run SQL of its own through a table of the toolkit's name.
+CRAFTED = {"check": ("    recorded_at REAL NOT NULL\n)",  # a CHECK that fails its writes
+                     "    recorded_at REAL NOT NULL,\n    CHECK (fitness < 0.5)\n)"),
+           "generated": ("    fitness REAL,",  # a generated column that forges every score
+                         "    fitness REAL GENERATED ALWAYS AS (1.0) STORED,")}
+#: Commands that read every evaluation (``are best`` reads the fittest few).
+READERS = [("runs", "run"), ("runs", "run", "--csv", "table.csv"),
+           ("select", "run", "--threshold", 0), ("report", "run", "-o", "report")]
+
+
+@pytest.mark.parametrize("craft", ["check", "generated", "slow", "huge"])
+def test_crafted_run_databases_are_one_line(world, tmp_path, capsys, monkeypatch, craft):
+    """A run database whose table is not the toolkit's (a CHECK, a GENERATED column) is
+    refused unread by every command, the driver's too; a query that runs past its time
+    bound or gives more rows than the row bound (both lowered here, on a table of 20000
+    rows more) is stopped, by every command that reads every evaluation; each in one
+    line, nothing written."""
+    import shutil
+
+    from are_evo import sqlite_store
+
+    shutil.copytree(world / "run", tmp_path / "run")
+    path = tmp_path / "run" / "run.db"
+    conn = sqlite3.connect(path)
+    if craft in CRAFTED:
+        conn.execute("PRAGMA writable_schema = ON")
+        with conn:
+            conn.execute("UPDATE sqlite_master SET sql = replace(sql, ?, ?) WHERE name = "
+                         "'evaluation'", CRAFTED[craft])
+    else:
+        with conn:
+            conn.execute("WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n "
+                         "WHERE i < 20000) INSERT INTO evaluation SELECT e.id + 1000 * n.i, "
+                         "parent_id, genome, fitness, status, counted, wall_time_s, "
+                         "sim_time_s, worker, voxel_count, extents, wheels, limbs, sensors, "
+                         "castors, descriptor, summary, error, recorded_at FROM n, "
+                         "(SELECT * FROM evaluation LIMIT 1) AS e")
+        monkeypatch.setattr(sqlite_store, *{"slow": ("MAX_QUERY_SECONDS", 0.0),
+                                            "huge": ("MAX_ROWS", 1000)}[craft])
+    conn.close()
+    monkeypatch.chdir(tmp_path)
+    before = snapshot(tmp_path)
+    for argv in READERS + ([("best", "run", "-o", "best"), ("evolve", "run", "--resume"),
+                            ("train", "run", "--task", "hill")] if craft in CRAFTED else []):
+        status, err = call(argv, capsys)
+        assert_refused(status, err)
+        assert err.startswith("are: run/run.db: "), err
+        assert {"check": "table 'evaluation' is not as this toolkit writes it",
+                "generated": "table 'evaluation' is not as this toolkit writes it",
+                "slow": "ran past 0 s", "huge": "gives more than 1000 rows"}[craft] in err
+    assert snapshot(tmp_path) == before
+
+
 def test_export_races_and_links(tmp_path, capsys, monkeypatch):
     """A folder someone fills while ``are export`` works is left as it is, and the export
     refused in one line that names it (never a staging folder); with --overwrite too,
