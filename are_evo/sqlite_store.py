@@ -425,7 +425,8 @@ def schema_difference(form: StoreFormat, version: int, found: frozenset[SchemaOb
     """Why ``found``, the schema of a file of ``form``'s kind at ``version``, is none that
     this toolkit writes (:func:`schemas`), in words after the file's name; None if it is
     one. Objects the toolkit never writes come first (a trigger, a view), then objects it
-    writes otherwise (a table with other columns or constraints), then those missing."""
+    writes otherwise (a table with other columns or constraints), then those missing (a
+    corrupt file)."""
     if found in (choices := schemas(form, version)):
         return None
     nearest: frozenset[SchemaObject] = min(choices, key=lambda choice: len(choice ^ found))
@@ -445,8 +446,8 @@ def schema_difference(form: StoreFormat, version: int, found: frozenset[SchemaOb
                 f"version {version} (its SQL differs): refused unread, since its SQL "
                 "would run here")
     missing = [obj for obj in missing if not obj[1].startswith("sqlite_autoindex_")] or missing
-    return (f"the {form.kind} of version {version} lacks {_listed(missing)}, which this "
-            "toolkit writes: refused unread")
+    return (f"corrupt {form.kind}: it lacks {_listed(missing)}, which this toolkit writes "
+            f"at version {version}")
 
 
 def json_or_null(value: Any) -> str | None:

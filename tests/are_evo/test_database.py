@@ -625,8 +625,8 @@ def test_a_run_database_lacking_a_table_is_refused(tmp_path):
     path = crafted_run(tmp_path / "run.db", _SCHEMA_1)  # version 2 without its rescore table
     with pytest.raises(DatabaseError) as refused:
         RunDatabase.open(path, readonly=True)
-    assert str(refused.value) == (f"{path}: the run database of version 2 lacks table "
-                                  "'rescore', which this toolkit writes: refused unread")
+    assert str(refused.value) == (f"{path}: corrupt run database: it lacks table 'rescore', "
+                                  "which this toolkit writes at version 2")
     # and a version-1 file holding version 2's table
     from are_evo.evolution._database import _SCHEMA
 
