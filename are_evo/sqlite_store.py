@@ -7,10 +7,15 @@ can be read where its directory cannot be written (opened ``immutable``, see
 :meth:`SQLiteStore.open`). A new database is built in a temporary file beside it (format
 marks, schema, initial rows) and moved into place, so that it exists complete or not at
 all. Its ``application_id`` marks its kind, its ``user_version`` the schema version;
-:meth:`SQLiteStore.open` checks both. A file of an older version that the kind knows how
-to migrate (:attr:`StoreFormat.migrations`) is brought to the current version when it
-is opened: in place, in one transaction, by the driver; in a copy in memory for a
-reader, which leaves the file as it is.
+:meth:`SQLiteStore.open` checks both, and that its schema (``sqlite_master``) is one this
+toolkit writes at that version (:func:`schemas`), before anything else is read. A file
+of an older version that the kind knows how to migrate (:attr:`StoreFormat.migrations`)
+is brought to the current version when it is opened: in place, in one transaction, by
+the driver; in a copy in memory for a reader, which leaves the file as it is.
+
+Every statement on an open database has a time bound (:data:`MAX_QUERY_SECONDS`) and
+every query a row bound (:data:`MAX_ROWS`): past either, the read is one
+:class:`DatabaseError` naming the file.
 """
 
 from __future__ import annotations
@@ -18,13 +23,32 @@ from __future__ import annotations
 import fcntl
 import functools
 import json
+import math
 import os
+import re
 import sqlite3
 import textwrap
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar, Self, cast
+
+#: How long one statement on a database may run, s: SQLite's progress handler looks at
+#: the clock every :data:`_PROGRESS_STEPS` steps of its machine and stops a statement that
+#: began longer ago (its rows read since included). The toolkit's statements on a
+#: database it wrote take milliseconds; a crafted one (billions of rows to count) is
+#: stopped, and the read refused, instead of hanging the reader.
+MAX_QUERY_SECONDS = 60.0
+#: The most rows one query on a database may give (its cursor counts them as they are
+#: fetched; beyond it the read is refused): ten million, a thousand times the paper's
+#: runs (10000 evaluations) and far beyond what a run or a training job records in
+#: days; a crafted table of billions of rows is refused before it fills the memory.
+MAX_ROWS = 10_000_000
+#: Steps of SQLite's machine between two looks at the clock.
+_PROGRESS_STEPS = 10_000
+#: Rows fetched at a time by :meth:`BoundedCursor.fetchall`.
+_FETCH = 1000
 
 
 class DatabaseError(Exception):
@@ -49,6 +73,9 @@ class StoreFormat:
             brings a file of version ``version - len(migrations) + i`` to the next (it
             runs inside the transaction that then sets the new ``user_version``). The
             oldest version read is ``version - len(migrations)``.
+        old_schemas: the schema script of each older version, oldest first (one per
+            migration): what the toolkits of that version created. A file of an older
+            version must hold that schema, or one migrated from an older still.
     """
 
     application_id: int
@@ -58,6 +85,12 @@ class StoreFormat:
     driver: str
     rows: tuple[tuple[str, str], ...]
     migrations: tuple[Callable[[sqlite3.Connection], None], ...] = ()
+    old_schemas: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if len(self.old_schemas) != len(self.migrations):
+            raise ValueError(f"{self.kind}: one old schema per migration, got "
+                             f"{len(self.old_schemas)} for {len(self.migrations)}")
 
     @property
     def oldest(self) -> int:
@@ -65,8 +98,132 @@ class StoreFormat:
         return self.version - len(self.migrations)
 
 
-def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.Connection:
-    """A connection to an existing database file, waiting up to 30 s on a busy one.
+class _Deadline:
+    """The time bound of the statement a connection runs (:data:`MAX_QUERY_SECONDS`),
+    armed as each statement starts; :meth:`expired` is the connection's progress handler
+    (kept apart from the connection, so that the two hold no cycle)."""
+
+    __slots__ = ("at", "overran")
+
+    def __init__(self) -> None:
+        self.at = math.inf
+        self.overran = False
+
+    def start(self) -> None:
+        self.at = time.monotonic() + MAX_QUERY_SECONDS
+        self.overran = False
+
+    def expired(self) -> bool:
+        """Whether the statement runs past its bound (True stops it)."""
+        if time.monotonic() > self.at:
+            self.overran = True
+        return self.overran
+
+
+class BoundedConnection(sqlite3.Connection):
+    """A connection to a store's file (:func:`connect`): every statement gets
+    :data:`MAX_QUERY_SECONDS`, every query :data:`MAX_ROWS` rows; past either, a
+    :class:`DatabaseError` naming the file (``execute`` and ``cursor`` give a
+    :class:`BoundedCursor`).
+
+    Attributes:
+        path: the database file, for the messages.
+        kind: the kind of database, for the messages (e.g. ``run database``).
+    """
+
+    path: Path
+    kind: str
+    deadline: _Deadline
+
+    def bound(self, path: Path, kind: str) -> Self:
+        """Arm the bounds of this new connection, whose messages name ``path``."""
+        self.path, self.kind, self.deadline = path, kind, _Deadline()
+        self.set_progress_handler(self.deadline.expired, _PROGRESS_STEPS)
+        return self
+
+    def cursor(self, factory: Any = None) -> BoundedCursor:  # type: ignore[override]
+        """A :class:`BoundedCursor` (whatever ``factory`` says)."""
+        return super().cursor(BoundedCursor)
+
+    def execute(self, sql: str, parameters: Any = (), /) -> BoundedCursor:
+        return self.cursor().execute(sql, parameters)
+
+    def executemany(self, sql: str, parameters: Any, /) -> BoundedCursor:
+        return self.cursor().executemany(sql, parameters)
+
+    def executescript(self, script: str, /) -> BoundedCursor:
+        return self.cursor().executescript(script)
+
+
+class BoundedCursor(sqlite3.Cursor):
+    """A cursor of a :class:`BoundedConnection`: each statement it runs is stopped past
+    :data:`MAX_QUERY_SECONDS`, and the rows of each beyond :data:`MAX_ROWS` refused."""
+
+    _rows = 0
+
+    def _bounded(self) -> BoundedConnection:
+        return cast(BoundedConnection, self.connection)
+
+    def _run(self, call: Callable[..., Any], *args: Any) -> Any:
+        try:
+            return call(*args)
+        except sqlite3.OperationalError:
+            conn = self._bounded()
+            if conn.deadline.overran:  # "interrupted", by the progress handler
+                raise DatabaseError(f"{conn.path}: a query of the {conn.kind} ran past "
+                                    f"{MAX_QUERY_SECONDS:g} s (are_evo.sqlite_store."
+                                    "MAX_QUERY_SECONDS): stopped") from None
+            raise
+
+    def _count(self, rows: int) -> None:
+        self._rows += rows
+        if self._rows > MAX_ROWS:
+            conn = self._bounded()
+            raise DatabaseError(f"{conn.path}: a query of the {conn.kind} gives more than "
+                                f"{MAX_ROWS} rows (are_evo.sqlite_store.MAX_ROWS): refused")
+
+    def execute(self, sql: str, parameters: Any = (), /) -> Self:
+        self._rows = 0
+        self._bounded().deadline.start()
+        return cast(Self, self._run(super().execute, sql, parameters))
+
+    def executemany(self, sql: str, parameters: Any, /) -> Self:
+        self._rows = 0
+        self._bounded().deadline.start()
+        return cast(Self, self._run(super().executemany, sql, parameters))
+
+    def executescript(self, script: str, /) -> Self:
+        self._rows = 0
+        self._bounded().deadline.start()
+        return cast(Self, self._run(super().executescript, script))
+
+    def fetchone(self) -> Any:
+        row = self._run(super().fetchone)
+        if row is not None:
+            self._count(1)
+        return row
+
+    def fetchmany(self, size: int | None = None) -> list[Any]:
+        rows = self._run(super().fetchmany, self.arraysize if size is None else size)
+        self._count(len(rows))
+        return cast(list[Any], rows)
+
+    def fetchall(self) -> list[Any]:
+        rows: list[Any] = []
+        while part := self.fetchmany(_FETCH):  # refused before all are in memory
+            rows.extend(part)
+        return rows
+
+    def __next__(self) -> Any:
+        row = self._run(super().__next__)
+        self._count(1)
+        return row
+
+
+def connect(path: Path, *, readonly: bool, immutable: bool = False,
+            kind: str = "database") -> BoundedConnection:
+    """A connection to an existing database file, waiting up to 30 s on a busy one, with
+    the time and row bounds of :class:`BoundedConnection`.
 
     Args:
         path: the file.
@@ -75,6 +232,7 @@ def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.C
         immutable: (read-only) SQLite's ``immutable=1``: no lock, no ``-wal`` or ``-shm``
             file read or made; only for a file nothing writes and whose write-ahead log
             is empty (see :meth:`SQLiteStore.open`).
+        kind: the kind of database, for the messages of the bounds.
 
     Raises:
         sqlite3.OperationalError: the file cannot be opened.
@@ -82,8 +240,10 @@ def connect(path: Path, *, readonly: bool, immutable: bool = False) -> sqlite3.C
     query = f"mode={'ro' if readonly or immutable else 'rw'}" + (
         "&immutable=1" if immutable else "")
     uri = f"{path.resolve().as_uri()}?{query}"
-    conn = sqlite3.connect(uri, uri=True, timeout=30.0)
+    conn = sqlite3.connect(uri, uri=True, timeout=30.0, factory=BoundedConnection)
+    conn.bound(path, kind)
     conn.execute("PRAGMA busy_timeout = 30000")
+    conn.execute("PRAGMA trusted_schema = OFF")  # no function with side effects in its SQL
     if not readonly:
         conn.execute("PRAGMA synchronous = FULL")  # a commit survives a power cut
     return conn
@@ -190,15 +350,104 @@ def reading(method: Callable[..., Any]) -> Callable[..., Any]:
     return read
 
 
+#: SQL text as SQLite splits it into tokens, for :func:`sql_tokens`: a quoted string or
+#: name (``'...'``, ``"..."``, `` `...` ``, ``[...]``), a comment, a run of the characters
+#: of names, numbers and keywords (SQLite's: letters, digits, ``_``, ``$`` and every
+#: character beyond ASCII), or any other single character (an operator, a parenthesis),
+#: with SQLite's white space (space, tab, newline, form feed, carriage return) between.
+_TOKEN = re.compile(r"""'(?:[^']|'')*'?|"(?:[^"]|"")*"?|`(?:[^`]|``)*`?|\[[^\]]*\]?"""
+                    r"|--[^\n]*|/\*.*?(?:\*/|\Z)|[\w$\x80-\U0010ffff]+|[^ \t\n\f\r]", re.S)
+
+#: One object of a schema, as :func:`schema_of` compares it: sqlite_master's type, name
+#: and table, and its SQL's tokens (None for an index SQLite makes for a constraint).
+SchemaObject = tuple[str, str, str, tuple[str, ...] | None]
+
+
+def sql_tokens(sql: Any) -> tuple[str, ...] | None:
+    """The tokens of an object's SQL text in sqlite_master (None for none).
+
+    Two texts with the same tokens are the same statement to SQLite: only the white space
+    between tokens is dropped, which SQLite ignores. That is all that tells a file's
+    schema from this toolkit's script: SQLite stores each ``CREATE`` statement as it was
+    written, and its ``ALTER TABLE ... ADD COLUMN`` splices the new column into that text
+    (``error TEXT NOT NULL, stop_rule TEXT)``). Keywords are compared as written too
+    (``not null`` is not ``NOT NULL``): the toolkit always writes them one way.
+    """
+    return None if sql is None else tuple(_TOKEN.findall(str(sql)))
+
+
+def _text(value: Any) -> str:
+    """A text of sqlite_master as it is stored (read as bytes: text that is not UTF-8
+    keeps its bytes as surrogates, which no SQL of the toolkit's holds)."""
+    return value.decode("utf-8", "surrogateescape") if isinstance(value, bytes) else str(value)
+
+
+def schema_of(conn: sqlite3.Connection) -> frozenset[SchemaObject]:
+    """Every object in the schema of ``conn``'s database (:data:`SchemaObject`)."""
+    rows = conn.execute("SELECT CAST(type AS BLOB), CAST(name AS BLOB), "
+                        "CAST(tbl_name AS BLOB), CAST(sql AS BLOB) FROM sqlite_master")
+    return frozenset((_text(kind), _text(name), _text(table),
+                      None if sql is None else sql_tokens(_text(sql)))
+                     for kind, name, table, sql in rows)
+
+
 @functools.cache
-def _schema_objects(schema: str) -> frozenset[tuple[str, str]]:
-    """The (type, name) of every table and index a schema script creates."""
-    conn = sqlite3.connect(":memory:")
-    try:
-        conn.executescript(schema)
-        return frozenset(conn.execute("SELECT type, name FROM sqlite_master"))
-    finally:
-        conn.close()
+def schemas(form: StoreFormat, version: int) -> tuple[frozenset[SchemaObject], ...]:
+    """The schemas that a file of ``form``'s kind at ``version`` holds when this toolkit
+    wrote it: created at ``version``, or created at an older version (its script in
+    :attr:`StoreFormat.old_schemas`) and migrated to ``version`` by the steps of
+    :attr:`StoreFormat.migrations`, each made in memory the way the toolkit makes them."""
+    found: dict[frozenset[SchemaObject], None] = {}
+    for old in range(form.oldest, version + 1):
+        conn = sqlite3.connect(":memory:")
+        try:
+            conn.executescript(form.schema if old == form.version
+                               else form.old_schemas[old - form.oldest])
+            for step in form.migrations[old - form.oldest:version - form.oldest]:
+                step(conn)
+            found[schema_of(conn)] = None
+        finally:
+            conn.close()
+    return tuple(found)
+
+
+def _named(objects: Iterable[SchemaObject]) -> dict[str, SchemaObject]:
+    return {obj[1]: obj for obj in objects}
+
+
+def _listed(objects: Iterable[SchemaObject]) -> str:
+    names = sorted(f"{kind} {name!r}" for kind, name, _, _ in objects)
+    return ", ".join(names[:3]) + (", ..." if len(names) > 3 else "")
+
+
+def schema_difference(form: StoreFormat, version: int, found: frozenset[SchemaObject]
+                      ) -> str | None:
+    """Why ``found``, the schema of a file of ``form``'s kind at ``version``, is none that
+    this toolkit writes (:func:`schemas`), in words after the file's name; None if it is
+    one. Objects the toolkit never writes come first (a trigger, a view), then objects it
+    writes otherwise (a table with other columns or constraints), then those missing (a
+    corrupt file)."""
+    if found in (choices := schemas(form, version)):
+        return None
+    nearest: frozenset[SchemaObject] = min(choices, key=lambda choice: len(choice ^ found))
+    want = _named(nearest)
+    have = _named(found)
+    foreign = [obj for name, obj in have.items() if name not in want]
+    other = [obj for name, obj in have.items() if name in want and obj != want[name]]
+    missing = [obj for name, obj in want.items() if name not in have]
+    if other:  # SQLite names the index of a UNIQUE constraint sqlite_autoindex_TABLE_N:
+        # its table's SQL differs, which says more
+        foreign = [obj for obj in foreign if not obj[1].startswith("sqlite_autoindex_")]
+    if foreign:  # a trigger or a view is SQL that would run in this process
+        return (f"the {form.kind} holds what this toolkit never writes ({_listed(foreign)}): "
+                "refused unread, since its SQL would run here")
+    if other:  # a CHECK that fails the toolkit's writes, a GENERATED column that forges
+        return (f"the {form.kind}'s {_listed(other)} is not as this toolkit writes it at "
+                f"version {version} (its SQL differs): refused unread, since its SQL "
+                "would run here")
+    missing = [obj for obj in missing if not obj[1].startswith("sqlite_autoindex_")] or missing
+    return (f"corrupt {form.kind}: it lacks {_listed(missing)}, which this toolkit writes "
+            f"at version {version}")
 
 
 def json_or_null(value: Any) -> str | None:
@@ -258,7 +507,7 @@ class SQLiteStore:
         finally:
             for leftover in (temp, Path(f"{temp}-wal"), Path(f"{temp}-shm")):
                 leftover.unlink(missing_ok=True)
-        return cls(connect(path, readonly=False), path, lock)
+        return cls(connect(path, readonly=False, kind=cls.FORMAT.kind), path, lock)
 
     @classmethod
     def open(cls, path: str | Path, *, readonly: bool = False) -> Self:
@@ -291,10 +540,10 @@ class SQLiteStore:
         conn = None
         try:
             if readonly and _at_rest(path):  # nothing writes it: read it as it is
-                conn = connect(path, readonly=True, immutable=True)
+                conn = connect(path, readonly=True, immutable=True, kind=kind)
                 cls._check(conn, path)
             else:
-                conn = connect(path, readonly=readonly)
+                conn = connect(path, readonly=readonly, kind=kind)
                 try:
                     cls._check(conn, path)
                 except sqlite3.OperationalError as exc:
@@ -310,13 +559,14 @@ class SQLiteStore:
             if lock is not None:
                 os.close(lock)
             if isinstance(exc, sqlite3.DatabaseError):
-                raise DatabaseError(f"{path}: corrupt or not a {kind} ({exc})") from None
+                detail = textwrap.shorten(str(exc), 200, placeholder="...")
+                raise DatabaseError(f"{path}: corrupt or not a {kind} ({detail})") from None
             raise
         return cls(conn, path, lock)
 
     @classmethod
     def _immutable_reader(cls, path: Path, refused: sqlite3.OperationalError
-                          ) -> sqlite3.Connection:
+                          ) -> BoundedConnection:
         """An ``immutable`` connection to a database whose directory cannot be written,
         once it is sure that nothing writes it and its write-ahead log is empty.
 
@@ -347,7 +597,7 @@ class SQLiteStore:
                                 "before it could fold them in), and its directory cannot "
                                 "be written to fold them in now; copy the directory "
                                 "somewhere writable and read the copy")
-        conn = connect(path, readonly=True, immutable=True)
+        conn = connect(path, readonly=True, immutable=True, kind=cls.FORMAT.kind)
         try:
             cls._check(conn, path)
         except BaseException:
@@ -356,7 +606,7 @@ class SQLiteStore:
         return conn
 
     @classmethod
-    def _migrated(cls, conn: sqlite3.Connection, *, in_place: bool) -> sqlite3.Connection:
+    def _migrated(cls, conn: BoundedConnection, *, in_place: bool) -> BoundedConnection:
         """``conn``, on a database of the current version: an older file is migrated in
         place (one transaction; ``in_place``, by the driver) or copied into memory and
         migrated there (a reader's; ``conn`` is closed then).
@@ -369,7 +619,8 @@ class SQLiteStore:
         if version == form.version:
             return conn
         if not in_place:
-            copy = sqlite3.connect(":memory:")
+            copy = sqlite3.connect(":memory:", factory=BoundedConnection).bound(
+                conn.path, conn.kind)
             try:
                 conn.backup(copy)
             except BaseException:
@@ -392,8 +643,10 @@ class SQLiteStore:
 
     @classmethod
     def _check(cls, conn: sqlite3.Connection, path: Path) -> None:
-        """Raise DatabaseError unless ``conn`` is on a database of this kind and of a
-        version this toolkit reads (the current one, or one it migrates)."""
+        """Raise DatabaseError unless ``conn`` is on a database of this kind, of a version
+        this toolkit reads (the current one, or one it migrates), whose schema is one the
+        toolkit writes at that version (:func:`schema_difference`), with its one-row
+        tables' rows."""
         form = cls.FORMAT
         (app,), (version,) = (conn.execute(f"PRAGMA {p}").fetchone()
                               for p in ("application_id", "user_version"))
@@ -404,15 +657,12 @@ class SQLiteStore:
                 f"versions {form.oldest} to {form.version}"
             raise DatabaseError(f"{path}: {form.kind} version {version}; this toolkit "
                                 f"reads {versions}")
-        found = set(conn.execute("SELECT type, name FROM sqlite_master"))
-        foreign = sorted(f"{kind} {name!r}" for kind, name in found - _schema_objects(form.schema)
-                         if not name.startswith("sqlite_autoindex_"))
-        if foreign:  # a trigger or a view is SQL that would run in this process
-            raise DatabaseError(f"{path}: the {form.kind} holds what this toolkit never writes "
-                                f"({', '.join(foreign[:3])}{', ...' if len(foreign) > 3 else ''}"
-                                "): refused unread, since its SQL would run here")
+        why = schema_difference(form, version, schema_of(conn))
+        if why is not None:
+            raise DatabaseError(f"{path}: {why}")
         for table, what in form.rows:
-            if conn.execute(f"SELECT count(*) FROM {table}").fetchone()[0] != 1:
+            if conn.execute(f"SELECT count(*) FROM (SELECT 1 FROM {table} LIMIT 2)"
+                            ).fetchone()[0] != 1:
                 raise DatabaseError(f"{path}: the {form.kind} has no {what}")
 
     def close(self) -> None:
