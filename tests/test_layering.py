@@ -8,7 +8,7 @@
 
 and inside ``are_evo``::
 
-    executors, sqlite_store, version, bundle_folders, run_log  (the floor: none of the rest)
+    executors, sqlite_store, sqlite_schema, version, bundle_folders, run_log  (the floor)
       <--  evolution  <--  downstream  <--  campaign  <--  report  <--  cli
                                        <--  run_status, progress, config_file, tracking
 
@@ -58,6 +58,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_evo.campaign": ("are_evo.report",),
     "are_evo.executors": _ABOVE_THE_FLOOR,
     "are_evo.sqlite_store": _ABOVE_THE_FLOOR,
+    "are_evo.sqlite_schema": _ABOVE_THE_FLOOR,
     "are_evo.version": _ABOVE_THE_FLOOR,
     "are_evo.bundle_folders": _ABOVE_THE_FLOOR,
     "are_evo.run_log": _ABOVE_THE_FLOOR,

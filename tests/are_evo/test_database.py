@@ -718,7 +718,7 @@ def test_a_query_past_its_row_bound_is_refused_in_one_line(tmp_path, monkeypatch
 
 
 def test_sql_tokens_drop_only_white_space():
-    from are_evo.sqlite_store import sql_tokens
+    from are_evo.sqlite_schema import sql_tokens
 
     assert sql_tokens("CREATE TABLE t (a INTEGER NOT NULL)") == \
         sql_tokens("CREATE  TABLE\tt(\r\n a INTEGER NOT NULL )") == \
