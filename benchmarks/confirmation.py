@@ -128,6 +128,12 @@ def bodies(runs) -> str:
             + ", ".join(f"{np.mean(v):.1f} {key}" for key, v in counts.items()))
 
 
+def _testable(a: list[float] | None, b: list[float] | None) -> bool:
+    """Whether two arms' values can be compared: the permutation test needs two runs in
+    each."""
+    return a is not None and b is not None and min(len(a), len(b)) >= 2
+
+
 def _verdict(a: list[float], b: list[float], adjusted: float) -> str:
     if adjusted >= 0.05:
         return "not confirmed"
@@ -141,9 +147,10 @@ def _family(title: str, endpoints: dict[str, dict[str, list[float]]],
     from are_evo.report import holm, permutation_test
 
     family = [(name, other) for name in names for other in ("mefc", "mefc-are")
-              if endpoints["mehk"].get(name) and endpoints[other].get(name)]
+              if _testable(endpoints["mehk"].get(name), endpoints[other].get(name))]
     raw = [permutation_test(endpoints["mehk"][n], endpoints[o][n]) for n, o in family]
-    lines = [f"{title}: {len(family)} of {2 * len(names)} hypotheses testable so far"]
+    lines = [f"{title}: {len(family)} of {2 * len(names)} hypotheses testable so far (a "
+             "test needs two runs of each arm)"]
     verdicts = {}
     for (name, other), p, adjusted in zip(family, raw, holm(raw) if raw else [], strict=True):
         a, b = endpoints["mehk"][name], endpoints[other][name]
@@ -210,7 +217,7 @@ def reading(records: Path) -> list[str]:
     for controller in CROSS:
         for other in ("mefc", "mefc-are"):
             a, b = endpoints["mehk"][controller], endpoints[other][controller]
-            if a and b:
+            if _testable(a, b):
                 lines.append(f"  cross-evaluation under {controller}, mehk against {other}: "
                              f"means {np.mean(a):.3f} against {np.mean(b):.3f}; exact "
                              f"permutation p = {permutation_test(a, b):.4g} (unadjusted)")

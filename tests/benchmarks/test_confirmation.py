@@ -99,3 +99,14 @@ def test_the_organ_entropy_counts_combinations_in_bits():
     measures = confirmation.diversity(run)
     assert measures["entropy"] == pytest.approx(2.0)  # 4 combinations, equally often
     assert np.isnan(measures["front sparsity"]) and measures["voxels"] == 3.5
+
+
+def test_a_family_tests_only_arms_with_two_runs_each():
+    one = {"mehk": {"P": [0.5]}, "mefc": {"P": [0.3]}, "mefc-are": {"P": []}}
+    assert confirmation._family("H1", one, ("P",)) == [
+        "H1: 0 of 2 hypotheses testable so far (a test needs two runs of each arm)"]
+    two = {"mehk": {"P": [0.5, 0.6]}, "mefc": {"P": [0.3, 0.2]}, "mefc-are": {"P": [0.4]}}
+    head, line = confirmation._family("H1", two, ("P",))
+    assert head.startswith("H1: 1 of 2") and line.startswith("  P, mehk against mefc (2 "
+                                                             "against 2 runs)")
+    assert line.endswith("exact permutation p = 0.3333, Holm 0.3333 over 1: not confirmed")
