@@ -174,6 +174,15 @@ def check_robot_name(name: Any) -> str:
 # -- configuration and jobs -----------------------------------------------------------
 
 
+MAX_TRAIN_POPULATION = 10_000
+"""The largest NCMA-ES population (and IPOP maximum) a training may have: CMA-ES keeps a
+generation's candidates in memory and the database stores each one; the paper's is 50."""
+MAX_TRAIN_BUDGET = 1_000_000
+"""The largest budget of one job: its candidates are rows of the training database, read
+in bounded queries (:data:`are_evo.sqlite_store.MAX_ROWS`); the paper's is 10000."""
+MAX_TRAIN_HELP = "are_evo.downstream._train_database.MAX_TRAIN_POPULATION and MAX_TRAIN_BUDGET"
+
+
 @dataclass(frozen=True)
 class TrainConfig(StopRules):
     """Everything that decides a training's results (stored in ``train.config``).
@@ -221,6 +230,11 @@ class TrainConfig(StopRules):
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"{name} must be an integer of at least {least}, got "
                                  f"{value!r}")
+        for name, most in (("budget", MAX_TRAIN_BUDGET), ("population", MAX_TRAIN_POPULATION),
+                           ("max_population", MAX_TRAIN_POPULATION)):
+            if getattr(self, name) > most:
+                raise ValueError(f"{name} {getattr(self, name)} is above {most}, the most a "
+                                 f"training holds ({MAX_TRAIN_HELP})")
         if self.duration is not None and not (math.isfinite(self.duration)
                                               and self.duration > 0):
             raise ValueError(f"duration must be positive seconds (or None for the task's), "

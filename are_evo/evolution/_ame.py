@@ -39,6 +39,19 @@ from are_evo.evolution._evaluation import METHODS, TASK
 from are_sim import TASKS, get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
 
+MAX_POPULATION = 10_000
+"""The largest population a run may have: its initial genomes are drawn when the run
+starts and wait in the run state, stored with every commit (a few kB each), so 10000 keep
+each commit under some 50 MB; the paper's population is 100."""
+MAX_BUDGET = 1_000_000
+"""The largest budget a run may have: a run's evaluations are read in one query, which
+the run database bounds at ten million rows (:data:`are_evo.sqlite_store.MAX_ROWS`), and
+this leaves room for nine uncounted (non-viable) evaluations per counted one; the
+paper's budget is 10000."""
+_LIMITS = (("population", MAX_POPULATION, "the run state holds the initial genomes until "
+            "they are evaluated (are_evo.evolution._ame.MAX_POPULATION)"),
+           ("budget", MAX_BUDGET, "a run's evaluations are read in one bounded query "
+            "(are_evo.evolution._ame.MAX_BUDGET)"))
 STATE_FORMAT = "are-ame-state"
 STATE_VERSION = 1
 
@@ -295,9 +308,10 @@ class RunConfig:
             be read, not resumed (:attr:`recorded_physics`).
 
     Raises:
-        ValueError: an unknown method or task, sizes below 1, a budget below the
-            population, a duration that is not a positive number, a physics step that
-            does not divide the control period.
+        ValueError: an unknown method or task, sizes below 1, a population above
+            :data:`MAX_POPULATION` or a budget above :data:`MAX_BUDGET`, a budget below
+            the population, a duration that is not a positive number, a physics step
+            that does not divide the control period.
     """
 
     # each field's help sentence (its metadata) is the one ``are`` shows for its option:
@@ -338,6 +352,9 @@ class RunConfig:
         for name in ("population", "tournament", "budget"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        for name, most, why in _LIMITS:
+            if getattr(self, name) > most:
+                raise ValueError(f"{name} {getattr(self, name)} is above {most}: {why}")
         if self.budget < self.population:
             raise ValueError(f"budget {self.budget} is below the population {self.population}")
         if not (math.isfinite(self.duration) and self.duration > 0):

@@ -320,6 +320,11 @@ def test_resume_and_start_refusals(tmp_path, design_json):
         TrainJob("roller", "explore", design_json)
     with pytest.raises(ValueError, match="population"):
         TrainConfig(population=1)
+    for field, value in (("population", 10**9), ("max_population", 20_000),
+                         ("budget", 10**7)):  # nothing is allocated before the check
+        with pytest.raises(ValueError, match=f"{field} {value} is above .*, the most a "
+                                             "training holds"):
+            TrainConfig(**{field: value})
 
 
 def test_a_training_started_with_the_indented_design_layout_resumes(tmp_path, design_json):

@@ -226,6 +226,9 @@ def test_process_run_and_finished_resume(tmp_path, capsys):
     (["--workers", 0], "--workers: expected a whole number from 1"),
     (["--executor", "serial", "--workers", 2], "serial executor runs one"),
     (["--resume"], "no run database here"),
+    (["--population", 10**9, "--budget", 10**9],  # refused before anything is drawn
+     "population 1000000000 is above 10000: the run state holds the initial genomes"),
+    (["--budget", 10**7], "budget 10000000 is above 1000000: a run's evaluations are read"),
 ])
 def test_refused_configurations(tmp_path, capsys, argv, message):
     assert run("evolve", tmp_path / "run", *argv) == 2
