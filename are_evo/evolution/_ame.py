@@ -39,10 +39,11 @@ from are_evo.evolution._evaluation import METHODS, TASK
 from are_sim import TASKS, get_task
 from are_sim.profiles import DEFAULT_PROFILE, get_profile
 
-MAX_POPULATION = 10_000
+MAX_POPULATION = 1_000
 """The largest population a run may have: its initial genomes are drawn when the run
-starts and wait in the run state, stored with every commit (a few kB each), so 10000 keep
-each commit under some 50 MB; the paper's population is 100."""
+starts and wait in the run state, which is stored with every commit (about 3.3 kB a
+genome), so a population of 1000 writes some 3 MB per commit at the start and 1.7 GB over
+its first 1000 commits (10000 would write 165 GB); the paper's population is 100."""
 MAX_BUDGET = 1_000_000
 """The largest budget a run may have: a run's evaluations are read in one query, which
 the run database bounds at ten million rows (:data:`are_evo.sqlite_store.MAX_ROWS`), and
