@@ -27,8 +27,8 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
-from collections.abc import Collection, Iterable, Mapping, Sequence
-from dataclasses import dataclass, fields
+from collections.abc import Collection, Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,7 +36,7 @@ import numpy as np
 
 from are_design.errors import FormatError
 from are_design.genome import Genome
-from are_evo.evolution._table import AXES, EvaluationTable, summary_columns
+from are_evo.evolution._table import AXES, Evaluations, EvaluationTable, summary_columns
 from are_evo.sqlite_store import (
     DatabaseError,
     SQLiteStore,
@@ -240,50 +240,6 @@ class RunSummary:
     def finished(self) -> bool:
         """Whether the whole budget is counted."""
         return self.counted >= self.budget
-
-
-@dataclass(frozen=True, eq=False)
-class Evaluations:
-    """A run's counted evaluations that have a score, as aligned arrays in id order.
-
-    Attributes:
-        ids: evaluation ids, (n,) int64.
-        fitness: exploration scores, (n,).
-        ok: whether the episode's status was ``ok`` (else unstable or failed), (n,) bool.
-        wall_time_s: each evaluation's wall time, s, (n,).
-        voxel_count: voxels of the chassis, (n,) (NaN where unknown).
-        extents: chassis extents x, y, z, m, (n, 3) (NaN where unknown).
-        organs: organ count column (``wheels``, ``limbs``, ``sensors``, ``castors``) ->
-            counts, (n,) (NaN where unknown).
-    """
-
-    ids: np.ndarray
-    fitness: np.ndarray
-    ok: np.ndarray
-    wall_time_s: np.ndarray
-    voxel_count: np.ndarray
-    extents: np.ndarray
-    organs: dict[str, np.ndarray]
-
-    def __len__(self) -> int:
-        return len(self.ids)
-
-    @classmethod
-    def concatenate(cls, parts: Sequence[Evaluations]) -> Evaluations:
-        """The evaluations of several runs, one after the other (ids repeat across runs).
-
-        Raises:
-            ValueError: no parts, or parts with other organ columns.
-        """
-        if not parts:
-            raise ValueError("pass at least one Evaluations to concatenate")
-        if any(p.organs.keys() != parts[0].organs.keys() for p in parts):
-            raise ValueError("the parts have other organ columns; concatenate runs of one "
-                             "kind of record")
-        arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
-                  for f in fields(cls) if f.name != "organs"}
-        return cls(**arrays, organs={k: np.concatenate([p.organs[k] for p in parts])
-                                     for k in parts[0].organs})
 
 
 _ROW_COLUMNS = ("id, parent_id, fitness, status, counted, voxel_count, wheels, limbs, "

@@ -1,14 +1,18 @@
 """A run's evaluations as one flat table (:meth:`RunDatabase.evaluation_table
 <are_evo.evolution.RunDatabase.evaluation_table>`), for pandas and spreadsheets: the rows,
-their CSV and JSON forms, and how an episode summary becomes columns."""
+their CSV and JSON forms, and how an episode summary becomes columns; a run's counted
+evaluations as aligned arrays (:class:`Evaluations`)."""
 
 from __future__ import annotations
 
 import csv
 import io
 import json
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
 from typing import Any
+
+import numpy as np
 
 from exports.files import spreadsheet_cell
 
@@ -73,3 +77,47 @@ def summary_columns(summary: dict[str, Any]) -> dict[str, Any]:
               and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
             columns |= {f"summary.{key}.{axis}": v for axis, v in zip(AXES, value, strict=False)}
     return columns
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluations:
+    """A run's counted evaluations that have a score, as aligned arrays in id order.
+
+    Attributes:
+        ids: evaluation ids, (n,) int64.
+        fitness: exploration scores, (n,).
+        ok: whether the episode's status was ``ok`` (else unstable or failed), (n,) bool.
+        wall_time_s: each evaluation's wall time, s, (n,).
+        voxel_count: voxels of the chassis, (n,) (NaN where unknown).
+        extents: chassis extents x, y, z, m, (n, 3) (NaN where unknown).
+        organs: organ count column (``wheels``, ``limbs``, ``sensors``, ``castors``) ->
+            counts, (n,) (NaN where unknown).
+    """
+
+    ids: np.ndarray
+    fitness: np.ndarray
+    ok: np.ndarray
+    wall_time_s: np.ndarray
+    voxel_count: np.ndarray
+    extents: np.ndarray
+    organs: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[Evaluations]) -> Evaluations:
+        """The evaluations of several runs, one after the other (ids repeat across runs).
+
+        Raises:
+            ValueError: no parts, or parts with other organ columns.
+        """
+        if not parts:
+            raise ValueError("pass at least one Evaluations to concatenate")
+        if any(p.organs.keys() != parts[0].organs.keys() for p in parts):
+            raise ValueError("the parts have other organ columns; concatenate runs of one "
+                             "kind of record")
+        arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
+                  for f in fields(cls) if f.name != "organs"}
+        return cls(**arrays, organs={k: np.concatenate([p.organs[k] for p in parts])
+                                     for k in parts[0].organs})
