@@ -15,6 +15,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TextIO
 
+from are_evo.evolution._budget import budget_text
 from are_evo.evolution._database import EvaluationTable, RunDatabase
 from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.run_log import terminal_safe
@@ -74,7 +75,8 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
         status = "stopped without finishing (killed?): continue it with resume=True"
     counts = summary.by_status
     lines = [
-        f"run:       {config['method']}, budget {config['budget']}, population "
+        f"run:       {config['method']}, {budget_text(config['budget'], info.extensions)}, "
+        f"population "
         f"{config['population']}, tournament {config['tournament']}, {config['duration']:g} s "
         f"episodes of {config['task']}, seed {info.seed}",
         f"status:    {status}; started {_stamp(info.started)}, ended {_stamp(info.ended)}; "

@@ -58,7 +58,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
         try:
             summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
                              address=args.address, resume=resume, on_record=view,
-                             trust_task=trust_task)
+                             trust_task=trust_task, budget=args.budget if resume else None)
         except KeyboardInterrupt:
             view.interrupted()
             return 130

@@ -2,6 +2,7 @@
 lazily."""
 
 from ._ame import AME, Candidate, RunConfig
+from ._budget import BudgetExtension
 from ._database import (
     DatabaseError,
     EvaluationRow,
@@ -19,6 +20,7 @@ from ._run import RunProgress, evolve, export_best, plan_run, run_config
 __all__ = [
     "AME",
     "METHODS",
+    "BudgetExtension",
     "Candidate",
     "DatabaseError",
     "EvaluationRow",

@@ -4,7 +4,8 @@ Written by the driver only (it holds an exclusive lock on ``run.db.lock`` while 
 database is open for writing, released when the driver ends, however it ends), readable
 by anyone while the run goes on. Tables:
 
-* ``run``: one row: the full configuration (JSON), the seed, the package versions,
+* ``run``: one row: the full configuration (JSON, with the history of the budget's
+  extensions, :mod:`._budget`), the seed, the package versions,
   start and end times, the status (``running``, ``interrupted``, ``finished``), the
   executor and workers of the latest session;
 * ``evaluation``: one row per finished evaluation, ``id`` = the candidate's id: parent,
@@ -36,6 +37,7 @@ import numpy as np
 
 from are_design.errors import FormatError
 from are_design.genome import Genome
+from are_evo.evolution._budget import BudgetExtension, extended, split_extensions
 from are_evo.evolution._table import AXES, Evaluations, EvaluationTable, summary_columns
 from are_evo.sqlite_store import (
     DatabaseError,
@@ -142,6 +144,8 @@ class RunInfo:
         started, ended: Unix times (ended None while not finished or interrupted).
         status: ``running`` (or killed), ``interrupted`` or ``finished``.
         executor, workers: those of the latest session.
+        extensions: the raises of its budget, oldest first (:mod:`._budget`; ``config``
+            holds the budget after the last, and not this history).
     """
 
     config: dict[str, Any]
@@ -152,6 +156,7 @@ class RunInfo:
     status: str
     executor: str | None
     workers: int | None
+    extensions: tuple[BudgetExtension, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -365,6 +370,22 @@ class RunDatabase(SQLiteStore):
             if self._conn.execute("SELECT changes()").fetchone()[0] != 1:
                 raise sqlite3.IntegrityError(f"no evaluation {evaluation_id} to re-score")
 
+    def extend_budget(self, budget: int, state: Mapping[str, Any]) -> None:
+        """Commit a raise of the run's budget (:mod:`._budget`): the stored configuration's
+        budget, with the extension in its history, and the loop's state, together.
+
+        Args:
+            budget: the new budget (:func:`._budget.check_budget` checked it).
+            state: the loop's state with that budget.
+        """
+        with self._conn:
+            (text,) = self._conn.execute("SELECT config FROM run WHERE id = 1").fetchone()
+            now = time.time()
+            config = extended(json.loads(text), budget, int(state["counted"]), now)
+            self._conn.execute("UPDATE run SET config = ? WHERE id = 1", (json.dumps(config),))
+            self._conn.execute("UPDATE state SET ame = ?, saved_at = ? WHERE id = 1",
+                               (json.dumps(dict(state)), now))
+
     def set_status(self, status: str, *, executor: str | None = None,
                    workers: int | None = None) -> None:
         """Mark the run ``running`` (a session starts), ``interrupted`` or ``finished``.
@@ -389,8 +410,12 @@ class RunDatabase(SQLiteStore):
         config, seed, versions, started, ended, status, executor, workers = \
             self._conn.execute("SELECT config, seed, versions, started, ended, status, "
                                "executor, workers FROM run WHERE id = 1").fetchone()
-        return RunInfo(json.loads(config), seed, json.loads(versions), started, ended,
-                       status, executor, workers)
+        try:
+            plain, extensions = split_extensions(json.loads(config))
+        except (TypeError, KeyError) as exc:
+            raise DatabaseError(f"{self.path}: corrupt budget history ({exc})") from None
+        return RunInfo(plain, seed, json.loads(versions), started, ended, status, executor,
+                       workers, extensions)
 
     @reading
     def state(self) -> dict[str, Any]:

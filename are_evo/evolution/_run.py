@@ -27,6 +27,7 @@ from are_design import Catalogue, Printer, decode
 from are_design.grid import DEFAULT_VOXEL_SIZE
 from are_evo.bundle_folders import check_out, prune_stale
 from are_evo.evolution._ame import AME, Candidate, RunConfig, is_custom_task
+from are_evo.evolution._budget import check_budget
 from are_evo.evolution._database import (
     FILENAME,
     DatabaseError,
@@ -116,9 +117,10 @@ def _untrusted_task(path: str | Path, task: str) -> str:
 def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
            executor: Executor | str = "process", workers: int | None = None,
            address: str | None = None, resume: bool = False, trust_task: bool = False,
+           budget: int | None = None,
            on_record: Callable[[RunProgress], None] | None = None) -> RunSummary:
     """Run an evolution to the end of its budget, recording every result in
-    ``run_dir/run.db``; or continue a stopped one.
+    ``run_dir/run.db``; or continue a stopped one, or extend a run (``budget``).
 
     Ctrl-C (KeyboardInterrupt) abandons the evaluations in flight, marks the run
     ``interrupted`` and is passed on; everything told before it is committed.
@@ -126,7 +128,8 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
     Args:
         run_dir: the run directory: new or empty for a new run (created if needed).
         config: the configuration of a new run (default :class:`RunConfig`'s); on
-            resume, None keeps the stored one, and one given must equal it.
+            resume, None keeps the stored one, and one given must equal it (with
+            ``budget``, its budget may be the stored one or ``budget``).
         executor: where evaluations run: an :class:`~are_evo.executors.Executor` (left
             open), or a name for :func:`~are_evo.executors.make_executor` (started with
             ``workers`` and ``address`` once every check has passed, closed here).
@@ -139,6 +142,10 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
             again); a shipped task (:data:`are_sim.TASKS`) needs no trust, nor does a
             finished run (nothing is evaluated, nothing imported). A run directory
             someone sent you may name any module: resume it only if you trust it.
+        budget: on resume, the run's budget from now on: at least the stored one; a
+            larger one extends the run (finished or stopped), recorded in its database
+            with the loop's state (:attr:`RunInfo.extensions`). With one worker, a run
+            extended from B to N evaluates exactly what a run started with N does.
         on_record: called once when the session starts (``last`` None) and after each
             committed result, with a :class:`RunProgress`.
 
@@ -150,7 +157,8 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
             ``resume=True``), a resume of another configuration, a resume of a run whose
             custom task is neither trusted nor named again (``PATH: the run's task
             'pkg.mod:factory' is code (a Python module); resuming imports it: ...``), a
-            stored task that cannot be imported, or a bad executor.
+            stored task that cannot be imported, a bad executor, a ``budget`` for a new
+            run or below the stored one (a :class:`KeptConfigError`).
         DatabaseError: the run database cannot be read (resume), is corrupt, or another
             driver holds it.
         KeyboardInterrupt: passed on once the run is marked ``interrupted``.
@@ -161,7 +169,7 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         stack.callback(log.close)
         database: RunDatabase | None = None
         if resume:
-            database, ame, config = _resumed(run_dir, config, trust_task)
+            database, ame, config = _resumed(run_dir, config, trust_task, budget)
             stack.enter_context(database)
             if ame.done:  # nothing left to evaluate: no executor to start
                 database.set_status("finished")
@@ -170,6 +178,9 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
                 _log_end(log, "finished", config, ame)
                 return database.summary()
         else:
+            if budget is not None:
+                raise ValueError("budget: extends a resumed run (resume=True); a new run "
+                                 "takes its budget from its configuration")
             config = config or RunConfig()
             check_new_run_dir(run_dir)
         if workers is not None:  # more workers than evaluations would only wait
@@ -185,6 +196,8 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
                     workers=pool.workers))
             except FileExistsError as exc:
                 raise ValueError(f"{run_dir / FILENAME}: exists ({exc})") from None
+        if ame.budget != database.state()["budget"]:  # extended: recorded once it starts
+            database.extend_budget(ame.budget, ame.state())
         database.set_status("running", executor=name, workers=pool.workers)
         _log_start(log, config, resume, name, pool.workers)
 
@@ -401,11 +414,14 @@ def plan_run(run_dir: str | Path, config: Mapping[str, Any], *, resume: bool
     """The configuration to pass :func:`evolve`, checked before any work: for a new run
     a :class:`RunConfig` of the values given (the directory checked by
     :func:`check_new_run_dir`); for a resumed run None, once the values given are
-    checked against its stored configuration (:func:`~are_evo.evolution.check_kept`).
+    checked against its stored configuration (:func:`~are_evo.evolution.check_kept`),
+    but a ``budget``, which may be larger: pass it on as :func:`evolve`'s ``budget``,
+    which extends the run.
 
     Args:
         run_dir: the run directory.
-        config: :class:`RunConfig` values by field (a resumed run's must be its own).
+        config: :class:`RunConfig` values by field (a resumed run's must be its own, but
+            a budget that grows).
         resume: whether the run continues.
 
     Returns:
@@ -413,12 +429,15 @@ def plan_run(run_dir: str | Path, config: Mapping[str, Any], *, resume: bool
 
     Raises:
         DatabaseError: a resumed run's database cannot be read.
-        ValueError: a value differing from the stored one
+        ValueError: a value differing from the stored one, a budget below it
             (:class:`~are_evo.evolution.KeptConfigError`), a directory a new run cannot
             go in, values the configuration refuses (``argument config: ...``).
     """
     if resume:
-        check_kept(config, run_config(run_dir), "run")
+        stored, given = run_config(run_dir), dict(config)
+        if "budget" in given:  # a larger one extends the run: evolve(budget=...)
+            check_budget(given.pop("budget"), stored.budget)
+        check_kept(given, stored, "run")
         return None
     check_new_run_dir(run_dir)
     try:
@@ -427,20 +446,27 @@ def plan_run(run_dir: str | Path, config: Mapping[str, Any], *, resume: bool
         raise ValueError(f"argument config: {exc}") from None
 
 
-def _resumed(run_dir: Path, config: RunConfig | None, trust_task: bool
-             ) -> tuple[RunDatabase, AME, RunConfig]:
+def _resumed(run_dir: Path, config: RunConfig | None, trust_task: bool,
+             budget: int | None = None) -> tuple[RunDatabase, AME, RunConfig]:
     """A stored run's database (open for the driver), its loop as last committed and its
-    configuration; its task is imported only when evaluations are left, once trusted
-    (see :func:`evolve`)."""
+    configuration, with ``budget`` when given (the loop's too; :func:`evolve` records the
+    raise); its task is imported only when evaluations are left, once trusted (see
+    :func:`evolve`)."""
     database = RunDatabase.open(run_dir / FILENAME)
     try:
-        stored = stored_config(database)  # imports nothing
-        if config is not None and config != stored:
-            differ = [f"{k} {v!r} (stored {getattr(stored, k)!r})"
-                      for k, v in config.to_dict().items() if getattr(stored, k) != v]
-            raise ValueError(f"{database.path}: a resumed run keeps its configuration; "
-                             f"given {', '.join(differ)}")
+        stored = original = stored_config(database)  # imports nothing
         ame = _stored_loop(database)
+        if budget is not None and budget != stored.budget:
+            ame.budget = check_budget(budget, stored.budget)
+            stored = RunConfig.from_dict({**stored.to_dict(), "budget": budget},
+                                         import_task=False)
+        if config is not None and config not in (stored, original):  # before or after
+            differ = [k for k, v in config.to_dict().items() if getattr(stored, k) != v]
+            hint = f"; pass budget={config.budget} to extend it" if differ == ["budget"] else ""
+            raise ValueError(f"{database.path}: a resumed run keeps its configuration; "
+                             "given " + ", ".join(f"{k} {getattr(config, k)!r} (stored "
+                                                  f"{getattr(stored, k)!r})" for k in differ)
+                             + hint)
         if not ame.done and not stored.recorded_physics:
             raise ValueError(unrecorded_physics(database.path, "run"))
         if not ame.done:  # evaluations to come: the task is needed, and so trust in it

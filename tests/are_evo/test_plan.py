@@ -116,5 +116,6 @@ def test_plan_run_makes_a_new_configuration_or_checks_the_stored_one(tmp_path):
     with pytest.raises(ValueError, match="pass resume=True"):
         plan_run(run_dir, {}, resume=False)
     assert plan_run(run_dir, {"budget": 2}, resume=True) is None
-    with pytest.raises(KeptConfigError, match=r"^budget=3: the run was started with 2"):
-        plan_run(run_dir, {"budget": 3}, resume=True)
+    assert plan_run(run_dir, {"budget": 3}, resume=True) is None  # extends it (evolve)
+    with pytest.raises(KeptConfigError, match=r"^duration=2.0: the run was started with 1"):
+        plan_run(run_dir, {"budget": 3, "duration": 2.0}, resume=True)

@@ -237,6 +237,16 @@ def test_refused_configurations(tmp_path, capsys, argv, message):
     assert not (tmp_path / "run").exists()
 
 
+def test_resume_with_a_larger_budget_extends_the_run(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--budget", 4, "--executor", "serial", *SMALL) == 0
+    assert run("evolve", run_dir, "--resume", "--budget", 5, "--executor", "serial") == 0
+    assert "resumed at 4/5 counted evaluations" in capsys.readouterr().out
+    assert counted(run_dir) == 5
+    assert run("runs", run_dir) == 0
+    assert ", budget 5 (extended from 4 on " in capsys.readouterr().out
+
+
 def test_refused_run_directories(tmp_path, capsys):
     run_dir = tmp_path / "run"
     assert run("evolve", run_dir, "--budget", 4, "--executor", "serial", *SMALL) == 0
@@ -244,8 +254,9 @@ def test_refused_run_directories(tmp_path, capsys):
     assert run("evolve", run_dir, "--budget", 4) == 2
     err = capsys.readouterr().err
     assert "holds a run: pass --resume" in err and err.count("\n") == 1
-    assert run("evolve", run_dir, "--resume", "--budget", 5) == 2
-    assert "--budget 5: the run was started with 4" in capsys.readouterr().err
+    assert run("evolve", run_dir, "--resume", "--budget", 3) == 2
+    assert "--budget 3: the run's budget is 4, and a resumed run's budget can only grow: " \
+        "give 4 or more\n" in capsys.readouterr().err
     afile = tmp_path / "file"
     afile.write_text("x")
     assert run("evolve", afile) == 2
