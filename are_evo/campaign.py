@@ -56,7 +56,7 @@ from are_evo.executors import Executor, opened_executor
 from exports.files import write_text_atomic
 
 #: The campaign's configuration file in its directory.
-__all__ = ["CampaignConfig", "CampaignStep", "run_campaign"]
+__all__ = ["CampaignConfig", "CampaignStep", "run_campaign", "stored_campaign"]
 
 FILENAME = "campaign.json"
 FORMAT = "are-campaign"
@@ -245,23 +245,20 @@ class CampaignConfig:
 
         Args:
             directory: the campaign's directory.
-            values: flat values by name (:meth:`from_flat`; texts: :meth:`parse_flat`).
+            values: flat values by name (:meth:`from_flat`; texts read by :meth:`parse_flat`).
 
         Returns:
             the new campaign's configuration, or None for an existing campaign.
 
         Raises:
-            ValueError: a ``campaign.json`` that cannot be read (the message names it), a
-                value differing from the stored one
+            ValueError: texts :meth:`parse_flat` refuses, a ``campaign.json`` that cannot
+                be read (the message names it), a value differing from the stored one
                 (:class:`~are_evo.evolution.KeptConfigError`), values the configuration
                 refuses (``argument config: ...``).
         """
-        path = Path(directory) / FILENAME
-        if path.exists():
-            try:
-                stored = cls.from_json(path.read_text())
-            except (OSError, ValueError) as exc:
-                raise ValueError(f"{path}: {exc}") from None
+        values = cls.parse_flat(values)
+        stored = stored_campaign(directory)
+        if stored is not None:
             check_kept(values, SimpleNamespace(**stored.flat()), "campaign",
                        continued="continued")
             return None
@@ -402,6 +399,22 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
     return done
 
 
+def stored_campaign(directory: str | Path) -> CampaignConfig | None:
+    """The configuration in ``directory/campaign.json``, of any version; None where there
+    is none.
+
+    Raises:
+        ValueError: a ``campaign.json`` that cannot be read (the message names it).
+    """
+    path = Path(directory) / FILENAME
+    if not path.exists():
+        return None
+    try:
+        return CampaignConfig.from_json(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
 def _open_campaign(directory: str | Path, config: CampaignConfig | None = None
                   ) -> CampaignConfig:
     """A campaign's configuration: the one its ``campaign.json`` holds (checked against
@@ -411,11 +424,8 @@ def _open_campaign(directory: str | Path, config: CampaignConfig | None = None
     path = directory / FILENAME
     if directory.exists() and not directory.is_dir():
         raise ValueError(f"{directory}: is a file, expected a campaign directory")
-    if path.exists():
-        try:
-            stored = CampaignConfig.from_json(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"{path}: {exc}") from None
+    stored = stored_campaign(directory)
+    if stored is not None:
         if config is not None and config != stored:
             given, kept = config.flat(), stored.flat()
             differ = [f"{k} {v!r} (stored {kept[k]!r})" for k, v in given.items()

@@ -29,8 +29,15 @@ from are_evo.run_status import format_duration
 
 if TYPE_CHECKING:
     from are_evo.campaign import CampaignStep
-    from are_evo.downstream import JobResult, TrainConfig, TrainProgress
-    from are_evo.evolution import RescoreRow, Rescoring, RunProgress, RunSummary
+    from are_evo.downstream import JobResult, Selection, TrainConfig, TrainProgress
+    from are_evo.evolution import (
+        EvaluationRow,
+        RescoreRow,
+        Rescoring,
+        RunProgress,
+        RunSummary,
+    )
+    from exports.bundle import Bundle
 
 
 #: The toolkit's loggers, one per package.
@@ -67,6 +74,29 @@ def fitness_line(best: float | None, median: float | None) -> str:
     if best is None:
         return "no population yet"
     return f"best {best:.4f}, median {median:.4f}"
+
+
+def _bundle_line(bundle: Bundle) -> str:
+    """``DIR/ (printable)``, or ``(NOT printable)``."""
+    return f"{bundle.directory}/ ({'printable' if bundle.report.printable else 'NOT printable'})"
+
+
+def best_exported(rank: int, row: EvaluationRow, bundle: Bundle) -> None:
+    """Print a bundle :func:`are_evo.evolution.export_best` wrote, as ``are best`` does (an
+    ``on_export``): ``1. evaluation 12: fitness 0.4321 -> DIR/ (printable)``."""
+    print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> {_bundle_line(bundle)}")
+
+
+def pick_exported(name: str, evaluation_id: int, bundle: Bundle) -> None:
+    """Print a pick :func:`are_evo.downstream.select_and_export` exported, as ``are select``
+    does (an ``on_export``): ``fittest: evaluation 12 -> DIR/ (printable)``."""
+    print(f"{name}: evaluation {evaluation_id} -> {_bundle_line(bundle)}")
+
+
+def selection_written(selection: Selection, path: Path) -> None:
+    """Print a selection and the file it went to, as ``are select`` does
+    (:func:`are_evo.downstream.select_and_export`'s ``on_select``)."""
+    print(f"{selection.to_text()}wrote {path}")
 
 
 class _ProgressDisplay:
@@ -408,6 +438,16 @@ class CampaignView:
         else:
             assert self._training is not None
             self._training(state)
+
+    def finished(self, done: Sequence[CampaignStep]) -> None:
+        """Once every run is trained: the campaign's last line.
+
+        Args:
+            done: what :func:`~are_evo.campaign.run_campaign` returned.
+        """
+        print(f"{self._prefix}{self._directory}: all {len(done)} runs evolved, selected and "
+              f"trained; draw the figures with: are report {self._directory} -o "
+              f"{self._directory}/report", file=self._stream)
 
     def interrupted(self) -> None:
         """After Ctrl-C: end the progress of the step it stopped and say how to go on."""

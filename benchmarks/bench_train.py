@@ -36,6 +36,8 @@ from _compare import check_same, shift
 from _timing import wall_line
 
 from are_design import Genome, decode, random_genome
+from are_evo.campaign import CampaignConfig
+from are_evo.campaign_estimate import project_campaign
 from are_evo.downstream import DOWNSTREAM_TASKS, StopRules, TrainConfig, TrainJob, train
 from are_evo.downstream._train_evaluation import controller_size, evaluate_controller
 from are_evo.evolution import evaluate
@@ -131,10 +133,13 @@ def evolution_evaluation(genomes: list[str]) -> float:
 
 
 def projection(evolve_s: float, train_s: dict[str, float], spent_share: float) -> None:
-    per_run_evolve = 10000 * evolve_s / 3600
-    per_run_train = 10000 * spent_share * 3 * sum(train_s.values()) / 3600
-    runs = 30 * 2
-    total = runs * (per_run_evolve + per_run_train)
+    """Print the paper's protocol's cost (:func:`are_evo.campaign_estimate.project_campaign`
+    of the default campaign, every method at MEHK's evaluation time)."""
+    config = CampaignConfig()
+    estimate = project_campaign(config, dict.fromkeys(config.methods, evolve_s), train_s,
+                                spent_share=spent_share)
+    per_run_evolve, per_run_train = estimate.evolution["mehk"], estimate.run_training_hours
+    total = estimate.cpu_hours
     spent = "" if spent_share == 1 else f" x a spent share of {spent_share:g}"
     print("(d) the paper's protocol at full size (30 replicates x 2 methods; mean "
           "evaluation times):")

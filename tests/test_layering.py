@@ -43,8 +43,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("are_design", "are_sim", "exports", "are_evo")
-_ABOVE_BOTH = ("are_evo.campaign", "are_evo.report", "are_evo.run_status", "are_evo.progress",
-               "are_evo.config_file", "are_evo.tracking")
+_ABOVE_BOTH = ("are_evo.campaign", "are_evo.campaign_estimate", "are_evo.report",
+               "are_evo.run_status", "are_evo.progress", "are_evo.config_file",
+               "are_evo.tracking")
 _ABOVE_THE_FLOOR = ("are_evo.evolution", "are_evo.downstream", *_ABOVE_BOTH)
 FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_design": ("are_sim", "exports", "are_evo"),
@@ -56,6 +57,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_evo.evolution": ("are_evo.downstream", *_ABOVE_BOTH),
     "are_evo.downstream": _ABOVE_BOTH,
     "are_evo.campaign": ("are_evo.report",),
+    "are_evo.campaign_estimate": ("are_evo.report",),
     "are_evo.executors": _ABOVE_THE_FLOOR,
     "are_evo.sqlite_store": _ABOVE_THE_FLOOR,
     "are_evo.sqlite_schema": _ABOVE_THE_FLOOR,

@@ -463,6 +463,17 @@ def check_executor_options(args: argparse.Namespace) -> None:
                          "evaluation at a time")
 
 
+def dry_run(config: Any, args: argparse.Namespace) -> int:
+    """``--dry-run K``: print :func:`are_evo.campaign_estimate.estimate` of a run's or a
+    campaign's ``config``, K designs timed on the executor the options name; status 0."""
+    from are_evo.campaign_estimate import estimate
+
+    with open_executor(args) as executor, refused():
+        lines = estimate(config, executor=executor, samples=args.dry_run).lines()
+    print("\n".join(lines))
+    return 0
+
+
 def open_executor(args: argparse.Namespace):
     """The executor that the options of :func:`add_executor_options` name, started (a Ray
     may start: call it after every other check).

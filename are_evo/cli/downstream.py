@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import fields
-from pathlib import Path
 
 import numpy as np
 
@@ -22,6 +21,7 @@ from are_evo.cli.common import (
     check_executor_options,
     check_output_dir,
     count,
+    dry_run,
     field_flags,
     fraction,
     open_executor,
@@ -38,6 +38,7 @@ from are_evo.downstream._selection import (
 )
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
+from are_evo.evolution._estimate import DRY_RUN_HELP
 
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
@@ -66,21 +67,15 @@ def cmd_select(args: argparse.Namespace) -> int:
     """Select a run's designs (print, write ``selection.json``, export the picks) with
     :func:`are_evo.downstream.select_and_export`."""
     from are_evo.downstream import select_and_export
+    from are_evo.progress import pick_exported, selection_written
 
     target = check_output_dir(args.output, "-o", overwrite=args.overwrite) \
         if args.output else None
-
-    def exported(name: str, i: int, bundle) -> None:
-        verdict = "printable" if bundle.report.printable else "NOT printable"
-        print(f"{name}: evaluation {i} -> {bundle.directory}/ ({verdict})")
-
     with refused(DatabaseError, ValueError, OSError):  # ExportError is a ValueError
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
                                  printer=printer(args), catalogue=catalogue(args),
                                  voxel_size=args.voxel_size, overwrite=args.overwrite,
-                                 on_select=lambda selection, path: print(
-                                     f"{selection.to_text()}wrote {path}"),
-                                 on_export=exported)
+                                 on_select=selection_written, on_export=pick_exported)
     for stale in done.removed:
         print(f"removed {stale}/ (a pick of an earlier selection)")
     return 0
@@ -120,39 +115,29 @@ def cmd_train(args: argparse.Namespace) -> int:
 # -- campaign -----------------------------------------------------------------------------
 
 
-def _campaign_given(args: argparse.Namespace) -> dict:
-    """The campaign's configuration values given on the command line, parsed
-    (:meth:`are_evo.campaign.CampaignConfig.parse_flat`)."""
-    with refused():
-        return CampaignConfig.parse_flat(_given(args, CAMPAIGN_FLAGS))
-
-
-def _campaign_config(directory: Path, args: argparse.Namespace) -> CampaignConfig | None:
-    """:meth:`are_evo.campaign.CampaignConfig.for_directory` of the options given."""
-    with refused(command="campaign", kept=CAMPAIGN_FLAGS, shown=vars(args)):
-        return CampaignConfig.for_directory(directory, _campaign_given(args))
-
-
 def cmd_campaign(args: argparse.Namespace) -> int:
-    """Evolve, select and train every run of a campaign with
-    :func:`are_evo.campaign.run_campaign`, printing each step."""
-    from are_evo.campaign import run_campaign
+    """Evolve, select and train every run of a campaign (:func:`are_evo.campaign.run_campaign`),
+    printing each step; with ``--dry-run``, print its projected cost instead."""
+    from are_evo.campaign import run_campaign, stored_campaign
     from are_evo.progress import CampaignView
 
     check_executor_options(args)
     directory = check_output_dir(args.directory, "DIR", replaces=False)
+    with refused(command="campaign", kept=CAMPAIGN_FLAGS, shown=vars(args)):
+        config = CampaignConfig.for_directory(directory, _given(args, CAMPAIGN_FLAGS))
+    if args.dry_run:
+        return dry_run(config or stored_campaign(directory), args)
     view = CampaignView(directory, args.executor,
                         prefixes=("are campaign: ", "are evolve: ", "are train: "))
     with refused(ValueError, DatabaseError):
         try:
-            done = run_campaign(directory, _campaign_config(directory, args),
-                                executor=args.executor, workers=args.workers,
-                                address=args.address, on_step=view.step, on_record=view)
+            done = run_campaign(directory, config, executor=args.executor,
+                                workers=args.workers, address=args.address,
+                                on_step=view.step, on_record=view)
         except KeyboardInterrupt:
             view.interrupted()
             return 130
-    print(f"are campaign: {directory}: all {len(done)} runs evolved, selected and trained; "
-          f"draw the figures with: are report {directory} -o {directory}/report")
+    view.finished(done)
     return 0
 
 
@@ -276,4 +261,6 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     add_rule_options(p, max_flag="--train-max-population")
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
+    p.add_argument("--dry-run", type=count(), nargs="?", const=3, metavar="K",
+                   help=DRY_RUN_HELP.format(what="campaign (its runs and trainings)"))
     add_config_option(p)

@@ -23,6 +23,7 @@ from are_evo.cli.common import (
     check_output_dir,
     cli_words,
     count,
+    dry_run,
     field_flags,
     field_help,
     open_executor,
@@ -42,10 +43,10 @@ CONFIG_FLAGS = field_flags("method", "budget", "population", "tournament", "dura
 
 
 def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namespace, *,
-                  resume: bool, trust_task: bool = False) -> int:
+                  resume: bool) -> int:
     """Drive a run with :func:`are_evo.evolution.evolve` on the executor that ``args`` names
-    (:func:`~are_evo.cli.common.add_executor_options`), printing its progress;
-    ``trust_task``: import a resumed run's own task (:func:`are_evo.evolution.evolve`).
+    (:func:`~are_evo.cli.common.add_executor_options`), printing its progress; a resumed
+    run's own task is code, imported if ``--task`` names it again or ``--trust-task``.
 
     Returns:
         the exit status: 0, or 130 after Ctrl-C.
@@ -54,6 +55,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     from are_evo.progress import RunView
 
     view = RunView(run_dir, args.executor, prefix="are evolve: ")
+    trust_task = args.trust_task or (resume and args.task is not None)
     with refused(ValueError, DatabaseError):
         try:
             summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
@@ -71,9 +73,9 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     run_dir = check_output_dir(args.run_dir, "RUN_DIR", replaces=False)
     given = {k: getattr(args, k) for k in CONFIG_FLAGS if getattr(args, k) is not None}
     config = new_config(run_dir, given, resume=args.resume)
-    # a resumed run's own task is code: imported if the user names it again or trusts it
-    trusted = args.trust_task or (args.resume and args.task is not None)
-    return run_evolution(run_dir, config, args, resume=args.resume, trust_task=trusted)
+    if args.dry_run:
+        return dry_run(config, args)
+    return run_evolution(run_dir, config, args, resume=args.resume)
 
 
 def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
@@ -134,15 +136,11 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
     """Export a run's ``n`` fittest designs (:func:`are_evo.evolution.export_best`), printing
     each bundle."""
     from are_evo.evolution._run import export_best as export
-
-    def say(rank, row, bundle) -> None:
-        verdict = "printable" if bundle.report.printable else "NOT printable"
-        print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> {bundle.directory}/ "
-              f"({verdict})")
+    from are_evo.progress import best_exported
 
     with refused(ValueError, DatabaseError):  # exports' ExportError is a ValueError
         export(run_dir, out, n, printer=printer(args), catalogue=catalogue(args),
-               voxel_size=args.voxel_size, overwrite=overwrite, on_export=say)
+               voxel_size=args.voxel_size, overwrite=overwrite, on_export=best_exported)
 
 
 def cmd_rescore(args: argparse.Namespace) -> int:
@@ -193,7 +191,7 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=count(), help="evaluations at once (default: one per core)")
     add_field_option(p, RunConfig, "seed", default=RunConfig.seed)
     p.set_defaults(voxel_size=DEFAULT_VOXEL_SIZE, catalogue=None, printer=None,
-                   executor="process", address=None)
+                   executor="process", address=None, trust_task=False, task=None)
 
 
 def add_rescore(sub: argparse._SubParsersAction) -> None:
@@ -230,6 +228,7 @@ def add_best(sub: argparse._SubParsersAction) -> None:
 
 def add_evolve(sub: argparse._SubParsersAction) -> None:
     from are_evo.evolution import METHODS, RunConfig
+    from are_evo.evolution._estimate import DRY_RUN_HELP
     from are_sim.profiles import PROFILES
 
     p = add_command(sub, "evolve", cmd_evolve,
@@ -243,8 +242,11 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
     add_field_option(p, RunConfig, "profile", choices=list(PROFILES))
     add_timestep_option(p, kept="a resumed run keeps its own")
     add_executor_options(p)
-    p.add_argument("--resume", action="store_true",
-                   help="continue the run in RUN_DIR where it stopped")
+    once = p.add_mutually_exclusive_group()
+    once.add_argument("--resume", action="store_true",
+                      help="continue the run where it stopped (a larger --budget extends it)")
+    once.add_argument("--dry-run", type=count(), nargs="?", const=3, metavar="K",
+                      help=DRY_RUN_HELP.format(what="run"))
     p.add_argument("--trust-task", action="store_true",
                    help="on --resume, import the run's own task (package.module:factory) "
                         "without naming it again: it is code, run it only if you trust "

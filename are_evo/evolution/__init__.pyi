@@ -12,6 +12,7 @@ from ._database import (
     RunInfo,
     RunSummary,
 )
+from ._estimate import RunEstimate, Timings, estimate_run, time_evaluations
 from ._evaluation import METHODS, episode_seed, evaluate
 from ._kept import KeptConfigError, changed_field, check_kept
 from ._rescore import Rescoring, replay, rescore
@@ -30,12 +31,15 @@ __all__ = [
     "Rescoring",
     "RunConfig",
     "RunDatabase",
+    "RunEstimate",
     "RunInfo",
     "RunProgress",
     "RunSummary",
+    "Timings",
     "changed_field",
     "check_kept",
     "episode_seed",
+    "estimate_run",
     "evaluate",
     "evolve",
     "export_best",
@@ -43,4 +47,5 @@ __all__ = [
     "replay",
     "rescore",
     "run_config",
+    "time_evaluations",
 ]

@@ -247,6 +247,38 @@ def test_resume_with_a_larger_budget_extends_the_run(tmp_path, capsys):
     assert ", budget 5 (extended from 4 on " in capsys.readouterr().out
 
 
+def test_dry_runs_time_a_few_evaluations_and_write_nothing(tmp_path, capsys, monkeypatch):
+    import are_evo.campaign_estimate as estimates
+    from are_evo.campaign import CampaignConfig
+
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--dry-run", 2, "--duration", 1, "--budget", 300,
+               "--population", 10, "--executor", "serial") == 0
+    timed, projected = capsys.readouterr().out.splitlines()
+    assert timed.startswith("timed: ") and " on 1 serial worker(s): mean " in timed
+    assert projected.startswith("projected: 300 counted evaluations, ")
+    assert not run_dir.exists()
+    assert run("evolve", run_dir, "--resume", "--dry-run") == 2
+    assert "not allowed with argument --resume" in capsys.readouterr().err
+    # a campaign: its trainings' episodes timed by a stand-in (a real one is 240 s long)
+    real = estimates.estimate_campaign
+    monkeypatch.setattr(estimates, "estimate_campaign", lambda config, **options: real(
+        config, **options, trainer=lambda design, **_: {"wall_time_s": 2.0}))
+    camp = tmp_path / "camp"
+    argv = ["--executor", "serial", "--duration", 1, "--budget", 20, "--population", 10]
+    assert run("campaign", camp, "--dry-run", 1, "--replicates", 3, *argv) == 0
+    out = capsys.readouterr().out
+    assert "training locomotion mean 2.00 s" in out and "(3 replicates x 2 methods)" in out
+    assert not camp.exists()
+    camp.mkdir()  # a campaign that exists: its own configuration
+    (camp / "campaign.json").write_text(CampaignConfig.from_flat(
+        {"replicates": 2, "methods": ("mefc",), "budget": 20, "population": 10,
+         "duration": 1.0}).to_json())
+    assert run("campaign", camp, "--dry-run", 1, "--executor", "serial") == 0
+    assert "(2 replicates x 1 methods)" in capsys.readouterr().out
+    assert os.listdir(camp) == ["campaign.json"]
+
+
 def test_refused_run_directories(tmp_path, capsys):
     run_dir = tmp_path / "run"
     assert run("evolve", run_dir, "--budget", 4, "--executor", "serial", *SMALL) == 0
