@@ -148,7 +148,7 @@ CASES = [
     ("evolve", "new-run", "--seed", 2**63),
     ("evolve", "new-run", "--task", "nosuchmodule_xyz:factory", "--budget", 2,
      "--population", 2, "--executor", "serial"),
-    ("evolve", "run", "--budget", 7, "--resume"),
+    ("evolve", "run", "--budget", 1, "--resume"),  # below the run's 2: a budget only grows
     ("runs", "run", "--top", -1),
     ("best", "run", "-n", 0, "-o", "best"),
     ("select", "run", "--threshold", 2),
