@@ -2,6 +2,7 @@
 lazily."""
 
 from ._ame import AME, Candidate, RunConfig
+from ._budget import BudgetExtension
 from ._database import (
     DatabaseError,
     EvaluationRow,
@@ -11,6 +12,7 @@ from ._database import (
     RunInfo,
     RunSummary,
 )
+from ._estimate import RunEstimate, Timings, estimate_run, time_evaluations
 from ._evaluation import METHODS, episode_seed, evaluate
 from ._kept import KeptConfigError, changed_field, check_kept
 from ._rescore import Rescoring, replay, rescore
@@ -19,6 +21,7 @@ from ._run import RunProgress, evolve, export_best, plan_run, run_config
 __all__ = [
     "AME",
     "METHODS",
+    "BudgetExtension",
     "Candidate",
     "DatabaseError",
     "EvaluationRow",
@@ -28,12 +31,15 @@ __all__ = [
     "Rescoring",
     "RunConfig",
     "RunDatabase",
+    "RunEstimate",
     "RunInfo",
     "RunProgress",
     "RunSummary",
+    "Timings",
     "changed_field",
     "check_kept",
     "episode_seed",
+    "estimate_run",
     "evaluate",
     "evolve",
     "export_best",
@@ -41,4 +47,5 @@ __all__ = [
     "replay",
     "rescore",
     "run_config",
+    "time_evaluations",
 ]
