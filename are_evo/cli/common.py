@@ -464,12 +464,12 @@ def check_executor_options(args: argparse.Namespace) -> None:
 
 
 def dry_run(config: Any, args: argparse.Namespace) -> int:
-    """``--dry-run K``: print :func:`are_evo.campaign_estimate.estimate` of a run's or a
-    campaign's ``config``, K designs timed on the executor the options name; status 0."""
+    """``--dry-run``: print :func:`are_evo.campaign_estimate.estimate` of a run's or a
+    campaign's ``config``, designs timed on the executor the options name; status 0."""
     from are_evo.campaign_estimate import estimate
 
     with open_executor(args) as executor, refused():
-        lines = estimate(config, executor=executor, samples=args.dry_run).lines()
+        lines = estimate(config, executor=executor).lines()
     print("\n".join(lines))
     return 0
 

@@ -261,6 +261,6 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     add_rule_options(p, max_flag="--train-max-population")
     add_timestep_option(p, kept="for every run and training; a continued campaign keeps its own")
     add_executor_options(p)
-    p.add_argument("--dry-run", type=count(), nargs="?", const=3, metavar="K",
+    p.add_argument("--dry-run", action="store_true",
                    help=DRY_RUN_HELP.format(what="campaign (its runs and trainings)"))
     add_config_option(p)

@@ -245,7 +245,7 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
     once = p.add_mutually_exclusive_group()
     once.add_argument("--resume", action="store_true",
                       help="continue the run where it stopped (a larger --budget extends it)")
-    once.add_argument("--dry-run", type=count(), nargs="?", const=3, metavar="K",
+    once.add_argument("--dry-run", action="store_true",
                       help=DRY_RUN_HELP.format(what="run"))
     p.add_argument("--trust-task", action="store_true",
                    help="on --resume, import the run's own task (package.module:factory) "

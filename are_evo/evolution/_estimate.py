@@ -240,8 +240,8 @@ def estimate_run(config: RunConfig, *, executor: Executor | str = "process",
 
 
 
-#: The help of ``are evolve``'s and ``are campaign``'s ``--dry-run [K]`` (``{what}``: what
-#: is projected).
-DRY_RUN_HELP = ("time the evaluations of K random designs (default 3) on the executor, "
+#: The help of ``are evolve``'s and ``are campaign``'s ``--dry-run`` (``{what}``: what is
+#: projected).
+DRY_RUN_HELP = ("time the evaluations of 3 random designs on the executor, "
                 "print the projected CPU hours and wall time of the {what}, and stop: "
                 "nothing is written")

@@ -252,7 +252,7 @@ def test_dry_runs_time_a_few_evaluations_and_write_nothing(tmp_path, capsys, mon
     from are_evo.campaign import CampaignConfig
 
     run_dir = tmp_path / "run"
-    assert run("evolve", run_dir, "--dry-run", 2, "--duration", 1, "--budget", 300,
+    assert run("evolve", "--dry-run", run_dir, "--duration", 1, "--budget", 300,
                "--population", 10, "--executor", "serial") == 0
     timed, projected = capsys.readouterr().out.splitlines()
     assert timed.startswith("timed: ") and " on 1 serial worker(s): mean " in timed
@@ -266,7 +266,7 @@ def test_dry_runs_time_a_few_evaluations_and_write_nothing(tmp_path, capsys, mon
         config, **options, trainer=lambda design, **_: {"wall_time_s": 2.0}))
     camp = tmp_path / "camp"
     argv = ["--executor", "serial", "--duration", 1, "--budget", 20, "--population", 10]
-    assert run("campaign", camp, "--dry-run", 1, "--replicates", 3, *argv) == 0
+    assert run("campaign", camp, "--dry-run", "--replicates", 3, *argv) == 0
     out = capsys.readouterr().out
     assert "training locomotion mean 2.00 s" in out and "(3 replicates x 2 methods)" in out
     assert not camp.exists()
@@ -274,7 +274,7 @@ def test_dry_runs_time_a_few_evaluations_and_write_nothing(tmp_path, capsys, mon
     (camp / "campaign.json").write_text(CampaignConfig.from_flat(
         {"replicates": 2, "methods": ("mefc",), "budget": 20, "population": 10,
          "duration": 1.0}).to_json())
-    assert run("campaign", camp, "--dry-run", 1, "--executor", "serial") == 0
+    assert run("campaign", camp, "--dry-run", "--executor", "serial") == 0
     assert "(2 replicates x 1 methods)" in capsys.readouterr().out
     assert os.listdir(camp) == ["campaign.json"]
 
