@@ -185,15 +185,17 @@ def reading(records: Path) -> list[str]:
             values["S"].append(s)
             if p is not None:
                 values["P"].append(p)
-            for controller in CROSS:
-                cross = rescored_mean(run, controller)
+            crossed = {c: rescored_mean(run, c) for c in CROSS}
+            for controller, cross in crossed.items():
                 if cross is not None:
                     values[controller].append(cross)
             d = downstream_means(run)
             for task, mean in d.items():
                 values[task].append(mean)
             cells.append(f"{run.name} P {'-' if p is None else f'{p:.3f}'} S {s:.3f}"
-                         + "".join(f" {t} {d[t]:.3f}" for t in DOWNSTREAM_TASKS if t in d))
+                         + "".join(f" {t} {d[t]:.3f}" for t in DOWNSTREAM_TASKS if t in d)
+                         + "".join(f" [{c} {v:.3f}]" for c, v in crossed.items()
+                                   if v is not None))
         endpoints[arm] = values
         lines.append(f"{arm}: {len(mine)} runs; " + ("; ".join(cells) or "-"))
         for name in ("P", "S", *DOWNSTREAM_TASKS):
