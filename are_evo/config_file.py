@@ -10,8 +10,8 @@ text (``are``'s ``--config FILE.toml`` gives each key its option's validator).
 
 from __future__ import annotations
 
-from argparse import ArgumentTypeError
-from collections.abc import Callable, Collection, Mapping
+from argparse import ArgumentParser, ArgumentTypeError
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,6 +36,42 @@ class ConfigKey:
     number: bool = False
     choices: Collection[Any] | None = None
     switch: tuple[Any, Any] | None = None
+
+
+NUMBER_VALIDATORS = ("count", "number")
+"""The names (``__name__``) of the option validators whose keys take a TOML number: what
+``are``'s whole-number and real-number validators are named (:mod:`are_evo.cli.common`)."""
+
+
+def option_keys(parser: ArgumentParser,
+                extra: Mapping[str, Callable[[str], Any]] | None = None) -> dict[str, ConfigKey]:
+    """The keys of a command's configuration file: one per option of ``parser`` but
+    ``--help`` and ``--config``, named as its destination (``novelty_step`` for
+    ``--novelty-step``, ``output`` for ``-o``), taking its value as the option its text
+    (its validator and choices; a switch ``true`` or ``false``), and the keys without an
+    option, ``extra``.
+
+    Args:
+        parser: the command's argument parser.
+        extra: key -> its validator, for the keys without an option.
+
+    Returns:
+        key -> how it takes its value.
+    """
+    keys = {name: _key(parse) for name, parse in (extra or {}).items()}
+    for action in parser._actions:
+        if action.option_strings and action.dest not in ("help", "config", *keys):
+            keys[action.dest] = ConfigKey(switch=(action.const, action.default)) \
+                if action.nargs == 0 else \
+                _key(action.type if callable(action.type) else None, action.choices)
+    return keys
+
+
+def _key(parse: Callable[[str], Any] | None, choices: Iterable[Any] | None = None
+         ) -> ConfigKey:
+    """The key of an option's validator (whose refusals the key's reader takes)."""
+    return ConfigKey(parse, choices=None if choices is None else tuple(choices),
+                     number=getattr(parse, "__name__", None) in NUMBER_VALIDATORS)
 
 
 def toml_type(raw: Any) -> str:

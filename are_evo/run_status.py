@@ -180,6 +180,25 @@ def run_config_toml(run_dir: str | Path) -> str:
 #: evolution curve (``plot``, a PNG or SVG file).
 OUTPUT_NAMES = (*TABLE_FORMATS, "record", "plot")
 
+#: What each of :data:`OUTPUT_NAMES` is, as ``are runs`` says it (the option ``--NAME
+#: FILE`` of each, in this order): the file's form (its metavar) and the help sentence.
+OUTPUT_HELP = {
+    "plot": ("OUT.png", "also write the run's evolution curve (best so far and population "
+                        "median fitness against counted evaluations, as in 'are report') "
+                        "to this PNG (or .svg) file"),
+    "csv": ("OUT.csv", "also write every evaluation, counted or not, as a CSV row (the "
+                       "columns of docs/guide/reading-runs.md); - for standard output, "
+                       "which then carries only the table"),
+    "json": ("OUT.json", "also write every evaluation as an object of a JSON array (the "
+                         "CSV's columns, the genome and the whole episode summary); - for "
+                         "standard output"),
+    "record": ("OUT.json", "also write the run's record: what 'are report' draws of it (its "
+                           "configuration, versions, counted evaluations, the genomes of its "
+                           "best design and picks, its selection) in a small JSON file to "
+                           "keep instead of run.db; name it NAME.run.json for 'are report "
+                           "DIR' to find it in DIR; - for standard output"),
+}
+
 
 def check_outputs(run_dir: str | Path, files: Mapping[str, str | Path | None]
                   ) -> dict[str, Path | None]:

@@ -14,32 +14,16 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from are_evo.cli.common import read_text, refused
-from are_evo.config_file import ConfigKey, read_config
-
-_NUMBERS = ("count", "number")
-"""The names :func:`~are_evo.cli.common.count` and :func:`~are_evo.cli.common.real` give
-their validators: options that take a TOML number."""
-
-
-def _config_key(parse: Callable[[str], Any] | None, choices=None) -> ConfigKey:
-    """The key of an option's validator (whose refusals the key's reader takes)."""
-    return ConfigKey(parse, choices=choices,
-                     number=getattr(parse, "__name__", None) in _NUMBERS)
+from are_evo.config_file import option_keys, read_config
 
 
 def _load(parser: argparse.ArgumentParser, extra: Mapping[str, Callable[[str], Any]],
           path: str) -> None:
-    """Make a command's configuration file's values its defaults: every option of
-    ``parser`` but ``--help`` and ``--config`` is a key (by destination), and each of
-    ``extra``."""
-    keys = {name: _config_key(parse) for name, parse in extra.items()}
-    for action in parser._actions:
-        if action.option_strings and action.dest not in ("help", "config", *keys):
-            keys[action.dest] = ConfigKey(switch=(action.const, action.default)) \
-                if action.nargs == 0 else \
-                _config_key(action.type if callable(action.type) else None, action.choices)
+    """Make a command's configuration file's values its defaults
+    (:func:`are_evo.config_file.option_keys` of ``parser`` and ``extra``)."""
     with refused(words=False):
-        parser.set_defaults(**read_config(read_text(path), keys, source=path))
+        parser.set_defaults(**read_config(read_text(path), option_keys(parser, extra),
+                                          source=path))
 
 
 def add_config_option(parser: argparse.ArgumentParser, *,

@@ -143,3 +143,9 @@ def test_write_outputs_writes_tables_record_and_curve_in_order(run_dir, tmp_path
                      f"wrote {tmp_path / 'r.run.json'} (run record: 4 counted evaluations)",
                      f"wrote {tmp_path / 'curve.svg'}"]
     assert (tmp_path / "curve.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_every_output_has_its_help():
+    from are_evo.run_status import OUTPUT_HELP, OUTPUT_NAMES
+
+    assert sorted(OUTPUT_HELP) == sorted(OUTPUT_NAMES)
