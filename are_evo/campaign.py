@@ -26,20 +26,15 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from are_design.jsonio import load_json
 from are_evo.downstream import (
     DOWNSTREAM_TASKS,
-    JobResult,
     StopRules,
     TrainConfig,
     TrainDatabase,
-    TrainProgress,
     parse_tasks,
-    run_jobs,
-    select_and_export,
-    train,
 )
 from are_evo.downstream._selection import (
     PICK_NAMES,
@@ -48,12 +43,15 @@ from are_evo.downstream._selection import (
     default_threshold,
 )
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
-from are_evo.downstream._training import in_flight_limit
-from are_evo.evolution import RunConfig, RunProgress, RunSummary, check_kept, evolve
+from are_evo.evolution import RunConfig, RunSummary, check_kept
+from are_evo.evolution._ame import METHODS
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
-from are_evo.evolution._evaluation import METHODS, unrecorded_physics
 from are_evo.executors import Executor, opened_executor
 from exports.files import write_text_atomic
+
+if TYPE_CHECKING:  # the driver's modules are imported by run_campaign (--help loads none)
+    from are_evo.downstream import JobResult, TrainProgress
+    from are_evo.evolution import RunProgress
 
 #: The campaign's configuration file in its directory.
 __all__ = ["CampaignConfig", "CampaignStep", "run_campaign"]
@@ -384,6 +382,8 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
         DatabaseError: a run or training database that cannot be read.
         KeyboardInterrupt: passed on once the run or training is marked stopped.
     """
+    from are_evo.downstream._training import in_flight_limit
+
     directory = Path(directory)
     config = _open_campaign(directory, config)
     runs = config.runs()
@@ -428,6 +428,8 @@ def _open_campaign(directory: str | Path, config: CampaignConfig | None = None
         directory.mkdir(parents=True, exist_ok=True)
         write_text_atomic(path, config.to_json())
     if config.timestep is None:
+        from are_evo.evolution._evaluation import unrecorded_physics
+
         raise ValueError(unrecorded_physics(path, "campaign"))
     return config
 
@@ -437,6 +439,9 @@ def _run(run_dir: Path, method: str, replicate: int, config: CampaignConfig,
          on_record: Callable[[Any], None] | None) -> CampaignStep:
     """One run of the campaign: evolve, select, train, each step given to ``step``; its
     ``trained`` step."""
+    from are_evo.downstream import run_jobs, select_and_export, train
+    from are_evo.evolution import evolve
+
     step("evolve")
     summary = evolve(run_dir, config.run_config(method, replicate), executor=pool,
                      resume=(run_dir / RUN_FILENAME).exists(), on_record=on_record)

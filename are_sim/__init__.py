@@ -3,19 +3,31 @@
 The robot's MuJoCo model comes from :func:`are_design.mjspec.robot_mjspec`, the builder
 the MJCF export uses, so what is simulated is what is exported and printed. Importing
 the package registers the Gymnasium environments of :data:`GYM_ENV_IDS` where gymnasium
-is installed. ``RobotTaskEnv`` (:mod:`are_sim.gym_env`), the video recorder and the live
-viewer (:mod:`are_sim.render`) and the pictures (:mod:`are_sim.pictures`, matplotlib) are
-imported on first use, so that evaluation workers load neither gymnasium nor matplotlib.
+is installed, and loads nothing else: every public name is imported on first use (its
+module in :data:`_LAZY`), so that ``are sim --help`` loads no MuJoCo and evaluation workers
+no matplotlib. The first module that loads MuJoCo sends its warnings to logging
+(:mod:`are_sim.mujoco_log`).
 """
 
-import logging
+from typing import TYPE_CHECKING
 
 import are_design.offscreen  # noqa: F401  (first: EGL where there is no display, before MuJoCo)
-from are_sim.episode import CONTROLLERS, EpisodeResult, EpisodeSim, make_controller, run_episode
-from are_sim.explorer import ScriptedExplorer
-from are_sim.profiles import DEFAULT_PROFILE, PROFILES, Embodiment, Profile, get_profile
-from are_sim.scene import RobotIO, Scene, build_scene
-from are_sim.tasks import TASKS, Task, TaskScore, Trajectory, arena_extent, get_task
+
+if TYPE_CHECKING:
+    from are_sim.episode import (
+        CONTROLLERS,
+        EpisodeResult,
+        EpisodeSim,
+        make_controller,
+        run_episode,
+    )
+    from are_sim.explorer import ScriptedExplorer
+    from are_sim.gym_env import RobotTaskEnv
+    from are_sim.pictures import draw, draw_top, draw_trajectory
+    from are_sim.profiles import DEFAULT_PROFILE, PROFILES, Embodiment, Profile, get_profile
+    from are_sim.render import LiveViewer, RenderError, VideoRecorder, ViewerClosed
+    from are_sim.scene import RobotIO, Scene, build_scene
+    from are_sim.tasks import TASKS, Task, TaskScore, Trajectory, arena_extent, get_task
 
 __all__ = [
     "CONTROLLERS",
@@ -81,11 +93,18 @@ def register_gym_envs() -> bool:
     return True
 
 
-_LAZY = {"RobotTaskEnv": "are_sim.gym_env", "RenderError": "are_sim.render",
-         "VideoRecorder": "are_sim.render", "LiveViewer": "are_sim.render",
-         "ViewerClosed": "are_sim.render", "draw": "are_sim.pictures",
-         "draw_top": "are_sim.pictures", "draw_trajectory": "are_sim.pictures"}
-"""Public name -> the module it is imported from on first use."""
+_LAZY = {name: module for module, names in (
+    ("are_sim.episode", "CONTROLLERS EpisodeResult EpisodeSim make_controller run_episode"),
+    ("are_sim.explorer", "ScriptedExplorer"),
+    ("are_sim.profiles", "DEFAULT_PROFILE PROFILES Embodiment Profile get_profile"),
+    ("are_sim.scene", "RobotIO Scene build_scene"),
+    ("are_sim.tasks", "TASKS Task TaskScore Trajectory arena_extent get_task"),
+    ("are_sim.gym_env", "RobotTaskEnv"),
+    ("are_sim.render", "RenderError VideoRecorder LiveViewer ViewerClosed"),
+    ("are_sim.pictures", "draw draw_top draw_trajectory"),
+) for name in names.split()}
+"""Public name -> the module it is imported from on first use: importing ``are_sim`` loads
+no MuJoCo (``are sim --help`` does not simulate)."""
 
 
 def __getattr__(name: str):
@@ -99,21 +118,4 @@ def __getattr__(name: str):
     return value
 
 
-def _log_mujoco_warning(message: str) -> None:
-    logging.getLogger("are_sim.mujoco").info("%s", message)
-
-
-def _route_mujoco_warnings() -> None:
-    """Send MuJoCo's warnings to Python's logging (logger ``are_sim.mujoco``).
-
-    MuJoCo's own handler prints each warning and appends it to MUJOCO_LOG.TXT in the
-    working directory; an episode reads the warning counters itself (status
-    ``unstable``), so the message only reaches a user who asks for it (level INFO).
-    """
-    import mujoco
-
-    mujoco.set_mju_user_warning(_log_mujoco_warning)
-
-
-_route_mujoco_warnings()
 register_gym_envs()

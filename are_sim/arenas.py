@@ -38,6 +38,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import RegularGridInterpolator
 from scipy.ndimage import gaussian_filter
 
+import are_sim.mujoco_log  # noqa: F401  (MuJoCo's warnings to logging)
+
 __all__ = [
     "ARE_EDGE_WALLS",
     "ARE_INNER_WALLS",

@@ -33,11 +33,12 @@ from are_sim.controllers.mapping import (
     OSCILLATOR_AMPLITUDE,
     WHEEL_MAX_VELOCITY,
 )
+from are_sim.names import CONTROLLER_NAMES
 from are_sim.profiles import DEFAULT_PROFILE, IN_IR, Embodiment, Profile, get_profile
 from are_sim.scene import RobotIO, Scene, build_scene
 from are_sim.tasks import TaskScore, Trajectory
 
-CONTROLLERS = ("hk", "fixed", "fixed-are", "elman")
+CONTROLLERS = CONTROLLER_NAMES
 """Controller names of :func:`make_controller` and :func:`run_episode`."""
 _UNSTABLE = np.array([mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                       mujoco.mjtWarning.mjWARN_BADQPOS], dtype=np.int64)

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from are_sim.controllers.homeokinesis import ARE_PROFILE, MEHK_PROFILE
+from are_sim.names import DEFAULT_PROFILE
 from are_sim.scene import RobotIO
 
 __all__ = ["DEFAULT_PROFILE", "PROFILES", "Embodiment", "Profile", "get_profile"]
@@ -183,8 +184,6 @@ PROFILES: dict[str, Profile] = {
                    dict(ARE_PROFILE)),
 }
 """The shipped profiles by name."""
-DEFAULT_PROFILE = "toolkit"
-"""The profile an episode uses unless told otherwise."""
 
 
 def get_profile(profile: str | Profile) -> Profile:

@@ -18,6 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+import are_sim.mujoco_log  # noqa: F401  (MuJoCo's warnings to logging)
 from are_design.physics import CONTROL_PERIOD
 
 REAL_TIME_FPS = round(1.0 / CONTROL_PERIOD)

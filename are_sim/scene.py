@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+import are_sim.mujoco_log  # noqa: F401  (MuJoCo's warnings to logging)
 from are_design.geometry import shape_frame
 from are_design.mjspec import lowest_point, robot_mjspec, spec_to_xml
 from are_design.physics import TIMESTEP

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LAZY = ("are_design", "exports", "are_evo", "are_evo.evolution", "are_evo.downstream")
+LAZY = ("are_design", "exports", "are_evo", "are_evo.evolution", "are_evo.downstream",
+        "are_evo.report")
 """The packages whose ``__init__`` loads its names lazily from ``__init__.pyi``."""
 HEAVY = ("trimesh", "mujoco", "numba", "scipy", "matplotlib", "pxr")
 
@@ -62,3 +63,20 @@ def test_from_imports_work():
     assert Design.__module__ == "are_design.design" and Genome.__name__ == "Genome"
     assert RunConfig.__module__ == "are_evo.evolution._ame"
     assert RunDatabase.__name__ == "RunDatabase"
+
+
+def _commands() -> list[str]:
+    from are_evo.cli.common import COMMANDS
+
+    return list(COMMANDS)
+
+
+@pytest.mark.parametrize("command", _commands())
+def test_a_commands_help_loads_no_simulator_mesh_library_or_matplotlib(command, loaded_after):
+    """``are CMD --help`` builds the command's parser in full from light modules: the
+    registries' names (:mod:`are_sim.names`, :mod:`exports.formats`) and configuration
+    classes whose modules import the simulator only when they run."""
+    code = ("import contextlib, io\nfrom are_evo.cli import main\n"
+            f"with contextlib.redirect_stdout(io.StringIO()):\n    main([{command!r}, '--help'])")
+    assert loaded_after(code, ("mujoco", "trimesh", "manifold3d", "scipy", "matplotlib",
+                               "numba", "pxr")) == []

@@ -234,7 +234,7 @@ def timestep(text: str) -> float:
     return value
 
 
-timestep.__name__ = "number"  # a TOML number in --config files (config_file._NUMBERS)
+timestep.__name__ = "number"  # a TOML number in --config files (NUMBER_VALIDATORS)
 
 
 def add_timestep_option(parser: argparse.ArgumentParser, *, kept: str = "") -> None:

@@ -8,9 +8,7 @@ import sys
 
 import numpy as np
 
-from are_design import decode
 from are_design.genome import Genome
-from are_design.summary import design_summary
 from are_design.variation import mutate, random_genome
 from are_evo.cli.common import (
     InputError,
@@ -41,6 +39,9 @@ def cmd_genome(args: argparse.Namespace) -> int:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
+    from are_design import decode
+    from are_design.summary import design_summary
+
     genome = load(args.genome, Genome.from_json)
     if args.output:
         check_output_file(args.output, "-o")
@@ -154,7 +155,7 @@ def add_check(sub: argparse._SubParsersAction) -> None:
 
 
 def add_export(sub: argparse._SubParsersAction) -> None:
-    from exports.bundle import FORMATS
+    from exports.formats import FORMAT_NAMES as FORMATS
 
     p = add_command(sub, "export", cmd_export, "robot",
                     description="Write chassis.stl, chassis.3mf, print.ini, parts/, robot.urdf, "

@@ -176,7 +176,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def add_report(sub: argparse._SubParsersAction) -> None:
-    from are_evo.report import GALLERY_DEFAULT
+    from are_evo.report.data import GALLERY_DEFAULT
 
     p = add_command(
         sub, "report", cmd_report,

@@ -197,7 +197,7 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
 
 
 def add_rescore(sub: argparse._SubParsersAction) -> None:
-    from are_evo.evolution._rescore import RESCORE_CONTROLLERS
+    from are_evo.evolution._rescore_summary import RESCORE_CONTROLLERS
 
     p = add_command(sub, "rescore", cmd_rescore, "run_dir",
                     description="Evaluate a run's K fittest designs again, each on S fresh "
@@ -230,7 +230,7 @@ def add_best(sub: argparse._SubParsersAction) -> None:
 
 def add_evolve(sub: argparse._SubParsersAction) -> None:
     from are_evo.evolution import METHODS, RunConfig
-    from are_sim.profiles import PROFILES
+    from are_sim.names import PROFILE_NAMES as PROFILES
 
     p = add_command(sub, "evolve", cmd_evolve,
                     description="Asynchronous morpho-evolution on the exploration task; "
@@ -259,24 +259,10 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                                 "best designs (also while it runs).")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
-    p.add_argument("--plot", metavar="OUT.png",
-                   help="also write the run's evolution curve (best so far and population "
-                        "median fitness against counted evaluations, as in 'are report') "
-                        "to this PNG (or .svg) file")
-    p.add_argument("--csv", metavar="OUT.csv",
-                   help="also write every evaluation, counted or not, as a CSV row (the "
-                        "columns of docs/guide/reading-runs.md); - for standard output, which "
-                        "then carries only the table")
-    p.add_argument("--json", metavar="OUT.json",
-                   help="also write every evaluation as an object of a JSON array (the CSV's "
-                        "columns, the genome and the whole episode summary); - for standard "
-                        "output")
-    p.add_argument("--record", metavar="OUT.json",
-                   help="also write the run's record: what 'are report' draws of it (its "
-                        "configuration, versions, counted evaluations, the genomes of its "
-                        "best design and picks, its selection) in a small JSON file to keep "
-                        "instead of run.db; name it NAME.run.json for 'are report DIR' to "
-                        "find it in DIR; - for standard output")
+    from are_evo.run_status import OUTPUT_HELP
+
+    for name, (metavar, text) in OUTPUT_HELP.items():
+        p.add_argument(f"--{name}", metavar=metavar, help=text)
     p.add_argument("--config", action="store_true",
                    help="print only the run's configuration, as a TOML file with which "
                         "'are evolve NEW_DIR --config FILE' repeats the run")

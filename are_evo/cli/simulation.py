@@ -25,7 +25,6 @@ from are_evo.cli.common import (
     seconds,
     seed,
 )
-from are_sim.controllers.params_file import parameter_vector
 from exports.files import write_npy, write_text_atomic
 
 
@@ -40,6 +39,7 @@ def _episode(args: argparse.Namespace, check: Callable[[], None]):
         with the options it is given).
     """
     from are_design import build
+    from are_sim.controllers.params_file import parameter_vector
     from are_sim.episode import run_episode
     from are_sim.scene import build_scene
     from are_sim.tasks import get_task
@@ -122,13 +122,12 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def _add_episode_options(p: argparse.ArgumentParser) -> None:
     """The options of the episode, shared by ``are sim`` and ``are view``."""
-    from are_sim.episode import CONTROLLERS
-    from are_sim.tasks import TASKS
+    from are_sim.names import CONTROLLER_NAMES, TASK_NAMES
 
-    names = list(TASKS)
+    names = list(TASK_NAMES)
     p.add_argument("--task", default="explore",
                    help=f"{names[0]} (default), {', '.join(names[1:-1])} or {names[-1]}")
-    p.add_argument("--controller", default="hk", choices=list(CONTROLLERS),
+    p.add_argument("--controller", default="hk", choices=list(CONTROLLER_NAMES),
                    help="hk: homeokinesis (default), fixed: random network (the paper's MEFC), "
                         "fixed-are: ARE's MEFC network, elman: --params")
     p.add_argument("--params", metavar="P.json",

@@ -57,7 +57,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 __all__ = ["NCMAES", "STOP_RULES", "GenerationRecord", "StopRules", "check_rules", "novelty",
            "novelty_weight"]
@@ -126,6 +125,8 @@ def novelty(behaviours: ArrayLike, archive: ArrayLike, *, k: int = 15) -> NDArra
     others = min(k, len(everyone) - 1)
     if len(points) == 0 or others == 0:
         return np.zeros(len(points))
+    from scipy.spatial import cKDTree  # here: importing the module loads no scipy (--help)
+
     # the nearest of each query is a point at distance 0 (itself, or an equal one)
     distances, _ = cKDTree(everyone).query(points, k=others + 1)
     return distances[:, 1:].mean(axis=1)

@@ -22,16 +22,18 @@ import sqlite3
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.sparse
 from numpy.typing import ArrayLike
 
 from are_design.grid import N
 from are_design.jsonio import bounded_text, load_json
 from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
 from exports.files import write_text_atomic
+
+if TYPE_CHECKING:
+    import scipy.sparse
 
 #: Cells of the dense descriptor (11 x 11 x 11).
 DESCRIPTOR_SIZE = N**3
@@ -109,6 +111,8 @@ def descriptor_matrix(descriptors: Sequence[Sequence[Sequence[float]]]) -> scipy
         row, column = divmod(int(twice[0]), DESCRIPTOR_SIZE)
         raise ValueError(f"descriptor {row}: voxel index {column} is listed twice; "
                          "pass each voxel at most once")
+    import scipy.sparse  # here: importing the module loads no scipy (are select --help)
+
     return scipy.sparse.csr_array((values, (rows, columns)),
                                   shape=(len(lengths), DESCRIPTOR_SIZE))
 

@@ -1,7 +1,7 @@
 """Names re-exported by are_evo.evolution, for type checkers; ``__init__.py`` loads them
 lazily."""
 
-from ._ame import AME, Candidate, RunConfig
+from ._ame import AME, METHODS, Candidate, RunConfig
 from ._database import (
     DatabaseError,
     EvaluationRow,
@@ -11,7 +11,7 @@ from ._database import (
     RunInfo,
     RunSummary,
 )
-from ._evaluation import METHODS, episode_seed, evaluate
+from ._evaluation import episode_seed, evaluate
 from ._kept import KeptConfigError, changed_field, check_kept
 from ._rescore import Rescoring, replay, rescore
 from ._run import RunProgress, evolve, export_best, plan_run, run_config

@@ -35,9 +35,16 @@ import numpy as np
 
 from are_design import Genome, mutate, random_genome
 from are_design.physics import TIMESTEP, TIMESTEP_HELP, control_substeps
-from are_evo.evolution._evaluation import METHODS, TASK
-from are_sim import TASKS, get_task
-from are_sim.profiles import DEFAULT_PROFILE, get_profile
+from are_sim.names import DEFAULT_PROFILE, TASK_NAMES
+
+METHODS = {"mehk": "hk", "mefc": "fixed", "mefc-are": "fixed-are"}
+"""The evolution methods and the controller each evaluates with: homeokinesis, the fixed
+random controller as the paper describes it (new weights every evaluation), and as ARE's
+code runs it (one weight and one bias for the whole run,
+:func:`~are_evo.evolution._evaluation.controller_params`)."""
+
+TASK = "explore"
+"""The task evolution evaluates by default (a run's configuration may name another)."""
 
 STATE_FORMAT = "are-ame-state"
 STATE_VERSION = 1
@@ -263,7 +270,7 @@ class AME:
 def is_custom_task(name: str) -> bool:
     """Whether a task name is code to import (``package.module:factory``, see
     :func:`are_sim.get_task`) rather than a shipped task of :data:`are_sim.TASKS`."""
-    return name not in TASKS
+    return name not in TASK_NAMES
 
 
 # the form of a custom task's name: module path (dotted) and factory
@@ -329,11 +336,15 @@ class RunConfig:
             raise ValueError(f"task must be a task name, got {self.task!r}")
         built = _IMPORT_TASK.get() or not is_custom_task(self.task)
         if built:
+            from are_sim import get_task
+
             get_task(self.task)  # raises ValueError for a task that cannot be built
         elif not _TASK_NAME.fullmatch(self.task):
-            raise ValueError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASKS)}, "
+            raise ValueError(f"unknown task {self.task!r}; valid tasks: {', '.join(TASK_NAMES)}, "
                              "or your own as 'package.module:factory'")
         object.__setattr__(self, "_task_built", built)  # not a field: not compared
+        from are_sim.profiles import get_profile
+
         get_profile(self.profile)  # ... and for an unknown profile
         for name in ("population", "tournament", "budget"):
             if getattr(self, name) < 1:

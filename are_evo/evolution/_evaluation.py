@@ -18,18 +18,11 @@ import numpy as np
 
 from are_design import Genome, build, decode
 from are_design.physics import TIMESTEP
+from are_evo.evolution._ame import METHODS, TASK
 from are_sim import build_scene, get_task, run_episode
 from are_sim.controllers import SharedWeightController
 from are_sim.explorer import ScriptedExplorer
 from are_sim.profiles import DEFAULT_PROFILE
-
-METHODS = {"mehk": "hk", "mefc": "fixed", "mefc-are": "fixed-are"}
-"""The evolution methods and the controller each evaluates with: homeokinesis, the fixed
-random controller as the paper describes it (new weights every evaluation), and as ARE's
-code runs it (one weight and one bias for the whole run, :func:`controller_params`)."""
-
-TASK = "explore"
-"""The task evolution evaluates by default (a run's configuration may name another)."""
 
 #: The statuses of an evaluation: the episode's, and ``non-viable`` (nothing simulated).
 STATUSES = ("ok", "unstable", "failed", "non-viable")

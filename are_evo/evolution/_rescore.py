@@ -31,13 +31,9 @@ from are_evo.evolution._evaluation import (
     evaluate_with,
     failed_result,
 )
+from are_evo.evolution._rescore_summary import RESCORE_CONTROLLERS
 from are_evo.evolution._run import stored_config
 from are_evo.executors import Dispatcher, Executor, opened_executor
-
-RESCORE_CONTROLLERS = ("own", "hk", "fixed", "scripted")
-"""What :func:`rescore` may drive the designs with: ``own`` (the run's method's
-controller, with the run's parameters for ``mefc-are``), homeokinesis, the paper's fixed
-random controller, or the scripted explorer."""
 
 _STREAM = 2
 """The spawn key of the re-scoring seeds' stream (``mefc-are``'s weights draw from 1)."""

@@ -10,6 +10,12 @@ import numpy as np
 
 from are_evo.evolution._database import RescoreRow
 
+RESCORE_CONTROLLERS = ("own", "hk", "fixed", "scripted")
+"""What :func:`~are_evo.evolution.rescore` may drive the designs with: ``own`` (the run's
+method's controller, with the run's parameters for ``mefc-are``), homeokinesis, the
+paper's fixed random controller, or the scripted explorer (here, where ``are rescore
+--help`` finds it without the simulator)."""
+
 
 @dataclass(frozen=True)
 class RescoreSummary:

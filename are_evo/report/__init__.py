@@ -42,105 +42,15 @@ The package has one module per job, each importing only the ones before it:
   ``configuration_table``) and :func:`write_report`.
 
 Import these names from ``are_evo.report`` itself, which re-exports them (its
-``__all__``). ``format_number`` and ``format_duration`` of :mod:`are_evo.report.style`,
+``__all__``, listed in ``__init__.pyi`` and imported on first use, ``lazy_loader``, so
+that ``are report --help`` loads no matplotlib). ``format_number`` and ``format_duration``
+of :mod:`are_evo.report.style`,
 the functions of :mod:`are_evo.report.groups` and ``TIME_MEASURE`` of
 :mod:`are_evo.report.figures` serve only the figures and the page, and ``run_method``,
 ``selection_from_document`` and ``missing_pick`` of :mod:`are_evo.report.data` only the
 readers; they are not re-exported.
 """
 
-from __future__ import annotations
+import lazy_loader
 
-from are_evo.report.data import (
-    JobData,
-    ReportError,
-    RunData,
-    SelectionData,
-    load_run,
-)
-from are_evo.report.evolution import CURVE_POINTS, EvolutionCurve, evolution_curve, figure_evolution
-from are_evo.report.figures import (
-    CHASSIS,
-    KDE_POINTS,
-    ORGANS,
-    figure_chassis,
-    figure_downstream,
-    figure_learning,
-    figure_organs,
-    figure_pareto,
-    figure_time_and_score,
-    method_summary,
-    report_figures,
-)
-from are_evo.report.gallery import (
-    GALLERY_DEFAULT,
-    GALLERY_PAGE,
-    GalleryEntry,
-    figure_gallery,
-    gallery_entries,
-    gallery_page,
-)
-from are_evo.report.page import render_index, save_figure, save_figure_file, write_report
-from are_evo.report.record import (
-    RECORD_FORMAT,
-    RECORD_SUFFIX,
-    RECORD_VERSION,
-    find_runs,
-    load_run_record,
-    load_runs,
-    record_text,
-    run_from_record,
-    run_record,
-    write_run_record,
-)
-from are_evo.report.statistics import brunner_munzel, holm, permutation_test
-from are_evo.report.style import ReportFigure, method_colour, methods_of
-
-__all__ = [
-    "CHASSIS",
-    "CURVE_POINTS",
-    "GALLERY_DEFAULT",
-    "GALLERY_PAGE",
-    "KDE_POINTS",
-    "ORGANS",
-    "RECORD_FORMAT",
-    "RECORD_SUFFIX",
-    "RECORD_VERSION",
-    "EvolutionCurve",
-    "GalleryEntry",
-    "JobData",
-    "ReportError",
-    "ReportFigure",
-    "RunData",
-    "SelectionData",
-    "brunner_munzel",
-    "evolution_curve",
-    "figure_chassis",
-    "figure_downstream",
-    "figure_evolution",
-    "figure_gallery",
-    "figure_learning",
-    "figure_organs",
-    "figure_pareto",
-    "figure_time_and_score",
-    "find_runs",
-    "gallery_entries",
-    "gallery_page",
-    "holm",
-    "load_run",
-    "load_run_record",
-    "load_runs",
-    "method_colour",
-    "method_summary",
-    "methods_of",
-    "permutation_test",
-    "record_text",
-    "render_index",
-    "report_figures",
-    "run_from_record",
-    "run_record",
-    "save_figure",
-    "save_figure_file",
-    "write_report",
-    "write_run_record",
-]
+__getattr__, __dir__, __all__ = lazy_loader.attach_stub(__name__, __file__)

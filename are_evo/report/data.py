@@ -37,6 +37,9 @@ from are_evo.evolution._database import (
     RunDatabase,
 )
 
+#: Gallery robots drawn by default (:func:`are_evo.report.gallery.gallery_entries`; here,
+#: where ``are report --help`` finds it without matplotlib).
+GALLERY_DEFAULT = 12
 TOP_GENOMES = 20
 """How many of a run's fittest designs the report (and a run record) keeps the genomes of."""
 

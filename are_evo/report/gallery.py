@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from are_design import Genome, build, decode
-from are_evo.report.data import RunData
+from are_evo.report.data import GALLERY_DEFAULT, RunData
 from are_evo.report.groups import grouped
 from are_evo.report.style import (
     ReportFigure,
@@ -25,8 +25,6 @@ from exports.glb import glb_bytes
 from exports.preview import draw_model
 from exports.viewer import viewer_html
 
-#: Gallery robots drawn by default.
-GALLERY_DEFAULT = 12
 #: The file name of the gallery's 3D page in a report directory.
 GALLERY_PAGE = "gallery.html"
 

@@ -375,3 +375,10 @@ def test_errors_name_the_target_not_the_staging_folder(tmp_path, monkeypatch, sm
         export_bundle(small, target, formats=QUICK)
     assert str(failed.value) == f"{target / 'preview.png'}: does not read back"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_light_format_names_are_the_registry():
+    from exports.bundle import FORMATS, REGISTRY
+    from exports.formats import FORMAT_NAMES
+
+    assert FORMAT_NAMES == FORMATS == tuple(REGISTRY)
