@@ -36,7 +36,7 @@ from are_sim.controllers.mapping import (
 from are_sim.names import CONTROLLER_NAMES
 from are_sim.profiles import DEFAULT_PROFILE, IN_IR, Embodiment, Profile, get_profile
 from are_sim.scene import RobotIO, Scene, build_scene
-from are_sim.tasks import TaskScore, Trajectory
+from are_sim.tasks import Task, TaskScore, Trajectory
 
 CONTROLLERS = CONTROLLER_NAMES
 """Controller names of :func:`make_controller` and :func:`run_episode`."""
@@ -286,6 +286,27 @@ class EpisodeSim:
         return self.task.score(self.trajectory())
 
 
+def episode_duration(duration: float | None, task: Task) -> float:
+    """The length of an episode of ``task``, checked as :func:`run_episode` checks it.
+
+    Args:
+        duration: simulated seconds (None: the task's own).
+        task: the task.
+
+    Returns:
+        the duration, s.
+
+    Raises:
+        ValueError: a duration shorter than one control period (0.1 s: the episode would
+            have no control step), or not a number.
+    """
+    duration = float(task.duration if duration is None else duration)
+    if not duration >= CONTROL_PERIOD * (1 - 1e-9):  # NaN too
+        raise ValueError(f"duration {duration:g} s is shorter than one control period "
+                         f"({CONTROL_PERIOD:g} s): the episode would have no control step")
+    return duration
+
+
 def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
                 duration: float | None = None, seed: int = 0, *,
                 params: np.ndarray | None = None, controller_options: dict | None = None,
@@ -324,10 +345,7 @@ def run_episode(robot: RobotModel | Scene, task, controller: str | Any = "hk",
     """
     control_substeps(timestep)
     started = time.perf_counter()
-    duration = float(task.duration if duration is None else duration)
-    if not duration >= CONTROL_PERIOD * (1 - 1e-9):  # NaN too
-        raise ValueError(f"duration {duration:g} s is shorter than one control period "
-                         f"({CONTROL_PERIOD:g} s): the episode would have no control step")
+    duration = episode_duration(duration, task)
     try:
         scene = robot if isinstance(robot, Scene) else build_scene(robot, task,
                                                                    timestep=timestep)

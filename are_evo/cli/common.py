@@ -41,6 +41,7 @@ ARGUMENT_OPTIONS = (
     (re.compile(r"\b(overwrite|resume|trust_task)=True\b"),
      lambda match: "--" + match[1].replace("_", "-")),
     (re.compile(r"\bpass use_slicer=False\b"), "leave out --slice"),
+    (re.compile(r"\bpass evaluation_id=N\b"), "pass --id N"),  # recorded_episode's (are sim's)
     (re.compile(r"\bpass task='([^']*)' again in the configuration\b"), r"pass --task \1 again"),
     # are_evo.downstream.plan_training's (are train's)
     (re.compile(r"^argument out(=|: )"), "-o "),

@@ -13,7 +13,8 @@ from ._database import (
 )
 from ._evaluation import episode_seed, evaluate
 from ._kept import KeptConfigError, changed_field, check_kept
-from ._rescore import Rescoring, replay, rescore
+from ._replay import RecordedEpisode, recorded_episode, replay
+from ._rescore import Rescoring, rescore
 from ._run import RunProgress, evolve, export_best, plan_run, run_config
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "EvaluationRow",
     "Evaluations",
     "KeptConfigError",
+    "RecordedEpisode",
     "RescoreRow",
     "Rescoring",
     "RunConfig",
@@ -38,6 +40,7 @@ __all__ = [
     "evolve",
     "export_best",
     "plan_run",
+    "recorded_episode",
     "replay",
     "rescore",
     "run_config",

@@ -27,10 +27,10 @@ from are_evo.evolution._evaluation import (
     METHODS,
     controller_params,
     episode_seed,
-    evaluate,
     evaluate_with,
     failed_result,
 )
+from are_evo.evolution._replay import _recorded_step
 from are_evo.evolution._rescore_summary import RESCORE_CONTROLLERS
 from are_evo.evolution._run import stored_config
 from are_evo.executors import Dispatcher, Executor, opened_executor
@@ -185,54 +185,6 @@ def rescore(run_dir: str | Path, *, top: int = 5, seeds: int = 5, controller: st
         RescoredDesign(row.id, float(row.fitness or 0.0),
                        tuple(done[(row.id, k)].fitness for k in range(seeds)))
         for row in best))
-
-
-def replay(run_dir: str | Path, evaluation_id: int, *, trust_task: bool = False
-           ) -> tuple[float | None, dict]:
-    """Evaluate one recorded design again exactly as the run did (its episode seed, the
-    run's controller parameters, task, duration, profile and physics step): the same
-    score, bit for bit, on the same build of the toolkit.
-
-    Args:
-        run_dir: the run directory.
-        evaluation_id: the evaluation to replay.
-        trust_task: import the run's task when it is code (``package.module:factory``).
-
-    Returns:
-        (the fitness the run recorded, the result of the replayed evaluation:
-        :func:`evaluate`'s dict).
-
-    Raises:
-        ValueError: no such evaluation in the run, or a task that is code without
-            ``trust_task``.
-        DatabaseError: the run database cannot be read.
-    """
-    path = Path(run_dir) / FILENAME
-    with RunDatabase.open(path, readonly=True) as database:
-        config = stored_config(database)
-        timestep = _recorded_step(path, config)
-        rows = database.rows([evaluation_id])
-        genomes = database.genomes([evaluation_id])
-    if evaluation_id not in rows or evaluation_id not in genomes:
-        raise ValueError(f"{path}: no evaluation {evaluation_id}")
-    if is_custom_task(config.task) and not trust_task:
-        raise ValueError(f"{path}: the run's task {config.task!r} is code (a Python module); "
-                         "replaying imports it: pass trust_task=True if you trust it")
-    result = evaluate(genomes[evaluation_id].to_json(), method=config.method,
-                      duration=config.duration, seed=episode_seed(config.seed, evaluation_id),
-                      task=config.task, profile=config.profile, timestep=timestep,
-                      params=controller_params(config.method, config.seed))
-    return rows[evaluation_id].fitness, result
-
-
-def _recorded_step(path: Path, config: RunConfig) -> float:
-    """The run's physics step; a run made before runs recorded it ran on the former
-    physics, which no episode of today's toolkit reproduces: refused."""
-    if config.timestep is None:
-        raise ValueError(f"{path}: the run was made on the former physics (it records no "
-                         "physics step); evaluating its designs again on today's would not "
-                         "be the run's episodes")
-    return config.timestep
 
 
 def _controller(controller: str, config: RunConfig) -> tuple[str, list[float] | None]:

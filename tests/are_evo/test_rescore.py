@@ -189,3 +189,68 @@ def test_rescore_summary_per_controller():
     assert (hk.controller, hk.designs, hk.episodes) == ("hk", 2, 3)
     assert hk.recorded == pytest.approx(0.5) and hk.rescored == pytest.approx(0.4)
     assert (fixed.designs, fixed.recorded, fixed.rescored) == (1, None, pytest.approx(0.1))
+
+
+def _bundle_of(run_dir, evaluation_id, folder):
+    """A bundle's two replay files for a run's evaluation, as export_best writes them
+    (evaluation.json: _run.provenance; genome.json)."""
+    import json
+
+    from are_evo.evolution._run import provenance
+
+    folder.mkdir()
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        info, row = database.run_info(), database.rows([evaluation_id])[evaluation_id]
+        genome = database.genomes([evaluation_id])[evaluation_id]
+    (folder / "evaluation.json").write_text(json.dumps(provenance(run_dir, info, row)))
+    (folder / "genome.json").write_text(genome.to_json())
+    return folder
+
+
+@pytest.mark.parametrize("method", ["mehk", "mefc-are"])
+def test_a_bundle_replays_its_recorded_score_bit_for_bit_without_its_run(tmp_path, method):
+    import shutil
+
+    from are_evo.evolution import recorded_episode, replay
+
+    run_dir = tmp_path / method
+    evolve(run_dir, RunConfig(method=method, budget=3, population=2, duration=2.0, seed=4),
+           executor=SerialExecutor())
+    with RunDatabase.open(run_dir / "run.db", readonly=True) as database:
+        (best,) = database.best(1, ok_only=False)
+    bundle = _bundle_of(run_dir, best.id, tmp_path / "bundle")
+    from_run = recorded_episode(run_dir, best.id)
+    shutil.rmtree(run_dir)  # the bundle alone replays
+    episode = recorded_episode(bundle)
+    assert (episode.evaluation_id, episode.seed, episode.params, episode.config.task) == (
+        best.id, from_run.seed, from_run.params, from_run.config.task)
+    recorded, again = replay(bundle)
+    assert recorded == best.fitness and again["fitness"] == recorded  # exactly
+    with pytest.raises(ValueError, match=f"holds evaluation {best.id}, not 999"):
+        recorded_episode(bundle, 999)
+
+
+def test_a_replay_is_refused_in_one_line_naming_the_file(run_dir, tmp_path):
+    import json
+
+    from are_evo.evolution import recorded_episode
+
+    with pytest.raises(ValueError, match="a run directory: pass evaluation_id=N"):
+        recorded_episode(run_dir)
+    with pytest.raises(ValueError, match="neither a run directory"):
+        recorded_episode(tmp_path)
+    bundle = _bundle_of(run_dir, 1, tmp_path / "bundle")
+    good = json.loads((bundle / "evaluation.json").read_text())
+    for change, words in (({"format": "x"}, "not an evaluation record"),
+                          ({"episode_seed": -1}, "episode_seed must be a whole number"),
+                          ({"method": "nope"}, "unknown method"),
+                          ({"controller_params": [1.0]}, "controller_params must be null"),
+                          ({"timestep": None}, "former physics"),
+                          ({"fitness": "high"}, "fitness must be a finite number")):
+        (bundle / "evaluation.json").write_text(json.dumps({**good, **change}))
+        with pytest.raises(ValueError, match=words) as caught:
+            recorded_episode(bundle)
+        assert "evaluation.json" in str(caught.value) and "\n" not in str(caught.value)
+    (bundle / "evaluation.json").write_text(json.dumps({**good, "task": "mod:factory"}))
+    with pytest.raises(ValueError, match="pass trust_task=True"):
+        recorded_episode(bundle)
