@@ -203,8 +203,9 @@ class _View:
     _display: type[_ProgressDisplay]
 
     def __init__(self, directory: str | Path, executor: str, *, stream: TextIO | None = None,
-                 errors: TextIO | None = None, prefix: str = "") -> None:
+                 errors: TextIO | None = None, prefix: str = "", quiet: bool = False) -> None:
         self._directory, self._executor, self._prefix = Path(directory), executor, prefix
+        self._quiet = quiet
         self._stream, self._errors = stream or sys.stdout, errors or sys.stderr
         self._progress = self._display(self._stream, prefix=prefix)
 
@@ -229,6 +230,8 @@ class RunView(_View):
         stream: where the lines and the progress go (default: standard output).
         errors: where :meth:`interrupted` writes (default: standard error).
         prefix: what the first line and the log lines begin with (``are evolve: ``).
+        quiet: neither the first line nor the progress (``are -q evolve``): the last
+            line only, and :meth:`interrupted`'s.
     """
 
     _display = RunProgressDisplay
@@ -236,6 +239,9 @@ class RunView(_View):
     _first: RunProgress | None = None
 
     def __call__(self, state: RunProgress) -> None:
+        if self._quiet:  # the last line needs the state; nothing is shown
+            self._first, self._progress.state = self._first or state, state
+            return
         if self._first is None:
             self._first = state
             if state.done:  # a finished run: nothing to drive
@@ -254,7 +260,8 @@ class RunView(_View):
             resume_hint: the command that resumes (default ``are evolve RUN_DIR --resume``).
         """
         progress = self._progress
-        progress.close()
+        if not self._quiet:
+            progress.close()
         where = f"{progress.state.counted}/{progress.state.budget}" if progress.state else "0"
         hint = resume_hint or f"are evolve {self._directory} --resume"
         print(f"{self._prefix}interrupted at {where} counted evaluations; every finished "
@@ -271,7 +278,8 @@ class RunView(_View):
             print(f"{run_dir}: the run is finished ({summary.counted}/{summary.budget} "
                   f"counted evaluations); see 'are runs {run_dir}'", file=self._stream)
             return
-        self._progress.close()
+        if not self._quiet:
+            self._progress.close()
         state = self._progress.state
         assert state is not None  # evolve reports when the session starts
         print(f"finished: {summary.counted} counted evaluations ({summary.evaluated} "
@@ -377,7 +385,8 @@ class CampaignView:
             step: where the campaign stands.
         """
         self._step = step
-        name, views = step.run_dir.name, {"stream": self._stream, "errors": self._errors}
+        name = step.run_dir.name
+        views: dict[str, Any] = {"stream": self._stream, "errors": self._errors}
         if step.phase == "evolve":
             print(f"{self._prefix}run {step.number}/{step.total}: {name}", file=self._stream,
                   flush=True)

@@ -140,8 +140,10 @@ COMMANDS = {
 }
 
 
-#: The positional arguments that several commands take, by name: their metavars.
-POSITIONALS = {"robot": "GENOME_OR_DESIGN.json", "run_dir": "RUN_DIR", "genome": "GENOME.json"}
+#: The positional arguments that several commands take, by name: their metavars and help.
+POSITIONALS = {"robot": ("GENOME_OR_DESIGN.json", "the robot: a genome or a design file"),
+               "run_dir": ("RUN_DIR", "the run directory (its run.db)"),
+               "genome": ("GENOME.json", "the genome file")}
 
 
 def add_command(sub: argparse._SubParsersAction, name: str,
@@ -153,7 +155,8 @@ def add_command(sub: argparse._SubParsersAction, name: str,
     parser = sub.add_parser(name, help=COMMANDS[name].help, **kwargs)
     parser.set_defaults(func=func)
     for positional in positionals:
-        parser.add_argument(positional, metavar=POSITIONALS[positional])
+        metavar, text = POSITIONALS[positional]
+        parser.add_argument(positional, metavar=metavar, help=text)
     return parser
 
 

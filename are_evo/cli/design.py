@@ -82,7 +82,9 @@ def cmd_export(args: argparse.Namespace) -> int:
                                printer=printer(args), formats=formats,
                                overwrite=args.overwrite, use_slicer=args.slice,
                                mesh_uri=args.mesh_uri)
-    print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
+    print(f"wrote {len(bundle.files)} files to {bundle.directory}/" + ":" * (not args.quiet))
+    if args.quiet:  # are -q export: the one line
+        return 0
     for name in bundle.files:
         print(f"  {name}")
     print(bundle.report.summary())
@@ -123,7 +125,8 @@ def _add_genome_command(sub: argparse._SubParsersAction, name: str, description:
     """``are random`` (``parent`` False) or ``are mutate``: a seed and the file to write."""
     p = add_command(sub, name, cmd_genome, *["genome"] * parent, description=description)
     p.add_argument("--seed", type=seed, required=True, help="random seed")
-    p.add_argument("-o", "--output", required=True, metavar=output)
+    p.add_argument("-o", "--output", required=True, metavar=output,
+                   help="the genome file to write")
     p.set_defaults(genome=None)
 
 
@@ -159,11 +162,12 @@ def add_export(sub: argparse._SubParsersAction) -> None:
 
     p = add_command(sub, "export", cmd_export, "robot",
                     description="Write chassis.stl, chassis.3mf, print.ini, parts/, robot.urdf, "
-                                "robot.usda, robot.xml, design.json, report.json, report.md, "
-                                "preview.png, bom.csv, blueprint.csv and the assembly "
-                                "sheet (assembly.html, assembly.pdf, assembly/) into a "
-                                "directory.")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+                                "robot.usda, robot.xml, scene.xml, robot.glb, design.json, "
+                                "report.json, report.md, preview.png, bom.csv, blueprint.csv "
+                                "and the assembly sheet (assembly.html, assembly.pdf, "
+                                "assembly/) into a directory.")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="the bundle directory to write (created)")
     add_printer_option(p)
     p.add_argument("--formats", default=",".join(FORMATS),
                    help=f"comma-separated subset of {','.join(FORMATS)} (default: all)")

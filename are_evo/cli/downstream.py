@@ -35,6 +35,7 @@ from are_evo.downstream._plan import TASKS_TEXT as TASK_HELP
 from are_evo.downstream._selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
+    THRESHOLD_DURATION,
 )
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
@@ -210,7 +211,8 @@ def add_select(sub: argparse._SubParsersAction) -> None:
                     "pick as a bundle DIR/<pick>_id<id>/. Works while the run goes on.")
     p.add_argument("-o", "--output", metavar="DIR", help="export the three picks here")
     p.add_argument("--threshold", type=fraction, metavar="T",
-                   help=f"fitness to exceed, in [0, 1] (default: {thresholds})")
+                   help=f"fitness to exceed, in [0, 1] (default: {thresholds}, scaled by "
+                        f"the run's episode length below {THRESHOLD_DURATION:g} s)")
     p.add_argument("-k", type=count(), default=DEFAULT_K, metavar="K",
                    help="neighbours averaged in the sparsity (default %(default)s)")
     add_printer_option(p)
@@ -237,7 +239,8 @@ def add_train(sub: argparse._SubParsersAction) -> None:
                     "DIR/train.db; RUN_DIR: the run's three picks (fittest, middle, "
                     "sparsest), results in RUN_DIR/train.db. A training stopped in any "
                     "way continues with --resume.")
-    p.add_argument("source", metavar="ROBOT_OR_RUN_DIR")
+    p.add_argument("source", metavar="ROBOT_OR_RUN_DIR",
+                   help="a genome or design file, or a run directory (its three picks)")
     p.add_argument("--task", help=f"the tasks: {TASK_HELP} (required unless --resume)")
     for name in ("budget", "population", "duration", "seed"):
         add_field_option(p, TrainConfig, name)
@@ -260,7 +263,7 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
                     "select its three picks, train them on every downstream task with "
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
                     "command again to continue a stopped campaign. Then: are report DIR.")
-    p.add_argument("directory", metavar="DIR")
+    p.add_argument("directory", metavar="DIR", help="the campaign directory (created)")
     for name in ("replicates", "methods"):
         add_field_option(p, CampaignConfig, name)
     helps = {f.name: f.metadata.get("help", {}) for f in fields(CampaignConfig)}

@@ -53,7 +53,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     from are_evo.evolution import evolve
     from are_evo.progress import RunView
 
-    view = RunView(run_dir, args.executor, prefix="are evolve: ")
+    view = RunView(run_dir, args.executor, prefix="are evolve: ", quiet=args.quiet)
     with refused(ValueError, DatabaseError):
         try:
             summary = evolve(run_dir, config, executor=args.executor, workers=args.workers,
@@ -98,8 +98,8 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
         return status
     export_best(run_dir, best_dir, 1, args, overwrite=True)
     print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
-          f"(chassis.stl, chassis.3mf, robot.urdf, robot.usda, robot.xml, report.md, "
-          "bom.csv, assembly.html)")
+          f"(chassis.stl, chassis.3mf, print.ini, robot.urdf, robot.usda, robot.xml, "
+          "robot.glb, report.md, bom.csv, assembly.html)")
     return 0
 
 
@@ -220,9 +220,13 @@ def add_rescore(sub: argparse._SubParsersAction) -> None:
 def add_best(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "best", cmd_best, "run_dir",
                     description="Export the K fittest evaluated designs of a run, each "
-                                "as an export bundle in DIR/<rank>_id<id>/.")
+                                "as an export bundle in DIR/<rank>_id<id>/ (chassis.stl, "
+                                "print.ini, robot.urdf, robot.xml, robot.glb, the assembly "
+                                "sheet... as 'are export' writes them, and evaluation.json: "
+                                "'are sim' replays it).")
     p.add_argument("-n", type=count(), default=3, help="how many designs (default 3)")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="where the bundles go (created)")
     add_printer_option(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
     add_decode_options(p)

@@ -46,6 +46,7 @@ def test_quickstart_evolves_then_exports_the_best(tmp_path, capsys):
     assert run("quickstart", "-o", tmp_path, *small) == 0
     out = capsys.readouterr().out
     assert "finished: 6 counted evaluations" in out
+    assert "print.ini" in out and "robot.glb" in out  # the next: hint names them
     (bundle,) = (tmp_path / "best").iterdir()
     assert (bundle / "chassis.stl").stat().st_size > 0 and (bundle / "robot.urdf").exists()
     # a second call continues (here: finds the finished run) instead of refusing the folder
