@@ -23,7 +23,9 @@ variability its schema defines (:func:`_prim`); the stage API is used to read it
 
 from __future__ import annotations
 
+import errno
 import functools
+import re
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +66,7 @@ def write_usd(model: RobotModel, path: str | Path) -> Path:
         ModelError: the model is invalid, two links or visuals have the same prim name,
             or the stage read back fails a check (any UsdValidation error, stage
             metadata, rigid bodies and masses, joints and their bodies).
+        OSError: the file cannot be written (a full disk), naming ``path``.
     """
     model.validate()
     path = Path(path)
@@ -72,9 +75,19 @@ def write_usd(model: RobotModel, path: str | Path) -> Path:
         layer = Sdf.Layer.CreateAnonymous(".usda")
         with Sdf.ChangeBlock():  # one change notice for the whole robot
             _build(layer, model)
-        layer.Export(str(temp))
+        try:
+            layer.Export(str(temp))
+        except Tf.ErrorException as exc:  # a full disk among others: an OSError, one line
+            reasons = _USD_REASON.findall(str(exc))
+            raise OSError(errno.EIO, reasons[0] if reasons else "USD could not write it",
+                          str(path)) from None
 
     return atomic_write(path, write, lambda temp: check_usd(model, temp, name=path.name))
+
+
+_USD_REASON = re.compile(r" : '(?:Error occurred writing file: )?(.*)'$", re.MULTILINE)
+"""The reason in each of the lines of USD's error when it cannot write a layer (``File too
+large``, ``No space left on device``)."""
 
 
 def prim_name(name: str) -> str:

@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import io
 import os
+import sqlite3
 import sys
 from collections.abc import Collection, Sequence
 
 from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add_command
 from are_evo.cli.config_file import parse_args
 from are_evo.progress import configure_logging
+from are_evo.run_log import terminal_safe
 from are_evo.sqlite_store import DatabaseError
 
 __all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "configure_logging", "main"]
@@ -76,14 +79,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``are`` command line; returns the exit status (2 for bad input, with one
     line on stderr; 0 after ``--help``)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    if isinstance(sys.stdout, io.TextIOWrapper):  # a file name that is not UTF-8: its bytes
+        sys.stdout.reconfigure(errors="surrogateescape")
     command = command_named(argv)
     try:
         args = parse_args(build_parser(full=() if command is None else (command,)), argv)
     except SystemExit as exc:  # --help, --version, or the parser's one-line error
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     except InputError as exc:  # a --config file refused
-        print(f"are: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _failed(str(exc))
     from are_evo.executors import signals_as_interrupts
 
     configure_logging(verbose=args.verbose, quiet=args.quiet)
@@ -100,13 +104,27 @@ def _run(args: argparse.Namespace, received: list[int]) -> int:
         print("are: interrupted", file=sys.stderr)
         status = 130
     except (InputError, DatabaseError) as exc:  # a database read after the checks, too
-        print(f"are: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _failed(str(exc))
     except BrokenPipeError:  # the reader of stdout left (`are runs RUN | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
-    except OSError as exc:  # a write the checks before the work could not foresee
-        where = f"{exc.filename}: " if exc.filename else ""
-        print(f"are: {where}{exc.strerror or exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    except (OSError, sqlite3.Error) as exc:  # a write the checks could not foresee: a full
+        # disk, a folder made read-only since; named by its file, or what the command writes
+        where = getattr(exc, "filename", None) or next(
+            (v for k in _WRITES if isinstance(v := getattr(args, k, None), str)), "")
+        return _failed(f"{os.fsdecode(where) + ': ' if where else ''}"
+                       f"{getattr(exc, 'strerror', None) or exc}")
     return 128 + received[0] if received and status == 130 else status
+
+
+#: What a command writes, by its argument: the first given names a failed write that
+#: names no file (sqlite's, or a full disk's in a library that writes a stream).
+_WRITES = ("output", "scene_out", "controls_out", "video", "trajectory_out", "csv", "json",
+           "record", "plot", "run_dir", "directory", "source")
+
+
+def _failed(problem: str) -> int:
+    """Print ``are: PROBLEM`` on stderr as one line (control characters and undecodable
+    file-name bytes escaped: :func:`are_evo.run_log.terminal_safe`); EXIT_BAD_INPUT."""
+    print(f"are: {terminal_safe(problem)}", file=sys.stderr)
+    return EXIT_BAD_INPUT
