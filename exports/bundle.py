@@ -216,6 +216,27 @@ class Bundle:
             return None
         return f"cd {shlex.quote(str(self.directory))} && {slicing_command()}"
 
+    @property
+    def verdict(self) -> str:
+        """``printable`` or ``NOT printable`` (the report's), for a line about the bundle."""
+        return "printable" if self.report.printable else "NOT printable"
+
+    def summary(self, *, files: bool = True) -> str:
+        """What ``are export`` prints of the bundle: ``wrote N files to DIR/``, then (with
+        ``files``) each file, the printability summary, the assembly's verdict and the
+        slicing command.
+
+        Args:
+            files: the lines after the first (False: the first line alone).
+        """
+        if not files:
+            return f"wrote {len(self.files)} files to {self.directory}/"
+        lines = [f"wrote {len(self.files)} files to {self.directory}/:",
+                 *(f"  {name}" for name in self.files), self.report.summary(),
+                 f"assembly: {self.plan.verdict()}"]
+        command = self.slicing_command
+        return "\n".join(lines + ([f"slice it: {command}"] if command else []))
+
 
 def mesh_files(model: RobotModel) -> dict[str, str]:
     """Where each visual solid's STL goes, relative to the bundle: visual name -> path."""

@@ -16,21 +16,20 @@ from are_evo.cli.common import (
     add_decode_options,
     add_printer_option,
     catalogue,
-    check_output_dir,
-    check_output_file,
+    check_output,
     load,
     load_robot,
     printer,
     refused,
-    seed,
 )
+from are_evo.options import seed
 from exports.files import write_text_atomic
 
 
 def cmd_genome(args: argparse.Namespace) -> int:
     """``are random`` and ``are mutate``: write a random genome or a mutated child."""
     parent = load(args.genome, Genome.from_json) if args.genome else None
-    check_output_file(args.output, "-o")
+    check_output(args.output, "-o")
     rng = np.random.default_rng(args.seed)
     genome = mutate(parent, rng) if parent else random_genome(rng)
     write_text_atomic(args.output, genome.to_json())
@@ -44,7 +43,7 @@ def cmd_design(args: argparse.Namespace) -> int:
 
     genome = load(args.genome, Genome.from_json)
     if args.output:
-        check_output_file(args.output, "-o")
+        check_output(args.output, "-o")
     with refused(prefix="--voxel-size: ", words=False):
         design = decode(genome, voxel_size=args.voxel_size, catalogue=catalogue(args))
     if args.output:
@@ -76,21 +75,13 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise InputError(f"{args.robot}: the design is not viable ({design.reason}); "
                          "pass --force to export it anyway")
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
-    check_output_dir(args.output, "-o", overwrite=args.overwrite)
+    check_output(args.output, "-o", folder=True, overwrite=args.overwrite)
     with refused(SlicerError, prefix="--slice: "), refused(ExportError):
         bundle = export_bundle(design, args.output, genome=genome, catalogue=catalogue(args),
                                printer=printer(args), formats=formats,
                                overwrite=args.overwrite, use_slicer=args.slice,
                                mesh_uri=args.mesh_uri)
-    print(f"wrote {len(bundle.files)} files to {bundle.directory}/" + ":" * (not args.quiet))
-    if args.quiet:  # are -q export: the one line
-        return 0
-    for name in bundle.files:
-        print(f"  {name}")
-    print(bundle.report.summary())
-    print(f"assembly: {bundle.plan.verdict()}")
-    if bundle.slicing_command:
-        print(f"slice it: {bundle.slicing_command}")
+    print(bundle.summary(files=not args.quiet))  # are -q export: its first line alone
     return 0
 
 

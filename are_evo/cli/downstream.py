@@ -20,14 +20,10 @@ from are_evo.cli.common import (
     add_timestep_option,
     catalogue,
     check_executor_options,
-    check_output_dir,
-    count,
-    field_flags,
-    fraction,
+    check_output,
     open_executor,
     printer,
     refused,
-    seed,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.downstream import StopRules
@@ -39,6 +35,7 @@ from are_evo.downstream._selection import (
 )
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
+from are_evo.options import count, field_flags, fraction, seed
 
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
@@ -68,12 +65,11 @@ def cmd_select(args: argparse.Namespace) -> int:
     :func:`are_evo.downstream.select_and_export`."""
     from are_evo.downstream import select_and_export
 
-    target = check_output_dir(args.output, "-o", overwrite=args.overwrite) \
+    target = check_output(args.output, "-o", folder=True, overwrite=args.overwrite) \
         if args.output else None
 
     def exported(name: str, i: int, bundle) -> None:
-        verdict = "printable" if bundle.report.printable else "NOT printable"
-        print(f"{name}: evaluation {i} -> {bundle.directory}/ ({verdict})")
+        print(f"{name}: evaluation {i} -> {bundle.directory}/ ({bundle.verdict})")
 
     with refused(DatabaseError, ValueError, OSError):  # ExportError is a ValueError
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
@@ -141,7 +137,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     from are_evo.progress import CampaignView
 
     check_executor_options(args)
-    directory = check_output_dir(args.directory, "DIR", replaces=False)
+    directory = check_output(args.directory, "DIR", folder=True, replaces=False)
     view = CampaignView(directory, args.executor,
                         prefixes=("are campaign: ", "are evolve: ", "are train: "))
     with refused(ValueError, DatabaseError):
@@ -163,7 +159,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from are_evo.report import ReportError, load_runs, method_summary, write_report
 
-    out = check_output_dir(args.output, "-o", replaces=False)
+    out = check_output(args.output, "-o", folder=True, replaces=False)
     with refused(ReportError):
         runs = load_runs(args.dirs)
     methods = ", ".join(f"{row['replicates']} {row['method']}" for row in method_summary(runs))

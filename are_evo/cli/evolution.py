@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from are_evo.cli.common import (
-    FIELD_OPTIONS,
     InputError,
     add_command,
     add_decode_options,
@@ -20,17 +19,15 @@ from are_evo.cli.common import (
     add_timestep_option,
     catalogue,
     check_executor_options,
-    check_output_dir,
+    check_output,
     cli_words,
-    count,
-    field_flags,
-    field_help,
     open_executor,
     printer,
     refused,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
+from are_evo.options import FIELD_OPTIONS, count, field_flags, field_help
 
 if TYPE_CHECKING:
     from are_evo.evolution import RunConfig
@@ -68,7 +65,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
 
 def cmd_evolve(args: argparse.Namespace) -> int:
     check_executor_options(args)
-    run_dir = check_output_dir(args.run_dir, "RUN_DIR", replaces=False)
+    run_dir = check_output(args.run_dir, "RUN_DIR", folder=True, replaces=False)
     given = {k: getattr(args, k) for k in CONFIG_FLAGS if getattr(args, k) is not None}
     config = new_config(run_dir, given, resume=args.resume)
     # a resumed run's own task is code: imported if the user names it again or trusts it
@@ -136,9 +133,8 @@ def export_best(run_dir: Path, out: Path, n: int, args: argparse.Namespace, *,
     from are_evo.evolution._run import export_best as export
 
     def say(rank, row, bundle) -> None:
-        verdict = "printable" if bundle.report.printable else "NOT printable"
         print(f"{rank}. evaluation {row.id}: fitness {row.fitness:.4f} -> {bundle.directory}/ "
-              f"({verdict})")
+              f"({bundle.verdict})")
 
     with refused(ValueError, DatabaseError):  # exports' ExportError is a ValueError
         export(run_dir, out, n, printer=printer(args), catalogue=catalogue(args),
@@ -169,7 +165,7 @@ def cmd_rescore(args: argparse.Namespace) -> int:
 
 
 def cmd_best(args: argparse.Namespace) -> int:
-    check_output_dir(args.output, "-o", overwrite=args.overwrite)
+    check_output(args.output, "-o", folder=True, overwrite=args.overwrite)
     export_best(Path(args.run_dir), Path(args.output), args.n, args, overwrite=args.overwrite)
     return 0
 

@@ -18,16 +18,12 @@ from are_evo.cli.common import (
     add_decode_options,
     add_timestep_option,
     catalogue,
-    check_output_file,
-    count,
-    field_help,
+    check_output,
     load,
     load_robot,
-    real,
     refused,
-    seconds,
-    seed,
 )
+from are_evo.options import count, field_help, real, seconds, seed
 from exports.files import write_npy, write_text_atomic
 
 
@@ -86,10 +82,7 @@ def _recorded(args: argparse.Namespace):
                          "runs the evaluation as it was recorded; leave them out")
     with refused(ValueError, DatabaseError):
         recorded = recorded_episode(args.robot, args.id, trust_task=args.trust_task)
-    config = recorded.config
-    vars(args).update(task=config.task, controller=recorded.controller, seed=recorded.seed,
-                      duration=config.duration, profile=config.profile,
-                      timestep=config.timestep)
+    vars(args).update(recorded.settings)
     return recorded
 
 
@@ -98,18 +91,11 @@ _RECORDED = ("task", "controller", "params", "duration", "seed", "profile", "tim
              "voxel_size", "catalogue")
 
 
-def _replayed(recorded, result) -> str:
-    """The line that compares a replay's score with the recorded one."""
-    same = "the same" if result.score == recorded.fitness else "DIFFERENT"
-    return (f"evaluation {recorded.evaluation_id} of {recorded.source}: recorded fitness "
-            f"{recorded.fitness!r}, replayed {result.score!r} ({same})")
-
-
 def cmd_sim(args: argparse.Namespace) -> int:
     def check() -> None:
         for option in ("scene_out", "controls_out", "video", "trajectory_out"):
             if getattr(args, option):
-                check_output_file(getattr(args, option), "--" + option.replace("_", "-"))
+                check_output(getattr(args, option), "--" + option.replace("_", "-"))
 
     scene, task, run, recorded = _episode(args, check)
     if args.scene_out:
@@ -139,7 +125,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     else:
         print(result.line())
     if recorded:
-        print(_replayed(recorded, result), file=sys.stderr if args.json else sys.stdout)
+        print(recorded.compared(result.score), file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
@@ -160,7 +146,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             return 0
         print(result.line())
         if recorded:
-            print(_replayed(recorded, result))
+            print(recorded.compared(result.score))
         print("close the viewer window to quit")
         viewer.wait()
     return 0

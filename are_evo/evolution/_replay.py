@@ -56,6 +56,27 @@ class RecordedEpisode:
         """The episode's controller, as :func:`are_sim.run_episode` names it."""
         return METHODS[self.config.method]
 
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The episode's settings by name: ``task``, ``controller``, ``duration``, ``seed``,
+        ``profile`` and ``timestep``, as :func:`are_sim.run_episode` takes them (the
+        physics step: :func:`are_sim.build_scene`'s)."""
+        config = self.config
+        return {"task": config.task, "controller": self.controller, "seed": self.seed,
+                "duration": config.duration, "profile": config.profile,
+                "timestep": config.timestep}
+
+    def compared(self, score: float) -> str:
+        """The line that says a replay's score against the recorded one (``the same``, or
+        ``DIFFERENT``), both in full.
+
+        Args:
+            score: the replayed episode's score.
+        """
+        same = "the same" if score == self.fitness else "DIFFERENT"
+        return (f"evaluation {self.evaluation_id} of {self.source}: recorded fitness "
+                f"{self.fitness!r}, replayed {score!r} ({same})")
+
 
 def recorded_episode(source: str | Path, evaluation_id: int | None = None, *,
                      trust_task: bool = False) -> RecordedEpisode:
