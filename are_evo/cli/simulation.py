@@ -109,7 +109,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
             with refused(RenderError, prefix="--video: ", words=False):
                 film = stack.enter_context(VideoRecorder(
                     args.video, scene.model, body=scene.base_body, fps=args.video_fps,
-                    width=args.video_size[0], height=args.video_size[1]))
+                    width=args.video_size[0], height=args.video_size[1],
+                    distance=args.video_distance, azimuth=args.video_azimuth,
+                    elevation=args.video_elevation))
         result = run(controls_out=controls, on_control_step=film,
                      keep_trajectory=bool(args.trajectory_out))
     if args.trajectory_out and result.trajectory is not None:
@@ -213,6 +215,15 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
                    help="the film's frame rate (default %(default)s: real time)")
     p.add_argument("--video-size", type=frame_size, default=(640, 480), metavar="WxH",
                    help="the film's frame size in pixels (default 640x480)")
+    p.add_argument("--video-distance", type=real(0.0, 100.0, low_open=True, what="metres"),
+                   default=1.2, metavar="M",
+                   help="the camera's distance from the robot (default %(default)s m)")
+    p.add_argument("--video-azimuth", type=real(-360.0, 360.0, what="degrees"), default=135.0,
+                   metavar="DEG", help="the camera's direction about the vertical, from +x "
+                                       "(default %(default)g)")
+    p.add_argument("--video-elevation", type=real(-90.0, 90.0, what="degrees"), default=-30.0,
+                   metavar="DEG", help="the camera's elevation, below 0 looking down "
+                                       "(default %(default)g)")
     p.add_argument("--trajectory-out", metavar="OUT.png",
                    help="draw the arena from above with the robot's path")
     add_decode_options(p)

@@ -140,12 +140,16 @@ def test_sim_films_at_the_frame_rate_and_size_asked(tmp_path, capsys, monkeypatc
     video = tmp_path / "v.mp4"
     assert run("sim", genome, "--duration", 1, "--video", video) == 0
     assert run("sim", genome, "--duration", 1, "--video", video, "--video-fps", 25,
-               "--video-size", "320x200") == 0
+               "--video-size", "320x200", "--video-distance", 2, "--video-azimuth", 90,
+               "--video-elevation", -60) == 0
     assert [(m["fps"], m["width"], m["height"]) for m in made] == [(10, 640, 480),
                                                                   (25.0, 320, 200)]
+    assert [(m["distance"], m["azimuth"], m["elevation"]) for m in made] == [
+        (1.2, 135.0, -30.0), (2.0, 90.0, -60.0)]
     capsys.readouterr()
     for option, value in (("--video-size", "320"), ("--video-size", "8x8"),
-                          ("--video-fps", "0")):
+                          ("--video-fps", "0"), ("--video-distance", "0"),
+                          ("--video-elevation", "-91")):
         assert run("sim", genome, "--video", video, option, value) == 2
         err = capsys.readouterr().err
         assert err.startswith(f"are: {option}: expected") and err.count("\n") == 1, err
@@ -159,3 +163,19 @@ def test_a_duration_below_one_control_period_is_the_durations_refusal(tmp_path, 
     assert capsys.readouterr().err == (
         "are: --duration: duration 0.01 s is shorter than one control period (0.1 s): the "
         "episode would have no control step\n")
+
+
+def test_the_film_options_default_to_the_recorders_defaults():
+    import argparse
+    import inspect
+
+    from are_evo.cli import build_parser
+    from are_sim.render import VideoRecorder
+
+    sub = next(a for a in build_parser(full=("sim",))._actions
+               if isinstance(a, argparse._SubParsersAction))
+    sim = sub.choices["sim"]
+    library = {k: v.default for k, v in inspect.signature(VideoRecorder).parameters.items()}
+    assert sim.get_default("video_size") == (library["width"], library["height"])
+    for name in ("fps", "distance", "azimuth", "elevation"):
+        assert sim.get_default(f"video_{name}") == library[name], name
