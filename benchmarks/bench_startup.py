@@ -1,11 +1,12 @@
-"""Startup benchmark: the wall time of ``are --help`` and ``are runs RUN`` on a small run.
+"""Startup benchmark: the wall time of ``are --help``, ``are runs RUN`` on a small run and
+``are CMD --help`` of the commands that simulate, export and draw.
 
 Run: ``python benchmarks/bench_startup.py [--repeats 9] [--against DIR]``. Makes a run of
 four evaluations (one-second episodes, serial) in a temporary directory, then starts each
 command ``--repeats`` times in a fresh interpreter (the ``are`` console script beside
 this Python) and prints the best and median wall time (on a shared machine the best is
 the steadier), the imports' own total (``python -X importtime``: the top-level imports'
-cumulative times, best of 3) and which of the heavy libraries the command loaded.
+cumulative times, best of 3), how many modules it loaded and which of the heavy libraries.
 ``--against DIR`` also times the toolkit's sources in DIR (an older checkout, e.g. made
 with ``git archive``; put first on ``PYTHONPATH``), interleaved with this checkout's runs
 so that both see the same load. The target is docs/performance.md's: well under 0.5 s.
@@ -25,13 +26,16 @@ from pathlib import Path
 
 import numpy as np
 
-COMMANDS = (["--help"], ["runs", "run"])
+COMMANDS = (["--help"], ["runs", "run"], ["sim", "--help"], ["evolve", "--help"],
+            ["export", "--help"], ["report", "--help"])
 HEAVY = ("trimesh", "mujoco", "numba", "scipy", "matplotlib", "pxr")
 PROBE = ("import json, sys\n"
          "from are_evo.cli import main\n"
          "main(sys.argv[1:])\n"
-         f"print(json.dumps(sorted(m for m in {HEAVY!r} if m in sys.modules)))\n")
-"""``are ARGV`` as the console script runs it, then the heavy modules it loaded."""
+         f"print(json.dumps([len(sys.modules), sorted(m for m in {HEAVY!r} "
+         "if m in sys.modules)]))\n")
+"""``are ARGV`` as the console script runs it, then how many modules it loaded and the
+heavy ones among them."""
 
 
 def console_script() -> list[str]:
@@ -78,10 +82,10 @@ def main() -> None:
             for name, env in trees.items():
                 loaded = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=cwd,
                                         env=env, capture_output=True, text=True, check=True)
-                heavy = json.loads(loaded.stdout.splitlines()[-1])
-                print(f"are {' '.join(argv):<9} {name}: wall best {min(walls[name]):.3f} s, "
+                modules, heavy = json.loads(loaded.stdout.splitlines()[-1])
+                print(f"are {' '.join(argv):<13} {name}: wall best {min(walls[name]):.3f} s, "
                       f"median {np.median(walls[name]):.3f} s; imports "
-                      f"{import_seconds(argv, env, cwd):.3f} s; loads "
+                      f"{import_seconds(argv, env, cwd):.3f} s; {modules} modules: "
                       f"{', '.join(heavy) or 'none of ' + ', '.join(HEAVY)}")
 
 
