@@ -40,12 +40,13 @@ class VideoRecorder:
         path: the MP4 file.
         model: the model to film.
         body: the body the camera follows (the robot's base).
-        width, height: the frame's size in pixels (16 to 4096 each).
+        width: the frame's width in pixels (16 to 4096).
+        height: the frame's height in pixels (16 to 4096).
         fps: frames per second of the file; 10 (the control rate) is real time, 30
             plays three times faster.
         distance: the camera's distance from the body, m.
-        azimuth, elevation: the camera's direction, degrees (azimuth about the vertical
-            from +x; elevation below 0 looks down).
+        azimuth: the camera's direction about the vertical from +x, degrees.
+        elevation: the camera's elevation, degrees (below 0 it looks down).
 
     Raises:
         ValueError: a size, frame rate or distance out of range.

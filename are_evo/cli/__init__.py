@@ -57,7 +57,8 @@ def build_parser(*, full: Collection[str] | None = None) -> argparse.ArgumentPar
                         help="say more: -v MuJoCo's warnings and each failed evaluation, "
                              "-vv everything logged")
     parser.add_argument("-q", "--quiet", action="store_true",
-                        help="say only what went wrong (errors)")
+                        help="say only what went wrong (errors), and of evolve and export "
+                             "their last line alone")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, command in COMMANDS.items():
         if full is None or name in full:
