@@ -18,6 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+import are_sim.mujoco_log  # noqa: F401  (MuJoCo's warnings to logging)
 from are_design.physics import CONTROL_PERIOD
 
 REAL_TIME_FPS = round(1.0 / CONTROL_PERIOD)
@@ -44,8 +45,8 @@ class VideoRecorder:
         fps: frames per second of the file; 10 (the control rate) is real time, 30
             plays three times faster.
         distance: the camera's distance from the body, m.
-        azimuth: the camera's direction about the vertical, degrees from +x.
-        elevation: the camera's angle, degrees (below 0 looks down).
+        azimuth: the camera's direction about the vertical from +x, degrees.
+        elevation: the camera's elevation, degrees (below 0 it looks down).
 
     Raises:
         ValueError: a size, frame rate or distance out of range.

@@ -8,9 +8,7 @@ import sys
 
 import numpy as np
 
-from are_design import decode
 from are_design.genome import Genome
-from are_design.summary import design_summary
 from are_design.variation import mutate, random_genome
 from are_evo.cli.common import (
     InputError,
@@ -18,21 +16,20 @@ from are_evo.cli.common import (
     add_decode_options,
     add_printer_option,
     catalogue,
-    check_output_dir,
-    check_output_file,
+    check_output,
     load,
     load_robot,
     printer,
     refused,
-    seed,
 )
+from are_evo.options import seed
 from exports.files import write_text_atomic
 
 
 def cmd_genome(args: argparse.Namespace) -> int:
     """``are random`` and ``are mutate``: write a random genome or a mutated child."""
     parent = load(args.genome, Genome.from_json) if args.genome else None
-    check_output_file(args.output, "-o")
+    check_output(args.output, "-o")
     rng = np.random.default_rng(args.seed)
     genome = mutate(parent, rng) if parent else random_genome(rng)
     write_text_atomic(args.output, genome.to_json())
@@ -41,9 +38,12 @@ def cmd_genome(args: argparse.Namespace) -> int:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
+    from are_design import decode
+    from are_design.summary import design_summary
+
     genome = load(args.genome, Genome.from_json)
     if args.output:
-        check_output_file(args.output, "-o")
+        check_output(args.output, "-o")
     with refused(prefix="--voxel-size: ", words=False):
         design = decode(genome, voxel_size=args.voxel_size, catalogue=catalogue(args))
     if args.output:
@@ -75,19 +75,13 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise InputError(f"{args.robot}: the design is not viable ({design.reason}); "
                          "pass --force to export it anyway")
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
-    check_output_dir(args.output, "-o", overwrite=args.overwrite)
+    check_output(args.output, "-o", folder=True, overwrite=args.overwrite)
     with refused(SlicerError, prefix="--slice: "), refused(ExportError):
         bundle = export_bundle(design, args.output, genome=genome, catalogue=catalogue(args),
                                printer=printer(args), formats=formats,
                                overwrite=args.overwrite, use_slicer=args.slice,
                                mesh_uri=args.mesh_uri)
-    print(f"wrote {len(bundle.files)} files to {bundle.directory}/:")
-    for name in bundle.files:
-        print(f"  {name}")
-    print(bundle.report.summary())
-    print(f"assembly: {bundle.plan.verdict()}")
-    if bundle.slicing_command:
-        print(f"slice it: {bundle.slicing_command}")
+    print(bundle.summary(files=not args.quiet))  # are -q export: its first line alone
     return 0
 
 
@@ -122,7 +116,8 @@ def _add_genome_command(sub: argparse._SubParsersAction, name: str, description:
     """``are random`` (``parent`` False) or ``are mutate``: a seed and the file to write."""
     p = add_command(sub, name, cmd_genome, *["genome"] * parent, description=description)
     p.add_argument("--seed", type=seed, required=True, help="random seed")
-    p.add_argument("-o", "--output", required=True, metavar=output)
+    p.add_argument("-o", "--output", required=True, metavar=output,
+                   help="the genome file to write")
     p.set_defaults(genome=None)
 
 
@@ -154,15 +149,16 @@ def add_check(sub: argparse._SubParsersAction) -> None:
 
 
 def add_export(sub: argparse._SubParsersAction) -> None:
-    from exports.bundle import FORMATS
+    from exports.formats import FORMAT_NAMES as FORMATS
 
     p = add_command(sub, "export", cmd_export, "robot",
                     description="Write chassis.stl, chassis.3mf, print.ini, parts/, robot.urdf, "
-                                "robot.usda, robot.xml, design.json, report.json, report.md, "
-                                "preview.png, bom.csv, blueprint.csv and the assembly "
-                                "sheet (assembly.html, assembly.pdf, assembly/) into a "
-                                "directory.")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+                                "robot.usda, robot.xml, scene.xml, robot.glb, design.json, "
+                                "report.json, report.md, preview.png, bom.csv, blueprint.csv "
+                                "and the assembly sheet (assembly.html, assembly.pdf, "
+                                "assembly/) into a directory.")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="the bundle directory to write (created)")
     add_printer_option(p)
     p.add_argument("--formats", default=",".join(FORMATS),
                    help=f"comma-separated subset of {','.join(FORMATS)} (default: all)")

@@ -19,15 +19,11 @@ from are_evo.cli.common import (
     add_timestep_option,
     catalogue,
     check_executor_options,
-    check_output_dir,
-    count,
+    check_output,
     dry_run,
-    field_flags,
-    fraction,
     open_executor,
     printer,
     refused,
-    seed,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.downstream import StopRules
@@ -35,10 +31,12 @@ from are_evo.downstream._plan import TASKS_TEXT as TASK_HELP
 from are_evo.downstream._selection import (
     DEFAULT_K,
     DEFAULT_THRESHOLDS,
+    THRESHOLD_DURATION,
 )
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
 from are_evo.evolution._estimate import DRY_RUN_HELP
+from are_evo.options import count, field_flags, fraction, seed
 
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
@@ -69,7 +67,7 @@ def cmd_select(args: argparse.Namespace) -> int:
     from are_evo.downstream import select_and_export
     from are_evo.progress import pick_exported, selection_written
 
-    target = check_output_dir(args.output, "-o", overwrite=args.overwrite) \
+    target = check_output(args.output, "-o", folder=True, overwrite=args.overwrite) \
         if args.output else None
     with refused(DatabaseError, ValueError, OSError):  # ExportError is a ValueError
         done = select_and_export(args.run_dir, target, threshold=args.threshold, k=args.k,
@@ -122,7 +120,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     from are_evo.progress import CampaignView
 
     check_executor_options(args)
-    directory = check_output_dir(args.directory, "DIR", replaces=False)
+    directory = check_output(args.directory, "DIR", folder=True, replaces=False)
     with refused(command="campaign", kept=CAMPAIGN_FLAGS, shown=vars(args)):
         config = CampaignConfig.for_directory(directory, _given(args, CAMPAIGN_FLAGS))
     if args.dry_run:
@@ -147,7 +145,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from are_evo.report import ReportError, load_runs, method_summary, write_report
 
-    out = check_output_dir(args.output, "-o", replaces=False)
+    out = check_output(args.output, "-o", folder=True, replaces=False)
     with refused(ReportError):
         runs = load_runs(args.dirs)
     methods = ", ".join(f"{row['replicates']} {row['method']}" for row in method_summary(runs))
@@ -161,7 +159,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def add_report(sub: argparse._SubParsersAction) -> None:
-    from are_evo.report import GALLERY_DEFAULT
+    from are_evo.report.data import GALLERY_DEFAULT
 
     p = add_command(
         sub, "report", cmd_report,
@@ -195,7 +193,8 @@ def add_select(sub: argparse._SubParsersAction) -> None:
                     "pick as a bundle DIR/<pick>_id<id>/. Works while the run goes on.")
     p.add_argument("-o", "--output", metavar="DIR", help="export the three picks here")
     p.add_argument("--threshold", type=fraction, metavar="T",
-                   help=f"fitness to exceed, in [0, 1] (default: {thresholds})")
+                   help=f"fitness to exceed, in [0, 1] (default: {thresholds}, scaled by "
+                        f"the run's episode length below {THRESHOLD_DURATION:g} s)")
     p.add_argument("-k", type=count(), default=DEFAULT_K, metavar="K",
                    help="neighbours averaged in the sparsity (default %(default)s)")
     add_printer_option(p)
@@ -222,7 +221,8 @@ def add_train(sub: argparse._SubParsersAction) -> None:
                     "DIR/train.db; RUN_DIR: the run's three picks (fittest, middle, "
                     "sparsest), results in RUN_DIR/train.db. A training stopped in any "
                     "way continues with --resume.")
-    p.add_argument("source", metavar="ROBOT_OR_RUN_DIR")
+    p.add_argument("source", metavar="ROBOT_OR_RUN_DIR",
+                   help="a genome or design file, or a run directory (its three picks)")
     p.add_argument("--task", help=f"the tasks: {TASK_HELP} (required unless --resume)")
     for name in ("budget", "population", "duration", "seed"):
         add_field_option(p, TrainConfig, name)
@@ -245,7 +245,7 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
                     "select its three picks, train them on every downstream task with "
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
                     "command again to continue a stopped campaign. Then: are report DIR.")
-    p.add_argument("directory", metavar="DIR")
+    p.add_argument("directory", metavar="DIR", help="the campaign directory (created)")
     for name in ("replicates", "methods"):
         add_field_option(p, CampaignConfig, name)
     helps = {f.name: f.metadata.get("help", {}) for f in fields(CampaignConfig)}

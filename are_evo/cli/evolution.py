@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from are_evo.cli.common import (
-    FIELD_OPTIONS,
     InputError,
     add_command,
     add_decode_options,
@@ -20,18 +19,16 @@ from are_evo.cli.common import (
     add_timestep_option,
     catalogue,
     check_executor_options,
-    check_output_dir,
+    check_output,
     cli_words,
-    count,
     dry_run,
-    field_flags,
-    field_help,
     open_executor,
     printer,
     refused,
 )
 from are_evo.cli.config_file import add_config_option
 from are_evo.evolution._database import FILENAME, DatabaseError, RunDatabase
+from are_evo.options import FIELD_OPTIONS, count, field_flags, field_help
 
 if TYPE_CHECKING:
     from are_evo.evolution import RunConfig
@@ -54,7 +51,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
     from are_evo.evolution import evolve
     from are_evo.progress import RunView
 
-    view = RunView(run_dir, args.executor, prefix="are evolve: ")
+    view = RunView(run_dir, args.executor, prefix="are evolve: ", quiet=args.quiet)
     trust_task = args.trust_task or (resume and args.task is not None)
     with refused(ValueError, DatabaseError):
         try:
@@ -70,7 +67,7 @@ def run_evolution(run_dir: Path, config: RunConfig | None, args: argparse.Namesp
 
 def cmd_evolve(args: argparse.Namespace) -> int:
     check_executor_options(args)
-    run_dir = check_output_dir(args.run_dir, "RUN_DIR", replaces=False)
+    run_dir = check_output(args.run_dir, "RUN_DIR", folder=True, replaces=False)
     given = {k: getattr(args, k) for k in CONFIG_FLAGS if getattr(args, k) is not None}
     config = new_config(run_dir, given, resume=args.resume)
     if args.dry_run:
@@ -100,8 +97,8 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
         return status
     export_best(run_dir, best_dir, 1, args, overwrite=True)
     print(f"next: 'are runs {run_dir}' for the run, {best_dir}/ for the printable files "
-          f"(chassis.stl, chassis.3mf, robot.urdf, robot.usda, robot.xml, report.md, "
-          "bom.csv, assembly.html)")
+          f"(chassis.stl, chassis.3mf, print.ini, robot.urdf, robot.usda, robot.xml, "
+          "robot.glb, report.md, bom.csv, assembly.html)")
     return 0
 
 
@@ -167,7 +164,7 @@ def cmd_rescore(args: argparse.Namespace) -> int:
 
 
 def cmd_best(args: argparse.Namespace) -> int:
-    check_output_dir(args.output, "-o", overwrite=args.overwrite)
+    check_output(args.output, "-o", folder=True, overwrite=args.overwrite)
     export_best(Path(args.run_dir), Path(args.output), args.n, args, overwrite=args.overwrite)
     return 0
 
@@ -195,7 +192,7 @@ def add_quickstart(sub: argparse._SubParsersAction) -> None:
 
 
 def add_rescore(sub: argparse._SubParsersAction) -> None:
-    from are_evo.evolution._rescore import RESCORE_CONTROLLERS
+    from are_evo.evolution._rescore_summary import RESCORE_CONTROLLERS
 
     p = add_command(sub, "rescore", cmd_rescore, "run_dir",
                     description="Evaluate a run's K fittest designs again, each on S fresh "
@@ -218,9 +215,13 @@ def add_rescore(sub: argparse._SubParsersAction) -> None:
 def add_best(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "best", cmd_best, "run_dir",
                     description="Export the K fittest evaluated designs of a run, each "
-                                "as an export bundle in DIR/<rank>_id<id>/.")
+                                "as an export bundle in DIR/<rank>_id<id>/ (chassis.stl, "
+                                "print.ini, robot.urdf, robot.xml, robot.glb, the assembly "
+                                "sheet... as 'are export' writes them, and evaluation.json: "
+                                "'are sim' replays it).")
     p.add_argument("-n", type=count(), default=3, help="how many designs (default 3)")
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="where the bundles go (created)")
     add_printer_option(p)
     p.add_argument("--overwrite", action="store_true", help="replace existing bundles")
     add_decode_options(p)
@@ -229,7 +230,7 @@ def add_best(sub: argparse._SubParsersAction) -> None:
 def add_evolve(sub: argparse._SubParsersAction) -> None:
     from are_evo.evolution import METHODS, RunConfig
     from are_evo.evolution._estimate import DRY_RUN_HELP
-    from are_sim.profiles import PROFILES
+    from are_sim.names import PROFILE_NAMES as PROFILES
 
     p = add_command(sub, "evolve", cmd_evolve,
                     description="Asynchronous morpho-evolution on the exploration task; "
@@ -261,24 +262,10 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                                 "best designs (also while it runs).")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
-    p.add_argument("--plot", metavar="OUT.png",
-                   help="also write the run's evolution curve (best so far and population "
-                        "median fitness against counted evaluations, as in 'are report') "
-                        "to this PNG (or .svg) file")
-    p.add_argument("--csv", metavar="OUT.csv",
-                   help="also write every evaluation, counted or not, as a CSV row (the "
-                        "columns of docs/guide/reading-runs.md); - for standard output, which "
-                        "then carries only the table")
-    p.add_argument("--json", metavar="OUT.json",
-                   help="also write every evaluation as an object of a JSON array (the CSV's "
-                        "columns, the genome and the whole episode summary); - for standard "
-                        "output")
-    p.add_argument("--record", metavar="OUT.json",
-                   help="also write the run's record: what 'are report' draws of it (its "
-                        "configuration, versions, counted evaluations, the genomes of its "
-                        "best design and picks, its selection) in a small JSON file to keep "
-                        "instead of run.db; name it NAME.run.json for 'are report DIR' to "
-                        "find it in DIR; - for standard output")
+    from are_evo.run_status import OUTPUT_HELP
+
+    for name, (metavar, text) in OUTPUT_HELP.items():
+        p.add_argument(f"--{name}", metavar=metavar, help=text)
     p.add_argument("--config", action="store_true",
                    help="print only the run's configuration, as a TOML file with which "
                         "'are evolve NEW_DIR --config FILE' repeats the run")

@@ -1,7 +1,7 @@
 """Names re-exported by are_evo.evolution, for type checkers; ``__init__.py`` loads them
 lazily."""
 
-from ._ame import AME, Candidate, RunConfig
+from ._ame import AME, METHODS, Candidate, RunConfig
 from ._budget import BudgetExtension
 from ._database import (
     DatabaseError,
@@ -13,9 +13,10 @@ from ._database import (
     RunSummary,
 )
 from ._estimate import RunEstimate, Timings, estimate_run, time_evaluations
-from ._evaluation import METHODS, episode_seed, evaluate
+from ._evaluation import episode_seed, evaluate
 from ._kept import KeptConfigError, changed_field, check_kept
-from ._rescore import Rescoring, replay, rescore
+from ._replay import RecordedEpisode, recorded_episode, replay
+from ._rescore import Rescoring, rescore
 from ._run import RunProgress, evolve, export_best, plan_run, run_config
 
 __all__ = [
@@ -27,6 +28,7 @@ __all__ = [
     "EvaluationRow",
     "Evaluations",
     "KeptConfigError",
+    "RecordedEpisode",
     "RescoreRow",
     "Rescoring",
     "RunConfig",
@@ -44,6 +46,7 @@ __all__ = [
     "evolve",
     "export_best",
     "plan_run",
+    "recorded_episode",
     "replay",
     "rescore",
     "run_config",
