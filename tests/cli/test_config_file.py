@@ -10,9 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from are_evo.campaign import CampaignConfig
 from are_evo.cli import build_parser, main
 from are_evo.cli.config_file import parse_args
-from are_evo.cli.downstream import _campaign_given
+from are_evo.cli.downstream import CAMPAIGN_FLAGS, _given
 from are_evo.cli.evolution import CONFIG_FLAGS
 from are_evo.downstream import TrainDatabase
 from are_evo.evolution import RunConfig, RunDatabase
@@ -137,7 +138,7 @@ def test_campaign_takes_arrays_and_tables(tmp_path):
     args = parse_args(build_parser(), ["campaign", str(tmp_path / "c"), "--config", str(path),
                                        "--replicates", "3"])
     assert args.workers == 2 and args.replicates == 3  # the flag wins
-    assert _campaign_given(args) == {
+    assert CampaignConfig.parse_flat(_given(args, CAMPAIGN_FLAGS)) == {
         "replicates": 3, "methods": ("mefc", "mehk"), "tasks": ("hill", "push"),
         "thresholds": {"mefc": 0.1, "mehk": 0.3}, "train_budget": 8}
 
