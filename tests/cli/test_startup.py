@@ -53,9 +53,12 @@ def test_help_and_runs_load_no_heavy_library(tiny_run):
 
 
 def test_the_wrapper_sees_a_heavy_import(tiny_run):
-    """The check above can fail: a command that simulates loads MuJoCo."""
-    found = _are("evolve", "--help", cwd=tiny_run.parent)
+    """The check above can fail: a command that simulates loads MuJoCo (its --help no
+    longer does)."""
+    assert _are("random", "--seed", "1", "-o", "g.json", cwd=tiny_run.parent)["status"] == 0
+    found = _are("sim", "g.json", "--duration", "0.1", cwd=tiny_run.parent)
     assert found["status"] == 0 and "mujoco" in found["loaded"]
+    assert _are("sim", "--help", cwd=tiny_run.parent) == {"status": 0, "loaded": []}
 
 
 def _printed(parser, argv) -> tuple[int, str, str]:
