@@ -15,6 +15,7 @@ environment (:mod:`are_sim.gym_env`), which runs the same episode step by step.
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -298,12 +299,14 @@ def episode_duration(duration: float | None, task: Task) -> float:
 
     Raises:
         ValueError: a duration shorter than one control period (0.1 s: the episode would
-            have no control step), or not a number.
+            have no control step), not a number, or infinite.
     """
     duration = float(task.duration if duration is None else duration)
     if not duration >= CONTROL_PERIOD * (1 - 1e-9):  # NaN too
         raise ValueError(f"duration {duration:g} s is shorter than one control period "
                          f"({CONTROL_PERIOD:g} s): the episode would have no control step")
+    if not math.isfinite(duration):
+        raise ValueError(f"duration {duration:g} s is not a finite number of seconds")
     return duration
 
 

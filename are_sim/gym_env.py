@@ -45,7 +45,6 @@ Example (``genome.json`` from ``are random -o genome.json``; more in ``docs/rl.m
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -57,7 +56,7 @@ from gymnasium import spaces
 from are_design import Design, FormatError, RobotModel, build, robot_from_json
 from are_design.physics import CONTROL_PERIOD, TIMESTEP, control_substeps
 from are_sim.controllers.mapping import NOISE_SIGMA
-from are_sim.episode import EpisodeSim
+from are_sim.episode import EpisodeSim, episode_duration
 from are_sim.profiles import DEFAULT_PROFILE, Profile, get_profile
 from are_sim.render import RenderError
 from are_sim.scene import Scene, build_scene
@@ -162,10 +161,7 @@ class RobotTaskEnv(gymnasium.Env):
             raise ValueError(f"score_every must be an integer >= 1, got {score_every!r}")
         self.score_every = score_every
         self.task = task if isinstance(task, Task) else get_task(task)
-        self.duration = float(self.task.duration if duration is None else duration)
-        if not (math.isfinite(self.duration) and self.duration >= CONTROL_PERIOD):
-            raise ValueError(f"duration must be at least one control period "
-                             f"({CONTROL_PERIOD} s), got {duration!r}")
+        self.duration = episode_duration(duration, self.task)
         control_substeps(timestep)
         model = load_robot_model(robot)
         label = str(robot) if isinstance(robot, (str, Path)) else "robot"

@@ -212,6 +212,8 @@ def test_bad_inputs_are_value_errors_naming_them(tmp_path, robot):
         RobotTaskEnv(robot, "swim")
     with pytest.raises(ValueError, match="duration"):
         RobotTaskEnv(robot, "hill", duration=0.01)
+    with pytest.raises(ValueError, match="duration inf s is not a finite number"):
+        RobotTaskEnv(robot, "hill", duration=float("inf"))
     with pytest.raises(ValueError, match="joints"):
         RobotTaskEnv(robot, "hill", joints="torque")
     with pytest.raises(ValueError, match="score_every"):
