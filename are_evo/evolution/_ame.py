@@ -19,6 +19,11 @@ The rules (``docs/method/evolution.md``):
   0) counts and joins the population; beyond ``population_size`` the member with the
   lowest fitness leaves (the oldest of equals);
 * the run is done after ``budget`` counted results.
+
+The queue's random genomes are drawn when they are asked, not when they join it, and the
+state stores how many wait rather than the genomes: nothing else draws from the generator
+while any wait (a tournament needs an empty queue), so a seed gives the same genomes,
+with the same ids, as drawing them up front did (state version 1, which still resumes).
 """
 
 from __future__ import annotations
@@ -46,22 +51,22 @@ code runs it (one weight and one bias for the whole run,
 TASK = "explore"
 """The task evolution evaluates by default (a run's configuration may name another)."""
 
-MAX_POPULATION = 1_000
-"""The largest population a run may have: its initial genomes are drawn when the run
-starts and wait in the run state, which is stored with every commit (about 3.3 kB a
-genome), so a population of 1000 writes some 3 MB per commit at the start and 1.7 GB over
-its first 1000 commits (10000 would write 165 GB); the paper's population is 100."""
+MAX_POPULATION = 10_000
+"""The largest population a run may have: the run state lists every member's id and
+fitness with every commit (17 bytes a member: 172 kB and 37 ms a commit at 10000,
+measured) and the loop holds the members' genomes in memory (66 MB at 10000), while the
+budget, at least the population, is as many commits; the paper's population is 100."""
 MAX_BUDGET = 1_000_000
 """The largest budget a run may have: a run's evaluations are read in one query, which
 the run database bounds at ten million rows (:data:`are_evo.sqlite_store.MAX_ROWS`), and
 this leaves room for nine uncounted (non-viable) evaluations per counted one; the
 paper's budget is 10000."""
-_LIMITS = (("population", MAX_POPULATION, "the run state holds the initial genomes until "
-            "they are evaluated (are_evo.evolution._ame.MAX_POPULATION)"),
+_LIMITS = (("population", MAX_POPULATION, "the run state lists the whole population with "
+            "every commit (are_evo.evolution._ame.MAX_POPULATION)"),
            ("budget", MAX_BUDGET, "a run's evaluations are read in one bounded query "
             "(are_evo.evolution._ame.MAX_BUDGET)"))
 STATE_FORMAT = "are-ame-state"
-STATE_VERSION = 1
+STATE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -104,8 +109,7 @@ class AME:
     def __init__(self, rng: np.random.Generator, *, population_size: int = 100,
                  budget: int = 10000, tournament_size: int = 4) -> None:
         self._setup(rng, population_size, budget, tournament_size)
-        for _ in range(population_size):
-            self._queue.append(self._random())
+        self._random_waiting = population_size
 
     def _setup(self, rng: np.random.Generator, population_size: int, budget: int,
                tournament_size: int) -> None:
@@ -117,7 +121,8 @@ class AME:
         self.population_size = population_size
         self.budget = budget
         self.tournament_size = tournament_size
-        self._queue: deque[Candidate] = deque()
+        self._queue: deque[Candidate] = deque()  # candidates drawn: restored from a state
+        self._random_waiting = 0  # random genomes waiting behind them, drawn when asked
         self._in_flight: dict[int, Candidate] = {}
         self._population: dict[int, _Member] = {}
         self._next_id = 0
@@ -130,6 +135,9 @@ class AME:
         """The next design to evaluate (always one: the queue is refilled as needed)."""
         if self._queue:
             candidate = self._queue.popleft()
+        elif self._random_waiting:
+            self._random_waiting -= 1
+            candidate = self._random()
         elif len(self._population) < self.population_size:
             candidate = self._random()
         else:
@@ -162,7 +170,7 @@ class AME:
         del self._in_flight[candidate.id]
         self.told += 1
         if not viable:
-            self._queue.append(self._random())
+            self._random_waiting += 1
             return False
         if self.done:
             return False
@@ -202,9 +210,9 @@ class AME:
         return {i: m.fitness for i, m in self._population.items()}
 
     @property
-    def queue(self) -> tuple[Candidate, ...]:
-        """The waiting candidates, oldest first (not those in flight)."""
-        return tuple(self._queue)
+    def waiting(self) -> int:
+        """How many candidates wait in the queue (not counting those in flight)."""
+        return len(self._queue) + self._random_waiting
 
     @property
     def in_flight(self) -> tuple[Candidate, ...]:
@@ -217,8 +225,8 @@ class AME:
         """The loop's whole state as plain JSON data; see :meth:`from_state`.
 
         The candidates in flight are saved at the head of the queue: restored, they are
-        asked again, first. The population is saved as ids and fitness (its genomes are
-        in the run database).
+        asked again, first; the random genomes waiting behind them are a count. The
+        population is saved as ids and fitness (its genomes are in the run database).
         """
         return {
             "format": STATE_FORMAT, "version": STATE_VERSION,
@@ -228,6 +236,7 @@ class AME:
             "population": [[i, self._population[i].fitness] for i in sorted(self._population)],
             "queue": [{"id": c.id, "parent_id": c.parent_id, "genome": c.genome.to_dict()}
                       for c in (*self._in_flight.values(), *self._queue)],
+            "random_waiting": self._random_waiting,
             "rng": self._rng.bit_generator.state,
         }
 
@@ -236,7 +245,8 @@ class AME:
         """The loop as :meth:`state` saved it, with its random generator's state.
 
         Args:
-            state: what :meth:`state` returned (e.g. read back from JSON).
+            state: what :meth:`state` returned (e.g. read back from JSON), of this
+                version or version 1 (whose queue holds every waiting genome).
             genomes: the genome of every population member, by id.
 
         Returns:
@@ -245,8 +255,12 @@ class AME:
         Raises:
             ValueError: the state is malformed or a member's genome is missing.
         """
-        if state.get("format") != STATE_FORMAT or state.get("version") != STATE_VERSION:
-            raise ValueError(f"not an AME state of version {STATE_VERSION}")
+        if state.get("format") != STATE_FORMAT:
+            raise ValueError("not an AME state")
+        version = state.get("version")
+        if type(version) is not int or not 1 <= version <= STATE_VERSION:
+            raise ValueError(f"an AME state of version {version!r}: this toolkit reads "
+                             f"versions 1 to {STATE_VERSION}")
         try:
             rng_state = state["rng"]
             rng = np.random.Generator(getattr(np.random, rng_state["bit_generator"])())
@@ -261,6 +275,9 @@ class AME:
             ame._queue.extend(Candidate(int(c["id"]), c["parent_id"],
                                         Genome.from_dict(c["genome"]))
                               for c in state["queue"])
+            ame._random_waiting = int(state["random_waiting"]) if version > 1 else 0
+            if ame._random_waiting < 0:
+                raise TypeError(f"random_waiting {ame._random_waiting} is negative")
         except KeyError as exc:
             raise ValueError(f"AME state: missing {exc.args[0]!r}") from None
         except (TypeError, AttributeError) as exc:

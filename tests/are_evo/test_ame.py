@@ -1,12 +1,17 @@
 """The AME loop's rules, on a fake cheap evaluator (no simulation)."""
 
+import hashlib
 import json
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from are_evo.evolution import AME, RunConfig
+from are_design import Genome
+from are_evo.evolution import AME, Candidate, RunConfig
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "ame"
 
 
 def fake_result(candidate, non_viable_share=0.3):
@@ -61,12 +66,12 @@ def test_asynchronous_results_never_pass_the_budget():
 
 def test_fifo_queue_and_non_viable_replacement():
     ame = AME(np.random.default_rng(3), population_size=5, budget=50)
-    assert [c.id for c in ame.queue] == [0, 1, 2, 3, 4]
+    assert ame.waiting == 5
     first = [ame.ask() for _ in range(3)]
     assert [c.id for c in first] == [0, 1, 2]
     assert all(c.parent_id is None for c in first)
     ame.tell(first[0], NON_VIABLE)  # replaced by a fresh random genome at the back
-    assert [c.id for c in ame.queue] == [3, 4, 5]
+    assert ame.waiting == 3
     assert [ame.ask().id for _ in range(3)] == [3, 4, 5]
     extra = ame.ask()  # the queue is empty, the population not full: a random genome
     assert (extra.id, extra.parent_id) == (6, None)
@@ -172,7 +177,7 @@ def test_tell_refuses_unknown_twice_and_nan():
     with pytest.raises(ValueError, match="told already"):
         ame.tell(candidate, ok(0.1))
     with pytest.raises(ValueError, match="was not asked"):
-        ame.tell(ame.queue[0], ok(0.1))
+        ame.tell(Candidate(1, None, candidate.genome), ok(0.1))
 
 
 def test_results_beyond_the_budget_do_not_count():
@@ -183,6 +188,55 @@ def test_results_beyond_the_budget_do_not_count():
     assert ame.done and ame.counted == 3
 
 
+def sha(genome, length=64):
+    return hashlib.sha256(genome.to_json().encode()).hexdigest()[:length]
+
+
+def test_a_version_1_state_resumes_as_it_did():
+    """state_v1.json was written by the loop of state version 1 (commit e8213ad), whose
+    queue held the waiting genomes themselves; its continuation is what that loop asked."""
+    recorded = json.loads((DATA / "state_v1.json").read_text())
+    assert recorded["state"]["version"] == 1 and len(recorded["state"]["queue"]) == 3
+    members = {int(i): Genome.from_dict(doc) for i, doc in recorded["members"].items()}
+    ame = AME.from_state(recorded["state"], members)
+    share = recorded["continued_fake_result_share"]
+    continued = [[c.id, c.parent_id, sha(c.genome)]
+                 for c in run_serial(ame, lambda c: fake_result(c, share))]
+    assert continued == recorded["continued"]
+    assert ame.state()["version"] == 2
+
+
+def test_drawing_the_initial_genomes_when_asked_gives_those_drawn_up_front():
+    """The asynchronous run of the version 1 loop (every genome drawn at the start),
+    recorded in state_v1.json, asked again by today's loop: the same ids, parents and
+    genomes."""
+    fresh = json.loads((DATA / "state_v1.json").read_text())["fresh"]
+    ame = AME(np.random.default_rng(fresh["seed"]), population_size=fresh["population"],
+              budget=fresh["budget"])
+    order, in_flight, asked = np.random.default_rng(fresh["order_seed"]), [], []
+    while not ame.done:
+        while len(in_flight) < fresh["width"] and ame.remaining > 0:
+            in_flight.append(candidate := ame.ask())
+            asked.append([candidate.id, candidate.parent_id, sha(candidate.genome, 16)])
+        candidate = in_flight.pop(int(order.integers(len(in_flight))))
+        ame.tell(candidate, fake_result(candidate))
+    assert asked == fresh["asked"]
+
+
+def test_the_state_counts_the_waiting_random_genomes_instead_of_holding_them():
+    rng = np.random.default_rng(14)
+    ame = AME(rng, population_size=10_000, budget=20_000)
+    assert rng.bit_generator.state == np.random.default_rng(14).bit_generator.state
+    state = ame.state()
+    assert state["queue"] == [] and state["random_waiting"] == 10_000
+    assert len(json.dumps(state)) < 1000
+    candidate = ame.ask()
+    ame.tell(candidate, NON_VIABLE)
+    assert ame.waiting == 10_000 and ame.state()["random_waiting"] == 10_000
+    resumed = AME.from_state(json.loads(json.dumps(ame.state())), {})
+    assert resumed.waiting == 10_000 and resumed.ask().id == 1
+
+
 def test_from_state_refuses_malformed_states():
     ame = AME(np.random.default_rng(13), population_size=2, budget=4)
     with pytest.raises(ValueError, match="not an AME state"):
@@ -191,6 +245,12 @@ def test_from_state_refuses_malformed_states():
     del state["queue"]
     with pytest.raises(ValueError, match="missing 'queue'"):
         AME.from_state(state, {})
+    with pytest.raises(ValueError, match="version 3: this toolkit reads versions 1 to 2"):
+        AME.from_state({**ame.state(), "version": 3}, {})
+    with pytest.raises(ValueError, match="missing 'random_waiting'"):
+        AME.from_state({k: v for k, v in ame.state().items() if k != "random_waiting"}, {})
+    with pytest.raises(ValueError, match="negative"):
+        AME.from_state({**ame.state(), "random_waiting": -1}, {})
     candidate = ame.ask()
     ame.tell(candidate, ok(0.2))
     with pytest.raises(ValueError, match="missing"):

@@ -56,7 +56,8 @@ def test_a_run_estimate_from_fake_evaluations():
     assert done.cpu_hours == pytest.approx(100 * (4.0 + 0.5 / 3) / 3600)
     assert done.wall_hours == done.cpu_hours
     # the designs are the run's first ones, with their episode seeds and the run's settings
-    first = CONFIG.new_loop().queue[:4]
+    loop = CONFIG.new_loop()
+    first = [loop.ask() for _ in range(4)]
     assert [c["genome"] for c in evaluator.calls] == [c.genome.to_json() for c in first]
     assert [c["seed"] for c in evaluator.calls] == [episode_seed(7, i) for i in range(4)]
     assert {(c["method"], c["duration"], c["task"], c["profile"], c["timestep"])

@@ -227,7 +227,7 @@ def test_process_run_and_finished_resume(tmp_path, capsys):
     (["--executor", "serial", "--workers", 2], "serial executor runs one"),
     (["--resume"], "no run database here"),
     (["--population", 10**9, "--budget", 10**9],  # refused before anything is drawn
-     "population 1000000000 is above 1000: the run state holds the initial genomes"),
+     "population 1000000000 is above 10000: the run state lists the whole population"),
     (["--budget", 10**7], "budget 10000000 is above 1000000: a run's evaluations are read"),
 ])
 def test_refused_configurations(tmp_path, capsys, argv, message):
