@@ -26,6 +26,7 @@ import functools
 import json
 import math
 import os
+import re
 import sqlite3
 import textwrap
 import time
@@ -347,7 +348,10 @@ class SQLiteStore:
         path.parent.mkdir(parents=True, exist_ok=True)
         lock = take_lock(path, cls.FORMAT.driver)
         temp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        temp.unlink(missing_ok=True)
+        left = re.compile(rf"\.{re.escape(path.name)}\.[0-9]+\.tmp(-wal|-shm)?")
+        for entry in path.parent.iterdir():  # a killed creation's, ours under the lock
+            if left.fullmatch(entry.name) and not entry.is_symlink() and entry.is_file():
+                entry.unlink(missing_ok=True)
         try:
             conn = sqlite3.connect(temp)
             try:

@@ -5,7 +5,8 @@ before any work starts, and CSV cells no spreadsheet runs.
 Temporary files and staging folders have short names of a fixed length (``.are-`` and
 8 hexadecimal digits, a temporary file keeping its target's suffix when it fits), so
 that any name the file system accepts as a target works: none adds to the target's
-name.
+name. What a killed writer leaves is removed by the next writer in the same folder that
+finds no other at work there (a temporary file) or its lock free (a staging folder).
 """
 
 from __future__ import annotations
@@ -70,20 +71,21 @@ def atomic_write_all(paths: Sequence[str | Path], write: Callable[[int, Path], o
     targets = [Path(path) for path in paths]
     # fresh names the writer creates itself, so the files get the usual permissions
     temps = [t.with_name(temporary_name(t.name)) for t in targets]
-    try:
-        for i, temp in enumerate(temps):
-            write(i, temp)
-        check(temps)
-        for temp, target in zip(temps, targets, strict=True):
-            os.replace(temp, target)
-    except OSError as exc:  # named by its target, never by the temporary
-        for name in ("filename", "filename2"):
-            if getattr(exc, name) is not None and Path(getattr(exc, name)) in temps:
-                setattr(exc, name, str(targets[temps.index(Path(getattr(exc, name)))]))
-        raise
-    finally:
-        for temp in temps:
-            temp.unlink(missing_ok=True)
+    with _writing_in([t.parent for t in targets]):
+        try:
+            for i, temp in enumerate(temps):
+                write(i, temp)
+            check(temps)
+            for temp, target in zip(temps, targets, strict=True):
+                os.replace(temp, target)
+        except OSError as exc:  # named by its target, never by the temporary
+            for name in ("filename", "filename2"):
+                if getattr(exc, name) is not None and Path(getattr(exc, name)) in temps:
+                    setattr(exc, name, str(targets[temps.index(Path(getattr(exc, name)))]))
+            raise
+        finally:
+            for temp in temps:
+                temp.unlink(missing_ok=True)
     return targets
 
 
@@ -91,6 +93,8 @@ NAME_MAX = 255
 """The longest file name (bytes) of the usual file systems (ext4, XFS, Btrfs, APFS, tmpfs)."""
 TEMPORARY_NAME = re.compile(r"\.are-[0-9a-f]{8}")
 """The names of staging folders (a temporary file adds its target's suffix)."""
+TEMPORARY_FILE = re.compile(r"\.are-[0-9a-f]{8}(\.[^.]*)?")
+"""The names of temporary files (:func:`temporary_name`)."""
 
 
 def temporary_name(name: str) -> str:
@@ -100,6 +104,50 @@ def temporary_name(name: str) -> str:
     stem = f".are-{secrets.token_hex(4)}"
     suffix = Path(name).suffix
     return stem + suffix if len(os.fsencode(stem + suffix)) <= NAME_MAX else stem
+
+
+@contextlib.contextmanager
+def _writing_in(folders: Sequence[Path]) -> Iterator[None]:
+    """Hold a shared ``flock`` on each folder while temporaries are written in it; first,
+    where nobody holds one (no writer at work there), remove the temporary files that
+    killed writers left (:func:`sweep_temporaries`). Where a folder cannot be opened or
+    locked (some network file systems), nothing is swept there by anyone."""
+    locks: list[int] = []
+    try:
+        for folder in dict.fromkeys(folders):
+            try:
+                locks.append(os.open(folder, os.O_RDONLY | os.O_DIRECTORY))
+            except OSError:
+                continue
+            try:
+                fcntl.flock(locks[-1], fcntl.LOCK_EX | fcntl.LOCK_NB)
+                sweep_temporaries(folder)
+            except OSError:
+                pass  # another writer is at work there, or no locks: nothing swept
+            with contextlib.suppress(OSError):
+                fcntl.flock(locks[-1], fcntl.LOCK_SH)
+        yield
+    finally:
+        for fd in locks:
+            os.close(fd)
+
+
+def sweep_temporaries(folder: str | Path) -> list[Path]:
+    """Remove the temporary files (:data:`TEMPORARY_FILE`, regular files only) in
+    ``folder``. Only for a caller holding the folder's exclusive ``flock``, which every
+    writer of temporaries shares while it writes (:func:`atomic_write_all` does both).
+
+    Returns:
+        the files removed.
+    """
+    removed: list[Path] = []
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if TEMPORARY_FILE.fullmatch(entry.name) and entry.is_file(follow_symlinks=False):
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(entry.path)
+                    removed.append(Path(entry.path))
+    return removed
 
 
 STAGING_LOCK = "are-staging.lock"

@@ -122,6 +122,18 @@ def test_create_refuses_an_existing_file(run):
                            workers=1)
 
 
+def test_a_killed_creations_temporaries_are_removed_by_the_next(tmp_path):
+    config = RunConfig(budget=10, population=3, duration=5.0, seed=2)
+    left = [tmp_path / ".run.db.4242.tmp", tmp_path / ".run.db.4242.tmp-wal"]
+    for path in left:
+        path.write_text("half")
+    (tmp_path / ".run.db.notes.tmp").write_text("mine")
+    RunDatabase.create(tmp_path / "run.db", config.to_dict(), config.new_loop().state(),
+                       executor="serial", workers=1).close()
+    assert not any(path.exists() for path in left)
+    assert (tmp_path / ".run.db.notes.tmp").read_text() == "mine"
+
+
 def test_open_refuses_what_is_not_a_run_database(tmp_path):
     with pytest.raises(DatabaseError, match="no run database"):
         RunDatabase.open(tmp_path / "run.db")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from staging_cases import killed_staging
+from staging_cases import killed_staging, killed_write
 
 from exports.files import check_output_dir, check_output_file, png_bytes, write_png
 
@@ -156,6 +156,29 @@ def test_staging_left_by_a_killed_process_is_swept_and_nothing_else(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         ".are-0123abcd", ".are-4567cdef", ".are-89abcdef", "mine"]
     assert all((folder / "keep.txt").read_text() == "mine" for folder in impostors)
+
+
+def test_a_killed_writes_temporary_is_swept_by_the_next_write_there_and_nothing_else(
+        tmp_path):
+    import fcntl
+
+    from exports.files import write_text_atomic
+
+    dead = killed_write(tmp_path, "robot.urdf")
+    assert dead.parent == tmp_path and dead.suffix == ".urdf" and dead.read_text() == "half"
+    (tmp_path / ".are-0123abcd").mkdir()  # a folder of that name (staging: its own sweep)
+    (tmp_path / ".are-notes.txt").write_text("mine")
+    (tmp_path / "are-4567cdef.txt").write_text("mine")
+    (tmp_path / ".are-89abcdef.stl").symlink_to(tmp_path / "are-4567cdef.txt")
+    kept = sorted(p.name for p in tmp_path.iterdir() if p != dead)
+    writer = os.open(tmp_path, os.O_RDONLY | os.O_DIRECTORY)
+    fcntl.flock(writer, fcntl.LOCK_SH)  # another writer at work in the folder
+    write_text_atomic(tmp_path / "a.txt", "a")
+    assert dead.exists()
+    os.close(writer)
+    write_text_atomic(tmp_path / "b.txt", "b")  # the next writer alone there sweeps it
+    assert not dead.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*kept, "a.txt", "b.txt"])
 
 
 def test_staging_leftovers_do_not_make_a_folder_non_empty(tmp_path):
