@@ -27,6 +27,8 @@ import json
 import math
 import os
 import re
+import resource
+import shutil
 import sqlite3
 import textwrap
 import time
@@ -178,6 +180,30 @@ class BoundedCursor(sqlite3.Cursor):
         row = self._run(super().__next__)
         self._count(1)
         return row
+
+
+def write_failure(error: sqlite3.Error, where: str | Path) -> str:
+    """What a failed write to a database says: SQLite's words, and the likely cause where
+    they hide it (a file that may grow no more fails as a bare "disk I/O error").
+
+    Args:
+        error: what SQLite raised.
+        where: the database, or the folder it is in.
+    """
+    if not getattr(error, "sqlite_errorname", "").startswith(("SQLITE_IOERR", "SQLITE_FULL")):
+        return str(error)
+    folder = Path(where)
+    while not folder.is_dir() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        if shutil.disk_usage(folder).free < 1 << 20:
+            return f"{error} (no space left on the device)"
+    except OSError:
+        pass
+    limit, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if limit != resource.RLIM_INFINITY:
+        return f"{error} (files may not grow beyond {limit} bytes here: ulimit -f)"
+    return str(error)
 
 
 def connect(path: Path, *, readonly: bool, immutable: bool = False,

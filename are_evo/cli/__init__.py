@@ -22,7 +22,7 @@ from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add
 from are_evo.cli.config_file import parse_args
 from are_evo.progress import configure_logging
 from are_evo.run_log import terminal_safe
-from are_evo.sqlite_store import DatabaseError
+from are_evo.sqlite_store import DatabaseError, write_failure
 
 __all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "configure_logging", "main"]
 
@@ -113,8 +113,9 @@ def _run(args: argparse.Namespace, received: list[int]) -> int:
         # disk, a folder made read-only since; named by its file, or what the command writes
         where = getattr(exc, "filename", None) or next(
             (v for k in _WRITES if isinstance(v := getattr(args, k, None), str)), "")
-        return _failed(f"{os.fsdecode(where) + ': ' if where else ''}"
-                       f"{getattr(exc, 'strerror', None) or exc}")
+        reason = write_failure(exc, os.fsdecode(where) or ".") \
+            if isinstance(exc, sqlite3.Error) else getattr(exc, "strerror", None) or exc
+        return _failed(f"{os.fsdecode(where) + ': ' if where else ''}{reason}")
     return 128 + received[0] if received and status == 130 else status
 
 

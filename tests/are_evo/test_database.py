@@ -134,6 +134,22 @@ def test_a_killed_creations_temporaries_are_removed_by_the_next(tmp_path):
     assert (tmp_path / ".run.db.notes.tmp").read_text() == "mine"
 
 
+def test_a_failed_write_says_the_cause_sqlite_hides(tmp_path, monkeypatch):
+    import shutil
+    import sqlite3
+
+    from are_evo.sqlite_store import write_failure
+
+    io_error = sqlite3.OperationalError("disk I/O error")
+    io_error.sqlite_errorname = "SQLITE_IOERR_WRITE"
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: shutil._ntuple_diskusage(9, 9, 0))
+    assert write_failure(io_error, tmp_path / "run" / "run.db") == \
+        "disk I/O error (no space left on the device)"
+    locked = sqlite3.OperationalError("database is locked")
+    locked.sqlite_errorname = "SQLITE_BUSY"
+    assert write_failure(locked, tmp_path) == "database is locked"
+
+
 def test_open_refuses_what_is_not_a_run_database(tmp_path):
     with pytest.raises(DatabaseError, match="no run database"):
         RunDatabase.open(tmp_path / "run.db")

@@ -67,7 +67,8 @@ def test_a_full_disk_during_evolve_is_one_line_and_the_run_resumes(tmp_path):
             "--executor", "serial"]
     done = are_limited(argv, tmp_path, 120_000)
     assert done.returncode == 2, done.stderr
-    assert one_line(done.stderr).startswith("are: run: ")
+    assert one_line(done.stderr) == ("are: run: disk I/O error (files may not grow beyond "
+                                     "120000 bytes here: ulimit -f)\n")
     again = are_limited([*argv[:2], "--resume", "--executor", "serial"], tmp_path, 2**30)
     assert again.returncode == 0, again.stderr  # every committed evaluation kept
     assert "finished: 12 counted evaluations" in again.stdout
