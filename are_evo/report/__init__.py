@@ -33,9 +33,13 @@ The package has one module per job, each importing only the ones before it:
   (:func:`evolution_curve`) and its figure; :mod:`are_evo.report.gallery`: the
   gallery's robots (:func:`gallery_entries`), its figure and its 3D page
   (:func:`gallery_page`, ``gallery.html``: offline, turned with the mouse);
-* :mod:`are_evo.report.figures`: the paper's other figures, :func:`method_summary` and
-  :func:`report_figures`, every figure in order; :mod:`are_evo.report.statistics`: the
-  tests (:func:`brunner_munzel`, :func:`permutation_test`, :func:`holm`);
+* :mod:`are_evo.report.statistics`: the tests (:func:`brunner_munzel`,
+  :func:`permutation_test`, :func:`holm`); :mod:`are_evo.report.training`: the
+  downstream figures (:func:`figure_downstream`, the paper's Figure 5;
+  :func:`figure_components`, its Figure 6; :func:`figure_learning`;
+  :func:`figure_exploration_downstream`);
+* :mod:`are_evo.report.figures`: the paper's figures of evolution, :func:`method_summary`
+  and :func:`report_figures`, every figure in order;
 * :mod:`are_evo.report.page`: the files: :func:`save_figure` (PNG and SVG),
   :func:`save_figure_file` (one of them),
   :func:`render_index` (``index.html``, with each run's configuration and versions,

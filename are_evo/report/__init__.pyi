@@ -15,8 +15,6 @@ from .figures import (
     KDE_POINTS,
     ORGANS,
     figure_chassis,
-    figure_downstream,
-    figure_learning,
     figure_organs,
     figure_pareto,
     figure_time_and_score,
@@ -45,6 +43,12 @@ from .record import (
 )
 from .statistics import brunner_munzel, holm, permutation_test
 from .style import ReportFigure, method_colour, methods_of
+from .training import (
+    figure_components,
+    figure_downstream,
+    figure_exploration_downstream,
+    figure_learning,
+)
 
 __all__ = [
     "CHASSIS",
@@ -66,8 +70,10 @@ __all__ = [
     "brunner_munzel",
     "evolution_curve",
     "figure_chassis",
+    "figure_components",
     "figure_downstream",
     "figure_evolution",
+    "figure_exploration_downstream",
     "figure_gallery",
     "figure_learning",
     "figure_organs",

@@ -1,10 +1,11 @@
-"""The figures of the report: one function per figure, their helpers and statistics.
+"""The figures of the report: one function per figure of evolution, their helpers, and
+every figure in order.
 
 Each ``figure_*`` function turns the runs (:class:`are_evo.report.data.RunData`) into a
 :class:`ReportFigure`: a matplotlib figure and a caption with the numbers behind it, or
-no figure and the reason why. :func:`report_figures` yields all eight in order (the
-paper's seven, then the evolution curve of :func:`figure_evolution`, whose curves
-:func:`evolution_curve` computes);
+no figure and the reason why. :func:`report_figures` yields all ten in order: these, the
+downstream ones of :mod:`are_evo.report.training`, the gallery and the evolution curve
+of :func:`figure_evolution`, whose curves :func:`evolution_curve` computes;
 :func:`method_summary` gives the numbers of the page's summary table; :func:`brunner_munzel`
 is the test the captions quote. In the SVG files, axes, lines and text are vectors;
 hexbins, large point clouds and the rendered robots are rasterized.
@@ -13,17 +14,16 @@ hexbins, large point clouds and the rendered robots are rasterized.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from scipy import stats
 
-from are_evo.downstream import DOWNSTREAM_TASKS
 from are_evo.downstream._selection import SELECTION_FILENAME
 from are_evo.evolution import Evaluations
-from are_evo.report.data import JobData, RunData
+from are_evo.report.data import RunData
 from are_evo.report.evolution import figure_evolution
 from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
 from are_evo.report.groups import (
@@ -41,9 +41,17 @@ from are_evo.report.style import (
     format_number,
     method_colour,
     method_label,
+    method_tick,
     methods_of,
     plain_text,
+    strip_offsets,
     time_unit,
+)
+from are_evo.report.training import (
+    figure_components,
+    figure_downstream,
+    figure_exploration_downstream,
+    figure_learning,
 )
 
 #: The organ counts of figure 2, with their ``evaluation`` columns.
@@ -66,16 +74,6 @@ _CMAPS = {"#1f77b4": "Blues", "#ff7f0e": "Oranges", "#d62728": "Reds", "#2ca02c"
 # -- helpers of the figures -----------------------------------------------------------
 
 
-def _spread(n: int, width: float = 0.24) -> np.ndarray:
-    """Horizontal offsets of a strip of ``n`` points (deterministic, no jitter)."""
-    return np.linspace(-width / 2, width / 2, n) if n > 1 else np.zeros(n)
-
-
-def _tick(method: str) -> str:
-    """A method's (group's) tick label: a group's setting on lines of its own."""
-    return plain_text(method_label(method)).replace(" (", "\n(").replace(", ", ",\n")
-
-
 def _pooled(runs: Sequence[RunData], method: str) -> Evaluations:
     return Evaluations.concatenate([r.evaluations for r in runs if r.method == method])
 
@@ -90,9 +88,9 @@ def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
                    showfliers=False, manage_ticks=False,
                    medianprops={"color": "black"})
     for p, g, m in zip(positions, groups, methods, strict=True):
-        ax.scatter(p + _spread(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
+        ax.scatter(p + strip_offsets(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
                    color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
-    ax.set_xticks(positions, [_tick(m) for m in methods])
+    ax.set_xticks(positions, [method_tick(m) for m in methods])
     ax.set_xlim(-0.6, len(groups) - 0.4)
 
 
@@ -352,113 +350,6 @@ def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
     return ReportFigure(name, title, caption, fig)
 
 
-def _left_out_training(runs: Sequence[RunData], name: str, title: str,
-                       not_yet: str) -> ReportFigure:
-    """A training figure left out: no run has a train.db, or (else) ``not_yet``."""
-    reason = "no run has a train.db" if not any(r.jobs for r in runs) else not_yet
-    return ReportFigure(name, title, f"Left out: {reason}.", None)
-
-
-def _tasks_of(jobs: Iterable[JobData]) -> list[str]:
-    present = {j.task for j in jobs}
-    return [t for t in DOWNSTREAM_TASKS if t in present] + sorted(
-        present - set(DOWNSTREAM_TASKS))
-
-
-def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
-    """Figure 5: downstream best scores per task as violins per method, with the
-    Brunner-Munzel p-value between MEHK and MEFC on each panel.
-
-    Args:
-        runs: the runs (their finished training jobs are drawn).
-
-    Returns:
-        the figure (left out when no training job is done).
-    """
-    name, title = "downstream", "Downstream best scores per task"
-    runs = grouped(runs)
-    jobs = [j for r in runs for j in r.jobs if j.status == "done" and j.best_score is not None]
-    if not jobs:
-        return _left_out_training(runs, name, title, "no training job is done yet")
-    tasks = _tasks_of(jobs)
-    methods = methods_of(runs)
-    fig = Figure(figsize=(max(3.8 * len(tasks), 5.0), 4), dpi=100, layout="constrained")
-    axes = fig.subplots(1, len(tasks), squeeze=False)[0]
-    parts = []
-    for ax, task in zip(axes, tasks, strict=True):
-        groups = [np.array([j.best_score for j in jobs if j.task == task and j.method == m])
-                  for m in methods]
-        for k, (m, g) in enumerate(zip(methods, groups, strict=True)):
-            colour = method_colour(m, methods)
-            if len(g) > 1 and np.ptp(g) > 0:
-                body = ax.violinplot([g], positions=[k], showmedians=True, widths=0.7)
-                for patch in body["bodies"]:
-                    patch.set_facecolor(colour)
-                    patch.set_alpha(0.5)
-            ax.scatter(k + _spread(len(g), 0.16), np.sort(g), s=14, color=colour, zorder=3)
-        ax.set_xticks(range(len(methods)), [_tick(m) for m in methods])
-        ax.set_xlim(-0.6, len(methods) - 0.4)
-        ax.set_ylabel("best score")
-        pairs, unpaired = paired_groups(runs)
-        texts = [brunner_munzel(groups[methods.index(a)], groups[methods.index(b)])[1]
-                 + ("" if len(pairs) == 1 else f" ({method_label(a)} vs {method_label(b)})")
-                 for a, b in pairs]
-        text = "; ".join(texts) if texts else (
-            f"n/a ({unpaired})" if unpaired
-            else f"n/a (only {', '.join(method_label(m) for m in methods)})")
-        ax.set_title(plain_text(f"{task}\nBrunner-Munzel {text}"), fontsize=8)
-        counts = ", ".join(f"{method_label(m)} n = {len(g)} median "
-                           f"{format_number(finite_median(g.tolist()))}"
-                           for m, g in zip(methods, groups, strict=True))
-        parts.append(f"{task}: {counts}; {text}")
-    unfinished = sum(1 for r in runs for j in r.jobs) - len(jobs)
-    caption = ("The best task score each NCMA-ES job reached, one point per (robot, task) "
-               "job; violins where a method has two or more distinct scores. Brunner-Munzel "
-               "test between MEHK and MEFC (two-sided). " + "; ".join(parts) + "."
-               + (f" {unfinished} job(s) not done are left out." if unfinished else ""))
-    return ReportFigure(name, title, caption, fig)
-
-
-def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
-    """Figure 6: NCMA-ES learning curves (best so far against evaluations), per task, a
-    line per job, coloured by method.
-
-    Args:
-        runs: the runs.
-
-    Returns:
-        the figure (left out when no job has a generation recorded).
-    """
-    name, title = "learning", "NCMA-ES learning curves"
-    runs = grouped(runs)
-    jobs = [j for r in runs for j in r.jobs if len(j.curve)]
-    if not jobs:
-        return _left_out_training(runs, name, title, "no training generation is recorded yet")
-    tasks = _tasks_of(jobs)
-    methods = methods_of(runs)
-    fig = Figure(figsize=(3.6 * len(tasks), 3.6), dpi=100, layout="constrained")
-    axes = fig.subplots(1, len(tasks), squeeze=False)[0]
-    parts = []
-    for ax, task in zip(axes, tasks, strict=True):
-        for m in methods:
-            mine = [j for j in jobs if j.task == task and j.method == m]
-            for k, job in enumerate(mine):
-                ax.plot(job.curve[:, 0], job.curve[:, 1], color=method_colour(m, methods),
-                        lw=1.2, alpha=0.8, label=plain_text(method_label(m)) if k == 0 else None)
-            if mine:
-                final = finite_median(float(j.curve[-1, 1]) for j in mine)
-                parts.append(f"{task} {method_label(m)}: {len(mine)} jobs, median final best "
-                             f"{format_number(final)}")
-        ax.set_title(plain_text(task))
-        ax.set_xlabel("evaluations")
-        ax.set_ylabel("best score so far")
-        ax.legend(fontsize=8)
-    caption = ("Best task score so far against the cumulative number of evaluations, one "
-               "line per (robot, task) job, coloured by the method that evolved the robot. "
-               + "; ".join(parts) + ".")
-    return ReportFigure(name, title, caption, fig)
-
-
 # -- every figure, and the summary table ------------------------------------------------
 
 
@@ -473,14 +364,19 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
         rng: the random source of the KDE subsamples.
 
     Yields:
-        the eight figures: the paper's seven, then the evolution curve.
+        the ten figures: exploration time and score, organs, chassis, the Pareto
+        front, the downstream scores (the paper's Figure 5), against the number of
+        components (its Figure 6), the learning curves, the downstream scores against
+        the exploration score, the gallery, the evolution curve.
     """
     yield figure_time_and_score(runs)
     yield figure_organs(runs)
     yield figure_chassis(runs, rng=rng)
     yield figure_pareto(runs)
     yield figure_downstream(runs)
+    yield figure_components(runs)
     yield figure_learning(runs)
+    yield figure_exploration_downstream(runs)
     yield figure_gallery(runs, n=gallery)
     yield figure_evolution(runs)
 

@@ -70,6 +70,16 @@ def plain_text(text: object) -> str:
     return str(text).replace("$", r"\$")
 
 
+def method_tick(method: str) -> str:
+    """A method's (group's) tick label: a group's setting on lines of its own."""
+    return plain_text(method_label(method)).replace(" (", "\n(").replace(", ", ",\n")
+
+
+def strip_offsets(n: int, width: float = 0.24) -> np.ndarray:
+    """Horizontal offsets of a strip of ``n`` points (deterministic, no jitter)."""
+    return np.linspace(-width / 2, width / 2, n) if n > 1 else np.zeros(n)
+
+
 def finite_median(values: Iterable[float | None]) -> float | None:
     """The median of the finite values (None without any)."""
     kept = [v for v in values if v is not None and math.isfinite(v)]

@@ -40,7 +40,8 @@ from are_evo.report import (
 from are_evo.report.data import TOP_GENOMES, JobData
 from are_evo.report.page import render_index, rescore_table
 
-FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "learning",
+FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "components",
+           "learning", "exploration_downstream",
            "gallery", "evolution")
 TRAIN_TASKS = ("locomotion", "hill")
 
@@ -224,9 +225,10 @@ def test_without_training_the_figures_are_left_out_with_a_reason(tmp_path, capsy
     out = tmp_path / "out"
     assert main(["report", str(run_dir), "-o", str(out), "--gallery", "0"]) == 0
     page = (out / "index.html").read_text()
-    for name in ("downstream", "learning", "gallery"):
+    training = ("downstream", "components", "learning", "exploration_downstream")
+    for name in (*training, "gallery"):
         assert not (out / f"{name}.png").exists() and not (out / f"{name}.svg").exists()
-    assert page.count("Left out: no run has a train.db.") == 2
+    assert page.count("Left out: no run has a train.db.") == len(training)
     assert "Left out: a gallery of 0 robots was asked for." in page
     assert not (out / "gallery.html").exists() and "gallery.html" not in page
     assert (out / "time_and_score.png").exists() and (out / "pareto.svg").exists()
