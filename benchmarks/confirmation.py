@@ -82,30 +82,21 @@ def downstream_means(run) -> dict[str, float]:
     return means
 
 
-def final_population(ev, population: int) -> np.ndarray:
-    """The positions of the final steady-state population in ``ev``: the ``population``
-    fittest, the newer of equals (as :func:`are_evo.report.evolution_curve` replays it)."""
-    return np.lexsort((ev.ids, ev.fitness))[-population:]
-
-
 def diversity(run) -> dict[str, float]:
-    """A run's diversity measures (the protocol's, not confirmatory): the Shannon entropy
+    """A run's diversity measures (the protocol's, not confirmatory;
+    :func:`are_evo.report.run_diversity`) as the reading prints them: the Shannon entropy
     (bits) of the organ combinations of its final population, the mean sparsity of its
     selection's Pareto front, the median voxel count and the mean extents (m) of the final
     population."""
-    ev = run.evaluations
-    final = final_population(ev, int(run.config["population"]))
-    combos = np.stack([ev.organs[key][final] for key in sorted(ev.organs)], axis=1)
-    _, counts = np.unique(combos, axis=0, return_counts=True)
-    shares = counts / counts.sum()
-    selection = run.selection
-    front = [] if selection is None else [
-        float(selection.sparsity[list(selection.ids).index(i)]) for i in selection.front]
-    return {"entropy": float(-(shares * np.log2(shares)).sum()),
+    from are_evo.report import run_diversity
+
+    measured = run_diversity(run)
+    front = measured.front_sparsity
+    return {"entropy": measured.organ_entropy,
             "front sparsity": float(np.mean(front)) if front else float("nan"),
-            "voxels": float(np.nanmedian(ev.voxel_count[final])),
-            **{f"extent {axis}": float(np.nanmean(ev.extents[final, k]))
-               for k, axis in enumerate("xyz")}}
+            "voxels": measured.voxel_median,
+            **{f"extent {axis}": value
+               for axis, value in zip("xyz", measured.extents_mean, strict=True)}}
 
 
 def bodies(runs) -> str:

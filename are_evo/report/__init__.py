@@ -33,6 +33,9 @@ The package has one module per job, each importing only the ones before it:
   (:func:`evolution_curve`) and its figure; :mod:`are_evo.report.gallery`: the
   gallery's robots (:func:`gallery_entries`), its figure and its 3D page
   (:func:`gallery_page`, ``gallery.html``: offline, turned with the mouse);
+* :mod:`are_evo.report.diversity`: the diversity of a run's bodies and Pareto front
+  (:func:`run_diversity`, :class:`RunDiversity`) and its figure
+  (:func:`figure_diversity`);
 * :mod:`are_evo.report.statistics`: the tests (:func:`brunner_munzel`,
   :func:`permutation_test`, :func:`holm`); :mod:`are_evo.report.training`: the
   downstream figures (:func:`figure_downstream`, the paper's Figure 5;

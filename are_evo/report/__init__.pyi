@@ -9,6 +9,7 @@ from .data import (
     SelectionData,
     load_run,
 )
+from .diversity import RunDiversity, figure_diversity, run_diversity
 from .evolution import CURVE_POINTS, EvolutionCurve, evolution_curve, figure_evolution
 from .figures import (
     CHASSIS,
@@ -66,11 +67,13 @@ __all__ = [
     "ReportError",
     "ReportFigure",
     "RunData",
+    "RunDiversity",
     "SelectionData",
     "brunner_munzel",
     "evolution_curve",
     "figure_chassis",
     "figure_components",
+    "figure_diversity",
     "figure_downstream",
     "figure_evolution",
     "figure_exploration_downstream",
@@ -93,6 +96,7 @@ __all__ = [
     "record_text",
     "render_index",
     "report_figures",
+    "run_diversity",
     "run_from_record",
     "run_record",
     "save_figure",

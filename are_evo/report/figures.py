@@ -3,8 +3,9 @@ every figure in order.
 
 Each ``figure_*`` function turns the runs (:class:`are_evo.report.data.RunData`) into a
 :class:`ReportFigure`: a matplotlib figure and a caption with the numbers behind it, or
-no figure and the reason why. :func:`report_figures` yields all ten in order: these, the
-downstream ones of :mod:`are_evo.report.training`, the gallery and the evolution curve
+no figure and the reason why. :func:`report_figures` yields all eleven in order: these,
+the diversity of :mod:`are_evo.report.diversity`, the downstream ones of
+:mod:`are_evo.report.training`, the gallery and the evolution curve
 of :func:`figure_evolution`, whose curves :func:`evolution_curve` computes;
 :func:`method_summary` gives the numbers of the page's summary table; :func:`brunner_munzel`
 is the test the captions quote. In the SVG files, axes, lines and text are vectors;
@@ -24,6 +25,7 @@ from scipy import stats
 from are_evo.downstream._selection import SELECTION_FILENAME
 from are_evo.evolution import Evaluations
 from are_evo.report.data import RunData
+from are_evo.report.diversity import figure_diversity
 from are_evo.report.evolution import figure_evolution
 from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
 from are_evo.report.groups import (
@@ -41,10 +43,9 @@ from are_evo.report.style import (
     format_number,
     method_colour,
     method_label,
-    method_tick,
     methods_of,
     plain_text,
-    strip_offsets,
+    strip_box,
     time_unit,
 )
 from are_evo.report.training import (
@@ -78,22 +79,6 @@ def _pooled(runs: Sequence[RunData], method: str) -> Evaluations:
     return Evaluations.concatenate([r.evaluations for r in runs if r.method == method])
 
 
-def _strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
-               all_methods: Sequence[str]) -> None:
-    """A box per method with its points beside it."""
-    positions = np.arange(len(groups), dtype=float)
-    kept = [(p, g) for p, g in zip(positions, groups, strict=True) if len(g)]
-    if kept:
-        ax.boxplot([g for _, g in kept], positions=[p for p, _ in kept], widths=0.5,
-                   showfliers=False, manage_ticks=False,
-                   medianprops={"color": "black"})
-    for p, g, m in zip(positions, groups, methods, strict=True):
-        ax.scatter(p + strip_offsets(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
-                   color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
-    ax.set_xticks(positions, [method_tick(m) for m in methods])
-    ax.set_xlim(-0.6, len(groups) - 0.4)
-
-
 # -- the figures ----------------------------------------------------------------------
 
 
@@ -118,11 +103,11 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
     best = [np.array([r.best_score for r in scored if r.method == m]) for m in methods]
     fig = Figure(figsize=(9, 4), dpi=100, layout="constrained")
     ax_time, ax_best = fig.subplots(1, 2)
-    _strip_box(ax_time, [g / length for g in seconds], methods, methods)
+    strip_box(ax_time, [g / length for g in seconds], methods, methods)
     ax_time.set_ylabel({"s": "seconds", "min": "minutes", "h": "hours"}[unit]
                        + " (last result - start)")
     ax_time.set_title("computation time per replicate")
-    _strip_box(ax_best, best, methods, methods)
+    strip_box(ax_best, best, methods, methods)
     ax_best.set_ylabel("best exploration score")
     ax_best.set_title("best exploration score per replicate")
     parts = [f"{method_label(m)}: n = {len(b)} replicates, median best score "
@@ -364,8 +349,8 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
         rng: the random source of the KDE subsamples.
 
     Yields:
-        the ten figures: exploration time and score, organs, chassis, the Pareto
-        front, the downstream scores (the paper's Figure 5), against the number of
+        the eleven figures: exploration time and score, organs, chassis, the Pareto
+        front, diversity, the downstream scores (the paper's Figure 5), against the number of
         components (its Figure 6), the learning curves, the downstream scores against
         the exploration score, the gallery, the evolution curve.
     """
@@ -373,6 +358,7 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
     yield figure_organs(runs)
     yield figure_chassis(runs, rng=rng)
     yield figure_pareto(runs)
+    yield figure_diversity(runs)
     yield figure_downstream(runs)
     yield figure_components(runs)
     yield figure_learning(runs)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -78,6 +79,23 @@ def method_tick(method: str) -> str:
 def strip_offsets(n: int, width: float = 0.24) -> np.ndarray:
     """Horizontal offsets of a strip of ``n`` points (deterministic, no jitter)."""
     return np.linspace(-width / 2, width / 2, n) if n > 1 else np.zeros(n)
+
+
+def strip_box(ax: Any, groups: Sequence[np.ndarray], methods: Sequence[str],
+               all_methods: Sequence[str]) -> None:
+    """Draw on ``ax`` a box per method (group) with its points beside it: ``groups[i]``
+    the values of ``methods[i]``, coloured as in ``all_methods``."""
+    positions = np.arange(len(groups), dtype=float)
+    kept = [(p, g) for p, g in zip(positions, groups, strict=True) if len(g)]
+    if kept:
+        ax.boxplot([g for _, g in kept], positions=[p for p, _ in kept], widths=0.5,
+                   showfliers=False, manage_ticks=False,
+                   medianprops={"color": "black"})
+    for p, g, m in zip(positions, groups, methods, strict=True):
+        ax.scatter(p + strip_offsets(len(g)), np.sort(g), s=18, zorder=3, alpha=0.8,
+                   color=method_colour(m, all_methods), edgecolors="white", linewidths=0.5)
+    ax.set_xticks(positions, [method_tick(m) for m in methods])
+    ax.set_xlim(-0.6, len(groups) - 0.4)
 
 
 def finite_median(values: Iterable[float | None]) -> float | None:

@@ -40,7 +40,8 @@ from are_evo.report import (
 from are_evo.report.data import TOP_GENOMES, JobData
 from are_evo.report.page import render_index, rescore_table
 
-FIGURES = ("time_and_score", "organs", "chassis", "pareto", "downstream", "components",
+FIGURES = ("time_and_score", "organs", "chassis", "pareto", "diversity", "downstream",
+           "components",
            "learning", "exploration_downstream",
            "gallery", "evolution")
 TRAIN_TASKS = ("locomotion", "hill")

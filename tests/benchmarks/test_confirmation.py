@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from are_evo.evolution import Evaluations
-from are_evo.report import evolution_curve
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 confirmation = pytest.importorskip("confirmation")
@@ -67,20 +66,6 @@ def _evaluations(fitness: np.ndarray) -> Evaluations:
                        extents=np.ones((n, 3)),
                        organs={k: np.zeros(n) for k in ("wheels", "limbs", "sensors",
                                                         "castors")})
-
-
-def test_the_final_population_is_the_one_the_evolution_curve_replays():
-    rng = np.random.default_rng(0)
-    fitness = rng.integers(0, 20, 300) / 64  # many equal scores: the tie rule matters
-    ev = _evaluations(fitness)
-    final = confirmation.final_population(ev, 50)
-    assert len(final) == 50
-    assert np.median(fitness[final]) == evolution_curve(ev, 50).median[-1]
-    threshold = np.sort(fitness)[-50]
-    assert (fitness[final] >= threshold).all()
-    ties = np.flatnonzero(fitness == threshold)
-    kept = sorted(set(final) & set(ties))
-    assert kept == sorted(ties)[len(ties) - len(kept):]  # the newest of equals stay
 
 
 def test_downstream_endpoint_is_the_mean_over_the_picks_of_finished_tasks():
