@@ -21,6 +21,7 @@ every query a row bound (:data:`MAX_ROWS`): past either, the read is one
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import functools
 import json
@@ -358,7 +359,9 @@ class SQLiteStore:
 
     @classmethod
     def _create(cls, path: str | Path, fill: Callable[[sqlite3.Connection], None]) -> Self:
-        """Create the database file atomically, open for the driver.
+        """Create the database file atomically, with the folders it needs, open for the
+        driver; a creation that fails leaves nothing it made (folders, lock file,
+        temporaries).
 
         Args:
             path: the file; must not exist.
@@ -371,14 +374,28 @@ class SQLiteStore:
         path = Path(path)
         if path.exists():
             raise FileExistsError(f"{path} exists")
+        made = [p for p in (path.parent, *path.parent.parents) if not p.exists()]
+
+        def undo(*files: Path) -> None:  # what this creation made, when it fails
+            for file in files:
+                file.unlink(missing_ok=True)
+            for folder in made:  # the deepest first
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+
         path.parent.mkdir(parents=True, exist_ok=True)
-        lock = take_lock(path, cls.FORMAT.driver)
-        temp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        left = re.compile(rf"\.{re.escape(path.name)}\.[0-9]+\.tmp(-wal|-shm)?")
-        for entry in path.parent.iterdir():  # a killed creation's, ours under the lock
-            if left.fullmatch(entry.name) and not entry.is_symlink() and entry.is_file():
-                entry.unlink(missing_ok=True)
         try:
+            lock = take_lock(path, cls.FORMAT.driver)
+        except BaseException:
+            undo()
+            raise
+        temp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        leftovers = (temp, Path(f"{temp}-wal"), Path(f"{temp}-shm"))
+        left = re.compile(rf"\.{re.escape(path.name)}\.[0-9]+\.tmp(-wal|-shm)?")
+        try:
+            for entry in path.parent.iterdir():  # a killed creation's, ours under the lock
+                if left.fullmatch(entry.name) and not entry.is_symlink() and entry.is_file():
+                    entry.unlink(missing_ok=True)
             conn = sqlite3.connect(temp)
             try:
                 conn.execute(f"PRAGMA application_id = {cls.FORMAT.application_id}")
@@ -391,11 +408,11 @@ class SQLiteStore:
                 conn.close()  # the last connection: the WAL is checkpointed and removed
             os.replace(temp, path)
         except BaseException:
+            undo(*leftovers, lock_path(path))  # the lock file is ours: we hold it
             os.close(lock)
             raise
-        finally:
-            for leftover in (temp, Path(f"{temp}-wal"), Path(f"{temp}-shm")):
-                leftover.unlink(missing_ok=True)
+        for leftover in leftovers:
+            leftover.unlink(missing_ok=True)
         return cls(connect(path, readonly=False, kind=cls.FORMAT.kind), path, lock)
 
     @classmethod

@@ -334,6 +334,16 @@ def write_npy(path: str | Path, array: np.ndarray) -> Path:
     return atomic_write(path, lambda temp: np.save(temp, array), lambda temp: None)
 
 
+def _unwritable(path: Path) -> str:
+    """Why ``path`` cannot be written: its file system is read-only, or else the
+    permissions say no."""
+    try:
+        read_only = bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except OSError:
+        read_only = False
+    return "read-only file system" if read_only else "permission denied"
+
+
 def _writable_place(target: Path) -> None:
     """Refuse a path whose nearest existing ancestor is a file or cannot be written."""
     ancestor = target.parent
@@ -342,7 +352,7 @@ def _writable_place(target: Path) -> None:
     if not ancestor.is_dir():
         raise ValueError(f"{target}: {ancestor} is a file, not a folder")
     if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise ValueError(f"{target}: cannot write in {ancestor} (permission denied)")
+        raise ValueError(f"{target}: cannot write in {ancestor} ({_unwritable(ancestor)})")
 
 
 def check_output_file(path: str | Path) -> Path:
@@ -362,7 +372,7 @@ def check_output_file(path: str | Path) -> Path:
     if target.is_dir():
         raise ValueError(f"{target}: is a directory, expected a file")
     if target.exists() and not os.access(target, os.W_OK):
-        raise ValueError(f"{target}: cannot write it (permission denied)")
+        raise ValueError(f"{target}: cannot write it ({_unwritable(target)})")
     _writable_place(target)
     return target
 
@@ -400,7 +410,7 @@ def check_output_dir(path: str | Path, *, overwrite: bool = False, replaces: boo
             raise ValueError(f"{target}: is the current directory or holds it, which "
                              "overwrite=True would replace; choose another directory")
     if target.exists() and not os.access(target, os.W_OK | os.X_OK):
-        raise ValueError(f"{target}: cannot write in it (permission denied)")
+        raise ValueError(f"{target}: cannot write in it ({_unwritable(target)})")
     _writable_place(target)
     return target
 

@@ -189,8 +189,7 @@ def evolve(run_dir: str | Path, config: RunConfig | None = None, *,
         name = executor_name(pool)
         if database is None:
             ame = config.new_loop()
-            run_dir.mkdir(parents=True, exist_ok=True)
-            try:
+            try:  # made with its folders, or nothing is left of it
                 database = stack.enter_context(RunDatabase.create(
                     run_dir / FILENAME, config.to_dict(), ame.state(), executor=name,
                     workers=pool.workers))

@@ -134,6 +134,20 @@ def test_a_killed_creations_temporaries_are_removed_by_the_next(tmp_path):
     assert (tmp_path / ".run.db.notes.tmp").read_text() == "mine"
 
 
+def test_a_failed_creation_leaves_nothing_it_made(tmp_path):
+    config = RunConfig(budget=10, population=3, duration=5.0, seed=2)
+    state = config.new_loop().state()
+    with pytest.raises(TypeError):
+        RunDatabase.create(tmp_path / "a" / "b" / "run.db", config.to_dict(),
+                           {**state, "rng": object()}, executor="serial", workers=1)
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "kept").mkdir()
+    with pytest.raises(TypeError):
+        RunDatabase.create(tmp_path / "kept" / "run.db", config.to_dict(),
+                           {**state, "rng": object()}, executor="serial", workers=1)
+    assert (tmp_path / "kept").is_dir() and list((tmp_path / "kept").iterdir()) == []
+
+
 def test_a_failed_write_says_the_cause_sqlite_hides(tmp_path, monkeypatch):
     import shutil
     import sqlite3

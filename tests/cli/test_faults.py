@@ -6,6 +6,7 @@ staging folder named or left behind."""
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import resource
@@ -94,6 +95,55 @@ def test_a_read_only_target_folder_is_one_line(genome, tmp_path, capsys, monkeyp
     monkeypatch.setattr(exports.files.Staging, "__init__", read_only)
     status, _, err = call(["export", str(genome), "-o", str(tmp_path / "out")], capsys)
     assert status == 2 and str(tmp_path) in one_line(err) and "Read-only file system" in err
+
+
+@contextlib.contextmanager
+def mounted_tmpfs(where: Path, *options: str):
+    """A tmpfs mounted at ``where`` with ``options`` (``ro``, ``size=64k``), unmounted
+    after; the test is skipped where mounting is not allowed (not root, a container
+    without the capability)."""
+    where.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", ",".join(("mode=0777", *options)),
+                           "are-test", str(where)], capture_output=True, text=True)
+    if done.returncode:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
+    try:
+        yield where
+    finally:
+        subprocess.run(["umount", "-l", str(where)], check=True)
+
+
+def test_a_read_only_file_system_is_one_line_and_nothing_written(genome, tmp_path, capsys):
+    with mounted_tmpfs(tmp_path / "ro", "ro") as ro:
+        for argv in (["export", str(genome), "-o", str(ro / "out")],
+                     ["random", "--seed", "1", "-o", str(ro / "g.json")],
+                     ["evolve", str(ro / "run"), "--budget", "2", "--population", "2",
+                      "--duration", "1", "--executor", "serial"]):
+            status, _, err = call(argv, capsys)
+            assert status == 2 and str(ro) in one_line(err), err
+            assert err.endswith(f"cannot write in {ro} (read-only file system)\n"), err
+        assert list(ro.iterdir()) == []
+
+
+@pytest.mark.parametrize("size", ["24k", "200k"])
+def test_a_really_full_disk_is_one_line_and_leaves_nothing(genome, tmp_path, size):
+    """A tmpfs of ``size`` that fills up during the export or the run (ENOSPC, not a
+    file-size limit)."""
+    with mounted_tmpfs(tmp_path / "small", f"size={size}") as small:
+        done = are_limited(["export", genome, "-o", small / "out"], tmp_path, 2**40)
+        assert done.returncode == 2 and one_line(done.stderr).startswith(f"are: {small}/out")
+        assert "No space left on device" in done.stderr
+        assert list(small.iterdir()) == []  # no bundle, no staging folder, no temporary
+        argv = ["evolve", small / "run", "--budget", 40, "--population", 2, "--duration",
+                1, "--executor", "serial"]
+        done = are_limited(argv, tmp_path, 2**40)
+        assert done.returncode == 2, done.stdout
+        assert one_line(done.stderr).startswith(f"are: {small}/run"), done.stderr
+        assert "full" in done.stderr or "No space left" in done.stderr or \
+            "no space left" in done.stderr, done.stderr
+        assert list(small.iterdir()) in ([], [small / "run"])
+        if (small / "run").exists():  # the run had begun: what it committed resumes
+            assert (small / "run" / "run.db").is_file()
 
 
 def test_a_non_utf8_path_works_or_is_one_line(tmp_path):
