@@ -53,9 +53,10 @@ TASK = "explore"
 
 MAX_POPULATION = 10_000
 """The largest population a run may have: the run state lists every member's id and
-fitness with every commit (17 bytes a member: 172 kB and 37 ms a commit at 10000,
-measured) and the loop holds the members' genomes in memory (66 MB at 10000), while the
-budget, at least the population, is as many commits; the paper's population is 100."""
+fitness with every commit (17 bytes a member: 170 kB and 36 ms a commit at 10000) and
+the loop holds the members' genomes in memory (65 MB at 10000; both as
+``benchmarks/bench_ame_state.py`` printed them), while the budget, at least the
+population, is as many commits; the paper's population is 100."""
 MAX_BUDGET = 1_000_000
 """The largest budget a run may have: a run's evaluations are read in one query, which
 the run database bounds at ten million rows (:data:`are_evo.sqlite_store.MAX_ROWS`), and
