@@ -28,8 +28,6 @@ import json
 import math
 import os
 import re
-import resource
-import shutil
 import sqlite3
 import textwrap
 import time
@@ -183,30 +181,6 @@ class BoundedCursor(sqlite3.Cursor):
         return row
 
 
-def write_failure(error: sqlite3.Error, where: str | Path) -> str:
-    """What a failed write to a database says: SQLite's words, and the likely cause where
-    they hide it (a file that may grow no more fails as a bare "disk I/O error").
-
-    Args:
-        error: what SQLite raised.
-        where: the database, or the folder it is in.
-    """
-    if not getattr(error, "sqlite_errorname", "").startswith(("SQLITE_IOERR", "SQLITE_FULL")):
-        return str(error)
-    folder = Path(where)
-    while not folder.is_dir() and folder != folder.parent:
-        folder = folder.parent
-    try:
-        if shutil.disk_usage(folder).free < 1 << 20:
-            return f"{error} (no space left on the device)"
-    except OSError:
-        pass
-    limit, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
-    if limit != resource.RLIM_INFINITY:
-        return f"{error} (files may not grow beyond {limit} bytes here: ulimit -f)"
-    return str(error)
-
-
 def connect(path: Path, *, readonly: bool, immutable: bool = False,
             kind: str = "database") -> BoundedConnection:
     """A connection to an existing database file, waiting up to 30 s on a busy one, with
@@ -263,6 +237,13 @@ def take_lock(path: Path, driver: str) -> int:
     except BlockingIOError:
         os.close(fd)
         raise DatabaseError(f"{path}: another {driver}") from None
+    try:
+        current = os.stat(lock)
+    except FileNotFoundError:
+        current = None
+    if current is None or not os.path.samestat(os.fstat(fd), current):
+        os.close(fd)  # a failed creation removed the file we locked: lock the one in place
+        return take_lock(path, driver)
     return fd
 
 
@@ -375,24 +356,15 @@ class SQLiteStore:
         if path.exists():
             raise FileExistsError(f"{path} exists")
         made = [p for p in (path.parent, *path.parent.parents) if not p.exists()]
-
-        def undo(*files: Path) -> None:  # what this creation made, when it fails
-            for file in files:
-                file.unlink(missing_ok=True)
-            for folder in made:  # the deepest first
-                with contextlib.suppress(OSError):
-                    folder.rmdir()
-
-        path.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            lock = take_lock(path, cls.FORMAT.driver)
-        except BaseException:
-            undo()
-            raise
         temp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         leftovers = (temp, Path(f"{temp}-wal"), Path(f"{temp}-shm"))
         left = re.compile(rf"\.{re.escape(path.name)}\.[0-9]+\.tmp(-wal|-shm)?")
+        lock: int | None = None
         try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            lock = take_lock(path, cls.FORMAT.driver)
+            if path.exists():  # made by another creator since the check above
+                raise FileExistsError(f"{path} exists")
             for entry in path.parent.iterdir():  # a killed creation's, ours under the lock
                 if left.fullmatch(entry.name) and not entry.is_symlink() and entry.is_file():
                     entry.unlink(missing_ok=True)
@@ -408,12 +380,24 @@ class SQLiteStore:
                 conn.close()  # the last connection: the WAL is checkpointed and removed
             os.replace(temp, path)
         except BaseException:
-            undo(*leftovers, lock_path(path))  # the lock file is ours: we hold it
-            os.close(lock)
+            # what this creation made goes: temporaries, the lock file (ours while we hold
+            # it: take_lock tells a removed one from the file in place), new folders
+            ours = (lock_path(path),) if lock is not None and not path.exists() else ()
+            for file in (*leftovers, *ours):
+                file.unlink(missing_ok=True)
+            for folder in made:  # the deepest first; a folder holding anything stays
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+            if lock is not None:
+                os.close(lock)
             raise
         for leftover in leftovers:
             leftover.unlink(missing_ok=True)
-        return cls(connect(path, readonly=False, kind=cls.FORMAT.kind), path, lock)
+        try:
+            return cls(connect(path, readonly=False, kind=cls.FORMAT.kind), path, lock)
+        except BaseException:
+            os.close(lock)
+            raise
 
     @classmethod
     def open(cls, path: str | Path, *, readonly: bool = False) -> Self:

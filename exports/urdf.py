@@ -214,7 +214,8 @@ def _relative_copy(path: Path, mesh_uri: str, name: str) -> Iterator[Path]:
         if not file.startswith(mesh_uri):
             raise ModelError(f"{name}: mesh file {file} does not start with {mesh_uri}")
         mesh.set("filename", file.removeprefix(mesh_uri))
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=".are-", suffix=".urdf")
+    # a name no sweep of exports.files takes for a killed writer's (not .are- and hex)
+    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=".are-check-", suffix=".urdf")
     os.close(handle)
     try:
         tree.write(temp, encoding="utf-8", xml_declaration=True)

@@ -8,7 +8,8 @@
 
 and inside ``are_evo``::
 
-    executors, sqlite_store, sqlite_schema, version, bundle_folders, run_log  (the floor)
+    executors, sqlite_store, sqlite_schema, version, bundle_folders, run_log,
+    write_faults  (the floor)
       <--  evolution  <--  downstream  <--  campaign  <--  report  <--  cli
                                        <--  run_status, progress, config_file, tracking
 
@@ -64,6 +65,7 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "are_evo.version": _ABOVE_THE_FLOOR,
     "are_evo.bundle_folders": _ABOVE_THE_FLOOR,
     "are_evo.run_log": _ABOVE_THE_FLOOR,
+    "are_evo.write_faults": _ABOVE_THE_FLOOR,
 }
 """package or module -> the packages and modules it must not import (are_evo may import
 the other three packages)."""

@@ -22,7 +22,8 @@ from are_evo.cli.common import COMMANDS, EXIT_BAD_INPUT, InputError, Parser, add
 from are_evo.cli.config_file import parse_args
 from are_evo.progress import configure_logging
 from are_evo.run_log import terminal_safe
-from are_evo.sqlite_store import DatabaseError, write_failure
+from are_evo.sqlite_store import DatabaseError
+from are_evo.write_faults import write_failure
 
 __all__ = ["EXIT_BAD_INPUT", "InputError", "build_parser", "configure_logging", "main"]
 

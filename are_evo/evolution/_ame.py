@@ -276,9 +276,10 @@ class AME:
             ame._queue.extend(Candidate(int(c["id"]), c["parent_id"],
                                         Genome.from_dict(c["genome"]))
                               for c in state["queue"])
-            ame._random_waiting = int(state["random_waiting"]) if version > 1 else 0
-            if ame._random_waiting < 0:
-                raise TypeError(f"random_waiting {ame._random_waiting} is negative")
+            waiting = state["random_waiting"] if version > 1 else 0
+            if type(waiting) is not int or waiting < 0:
+                raise TypeError(f"random_waiting {waiting!r} is not a count")
+            ame._random_waiting = waiting
         except KeyError as exc:
             raise ValueError(f"AME state: missing {exc.args[0]!r}") from None
         except (TypeError, AttributeError) as exc:

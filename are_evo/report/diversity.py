@@ -34,7 +34,8 @@ class RunDiversity:
     Attributes:
         organ_entropy: the Shannon entropy (bits) of the organ combinations (counts of
             wheels, limbs, sensors, castors) in the final population; 0 when all are one.
-        combinations: how many distinct organ combinations the final population has.
+        combinations: how many distinct organ combinations the final population has
+            (None where no member's organs are known).
         front_sparsity: the sparsity of each design on the selection's Pareto front, in
             front order (empty without a selection).
         voxel_median: the final population's median voxel count.
@@ -43,7 +44,7 @@ class RunDiversity:
     """
 
     organ_entropy: float
-    combinations: int
+    combinations: int | None
     front_sparsity: tuple[float, ...]
     voxel_median: float
     voxel_iqr: float
@@ -83,7 +84,8 @@ def run_diversity(run: RunData) -> RunDiversity:
     extents = ev.extents[final]
     extents = extents[np.isfinite(extents).all(axis=1)]
     mean = extents.mean(axis=0) if len(extents) else np.full(3, np.nan)
-    return RunDiversity(organ_entropy=entropy, combinations=len(counts),
+    return RunDiversity(organ_entropy=entropy,
+                        combinations=len(counts) if len(combos) else None,
                         front_sparsity=front, voxel_median=float(median),
                         voxel_iqr=float(q3 - q1), extents_mean=(float(mean[0]),
                                                                  float(mean[1]),
@@ -133,7 +135,7 @@ def figure_diversity(runs: Sequence[RunData]) -> ReportFigure:
         parts.append(
             f"{method_label(method)}: {len(mine)} run(s), median entropy "
             f"{format_number(finite_median(entropy[k].tolist()))} bits (median "
-            f"{format_number(finite_median([float(d.combinations) for d in mine]))} "
+            f"{format_number(finite_median([d.combinations for d in mine]))} "
             f"combinations), {len(sparsity[k])} front designs of median sparsity "
             f"{format_number(finite_median(sparsity[k].tolist()))}, median voxel count "
             f"{format_number(finite_median([d.voxel_median for d in mine]))} (median IQR "

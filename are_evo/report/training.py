@@ -154,8 +154,8 @@ def _done_jobs(runs: Sequence[RunData]) -> list[JobData]:
 
 def _robot_traits(runs: Sequence[RunData]) -> dict[tuple[int, int], tuple[float, float]]:
     """(run index, evaluation id) -> (number of components, exploration score) of every
-    counted evaluation whose organ counts are known; components are the organs (wheels,
-    limbs, sensors, castors), the head not counted."""
+    counted evaluation; components are the organs (wheels, limbs, sensors, castors), the
+    head not counted, NaN where unknown."""
     traits = {}
     for k, run in enumerate(runs):
         ev = run.evaluations
@@ -163,19 +163,22 @@ def _robot_traits(runs: Sequence[RunData]) -> dict[tuple[int, int], tuple[float,
             else np.full(len(ev), np.nan)
         for i, n, f in zip(ev.ids.tolist(), np.atleast_1d(organs).tolist(),
                            ev.fitness.tolist(), strict=True):
-            if np.isfinite(n):
-                traits[(k, int(i))] = (float(n), float(f))
+            traits[(k, int(i))] = (float(n), float(f))
     return traits
 
 
-def _job_points(runs: Sequence[RunData]) -> list[tuple[JobData, float, tuple[float, float]]]:
-    """Every done job whose robot is among its run's evaluations: the job, its best
-    score and its robot's (number of components, exploration score)."""
+def _job_points(runs: Sequence[RunData], axis: int
+                ) -> list[tuple[JobData, float, tuple[float, float]]]:
+    """Every done job with a finite score whose robot is among its run's evaluations with
+    a known trait ``axis`` (0: the number of components, 1: the exploration score): the
+    job, its best score and its robot's (number of components, exploration score)."""
     traits = _robot_traits(runs)
     return [(j, j.best_score, traits[(k, j.evaluation_id)])
             for k, r in enumerate(runs) for j in r.jobs
             if j.status == "done" and j.best_score is not None
-            and j.evaluation_id is not None and (k, j.evaluation_id) in traits]
+            and np.isfinite(j.best_score) and j.evaluation_id is not None
+            and (k, j.evaluation_id) in traits
+            and np.isfinite(traits[(k, j.evaluation_id)][axis])]
 
 
 def _spearman(x: Sequence[float], y: Sequence[float]) -> str:
@@ -191,16 +194,16 @@ def _spearman(x: Sequence[float], y: Sequence[float]) -> str:
 
 
 def _scatter_by_task(runs: Sequence[RunData], *, name: str, title: str, axis: int,
-                     xlabel: str, what: str) -> ReportFigure:
+                     trait: str, xlabel: str, what: str) -> ReportFigure:
     """A panel per task: each done job's best score against one trait of its robot
     (``axis`` 0: the number of components, 1: the exploration score), coloured by
     method, with Spearman's correlation per method and pooled in the caption."""
     runs = grouped(runs)
-    points = _job_points(runs)
+    points = _job_points(runs, axis)
     if not points:
         return _left_out_training(runs, name, title, "no training job is done yet" if not
                                   _done_jobs(runs) else "no done job's robot is among its "
-                                  "run's evaluations")
+                                  f"run's evaluations with a known {trait}")
     tasks = _tasks_of(j for j, _, _ in points)
     methods = methods_of(runs)
     fig = Figure(figsize=(3.6 * len(tasks), 3.6), dpi=100, layout="constrained")
@@ -244,7 +247,8 @@ def figure_components(runs: Sequence[RunData]) -> ReportFigure:
     """
     return _scatter_by_task(runs, name="components",
                             title="Downstream best scores against the number of components",
-                            axis=0, xlabel="components (organs)",
+                            axis=0, trait="number of components",
+                            xlabel="components (organs)",
                             what="its robot's number of components (organs: wheels, limbs, "
                                  "sensors and castors; points of each method shifted "
                                  "apart)")
@@ -262,6 +266,7 @@ def figure_exploration_downstream(runs: Sequence[RunData]) -> ReportFigure:
     """
     return _scatter_by_task(runs, name="exploration_downstream",
                             title="Downstream best scores against the exploration score",
-                            axis=1, xlabel="exploration score (recorded)",
+                            axis=1, trait="exploration score",
+                            xlabel="exploration score (recorded)",
                             what="the exploration score its robot was recorded with in "
                                  "evolution")

@@ -249,8 +249,9 @@ def test_from_state_refuses_malformed_states():
         AME.from_state({**ame.state(), "version": 3}, {})
     with pytest.raises(ValueError, match="missing 'random_waiting'"):
         AME.from_state({k: v for k, v in ame.state().items() if k != "random_waiting"}, {})
-    with pytest.raises(ValueError, match="negative"):
-        AME.from_state({**ame.state(), "random_waiting": -1}, {})
+    for waiting in (-1, 2.7, True):
+        with pytest.raises(ValueError, match="is not a count"):
+            AME.from_state({**ame.state(), "random_waiting": waiting}, {})
     candidate = ame.ask()
     ame.tell(candidate, ok(0.2))
     with pytest.raises(ValueError, match="missing"):

@@ -148,11 +148,38 @@ def test_a_failed_creation_leaves_nothing_it_made(tmp_path):
     assert (tmp_path / "kept").is_dir() and list((tmp_path / "kept").iterdir()) == []
 
 
+def test_a_lock_file_removed_while_it_is_taken_is_not_what_is_held(tmp_path, monkeypatch):
+    """A failed creation removes its lock file: a driver that opened that file just before
+    locks the file in place, not the removed one (else two would hold the lock)."""
+    import fcntl
+    import os
+
+    from are_evo import sqlite_store
+
+    path, flocked = tmp_path / "run.db", []
+    real = fcntl.flock
+
+    def flock(fd, operation):
+        if not flocked:  # between the open and the lock: the file is removed
+            sqlite_store.lock_path(path).unlink()
+        flocked.append(fd)
+        return real(fd, operation)
+
+    monkeypatch.setattr(fcntl, "flock", flock)
+    held = sqlite_store.take_lock(path, "test")
+    assert len(flocked) == 2 and os.path.samestat(
+        os.fstat(held), os.stat(sqlite_store.lock_path(path)))
+    monkeypatch.undo()
+    with pytest.raises(sqlite_store.DatabaseError, match="another test"):
+        sqlite_store.take_lock(path, "test")
+    os.close(held)
+
+
 def test_a_failed_write_says_the_cause_sqlite_hides(tmp_path, monkeypatch):
     import shutil
     import sqlite3
 
-    from are_evo.sqlite_store import write_failure
+    from are_evo.write_faults import write_failure
 
     io_error = sqlite3.OperationalError("disk I/O error")
     io_error.sqlite_errorname = "SQLITE_IOERR_WRITE"
@@ -162,6 +189,10 @@ def test_a_failed_write_says_the_cause_sqlite_hides(tmp_path, monkeypatch):
     locked = sqlite3.OperationalError("database is locked")
     locked.sqlite_errorname = "SQLITE_BUSY"
     assert write_failure(locked, tmp_path) == "database is locked"
+    monkeypatch.undo()
+    read_error = sqlite3.OperationalError("disk I/O error")
+    read_error.sqlite_errorname = "SQLITE_IOERR_READ"  # not a write: no cause guessed
+    assert write_failure(read_error, tmp_path) == "disk I/O error"
 
 
 def test_open_refuses_what_is_not_a_run_database(tmp_path):

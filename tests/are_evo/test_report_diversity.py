@@ -53,6 +53,9 @@ def test_one_combination_has_no_entropy_and_unknown_organs_none_at_all():
     unknown = run_of("mefc", fitness=(0.1, 0.2), wheels=(np.nan, np.nan), voxels=(5, 5),
                      population=2)
     assert math.isnan(run_diversity(unknown).organ_entropy)
+    assert run_diversity(unknown).combinations is None
+    caption = figure_diversity([same, unknown, unknown]).caption
+    assert "median entropy 0 bits (median 1 combinations)" in caption
     assert run_diversity(unknown).front_sparsity == ()
 
 

@@ -68,7 +68,16 @@ def test_left_out_without_done_jobs_or_robots_among_the_evaluations():
     elsewhere = dataclasses.replace(two, jobs=tuple(
         dataclasses.replace(j, evaluation_id=99) for j in two.jobs))
     assert figure_exploration_downstream([elsewhere]).caption == (
-        "Left out: no done job's robot is among its run's evaluations.")
+        "Left out: no done job's robot is among its run's evaluations with a known "
+        "exploration score.")
+    unknown = dataclasses.replace(two, evaluations=dataclasses.replace(
+        two.evaluations, organs={k: np.full(2, np.nan) for k in two.evaluations.organs}))
+    assert figure_components([unknown]).caption.endswith("with a known number of "
+                                                          "components.")
+    assert "(n = 2) too few" in figure_exploration_downstream([unknown]).caption
+    nan_score = dataclasses.replace(two, jobs=(dataclasses.replace(
+        two.jobs[0], best_score=float("nan")), *two.jobs[1:]))
+    assert "(n = 1) too few" in figure_components([nan_score]).caption
     running = dataclasses.replace(two, jobs=tuple(
         dataclasses.replace(j, status="running", best_score=None) for j in two.jobs))
     assert figure_components([running]).caption == "Left out: no training job is done yet."
