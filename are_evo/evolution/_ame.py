@@ -53,7 +53,7 @@ TASK = "explore"
 
 MAX_POPULATION = 10_000
 """The largest population a run may have: the run state lists every member's id and
-fitness with every commit (17 bytes a member: 170 kB and 36 ms a commit at 10000) and
+fitness with every commit (17 bytes a member: 170 kB and 25 to 36 ms a commit at 10000) and
 the loop holds the members' genomes in memory (65 MB at 10000; both as
 ``benchmarks/bench_ame_state.py`` printed them), while the budget, at least the
 population, is as many commits; the paper's population is 100."""
