@@ -146,39 +146,31 @@ def figure_learning(runs: Sequence[RunData]) -> ReportFigure:
     return ReportFigure(name, title, caption, fig)
 
 
-
-
 def _done_jobs(runs: Sequence[RunData]) -> list[JobData]:
     return [j for r in runs for j in r.jobs if j.status == "done" and j.best_score is not None]
-
-
-def _robot_traits(runs: Sequence[RunData]) -> dict[tuple[int, int], tuple[float, float]]:
-    """(run index, evaluation id) -> (number of components, exploration score) of every
-    counted evaluation; components are the organs (wheels, limbs, sensors, castors), the
-    head not counted, NaN where unknown."""
-    traits = {}
-    for k, run in enumerate(runs):
-        ev = run.evaluations
-        organs = np.sum([ev.organs[c] for c in ev.organs], axis=0) if ev.organs \
-            else np.full(len(ev), np.nan)
-        for i, n, f in zip(ev.ids.tolist(), np.atleast_1d(organs).tolist(),
-                           ev.fitness.tolist(), strict=True):
-            traits[(k, int(i))] = (float(n), float(f))
-    return traits
 
 
 def _job_points(runs: Sequence[RunData], axis: int
                 ) -> list[tuple[JobData, float, tuple[float, float]]]:
     """Every done job with a finite score whose robot is among its run's evaluations with
     a known trait ``axis`` (0: the number of components, 1: the exploration score): the
-    job, its best score and its robot's (number of components, exploration score)."""
-    traits = _robot_traits(runs)
-    return [(j, j.best_score, traits[(k, j.evaluation_id)])
-            for k, r in enumerate(runs) for j in r.jobs
-            if j.status == "done" and j.best_score is not None
-            and np.isfinite(j.best_score) and j.evaluation_id is not None
-            and (k, j.evaluation_id) in traits
-            and np.isfinite(traits[(k, j.evaluation_id)][axis])]
+    job, its best score and its robot's (number of components, exploration score);
+    components are the organs (wheels, limbs, sensors, castors), the head not counted."""
+    points = []
+    for run in runs:
+        ev = run.evaluations
+        components = np.sum([ev.organs[c] for c in ev.organs], axis=0) if ev.organs \
+            else np.full(len(ev), np.nan)
+        for job in _done_jobs([run]):
+            at = int(np.searchsorted(ev.ids, job.evaluation_id)) \
+                if job.evaluation_id is not None else len(ev)
+            if at == len(ev) or ev.ids[at] != job.evaluation_id:
+                continue  # not among the run's counted evaluations
+            traits = (float(components[at]), float(ev.fitness[at]))
+            score = job.best_score
+            if score is not None and np.isfinite(score) and np.isfinite(traits[axis]):
+                points.append((job, score, traits))
+    return points
 
 
 def _spearman(x: Sequence[float], y: Sequence[float]) -> str:
