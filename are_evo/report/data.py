@@ -73,6 +73,17 @@ class SelectionData:
     sparsity: np.ndarray
     source: str
 
+    @property
+    def positions(self) -> dict[int, int]:
+        """Evaluation id -> its position in ``ids``, ``fitness`` and ``sparsity``."""
+        return {int(i): k for k, i in enumerate(self.ids)}
+
+    @property
+    def front_positions(self) -> list[int]:
+        """The positions of the front's designs, in front order (those listed)."""
+        where = self.positions
+        return [where[i] for i in self.front if i in where]
+
 
 @dataclass(frozen=True, eq=False)
 class JobData:

@@ -75,9 +75,8 @@ def run_diversity(run: RunData) -> RunDiversity:
     shares = counts / max(int(counts.sum()), 1)
     entropy = float(-(shares * np.log2(shares)).sum()) + 0.0 if len(combos) else float("nan")
     selection = run.selection
-    where = {} if selection is None else {int(i): k for k, i in enumerate(selection.ids)}
     front = () if selection is None else tuple(
-        float(selection.sparsity[where[i]]) for i in selection.front if i in where)
+        float(selection.sparsity[k]) for k in selection.front_positions)
     voxels = ev.voxel_count[final]
     voxels = voxels[np.isfinite(voxels)]
     q1, median, q3 = np.percentile(voxels, [25, 50, 75]) if len(voxels) else [np.nan] * 3

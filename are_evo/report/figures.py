@@ -309,8 +309,7 @@ def figure_pareto(runs: Sequence[RunData]) -> ReportFigure:
         colour = method_colour(run.method, methods)
         ax.scatter(sel.fitness, sel.sparsity, s=8, color="0.7", label="above threshold",
                    rasterized=len(sel.ids) > _VECTOR_POINTS)
-        where = {int(i): k for k, i in enumerate(sel.ids)}
-        front = [where[i] for i in sel.front if i in where]
+        where, front = sel.positions, sel.front_positions
         ax.plot(sel.fitness[front], sel.sparsity[front], "o-", color=colour, ms=4,
                 label="front")
         for pick, i in sel.picks.items():
