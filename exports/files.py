@@ -93,7 +93,7 @@ NAME_MAX = 255
 """The longest file name (bytes) of the usual file systems (ext4, XFS, Btrfs, APFS, tmpfs)."""
 TEMPORARY_NAME = re.compile(r"\.are-[0-9a-f]{8}")
 """The names of staging folders (a temporary file adds its target's suffix)."""
-TEMPORARY_FILE = re.compile(r"\.are-[0-9a-f]{8}(\.[^.]*)?")
+TEMPORARY_FILE = re.compile(TEMPORARY_NAME.pattern + r"(\.[^.]*)?")
 """The names of temporary files (:func:`temporary_name`)."""
 
 
