@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Sequence
+from textwrap import fill
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,7 @@ from are_evo.report.diversity import figure_diversity
 from are_evo.report.evolution import figure_evolution
 from are_evo.report.gallery import GALLERY_DEFAULT, figure_gallery
 from are_evo.report.groups import (
+    BASELINES,
     PAPER_SETTING,
     grouped,
     paired_groups,
@@ -122,12 +124,12 @@ def figure_time_and_score(runs: Sequence[RunData]) -> ReportFigure:
     test = "".join(f" Best score, {which}, Brunner-Munzel: {text}." for which, text in tests)
     if unpaired:
         test += f" Best score: no Brunner-Munzel test; {unpaired}."
-    if pairs == [("mehk", "mefc")]:
-        ax_best.set_title(plain_text(f"best exploration score per replicate\n{tests[0][0]}, "
-                                     f"Brunner-Munzel {tests[0][1]}"), fontsize=9)
+    if tests and all(label in (*BASELINES, "mehk") for pair in pairs for label in pair):
+        ax_best.set_title(plain_text("best exploration score per replicate\n" + "\n".join(
+            fill(f"{which}, Brunner-Munzel {text}", 50) for which, text in tests)), fontsize=9)
     elif tests:  # the groups' names are in the caption
-        ax_best.set_title(plain_text("best exploration score per replicate\nMEHK vs MEFC "
-                                     "at one setting, Brunner-Munzel:\n"
+        ax_best.set_title(plain_text("best exploration score per replicate\nMEHK vs "
+                                     "MEFC groups at one setting, Brunner-Munzel:\n"
                                      + ", ".join(t for _, t in tests)), fontsize=9)
     differs = paper_difference(scored)
     paper = " The paper: median 0.8 (MEHK) vs 0.45 (MEFC), about 40 h per run"

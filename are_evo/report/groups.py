@@ -11,7 +11,8 @@ the group is the method, labelled by its name alone (:func:`group_labels`).
 
 :func:`grouped` gives the runs as the figures and the summary count them: each run's
 ``method`` (and its training jobs') replaced by its group's label. :func:`paired_groups`
-pairs the MEHK and MEFC groups at one setting (the only ones a test compares);
+pairs the MEHK groups with the MEFC and MEFC-as-ARE groups at one setting (the only ones a
+test compares);
 :func:`paper_difference` says where the runs' setting is not the paper's
 (:data:`PAPER_SETTING`).
 """
@@ -141,38 +142,48 @@ def _same(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
     return all(_canonical(a.get(k)) == _canonical(b.get(k)) for k in keys)
 
 
-def paired_groups(runs: Sequence[RunData], first: str = "mehk", second: str = "mefc"
+BASELINES = ("mefc", "mefc-are")
+"""The fixed-controller methods MEHK is tested against: MEFC as the paper's text, and as
+ARE's code runs it."""
+
+
+def paired_groups(runs: Sequence[RunData], first: str = "mehk",
+                  seconds: Sequence[str] = BASELINES
                   ) -> tuple[list[tuple[str, str]], str | None]:
-    """The pairs of a ``first`` group and a ``second`` group at one setting, the only ones
-    a test compares.
+    """The pairs of a ``first`` group and a group of each of ``seconds`` at one setting,
+    the only ones a test compares.
 
     Args:
         runs: grouped runs (:func:`grouped`).
         first: the first method.
-        second: the second method.
+        seconds: the methods each compared with ``first``.
 
     Returns:
-        the pairs of group labels (first's, second's), ordered by their settings' values
-        (``duration 15 s`` before ``duration 120 s``), and, where
-        both methods have runs but no group of one shares a setting with a group of the
-        other, why they are not compared (``MEHK and MEFC were run at different
-        settings: duration 30 s against 15 s``); None where they are, or a method has no
-        run.
+        the pairs of group labels (first's, second's), those of ``seconds[0]`` first,
+        each method's ordered by their settings' values (``duration 15 s`` before
+        ``duration 120 s``), and, for each second method whose runs share no setting with
+        a group of the first, why they are not compared (``MEHK and MEFC were run at
+        different settings: duration 30 s against 15 s``, one such sentence per method,
+        joined by ``; ``); None where no such method is.
     """
     settings = group_settings(runs)
     firsts = sorted((g for g in settings if _base_of(g, runs) == first), key=natural_key)
-    seconds = sorted((g for g in settings if _base_of(g, runs) == second), key=natural_key)
-    pairs = [(a, b) for a in firsts for b in seconds if _same(settings[a], settings[b])]
-    if pairs or not firsts or not seconds:
-        return pairs, None
-    against = []
-    for key in differing_keys([r for r in runs if _base(r) in (first, second)]):
-        shown = [", ".join(sorted({value_text(key, settings[g].get(key)) for g in groups},
-                                  key=natural_key)) for groups in (firsts, seconds)]
-        if shown[0] != shown[1]:
-            against.append(f"{key} {shown[0]} against {shown[1]}")
-    return [], (f"{first.upper()} and {second.upper()} were run at different settings"
-                + (f": {'; '.join(against)}" if against else ""))
+    pairs, why = [], []
+    for second in seconds:
+        theirs = sorted((g for g in settings if _base_of(g, runs) == second), key=natural_key)
+        these = [(a, b) for a in firsts for b in theirs if _same(settings[a], settings[b])]
+        pairs += these
+        if these or not firsts or not theirs:
+            continue
+        against = []
+        for key in differing_keys([r for r in runs if _base(r) in (first, second)]):
+            shown = [", ".join(sorted({value_text(key, settings[g].get(key)) for g in groups},
+                                      key=natural_key)) for groups in (firsts, theirs)]
+            if shown[0] != shown[1]:
+                against.append(f"{key} {shown[0]} against {shown[1]}")
+        why.append(f"{first.upper()} and {second.upper()} were run at different settings"
+                   + (f": {'; '.join(against)}" if against else ""))
+    return pairs, "; ".join(why) or None
 
 
 def _base_of(label: str, runs: Sequence[RunData]) -> str:

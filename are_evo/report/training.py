@@ -11,6 +11,7 @@ job is done. A job's robot is found among its run's evaluations by its
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from textwrap import fill
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -54,7 +55,7 @@ def _tasks_of(jobs: Iterable[JobData]) -> list[str]:
 
 def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
     """Figure 5: downstream best scores per task as violins per method, with the
-    Brunner-Munzel p-value between MEHK and MEFC on each panel.
+    Brunner-Munzel p-value between MEHK and each MEFC arm on each panel.
 
     Args:
         runs: the runs (their finished training jobs are drawn).
@@ -82,6 +83,8 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
                 for patch in body["bodies"]:
                     patch.set_facecolor(colour)
                     patch.set_alpha(0.5)
+                for part in ("cbars", "cmins", "cmaxes", "cmedians"):
+                    body[part].set_color(colour)
             ax.scatter(k + strip_offsets(len(g), 0.16), np.sort(g), s=14, color=colour, zorder=3)
         ax.set_xticks(range(len(methods)), [method_tick(m) for m in methods])
         ax.set_xlim(-0.6, len(methods) - 0.4)
@@ -93,7 +96,8 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
         text = "; ".join(texts) if texts else (
             f"n/a ({unpaired})" if unpaired
             else f"n/a (only {', '.join(method_label(m) for m in methods)})")
-        ax.set_title(plain_text(f"{task}\nBrunner-Munzel {text}"), fontsize=8)
+        lines = [fill(line, 56) for line in (texts or [text])]
+        ax.set_title(plain_text("\n".join([task, "Brunner-Munzel", *lines])), fontsize=8)
         counts = ", ".join(f"{method_label(m)} n = {len(g)} median "
                            f"{format_number(finite_median(g.tolist()))}"
                            for m, g in zip(methods, groups, strict=True))
@@ -101,7 +105,7 @@ def figure_downstream(runs: Sequence[RunData]) -> ReportFigure:
     unfinished = sum(1 for r in runs for j in r.jobs) - len(jobs)
     caption = ("The best task score each NCMA-ES job reached, one point per (robot, task) "
                "job; violins where a method has two or more distinct scores. Brunner-Munzel "
-               "test between MEHK and MEFC (two-sided). " + "; ".join(parts) + "."
+               "test between MEHK and each MEFC arm (two-sided). " + "; ".join(parts) + "."
                + (f" {unfinished} job(s) not done are left out." if unfinished else ""))
     return ReportFigure(name, title, caption, fig)
 

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.collections import LineCollection
+from matplotlib.colors import to_hex
 
 from are_design import decode
 from are_evo.cli import main
@@ -139,6 +141,34 @@ def test_downstream_scores_are_tested_only_between_groups_of_one_setting():
     caption = figure_downstream(runs).caption
     assert "MEFC (duration 30 s) n = 3 median 0.55" in caption
     assert "; p = " in caption and "(MEHK vs MEFC (duration 30 s))" not in caption
+
+
+def test_mehk_is_tested_against_each_mefc_arm():
+    runs = [with_jobs(fake_run("a", seed=1), (0.5, 0.6, 0.7)),
+            with_jobs(fake_run("b", seed=2, fitness=(0.7, 0.1, 0.2)), (0.55, 0.65, 0.75)),
+            with_jobs(fake_run("c", "mefc", seed=1), (0.1, 0.2, 0.6)),
+            with_jobs(fake_run("d", "mefc", seed=2, fitness=(0.1, 0.2, 0.3)), (0.15, 0.2, 0.4)),
+            with_jobs(fake_run("e", "mefc-are", seed=1, duration=15.0), (0.2, 0.3, 0.1)),
+            with_jobs(fake_run("f", "mefc-are", seed=2, duration=15.0), (0.25, 0.3, 0.55))]
+    assert paired_groups(grouped(runs)) == ([("mehk", "mefc")], "MEHK and MEFC-ARE were run "
+                                            "at different settings: duration 30 s against 15 s")
+    same = [*runs[:4], *(dataclasses.replace(r, config={**r.config, "duration": 30.0})
+                         for r in runs[4:])]
+    assert paired_groups(grouped(same)) == ([("mehk", "mefc"), ("mehk", "mefc-are")], None)
+    time_and_score = figure_time_and_score(same)
+    assert time_and_score.caption.count("Brunner-Munzel: p = ") == 2
+    assert "Best score, MEHK vs MEFC-ARE, Brunner-Munzel: p = " in time_and_score.caption
+    downstream = figure_downstream(same)
+    assert downstream.caption.count("(MEHK vs MEFC)") == 1
+    assert downstream.caption.count("(MEHK vs MEFC-ARE)") == 1
+    title = downstream.figure.axes[0].get_title().splitlines()
+    assert title[:2] == ["hill", "Brunner-Munzel"]
+    assert [line.startswith("p = ") for line in title[2:]] == [True, True]
+    assert [line.split(" (")[1] for line in title[2:]] == ["MEHK vs MEFC)", "MEHK vs MEFC-ARE)"]
+    lines = {to_hex(c.get_color()[0]) for c in downstream.figure.axes[0].collections
+             if isinstance(c, LineCollection)}  # the violins' bars in their method's colour
+    assert lines == {method_colour(m, methods_of(grouped(same))) for m in
+                     ("mehk", "mefc", "mefc-are")}
 
 
 def test_the_paper_s_numbers_come_with_a_caveat_off_its_setting():
