@@ -37,7 +37,10 @@ The package has one module per job, each importing only the ones before it:
   (:func:`run_diversity`, :class:`RunDiversity`) and its figure
   (:func:`figure_diversity`);
 * :mod:`are_evo.report.statistics`: the tests (:func:`brunner_munzel`,
-  :func:`permutation_test`, :func:`holm`); :mod:`are_evo.report.training`: the
+  :func:`permutation_test`, :func:`permutation_text`, :func:`holm`);
+  :mod:`are_evo.report.rescored`: the cross-evaluation, each run's re-scored designs
+  under each controller (:func:`rescored_means`, :func:`figure_cross_evaluation`);
+  :mod:`are_evo.report.training`: the
   downstream figures (:func:`figure_downstream`, the paper's Figure 5;
   :func:`figure_components`, its Figure 6; :func:`figure_learning`;
   :func:`figure_exploration_downstream`);

@@ -42,7 +42,8 @@ from .record import (
     run_record,
     write_run_record,
 )
-from .statistics import brunner_munzel, holm, permutation_test
+from .rescored import figure_cross_evaluation, rescored_means
+from .statistics import brunner_munzel, holm, permutation_test, permutation_text
 from .style import ReportFigure, method_colour, methods_of
 from .training import (
     figure_components,
@@ -73,6 +74,7 @@ __all__ = [
     "evolution_curve",
     "figure_chassis",
     "figure_components",
+    "figure_cross_evaluation",
     "figure_diversity",
     "figure_downstream",
     "figure_evolution",
@@ -93,9 +95,11 @@ __all__ = [
     "method_summary",
     "methods_of",
     "permutation_test",
+    "permutation_text",
     "record_text",
     "render_index",
     "report_figures",
+    "rescored_means",
     "run_diversity",
     "run_from_record",
     "run_record",

@@ -37,6 +37,7 @@ from are_evo.report.groups import (
     paper_difference,
     value_text,
 )
+from are_evo.report.rescored import figure_cross_evaluation
 from are_evo.report.statistics import brunner_munzel
 from are_evo.report.style import (
     ReportFigure,
@@ -350,12 +351,14 @@ def report_figures(runs: Sequence[RunData], *, gallery: int = GALLERY_DEFAULT,
         rng: the random source of the KDE subsamples.
 
     Yields:
-        the eleven figures: exploration time and score, organs, chassis, the Pareto
-        front, diversity, the downstream scores (the paper's Figure 5), against the number of
+        the twelve figures: exploration time and score, the re-scored designs under
+        each controller (the cross-evaluation), organs, chassis, the Pareto front,
+        diversity, the downstream scores (the paper's Figure 5), against the number of
         components (its Figure 6), the learning curves, the downstream scores against
         the exploration score, the gallery, the evolution curve.
     """
     yield figure_time_and_score(runs)
+    yield figure_cross_evaluation(runs)
     yield figure_organs(runs)
     yield figure_chassis(runs, rng=rng)
     yield figure_pareto(runs)

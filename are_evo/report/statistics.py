@@ -75,6 +75,18 @@ def permutation_test(a: ArrayLike, b: ArrayLike) -> float:
     return float(result.pvalue)
 
 
+def permutation_text(a: ArrayLike, b: ArrayLike) -> str:
+    """:func:`permutation_test` for a caption: ``"exact permutation p = ..."``, or
+    ``"n/a (reason)"`` where it is not made (a sample with fewer than 2 values, more
+    splits than :data:`EXACT_LIMIT`)."""
+    x, y = np.asarray(a, dtype=float).ravel(), np.asarray(b, dtype=float).ravel()
+    if min(len(x), len(y)) < 2:
+        return f"n/a (n = {len(x)} vs {len(y)}; the test needs 2 per method)"
+    if math.comb(len(x) + len(y), len(x)) > EXACT_LIMIT:
+        return f"n/a ({len(x)} against {len(y)}: too many splits to enumerate)"
+    return f"exact permutation p = {permutation_test(x, y):.3g}"
+
+
 def holm(pvalues: Sequence[float]) -> list[float]:
     """Holm's step-down adjustment of p-values for a family of hypotheses.
 

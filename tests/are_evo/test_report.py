@@ -15,7 +15,7 @@ import pytest
 from are_design import decode
 from are_evo.cli import main
 from are_evo.downstream import TrainDatabase
-from are_evo.evolution import AME, Evaluations, RunConfig, RunDatabase
+from are_evo.evolution import AME, METHODS, Evaluations, RunConfig, RunDatabase
 from are_evo.report import (
     RECORD_FORMAT,
     RECORD_VERSION,
@@ -40,8 +40,8 @@ from are_evo.report import (
 from are_evo.report.data import TOP_GENOMES, JobData
 from are_evo.report.page import render_index, rescore_table
 
-FIGURES = ("time_and_score", "organs", "chassis", "pareto", "diversity", "downstream",
-           "components",
+FIGURES = ("time_and_score", "cross_evaluation", "organs", "chassis", "pareto", "diversity",
+           "downstream", "components",
            "learning", "exploration_downstream",
            "gallery", "evolution")
 TRAIN_TASKS = ("locomotion", "hill")
@@ -70,6 +70,11 @@ def make_run(run_dir: Path, method: str, seed: int, *, n: int = 14) -> dict[int,
             database.record(candidate, result, counted, ame.state())
             if counted:
                 scored.append((candidate.id, result["fitness"]))
+        for k, (evaluation_id, fitness) in enumerate(sorted(scored, key=lambda p: -p[1])[:2]):
+            for controller in (METHODS[method], "scripted"):  # fresh seeds, lower scores
+                database.record_rescore(evaluation_id, controller, 0, 1000 + k, {
+                    "fitness": fitness * float(rng.uniform(0.5, 1.0)), "status": "ok",
+                    "wall_time_s": 1.0, "sim_time_s": 5.0})
         database.set_status("finished")
     return dict(sorted(scored, key=lambda pair: -pair[1]))
 
@@ -163,6 +168,7 @@ def test_every_figure_and_an_index_whose_links_exist(report):
     # the numbers: n per method, the test on each downstream panel, the summary table
     assert "MEHK: n = 1 replicates" in page and "MEFC: n = 1 replicates" in page
     assert page.count("Brunner-Munzel") >= len(TRAIN_TASKS)
+    assert "hk: MEHK n = 1 median" in page and "scripted: MEHK n = 1 median" in page
     assert "median best exploration score" in page
     assert '<section id="evolution">' in page and "counted evaluations" in page
     assert "MEHK: 1 run (mehk-01), 10 counted evaluations, final best" in page
