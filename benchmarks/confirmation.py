@@ -32,7 +32,9 @@ the protocol's exploration endpoints per run (P: the mean of the re-scored top f
 the run's own controller, 5 fresh seeds each; S: the final population median), the four
 tests of the exploration family (exact permutation, Holm), the downstream endpoints (D per
 task: the mean over a run's picks of each job's best task score) and the eight tests of
-the downstream family, with the Brunner-Munzel test over the picks beside them, then what
+the downstream family, with the Brunner-Munzel test over the picks beside them, the
+protocol's reading of H1 and H2 against each MEFC arm (H1: P's verdict; H2: confirmed
+where D is confirmed on all four tasks), then what
 is measured but decides nothing: the cross-evaluation (the top five under homeokinesis,
 the paper's fixed controller and the scripted explorer) and the diversity of the final
 populations. A run not yet re-scored has no P (``-``), one not yet trained no D.
@@ -53,6 +55,7 @@ from campaign_1200 import evolve_command
 from exports.files import write_text_atomic
 
 ARMS = ("mehk", "mefc", "mefc-are")
+MEFC_ARMS = ARMS[1:]
 SEEDS = tuple(range(6, 16))
 RECORDS = Path(__file__).resolve().parent.parent / "docs" / "confirmation" / "runs"
 TOP, SEEDS_PER_DESIGN = 5, 5
@@ -131,13 +134,18 @@ def _verdict(a: list[float], b: list[float], adjusted: float) -> str:
     return "confirmed" if np.mean(a) > np.mean(b) else "reversed"
 
 
+def _ratio(a: float, b: float) -> str:
+    return f"{a / b:.2f}" if b else "-"
+
+
 def _family(title: str, endpoints: dict[str, dict[str, list[float]]],
-            names: tuple[str, ...]) -> list[str]:
+            names: tuple[str, ...]) -> tuple[list[str], dict[tuple[str, str], str]]:
     """The lines of one family of tests (MEHK against each MEFC arm on each endpoint),
-    exact permutation tests adjusted together with Holm's method."""
+    exact permutation tests adjusted together with Holm's method, and each tested
+    (endpoint, arm)'s verdict."""
     from are_evo.report import holm, permutation_test
 
-    family = [(name, other) for name in names for other in ("mefc", "mefc-are")
+    family = [(name, other) for name in names for other in MEFC_ARMS
               if _testable(endpoints["mehk"].get(name), endpoints[other].get(name))]
     raw = [permutation_test(endpoints["mehk"][n], endpoints[o][n]) for n, o in family]
     lines = [f"{title}: {len(family)} of {2 * len(names)} hypotheses testable so far (a "
@@ -148,9 +156,32 @@ def _family(title: str, endpoints: dict[str, dict[str, list[float]]],
         verdicts[name, other] = _verdict(a, b, adjusted)
         lines.append(f"  {name}, mehk against {other} ({len(a)} against {len(b)} runs): means "
                      f"{np.mean(a):.3f} against {np.mean(b):.3f}, medians {np.median(a):.3f} "
-                     f"against {np.median(b):.3f} (ratio {np.median(a) / np.median(b):.2f}); "
+                     f"against {np.median(b):.3f} (ratio {_ratio(np.median(a), np.median(b))}); "
                      f"exact permutation p = {p:.4g}, Holm {adjusted:.4g} over "
                      f"{len(family)}: {verdicts[name, other]}")
+    return lines, verdicts
+
+
+def _hypotheses(exploration: dict[tuple[str, str], str],
+                downstream: dict[tuple[str, str], str], tasks: tuple[str, ...]) -> list[str]:
+    """The protocol's reading of H1 (P's verdict against an arm) and H2 (confirmed against
+    an arm when D is confirmed on every task against it)."""
+    lines = []
+    for other in MEFC_ARMS:
+        verdict = exploration.get(("P", other))
+        lines.append(f"H1, mehk against {other}: " + (
+            f"{verdict} (P's verdict)" if verdict else "not testable yet (P is not)"))
+    for other in MEFC_ARMS:
+        verdicts = {t: downstream[t, other] for t in tasks if (t, other) in downstream}
+        if len(verdicts) < len(tasks):
+            text = f"not testable yet (D testable on {len(verdicts)} of {len(tasks)} tasks)"
+        else:
+            by_verdict = {v: [t for t in tasks if verdicts[t] == v] for v in
+                          ("confirmed", "reversed", "not confirmed")}
+            text = ("confirmed" if len(by_verdict["confirmed"]) == len(tasks)
+                    else "not confirmed") + " (D " + "; ".join(
+                f"{v} on {', '.join(ts)}" for v, ts in by_verdict.items() if ts) + ")"
+        lines.append(f"H2, mehk against {other}: {text}")
     return lines
 
 
@@ -193,14 +224,16 @@ def reading(records: Path) -> list[str]:
             if values[name]:
                 lines.append(f"  {name}: median {np.median(values[name]):.3f}, mean "
                              f"{np.mean(values[name]):.3f} over {len(values[name])} runs")
-    lines += _family("exploration family (H1)", endpoints, ("P", "S"))
-    lines += _family("downstream family (H2, D per task)", endpoints, DOWNSTREAM_TASKS)
+    exploration, explored = _family("exploration family (H1)", endpoints, ("P", "S"))
+    downstream, trained = _family("downstream family (H2, D per task)", endpoints,
+                                  DOWNSTREAM_TASKS)
+    lines += [*exploration, *downstream, *_hypotheses(explored, trained, DOWNSTREAM_TASKS)]
     lines.append("not confirmatory:")
     for task in DOWNSTREAM_TASKS:
         picks = {arm: [j.best_score for r in mine for j in r.jobs if j.task == task
                        and j.status == "done" and j.best_score is not None]
                  for arm, mine in by_arm.items()}
-        for other in ("mefc", "mefc-are"):
+        for other in MEFC_ARMS:
             if picks["mehk"] and picks[other]:
                 lines.append(f"  {task}, Brunner-Munzel over the trained picks, mehk against "
                              f"{other} ({len(picks['mehk'])} against {len(picks[other])}): "
@@ -208,7 +241,7 @@ def reading(records: Path) -> list[str]:
                              f"{np.median(picks[other]):.3f}, "
                              f"{brunner_munzel(picks['mehk'], picks[other])[1]}")
     for controller in CROSS:
-        for other in ("mefc", "mefc-are"):
+        for other in MEFC_ARMS:
             a, b = endpoints["mehk"][controller], endpoints[other][controller]
             if _testable(a, b):
                 lines.append(f"  cross-evaluation under {controller}, mehk against {other}: "

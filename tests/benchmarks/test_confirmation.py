@@ -88,10 +88,35 @@ def test_the_organ_entropy_counts_combinations_in_bits():
 
 def test_a_family_tests_only_arms_with_two_runs_each():
     one = {"mehk": {"P": [0.5]}, "mefc": {"P": [0.3]}, "mefc-are": {"P": []}}
-    assert confirmation._family("H1", one, ("P",)) == [
-        "H1: 0 of 2 hypotheses testable so far (a test needs two runs of each arm)"]
+    assert confirmation._family("H1", one, ("P",)) == ([
+        "H1: 0 of 2 hypotheses testable so far (a test needs two runs of each arm)"], {})
     two = {"mehk": {"P": [0.5, 0.6]}, "mefc": {"P": [0.3, 0.2]}, "mefc-are": {"P": [0.4]}}
-    head, line = confirmation._family("H1", two, ("P",))
+    (head, line), verdicts = confirmation._family("H1", two, ("P",))
     assert head.startswith("H1: 1 of 2") and line.startswith("  P, mehk against mefc (2 "
                                                              "against 2 runs)")
     assert line.endswith("exact permutation p = 0.3333, Holm 0.3333 over 1: not confirmed")
+    assert verdicts == {("P", "mefc"): "not confirmed"}
+
+
+def test_a_median_of_zero_has_no_ratio():
+    zero = {"mehk": {"push": [0.1, 0.2, 0.3]}, "mefc": {"push": [0.0, 0.0, 0.1]},
+            "mefc-are": {}}
+    (_, line), _ = confirmation._family("H2", zero, ("push",))
+    assert "medians 0.200 against 0.000 (ratio -)" in line
+
+
+def test_h1_is_p_s_verdict_and_h2_needs_every_task_confirmed():
+    tasks = ("locomotion", "hill")
+    explored = {("P", "mefc"): "confirmed", ("S", "mefc"): "not confirmed",
+                ("S", "mefc-are"): "confirmed"}
+    trained = {("locomotion", "mefc"): "confirmed", ("hill", "mefc"): "confirmed",
+               ("locomotion", "mefc-are"): "confirmed", ("hill", "mefc-are"): "reversed"}
+    assert confirmation._hypotheses(explored, trained, tasks) == [
+        "H1, mehk against mefc: confirmed (P's verdict)",
+        "H1, mehk against mefc-are: not testable yet (P is not)",
+        "H2, mehk against mefc: confirmed (D confirmed on locomotion, hill)",
+        "H2, mehk against mefc-are: not confirmed (D confirmed on locomotion; reversed on "
+        "hill)"]
+    del trained["hill", "mefc"]
+    assert confirmation._hypotheses(explored, trained, tasks)[2] == \
+        "H2, mehk against mefc: not testable yet (D testable on 1 of 2 tasks)"
