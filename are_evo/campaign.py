@@ -1,7 +1,10 @@
 """A campaign: the paper's whole protocol over replicates of MEHK and MEFC, as one call.
 
 For every method and replicate, :func:`run_campaign` evolves a run
-(``DIR/<method>-<rr>/run.db``, :func:`are_evo.evolution.evolve`), selects its three picks
+(``DIR/<method>-<rr>/run.db``, :func:`are_evo.evolution.evolve`), re-scores its fittest
+designs on fresh seeds under the controllers the campaign names, if any
+(:func:`are_evo.evolution.rescore`: the confirmation's endpoint and cross-evaluation),
+selects its three picks
 (``selection.json``, :func:`are_evo.downstream.select_and_export`) and trains each pick on every
 downstream task with NCMA-ES (``train.db`` beside the run, :func:`are_evo.downstream.train`).
 ``DIR/campaign.json`` holds the configuration; every step resumes where it stopped, so the
@@ -10,8 +13,10 @@ same call (or ``are campaign DIR``) continues a stopped campaign.
 A :class:`CampaignConfig` holds the configuration of its runs (a
 :class:`~are_evo.evolution.RunConfig`) and of their trainings (a
 :class:`~are_evo.downstream.TrainConfig`); each run takes its method and its
-replicate as seed from the campaign. ``campaign.json`` version 4 (this one) stores them
-as two objects, ``run`` and ``train``. The versions before it stored their fields flat
+replicate as seed from the campaign. ``campaign.json`` version 5 (this one) stores them
+as two objects, ``run`` and ``train``, beside the campaign's own fields; version 4, the
+same without the first seed and the re-scoring, reads with seeds from 1 and no
+re-scoring. The versions before it stored their fields flat
 (:data:`FLAT_FIELDS`) and still read: version 1, written before NCMA-ES's stop rules,
 reads with the rules off, as its runs were trained; version 3 added the physics step, and
 a file written before it reads with ``timestep`` None: such a campaign can be read, not
@@ -46,19 +51,21 @@ from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.evolution import RunConfig, RunSummary, check_kept
 from are_evo.evolution._ame import METHODS
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
+from are_evo.evolution._rescore_summary import RESCORE_CONTROLLERS
 from are_evo.executors import Executor, opened_executor
+from are_evo.options import MAX_SEED
 from exports.files import write_text_atomic
 
 if TYPE_CHECKING:  # the driver's modules are imported by run_campaign (--help loads none)
     from are_evo.downstream import JobResult, TrainProgress
-    from are_evo.evolution import RunProgress
+    from are_evo.evolution import RescoreRow, Rescoring, RunProgress
 
 #: The campaign's configuration file in its directory.
 __all__ = ["CampaignConfig", "CampaignStep", "run_campaign", "stored_campaign"]
 
 FILENAME = "campaign.json"
 FORMAT = "are-campaign"
-VERSION = 4
+VERSION = 5
 #: The fields of the flat layout (``campaign.json`` versions 1 to 3, and the options of
 #: ``are campaign``) that belong to the runs' or the trainings' configuration:
 #: flat name -> (``run`` or ``train``, the field there). ``timestep`` is both's.
@@ -77,12 +84,20 @@ class CampaignConfig:
     """What decides a campaign's results.
 
     Attributes:
-        replicates: runs per method (the paper: 30); replicate r is seeded with r.
+        replicates: runs per method (the paper: 30).
+        first_seed: the first replicate's seed: the replicates are seeded ``first_seed``,
+            ``first_seed + 1``, ..., and named by it (``mehk-06`` from 6; the
+            confirmation's seeds are 6 to 15, since the earlier campaign took 1 to 5).
         methods: the evolution methods, in order (``mehk``, ``mefc``).
         thresholds: the selection's fitness threshold per method; None: the paper's (0.4
             MEHK, 0.2 MEFC), scaled by ``run.duration / 1200`` when episodes are shorter,
             since a shorter episode explores less of the arena (see :meth:`threshold`).
         tasks: the downstream tasks every pick is trained on.
+        rescore: the controllers (:data:`~are_evo.evolution.RESCORE_CONTROLLERS`) each
+            run's fittest designs are re-scored under once it is evolved, in order; empty:
+            none.
+        rescore_top: how many of a run's fittest designs are re-scored.
+        rescore_seeds: the fresh seeds each of them is re-scored on.
         run: the configuration of every run (the paper's: 10000 counted evaluations, a
             population of 100, 1200 s episodes); its ``method`` and ``seed`` are not
             used: each run takes its method and its replicate (:meth:`run_config`).
@@ -91,7 +106,9 @@ class CampaignConfig:
             replicate (:meth:`train_config`).
 
     Raises:
-        ValueError: a replicate count below 1, an unknown method or task, repeated names,
+        ValueError: a replicate count below 1, a first seed outside [0, 2**63 - 1 -
+            replicates], re-scoring counts below 1, an unknown method, task or
+            controller, repeated names,
             thresholds that are not one value in [0, 1] per method, ``run`` or ``train``
             of another type, or a physics step that differs between them.
     """
@@ -100,6 +117,8 @@ class CampaignConfig:
     # are_evo.cli.common.field_help); ``run`` and ``train`` hold their fields' own, and
     # theirs (by field) the campaign's sentences where those differ
     replicates: int = field(default=30, metadata={"help": "runs per method ({default})"})
+    first_seed: int = field(default=1, metadata={
+        "help": "the first replicate's seed; the others follow it ({default})"})
     methods: tuple[str, ...] = field(default=("mehk", "mefc"), metadata={
         "help": "comma-separated methods ({default})"})
     thresholds: dict[str, float] | None = field(default=None, metadata={
@@ -107,6 +126,14 @@ class CampaignConfig:
                 "duration/1200 for episodes shorter than 1200 s)"})
     tasks: tuple[str, ...] = field(default=DOWNSTREAM_TASKS, metadata={
         "help": "downstream tasks, comma-separated or all (default all)"})
+    rescore: tuple[str, ...] = field(default=(), metadata={
+        "help": "after each evolution, re-score the run's fittest designs on fresh seeds "
+                "under these controllers, comma-separated: own, hk, fixed, scripted "
+                "(default none)"})
+    rescore_top: int = field(default=5, metadata={
+        "help": "designs per run re-scored ({default})"})
+    rescore_seeds: int = field(default=5, metadata={
+        "help": "fresh seeds per re-scored design ({default})"})
     run: RunConfig = field(default_factory=RunConfig, metadata={"help": {
         "budget": "counted evaluations per run ({default})",
         "population": "evolution population ({default})",
@@ -116,13 +143,20 @@ class CampaignConfig:
         "novelty_step": "novelty weight moved to the score per generation ({default})"}})
 
     def __post_init__(self) -> None:
-        value = self.replicates
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"replicates must be a whole number of at least 1, got {value!r}")
-        for name, known in (("methods", tuple(METHODS)), ("tasks", DOWNSTREAM_TASKS)):
+        for name in ("replicates", "rescore_top", "rescore_seeds"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a whole number of at least 1, got "
+                                 f"{value!r}")
+        seed, last = self.first_seed, MAX_SEED - self.replicates + 1
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= last:
+            raise ValueError(f"first_seed must be a whole number in [0, {last}], got {seed!r}")
+        for name, known, empty in (("methods", tuple(METHODS), False),
+                                   ("tasks", DOWNSTREAM_TASKS, False),
+                                   ("rescore", RESCORE_CONTROLLERS, True)):
             values = getattr(self, name)
             unknown = [v for v in values if v not in known]
-            if unknown or not values or len(set(values)) != len(values):
+            if unknown or not (values or empty) or len(set(values)) != len(values):
                 raise ValueError(f"{name} {','.join(values)}: expected distinct names among "
                                  f"{', '.join(known)}")
         if self.thresholds is not None and (
@@ -157,8 +191,16 @@ class CampaignConfig:
         Replicates come first so that a campaign stopped half-way has as many finished
         runs of each method.
         """
-        return [(method, r, f"{method}-{r:02d}")
-                for r in range(1, self.replicates + 1) for method in self.methods]
+        return [(method, r, f"{method}-{r:02d}") for r in
+                range(self.first_seed, self.first_seed + self.replicates)
+                for method in self.methods]
+
+    def rescore_episodes(self, method: str) -> int:
+        """The re-evaluations of one run of ``method``: :attr:`rescore_top` designs on
+        :attr:`rescore_seeds` seeds under each distinct controller (``own`` is MEHK's
+        ``hk``, so MEHK's ``own,hk`` is one)."""
+        drives = {METHODS[method] if c == "own" else c for c in self.rescore}
+        return self.rescore_top * self.rescore_seeds * len(drives)
 
     def run_config(self, method: str, replicate: int) -> RunConfig:
         """The configuration of the run of a method and replicate: :attr:`run` with that
@@ -219,9 +261,10 @@ class CampaignConfig:
                 ...``).
         """
         parsed = dict(values)
-        if isinstance(parsed.get("methods"), str):
-            parsed["methods"] = tuple(m.strip() for m in parsed["methods"].split(",")
-                                      if m.strip())
+        for name in ("methods", "rescore"):
+            if isinstance(parsed.get(name), str):
+                parsed[name] = tuple(m.strip() for m in parsed[name].split(",")
+                                     if m.strip() and m.strip() != "none")
         if isinstance(parsed.get("tasks"), str):
             parsed["tasks"] = parse_tasks(parsed["tasks"])
         text = parsed.get("thresholds")
@@ -269,9 +312,9 @@ class CampaignConfig:
         """The configuration document of ``campaign.json`` (version 4)."""
         parts = {name: {k: v for k, v in asdict(getattr(self, name)).items()
                         if k not in skip} for name, skip in _PARTS.items()}
-        return json.dumps({"format": FORMAT, "version": VERSION, "replicates": self.replicates,
-                           "methods": self.methods, "thresholds": self.thresholds,
-                           "tasks": self.tasks, **parts}, indent=1) + "\n"
+        own = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _PARTS}
+        return json.dumps({"format": FORMAT, "version": VERSION, **own, **parts},
+                          indent=1) + "\n"
 
     @classmethod
     def from_json(cls, text: str) -> CampaignConfig:
@@ -288,11 +331,11 @@ class CampaignConfig:
             raise ValueError(f"campaign file version {version!r}: this toolkit reads "
                              f"versions 1 to {VERSION}")
         values = {k: v for k, v in doc.items() if k not in ("format", "version")}
-        for name in ("methods", "tasks"):
+        for name in ("methods", "tasks", "rescore"):
             if name in values:
                 values[name] = tuple(values[name])
         try:
-            if version == VERSION:
+            if version in (4, VERSION):  # version 4: no first seed, no re-scoring: defaults
                 run, train = values.pop("run"), values.pop("train")
                 return cls(**values, run=RunConfig.from_dict(run),
                            train=TrainConfig(**train))
@@ -310,7 +353,9 @@ class CampaignStep:
 
     Attributes:
         phase: ``evolve`` (a run starts, or resumes), ``evolved`` (its budget is
-            counted), ``selected`` (its picks were just made; a run whose
+            counted), ``rescore`` (a re-scoring of its designs starts, or continues;
+            one per controller of :attr:`CampaignConfig.rescore`), ``rescored`` (it is
+            done), ``selected`` (its picks were just made; a run whose
             ``selection.json`` exists skips it), ``train`` (its training starts, or
             resumes) or ``trained`` (its training is done).
         number: the run's place in :meth:`CampaignConfig.runs` (1, 2, ...).
@@ -319,6 +364,8 @@ class CampaignStep:
         replicate: its replicate (its seed).
         run_dir: its directory.
         summary: the run's summary (from ``evolved`` on).
+        controller: the re-scoring's controller (``rescore``, ``rescored``).
+        rescoring: its re-evaluations (``rescored``).
         selection: the picks made (``selected``).
         jobs: the training's jobs (from ``train`` on).
         train_config: the training's configuration (from ``train`` on).
@@ -333,6 +380,8 @@ class CampaignStep:
     replicate: int
     run_dir: Path
     summary: RunSummary | None = None
+    controller: str | None = None
+    rescoring: Rescoring | None = None
     selection: Selection | None = None
     jobs: int = 0
     train_config: TrainConfig | None = None
@@ -344,7 +393,8 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
                  executor: Executor | str = "process", workers: int | None = None,
                  address: str | None = None,
                  on_step: Callable[[CampaignStep], None] | None = None,
-                 on_record: Callable[[RunProgress | TrainProgress], None] | None = None
+                 on_record: Callable[[RunProgress | TrainProgress], None] | None = None,
+                 on_rescore: Callable[[RescoreRow, int, int], None] | None = None
                  ) -> list[CampaignStep]:
     """Evolve, select and train every run of a campaign, or continue a stopped one.
 
@@ -366,6 +416,8 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
         on_step: called at each step of each run with a :class:`CampaignStep`.
         on_record: the runs' and trainings' progress (:func:`~are_evo.evolution.evolve`'s and
             :func:`~are_evo.downstream.train`'s ``on_record``).
+        on_rescore: the re-scorings' progress (:func:`~are_evo.evolution.rescore`'s
+            ``on_record``).
 
     Returns:
         the ``trained`` step of every run, in :meth:`CampaignConfig.runs` order.
@@ -395,7 +447,7 @@ def run_campaign(directory: str | Path, config: CampaignConfig | None = None, *,
                                      method=method, replicate=replicate,
                                      run_dir=directory / name)
             done.append(_run(directory / name, method, replicate, config, pool, step,
-                             on_record))
+                             on_record, on_rescore))
     return done
 
 
@@ -446,16 +498,22 @@ def _open_campaign(directory: str | Path, config: CampaignConfig | None = None
 
 def _run(run_dir: Path, method: str, replicate: int, config: CampaignConfig,
          pool: Executor, step: Callable[..., CampaignStep],
-         on_record: Callable[[Any], None] | None) -> CampaignStep:
-    """One run of the campaign: evolve, select, train, each step given to ``step``; its
-    ``trained`` step."""
+         on_record: Callable[[Any], None] | None,
+         on_rescore: Callable[[RescoreRow, int, int], None] | None) -> CampaignStep:
+    """One run of the campaign: evolve, re-score, select, train, each step given to
+    ``step``; its ``trained`` step."""
     from are_evo.downstream import run_jobs, select_and_export, train
-    from are_evo.evolution import evolve
+    from are_evo.evolution import evolve, rescore
 
     step("evolve")
     summary = evolve(run_dir, config.run_config(method, replicate), executor=pool,
                      resume=(run_dir / RUN_FILENAME).exists(), on_record=on_record)
     step("evolved", summary=summary)
+    for controller in config.rescore:  # re-evaluations recorded before are kept
+        step("rescore", summary=summary, controller=controller)
+        rescoring = rescore(run_dir, top=config.rescore_top, seeds=config.rescore_seeds,
+                            controller=controller, executor=pool, on_record=on_rescore)
+        step("rescored", summary=summary, controller=controller, rescoring=rescoring)
     if not (run_dir / SELECTION_FILENAME).exists():
         try:
             selection = select_and_export(run_dir, threshold=config.threshold(method)).selection

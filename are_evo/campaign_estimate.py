@@ -45,6 +45,8 @@ class CampaignEstimate:
         evolution: method -> the CPU hours of one of its runs' evolution.
         training: task -> the CPU hours of one run's training on it (its picks).
         workers: evaluations at once.
+        rescoring: method -> the CPU hours of one of its runs' re-scorings (empty: none),
+            at the time of one of its evolution's evaluations.
         timed: what was timed, as lines (empty for a projection of given times).
     """
 
@@ -53,6 +55,7 @@ class CampaignEstimate:
     training: dict[str, float]
     workers: int = 1
     timed: tuple[str, ...] = field(default=())
+    rescoring: dict[str, float] = field(default_factory=dict)
 
     @property
     def run_training_hours(self) -> float:
@@ -62,7 +65,8 @@ class CampaignEstimate:
     @property
     def cpu_hours(self) -> float:
         """The whole campaign's CPU hours."""
-        runs = sum(self.evolution.values()) + len(self.evolution) * self.run_training_hours
+        runs = (sum(self.evolution.values()) + sum(self.rescoring.values())
+                + len(self.evolution) * self.run_training_hours)
         return self.config.replicates * runs
 
     @property
@@ -74,7 +78,8 @@ class CampaignEstimate:
         evolve = min(self.workers, c.run.budget)
         train = min(self.workers, in_flight_limit(c.train, len(PICK_NAMES) * len(c.tasks)))
         per_run = [hours / evolve + self.run_training_hours / train
-                   for hours in self.evolution.values()]
+                   + self.rescoring.get(m, 0.0) / min(self.workers, max(
+                       c.rescore_episodes(m), 1)) for m, hours in self.evolution.items()]
         return c.replicates * sum(per_run)
 
     def lines(self) -> list[str]:
@@ -83,7 +88,10 @@ class CampaignEstimate:
         return [*self.timed,
                 "projected per run: evolution " + ", ".join(
                     f"{m} {h:.3g} CPU h" for m, h in self.evolution.items())
-                + f" ({c.run.budget} counted evaluations); training "
+                + f" ({c.run.budget} counted evaluations); "
+                + ("".join(f"re-scoring {m} {h:.3g} CPU h ({c.rescore_episodes(m)} "
+                           "episodes); " for m, h in self.rescoring.items()))
+                + "training "
                 f"{self.run_training_hours:.3g} CPU h ({len(PICK_NAMES)} picks x "
                 f"{len(c.tasks)} tasks x {c.train.budget} evaluations, every job to its "
                 "whole budget: the stop rules end most jobs sooner)",
@@ -129,7 +137,9 @@ def project_campaign(config: CampaignConfig, evolve_s: Mapping[str, float],
                  for m in config.methods}
     jobs = len(PICK_NAMES) * config.train.budget * spent_share
     training = {t: cpu_hours(jobs, train_s[t]) for t in config.tasks}
-    return CampaignEstimate(config, evolution, training, workers)
+    rescoring = {m: cpu_hours(config.rescore_episodes(m), evolve_s[m])
+                 for m in config.methods if config.rescore}
+    return CampaignEstimate(config, evolution, training, workers, rescoring=rescoring)
 
 
 def train_evaluation(design_json: str, *, task: str, duration: float | None,
@@ -164,7 +174,7 @@ def estimate_campaign(config: CampaignConfig, *, executor: Executor | str = "pro
         workers: the worker count, with an executor name.
         address: the Ray cluster to join, with ``executor="ray"``.
         samples: viable designs timed per method, and training episodes per task.
-        rng: where the random designs come from (default: seeded with 1, the first
+        rng: where the random designs come from (default: seeded with the first
             replicate's seed).
         evaluator: called as :func:`~are_evo.evolution.evaluate` (default: that).
         trainer: called as :func:`train_evaluation`.
@@ -176,11 +186,12 @@ def estimate_campaign(config: CampaignConfig, *, executor: Executor | str = "pro
         ValueError: ``samples`` below 1, a bad executor, no viable design drawn, or none
             with a motor and a sensor to train.
     """
-    rng = np.random.default_rng(1) if rng is None else rng
+    rng = np.random.default_rng(config.first_seed) if rng is None else rng
     with opened_executor(executor, workers, address) as pool:
         timings: dict[str, Timings] = {
-            m: time_evaluations(config.run_config(m, 1), pool, samples=samples, rng=rng,
-                                evaluator=evaluator) for m in config.methods}
+            m: time_evaluations(config.run_config(m, config.first_seed), pool,
+                                samples=samples, rng=rng, evaluator=evaluator)
+            for m in config.methods}
         train_s = _time_training(config, pool, [g for t in timings.values()
                                                 for g in t.designs], samples, trainer)
         name, count = executor_name(pool), pool.workers
@@ -193,7 +204,7 @@ def estimate_campaign(config: CampaignConfig, *, executor: Executor | str = "pro
         for m, t in timings.items()) + "; training " + ", ".join(
         f"{task} mean {s:.2f} s" for task, s in train_s.items()) + " per evaluation"]
     return CampaignEstimate(config, estimate.evolution, estimate.training, count,
-                            tuple(timed))
+                            tuple(timed), rescoring=estimate.rescoring)
 
 
 def estimate(config: RunConfig | CampaignConfig, *, executor: Executor | str = "process",

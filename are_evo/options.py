@@ -126,6 +126,8 @@ def or_off(parse: Callable[[str], Any]) -> Callable[[str], Any]:
 FIELD_OPTIONS: dict[str, dict[str, Any]] = {
     "budget": {"type": count()}, "population": {"type": count()},
     "tournament": {"type": count()}, "replicates": {"type": count()},
+    "first_seed": {"type": seed}, "rescore_top": {"type": count()},
+    "rescore_seeds": {"type": count()}, "rescore": {"metavar": "CONTROLLERS"},
     "duration": {"type": seconds}, "seed": {"type": seed}, "novelty_step": {"type": step},
     "target": {"type": or_off(fraction), "metavar": "SCORE"},
     "stagnation_generations": {"type": count(0), "metavar": "N"},

@@ -387,7 +387,8 @@ class CampaignView:
     """What ``are campaign`` prints: each run's steps (:meth:`step`,
     :func:`are_evo.campaign.run_campaign`'s ``on_step``), as a :class:`RunView` and a
     :class:`TrainView` print them (call the view with their progress, ``run_campaign``'s
-    ``on_record``).
+    ``on_record``), and a line per re-scoring episode (:meth:`episode`, its
+    ``on_rescore``).
 
     Args:
         directory: the campaign directory.
@@ -425,6 +426,14 @@ class CampaignView:
         elif step.phase == "evolved":
             assert self._evolution is not None and step.summary is not None
             self._evolution.finished(step.summary)
+        elif step.phase == "rescore":
+            print(f"{self._prefix}{name}: re-scoring its fittest designs under "
+                  f"{step.controller}", file=self._stream, flush=True)
+        elif step.phase == "rescored":
+            assert step.rescoring is not None
+            done = step.rescoring
+            print(f"{self._prefix}{name}: {done.controller}: mean of {len(done.designs)} "
+                  f"designs' re-evaluations {done.mean:.4f}", file=self._stream, flush=True)
         elif step.phase == "selected":
             assert step.selection is not None
             print(f"{self._prefix}{name}: picks " + json.dumps(step.selection.picks),
@@ -447,6 +456,13 @@ class CampaignView:
         else:
             assert self._training is not None
             self._training(state)
+
+    def episode(self, row: RescoreRow, done: int, total: int) -> None:
+        """A re-scoring episode of the current run: one line."""
+        name = self._step.run_dir.name if self._step else ""
+        print(f"{self._prefix}{name}: {done}/{total} episodes under {row.controller} "
+              f"(evaluation {row.evaluation_id}: {row.fitness:.4f})", file=self._stream,
+              flush=True)
 
     def finished(self, done: Sequence[CampaignStep]) -> None:
         """Once every run is trained: the campaign's last line.

@@ -45,8 +45,9 @@ RULE_FLAGS = field_flags(*StopRules().stop_rules())
 TRAIN_FLAGS = {**field_flags("budget", "population", "duration", "seed", "novelty_step",
                              "timestep"), **RULE_FLAGS}
 #: The options of ``are campaign`` that are part of its configuration.
-CAMPAIGN_FLAGS = {**field_flags("replicates", "methods", "budget", "population", "duration",
-                                "tasks", "thresholds", "train_budget", "train_population",
+CAMPAIGN_FLAGS = {**field_flags("replicates", "first_seed", "methods", "budget", "population",
+                                "duration", "tasks", "thresholds", "rescore", "rescore_top",
+                                "rescore_seeds", "train_budget", "train_population",
                                 "novelty_step", "timestep"),
                   **RULE_FLAGS, "max_population": "--train-max-population"}
 
@@ -131,7 +132,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         try:
             done = run_campaign(directory, config, executor=args.executor,
                                 workers=args.workers, address=args.address,
-                                on_step=view.step, on_record=view)
+                                on_step=view.step, on_record=view,
+                                on_rescore=view.episode)
         except KeyboardInterrupt:
             view.interrupted()
             return 130
@@ -242,11 +244,12 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     p = add_command(
         sub, "campaign", cmd_campaign,
         description="For each replicate r and method: evolve DIR/<method>-<rr>/ (seed r), "
+                    "re-score its fittest designs if --rescore names controllers, "
                     "select its three picks, train them on every downstream task with "
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
                     "command again to continue a stopped campaign. Then: are report DIR.")
     p.add_argument("directory", metavar="DIR", help="the campaign directory (created)")
-    for name in ("replicates", "methods"):
+    for name in ("replicates", "first_seed", "methods"):
         add_field_option(p, CampaignConfig, name)
     helps = {f.name: f.metadata.get("help", {}) for f in fields(CampaignConfig)}
     for name in ("budget", "population", "duration"):
@@ -254,6 +257,8 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
     thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
     add_field_option(p, CampaignConfig, "thresholds", values={"thresholds": thresholds})
     add_field_option(p, CampaignConfig, "tasks")
+    for name in ("rescore", "rescore_top", "rescore_seeds"):
+        add_field_option(p, CampaignConfig, name)
     for name in ("budget", "population"):
         add_field_option(p, TrainConfig, name, flag=f"--train-{name}", dest=f"train_{name}",
                          help=helps["train"].get(name))

@@ -34,7 +34,7 @@ SAME_AS_VERSION_3 = CampaignConfig(
 def test_config_round_trip_and_default_thresholds():
     config = CampaignConfig(replicates=2, run=RunConfig(duration=300.0), tasks=("hill",))
     assert CampaignConfig.from_json(config.to_json()) == config
-    assert json.loads(config.to_json())["version"] == 4
+    assert json.loads(config.to_json())["version"] == 5
     assert config.threshold("mehk") == pytest.approx(0.1)
     assert config.threshold("mefc") == pytest.approx(0.05)
     assert CampaignConfig().threshold("mehk") == 0.4
@@ -59,14 +59,41 @@ def test_a_campaign_holds_the_run_and_train_configurations_each_run_takes():
 
 def test_a_version_3_file_reads_as_the_configuration_it_held():
     assert CampaignConfig.from_json(json.dumps(VERSION_3)) == SAME_AS_VERSION_3
-    with pytest.raises(ValueError, match="version 5: this toolkit reads versions 1 to 4"):
-        CampaignConfig.from_json(json.dumps({**VERSION_3, "version": 5}))
+    with pytest.raises(ValueError, match="version 6: this toolkit reads versions 1 to 5"):
+        CampaignConfig.from_json(json.dumps({**VERSION_3, "version": 6}))
     assert SAME_AS_VERSION_3.flat() == {k: tuple(v) if isinstance(v, list) else v
                                         for k, v in VERSION_3.items()
-                                        if k not in ("format", "version")}
+                                        if k not in ("format", "version")} | {
+        "first_seed": 1, "rescore": (), "rescore_top": 5, "rescore_seeds": 5}
+
+
+def test_a_version_4_file_reads_with_seeds_from_1_and_no_re_scoring():
+    config = CampaignConfig(replicates=2, tasks=("hill",))
+    doc = json.loads(config.to_json())
+    for key in ("first_seed", "rescore", "rescore_top", "rescore_seeds"):
+        del doc[key]
+    assert CampaignConfig.from_json(json.dumps({**doc, "version": 4})) == config
+
+
+def test_the_first_seed_seeds_and_names_the_runs_and_the_re_scorings_are_counted():
+    config = CampaignConfig(replicates=2, first_seed=6, methods=("mehk", "mefc-are"),
+                            rescore=("own", "hk", "scripted"), rescore_top=5,
+                            rescore_seeds=5)
+    assert config.runs() == [("mehk", 6, "mehk-06"), ("mefc-are", 6, "mefc-are-06"),
+                             ("mehk", 7, "mehk-07"), ("mefc-are", 7, "mefc-are-07")]
+    assert config.run_config("mehk", 6).seed == 6 and config.train_config(7).seed == 7
+    assert config.rescore_episodes("mehk") == 50  # its own controller is hk
+    assert config.rescore_episodes("mefc-are") == 75  # its own is fixed-are
+    assert CampaignConfig.from_json(config.to_json()) == config
+    assert CampaignConfig.parse_flat({"rescore": "own, scripted"}) == {
+        "rescore": ("own", "scripted")}
+    assert CampaignConfig.parse_flat({"rescore": "none"}) == {"rescore": ()}
 
 
 @pytest.mark.parametrize("bad", [{"replicates": 0}, {"methods": ("mehk", "mehk")},
+                                 {"first_seed": -1}, {"first_seed": 2**63 - 1},
+                                 {"rescore": ("best",)}, {"rescore": ("hk", "hk")},
+                                 {"rescore_top": 0}, {"rescore_seeds": 1.5},
                                  {"methods": ("ppo",)}, {"tasks": ("explore",)},
                                  {"thresholds": {"mehk": 0.4}}, {"duration": -1.0},
                                  {"budget": 4}, {"nonsense": 1}])
@@ -171,6 +198,8 @@ def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):
     (["--thresholds", "mehk"], "expected METHOD=VALUE pairs"),
     (["--methods", "mehk,xx"], "methods mehk,xx: expected distinct names"),
     (["--tasks", "swim"], "--task swim"),
+    (["--rescore", "own,best"], "rescore own,best: expected distinct names among own, hk"),
+    (["--first-seed", "-1"], "--first-seed: expected a whole number"),
     (["--workers", "0"], "--workers: expected a whole number from 1"),
 ])
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys, argv, message):
@@ -207,6 +236,36 @@ def test_run_campaign_from_python_reports_each_step_and_continues(tmp_path):
                                          "given replicates 2"):
         run_campaign(tmp_path / "c", dataclasses.replace(config, replicates=2),
                      executor="serial")
+
+
+def test_a_campaign_re_scores_each_run_once_evolved_and_keeps_what_it_recorded(tmp_path):
+    from are_evo.campaign import run_campaign
+    from are_evo.evolution import RunDatabase
+
+    config = CampaignConfig(replicates=1, first_seed=6, methods=("mehk",),
+                            thresholds={"mehk": 0.0}, tasks=("locomotion",),
+                            rescore=("own", "hk", "scripted"), rescore_top=2, rescore_seeds=1,
+                            run=RunConfig(budget=3, population=2, duration=1.0),
+                            train=TrainConfig(budget=2, population=2, duration=1.0))
+    steps, episodes = [], []
+    run_campaign(tmp_path / "c", config, executor="serial", on_step=steps.append,
+                 on_rescore=lambda row, done, total: episodes.append((row.controller, done,
+                                                                      total)))
+    assert [(s.phase, s.controller) for s in steps][:8] == [
+        ("evolve", None), ("evolved", None), ("rescore", "own"), ("rescored", "own"),
+        ("rescore", "hk"), ("rescored", "hk"), ("rescore", "scripted"),
+        ("rescored", "scripted")]
+    assert [s.rescoring.controller for s in steps if s.phase == "rescored"] == [
+        "hk", "hk", "scripted"]  # MEHK's own is hk: its second re-scoring is the first's
+    assert episodes == [("hk", 1, 2), ("hk", 2, 2), ("scripted", 1, 2), ("scripted", 2, 2)]
+    with RunDatabase.open(tmp_path / "c" / "mehk-06" / "run.db", readonly=True) as database:
+        rows = database.rescores()
+    assert sorted((r.controller, r.seed_index) for r in rows) == [
+        ("hk", 0), ("hk", 0), ("scripted", 0), ("scripted", 0)]
+    episodes.clear()
+    run_campaign(tmp_path / "c", executor="serial",
+                 on_rescore=lambda *episode: episodes.append(episode))
+    assert episodes == []  # everything recorded is kept, nothing run again
 
 
 def test_parse_flat_reads_the_texts_of_the_list_fields():

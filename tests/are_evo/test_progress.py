@@ -145,6 +145,27 @@ def test_campaign_view_follows_the_steps():
     assert err.getvalue().endswith("Resume with: are campaign c\n")
 
 
+def test_campaign_view_prints_each_re_scoring():
+    from are_evo.evolution import RescoreRow, Rescoring
+    from are_evo.evolution._rescore import RescoredDesign
+
+    out, err = io.StringIO(), io.StringIO()
+    view = CampaignView("c", "serial", stream=out, errors=err, prefixes=("are campaign: ",
+                                                                          "", ""))
+    run = Path("c/mehk-06")
+    view.step(CampaignStep("rescore", 1, 2, "mehk", 6, run, controller="scripted"))
+    view.episode(RescoreRow(3, "scripted", 0, 99, 0.5, "ok", 1.0), 1, 2)
+    done = Rescoring("scripted", (RescoredDesign(3, 0.8, (0.5, 0.7)),))
+    view.step(CampaignStep("rescored", 1, 2, "mehk", 6, run, controller="scripted",
+                           rescoring=done))
+    view.interrupted()
+    assert out.getvalue().splitlines() == [
+        "are campaign: mehk-06: re-scoring its fittest designs under scripted",
+        "are campaign: mehk-06: 1/2 episodes under scripted (evaluation 3: 0.5000)",
+        "are campaign: mehk-06: scripted: mean of 1 designs' re-evaluations 0.6000"]
+    assert err.getvalue() == "are campaign: interrupted; continue with: are campaign c\n"
+
+
 def test_configure_logging_shows_the_toolkits_log():
     import logging
 

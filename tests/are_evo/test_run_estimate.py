@@ -1,6 +1,7 @@
 """What a run or a campaign will cost: are_evo.evolution.estimate_run and
 are_evo.campaign_estimate (the arithmetic with fake evaluators, one real tiny dry run)."""
 
+import dataclasses
 import os
 
 import pytest
@@ -106,6 +107,15 @@ def test_a_campaign_projection():
     half = project_campaign(CAMPAIGN, {"mehk": 36.0, "mefc": 18.0},
                             {"locomotion": 2.4, "push": 4.8}, spent_share=0.5)
     assert half.run_training_hours == pytest.approx(0.15)
+    # re-scored: 2 designs x 3 seeds under own and hk (one for MEHK) and scripted
+    rescored = dataclasses.replace(CAMPAIGN, rescore=("own", "hk", "scripted"), rescore_top=2,
+                                   rescore_seeds=3)
+    more = project_campaign(rescored, {"mehk": 36.0, "mefc": 18.0},
+                            {"locomotion": 2.4, "push": 4.8}, workers=4)
+    assert more.rescoring == pytest.approx({"mehk": 12 * 36 / 3600, "mefc": 18 * 18 / 3600})
+    assert more.cpu_hours == pytest.approx(done.cpu_hours + 2 * (0.12 + 0.09))
+    assert "re-scoring mehk 0.12 CPU h (12 episodes); re-scoring mefc 0.09 CPU h (18 " \
+           "episodes); training" in more.lines()[0]
     with pytest.raises(ValueError, match="no evaluation time for mefc, push"):
         project_campaign(CAMPAIGN, {"mehk": 1.0}, {"locomotion": 1.0})
     with pytest.raises(ValueError, match=r"spent_share must be in \(0, 1\]"):

@@ -120,3 +120,13 @@ def test_h1_is_p_s_verdict_and_h2_needs_every_task_confirmed():
     del trained["hill", "mefc"]
     assert confirmation._hypotheses(explored, trained, tasks)[2] == \
         "H2, mehk against mefc: not testable yet (D testable on 1 of 2 tasks)"
+
+
+def test_the_reading_of_records_that_are_not_there_is_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("sys.argv", ["confirmation.py", "--reading", "--records",
+                                     str(tmp_path / "none")])
+    with pytest.raises(SystemExit) as stopped:
+        confirmation.main()
+    assert stopped.value.code == 2
+    err = capsys.readouterr().err
+    assert err == f"confirmation.py: {tmp_path / 'none'}: no such directory or run record\n"
