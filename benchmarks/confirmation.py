@@ -360,7 +360,13 @@ def main() -> None:
                         help="print the reading of the records and exit")
     args = parser.parse_args()
     if args.reading:
-        print("\n".join(reading(args.records)))
+        from are_evo.report import ReportError
+
+        try:
+            print("\n".join(reading(args.records)))
+        except ReportError as exc:  # no such folder, a record that cannot be read
+            print(f"confirmation.py: {exc}", file=sys.stderr)
+            sys.exit(2)
         return
     if args.runs is None:
         parser.error("--runs is needed to run the campaign")
