@@ -56,6 +56,8 @@ def check_kept(given: Mapping[str, Any], stored: object, what: str, *,
     name = changed_field(given, stored)
     if name is not None:
         stored_value = getattr(stored, name)
+        shown = (",".join(map(str, stored_value)) or "none"
+                 if isinstance(stored_value, tuple) else stored_value)  # as an option's text
         raise KeptConfigError(name, given[name], stored_value,
-                              f"the {what} was started with {stored_value}, and a "
+                              f"the {what} was started with {shown}, and a "
                               f"{continued} {what} keeps its configuration")

@@ -192,6 +192,12 @@ def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):
     assert main(["campaign", str(directory), "--budget", "5"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--budget 5: the campaign was started with 4" in err
+    for argv, message in ((["--methods", "mehk"], "--methods mehk: the campaign was "
+                                                  "started with mehk,mefc, and"),
+                          (["--rescore", "hk"], "--rescore hk: the campaign was started with "
+                                                "none, and")):  # as the options write them
+        assert main(["campaign", str(directory), *argv]) == 2
+        assert message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv, message", [
