@@ -84,9 +84,10 @@ def figure_cross_evaluation(runs: Sequence[RunData]) -> ReportFigure:
     for ax, controller in zip(axes, controllers, strict=True):
         groups = [np.array(means[controller].get(m, [])) for m in methods]
         strip_box(ax, groups, methods, methods)
-        tests = [f"{permutation_text(groups[methods.index(a)], groups[methods.index(b)])}"
-                 f" ({method_label(a)} vs {method_label(b)})" for a, b in pairs
-                 if min(len(groups[methods.index(a)]), len(groups[methods.index(b)])) >= 2]
+        compared = [(groups[methods.index(a)], groups[methods.index(b)], a, b)
+                    for a, b in pairs]
+        tests = [f"{permutation_text(x, y)} ({method_label(a)} vs {method_label(b)})"
+                 for x, y, a, b in compared if min(len(x), len(y)) >= 2]
         own = [method_label(m) for m in methods if METHODS.get(base_method(m)) == controller]
         heading = controller + (f" (own of {', '.join(own)})" if own else "")
         ax.set_title(plain_text("\n".join([heading, *(fill(t, 46) for t in tests)])),
