@@ -185,6 +185,16 @@ def _hypotheses(exploration: dict[tuple[str, str], str],
     return lines
 
 
+def _interim(runs_per_arm: dict[str, int]) -> list[str]:
+    """Where an arm has fewer runs than the protocol's: a line saying that the verdicts
+    above are not yet the protocol's."""
+    if all(n >= len(SEEDS) for n in runs_per_arm.values()):
+        return []
+    counts = ", ".join(f"{arm} {n}" for arm, n in runs_per_arm.items())
+    return [f"interim: runs so far {counts}, of the protocol's {len(SEEDS)} per arm; the "
+            "verdicts are the protocol's once every arm has them all"]
+
+
 def reading(records: Path) -> list[str]:
     """The reading of the records so far (see the module's description)."""
     from are_evo.downstream import DOWNSTREAM_TASKS
@@ -227,7 +237,8 @@ def reading(records: Path) -> list[str]:
     exploration, explored = _family("exploration family (H1)", endpoints, ("P", "S"))
     downstream, trained = _family("downstream family (H2, D per task)", endpoints,
                                   DOWNSTREAM_TASKS)
-    lines += [*exploration, *downstream, *_hypotheses(explored, trained, DOWNSTREAM_TASKS)]
+    lines += [*exploration, *downstream, *_hypotheses(explored, trained, DOWNSTREAM_TASKS),
+              *_interim({arm: len(mine) for arm, mine in by_arm.items()})]
     lines.append("not confirmatory:")
     for task in DOWNSTREAM_TASKS:
         picks = {arm: [j.best_score for r in mine for j in r.jobs if j.task == task

@@ -130,3 +130,10 @@ def test_the_reading_of_records_that_are_not_there_is_one_line(tmp_path, monkeyp
     assert stopped.value.code == 2
     err = capsys.readouterr().err
     assert err == f"confirmation.py: {tmp_path / 'none'}: no such directory or run record\n"
+
+
+def test_a_reading_before_every_run_is_in_says_it_is_interim():
+    assert confirmation._interim({"mehk": 2, "mefc": 10, "mefc-are": 1}) == [
+        "interim: runs so far mehk 2, mefc 10, mefc-are 1, of the protocol's 10 per arm; the "
+        "verdicts are the protocol's once every arm has them all"]
+    assert confirmation._interim(dict.fromkeys(confirmation.ARMS, 10)) == []
