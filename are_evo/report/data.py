@@ -36,6 +36,7 @@ from are_evo.evolution._database import (
     RescoreRow,
     RunDatabase,
 )
+from are_evo.evolution._rescore_summary import RescoreSummary, rescore_summary
 
 #: Gallery robots drawn by default (:func:`are_evo.report.gallery.gallery_entries`; here,
 #: where ``are report --help`` finds it without matplotlib).
@@ -184,6 +185,13 @@ class RunData:
                    evaluated=summary.evaluated, last_recorded=summary.last_recorded,
                    evaluations=evaluations, genomes=database.genomes(wanted),
                    selection=selection, jobs=(), rescores=tuple(database.rescores()))
+
+    def rescore_summaries(self) -> list[RescoreSummary]:
+        """The run's re-scorings per controller, with the fitness it recorded for the
+        designs (:func:`~are_evo.evolution._rescore_summary.rescore_summary`)."""
+        recorded = dict(zip(self.evaluations.ids.tolist(),
+                            self.evaluations.fitness.tolist(), strict=True))
+        return rescore_summary(self.rescores, recorded)
 
     @property
     def best_id(self) -> int | None:

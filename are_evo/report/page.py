@@ -24,7 +24,6 @@ from matplotlib.figure import Figure
 
 from are_evo.downstream._selection import SELECTION_FILENAME
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
-from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.report.data import RunData
 from are_evo.report.figures import TIME_MEASURE, method_summary, report_figures
 from are_evo.report.gallery import GALLERY_DEFAULT, GALLERY_PAGE, gallery_page
@@ -76,14 +75,9 @@ def rescore_table(runs: Sequence[RunData]) -> list[dict[str, Any]]:
     """One row per run and controller of their re-evaluations: ``run``, ``method``,
     ``controller``, ``designs``, ``episodes``, ``recorded`` (the designs' mean recorded
     fitness) and ``rescored`` (the mean of the re-evaluations), as
-    :func:`are_evo.evolution._rescore_summary.rescore_summary` gives them."""
-    rows = []
-    for run in runs:
-        recorded = dict(zip(run.evaluations.ids.tolist(), run.evaluations.fitness.tolist(),
-                            strict=True))
-        rows += [{"run": run.name, "method": run.method, **asdict(summary)}
-                 for summary in rescore_summary(run.rescores, recorded)]
-    return rows
+    :meth:`RunData.rescore_summaries` gives them."""
+    return [{"run": run.name, "method": run.method, **asdict(summary)}
+            for run in runs for summary in run.rescore_summaries()]
 
 
 def _ordered(keys: set[str], first: Sequence[str]) -> list[str]:

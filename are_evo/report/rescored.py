@@ -16,7 +16,6 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from are_evo.evolution import METHODS
-from are_evo.evolution._rescore_summary import rescore_summary
 from are_evo.report.data import RunData
 from are_evo.report.groups import grouped, paired_groups
 from are_evo.report.statistics import permutation_text
@@ -48,9 +47,7 @@ def rescored_means(runs: Sequence[RunData]) -> dict[str, dict[str, list[float]]]
     """
     means: dict[str, dict[str, list[float]]] = {}
     for run in runs:
-        recorded = dict(zip(run.evaluations.ids.tolist(), run.evaluations.fitness.tolist(),
-                            strict=True))
-        for summary in rescore_summary(run.rescores, recorded):
+        for summary in run.rescore_summaries():
             means.setdefault(summary.controller, {}).setdefault(run.method, []).append(
                 summary.rescored)
     return means
