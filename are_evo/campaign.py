@@ -49,7 +49,7 @@ from are_evo.downstream._selection import (
 )
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.evolution import RunConfig, RunSummary, check_kept
-from are_evo.evolution._ame import METHODS
+from are_evo.evolution._ame import METHODS, rescore_drive
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._rescore_summary import RESCORE_CONTROLLERS
 from are_evo.executors import Executor, opened_executor
@@ -199,7 +199,7 @@ class CampaignConfig:
         """The re-evaluations of one run of ``method``: :attr:`rescore_top` designs on
         :attr:`rescore_seeds` seeds under each distinct controller (``own`` is MEHK's
         ``hk``, so MEHK's ``own,hk`` is one)."""
-        drives = {METHODS[method] if c == "own" else c for c in self.rescore}
+        drives = {rescore_drive(c, method) for c in self.rescore}
         return self.rescore_top * self.rescore_seeds * len(drives)
 
     def run_config(self, method: str, replicate: int) -> RunConfig:
@@ -262,9 +262,10 @@ class CampaignConfig:
         """
         parsed = dict(values)
         for name in ("methods", "rescore"):
-            if isinstance(parsed.get(name), str):
-                parsed[name] = tuple(m.strip() for m in parsed[name].split(",")
-                                     if m.strip() and m.strip() != "none")
+            text = parsed.get(name)
+            if isinstance(text, str):  # re-scoring by no controller: none
+                parsed[name] = () if name == "rescore" and text.strip() == "none" else tuple(
+                    m.strip() for m in text.split(",") if m.strip())
         if isinstance(parsed.get("tasks"), str):
             parsed["tasks"] = parse_tasks(parsed["tasks"])
         text = parsed.get("thresholds")
@@ -309,7 +310,7 @@ class CampaignConfig:
             raise ValueError(f"argument config: {exc}") from None
 
     def to_json(self) -> str:
-        """The configuration document of ``campaign.json`` (version 4)."""
+        """The configuration document of ``campaign.json`` (version 5)."""
         parts = {name: {k: v for k, v in asdict(getattr(self, name)).items()
                         if k not in skip} for name, skip in _PARTS.items()}
         own = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _PARTS}

@@ -48,6 +48,13 @@ random controller as the paper describes it (new weights every evaluation), and 
 code runs it (one weight and one bias for the whole run,
 :func:`~are_evo.evolution._evaluation.controller_params`)."""
 
+
+def rescore_drive(controller: str, method: str) -> str:
+    """The controller that drives a re-scoring of a ``method``'s run under ``controller``
+    (one of :data:`~are_evo.evolution.RESCORE_CONTROLLERS`): the method's own
+    (:data:`METHODS`) for ``own``, else the one named."""
+    return METHODS[method] if controller == "own" else controller
+
 TASK = "explore"
 """The task evolution evaluates by default (a run's configuration may name another)."""
 

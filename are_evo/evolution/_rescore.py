@@ -21,10 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from are_evo.evolution._ame import RunConfig, is_custom_task
+from are_evo.evolution._ame import RunConfig, is_custom_task, rescore_drive
 from are_evo.evolution._database import FILENAME, RescoreRow, RunDatabase
 from are_evo.evolution._evaluation import (
-    METHODS,
     controller_params,
     episode_seed,
     evaluate_with,
@@ -190,6 +189,5 @@ def rescore(run_dir: str | Path, *, top: int = 5, seeds: int = 5, controller: st
 def _controller(controller: str, config: RunConfig) -> tuple[str, list[float] | None]:
     """What drives the designs, and its parameters, for a :data:`RESCORE_CONTROLLERS`
     name and the run's configuration."""
-    if controller == "own":
-        return METHODS[config.method], controller_params(config.method, config.seed)
-    return controller, None
+    params = controller_params(config.method, config.seed) if controller == "own" else None
+    return rescore_drive(controller, config.method), params
