@@ -77,9 +77,9 @@ class CampaignEstimate:
         c = self.config
         evolve = min(self.workers, c.run.budget)
         train = min(self.workers, in_flight_limit(c.train, len(PICK_NAMES) * len(c.tasks)))
+        rescore = min(self.workers, c.rescore_top * c.rescore_seeds)  # one controller's
         per_run = [hours / evolve + self.run_training_hours / train
-                   + self.rescoring.get(m, 0.0) / min(self.workers, max(
-                       c.rescore_episodes(m), 1)) for m, hours in self.evolution.items()]
+                   + self.rescoring.get(m, 0.0) / rescore for m, hours in self.evolution.items()]
         return c.replicates * sum(per_run)
 
     def lines(self) -> list[str]:
