@@ -79,6 +79,68 @@ FLAT_FIELDS: dict[str, tuple[str, str]] = {
 _PARTS = {"run": ("method", "seed"), "train": ("seed",)}
 
 
+#: The list fields of a campaign: the names each may hold, and whether it may be empty.
+LIST_FIELDS: dict[str, tuple[tuple[str, ...], bool]] = {
+    "methods": (tuple(METHODS), False), "tasks": (DOWNSTREAM_TASKS, False),
+    "rescore": (RESCORE_CONTROLLERS, True)}
+
+
+def check_names(name: str, values: tuple[str, ...]) -> None:
+    """Refuse a list field's value unless it is distinct names among its known ones
+    (:data:`LIST_FIELDS`).
+
+    Raises:
+        ValueError: ``NAME A,B: expected distinct names among ...``.
+    """
+    known, empty = LIST_FIELDS[name]
+    if any(v not in known for v in values) or not (values or empty) \
+            or len(set(values)) != len(values):
+        raise ValueError(f"{name} {','.join(values)}: expected distinct names among "
+                         f"{', '.join(known)}")
+
+
+def parse_names(name: str, text: str) -> tuple[str, ...]:
+    """A list field's names read from their text: comma-separated; ``tasks`` as
+    :func:`are_evo.downstream.parse_tasks` reads them, ``rescore`` ``none`` for none.
+
+    Args:
+        name: the field (a key of :data:`LIST_FIELDS`).
+        text: its text, as the option takes it.
+
+    Returns:
+        the names, in the text's order.
+
+    Raises:
+        ValueError: names that :func:`check_names` refuses (tasks: ``argument
+            tasks=TEXT: expected ...``).
+    """
+    if name == "tasks":
+        return parse_tasks(text)
+    names = () if name == "rescore" and text.strip() == "none" else tuple(
+        m.strip() for m in text.split(",") if m.strip())
+    check_names(name, names)
+    return names
+
+
+def parse_thresholds(text: str) -> dict[str, float]:
+    """Selection thresholds read from their text: ``METHOD=VALUE`` pairs, comma-separated
+    (``mehk=0.4,mefc=0.2``), each value in [0, 1]; which methods they name is checked
+    against the campaign's (:class:`CampaignConfig`).
+
+    Raises:
+        ValueError: ``argument thresholds=TEXT: expected ...``.
+    """
+    try:
+        pairs = [item.split("=") for item in text.split(",")]
+        thresholds = {m.strip(): float(t) for m, t in pairs}
+    except ValueError:
+        thresholds = None
+    if thresholds is None or not all(0 <= t <= 1 for t in thresholds.values()):
+        raise ValueError(f"argument thresholds={text}: expected METHOD=VALUE pairs, each "
+                         "value in [0, 1], e.g. mehk=0.4,mefc=0.2")
+    return thresholds
+
+
 @dataclass(frozen=True)
 class CampaignConfig:
     """What decides a campaign's results.
@@ -151,18 +213,13 @@ class CampaignConfig:
         seed, last = self.first_seed, MAX_SEED - self.replicates + 1
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= last:
             raise ValueError(f"first_seed must be a whole number in [0, {last}], got {seed!r}")
-        for name, known, empty in (("methods", tuple(METHODS), False),
-                                   ("tasks", DOWNSTREAM_TASKS, False),
-                                   ("rescore", RESCORE_CONTROLLERS, True)):
-            values = getattr(self, name)
-            unknown = [v for v in values if v not in known]
-            if unknown or not (values or empty) or len(set(values)) != len(values):
-                raise ValueError(f"{name} {','.join(values)}: expected distinct names among "
-                                 f"{', '.join(known)}")
+        for name in LIST_FIELDS:
+            check_names(name, getattr(self, name))
         if self.thresholds is not None and (
                 set(self.thresholds) != set(self.methods)
                 or not all(0 <= t <= 1 for t in self.thresholds.values())):
-            raise ValueError(f"thresholds {self.thresholds}: give one value in [0, 1] for "
+            given = ",".join(f"{m}={t:g}" for m, t in self.thresholds.items())
+            raise ValueError(f"thresholds {given}: give one value in [0, 1] for "
                              f"each method ({', '.join(self.methods)})")
         for name, kind in (("run", RunConfig), ("train", TrainConfig)):
             if not isinstance(getattr(self, name), kind):
@@ -257,25 +314,15 @@ class CampaignConfig:
             the values, parsed.
 
         Raises:
-            ValueError: tasks or thresholds that cannot be read (``argument NAME=TEXT:
-                ...``).
+            ValueError: names that :func:`parse_names` refuses, or thresholds that
+                :func:`parse_thresholds` does.
         """
         parsed = dict(values)
-        for name in ("methods", "rescore"):
-            text = parsed.get(name)
-            if isinstance(text, str):  # re-scoring by no controller: none
-                parsed[name] = () if name == "rescore" and text.strip() == "none" else tuple(
-                    m.strip() for m in text.split(",") if m.strip())
-        if isinstance(parsed.get("tasks"), str):
-            parsed["tasks"] = parse_tasks(parsed["tasks"])
-        text = parsed.get("thresholds")
-        if isinstance(text, str):
-            try:
-                pairs = [item.split("=") for item in text.split(",")]
-                parsed["thresholds"] = {m.strip(): float(t) for m, t in pairs}
-            except ValueError:
-                raise ValueError(f"argument thresholds={text}: expected METHOD=VALUE "
-                                 "pairs, e.g. mehk=0.4,mefc=0.2") from None
+        for name in LIST_FIELDS:
+            if isinstance(parsed.get(name), str):
+                parsed[name] = parse_names(name, parsed[name])
+        if isinstance(parsed.get("thresholds"), str):
+            parsed["thresholds"] = parse_thresholds(parsed["thresholds"])
         return parsed
 
     @classmethod

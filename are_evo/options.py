@@ -1,6 +1,6 @@
 """The options of the configurations, as the command line and the configuration files take
 them: the validators of an option's text (:func:`count`, :func:`real` and the values made
-of them, :func:`timestep`, :func:`name`, :func:`or_off`), each field's validator
+of them, :func:`timestep`, :func:`name`, :func:`or_off`, :func:`read_by`), each field's validator
 (:data:`FIELD_OPTIONS`) and help sentence (:func:`field_help`, from the field's metadata)
 and option (:func:`field_flags`). A validator raises :class:`argparse.ArgumentTypeError`
 (which :func:`are_evo.config_file.read_config` reads as a refusal too) and is named
@@ -96,6 +96,24 @@ def name(text: str) -> str:
     if not text.strip():
         raise argparse.ArgumentTypeError("expected a name, got an empty one")
     return text
+
+
+def read_by(parse: Callable[[str], Any]) -> Callable[[str], str]:
+    """The validator of an option whose text a library function reads (a list of names:
+    :func:`are_evo.campaign.parse_names`): the text as given, once ``parse`` takes it.
+
+    Args:
+        parse: reads the text, raising ValueError ``...: PROBLEM`` to refuse it.
+    """
+    def check(text: str) -> str:
+        try:
+            parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(
+                f"{str(exc).rsplit(': ', 1)[-1]}, got {text!r}") from None
+        return text
+
+    return check
 
 
 #: What ``--target`` and ``--collapse-std`` take to turn their rule off (None in the

@@ -226,25 +226,25 @@ def take_lock(path: Path, driver: str) -> int:
         DatabaseError: another process holds it (``PATH: another DRIVER``).
     """
     lock = lock_path(path)
-    try:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
-    except OSError as exc:
-        raise DatabaseError(f"{path}: cannot take the driver's lock {lock.name} "
-                            f"({exc.strerror}); a run or training is written only where "
-                            "its directory can be written") from None
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        os.close(fd)
-        raise DatabaseError(f"{path}: another {driver}") from None
-    try:
-        current = os.stat(lock)
-    except FileNotFoundError:
-        current = None
-    if current is None or not os.path.samestat(os.fstat(fd), current):
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise DatabaseError(f"{path}: cannot take the driver's lock {lock.name} "
+                                f"({exc.strerror}); a run or training is written only where "
+                                "its directory can be written") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise DatabaseError(f"{path}: another {driver}") from None
+        try:
+            current = os.stat(lock)
+        except FileNotFoundError:
+            current = None
+        if current is not None and os.path.samestat(os.fstat(fd), current):
+            return fd
         os.close(fd)  # a failed creation removed the file we locked: lock the one in place
-        return take_lock(path, driver)
-    return fd
 
 
 def lock_held(path: Path) -> bool:

@@ -45,8 +45,6 @@ ARGUMENT_OPTIONS = (
     (re.compile(r"^argument tasks:"), "--task:"),
     # are_evo.run_status.check_outputs's (are runs's)
     (re.compile(r"\bargument (csv|json|record|plot)(=|: )"), r"--\1 "),
-    # are_evo.campaign.CampaignConfig.parse_flat's (are campaign's)
-    (re.compile(r"^argument thresholds="), "--thresholds "),
 )
 
 

@@ -5,11 +5,12 @@
 from __future__ import annotations
 
 import argparse
+import functools
 from dataclasses import fields
 
 import numpy as np
 
-from are_evo.campaign import CampaignConfig
+from are_evo.campaign import LIST_FIELDS, CampaignConfig, parse_names, parse_thresholds
 from are_evo.cli.common import (
     add_command,
     add_decode_options,
@@ -26,7 +27,7 @@ from are_evo.cli.common import (
     refused,
 )
 from are_evo.cli.config_file import add_config_option
-from are_evo.downstream import StopRules
+from are_evo.downstream import StopRules, parse_tasks
 from are_evo.downstream._plan import TASKS_TEXT as TASK_HELP
 from are_evo.downstream._selection import (
     DEFAULT_K,
@@ -36,7 +37,7 @@ from are_evo.downstream._selection import (
 from are_evo.downstream._train_database import TrainConfig
 from are_evo.evolution import DatabaseError, RunConfig
 from are_evo.evolution._estimate import DRY_RUN_HELP
-from are_evo.options import count, field_flags, fraction, seed
+from are_evo.options import count, field_flags, fraction, read_by, seed
 
 #: The options of the stop rules (:class:`are_evo.downstream.StopRules`), ``are train``'s
 #: and ``are campaign``'s (which says ``--train-max-population``).
@@ -225,7 +226,8 @@ def add_train(sub: argparse._SubParsersAction) -> None:
                     "way continues with --resume.")
     p.add_argument("source", metavar="ROBOT_OR_RUN_DIR",
                    help="a genome or design file, or a run directory (its three picks)")
-    p.add_argument("--task", help=f"the tasks: {TASK_HELP} (required unless --resume)")
+    p.add_argument("--task", type=read_by(parse_tasks),
+                   help=f"the tasks: {TASK_HELP} (required unless --resume)")
     for name in ("budget", "population", "duration", "seed"):
         add_field_option(p, TrainConfig, name)
     add_field_option(p, TrainConfig, "novelty_step", values={
@@ -249,15 +251,19 @@ def add_campaign(sub: argparse._SubParsersAction) -> None:
                     "NCMA-ES. DIR/campaign.json keeps the configuration; run the same "
                     "command again to continue a stopped campaign. Then: are report DIR.")
     p.add_argument("directory", metavar="DIR", help="the campaign directory (created)")
-    for name in ("replicates", "first_seed", "methods"):
+    names = {name: read_by(functools.partial(parse_names, name)) for name in LIST_FIELDS}
+    for name in ("replicates", "first_seed"):
         add_field_option(p, CampaignConfig, name)
+    add_field_option(p, CampaignConfig, "methods", type=names["methods"])
     helps = {f.name: f.metadata.get("help", {}) for f in fields(CampaignConfig)}
     for name in ("budget", "population", "duration"):
         add_field_option(p, RunConfig, name, help=helps["run"][name])
     thresholds = ",".join(f"{m}={t:g}" for m, t in DEFAULT_THRESHOLDS.items())
-    add_field_option(p, CampaignConfig, "thresholds", values={"thresholds": thresholds})
-    add_field_option(p, CampaignConfig, "tasks")
-    for name in ("rescore", "rescore_top", "rescore_seeds"):
+    add_field_option(p, CampaignConfig, "thresholds", type=read_by(parse_thresholds),
+                     values={"thresholds": thresholds})
+    add_field_option(p, CampaignConfig, "tasks", type=names["tasks"])
+    add_field_option(p, CampaignConfig, "rescore", type=names["rescore"])
+    for name in ("rescore_top", "rescore_seeds"):
         add_field_option(p, CampaignConfig, name)
     for name in ("budget", "population"):
         add_field_option(p, TrainConfig, name, flag=f"--train-{name}", dest=f"train_{name}",

@@ -202,9 +202,15 @@ def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["--thresholds", "mehk"], "expected METHOD=VALUE pairs"),
-    (["--methods", "mehk,xx"], "methods mehk,xx: expected distinct names"),
-    (["--tasks", "swim"], "--task swim"),
-    (["--rescore", "own,best"], "rescore own,best: expected distinct names among own, hk"),
+    (["--thresholds", "mehk=1.5,mefc=0"], "each value in [0, 1]"),
+    (["--thresholds", "mehk=0.5"], "thresholds mehk=0.5: give one value in [0, 1] for each"),
+    (["--methods", "mehk,xx"], "--methods: expected distinct names among mehk, mefc, "
+                               "mefc-are, got 'mehk,xx'"),
+    (["--methods", "mehk,mehk"], "--methods: expected distinct names"),
+    (["--tasks", "swim"], "--tasks: expected locomotion, rough, hill, push, a "
+                          "comma-separated list of them, or all, got 'swim'"),
+    (["--rescore", "own,best"], "--rescore: expected distinct names among own, hk, fixed, "
+                                "scripted, got 'own,best'"),
     (["--first-seed", "-1"], "--first-seed: expected a whole number"),
     (["--workers", "0"], "--workers: expected a whole number from 1"),
 ])
@@ -281,12 +287,17 @@ def test_parse_flat_reads_the_texts_of_the_list_fields():
         "methods": ("mefc", "mehk"), "tasks": ("push", "hill"),
         "thresholds": {"mehk": 0.3, "mefc": 0.1}, "budget": 5}
     assert CampaignConfig.parse_flat({"tasks": ("hill",)}) == {"tasks": ("hill",)}
-    for text in ("x", "mehk=0.4,mefc", "mehk=a"):
+    assert CampaignConfig.parse_flat({"rescore": " none "}) == {"rescore": ()}
+    for text in ("x", "mehk=0.4,mefc", "mehk=a", "mehk=-0.1", "mehk=nan"):
         with pytest.raises(ValueError, match=f"^argument thresholds={text}: expected "
                                              "METHOD=VALUE pairs"):
             CampaignConfig.parse_flat({"thresholds": text})
     with pytest.raises(ValueError, match=r"^argument tasks=fly: expected"):
         CampaignConfig.parse_flat({"tasks": "fly"})
+    for name, text in (("methods", "mehk,fly"), ("methods", ""), ("rescore", "hk,hk"),
+                       ("rescore", "none,hk")):
+        with pytest.raises(ValueError, match=f"^{name} .*: expected distinct names among "):
+            CampaignConfig.parse_flat({name: text})
 
 
 def test_for_directory_makes_a_new_configuration_or_checks_the_stored_one(tmp_path):

@@ -472,7 +472,9 @@ def test_are_train_stop_rule_options(tmp_path, design_json, capsys):
     (["ROBOT", "--task", "hill", "-o", "OUT", "--max-population", "1"], "--max-population"),
     (["MISSING"], "no such file or directory"),
     (["ROBOT", "--task", "hill"], "needs -o DIR"),
-    (["ROBOT", "--task", "walk", "-o", "OUT"], "--task walk"),
+    (["ROBOT", "--task", "walk", "-o", "OUT"], "--task: expected locomotion, rough, hill, "
+                                               "push, a comma-separated list of them, or "
+                                               "all, got 'walk'"),
     (["ROBOT", "-o", "OUT"], "--task: say which"),
     (["ROBOT", "--task", "hill", "-o", "OUT", "--budget", "0"], "--budget: expected a whole"),
     (["ROBOT", "--task", "hill", "-o", "OUT", "--population", "1"], "population must be"),

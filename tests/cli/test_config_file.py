@@ -184,13 +184,19 @@ BAD = [
     ("train", "novelty_step = 2\n", "novelty_step: expected a weight step from 0"),
     ("campaign", "thresholds = {mehk = [1]}\n", "thresholds: expected a string, got a table"),
     ("campaign", "replicates = 0\n", "replicates: expected a whole number from 1"),
+    ("campaign", "methods = ['mehk', 'nosuch']\n",
+     "methods: expected distinct names among mehk, mefc, mefc-are, got 'mehk,nosuch'"),
+    ("campaign", "rescore = 'own,best'\n", "rescore: expected distinct names among own"),
+    ("campaign", "tasks = 'swim'\n", "tasks: expected locomotion, rough, hill, push"),
+    ("campaign", "thresholds = {mehk = 2}\n", "thresholds: expected METHOD=VALUE pairs"),
+    ("train", "task = 'fly'\n", "task: expected locomotion, rough, hill, push"),
 ]
 """(command, file, message): refused while the file is read, the message after
 ``are: bad.toml: ``."""
 MERGED = [
     ("evolve", "executor = 'serial'\nworkers = 2\n", "serial executor runs one"),
     ("evolve", "budget = 3\npopulation = 4\n", "budget 3 is below the population 4"),
-    ("campaign", "methods = ['mehk', 'nosuch']\n", "methods mehk,nosuch: expected distinct"),
+    ("campaign", "thresholds = {mehk = 0.2}\n", "thresholds mehk=0.2: give one value"),
 ]
 """(command, file, message): values each fine, refused together as the flags would be."""
 
