@@ -105,6 +105,18 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
 def cmd_runs(args: argparse.Namespace) -> int:
     from are_evo.run_status import check_outputs, run_config_toml, run_status, write_outputs
 
+    folder = Path(args.run_dir)
+    if folder.is_dir() and not (folder / FILENAME).exists():  # a campaign, or runs
+        from are_evo.campaign_status import campaign_status
+
+        given = [f"--{name}" for name in ("plot", "csv", "json", "record", "config")
+                 if getattr(args, name)]
+        if given:
+            raise InputError(f"{folder}: a folder of runs, not a run; leave out "
+                             f"{', '.join(given)} (they need one run's directory)")
+        with refused(ValueError, DatabaseError, words=False):
+            print(campaign_status(folder))
+        return 0
     if args.config:
         if args.plot or args.csv or args.json or args.record:
             raise InputError("--config: prints the run's configuration alone; leave out "
@@ -259,7 +271,10 @@ def add_evolve(sub: argparse._SubParsersAction) -> None:
 def add_runs(sub: argparse._SubParsersAction) -> None:
     p = add_command(sub, "runs", cmd_runs, "run_dir",
                     description="Print a run's configuration, budget used, timings and "
-                                "best designs (also while it runs).")
+                                "best designs (also while it runs). Given a folder of runs "
+                                "(a campaign's, or any folder whose subdirectories hold "
+                                "run.db), print a line per run instead: its evolution, "
+                                "re-scorings, picks, training and last activity.")
     p.add_argument("-n", "--top", type=count(0), default=5,
                    help="how many of the best designs to list (default 5)")
     from are_evo.run_status import OUTPUT_HELP

@@ -448,6 +448,11 @@ class TrainDatabase(SQLiteStore):
         return self._conn.execute("SELECT status FROM train WHERE id = 1").fetchone()[0]
 
     @reading
+    def last_recorded(self) -> float | None:
+        """The Unix time of the latest generation recorded (None before any)."""
+        return self._conn.execute("SELECT max(recorded_at) FROM generation").fetchone()[0]
+
+    @reading
     def jobs(self) -> list[JobResult]:
         """Every job with its progress and learning curve, in id order.
 

@@ -487,6 +487,11 @@ class RunDatabase(SQLiteStore):
         return [RescoreRow(*row) for row in rows]
 
     @reading
+    def last_rescored(self) -> float | None:
+        """The Unix time of the latest re-evaluation (None without any)."""
+        return self._conn.execute("SELECT max(recorded_at) FROM rescore").fetchone()[0]
+
+    @reading
     def summary(self) -> RunSummary:
         """The run at a glance: its ``run`` row, budget used, timings, the fittest design."""
         by_status = dict(self._conn.execute(

@@ -1,0 +1,157 @@
+"""A folder of runs at a glance (``are runs CAMPAIGN_DIR``): each run's evolution,
+re-scorings, selection and training, as its files hold them.
+
+Everything is read, never written (:meth:`~are_evo.evolution.RunDatabase.open` read-only),
+so it works while ``are campaign`` or another driver goes on, and on an archive. The
+runs are those a ``campaign.json`` plans (also those not started yet) and every
+subdirectory holding a ``run.db``.
+"""
+
+from __future__ import annotations
+
+import datetime
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+from are_evo.downstream._selection import SELECTION_FILENAME, read_picks
+from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
+from are_evo.downstream._train_database import TrainDatabase
+from are_evo.evolution._database import FILENAME as RUN_FILENAME
+from are_evo.evolution._database import RunDatabase
+from are_evo.run_log import terminal_safe
+from are_evo.sqlite_store import driver_running
+
+CAMPAIGN_FILENAME = "campaign.json"  # are_evo.campaign.FILENAME, read without that module
+
+
+@dataclass(frozen=True)
+class CampaignRun:
+    """Where one run of a folder stands.
+
+    Attributes:
+        name: its folder's name.
+        evolution: ``not started``, ``running`` (a driver holds it), ``killed`` (it says
+            running, but no driver holds it), ``interrupted`` or ``finished``.
+        counted: counted evaluations (None before the run starts).
+        budget: its budget of counted evaluations (None before it starts).
+        last_recorded: the Unix time of its last evaluation, re-evaluation or training
+            generation (None without any).
+        rescored: controller -> re-evaluations on fresh seeds, in controller order.
+        picks: how many designs its selection picked (None: no ``selection.json``).
+        training: the training's status (``running``, ``killed``, ``done``, ``stopped``;
+            None: no ``train.db``).
+        jobs_done: its jobs ``done`` or ``failed``.
+        jobs: its jobs.
+        train_evaluations: the evaluations its jobs spent.
+    """
+
+    name: str
+    evolution: str
+    counted: int | None = None
+    budget: int | None = None
+    last_recorded: float | None = None
+    rescored: tuple[tuple[str, int], ...] = ()
+    picks: int | None = None
+    training: str | None = None
+    jobs_done: int = 0
+    jobs: int = 0
+    train_evaluations: int = 0
+
+
+def _status(stored: str, path: Path) -> str:
+    """A database's status word: ``running`` without a driver holding it is ``killed``."""
+    return "killed" if stored == "running" and not driver_running(path) else stored
+
+
+def campaign_run(run_dir: str | Path) -> CampaignRun:
+    """Read where the run in ``run_dir`` stands.
+
+    Raises:
+        DatabaseError: a ``run.db`` or ``train.db`` that cannot be read.
+        ValueError: a ``selection.json`` that cannot be read (the message names it).
+    """
+    run_dir = Path(run_dir)
+    if not (run_dir / RUN_FILENAME).is_file():
+        return CampaignRun(run_dir.name, "not started")
+    with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
+        summary, rescores = database.summary(), database.rescores()
+        times = [summary.last_recorded, database.last_rescored()]
+    picks = len(read_picks(run_dir)[0]) if (run_dir / SELECTION_FILENAME).is_file() \
+        else None
+    training: dict = {}
+    if (run_dir / TRAIN_FILENAME).is_file():
+        with TrainDatabase.open(run_dir / TRAIN_FILENAME, readonly=True) as database:
+            jobs = database.jobs()
+            training = {"training": _status(database.status(), database.path),
+                        "jobs": len(jobs),
+                        "jobs_done": sum(j.status in ("done", "failed") for j in jobs),
+                        "train_evaluations": sum(j.evaluations for j in jobs)}
+            times.append(database.last_recorded())
+    return CampaignRun(run_dir.name, _status(summary.info.status, run_dir / RUN_FILENAME),
+                       summary.counted, summary.budget,
+                       max((t for t in times if t is not None), default=None),
+                       tuple(sorted(Counter(r.controller for r in rescores).items())),
+                       picks, **training)
+
+
+def campaign_runs(directory: str | Path) -> list[CampaignRun]:
+    """Where every run of a folder stands: those its ``campaign.json`` plans, in its
+    order, then any other subdirectory holding a ``run.db``, by name.
+
+    Raises:
+        ValueError: ``directory`` is not a folder, holds neither a ``campaign.json`` nor
+            a run, or a file that cannot be read (the message names it).
+        DatabaseError: a database that cannot be read.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ValueError(f"{directory}: no such folder")
+    names: list[str] = []
+    if (directory / CAMPAIGN_FILENAME).is_file():
+        from are_evo.campaign import stored_campaign
+
+        config = stored_campaign(directory)
+        names += [name for _, _, name in config.runs()] if config else []
+    names += sorted(p.name for p in directory.iterdir()
+                    if (p / RUN_FILENAME).is_file() and p.name not in names)
+    if not names:
+        raise ValueError(f"{directory}: no {RUN_FILENAME} here or in its subdirectories, "
+                         f"and no {CAMPAIGN_FILENAME}")
+    return [campaign_run(directory / name) for name in names]
+
+
+def _stamp(unix_time: float | None) -> str:
+    """A Unix time as local ``MM-DD HH:MM`` (``-`` for None)."""
+    if unix_time is None:
+        return "-"
+    return datetime.datetime.fromtimestamp(unix_time).strftime("%m-%d %H:%M")
+
+
+def campaign_status(directory: str | Path) -> str:
+    """A folder of runs as text: a row per run (:func:`campaign_runs`), its last activity
+    in local time, and the totals.
+
+    Raises:
+        ValueError, DatabaseError: as :func:`campaign_runs`.
+    """
+    runs = campaign_runs(directory)
+    rows = [("run", "evolution", "re-scored (episodes)", "picks", "training", "last")]
+    for r in runs:
+        rows.append((
+            r.name, r.evolution if r.counted is None else f"{r.counted}/{r.budget} {r.evolution}",
+            " ".join(f"{c} {n}" for c, n in r.rescored) or "-",
+            "-" if r.picks is None else str(r.picks),
+            "-" if r.training is None else
+            f"{r.jobs_done}/{r.jobs} jobs, {r.train_evaluations} evaluations, {r.training}",
+            _stamp(r.last_recorded)))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
+             for row in rows]
+    counts = {"evolved": sum(r.evolution == "finished" for r in runs),
+              "re-scored": sum(bool(r.rescored) for r in runs),
+              "selected": sum(r.picks is not None for r in runs),
+              "trained": sum(r.training == "done" for r in runs)}
+    lines.append(f"{len(runs)} run{'' if len(runs) == 1 else 's'}: "
+                 + ", ".join(f"{n} {stage}" for stage, n in counts.items()))
+    return "\n".join(terminal_safe(line) for line in lines)
