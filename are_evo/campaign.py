@@ -89,6 +89,10 @@ def check_names(name: str, values: tuple[str, ...]) -> None:
     """Refuse a list field's value unless it is distinct names among its known ones
     (:data:`LIST_FIELDS`).
 
+    Args:
+        name: the field (``methods``, ``tasks`` or ``rescore``).
+        values: its names.
+
     Raises:
         ValueError: ``NAME A,B: expected distinct names among ...``.
     """
@@ -127,18 +131,70 @@ def parse_thresholds(text: str) -> dict[str, float]:
     (``mehk=0.4,mefc=0.2``), each value in [0, 1]; which methods they name is checked
     against the campaign's (:class:`CampaignConfig`).
 
+    Args:
+        text: the pairs, as ``--thresholds`` takes them.
+
+    Returns:
+        method -> threshold.
+
     Raises:
-        ValueError: ``argument thresholds=TEXT: expected ...``.
+        ValueError: ``argument thresholds=TEXT: expected ...``: not pairs, a method
+            named twice, or a value outside [0, 1].
     """
     try:
-        pairs = [item.split("=") for item in text.split(",")]
-        thresholds = {m.strip(): float(t) for m, t in pairs}
+        pairs = [(m.strip(), float(t))
+                 for m, t in (item.split("=") for item in text.split(","))]
     except ValueError:
-        thresholds = None
-    if thresholds is None or not all(0 <= t <= 1 for t in thresholds.values()):
-        raise ValueError(f"argument thresholds={text}: expected METHOD=VALUE pairs, each "
-                         "value in [0, 1], e.g. mehk=0.4,mefc=0.2")
+        raise ValueError(f"argument thresholds={text}: expected METHOD=VALUE pairs, e.g. "
+                         "mehk=0.4,mefc=0.2") from None
+    thresholds = dict(pairs)
+    if len(thresholds) != len(pairs):
+        raise ValueError(f"argument thresholds={text}: expected one value per method")
+    if not all(0 <= t <= 1 for t in thresholds.values()):
+        raise ValueError(f"argument thresholds={text}: expected values in [0, 1]")
     return thresholds
+
+
+def check_plan(methods: tuple[str, ...], replicates: int, first_seed: int) -> None:
+    """Refuse the runs a campaign plans unless they are distinct known methods
+    (:func:`check_names`), at least one replicate and seeds within [0, 2**63 - 1].
+
+    Args:
+        methods: the campaign's methods.
+        replicates: its runs per method.
+        first_seed: the first replicate's seed.
+
+    Raises:
+        ValueError: what is wrong, naming the field.
+    """
+    check_names("methods", methods)
+    if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 1:
+        raise ValueError(f"replicates must be a whole number of at least 1, got "
+                         f"{replicates!r}")
+    last = MAX_SEED - replicates + 1
+    if isinstance(first_seed, bool) or not isinstance(first_seed, int) \
+            or not 0 <= first_seed <= last:
+        raise ValueError(f"first_seed must be a whole number in [0, {last}], got "
+                         f"{first_seed!r}")
+
+
+def run_plan(methods: tuple[str, ...], replicates: int, first_seed: int
+             ) -> list[tuple[str, int, str]]:
+    """Every run of a campaign as (method, replicate, folder name), replicate-major.
+
+    Replicates come first so that a campaign stopped half-way has as many finished runs
+    of each method.
+
+    Args:
+        methods: the campaign's methods.
+        replicates: its runs per method.
+        first_seed: the first replicate's seed (each replicate's seed is its number).
+
+    Returns:
+        the runs, folders named ``METHOD-RR`` (``mehk-06``).
+    """
+    return [(method, r, f"{method}-{r:02d}") for r in
+            range(first_seed, first_seed + replicates) for method in methods]
 
 
 @dataclass(frozen=True)
@@ -205,15 +261,13 @@ class CampaignConfig:
         "novelty_step": "novelty weight moved to the score per generation ({default})"}})
 
     def __post_init__(self) -> None:
-        for name in ("replicates", "rescore_top", "rescore_seeds"):
+        check_plan(self.methods, self.replicates, self.first_seed)
+        for name in ("rescore_top", "rescore_seeds"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a whole number of at least 1, got "
                                  f"{value!r}")
-        seed, last = self.first_seed, MAX_SEED - self.replicates + 1
-        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= last:
-            raise ValueError(f"first_seed must be a whole number in [0, {last}], got {seed!r}")
-        for name in LIST_FIELDS:
+        for name in ("tasks", "rescore"):
             check_names(name, getattr(self, name))
         if self.thresholds is not None and (
                 set(self.thresholds) != set(self.methods)
@@ -243,14 +297,9 @@ class CampaignConfig:
         return default_threshold(method, self.run.duration)
 
     def runs(self) -> list[tuple[str, int, str]]:
-        """Every run of the campaign as (method, replicate, folder name), replicate-major.
-
-        Replicates come first so that a campaign stopped half-way has as many finished
-        runs of each method.
-        """
-        return [(method, r, f"{method}-{r:02d}") for r in
-                range(self.first_seed, self.first_seed + self.replicates)
-                for method in self.methods]
+        """Every run of the campaign as (method, replicate, folder name)
+        (:func:`run_plan`)."""
+        return run_plan(self.methods, self.replicates, self.first_seed)
 
     def rescore_episodes(self, method: str) -> int:
         """The re-evaluations of one run of ``method``: :attr:`rescore_top` designs on
@@ -371,14 +420,7 @@ class CampaignConfig:
         Raises:
             ValueError: not a campaign document, or values the configurations refuse.
         """
-        doc: dict[str, Any] = load_json(text)  # its FormatError is a ValueError
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-            raise ValueError(f"not a campaign file (format {FORMAT!r} expected)")
-        version = doc.get("version")
-        if version not in range(1, VERSION + 1):
-            raise ValueError(f"campaign file version {version!r}: this toolkit reads "
-                             f"versions 1 to {VERSION}")
-        values = {k: v for k, v in doc.items() if k not in ("format", "version")}
+        values, version = _document(text)
         for name in ("methods", "tasks", "rescore"):
             if name in values:
                 values[name] = tuple(values[name])
@@ -393,6 +435,19 @@ class CampaignConfig:
             return cls.from_flat(values)
         except (TypeError, KeyError) as exc:
             raise ValueError(f"malformed campaign file ({exc})") from None
+
+
+def _document(text: str) -> tuple[dict[str, Any], int]:
+    """A ``campaign.json`` document's values (all but its format and version) and its
+    version, refused (ValueError) unless it is a campaign document of a version read."""
+    doc: dict[str, Any] = load_json(text)  # its FormatError is a ValueError
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ValueError(f"not a campaign file (format {FORMAT!r} expected)")
+    version = doc.get("version")
+    if not isinstance(version, int) or version not in range(1, VERSION + 1):
+        raise ValueError(f"campaign file version {version!r}: this toolkit reads "
+                         f"versions 1 to {VERSION}")
+    return {k: v for k, v in doc.items() if k not in ("format", "version")}, version
 
 
 @dataclass(frozen=True)
@@ -513,6 +568,32 @@ def stored_campaign(directory: str | Path) -> CampaignConfig | None:
         return CampaignConfig.from_json(path.read_text())
     except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: {exc}") from None
+
+
+def stored_run_plan(directory: str | Path) -> list[tuple[str, int, str]] | None:
+    """The runs ``directory/campaign.json`` plans (:func:`run_plan`), read without building
+    its configuration (which builds each run's task, and so loads the simulator): for a
+    status. None where there is no ``campaign.json``.
+
+    Raises:
+        ValueError: a ``campaign.json`` that cannot be read, or whose methods, replicates
+            or first seed :func:`check_plan` refuses (the message names it).
+    """
+    path = Path(directory) / FILENAME
+    if not path.exists():
+        return None
+    try:
+        values, _ = _document(path.read_text())
+        methods, replicates = values["methods"], values["replicates"]
+        if not isinstance(methods, list):
+            raise ValueError(f"methods must be a list of names, got {methods!r}")
+        first_seed = values.get("first_seed", 1)  # before version 5: replicates from 1
+        check_plan(tuple(methods), replicates, first_seed)
+    except KeyError as exc:
+        raise ValueError(f"{path}: malformed campaign file (no {exc})") from None
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    return run_plan(tuple(methods), replicates, first_seed)
 
 
 def _open_campaign(directory: str | Path, config: CampaignConfig | None = None

@@ -2,9 +2,10 @@
 re-scorings, selection and training, as its files hold them.
 
 Everything is read, never written (:meth:`~are_evo.evolution.RunDatabase.open` read-only),
-so it works while ``are campaign`` or another driver goes on, and on an archive. The
-runs are those a ``campaign.json`` plans (also those not started yet) and every
-subdirectory holding a ``run.db``.
+so it works while ``are campaign`` or another driver goes on, and on an archive; it
+imports neither the simulator nor the plotting libraries. The runs are those a
+``campaign.json`` plans (also those not started yet) and every subdirectory holding a
+``run.db``.
 """
 
 from __future__ import annotations
@@ -14,15 +15,15 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+from are_evo.campaign import FILENAME as CAMPAIGN_FILENAME
+from are_evo.campaign import stored_run_plan
 from are_evo.downstream._selection import SELECTION_FILENAME, read_picks
 from are_evo.downstream._train_database import FILENAME as TRAIN_FILENAME
 from are_evo.downstream._train_database import TrainDatabase
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._database import RunDatabase
 from are_evo.run_log import terminal_safe
-from are_evo.sqlite_store import driver_running
-
-CAMPAIGN_FILENAME = "campaign.json"  # are_evo.campaign.FILENAME, read without that module
+from are_evo.sqlite_store import DatabaseError, driver_running
 
 
 @dataclass(frozen=True)
@@ -32,18 +33,21 @@ class CampaignRun:
     Attributes:
         name: its folder's name.
         evolution: ``not started``, ``running`` (a driver holds it), ``killed`` (it says
-            running, but no driver holds it), ``interrupted`` or ``finished``.
+            running, but no driver holds it), ``interrupted``, ``finished``, or
+            ``unreadable`` (see ``error``).
         counted: counted evaluations (None before the run starts).
         budget: its budget of counted evaluations (None before it starts).
         last_recorded: the Unix time of its last evaluation, re-evaluation or training
             generation (None without any).
         rescored: controller -> re-evaluations on fresh seeds, in controller order.
-        picks: how many designs its selection picked (None: no ``selection.json``).
+        picks: how many picks its selection made (two picks may be one design; None: no
+            ``selection.json``).
         training: the training's status (``running``, ``killed``, ``done``, ``stopped``;
             None: no ``train.db``).
         jobs_done: its jobs ``done`` or ``failed``.
         jobs: its jobs.
         train_evaluations: the evaluations its jobs spent.
+        error: why a file of the run cannot be read (``unreadable``; else empty).
     """
 
     name: str
@@ -57,6 +61,7 @@ class CampaignRun:
     jobs_done: int = 0
     jobs: int = 0
     train_evaluations: int = 0
+    error: str = ""
 
 
 def _status(stored: str, path: Path) -> str:
@@ -67,27 +72,33 @@ def _status(stored: str, path: Path) -> str:
 def campaign_run(run_dir: str | Path) -> CampaignRun:
     """Read where the run in ``run_dir`` stands.
 
-    Raises:
-        DatabaseError: a ``run.db`` or ``train.db`` that cannot be read.
-        ValueError: a ``selection.json`` that cannot be read (the message names it).
+    Args:
+        run_dir: the run's directory (its ``run.db``, ``selection.json``, ``train.db``).
+
+    Returns:
+        the run's state; ``unreadable``, with the reason, where one of its files cannot
+        be read (a corrupt database, a malformed selection).
     """
     run_dir = Path(run_dir)
     if not (run_dir / RUN_FILENAME).is_file():
         return CampaignRun(run_dir.name, "not started")
-    with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
-        summary, rescores = database.summary(), database.rescores()
-        times = [summary.last_recorded, database.last_rescored()]
-    picks = len(read_picks(run_dir)[0]) if (run_dir / SELECTION_FILENAME).is_file() \
-        else None
-    training: dict = {}
-    if (run_dir / TRAIN_FILENAME).is_file():
-        with TrainDatabase.open(run_dir / TRAIN_FILENAME, readonly=True) as database:
-            jobs = database.jobs()
-            training = {"training": _status(database.status(), database.path),
-                        "jobs": len(jobs),
-                        "jobs_done": sum(j.status in ("done", "failed") for j in jobs),
-                        "train_evaluations": sum(j.evaluations for j in jobs)}
-            times.append(database.last_recorded())
+    try:
+        with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
+            summary, rescores = database.summary(), database.rescores()
+            times = [summary.last_recorded, database.last_rescored()]
+        picks = len(read_picks(run_dir)[0]) if (run_dir / SELECTION_FILENAME).is_file() \
+            else None
+        training: dict = {}
+        if (run_dir / TRAIN_FILENAME).is_file():
+            with TrainDatabase.open(run_dir / TRAIN_FILENAME, readonly=True) as database:
+                jobs = database.jobs()
+                training = {"training": _status(database.status(), database.path),
+                            "jobs": len(jobs),
+                            "jobs_done": sum(j.status in ("done", "failed") for j in jobs),
+                            "train_evaluations": sum(j.evaluations for j in jobs)}
+                times.append(database.last_recorded())
+    except (DatabaseError, ValueError) as exc:
+        return CampaignRun(run_dir.name, "unreadable", error=str(exc))
     return CampaignRun(run_dir.name, _status(summary.info.status, run_dir / RUN_FILENAME),
                        summary.counted, summary.budget,
                        max((t for t in times if t is not None), default=None),
@@ -95,29 +106,38 @@ def campaign_run(run_dir: str | Path) -> CampaignRun:
                        picks, **training)
 
 
+def is_runs_folder(directory: str | Path) -> bool:
+    """Whether ``directory`` is a folder of runs: it holds a ``campaign.json``, or a
+    subdirectory holding a ``run.db`` (False where it cannot be listed)."""
+    directory = Path(directory)
+    try:
+        return (directory / CAMPAIGN_FILENAME).is_file() or any(
+            (p / RUN_FILENAME).is_file() for p in directory.iterdir())
+    except OSError:
+        return False
+
+
 def campaign_runs(directory: str | Path) -> list[CampaignRun]:
     """Where every run of a folder stands: those its ``campaign.json`` plans, in its
     order, then any other subdirectory holding a ``run.db``, by name.
 
+    Args:
+        directory: the folder (:func:`is_runs_folder`).
+
+    Returns:
+        each run's state (:func:`campaign_run`).
+
     Raises:
-        ValueError: ``directory`` is not a folder, holds neither a ``campaign.json`` nor
-            a run, or a file that cannot be read (the message names it).
-        DatabaseError: a database that cannot be read.
+        ValueError: ``directory`` is not a folder of runs, or its ``campaign.json``
+            cannot be read (the message names it).
     """
     directory = Path(directory)
-    if not directory.is_dir():
-        raise ValueError(f"{directory}: no such folder")
-    names: list[str] = []
-    if (directory / CAMPAIGN_FILENAME).is_file():
-        from are_evo.campaign import stored_campaign
-
-        config = stored_campaign(directory)
-        names += [name for _, _, name in config.runs()] if config else []
+    if not is_runs_folder(directory):
+        raise ValueError(f"{directory}: no {RUN_FILENAME} in its subdirectories, and no "
+                         f"{CAMPAIGN_FILENAME}")
+    names = [name for _, _, name in stored_run_plan(directory) or []]
     names += sorted(p.name for p in directory.iterdir()
                     if (p / RUN_FILENAME).is_file() and p.name not in names)
-    if not names:
-        raise ValueError(f"{directory}: no {RUN_FILENAME} here or in its subdirectories, "
-                         f"and no {CAMPAIGN_FILENAME}")
     return [campaign_run(directory / name) for name in names]
 
 
@@ -129,11 +149,18 @@ def _stamp(unix_time: float | None) -> str:
 
 
 def campaign_status(directory: str | Path) -> str:
-    """A folder of runs as text: a row per run (:func:`campaign_runs`), its last activity
-    in local time, and the totals.
+    """A folder of runs as text: a row per run (:func:`campaign_runs`) with its last
+    activity in local time, a line per unreadable run, and the totals.
+
+    Args:
+        directory: the folder.
+
+    Returns:
+        the status, several lines (names and errors with their control characters
+        escaped, :func:`~are_evo.run_log.terminal_safe`).
 
     Raises:
-        ValueError, DatabaseError: as :func:`campaign_runs`.
+        ValueError: as :func:`campaign_runs`.
     """
     runs = campaign_runs(directory)
     rows = [("run", "evolution", "re-scored (episodes)", "picks", "training", "last")]
@@ -145,13 +172,15 @@ def campaign_status(directory: str | Path) -> str:
             "-" if r.training is None else
             f"{r.jobs_done}/{r.jobs} jobs, {r.train_evaluations} evaluations, {r.training}",
             _stamp(r.last_recorded)))
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    cells = [[terminal_safe(cell) for cell in row] for row in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
-             for row in rows]
+             for row in cells]
+    lines += [terminal_safe(f"{r.name}: unreadable: {r.error}") for r in runs if r.error]
     counts = {"evolved": sum(r.evolution == "finished" for r in runs),
               "re-scored": sum(bool(r.rescored) for r in runs),
               "selected": sum(r.picks is not None for r in runs),
               "trained": sum(r.training == "done" for r in runs)}
     lines.append(f"{len(runs)} run{'' if len(runs) == 1 else 's'}: "
                  + ", ".join(f"{n} {stage}" for stage, n in counts.items()))
-    return "\n".join(terminal_safe(line) for line in lines)
+    return "\n".join(lines)

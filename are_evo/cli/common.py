@@ -120,7 +120,8 @@ COMMANDS = {
     "best": Command("evolution", "export the best designs of a run as bundles"),
     "view": Command("simulation", "watch an episode live in MuJoCo's viewer"),
     "evolve": Command("evolution", "run (or resume) an evolution: MEHK or MEFC"),
-    "runs": Command("evolution", "print a run's status, timings and best designs"),
+    "runs": Command("evolution", "print a run's status, timings and best designs (or a "
+                                 "folder of runs' progress)"),
     "report": Command("downstream", "draw the figures and the HTML report of runs or "
                                     "campaigns"),
     "select": Command("downstream", "pick fit and diverse designs of a run (Pareto front)"),

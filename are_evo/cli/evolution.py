@@ -103,18 +103,23 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
 
 
 def cmd_runs(args: argparse.Namespace) -> int:
-    from are_evo.run_status import check_outputs, run_config_toml, run_status, write_outputs
+    from are_evo.campaign_status import campaign_status, is_runs_folder
+    from are_evo.run_status import (
+        OUTPUT_HELP,
+        check_outputs,
+        run_config_toml,
+        run_status,
+        write_outputs,
+    )
 
     folder = Path(args.run_dir)
-    if folder.is_dir() and not (folder / FILENAME).exists():  # a campaign, or runs
-        from are_evo.campaign_status import campaign_status
-
-        given = [f"--{name}" for name in ("plot", "csv", "json", "record", "config")
-                 if getattr(args, name)]
+    if not (folder / FILENAME).exists() and is_runs_folder(folder):  # a campaign, or runs
+        given = [f"--{name}" for name in ("top", *OUTPUT_HELP, "config")
+                 if getattr(args, name) not in (None, False)]
         if given:
-            raise InputError(f"{folder}: a folder of runs, not a run; leave out "
-                             f"{', '.join(given)} (they need one run's directory)")
-        with refused(ValueError, DatabaseError, words=False):
+            raise InputError(f"{folder}: a folder of runs, not a run (are runs prints a "
+                             f"line per run of it); leave out {', '.join(given)}")
+        with refused(words=False):
             print(campaign_status(folder))
         return 0
     if args.config:
@@ -134,7 +139,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
         refusals += (ReportError,)
     with RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True) as database:
         if not piped:
-            print(cli_words(run_status(database, top=args.top)))
+            print(cli_words(run_status(database, top=5 if args.top is None else args.top)))
         with refused(*refusals):
             write_outputs(database, args.run_dir, outputs, on_write=say)
     return 0
@@ -275,7 +280,7 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                                 "(a campaign's, or any folder whose subdirectories hold "
                                 "run.db), print a line per run instead: its evolution, "
                                 "re-scorings, picks, training and last activity.")
-    p.add_argument("-n", "--top", type=count(0), default=5,
+    p.add_argument("-n", "--top", type=count(0),
                    help="how many of the best designs to list (default 5)")
     from are_evo.run_status import OUTPUT_HELP
 

@@ -34,7 +34,7 @@ def parse_tasks(text: str) -> tuple[str, ...]:
     Raises:
         ValueError: no name, or a name that is not a downstream task.
     """
-    if text == "all":
+    if text.strip() == "all":
         return DOWNSTREAM_TASKS
     names = tuple(dict.fromkeys(t.strip() for t in text.split(",") if t.strip()))
     if not names or any(t not in DOWNSTREAM_TASKS for t in names):

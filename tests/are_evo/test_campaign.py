@@ -202,7 +202,9 @@ def test_continued_campaign_keeps_its_configuration(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["--thresholds", "mehk"], "expected METHOD=VALUE pairs"),
-    (["--thresholds", "mehk=1.5,mefc=0"], "each value in [0, 1]"),
+    (["--thresholds", "mehk=1.5,mefc=0"], "--thresholds: expected values in [0, 1], got "
+                                          "'mehk=1.5,mefc=0'"),
+    (["--thresholds", "mehk=0.4,mehk=0.2,mefc=0"], "expected one value per method"),
     (["--thresholds", "mehk=0.5"], "thresholds mehk=0.5: give one value in [0, 1] for each"),
     (["--methods", "mehk,xx"], "--methods: expected distinct names among mehk, mefc, "
                                "mefc-are, got 'mehk,xx'"),
@@ -287,10 +289,12 @@ def test_parse_flat_reads_the_texts_of_the_list_fields():
         "methods": ("mefc", "mehk"), "tasks": ("push", "hill"),
         "thresholds": {"mehk": 0.3, "mefc": 0.1}, "budget": 5}
     assert CampaignConfig.parse_flat({"tasks": ("hill",)}) == {"tasks": ("hill",)}
-    assert CampaignConfig.parse_flat({"rescore": " none "}) == {"rescore": ()}
-    for text in ("x", "mehk=0.4,mefc", "mehk=a", "mehk=-0.1", "mehk=nan"):
-        with pytest.raises(ValueError, match=f"^argument thresholds={text}: expected "
-                                             "METHOD=VALUE pairs"):
+    assert CampaignConfig.parse_flat({"rescore": " none ", "tasks": " all"}) == {
+        "rescore": (), "tasks": ("locomotion", "rough", "hill", "push")}
+    for text, problem in (("x", "METHOD=VALUE pairs"), ("mehk=0.4,mefc", "METHOD=VALUE"),
+                          ("mehk=a", "METHOD=VALUE"), ("mehk=-0.1", r"values in \[0, 1\]"),
+                          ("mehk=nan", "values in"), ("mehk=0,mehk=1", "one value per method")):
+        with pytest.raises(ValueError, match=f"^argument thresholds={text}: expected {problem}"):
             CampaignConfig.parse_flat({"thresholds": text})
     with pytest.raises(ValueError, match=r"^argument tasks=fly: expected"):
         CampaignConfig.parse_flat({"tasks": "fly"})

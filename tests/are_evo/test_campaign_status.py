@@ -69,12 +69,62 @@ def test_are_runs_prints_a_folder_and_refuses_a_run_s_outputs(campaign, tmp_path
     assert out[1].split()[:5] == ["mehk-03", "2/2", "finished", "hk", "2"]
     assert out[-1] == "1 run: 1 evolved, 1 re-scored, 1 selected, 1 trained"
     (tmp_path / "empty").mkdir()
-    for argv, message in (([str(campaign), "--csv", "x.csv"], "a folder of runs, not a "
-                                                             "run; leave out --csv"),
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "campaign.json").write_text('{"format": "are-campaign"}')
+    for argv, message in (([str(campaign), "--csv", "x.csv"], "a folder of runs, not a run "
+                                                             "(are runs prints a line per "
+                                                             "run of it); leave out --csv"),
                           ([str(campaign), "--config"], "leave out --config"),
-                          ([str(tmp_path / "empty")], "no run.db here or in its "
-                                                      "subdirectories, and no campaign.json")):
+                          ([str(campaign), "-n", "3"], "leave out --top"),
+                          ([str(tmp_path / "bad")], "bad/campaign.json: campaign file "
+                                                    "version None"),
+                          ([str(tmp_path / "empty")], "empty/run.db: no run database here")):
         assert main(["runs", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err, err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_an_unreadable_run_is_shown_among_the_others(campaign, tmp_path):
+    folder = tmp_path / "f"
+    shutil.copytree(campaign / "mehk-03", folder / "good")
+    (folder / "bad").mkdir()
+    (folder / "bad" / "run.db").write_bytes(b"not a database")
+    (folder / "odd\x1b[31m").mkdir()
+    shutil.copy(campaign / "mehk-03" / "run.db", folder / "odd\x1b[31m" / "run.db")
+    runs = campaign_runs(folder)
+    assert [(r.name, r.evolution) for r in runs] == [
+        ("bad", "unreadable"), ("good", "finished"), ("odd\x1b[31m", "finished")]
+    assert "bad/run.db" in runs[0].error
+    lines = campaign_status(folder).splitlines()
+    assert "\x1b" not in "".join(lines)
+    assert len({line.index("2/2") for line in lines if "2/2" in line}) == 1  # aligned
+    assert lines[-2].startswith("bad: unreadable: ") and "bad/run.db" in lines[-2]
+
+
+def test_the_plan_of_campaign_json_is_read_without_building_the_configuration(tmp_path):
+    import json
+
+    from are_evo.campaign import stored_run_plan
+
+    config = CampaignConfig(replicates=2, first_seed=6, methods=("mefc-are",))
+    (tmp_path / "campaign.json").write_text(config.to_json())
+    assert stored_run_plan(tmp_path) == config.runs() == [
+        ("mefc-are", 6, "mefc-are-06"), ("mefc-are", 7, "mefc-are-07")]
+    doc = json.loads(config.to_json())
+    del doc["first_seed"]
+    (tmp_path / "campaign.json").write_text(json.dumps({**doc, "version": 4}))
+    assert [name for *_, name in stored_run_plan(tmp_path)] == ["mefc-are-01", "mefc-are-02"]
+    for change, message in (({"methods": "mehk"}, "methods must be a list"),
+                            ({"methods": ["mehk", "x"]}, "methods mehk,x: expected distinct"),
+                            ({"replicates": 0}, "replicates must be a whole number"),
+                            ({"first_seed": -1}, "first_seed must be a whole number"),
+                            ({"format": "other"}, "not a campaign file")):
+        (tmp_path / "campaign.json").write_text(json.dumps({**doc, **change}))
+        with pytest.raises(ValueError, match=f"campaign.json: {message}"):
+            stored_run_plan(tmp_path)
+    del doc["replicates"]
+    (tmp_path / "campaign.json").write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match=r"campaign.json: malformed campaign file \(no "
+                                         r"'replicates'\)"):
+        stored_run_plan(tmp_path)

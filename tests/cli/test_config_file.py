@@ -188,7 +188,8 @@ BAD = [
      "methods: expected distinct names among mehk, mefc, mefc-are, got 'mehk,nosuch'"),
     ("campaign", "rescore = 'own,best'\n", "rescore: expected distinct names among own"),
     ("campaign", "tasks = 'swim'\n", "tasks: expected locomotion, rough, hill, push"),
-    ("campaign", "thresholds = {mehk = 2}\n", "thresholds: expected METHOD=VALUE pairs"),
+    ("campaign", "thresholds = {mehk = 2}\n", "thresholds: expected values in [0, 1], got "
+                                              "'mehk=2'"),
     ("train", "task = 'fly'\n", "task: expected locomotion, rough, hill, push"),
 ]
 """(command, file, message): refused while the file is read, the message after

@@ -50,8 +50,11 @@ def test_help_and_runs_load_no_heavy_library(tiny_run):
     assert _are("runs", tiny_run.name, cwd=tiny_run.parent) == {"status": 0, "loaded": []}
     assert _are("-v", "runs", "-n", "2", str(tiny_run), cwd=tiny_run.parent) == {
         "status": 0, "loaded": []}
-    assert _are("runs", str(tiny_run.parent), cwd=tiny_run.parent) == {  # a folder of runs
-        "status": 0, "loaded": []}
+    from are_evo.campaign import CampaignConfig
+
+    campaign = tiny_run.parent  # a folder of runs, and the runs a campaign plans
+    (campaign / "campaign.json").write_text(CampaignConfig(replicates=1).to_json())
+    assert _are("runs", str(campaign), cwd=campaign) == {"status": 0, "loaded": []}
 
 
 def test_the_wrapper_sees_a_heavy_import(tiny_run):
