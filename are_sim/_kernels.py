@@ -20,6 +20,7 @@ without compilation, which is how a failure in them is best debugged.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from numba import njit
@@ -52,7 +53,26 @@ I_LOGARITHMIC = 3
 I_LEARN_FIRST = 4  # 1: learn before acting, from the first call (ARE's port); 0: Sox
 N_INT = 5
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+
+_uncached = False  # set once numba has found no folder to cache the kernels in
+
+
+def _jit(function):
+    """``function`` compiled by numba, cached on disk where numba finds a folder it may
+    write (beside this file, the user's cache folder, or ``NUMBA_CACHE_DIR``); where it
+    finds none (an install and a home the user cannot write), compiled in each process,
+    with one warning that says how to keep the cache."""
+    global _uncached
+    if not _uncached:
+        try:
+            return njit(cache=True, nogil=True, error_model="numpy")(function)
+        except RuntimeError as exc:  # numba's "cannot cache function ...: no locator"
+            warnings.warn(f"{exc}; the simulator's kernels are compiled again in each "
+                          "process (about 30 s before its first episode): set NUMBA_CACHE_DIR "
+                          "to a folder you may write to keep them", RuntimeWarning,
+                          stacklevel=2)
+            _uncached = True
+    return njit(nogil=True, error_model="numpy")(function)
 
 
 # --------------------------------------------------------------------------- helpers

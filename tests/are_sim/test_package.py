@@ -32,3 +32,20 @@ def test_the_light_names_are_the_registries():
 
 def test_importing_are_sim_loads_no_simulator(loaded_after):
     assert loaded_after("import are_sim, are_sim.names", ("mujoco", "trimesh", "scipy")) == []
+
+
+def test_the_kernels_compile_where_numba_can_cache_nothing(tmp_path):
+    """An install and a home the user cannot write: numba finds no cache folder, so the
+    kernels compile in the process, with one warning (not an import that fails)."""
+    import subprocess
+    import sys
+
+    code = ("import numba.core.caching as caching\n"
+            "caching.CacheImpl._locator_classes = []  # no folder numba may write\n"
+            "from are_sim import _kernels\n"
+            "print(_kernels._clip(2.0, 1.0), _kernels._uncached)\n")
+    done = subprocess.run([sys.executable, "-W", "always", "-c", code], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["1.0", "True"]
+    assert done.stderr.count("set NUMBA_CACHE_DIR") == 1, done.stderr
