@@ -103,7 +103,12 @@ def read_by(parse: Callable[[str], Any]) -> Callable[[str], str]:
     :func:`are_evo.campaign.parse_names`): the text as given, once ``parse`` takes it.
 
     Args:
-        parse: reads the text, raising ValueError ``...: PROBLEM`` to refuse it.
+        parse: reads the text, raising ValueError ``WHAT: PROBLEM`` to refuse it (the
+            option's refusal says PROBLEM, the text after the last ``: ``).
+
+    Returns:
+        the validator: the text, unchanged (the option's value stays the text a stored
+        configuration is compared with).
     """
     def check(text: str) -> str:
         try:
