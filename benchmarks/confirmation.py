@@ -89,17 +89,46 @@ def diversity(run) -> dict[str, float]:
     """A run's diversity measures (the protocol's, not confirmatory;
     :func:`are_evo.report.run_diversity`) as the reading prints them: the Shannon entropy
     (bits) of the organ combinations of its final population, the mean sparsity of its
-    selection's Pareto front, the median voxel count and the mean extents (m) of the final
-    population."""
+    selection's Pareto front, the median and interquartile range of the voxel counts and
+    the mean extents (m) of the final population."""
     from are_evo.report import run_diversity
 
     measured = run_diversity(run)
     front = measured.front_sparsity
     return {"entropy": measured.organ_entropy,
             "front sparsity": float(np.mean(front)) if front else float("nan"),
-            "voxels": measured.voxel_median,
+            "voxels": measured.voxel_median, "voxel IQR": measured.voxel_iqr,
             **{f"extent {axis}": value
                for axis, value in zip("xyz", measured.extents_mean, strict=True)}}
+
+
+#: The paper's statements on diversity: (statement, the measure of :func:`diversity` that
+#: reads it, whether MEHK's is the larger where it holds).
+STATEMENTS = (("MEHK more diverse in components", "entropy", True),
+              ("MEFC more diverse in chassis", "voxel IQR", False))
+
+
+def statements(measures: dict[str, list[dict[str, float]]]) -> list[str]:
+    """The paper's diversity statements set against the medians over runs of their
+    measures, against each MEFC arm (descriptive: no test).
+
+    Args:
+        measures: arm -> each run's :func:`diversity`.
+    """
+    lines = []
+    for statement, key, mehk_larger in STATEMENTS:
+        medians = {arm: float(np.nanmedian([m[key] for m in runs]))
+                   for arm, runs in measures.items() if runs}
+        if "mehk" not in medians:
+            continue
+        verdicts = []
+        for arm in (a for a in MEFC_ARMS if a in medians):
+            lead = np.sign(medians["mehk"] - medians[arm]) * (1 if mehk_larger else -1)
+            verdicts.append(f"{('not so', 'even', 'holds')[int(lead) + 1]} against {arm}")
+        lines.append(f"  the paper's '{statement}' ({key}, medians over runs: "
+                     + ", ".join(f"{arm} {value:.3g}" for arm, value in medians.items())
+                     + f"): {', '.join(verdicts) or 'no MEFC run yet'}")
+    return lines
 
 
 def bodies(runs) -> str:
@@ -258,14 +287,15 @@ def reading(records: Path) -> list[str]:
                 lines.append(f"  cross-evaluation under {controller}, mehk against {other}: "
                              f"means {np.mean(a):.3f} against {np.mean(b):.3f}; exact "
                              f"permutation p = {permutation_test(a, b):.4g} (unadjusted)")
+    measures = {arm: [diversity(run) for run in mine] for arm, mine in by_arm.items()}
     for arm, mine in by_arm.items():
         if not mine:
             continue
-        measures = [diversity(run) for run in mine]
         lines.append(f"  diversity of {arm} (medians over {len(mine)} runs): " + ", ".join(
-            f"{key} {np.nanmedian([m[key] for m in measures]):.3g}" for key in measures[0]))
+            f"{key} {np.nanmedian([m[key] for m in measures[arm]]):.3g}"
+            for key in measures[arm][0]))
         lines.append(f"  bodies of {arm}'s best tenth of children: {bodies(mine)}")
-    return lines
+    return lines + statements(measures)
 
 
 EXPLORATION_STAGES = ("evolve", *(f"rescore:{c}" for c in ("own", *CROSS)))

@@ -137,3 +137,18 @@ def test_a_reading_before_every_run_is_in_says_it_is_interim():
         "interim: runs so far mehk 2, mefc 10, mefc-are 1, of the protocol's 10 per arm; the "
         "verdicts are the protocol's once every arm has them all"]
     assert confirmation._interim(dict.fromkeys(confirmation.ARMS, 10)) == []
+
+
+def test_the_paper_s_diversity_statements_are_read_against_each_mefc_arm():
+    measures = {"mehk": [{"entropy": 2.0, "voxel IQR": 50.0}, {"entropy": 3.0,
+                                                               "voxel IQR": 70.0}],
+                "mefc": [{"entropy": 2.5, "voxel IQR": 90.0}],
+                "mefc-are": [{"entropy": 1.0, "voxel IQR": 60.0}]}
+    components, chassis = confirmation.statements(measures)
+    assert components.endswith("(entropy, medians over runs: mehk 2.5, mefc 2.5, mefc-are 1): "
+                               "even against mefc, holds against mefc-are")
+    assert chassis.endswith("(voxel IQR, medians over runs: mehk 60, mefc 90, mefc-are 60): "
+                            "holds against mefc, even against mefc-are")
+    assert confirmation.statements({"mefc": measures["mefc"]}) == []
+    (only,) = confirmation.statements({"mehk": measures["mehk"]})[:1]
+    assert only.endswith("no MEFC run yet")
