@@ -584,16 +584,16 @@ def stored_run_plan(directory: str | Path) -> list[tuple[str, int, str]] | None:
         return None
     try:
         values, _ = _document(path.read_text())
-        methods, replicates = values["methods"], values["replicates"]
-        if not isinstance(methods, list):
-            raise ValueError(f"methods must be a list of names, got {methods!r}")
-        first_seed = values.get("first_seed", 1)  # before version 5: replicates from 1
-        check_plan(tuple(methods), replicates, first_seed)
+        stored, replicates = values["methods"], values["replicates"]
+        if not isinstance(stored, list):
+            raise ValueError(f"methods must be a list of names, got {stored!r}")
+        methods, first_seed = tuple(stored), values.get("first_seed", 1)  # before v5: 1
+        check_plan(methods, replicates, first_seed)
     except KeyError as exc:
         raise ValueError(f"{path}: malformed campaign file (no {exc})") from None
     except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: {exc}") from None
-    return run_plan(tuple(methods), replicates, first_seed)
+    return run_plan(methods, replicates, first_seed)
 
 
 def _open_campaign(directory: str | Path, config: CampaignConfig | None = None

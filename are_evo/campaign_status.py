@@ -10,7 +10,6 @@ imports neither the simulator nor the plotting libraries. The runs are those a
 
 from __future__ import annotations
 
-import datetime
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,8 @@ from are_evo.downstream._train_database import TrainDatabase
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._database import RunDatabase
 from are_evo.run_log import terminal_safe
-from are_evo.sqlite_store import DatabaseError, driver_running
+from are_evo.run_status import driver_status, local_time
+from are_evo.sqlite_store import DatabaseError
 
 
 @dataclass(frozen=True)
@@ -64,11 +64,6 @@ class CampaignRun:
     error: str = ""
 
 
-def _status(stored: str, path: Path) -> str:
-    """A database's status word: ``running`` without a driver holding it is ``killed``."""
-    return "killed" if stored == "running" and not driver_running(path) else stored
-
-
 def campaign_run(run_dir: str | Path) -> CampaignRun:
     """Read where the run in ``run_dir`` stands.
 
@@ -92,14 +87,14 @@ def campaign_run(run_dir: str | Path) -> CampaignRun:
         if (run_dir / TRAIN_FILENAME).is_file():
             with TrainDatabase.open(run_dir / TRAIN_FILENAME, readonly=True) as database:
                 jobs = database.jobs()
-                training = {"training": _status(database.status(), database.path),
+                training = {"training": driver_status(database.status(), database.path),
                             "jobs": len(jobs),
                             "jobs_done": sum(j.status in ("done", "failed") for j in jobs),
                             "train_evaluations": sum(j.evaluations for j in jobs)}
                 times.append(database.last_recorded())
     except (DatabaseError, ValueError) as exc:
         return CampaignRun(run_dir.name, "unreadable", error=str(exc))
-    return CampaignRun(run_dir.name, _status(summary.info.status, run_dir / RUN_FILENAME),
+    return CampaignRun(run_dir.name, driver_status(summary.info.status, run_dir / RUN_FILENAME),
                        summary.counted, summary.budget,
                        max((t for t in times if t is not None), default=None),
                        tuple(sorted(Counter(r.controller for r in rescores).items())),
@@ -141,13 +136,6 @@ def campaign_runs(directory: str | Path) -> list[CampaignRun]:
     return [campaign_run(directory / name) for name in names]
 
 
-def _stamp(unix_time: float | None) -> str:
-    """A Unix time as local ``MM-DD HH:MM`` (``-`` for None)."""
-    if unix_time is None:
-        return "-"
-    return datetime.datetime.fromtimestamp(unix_time).strftime("%m-%d %H:%M")
-
-
 def campaign_status(directory: str | Path) -> str:
     """A folder of runs as text: a row per run (:func:`campaign_runs`) with its last
     activity in local time, a line per unreadable run, and the totals.
@@ -171,7 +159,7 @@ def campaign_status(directory: str | Path) -> str:
             "-" if r.picks is None else str(r.picks),
             "-" if r.training is None else
             f"{r.jobs_done}/{r.jobs} jobs, {r.train_evaluations} evaluations, {r.training}",
-            _stamp(r.last_recorded)))
+            local_time(r.last_recorded, format="%m-%d %H:%M")))
     cells = [[terminal_safe(cell) for cell in row] for row in rows]
     widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()

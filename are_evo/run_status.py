@@ -36,11 +36,18 @@ def format_duration(seconds: float) -> str:
     return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
 
 
-def _stamp(unix_time: float | None) -> str:
-    """A Unix time as local ``YYYY-MM-DD HH:MM:SS`` (``-`` for None)."""
+def local_time(unix_time: float | None, *, format: str = "%Y-%m-%d %H:%M:%S") -> str:
+    """A Unix time as local time in ``format`` (a :meth:`~datetime.datetime.strftime`
+    format; ``-`` for None)."""
     if unix_time is None:
         return "-"
-    return datetime.datetime.fromtimestamp(unix_time).strftime("%Y-%m-%d %H:%M:%S")
+    return datetime.datetime.fromtimestamp(unix_time).strftime(format)
+
+
+def driver_status(stored: str, path: Path) -> str:
+    """A database's stored status, ``killed`` where it says ``running`` and no driver
+    holds the database at ``path``."""
+    return "killed" if stored == "running" and not driver_running(path) else stored
 
 
 def _cell(value: object) -> object:
@@ -70,8 +77,8 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
         raise ValueError(f"top must be 0 or more, got {top}")
     summary = database.summary()
     info, config = summary.info, summary.info.config
-    status = info.status
-    if status == "running" and not driver_running(database.path):
+    status = driver_status(info.status, database.path)
+    if status == "killed":
         status = "stopped without finishing (killed?): continue it with resume=True"
     counts = summary.by_status
     lines = [
@@ -79,7 +86,7 @@ def run_status(database: RunDatabase, *, top: int = 5) -> str:
         f"population "
         f"{config['population']}, tournament {config['tournament']}, {config['duration']:g} s "
         f"episodes of {config['task']}, seed {info.seed}",
-        f"status:    {status}; started {_stamp(info.started)}, ended {_stamp(info.ended)}; "
+        f"status:    {status}; started {local_time(info.started)}, ended {local_time(info.ended)}; "
         f"last session: {info.executor}, {info.workers} worker(s)",
         "versions:  " + ", ".join(f"{k} {v}" for k, v in info.versions.items()),
         f"budget:    {summary.counted}/{config['budget']} counted evaluations; "

@@ -123,7 +123,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
             print(campaign_status(folder))
         return 0
     if args.config:
-        if args.plot or args.csv or args.json or args.record:
+        if any(getattr(args, name) for name in OUTPUT_HELP):
             raise InputError("--config: prints the run's configuration alone; leave out "
                              "--plot, --csv, --json and --record")
         print(run_config_toml(Path(args.run_dir)), end="")
