@@ -69,7 +69,7 @@ def library_error(error: BaseException | str, *, command: str | None = None) -> 
 @contextlib.contextmanager
 def refused(*errors: type[Exception], prefix: str = "", command: str | None = None,
             words: bool = True, kept: Mapping[str, str] | None = None,
-            shown: Mapping[str, Any] | None = None) -> Iterator[None]:
+            args: argparse.Namespace | None = None) -> Iterator[None]:
     """A context in which the library's refusals become the command line's one-line error
     (``with refused(prefix="--task: "): task = get_task(name)``).
 
@@ -79,23 +79,39 @@ def refused(*errors: type[Exception], prefix: str = "", command: str | None = No
         command: as :func:`library_error`'s (which says the refusal, not the prefix).
         words: say the refusal in the command line's words (:func:`library_error`);
             False: as the library said it.
-        kept: with it, a value differing from a stored configuration
+        kept: the configuration's fields and their options (field -> flag): with it, a
+            value differing from a stored configuration
             (:class:`~are_evo.evolution.KeptConfigError`) is said with its field's option
-            (by field: ``kept``) and the value as given (``shown``, by field; default the
-            value the library was given).
+            and the value as given in ``args`` (default the value the library was given).
+        args: the parsed command line. Values its configuration file gave
+            (:func:`config_keys`) are said of the file: a kept field as ``FILE: FIELD
+            VALUE``, a refusal of the configuration as a whole as ``FILE: ...`` (not
+            ``command``'s) when the file gave every field of ``kept`` that has a value.
     """
     caught = errors or (ValueError,)
     try:
         yield
     except caught as exc:
+        from_file, file = config_keys(args), getattr(args, "config", None)
         if kept is not None:
             from are_evo.evolution import KeptConfigError
 
             if isinstance(exc, KeptConfigError):
-                value = (shown or {}).get(exc.field, exc.value)
-                raise InputError(f"{kept[exc.field]} {value}: {exc.reason}") from None
+                value = getattr(args, exc.field, exc.value)
+                where = f"{file}: {exc.field}" if exc.field in from_file else kept[exc.field]
+                raise InputError(f"{where} {value}: {exc.reason}") from None
+            given = [k for k in kept if getattr(args, k, None) is not None]
+            if command is not None and given and from_file.issuperset(given):
+                command = file
         text = str(library_error(exc, command=command)) if words else str(exc)
         raise InputError(prefix + text) from None
+
+
+def config_keys(args: argparse.Namespace | None) -> frozenset[str]:
+    """The options (by destination) whose values came from the command's configuration
+    file (``--config FILE``; an option also given on the command line counts as the
+    file's where the two agree): none without a file."""
+    return getattr(args, "config_keys", frozenset())
 
 
 @dataclass(frozen=True)
@@ -296,13 +312,16 @@ def check_executor_options(args: argparse.Namespace) -> None:
     """Check the options of :func:`add_executor_options`, and let Ctrl-C stop the work.
 
     Raises:
-        InputError: ``--workers`` above 1 with the serial executor.
+        InputError: ``--workers`` above 1 with the serial executor (said of the
+            configuration file where it gave both).
     """
     # Ctrl-C must stop the work cleanly even when the shell that started it ignores SIGINT
     # (background jobs of non-interactive shells do, and Python then installs no handler)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     if args.executor == "serial" and args.workers not in (None, 1):
-        raise InputError(f"--workers {args.workers}: the serial executor runs one "
+        where = (f"{args.config}: workers" if {"executor", "workers"} <= config_keys(args)
+                 else "--workers")
+        raise InputError(f"{where} {args.workers}: the serial executor runs one "
                          "evaluation at a time")
 
 

@@ -18,12 +18,14 @@ from are_evo.config_file import option_keys, read_config
 
 
 def _load(parser: argparse.ArgumentParser, extra: Mapping[str, Callable[[str], Any]],
-          path: str) -> None:
+          path: str) -> dict[str, Any]:
     """Make a command's configuration file's values its defaults
-    (:func:`are_evo.config_file.option_keys` of ``parser`` and ``extra``)."""
+    (:func:`are_evo.config_file.option_keys` of ``parser`` and ``extra``); the values,
+    by destination."""
     with refused(words=False):
-        parser.set_defaults(**read_config(read_text(path), option_keys(parser, extra),
-                                          source=path))
+        values = read_config(read_text(path), option_keys(parser, extra), source=path)
+    parser.set_defaults(**values)
+    return values
 
 
 def add_config_option(parser: argparse.ArgumentParser, *,
@@ -52,7 +54,9 @@ def add_config_option(parser: argparse.ArgumentParser, *,
 def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None
                ) -> argparse.Namespace:
     """Parse the command line; with ``--config FILE``, parse it again with the file's
-    values as the command's defaults, so that the flags given override them.
+    values as the command's defaults, so that the flags given override them, and keep
+    the destinations whose values are the file's as ``config_keys``
+    (:func:`are_evo.cli.common.config_keys`).
 
     Args:
         parser: the top-level parser.
@@ -65,5 +69,7 @@ def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None
     args = parser.parse_args(argv)
     if getattr(args, "load_config", None) is None or args.config is None:
         return args
-    args.load_config(args.config)
-    return parser.parse_args(argv)
+    values = args.load_config(args.config)
+    args = parser.parse_args(argv)
+    args.config_keys = frozenset(k for k, v in values.items() if getattr(args, k, None) == v)
+    return args

@@ -92,8 +92,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from are_evo.progress import TrainView
 
     check_executor_options(args)
-    with refused(ValueError, DatabaseError, command="train", kept=TRAIN_FLAGS,
-                 shown=vars(args)):
+    with refused(ValueError, DatabaseError, command="train", kept=TRAIN_FLAGS, args=args):
         plan = plan_training(args.source, args.output, tasks=args.task,
                              config=_given(args, TRAIN_FLAGS), resume=args.resume)
     executor = open_executor(args)
@@ -123,7 +122,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
     check_executor_options(args)
     directory = check_output(args.directory, "DIR", folder=True, replaces=False)
-    with refused(command="campaign", kept=CAMPAIGN_FLAGS, shown=vars(args)):
+    with refused(command="campaign", kept=CAMPAIGN_FLAGS, args=args):
         config = CampaignConfig.for_directory(directory, _given(args, CAMPAIGN_FLAGS))
     if args.dry_run:
         return dry_run(config or stored_campaign(directory), args)

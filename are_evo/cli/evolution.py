@@ -69,18 +69,20 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     check_executor_options(args)
     run_dir = check_output(args.run_dir, "RUN_DIR", folder=True, replaces=False)
     given = {k: getattr(args, k) for k in CONFIG_FLAGS if getattr(args, k) is not None}
-    config = new_config(run_dir, given, resume=args.resume)
+    config = new_config(run_dir, given, args, resume=args.resume)
     if args.dry_run:
         return dry_run(config, args)
     return run_evolution(run_dir, config, args, resume=args.resume)
 
 
-def new_config(run_dir: Path, given: dict, *, resume: bool) -> RunConfig | None:
+def new_config(run_dir: Path, given: dict, args: argparse.Namespace, *, resume: bool
+               ) -> RunConfig | None:
     """:func:`are_evo.evolution.plan_run` of the options given (by :data:`CONFIG_FLAGS`
-    name): a new run's configuration, or None for a resumed run, checked."""
+    name) on the command line ``args``: a new run's configuration, or None for a resumed
+    run, checked."""
     from are_evo.evolution import plan_run
 
-    with refused(ValueError, DatabaseError, command="evolve", kept=CONFIG_FLAGS):
+    with refused(ValueError, DatabaseError, command="evolve", kept=CONFIG_FLAGS, args=args):
         return plan_run(run_dir, given, resume=resume)
 
 
@@ -91,7 +93,7 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
     resume = (run_dir / FILENAME).exists()
     given = {"method": "mehk", "budget": args.budget, "population": args.population,
              "duration": args.duration, "seed": args.seed}
-    status = run_evolution(run_dir, new_config(run_dir, given, resume=resume), args,
+    status = run_evolution(run_dir, new_config(run_dir, given, args, resume=resume), args,
                            resume=resume)
     if status != 0:
         return status

@@ -93,7 +93,8 @@ def test_printed_configuration_repeats_the_run(tmp_path, capsys):
     assert "the run is finished" in capsys.readouterr().out
     other = toml(tmp_path / "other.toml", tournament=3)
     assert run("evolve", first, "--resume", "--config", other) == 2
-    assert "--config tournament 3: the run was started with 4" in capsys.readouterr().err
+    assert (f"are: {other}: tournament 3: the run was started with 4"
+            in capsys.readouterr().err)
 
 
 def test_the_example_file_runs_with_a_tiny_budget(tmp_path, capsys, monkeypatch):
@@ -195,11 +196,13 @@ BAD = [
 """(command, file, message): refused while the file is read, the message after
 ``are: bad.toml: ``."""
 MERGED = [
-    ("evolve", "executor = 'serial'\nworkers = 2\n", "serial executor runs one"),
+    ("evolve", "executor = 'serial'\nworkers = 2\n", "workers 2: the serial executor runs one"),
     ("evolve", "budget = 3\npopulation = 4\n", "budget 3 is below the population 4"),
-    ("campaign", "thresholds = {mehk = 0.2}\n", "thresholds mehk=0.2: give one value"),
+    ("campaign", "methods = 'mehk,mefc'\nthresholds = {mehk = 0.2}\n",
+     "thresholds mehk=0.2: give one value"),
 ]
-"""(command, file, message): values each fine, refused together as the flags would be."""
+"""(command, file, message): values each fine, refused together as the flags would be, and
+said of the file, which gave them all."""
 
 
 @pytest.mark.parametrize(("command", "text", "message"), BAD + MERGED,
@@ -214,10 +217,45 @@ def test_bad_config_files_are_refused(tmp_path, capsys, monkeypatch, command, te
     err = capsys.readouterr().err
     assert status == 2, err
     assert err.count("\n") == 1 and "Traceback" not in err, err
-    assert message in err, err
-    if (command, text, message) in BAD:
-        assert err.startswith(f"are: bad.toml: {message}"), err
+    assert err.startswith(f"are: bad.toml: {message}"), err
     assert sorted(tmp_path.rglob("*")) == before
+
+
+@pytest.mark.parametrize(("command", "text", "flags", "message"), [
+    ("evolve", "budget = 3\n", ["--population", "4"], "are: evolve: budget 3 is below the "
+                                                      "population 4"),
+    ("evolve", "executor = 'serial'\n", ["--workers", "2"], "are: --workers 2: the serial"),
+    ("campaign", "methods = 'mehk,mefc'\n", ["--thresholds", "mehk=0.2"],
+     "are: campaign: thresholds mehk=0.2: give one value in [0, 1] for each method "
+     "(mehk, mefc)"),
+])
+def test_values_refused_together_from_a_file_and_a_flag(tmp_path, capsys, monkeypatch,
+                                                        command, text, flags, message):
+    """Where the file gave only some of the values refused together, the refusal is the
+    command's, not the file's."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "part.toml").write_text(text)
+    assert run(command, "out", "--config", "part.toml", *flags) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1, err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_kept_value_from_a_file_is_said_of_the_file(tmp_path, capsys):
+    """A resumed run keeps its configuration: a value that differs is named by the file's
+    key when the file gave it, by the flag when the command line did."""
+    run_dir = tmp_path / "run"
+    assert run("evolve", run_dir, "--budget", 2, "--population", 2, "--duration", 1,
+               "--executor", "serial") == 0
+    capsys.readouterr()
+    before = (run_dir / "run.db").read_bytes()
+    config = toml(tmp_path / "more.toml", population=3)
+    assert run("evolve", run_dir, "--resume", "--config", config) == 2
+    assert capsys.readouterr().err == (f"are: {config}: population 3: the run was started "
+                                       "with 2, and a resumed run keeps its configuration\n")
+    assert run("evolve", run_dir, "--resume", "--population", 3) == 2
+    assert capsys.readouterr().err.startswith("are: --population 3: the run was started")
+    assert (run_dir / "run.db").read_bytes() == before
 
 
 @pytest.mark.parametrize("path", ["missing.toml", "."])
