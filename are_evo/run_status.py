@@ -50,12 +50,16 @@ def driver_status(stored: str, path: Path) -> str:
     return "killed" if stored == "running" and not driver_running(path) else stored
 
 
+#: How many of the fittest designs :func:`run_status` lists unless told.
+TOP = 5
+
+
 def _cell(value: object) -> object:
     """A table cell: ``-`` for a missing value."""
     return "-" if value is None else value
 
 
-def run_status(database: RunDatabase, *, top: int = 5) -> str:
+def run_status(database: RunDatabase, *, top: int = TOP) -> str:
     """A run's status as text: configuration, budget used, timings, the best designs.
 
     A run whose database says ``running`` while no driver holds it was stopped without

@@ -108,6 +108,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
     from are_evo.campaign_status import campaign_status, is_runs_folder
     from are_evo.run_status import (
         OUTPUT_HELP,
+        TOP,
         check_outputs,
         run_config_toml,
         run_status,
@@ -141,7 +142,7 @@ def cmd_runs(args: argparse.Namespace) -> int:
         refusals += (ReportError,)
     with RunDatabase.open(Path(args.run_dir) / FILENAME, readonly=True) as database:
         if not piped:
-            print(cli_words(run_status(database, top=5 if args.top is None else args.top)))
+            print(cli_words(run_status(database, top=TOP if args.top is None else args.top)))
         with refused(*refusals):
             write_outputs(database, args.run_dir, outputs, on_write=say)
     return 0
@@ -282,9 +283,10 @@ def add_runs(sub: argparse._SubParsersAction) -> None:
                                 "(a campaign's, or any folder whose subdirectories hold "
                                 "run.db), print a line per run instead: its evolution, "
                                 "re-scorings, picks, training and last activity.")
+    from are_evo.run_status import OUTPUT_HELP, TOP
+
     p.add_argument("-n", "--top", type=count(0),
-                   help="how many of the best designs to list (default 5)")
-    from are_evo.run_status import OUTPUT_HELP
+                   help=f"how many of the best designs to list (default {TOP})")
 
     for name, (metavar, text) in OUTPUT_HELP.items():
         p.add_argument(f"--{name}", metavar=metavar, help=text)
