@@ -22,7 +22,7 @@ from are_evo.downstream._train_database import TrainDatabase
 from are_evo.evolution._database import FILENAME as RUN_FILENAME
 from are_evo.evolution._database import RunDatabase
 from are_evo.run_log import terminal_safe
-from are_evo.run_status import driver_status, local_time
+from are_evo.run_status import driver_status, format_duration, local_time, time_left
 from are_evo.sqlite_store import DatabaseError
 
 
@@ -37,6 +37,9 @@ class CampaignRun:
             ``unreadable`` (see ``error``).
         counted: counted evaluations (None before the run starts).
         budget: its budget of counted evaluations (None before it starts).
+        seconds_left: a running evolution's time to its budget at its recent pace
+            (:func:`~are_evo.run_status.time_left`; None when it is not running, or
+            has no pace yet).
         last_recorded: the Unix time of its last evaluation, re-evaluation or training
             generation (None without any).
         rescored: controller -> re-evaluations on fresh seeds, in controller order.
@@ -54,6 +57,7 @@ class CampaignRun:
     evolution: str
     counted: int | None = None
     budget: int | None = None
+    seconds_left: float | None = None
     last_recorded: float | None = None
     rescored: tuple[tuple[str, int], ...] = ()
     picks: int | None = None
@@ -81,6 +85,9 @@ def campaign_run(run_dir: str | Path) -> CampaignRun:
         with RunDatabase.open(run_dir / RUN_FILENAME, readonly=True) as database:
             summary, rescores = database.summary(), database.rescores()
             times = [summary.last_recorded, database.last_rescored()]
+            evolution = driver_status(summary.info.status, database.path)
+            left = time_left(database, summary.counted, summary.budget) \
+                if evolution == "running" else None
         picks = len(read_picks(run_dir)[0]) if (run_dir / SELECTION_FILENAME).is_file() \
             else None
         training: dict = {}
@@ -94,8 +101,7 @@ def campaign_run(run_dir: str | Path) -> CampaignRun:
                 times.append(database.last_recorded())
     except (DatabaseError, ValueError) as exc:
         return CampaignRun(run_dir.name, "unreadable", error=str(exc))
-    return CampaignRun(run_dir.name, driver_status(summary.info.status, run_dir / RUN_FILENAME),
-                       summary.counted, summary.budget,
+    return CampaignRun(run_dir.name, evolution, summary.counted, summary.budget, left,
                        max((t for t in times if t is not None), default=None),
                        tuple(sorted(Counter(r.controller for r in rescores).items())),
                        picks, **training)
@@ -153,8 +159,11 @@ def campaign_status(directory: str | Path) -> str:
     runs = campaign_runs(directory)
     rows = [("run", "evolution", "re-scored (episodes)", "picks", "training", "last")]
     for r in runs:
+        evolution = r.evolution if r.counted is None else f"{r.counted}/{r.budget} {r.evolution}"
+        if r.seconds_left is not None:
+            evolution += f", {format_duration(r.seconds_left)} left"
         rows.append((
-            r.name, r.evolution if r.counted is None else f"{r.counted}/{r.budget} {r.evolution}",
+            r.name, evolution,
             " ".join(f"{c} {n}" for c, n in r.rescored) or "-",
             "-" if r.picks is None else str(r.picks),
             "-" if r.training is None else

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import datetime
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TextIO
+
+import numpy as np
 
 from are_evo.evolution._budget import budget_text
 from are_evo.evolution._database import EvaluationTable, RunDatabase
@@ -52,6 +54,49 @@ def driver_status(stored: str, path: Path) -> str:
 
 #: How many of the fittest designs :func:`run_status` lists unless told.
 TOP = 5
+
+#: How many of a run's latest counted results its pace is measured over (:func:`time_left`).
+PACE_WINDOW = 50
+
+#: A gap between two results longer than this many times their median gap is a pause (the
+#: run was stopped and resumed), which the pace leaves out.
+PAUSE_FACTOR = 10.0
+
+
+def recent_pace(times: Sequence[float]) -> float | None:
+    """Results per second over ``times``, pauses left out.
+
+    Args:
+        times: Unix times of consecutive results, s, ascending.
+
+    Returns:
+        the results per second between them, over the gaps no longer than
+        :data:`PAUSE_FACTOR` times their median gap; None with fewer than two times, or
+        none of them apart.
+    """
+    gaps = np.diff(np.asarray(times, dtype=float))
+    if gaps.size == 0:
+        return None
+    kept = gaps[gaps <= PAUSE_FACTOR * np.median(gaps)]
+    total = float(kept.sum())
+    return kept.size / total if total > 0 else None
+
+
+def time_left(database: RunDatabase, counted: int, budget: int) -> float | None:
+    """The seconds a running evolution needs to reach its budget at its recent pace (its
+    last :data:`PACE_WINDOW` counted results, :func:`recent_pace`).
+
+    Args:
+        database: the run's database.
+        counted, budget: its counted evaluations and its budget.
+
+    Returns:
+        the seconds left (0 at the budget); None without a pace yet.
+    """
+    if counted >= budget:
+        return 0.0
+    pace = recent_pace(database.counted_times(PACE_WINDOW))
+    return None if pace is None else (budget - counted) / pace
 
 
 def _cell(value: object) -> object:
@@ -105,6 +150,12 @@ def run_status(database: RunDatabase, *, top: int = TOP) -> str:
         lines.append(f"timings:   evaluation wall time median {summary.wall_time_median_s:.2f} "
                      f"s, total {format_duration(summary.wall_time_total_s)}; first to last "
                      f"result {format_duration(last - first)}{rate}")
+    left = time_left(database, summary.counted, summary.budget) \
+        if status == "running" and not summary.finished else None
+    if left is not None:
+        lines.append(f"left:      {summary.budget - summary.counted} counted evaluations, "
+                     f"about {format_duration(left)} at the pace of the last "
+                     f"{PACE_WINDOW} counted (pauses left out)")
     rows = database.best(top, ok_only=False)
     if rows:
         lines.append(f"best {len(rows)}:")

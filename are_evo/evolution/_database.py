@@ -487,6 +487,13 @@ class RunDatabase(SQLiteStore):
         return [RescoreRow(*row) for row in rows]
 
     @reading
+    def counted_times(self, n: int) -> list[float]:
+        """The Unix times of the run's last ``n`` counted results, oldest first."""
+        rows = self._conn.execute("SELECT recorded_at FROM evaluation WHERE counted = 1 "
+                                  "ORDER BY recorded_at DESC LIMIT ?", (n,)).fetchall()
+        return [t for (t,) in reversed(rows)]
+
+    @reading
     def last_rescored(self) -> float | None:
         """The Unix time of the latest re-evaluation (None without any)."""
         return self._conn.execute("SELECT max(recorded_at) FROM rescore").fetchone()[0]

@@ -1,4 +1,8 @@
-"""Robots the training tests share: a roller that drives along x, and its body alone."""
+"""What the tests of are_evo share: a roller that drives along x, and its body alone (the
+training tests); a running copy of a run's database (the status tests)."""
+
+import shutil
+import sqlite3
 
 import numpy as np
 import pytest
@@ -32,3 +36,23 @@ def design_json():
 def bare_design_json():
     """The roller's body without its wheels: nothing to train."""
     return Design(roller().voxels, (), (), S, False, "no wheel and no limb", {}).to_json()
+
+
+@pytest.fixture
+def running_copy():
+    """A function that makes a copy of a finished run's database that says it is running
+    with a larger ``budget``, its counted results recorded at ``times``."""
+    def make(run_db, copy, *, budget, times):
+        shutil.copy(run_db, copy)
+        with sqlite3.connect(copy) as conn:
+            conn.execute("UPDATE run SET status = 'running', "
+                         "config = json_set(config, '$.budget', ?)", (budget,))
+            ids = [i for (i,) in conn.execute("SELECT id FROM evaluation WHERE counted = 1 "
+                                              "ORDER BY id")]
+            assert len(ids) == len(times)
+            conn.executemany("UPDATE evaluation SET recorded_at = ? WHERE id = ?",
+                             zip(times, ids, strict=True))
+        conn.close()
+        return copy
+
+    return make

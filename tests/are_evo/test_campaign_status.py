@@ -1,5 +1,6 @@
 """A folder of runs at a glance (are_evo.campaign_status, ``are runs FOLDER``)."""
 
+import os
 import shutil
 import sqlite3
 
@@ -10,6 +11,7 @@ from are_evo.campaign_status import CampaignRun, campaign_runs, campaign_status
 from are_evo.cli import main
 from are_evo.downstream import TrainConfig
 from are_evo.evolution import RunConfig
+from are_evo.sqlite_store import take_lock
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +62,22 @@ def test_a_run_that_says_running_without_a_driver_is_killed(campaign, tmp_path):
         conn.close()
     (run,) = campaign_runs(tmp_path / "f")
     assert (run.evolution, run.training) == ("killed", "killed")
+
+
+def test_a_running_evolution_shows_its_time_left(campaign, tmp_path, running_copy):
+    """2 counted results 10 s apart: 8 more of a budget of 10 take 80 s."""
+    run = tmp_path / "f" / "run"
+    shutil.copytree(campaign / "mehk-03", run)
+    running_copy(campaign / "mehk-03" / "run.db", run / "run.db", budget=10,
+                 times=[1000, 1010])
+    lock = take_lock(run / "run.db", "test driver")
+    try:
+        (state,) = campaign_runs(tmp_path / "f")
+        row = campaign_status(tmp_path / "f").splitlines()[1]
+    finally:
+        os.close(lock)
+    assert (state.evolution, state.seconds_left) == ("running", pytest.approx(80.0))
+    assert row.split()[:6] == ["run", "2/10", "running,", "1", "min", "20"]
 
 
 def test_are_runs_prints_a_folder_and_refuses_a_run_s_outputs(campaign, tmp_path, capsys):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import shutil
 import sqlite3
 import tomllib
@@ -17,12 +18,14 @@ from are_evo.run_status import (
     TABLE_FORMATS,
     check_outputs,
     format_duration,
+    recent_pace,
     run_config_toml,
     run_status,
     write_outputs,
     write_record,
     write_tables,
 )
+from are_evo.sqlite_store import take_lock
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +87,30 @@ def test_a_run_left_running_without_a_driver_says_to_resume(run_dir, tmp_path):
     with RunDatabase.open(copy, readonly=True) as database:
         assert "status:    stopped without finishing (killed?): continue it with " \
             "resume=True;" in run_status(database)
+
+
+@pytest.mark.parametrize(("times", "pace"), [
+    ([], None), ([5.0], None), ([0, 0, 0], None), ([0, 10, 20, 30], 0.1),
+    ([0, 10, 30], 2 / 30), ([0, 10, 20, 1000, 1010], 0.1)])  # the 980 s pause left out
+def test_recent_pace_leaves_pauses_out(times, pace):
+    assert recent_pace(times) == (None if pace is None else pytest.approx(pace))
+
+
+def test_a_running_evolution_says_its_time_left(run_dir, tmp_path, running_copy):
+    """4 counted results 10 s apart: 6 more of a budget of 10 take about a minute; a
+    run without a driver (killed) says none."""
+    copy = running_copy(run_dir / "run.db", tmp_path / "run.db", budget=10,
+                        times=[1000, 1010, 1020, 1030])
+    with RunDatabase.open(copy, readonly=True) as database:
+        assert "left:" not in run_status(database)
+    lock = take_lock(copy, "test driver")
+    try:
+        with RunDatabase.open(copy, readonly=True) as database:
+            text = run_status(database)
+    finally:
+        os.close(lock)
+    assert ("left:      6 counted evaluations, about 1 min 00 s at the pace of the last 50 "
+            "counted (pauses left out)") in text.splitlines()
 
 
 def test_text_from_a_crafted_database_reaches_the_terminal_escaped(run_dir, tmp_path):
