@@ -37,9 +37,9 @@ class CampaignRun:
             ``unreadable`` (see ``error``).
         counted: counted evaluations (None before the run starts).
         budget: its budget of counted evaluations (None before it starts).
-        seconds_left: a running evolution's time to its budget at its recent pace
-            (:func:`~are_evo.run_status.time_left`; None when it is not running, or
-            has no pace yet).
+        seconds_left: a running evolution's time to its budget after its last counted
+            result, at its recent pace (:func:`~are_evo.run_status.time_left`; None when
+            it is not running, is at its budget or has no pace yet).
         last_recorded: the Unix time of its last evaluation, re-evaluation or training
             generation (None without any).
         rescored: controller -> re-evaluations on fresh seeds, in controller order.
@@ -88,6 +88,7 @@ def campaign_run(run_dir: str | Path) -> CampaignRun:
             evolution = driver_status(summary.info.status, database.path)
             left = time_left(database, summary.counted, summary.budget) \
                 if evolution == "running" else None
+            seconds_left = None if left is None else left.seconds
         picks = len(read_picks(run_dir)[0]) if (run_dir / SELECTION_FILENAME).is_file() \
             else None
         training: dict = {}
@@ -101,7 +102,7 @@ def campaign_run(run_dir: str | Path) -> CampaignRun:
                 times.append(database.last_recorded())
     except (DatabaseError, ValueError) as exc:
         return CampaignRun(run_dir.name, "unreadable", error=str(exc))
-    return CampaignRun(run_dir.name, evolution, summary.counted, summary.budget, left,
+    return CampaignRun(run_dir.name, evolution, summary.counted, summary.budget, seconds_left,
                        max((t for t in times if t is not None), default=None),
                        tuple(sorted(Counter(r.controller for r in rescores).items())),
                        picks, **training)

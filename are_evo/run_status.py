@@ -13,7 +13,7 @@ import datetime
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import NamedTuple, TextIO
 
 import numpy as np
 
@@ -62,6 +62,10 @@ PACE_WINDOW = 50
 #: run was stopped and resumed), which the pace leaves out.
 PAUSE_FACTOR = 10.0
 
+#: The fewest gaps between results that a pace is measured over (fewer cannot tell a
+#: pause from the pace).
+MIN_GAPS = 5
+
 
 def recent_pace(times: Sequence[float]) -> float | None:
     """Results per second over ``times``, pauses left out.
@@ -71,32 +75,45 @@ def recent_pace(times: Sequence[float]) -> float | None:
 
     Returns:
         the results per second between them, over the gaps no longer than
-        :data:`PAUSE_FACTOR` times their median gap; None with fewer than two times, or
-        none of them apart.
+        :data:`PAUSE_FACTOR` times their median gap (every gap where the median is 0);
+        None with fewer than :data:`MIN_GAPS` gaps, or none of the times apart.
     """
     gaps = np.diff(np.asarray(times, dtype=float))
-    if gaps.size == 0:
+    if gaps.size < MIN_GAPS:
         return None
-    kept = gaps[gaps <= PAUSE_FACTOR * np.median(gaps)]
+    median = float(np.median(gaps))
+    kept = gaps[gaps <= PAUSE_FACTOR * median] if median > 0 else gaps
     total = float(kept.sum())
     return kept.size / total if total > 0 else None
 
 
-def time_left(database: RunDatabase, counted: int, budget: int) -> float | None:
-    """The seconds a running evolution needs to reach its budget at its recent pace (its
-    last :data:`PACE_WINDOW` counted results, :func:`recent_pace`).
+class TimeLeft(NamedTuple):
+    """What an evolution needs to reach its budget (:func:`time_left`)."""
+
+    seconds: float
+    """the time left, s, counted from ``since``"""
+    since: float
+    """the Unix time of the last counted result"""
+
+
+def time_left(database: RunDatabase, counted: int, budget: int) -> TimeLeft | None:
+    """The time an evolution needs after its last counted result to reach its budget, at
+    its recent pace (its last :data:`PACE_WINDOW` counted results, :func:`recent_pace`).
 
     Args:
         database: the run's database.
-        counted, budget: its counted evaluations and its budget.
+        counted: its counted evaluations.
+        budget: its budget of counted evaluations.
 
     Returns:
-        the seconds left (0 at the budget); None without a pace yet.
+        the time left, from the last counted result; None at the budget, or without a
+        pace yet.
     """
     if counted >= budget:
-        return 0.0
-    pace = recent_pace(database.counted_times(PACE_WINDOW))
-    return None if pace is None else (budget - counted) / pace
+        return None
+    times = database.counted_times(PACE_WINDOW)
+    pace = recent_pace(times)
+    return None if pace is None else TimeLeft((budget - counted) / pace, times[-1])
 
 
 def _cell(value: object) -> object:
@@ -151,11 +168,12 @@ def run_status(database: RunDatabase, *, top: int = TOP) -> str:
                      f"s, total {format_duration(summary.wall_time_total_s)}; first to last "
                      f"result {format_duration(last - first)}{rate}")
     left = time_left(database, summary.counted, summary.budget) \
-        if status == "running" and not summary.finished else None
+        if status == "running" else None
     if left is not None:
         lines.append(f"left:      {summary.budget - summary.counted} counted evaluations, "
-                     f"about {format_duration(left)} at the pace of the last "
-                     f"{PACE_WINDOW} counted (pauses left out)")
+                     f"about {format_duration(left.seconds)} after the last counted result "
+                     f"({local_time(left.since, format='%H:%M:%S')}), at the pace of the last "
+                     f"{min(PACE_WINDOW, summary.counted)} (pauses left out)")
     rows = database.best(top, ok_only=False)
     if rows:
         lines.append(f"best {len(rows)}:")

@@ -108,9 +108,15 @@ def refused(*errors: type[Exception], prefix: str = "", command: str | None = No
 
 
 def config_keys(args: argparse.Namespace | None) -> frozenset[str]:
-    """The options (by destination) whose values came from the command's configuration
-    file (``--config FILE``; an option also given on the command line counts as the
-    file's where the two agree): none without a file."""
+    """The options whose values came from the command's configuration file.
+
+    Args:
+        args: the parsed command line (:func:`are_evo.cli.config_file.parse_args`), or
+            None.
+
+    Returns:
+        their destinations (none without ``--config FILE``).
+    """
     return getattr(args, "config_keys", frozenset())
 
 
@@ -319,10 +325,14 @@ def check_executor_options(args: argparse.Namespace) -> None:
     # (background jobs of non-interactive shells do, and Python then installs no handler)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     if args.executor == "serial" and args.workers not in (None, 1):
-        where = (f"{args.config}: workers" if {"executor", "workers"} <= config_keys(args)
-                 else "--workers")
-        raise InputError(f"{where} {args.workers}: the serial executor runs one "
-                         "evaluation at a time")
+        workers, serial = (k in config_keys(args) for k in ("workers", "executor"))
+        where = {(True, True): f"{args.config}: workers {args.workers}: ",
+                 (True, False): f"--executor serial: {args.config} gives workers "
+                                f"{args.workers}; ",
+                 (False, True): f"--workers {args.workers}: {args.config} gives executor "
+                                "serial; ",
+                 (False, False): f"--workers {args.workers}: "}[workers, serial]
+        raise InputError(f"{where}the serial executor runs one evaluation at a time")
 
 
 def dry_run(config: Any, args: argparse.Namespace) -> int:

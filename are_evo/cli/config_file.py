@@ -18,14 +18,15 @@ from are_evo.config_file import option_keys, read_config
 
 
 def _load(parser: argparse.ArgumentParser, extra: Mapping[str, Callable[[str], Any]],
-          path: str) -> dict[str, Any]:
+          path: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """Make a command's configuration file's values its defaults
-    (:func:`are_evo.config_file.option_keys` of ``parser`` and ``extra``); the values,
-    by destination."""
+    (:func:`are_evo.config_file.option_keys` of ``parser`` and ``extra``); the values and
+    the defaults they replace, by destination."""
     with refused(words=False):
         values = read_config(read_text(path), option_keys(parser, extra), source=path)
+    replaced = {k: parser.get_default(k) for k in values}
     parser.set_defaults(**values)
-    return values
+    return values, replaced
 
 
 def add_config_option(parser: argparse.ArgumentParser, *,
@@ -56,7 +57,9 @@ def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None
     """Parse the command line; with ``--config FILE``, parse it again with the file's
     values as the command's defaults, so that the flags given override them, and keep
     the destinations whose values are the file's as ``config_keys``
-    (:func:`are_evo.cli.common.config_keys`).
+    (:func:`are_evo.cli.common.config_keys`): those the file's value changed between the
+    two parses, and those whose value is both the file's and the default (a flag given
+    with that value too is then taken for the file's).
 
     Args:
         parser: the top-level parser.
@@ -69,7 +72,10 @@ def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None
     args = parser.parse_args(argv)
     if getattr(args, "load_config", None) is None or args.config is None:
         return args
-    values = args.load_config(args.config)
+    first = args
+    values, replaced = args.load_config(args.config)
     args = parser.parse_args(argv)
-    args.config_keys = frozenset(k for k, v in values.items() if getattr(args, k, None) == v)
+    args.config_keys = frozenset(
+        k for k, v in values.items()
+        if getattr(args, k) == v and (getattr(first, k) != v or getattr(first, k) == replaced[k]))
     return args

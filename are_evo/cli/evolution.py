@@ -78,8 +78,9 @@ def cmd_evolve(args: argparse.Namespace) -> int:
 def new_config(run_dir: Path, given: dict, args: argparse.Namespace, *, resume: bool
                ) -> RunConfig | None:
     """:func:`are_evo.evolution.plan_run` of the options given (by :data:`CONFIG_FLAGS`
-    name) on the command line ``args``: a new run's configuration, or None for a resumed
-    run, checked."""
+    name; the quick start gives its own): a new run's configuration, or None for a
+    resumed run, checked; refusals said of the command line ``args`` (or its
+    configuration file)."""
     from are_evo.evolution import plan_run
 
     with refused(ValueError, DatabaseError, command="evolve", kept=CONFIG_FLAGS, args=args):

@@ -488,7 +488,19 @@ class RunDatabase(SQLiteStore):
 
     @reading
     def counted_times(self, n: int) -> list[float]:
-        """The Unix times of the run's last ``n`` counted results, oldest first."""
+        """The recorded times of the run's latest counted results.
+
+        Args:
+            n: how many, at least 1.
+
+        Returns:
+            their Unix times, oldest first (fewer where fewer are counted).
+
+        Raises:
+            ValueError: ``n`` below 1.
+        """
+        if n < 1:
+            raise ValueError(f"n must be at least 1, got {n}")
         rows = self._conn.execute("SELECT recorded_at FROM evaluation WHERE counted = 1 "
                                   "ORDER BY recorded_at DESC LIMIT ?", (n,)).fetchall()
         return [t for (t,) in reversed(rows)]

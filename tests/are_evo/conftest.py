@@ -41,7 +41,8 @@ def bare_design_json():
 @pytest.fixture
 def running_copy():
     """A function that makes a copy of a finished run's database that says it is running
-    with a larger ``budget``, its counted results recorded at ``times``."""
+    with a larger ``budget``, with one counted result per time of ``times`` recorded then
+    (copies of its first counted result added where it has fewer)."""
     def make(run_db, copy, *, budget, times):
         shutil.copy(run_db, copy)
         with sqlite3.connect(copy) as conn:
@@ -49,6 +50,13 @@ def running_copy():
                          "config = json_set(config, '$.budget', ?)", (budget,))
             ids = [i for (i,) in conn.execute("SELECT id FROM evaluation WHERE counted = 1 "
                                               "ORDER BY id")]
+            conn.execute("CREATE TEMP TABLE extra AS SELECT * FROM evaluation WHERE id = ?",
+                         (ids[0],))
+            top = conn.execute("SELECT max(id) FROM evaluation").fetchone()[0]
+            for new in range(top + 1, top + 1 + len(times) - len(ids)):
+                conn.execute("UPDATE extra SET id = ?", (new,))
+                conn.execute("INSERT INTO evaluation SELECT * FROM extra")
+                ids.append(new)
             assert len(ids) == len(times)
             conn.executemany("UPDATE evaluation SET recorded_at = ? WHERE id = ?",
                              zip(times, ids, strict=True))

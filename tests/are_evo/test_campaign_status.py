@@ -65,19 +65,28 @@ def test_a_run_that_says_running_without_a_driver_is_killed(campaign, tmp_path):
 
 
 def test_a_running_evolution_shows_its_time_left(campaign, tmp_path, running_copy):
-    """2 counted results 10 s apart: 8 more of a budget of 10 take 80 s."""
+    """6 counted results 10 s apart: 4 more of a budget of 10 take 40 s; at the budget,
+    nothing is left to say."""
     run = tmp_path / "f" / "run"
     shutil.copytree(campaign / "mehk-03", run)
     running_copy(campaign / "mehk-03" / "run.db", run / "run.db", budget=10,
-                 times=[1000, 1010])
+                 times=[1000, 1010, 1020, 1030, 1040, 1050])
     lock = take_lock(run / "run.db", "test driver")
     try:
         (state,) = campaign_runs(tmp_path / "f")
         row = campaign_status(tmp_path / "f").splitlines()[1]
     finally:
         os.close(lock)
-    assert (state.evolution, state.seconds_left) == ("running", pytest.approx(80.0))
-    assert row.split()[:6] == ["run", "2/10", "running,", "1", "min", "20"]
+    assert (state.evolution, state.seconds_left) == ("running", pytest.approx(40.0))
+    assert row.split()[:5] == ["run", "6/10", "running,", "40", "s"]
+    running_copy(campaign / "mehk-03" / "run.db", run / "run.db", budget=6,
+                 times=[1000, 1010, 1020, 1030, 1040, 1050])
+    lock = take_lock(run / "run.db", "test driver")
+    try:
+        (state,) = campaign_runs(tmp_path / "f")
+    finally:
+        os.close(lock)
+    assert (state.evolution, state.counted, state.seconds_left) == ("running", 6, None)
 
 
 def test_are_runs_prints_a_folder_and_refuses_a_run_s_outputs(campaign, tmp_path, capsys):

@@ -18,6 +18,7 @@ from are_evo.run_status import (
     TABLE_FORMATS,
     check_outputs,
     format_duration,
+    local_time,
     recent_pace,
     run_config_toml,
     run_status,
@@ -90,17 +91,19 @@ def test_a_run_left_running_without_a_driver_says_to_resume(run_dir, tmp_path):
 
 
 @pytest.mark.parametrize(("times", "pace"), [
-    ([], None), ([5.0], None), ([0, 0, 0], None), ([0, 10, 20, 30], 0.1),
-    ([0, 10, 30], 2 / 30), ([0, 10, 20, 1000, 1010], 0.1)])  # the 980 s pause left out
+    ([], None), ([5.0], None), ([0, 1000], None), ([0, 10, 20, 30, 40], None),  # < 5 gaps
+    ([0] * 6, None), ([0, 10, 20, 30, 40, 50], 0.1), ([0, 10, 30, 40, 50, 60], 5 / 60),
+    ([0, 10, 20, 1000, 1010, 1020, 1030], 0.1),  # the 980 s pause left out
+    ([0, 0, 0, 0, 5, 5], 1.0)])  # a median gap of 0 keeps every gap
 def test_recent_pace_leaves_pauses_out(times, pace):
     assert recent_pace(times) == (None if pace is None else pytest.approx(pace))
 
 
 def test_a_running_evolution_says_its_time_left(run_dir, tmp_path, running_copy):
-    """4 counted results 10 s apart: 6 more of a budget of 10 take about a minute; a
-    run without a driver (killed) says none."""
+    """6 counted results 10 s apart: 4 more of a budget of 10 take 40 s; a run without a
+    driver (killed) says none."""
     copy = running_copy(run_dir / "run.db", tmp_path / "run.db", budget=10,
-                        times=[1000, 1010, 1020, 1030])
+                        times=[1000, 1010, 1020, 1030, 1040, 1050])
     with RunDatabase.open(copy, readonly=True) as database:
         assert "left:" not in run_status(database)
     lock = take_lock(copy, "test driver")
@@ -109,8 +112,9 @@ def test_a_running_evolution_says_its_time_left(run_dir, tmp_path, running_copy)
             text = run_status(database)
     finally:
         os.close(lock)
-    assert ("left:      6 counted evaluations, about 1 min 00 s at the pace of the last 50 "
-            "counted (pauses left out)") in text.splitlines()
+    at = local_time(1050, format="%H:%M:%S")
+    assert (f"left:      4 counted evaluations, about 40 s after the last counted result "
+            f"({at}), at the pace of the last 6 (pauses left out)") in text.splitlines()
 
 
 def test_text_from_a_crafted_database_reaches_the_terminal_escaped(run_dir, tmp_path):

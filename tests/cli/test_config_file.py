@@ -224,7 +224,10 @@ def test_bad_config_files_are_refused(tmp_path, capsys, monkeypatch, command, te
 @pytest.mark.parametrize(("command", "text", "flags", "message"), [
     ("evolve", "budget = 3\n", ["--population", "4"], "are: evolve: budget 3 is below the "
                                                       "population 4"),
-    ("evolve", "executor = 'serial'\n", ["--workers", "2"], "are: --workers 2: the serial"),
+    ("evolve", "executor = 'serial'\n", ["--workers", "2"],
+     "are: --workers 2: part.toml gives executor serial; the serial executor runs one"),
+    ("evolve", "workers = 2\n", ["--executor", "serial"],
+     "are: --executor serial: part.toml gives workers 2; the serial executor runs one"),
     ("campaign", "methods = 'mehk,mefc'\n", ["--thresholds", "mehk=0.2"],
      "are: campaign: thresholds mehk=0.2: give one value in [0, 1] for each method "
      "(mehk, mefc)"),
@@ -254,6 +257,9 @@ def test_a_kept_value_from_a_file_is_said_of_the_file(tmp_path, capsys):
     assert capsys.readouterr().err == (f"are: {config}: population 3: the run was started "
                                        "with 2, and a resumed run keeps its configuration\n")
     assert run("evolve", run_dir, "--resume", "--population", 3) == 2
+    assert capsys.readouterr().err.startswith("are: --population 3: the run was started")
+    # a flag typed with the file's value is the command line's
+    assert run("evolve", run_dir, "--resume", "--config", config, "--population", 3) == 2
     assert capsys.readouterr().err.startswith("are: --population 3: the run was started")
     assert (run_dir / "run.db").read_bytes() == before
 
