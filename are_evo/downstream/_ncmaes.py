@@ -35,9 +35,10 @@ ARE's values by default), checked after each told generation in this order:
 
 The last three restart CMA-ES from a new random mean with step 1, as ARE's NIPES does.
 With IPOP (``ipop``, on) each restart doubles the population, up to ``max_population``
-(80; a doubling past it gives it), and a restart asked at the maximum population ends
-the search instead: a search goes on until it is solved, its budget is spent or its
-population is at the maximum and stops again. Without IPOP a restart keeps the
+(80; a doubling past it gives it), and a restart asked at the maximum population (or
+above it: a search that starts above it never doubles) ends the search instead: a search
+goes on until it is solved, its budget is spent or its population is at the maximum and
+stops again. Without IPOP a restart keeps the
 population and only ``solved`` or ``budget`` end the search. The novelty schedule counts
 generations over the whole search.
 
@@ -199,8 +200,8 @@ class StopRules:
         stagnation_of: the score watched: ``best`` (the generation's best) or ``mean``.
         collapse_std: the standard deviation at or below which a behaviour dimension has
             collapsed; None: off.
-        ipop: restarts double the population (and one at the maximum ends the search);
-            False: restarts keep it.
+        ipop: restarts double the population (and one at the maximum, or above it, ends
+            the search); False: restarts keep it.
         max_population: the largest population IPOP gives.
 
     Raises:
@@ -228,8 +229,8 @@ class StopRules:
                 "most S ({default}; off: never)"})
     ipop: bool = field(default=True, metadata={
         "help": "on: each restart doubles the population up to {max_flag}, and one asked at "
-                "that maximum ends the job; off: restarts keep the population, and only "
-                "--target or the budget end a job ({default})"})
+                "that maximum (or above it) ends the job; off: restarts keep the population, "
+                "and only --target or the budget end a job ({default})"})
     max_population: int = field(default=80, metadata={
         "help": "the largest NCMA-ES population IPOP gives ({default})"})
 
