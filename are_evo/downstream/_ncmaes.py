@@ -38,9 +38,8 @@ With IPOP (``ipop``, on) each restart doubles the population, up to ``max_popula
 (80; a doubling past it gives it), and a restart asked at the maximum population (or
 above it: a search that starts above it never doubles) ends the search instead: a search
 goes on until it is solved, its budget is spent or its population is at the maximum and
-stops again. Without IPOP a restart keeps the
-population and only ``solved`` or ``budget`` end the search. The novelty schedule counts
-generations over the whole search.
+stops again. Without IPOP a restart keeps the population and only ``solved`` or
+``budget`` end the search. The novelty schedule counts generations over the whole search.
 
 Every random draw (the initial means, CMA-ES's samples, the archive's coin flips) comes
 from the generator passed in, in an order fixed by the values told: a search replayed
