@@ -47,8 +47,11 @@ def rotation_between(source: np.ndarray, target: np.ndarray) -> np.ndarray:
         are opposite).
     """
     source, target = np.asarray(source, float), np.asarray(target, float)
-    cross, cos = np.cross(source, target), float(source @ target)
-    if cos < -1 + 1e-12:
+    cross, total = np.cross(source, target), source + target
+    # 1 + cos as |source + target|^2 / 2: accurate near opposite, where 1 + source @ target
+    # cancels and the division below would break the rotation's orthonormality
+    one_plus_cos = 0.5 * float(total @ total)
+    if one_plus_cos < 1e-8:
         perpendicular = np.cross(source, _E[np.abs(source).argmin()])
         perpendicular /= np.linalg.norm(perpendicular)
         half = 2 * np.outer(perpendicular, perpendicular) - _E
@@ -58,7 +61,7 @@ def rotation_between(source: np.ndarray, target: np.ndarray) -> np.ndarray:
         return rotation_between(-source, target) @ half
     skew = np.array([[0, -cross[2], cross[1]], [cross[2], 0, -cross[0]],
                      [-cross[1], cross[0], 0]])
-    return _E + skew + skew @ skew / (1 + cos)
+    return _E + skew + skew @ skew / one_plus_cos
 
 
 def shape_frame(shape: Shape) -> tuple[np.ndarray, np.ndarray]:

@@ -25,6 +25,9 @@ unit_vectors = st.lists(st.floats(-1, 1), min_size=3, max_size=3).map(np.array).
 
 @given(unit_vectors, unit_vectors)
 @example(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0]))  # opposite
+@example(np.array([0.0, 1.0, 1.0]) / np.sqrt(2),  # nearly opposite: 1 + cos = 9.3e-10
+         np.array([4.31583728e-05, -0.707106781, -0.707106781]) / np.linalg.norm(
+             [4.31583728e-05, -0.707106781, -0.707106781]))
 def test_rotation_between_takes_one_direction_onto_another(a: np.ndarray,
                                                            b: np.ndarray) -> None:
     rotation = rotation_between(a, b)
